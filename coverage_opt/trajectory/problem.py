@@ -22,7 +22,9 @@ Everything the solvers need is precomputed here, in the variable ``alpha``:
 sufficient condition for the true constraint (2) on the guide point), obstacle ``i`` can only be
 hit while the x-separation ``Dx(tau) = (z1_now - x_i) + (v1 - vx_i) tau`` satisfies
 ``|Dx| <= rho_i`` (**time criterion first**, method notes §4): that closed window, intersected
-with ``[0, H]``, is sampled at ``n_samples`` times ``tau_ij`` (both ends included). At each
+with ``[0, H]``, is sampled at ``n_samples`` times ``tau_ij`` (both ends included), uniformly
+in the chord angle ``psi`` with ``Dx = rho_i cos psi`` (``w = rho_i sin psi`` is smooth in
+``psi`` but has a square-root singularity in time at the window edges). At each
 sample, with the lateral offset ``e(alpha) = Dy0 + alpha d`` (``Dy0 = F0(z1) - y_i(tau)``) and
 half chord ``w = sqrt(rho_i^2 - Dx^2)``, the condition ``Dx^2 + e^2 >= rho_i^2`` reads
 
@@ -65,13 +67,13 @@ verifier checks the untightened ``phi_max`` densely.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.polynomial import polynomial as P
 from numpy.typing import ArrayLike
 
 from coverage_opt.chained import INDEX_ORDER, Index, PolynomialFamily
@@ -188,8 +190,13 @@ class TrajectoryProblem:
     window : numpy.ndarray, shape (n, 2)
         Time window ``[tau_lo, tau_hi]`` of each obstacle (``nan`` when empty) [s].
     window_active : numpy.ndarray of bool, shape (n,)
+    angle_window : numpy.ndarray, shape (n, 2)
+        Chord-angle range ``[psi(tau_lo), psi(tau_hi)]`` [rad] of each window, where
+        ``Dx = rho cos psi``; ``nan`` for rows without relative x motion (uniform in time).
     tau : numpy.ndarray, shape (n, m)
-        Sample times in each window (0 for inactive rows) [s].
+        Sample times in each window [s]: uniform in ``psi`` (so denser near the window
+        edges, where ``w`` has a square-root singularity in time), uniform in ``tau`` for
+        rows without relative x motion; 0 for inactive rows.
     active : numpy.ndarray of bool, shape (n, m)
     lateral0, lateral1, half_width : numpy.ndarray, shape (n, m)
         ``Dy0`` [m], ``d`` [-] and ``w`` [m] at the samples (0 for inactive rows).
@@ -233,6 +240,7 @@ class TrajectoryProblem:
     margin: FloatArray
     window: FloatArray
     window_active: np.ndarray
+    angle_window: FloatArray
     tau: FloatArray
     active: np.ndarray
     lateral0: FloatArray
@@ -372,6 +380,49 @@ def _lateral(
     return dy0, d, w
 
 
+@functools.lru_cache(maxsize=32)
+def _unit_grid(n: int) -> FloatArray:
+    return _frozen(np.linspace(0.0, 1.0, n))
+
+
+@functools.lru_cache(maxsize=32)
+def _steer_grid(n_steer: int):
+    """Interior abscissae and the derivative-evaluation matrices for ``n_steer`` samples."""
+    s = np.linspace(0.0, 1.0, n_steer + 2)[1:-1]
+    powers = np.arange(7)
+    # d/ds s^j = j s^(j-1); d2/ds2 s^j = j (j-1) s^(j-2)
+    m1 = powers * s[:, None] ** np.maximum(powers - 1, 0)
+    m2 = powers * (powers - 1) * s[:, None] ** np.maximum(powers - 2, 0)
+    direction = np.array([0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0])  # s^3 (s - 1)^3
+    taper = np.minimum(1.0, s / STEER_TAPER)
+    return tuple(_frozen(a) for a in (s, m1, m2, m1 @ direction, m2 @ direction, taper))
+
+
+@functools.lru_cache(maxsize=4)
+def _gram(m: int) -> FloatArray:
+    """``G[i, j] = integral_0^1 (d^m s^i)(d^m s^j) ds`` for powers 0..6."""
+    g = np.zeros((7, 7))
+    for i in range(m, 7):
+        fi = math.perm(i, m)
+        for j in range(m, 7):
+            g[i, j] = fi * math.perm(j, m) / (i + j - 2 * m + 1)
+    return _frozen(g)
+
+
+def _index_quadratic(base: FloatArray, length: float, m: int) -> tuple[float, float, float]:
+    """``(q2, q1, q0)`` of ``J_m`` from the Gram matrix (same values as
+    :meth:`PolynomialFamily.index_quadratic`, without polynomial arithmetic per call)."""
+    g = _gram(m)
+    direction = np.array([0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0])
+    scale = abs(length) ** (1 - 2 * m)
+    gd = g @ direction
+    return (
+        float(scale * (direction @ gd)),
+        float(2.0 * scale * (base @ gd)),
+        float(scale * (base @ g @ base)),
+    )
+
+
 def _check_state(name: str, z: ArrayLike) -> FloatArray:
     arr = np.asarray(z, dtype=float)
     if arr.shape != (4,) or not np.all(np.isfinite(arr)):
@@ -481,8 +532,9 @@ def build_problem(
 
     family = PolynomialFamily.from_boundary(za, zb)
     horizon = t_arrival - t_now
-    v1 = family.length / horizon
-    q2, q1, q0 = family.index_quadratic(index)
+    length = family.length
+    v1 = length / horizon
+    q2, q1, q0 = _index_quadratic(family.base, length, INDEX_ORDER[index])
     alpha_star = -q1 / (2.0 * q2)
 
     # ---------------------------------------------------------------- clearance (method notes §4)
@@ -490,24 +542,47 @@ def build_problem(
     centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
     vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
     radii = np.array([o.radius for o in obs], dtype=float)
-    rho = radii + vehicle.radius + 0.5 * vehicle.wheelbase  # Vehicle.clearance_margin
+    rho = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # Vehicle.clearance_margin
     offset = za[0] - centers[:, 0]  # Dx at tau = 0
     rel = v1 - vels[:, 0]  # d Dx / d tau
     with np.errstate(divide="ignore", invalid="ignore"):
         ta = (-rho - offset) / rel
         tb = (rho - offset) / rel
-    moving = rel != 0.0
-    lo = np.where(moving, np.minimum(ta, tb), np.where(np.abs(offset) <= rho, 0.0, np.inf))
-    hi = np.where(moving, np.maximum(ta, tb), np.where(np.abs(offset) <= rho, horizon, -np.inf))
-    lo = np.maximum(lo, 0.0)
-    hi = np.minimum(hi, horizon)
+    lo = np.minimum(ta, tb)
+    hi = np.maximum(ta, tb)
+    still = rel == 0.0
+    if still.any():  # no relative x motion: whole horizon or never
+        near = np.abs(offset) <= rho
+        lo = np.where(still, np.where(near, 0.0, np.inf), lo)
+        hi = np.where(still, np.where(near, horizon, -np.inf), hi)
+    np.maximum(lo, 0.0, out=lo)
+    np.minimum(hi, horizon, out=hi)
     window_active = lo <= hi
-    window = np.where(window_active[:, None], np.stack([lo, hi], axis=1), np.nan).reshape(n, 2)
+    if not window_active.all():
+        lo = np.where(window_active, lo, 0.0)
+        hi = np.where(window_active, hi, 0.0)
+    window = np.stack([lo, hi], axis=1)
+    if not window_active.all():
+        window[~window_active] = np.nan
 
-    frac = np.linspace(0.0, 1.0, n_samples)
-    lo_a = np.where(window_active, lo, 0.0)
-    hi_a = np.where(window_active, hi, 0.0)
-    tau = lo_a[:, None] + (hi_a - lo_a)[:, None] * frac[None, :]
+    # Samples uniform in the chord angle psi (Dx = rho cos psi, w = rho sin psi) where the
+    # obstacle moves relative to the robot in x: w(tau) has a square-root singularity at the
+    # window edges, w(psi) is smooth, and the samples crowd where w changes fastest.
+    frac = _unit_grid(n_samples)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        psi_lo = np.arccos(np.clip((offset + rel * lo) / rho, -1.0, 1.0))
+        psi_hi = np.arccos(np.clip((offset + rel * hi) / rho, -1.0, 1.0))
+    angular = (~still) & window_active & (rho > 0.0)
+    psi_lo = np.where(angular, psi_lo, np.nan)
+    psi_hi = np.where(angular, psi_hi, np.nan)
+    angle = psi_lo[:, None] + (psi_hi - psi_lo)[:, None] * frac
+    tau = lo[:, None] + (hi - lo)[:, None] * frac
+    if angular.any():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau_psi = (rho[:, None] * np.cos(angle) - offset[:, None]) / rel[:, None]
+        tau = np.where(angular[:, None], np.clip(tau_psi, lo[:, None], hi[:, None]), tau)
+        tau[:, 0] = lo  # exact window ends
+        tau[:, -1] = hi
     dy0, d, w = _lateral(
         family,
         float(za[0]),
@@ -520,28 +595,26 @@ def build_problem(
         tau,
     )
     active = np.broadcast_to(window_active[:, None], tau.shape)
-    dy0 = np.where(active, dy0, 0.0)
-    d = np.where(active, d, 0.0)
-    w = np.where(active, w, 0.0)
+    if not window_active.all():
+        dy0 = np.where(active, dy0, 0.0)
+        d = np.where(active, d, 0.0)
+        w = np.where(active, w, 0.0)
     g2 = d * d
     g1 = 2.0 * d * dy0
-    g0 = np.where(active, dy0 * dy0 - w * w, 1.0)
+    g0 = dy0 * dy0 - w * w
+    if not window_active.all():
+        g0[~window_active] = 1.0
 
     # ---------------------------------------------------------------- steering (method notes §4)
-    s = np.linspace(0.0, 1.0, n_steer + 2)[1:-1]
-    length = family.length
-    db1 = P.polyder(family.base, 1)
-    db2 = P.polyder(family.base, 2)
-    dd1 = P.polyder(family.direction, 1)
-    dd2 = P.polyder(family.direction, 2)
-    slope_base = _horner(db1, s) / length
-    slope_dir = _horner(dd1, s) / length
-    curv_base = _horner(db2, s) / (length * length)
-    curv_dir = _horner(dd2, s) / (length * length)
+    s, m1, m2, dir1, dir2, taper = _steer_grid(n_steer)
+    slope_base = m1 @ family.base / length
+    slope_dir = dir1 / length
+    curv_base = m2 @ family.base / (length * length)
+    curv_dir = dir2 / (length * length)
     # the guard never excludes the boundary headings themselves
     end_heading = max(abs(math.atan(za[2])), abs(math.atan(zb[2]))) + 0.05
     head_limit = min(max(max_heading, end_heading), 0.5 * math.pi - 1e-3)
-    phi_limit = vehicle.max_steer - steer_margin * np.minimum(1.0, s / STEER_TAPER)
+    phi_limit = vehicle.max_steer - steer_margin * taper
     steer_bound = np.tan(phi_limit) / vehicle.wheelbase
 
     return TrajectoryProblem(
@@ -563,6 +636,7 @@ def build_problem(
         margin=_frozen(rho),
         window=_frozen(window),
         window_active=_frozen_bool(window_active),
+        angle_window=_frozen(np.stack([psi_lo, psi_hi], axis=1)),
         tau=_frozen(tau),
         active=_frozen_bool(active),
         lateral0=_frozen(dy0),

@@ -6,14 +6,16 @@
    ``(a_lo_i, a_hi_i)``, ``a_lo_i = min a-``, ``a_hi_i = max a+`` (method notes §4). Samples
    with ``d = 0`` (the leg's ends) contribute ``+-inf`` limits (obstacle overlapping the start
    or covering the goal) or the whole line (already inside the inflated disc).
-   **Refinement beyond the grid:** from the best sample and its two neighbours, three steps of
-   safeguarded *successive parabolic interpolation* (the parabolic step of Brent's method,
-   bracket kept, no golden-section fallback) on the exact functions ``a-(tau)``, ``a+(tau)``
-   (:meth:`TrajectoryProblem.lateral_terms`); a refined value is kept only when it is more
-   extreme than every sample, so refinement can only widen the forbidden interval (safe).
-   With smooth ``a+-`` the value error after the first step is ``O(dtau^4)`` and shrinks
-   superlinearly after. Only the neighbourhood of the best sample is refined: a second local
-   extreme between other samples that beats it by less than the sampling error is missed.
+   **Refinement beyond the grid (stationary point):** starting at the best sample, three
+   parabolic steps on the exact functions ``a-(tau)``, ``a+(tau)`` (same formulas as
+   :meth:`TrajectoryProblem.lateral_terms`) with a stencil ``(b - h, b, b + h)`` that
+   shrinks ``h = dtau, dtau/10, dtau/100`` (a finite-difference Newton step on ``da/dtau = 0``,
+   the parabolic step of Brent's method without its golden-section fallback), plus the value
+   at the final vertex. Only true function values are kept (the most extreme one), so the
+   refinement can only widen the forbidden interval towards the exact one (safe); for smooth
+   ``a+-`` the remaining value error is ``O(h^4)``, below 1e-12 relative. Only the
+   neighbourhood of the best sample is refined: a second local extreme between other samples
+   that beats it by less than the sampling error would be missed.
 2. **Heading guard.** ``|F'| <= heading_bound`` at the steering samples is linear in ``alpha``:
    it allows one closed range ``[h_lo, h_hi]`` (two forbidden rays).
 3. **Steering.** At each steering sample the forbidden set of
@@ -61,59 +63,58 @@ _TIE_RTOL = 1e-9
 
 
 # ---------------------------------------------------------------------------- obstacles
-def _root_values(dy0: FloatArray, d: FloatArray, w: FloatArray, active: np.ndarray):
+def _root_values(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
     """``a-`` and ``a+`` at the samples, with the ``d = 0`` limits and inactive rows neutral."""
-    mag = -d
-    pos = mag > 0.0
+    dy0, d, w, active = problem.lateral0, problem.lateral1, problem.half_width, problem.active
     with np.errstate(divide="ignore", invalid="ignore"):
-        a_minus = np.where(pos, (dy0 - w) / mag, 0.0)
-        a_plus = np.where(pos, (dy0 + w) / mag, 0.0)
-    # d = 0: the condition does not depend on alpha. Inside the disc -> whole line; clear
-    # with Dy0 > 0 -> limits +inf (the forbidden interval reaches +inf nearby); Dy0 < 0 -> -inf.
-    inside = np.abs(dy0) < w
-    up = dy0 >= 0.0
-    a_minus = np.where(pos, a_minus, np.where(inside, -np.inf, np.where(up, np.inf, -np.inf)))
-    a_plus = np.where(pos, a_plus, np.where(inside, np.inf, np.where(up, np.inf, -np.inf)))
+        inv = -1.0 / d
+        a_minus = (dy0 - w) * inv
+        a_plus = (dy0 + w) * inv
+    zero = d == 0.0
+    if zero.any():
+        # d = 0 (leg ends): the condition does not depend on alpha. Inside the inflated disc
+        # -> the whole line; clear with Dy0 >= 0 -> limits +inf (the forbidden interval
+        # reaches +inf nearby), Dy0 < 0 -> -inf.
+        inside = np.abs(dy0) < w
+        limit = np.where(dy0 >= 0.0, np.inf, -np.inf)
+        a_minus = np.where(zero, np.where(inside, -np.inf, limit), a_minus)
+        a_plus = np.where(zero, np.where(inside, np.inf, limit), a_plus)
     a_minus = np.where(active, a_minus, np.inf)
     a_plus = np.where(active, a_plus, -np.inf)
     return a_minus, a_plus
 
 
-def _refine_min(fun, t: FloatArray, f: FloatArray, j: np.ndarray) -> FloatArray:
-    """Successive parabolic interpolation around sample ``j`` of each row (minimisation).
+def _refine_min(fun, b, lo, hi, h, best):
+    """Shrinking-stencil parabolic refinement of a minimum (vectorised over rows).
 
-    ``t``, ``f``: (r, m) sample times and values; ``j``: (r,) best sample per row. Returns the
-    refined minimum per row (never larger than ``f[j]``).
+    Step ``k`` fits the parabola through ``(b - h_k, b, b + h_k)`` (clipped into the window
+    ``[lo, hi]``), moves ``b`` to its vertex (clipped into the stencil) and shrinks
+    ``h_{k+1} = h_k / 10``: a finite-difference Newton step on ``f'``, so the vertex error
+    falls like ``h_k^2`` and the value error like ``h_k^4``. Every evaluated value is a true
+    value of ``f``, so the returned minimum (the smallest value seen, never larger than
+    ``best``) can only approach the true minimum from above.
     """
-    r, m = t.shape
-    rows = np.arange(r)
-    jm = np.clip(j, 1, m - 2)
-    a, b, c = t[rows, jm - 1], t[rows, jm], t[rows, jm + 1]
-    fa, fb, fc = f[rows, jm - 1], f[rows, jm], f[rows, jm + 1]
-    best = f[rows, j].copy()
     for _ in range(_PARABOLIC_STEPS):
-        p = (b - a) * (fb - fc)
-        q = (b - c) * (fb - fa)
-        num = (b - a) * p - (b - c) * q
-        den = 2.0 * (p - q)
+        a = np.maximum(b - h, lo)
+        c = np.minimum(b + h, hi)
+        fa, fb, fc = fun(np.stack([a, b, c]))
+        np.minimum(best, np.fmin(np.fmin(fa, fb), fc), out=best)
+        ba, bc = b - a, b - c
+        p = ba * (fb - fc)
+        q = bc * (fb - fa)
         with np.errstate(divide="ignore", invalid="ignore"):
-            v = b - num / den
-        ok = np.isfinite(v) & (den != 0.0)
-        v = np.where(ok, np.clip(v, a, c), b)
-        fv = fun(v)
-        fv = np.where(ok & np.isfinite(fv), fv, np.inf)
-        best = np.minimum(best, fv)
-        better = fv < fb
-        left = v < b
-        # keep a bracket (a, b, c) with b the best point so far
-        na = np.where(better, np.where(left, a, b), np.where(left, v, a))
-        nc = np.where(better, np.where(left, b, c), np.where(left, c, v))
-        nfa = np.where(better, np.where(left, fa, fb), np.where(left, fv, fa))
-        nfc = np.where(better, np.where(left, fb, fc), np.where(left, fc, fv))
-        b = np.where(better, v, b)
-        fb = np.where(better, fv, fb)
-        a, c, fa, fc = na, nc, nfa, nfc
+            v = b - (ba * p - bc * q) / (2.0 * (p - q))
+        b = np.clip(np.where(np.isfinite(v), v, b), a, c)
+        h = h * 0.1
+    fb = fun(b[None, :])[0]
+    np.minimum(best, np.where(np.isfinite(fb), fb, np.inf), out=best)
     return best
+
+
+def _angle_grid(angles: FloatArray, m: int) -> FloatArray:
+    """The chord-angle sample grid of each row (as the problem builder lays it out)."""
+    frac = np.linspace(0.0, 1.0, m)
+    return angles[:, 0:1] + (angles[:, 1:2] - angles[:, 0:1]) * frac
 
 
 def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
@@ -125,105 +126,143 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
         ``a_lo``, ``a_hi`` [m]; ``(inf, -inf)`` (empty) for obstacles with an empty window,
         ``(-inf, inf)`` when the robot is already inside the inflated disc.
     """
-    n = problem.n_obstacles
+    n, m = problem.n_obstacles, problem.n_samples
     if n == 0:
         return np.empty(0), np.empty(0)
-    active = problem.active
-    a_minus, a_plus = _root_values(
-        problem.lateral0, problem.lateral1, problem.half_width, active
-    )
-    j_lo = np.argmin(a_minus, axis=1)
-    j_hi = np.argmax(a_plus, axis=1)
-    rows = np.arange(n)
-    lo = a_minus[rows, j_lo]
-    hi = a_plus[rows, j_hi]
-    refine_lo = np.isfinite(lo) & problem.window_active
-    refine_hi = np.isfinite(hi) & problem.window_active
-    if problem.n_samples >= 3 and (refine_lo.any() or refine_hi.any()):
-        idx = np.concatenate([rows, rows])
-        tt = np.concatenate([problem.tau, problem.tau])
-        # minimise a- and -a+ in one vectorised pass
-        ff = np.concatenate([a_minus, -a_plus])
-        jj = np.concatenate([j_lo, j_hi])
+    a_minus, a_plus = _root_values(problem)
+    # minimise a- and -a+ in one vectorised pass: rows 0..n-1 and n..2n-1
+    ff = np.concatenate([a_minus, -a_plus])
+    jj = np.argmin(ff, axis=1)
+    rows = np.arange(2 * n)
+    best = ff[rows, jj]
+    sel = np.flatnonzero(np.isfinite(best))
+    if sel.size:
+        obst = sel % n
+        r = np.arange(sel.size)
+        # refine in the sampling variable u: the chord angle psi where the obstacle moves
+        # relative to the robot in x (smooth there), else time
+        angles = problem.angle_window[obst]
+        angular = np.isfinite(angles[:, 0])
+        grid = np.where(angular[:, None], _angle_grid(angles, m), problem.tau[obst])
+        u_lo = np.where(angular, np.minimum(angles[:, 0], angles[:, 1]), problem.window[obst, 0])
+        u_hi = np.where(angular, np.maximum(angles[:, 0], angles[:, 1]), problem.window[obst, 1])
+        start = grid[r, jj[sel]]
+        h = (u_hi - u_lo) / (m - 1)
+        # a- = (Dy0 - w)/|d| on rows < n;  -a+ = (-Dy0 - w)/|d| on rows >= n
+        sign = np.where(sel < n, 1.0, -1.0)
+        cx, cy = problem.obstacle_center[obst].T
+        vx, vy = problem.obstacle_velocity[obst].T
+        rho = problem.margin[obst]
+        fam = problem.family
+        z0, v1, x0, inv_len = float(problem.z_now[0]), problem.v1, fam.x0, 1.0 / fam.length
+        offset = z0 - cx
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_rel = 1.0 / (v1 - vx)
+        coeffs = [float(c) for c in fam.base[::-1]]
 
-        def fun(tau: FloatArray) -> FloatArray:
-            dy0, d, w = problem.lateral_terms(idx, tau)
-            am, ap = _root_values(dy0, d, w, np.ones_like(dy0, dtype=bool))
-            return np.concatenate([am[:n], -ap[n:]])
+        def fun(u: FloatArray) -> FloatArray:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tau = np.where(angular, (rho * np.cos(u) - offset) * inv_rel, u)
+                z1 = z0 + v1 * tau
+                sv = (z1 - x0) * inv_len
+                base = np.full_like(sv, coeffs[0])
+                for c in coeffs[1:]:
+                    base *= sv
+                    base += c
+                dd = sv * (sv - 1.0)
+                dx = z1 - cx - vx * tau
+                w = np.where(
+                    angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0))
+                )
+                val = (sign * (base - cy - vy * tau) - w) / -(dd * dd * dd)
+            # outside the horizon (tau < 0 or > H) the sample is not part of the problem
+            return np.where((tau >= 0.0) & (tau <= problem.horizon), val, np.inf)
 
-        refined = _refine_min(fun, tt, ff, jj)
-        lo = np.where(refine_lo, np.minimum(lo, refined[:n]), lo)
-        hi = np.where(refine_hi, np.maximum(hi, -refined[n:]), hi)
-    lo = np.where(problem.window_active, lo, np.inf)
-    hi = np.where(problem.window_active, hi, -np.inf)
+        best[sel] = _refine_min(fun, start, u_lo, u_hi, h, best[sel])
+    lo = np.where(problem.window_active, best[:n], np.inf)
+    hi = np.where(problem.window_active, -best[n:], -np.inf)
     return lo, hi
 
 
 # ---------------------------------------------------------------------------- steering
-def steering_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+def steering_intervals(
+    problem: TrajectoryProblem, within: tuple[float, float] = (-np.inf, np.inf)
+) -> tuple[FloatArray, FloatArray]:
     """Forbidden open intervals of ``alpha`` from the steering samples (exact per sample).
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    within : (float, float)
+        Only intervals that can meet this closed range are computed (the others are returned
+        empty); the interval solver passes the heading-guard range.
 
     Returns
     -------
     (numpy.ndarray, numpy.ndarray), shape (2 k,)
-        Left and right ends; empty intervals have ``left >= right``.
+        Left and right ends (first ``k``: ``F'' > bound``, last ``k``: ``F'' < -bound``);
+        empty intervals have ``left >= right``.
     """
     k = problem.n_steer
-    b1 = np.tile(problem.slope_base, 2)
-    d1 = np.tile(problem.slope_dir, 2)
-    sig = np.repeat([1.0, -1.0], k)
-    b2 = sig * np.tile(problem.curv_base, 2)  # sigma F'' = b2 + d2 alpha
-    d2 = sig * np.tile(problem.curv_dir, 2)
-    kk = np.tile(problem.steer_bound, 2)
-
-    def phi(x: FloatArray) -> FloatArray:
-        u = b1 + d1 * x
-        return kk * (1.0 + u * u) ** 1.5 - (b2 + d2 * x)
-
-    def dphi(x: FloatArray) -> FloatArray:
-        u = b1 + d1 * x
-        return 3.0 * kk * u * np.sqrt(1.0 + u * u) * d1 - d2
-
     left = np.full(2 * k, np.inf)
     right = np.full(2 * k, -np.inf)
+    sig = np.repeat([1.0, -1.0], k)
+    b1 = np.concatenate([problem.slope_base, problem.slope_base])
+    d1 = np.concatenate([problem.slope_dir, problem.slope_dir])
+    b2 = sig * np.concatenate([problem.curv_base, problem.curv_base])  # sigma F'' = b2 + d2 a
+    d2 = sig * np.concatenate([problem.curv_dir, problem.curv_dir])
+    kk = np.concatenate([problem.steer_bound, problem.steer_bound])
     lin = d1 == 0.0
-    # ---- linear case (d1 = 0): phi = c - d2 alpha, forbidden where phi < 0 (a ray or all)
     if lin.any():
+        # d1 = 0: phi = c - d2 alpha is linear; forbidden where phi < 0 (a ray, all or none)
         c = kk * (1.0 + b1 * b1) ** 1.5 - b2
         with np.errstate(divide="ignore", invalid="ignore"):
             root = c / d2
-        ray_up = lin & (d2 > 0.0)  # phi < 0  <=>  alpha > root
-        ray_dn = lin & (d2 < 0.0)
-        const_bad = lin & (d2 == 0.0) & (c < 0.0)
-        left = np.where(ray_up, root, left)
-        right = np.where(ray_up, np.inf, right)
-        left = np.where(ray_dn, -np.inf, left)
-        right = np.where(ray_dn, root, right)
-        left = np.where(const_bad, -np.inf, left)
-        right = np.where(const_bad, np.inf, right)
-    gen = ~lin
-    if gen.any():
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # minimiser of the convex phi: 3 k u sqrt(1 + u^2) = d2 / d1
-            q = d2 / (3.0 * kk * d1)
-            u2 = 0.5 * (np.sqrt(1.0 + 4.0 * q * q) - 1.0)
-            u_min = np.sign(q) * np.sqrt(u2)
-            x_min = (u_min - b1) / d1
-            exists = gen & (phi(x_min) < 0.0)
-            # roots of the Bernoulli minorant psi = A x^2 + B x + C <= phi
-            qa = 1.5 * kk * d1 * d1
-            qb = 3.0 * kk * b1 * d1 - d2
-            qc = kk * (1.0 + 1.5 * b1 * b1) - b2
-            disc = np.maximum(qb * qb - 4.0 * qa * qc, 0.0)
-            qq = -0.5 * (qb + np.copysign(np.sqrt(disc), qb))
-            r1, r2 = qq / qa, qc / qq
-            xl = np.minimum(np.minimum(r1, r2), x_min)
-            xr = np.maximum(np.maximum(r1, r2), x_min)
-            for _ in range(_NEWTON_STEPS):
-                xl = xl - phi(xl) / dphi(xl)
-                xr = xr - phi(xr) / dphi(xr)
-        left = np.where(exists, xl, left)
-        right = np.where(exists, xr, right)
+        up = lin & (d2 > 0.0)  # alpha > root
+        dn = lin & (d2 < 0.0)  # alpha < root
+        bad = lin & (d2 == 0.0) & (c < 0.0)
+        left[up], right[up] = root[up], np.inf
+        left[dn], right[dn] = -np.inf, root[dn]
+        left[bad], right[bad] = -np.inf, np.inf
+    # Bernoulli minorant psi = A a^2 + B a + C <= phi (since (1+x)^1.5 >= 1 + 1.5 x): the
+    # forbidden set {phi < 0} lies inside {psi < 0}, which prefilters the samples cheaply.
+    qa = 1.5 * kk * d1 * d1
+    qb = 3.0 * kk * b1 * d1 - d2
+    qc = kk * (1.0 + 1.5 * b1 * b1) - b2
+    disc = qb * qb - 4.0 * qa * qc
+    cand = (~lin) & (disc > 0.0)
+    if not cand.any():
+        return left, right
+    sq = np.sqrt(np.where(cand, disc, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        qq = -0.5 * (qb + np.copysign(sq, qb))
+        r1, r2 = qq / qa, qc / qq
+    lo_b, hi_b = np.minimum(r1, r2), np.maximum(r1, r2)
+    cand &= (hi_b >= within[0]) & (lo_b <= within[1])
+    idx = np.flatnonzero(cand)
+    if idx.size == 0:
+        return left, right
+    b1, d1, b2, d2, kk = b1[idx], d1[idx], b2[idx], d2[idx], kk[idx]
+    # minimiser of the convex phi: 3 k u sqrt(1 + u^2) d1 = d2, solved for u in closed form
+    q = d2 / (3.0 * kk * d1)
+    u_min = np.sign(q) * np.sqrt(0.5 * (np.sqrt(1.0 + 4.0 * q * q) - 1.0))
+    x_min = (u_min - b1) / d1
+    phi_min = kk * (1.0 + u_min * u_min) ** 1.5 - (b2 + d2 * x_min)
+    exists = phi_min < 0.0
+    # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
+    x = np.stack([np.minimum(lo_b[idx], x_min), np.maximum(hi_b[idx], x_min)])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _it in range(_NEWTON_STEPS):
+            u = b1 + d1 * x
+            r = 1.0 + u * u
+            sr = np.sqrt(r)
+            step = (kk * r * sr - (b2 + d2 * x)) / (3.0 * kk * u * sr * d1 - d2)
+            x -= np.where(np.isfinite(step), step, 0.0)
+            if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
+                break
+    ok = idx[exists]
+    left[ok] = x[0, exists]
+    right[ok] = x[1, exists]
     return left, right
 
 
@@ -324,8 +363,8 @@ class IntervalSolver:
         opts = check_options(self.name, self.default_options, options)
         start = time.perf_counter()
         obs_lo, obs_hi = obstacle_intervals(problem)
-        st_lo, st_hi = steering_intervals(problem)
         h_lo, h_hi = heading_range(problem)
+        st_lo, st_hi = steering_intervals(problem, within=(h_lo, h_hi))
         lo, hi = merge_intervals(
             np.concatenate([obs_lo, st_lo, [-np.inf, h_hi]]),
             np.concatenate([obs_hi, st_hi, [h_lo, np.inf]]),

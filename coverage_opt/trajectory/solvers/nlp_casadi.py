@@ -15,7 +15,9 @@ of its own):
 The ``nlpsol`` object is built **once per problem shape** ``(n_obstacles, n_samples, n_steer)``
 with all the data as parameters, cached on the solver instance and reused across re-plans
 (``build_time_s`` is nonzero only on the call that built it). Warm start: ``warm_a6`` (the
-previous plan's ``a6``, see :mod:`.base`), else ``alpha_star``. IPOPT's ``return_status`` is
+previous plan's ``a6``, see :mod:`.base`), else ``alpha_star`` nudged by ``1e-6 * scale``
+towards the preferred side (option ``prefer``; at a symmetric configuration every constraint
+gradient vanishes at ``alpha_star`` itself). IPOPT's ``return_status`` is
 mapped through :data:`_STATUS_MAP`; CasADi ``RuntimeError`` becomes ``ERROR``. IPOPT output is
 silenced.
 
@@ -70,6 +72,8 @@ _STATUS_MAP: dict[str, SolverStatus] = {
     "Internal_Error": SolverStatus.ERROR,
 }
 """IPOPT ``return_status`` -> :class:`SolverStatus` (unknown strings map to ``ERROR``)."""
+
+_NUDGE = 1e-6
 
 _RANK = {
     SolverStatus.OPTIMAL: 0,
@@ -213,7 +217,14 @@ class IpoptSolver:
         scale = self._scale(problem)
         params, lbg, ubg = self._data(problem, scale)
         warm = opts["warm_a6"]
-        first = problem.alpha_star if warm is None else problem.alpha_from_a6(warm)
+        if warm is None:
+            # alpha_star nudged towards the preferred side: at a symmetric configuration
+            # (obstacle centred on the alpha_star path) every constraint gradient vanishes at
+            # alpha_star itself and IPOPT cannot leave it.
+            nudge = -1.0 if (opts["prefer"] or "low") == "low" else 1.0
+            first = problem.alpha_star + nudge * _NUDGE * scale
+        else:
+            first = problem.alpha_from_a6(warm)
         starts = [first]
         if opts["multistart"]:
             starts += _interval_starts(problem)
