@@ -14,10 +14,15 @@ path ``P`` (eq. (11)) and gives every waypoint a heading for the trajectory stag
 * **The paper's greedy spiral** (``mode="paper"``): from the start centre, repeatedly move to the
   unvisited neighbour with the smallest distance to the boundary of the region (Def. 2, eq. (10),
   computed exactly against the polygon boundary, holes included); stop when there is none.
-  Ties (distances equal to ``1e-9`` of the scale) go to the candidate that turns most towards the
-  side on which the boundary lay at the start (the right by default, i.e. a counter-clockwise
-  spiral with the boundary on the right: right-hand wall following), then to the lowest index.
-  This gives one turning sense throughout, so the path is a spiral and not a zigzag.
+  Ties (distances equal to ``1e-9`` of the scale) go first to the candidate with the fewest
+  unvisited neighbours (Warnsdorff's rule: a corner centre is taken now rather than stranded),
+  then to the candidate whose direction is closest to the boundary tangent that keeps the
+  nearest boundary on the side where it lies now (left or right of the current heading; the
+  side used last if that is undefined, initially the right), then to the lowest index.
+  The tangent rule keeps one sense of circulation around the region, so the path is a spiral
+  and not a zigzag. Without a start pose the walk starts at a centre of least degree in the
+  neighbour graph (a corner of the pattern), nearest the boundary, lowest index: a spiral that
+  starts in a corner does not run into it later, and a leaf is best visited first.
 * **The complete patrol** (``mode="complete"``, the default): at a dead end with centres still
   unvisited, drive to the nearest unvisited centre along the neighbour graph, through visited
   centres only (a jump), and continue the spiral from there. Components of the neighbour graph
@@ -436,13 +441,14 @@ def start_centre(
     boundary_distance: ArrayLike,
     polygon: Any,
     start: Pose | None = None,
+    degree: ArrayLike | None = None,
 ) -> tuple[int, float, int]:
     """Start centre, reference heading and preferred turning sense of the spiral.
 
     With a start pose: the centre nearest to it (lowest index on ties), its heading, and the
-    turning sense that keeps the nearest boundary on the side where it lies relative to that
-    heading. Without: the centre nearest the boundary (lowest index on ties), heading along the
-    nearest boundary with the boundary on the right (counter-clockwise around the exterior).
+    side (left or right of that heading) on which the nearest boundary lies. Without: a centre of
+    least ``degree`` (when given), nearest the boundary, lowest index; heading along the nearest
+    boundary with the boundary on the right (counter-clockwise around the exterior).
 
     Parameters
     ----------
@@ -454,6 +460,8 @@ def start_centre(
         The region.
     start : Pose or None
         The robot's start pose.
+    degree : array_like of int, shape (N,), optional
+        Number of neighbours of each centre.
 
     Returns
     -------
@@ -462,12 +470,15 @@ def start_centre(
     heading : float
         Reference heading [rad] for the tie-break of the first step.
     sense : int
-        ``-1``: ties prefer right (clockwise) turns; ``+1``: left turns.
+        ``-1``: the boundary is taken to be on the right; ``+1``: on the left.
     """
     pts = _check_centres(centers)
     d = np.asarray(boundary_distance, dtype=float)
     if start is None:
-        i = int(np.argmin(d))
+        if degree is None:
+            i = int(np.argmin(d))
+        else:
+            i = int(np.lexsort((np.arange(d.size), d, np.asarray(degree)))[0])
         heading, _ = _boundary_heading(polygon, pts[i])
         return i, heading, -1
     i = int(np.argmin(np.hypot(pts[:, 0] - start.x, pts[:, 1] - start.y)))
@@ -817,12 +828,13 @@ def spiral_walk(
 
     Each step goes to the unvisited neighbour with the smallest distance to the boundary,
     among those reachable without turning back (a turn above :data:`MAX_TURN`). Ties (equal
-    distances to ``1e-9`` of the scale) go to the candidate that turns most towards the side of
-    the current centre's nearest boundary point (left or right of the current heading; if the
-    centre is on the boundary or the point is straight ahead, the side used last, initially
-    ``sense``), then to the lowest index. In ``complete`` mode a dead end is left by the
-    shortest path through visited centres to the nearest unvisited one (:func:`_jump`), arriving
-    forward; the spiral continues from there.
+    distances to ``1e-9`` of the scale) go to the candidate with the fewest unvisited
+    neighbours, then to the one whose direction is closest to the tangent of the nearest
+    boundary that keeps that boundary on the side where it lies relative to the current heading
+    (if the current centre is on the boundary or the boundary is straight ahead: the side used
+    last, initially ``sense``), then to the lowest index. In ``complete`` mode a dead end is left
+    by the shortest path through visited centres to the nearest unvisited one, arriving forward
+    (see :func:`_jump`); the spiral continues from there.
 
     Parameters
     ----------
@@ -837,7 +849,7 @@ def spiral_walk(
     heading : float
         Reference heading [rad] for the tie-break of the first step.
     sense : {-1, 1}, optional
-        Initial preferred side on ties: ``-1`` right (clockwise), ``+1`` left.
+        Side of the boundary assumed on ties until one is known: ``-1`` right, ``+1`` left.
     mode : {"paper", "complete"}, optional
         ``"paper"`` stops at the first dead end; ``"complete"`` jumps on.
     closed : bool, optional
@@ -845,8 +857,8 @@ def spiral_walk(
     bridges : scipy.sparse.csr_array, optional
         Extra edges usable by jumps and the return only (see :func:`bridge_edges`).
     polygon : shapely.Polygon, optional
-        The region, used to find the side of the nearest boundary on ties; without it ties
-        always use ``sense``.
+        The region, used to find the nearest boundary on ties; without it ties use the
+        Warnsdorff count, then the turn closest to straight on.
 
     Returns
     -------
@@ -919,10 +931,14 @@ def spiral_walk(
                 if best_d > d:
                     best_d = d
         if best_w >= 0 and tie:
+            to_b = math.nan
             if boundary is not None:
-                side = _boundary_side(boundary, pts[u], phi)
-                if side != 0:
-                    sense = side
+                to_b = _boundary_direction(boundary, pts[u])
+                if to_b == to_b:
+                    cross = math.sin(to_b - phi)
+                    if abs(cross) > 1e-9:
+                        sense = 1 if cross > 0 else -1
+            tangent = _wrap(to_b - sense * pi / 2) if to_b == to_b else phi
             best_key = None
             for e in range(s_ptr[u], s_ptr[u + 1]):
                 w = s_idx[e]
@@ -931,7 +947,10 @@ def spiral_walk(
                 t = (s_ang[e] - phi + pi) % two_pi - pi
                 if constrained and (t > MAX_TURN or t < -MAX_TURN):
                     continue
-                key = (-sense * t, w)
+                free = 0  # Warnsdorff: prefer the candidate with the fewest onward options
+                for f in range(s_ptr[w], s_ptr[w + 1]):
+                    free += not seen[s_idx[f]]
+                key = (free, abs(_wrap(s_ang[e] - tangent)), w)
                 if best_key is None or key < best_key:
                     best_key, best_w, best_t = key, w, t
         if best_w >= 0:
@@ -985,19 +1004,15 @@ def spiral_walk(
     )
 
 
-def _boundary_side(boundary: Any, point: FloatArray, heading: float) -> int:
-    """``+1`` if the nearest boundary point lies left of ``heading``, ``-1`` right, 0 neither."""
+def _boundary_direction(boundary: Any, point: FloatArray) -> float:
+    """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
     import shapely
 
     line = shapely.shortest_line(shapely.Point(point), boundary)
     (x0, y0), (x1, y1) = line.coords
-    cross = math.cos(heading) * (y1 - y0) - math.sin(heading) * (x1 - x0)
-    scale = 1e-9 * max(1.0, math.hypot(x1 - x0, y1 - y0))
-    if cross > scale:
-        return 1
-    if cross < -scale:
-        return -1
-    return 0
+    if math.hypot(x1 - x0, y1 - y0) <= 0.0:
+        return math.nan
+    return math.atan2(y1 - y0, x1 - x0)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -1191,8 +1206,9 @@ def plan_patrol(
     cover : DiskCover
         The disk cover (centres in the region's coordinates, lattice indices per eq. (3)).
     start : Pose, optional
-        The robot's start pose: the walk starts at the nearest centre and its heading orients the
-        spiral. Default: the centre nearest the boundary, heading along it (boundary on the right).
+        The robot's start pose: the walk starts at the nearest centre and its heading breaks ties
+        of the first step. Default: a corner of the pattern (least degree, nearest the boundary),
+        heading along the boundary with the boundary on the right.
     mode : {"complete", "paper"}, optional
         ``"paper"``: the paper's greedy spiral, stopping at the first dead end. ``"complete"``:
         jumps on from dead ends until every reachable centre is visited.
@@ -1224,7 +1240,7 @@ def plan_patrol(
     bridges = None
     if mode == "complete":
         bridges = bridge_edges(graph, centers, polygon, bool(region.is_convex))
-    i0, heading, sense = start_centre(centers, bd, polygon, start)
+    i0, heading, sense = start_centre(centers, bd, polygon, start, np.diff(graph.indptr))
     walk = spiral_walk(
         graph,
         centers,

@@ -44,12 +44,12 @@ def hex_patch(polygon, radius, extra=None, shuffle_seed=None):
     m = int(math.ceil((x1 - x0) / (1.5 * radius))) + 2
     n = int(math.ceil((y1 - y0) / s)) + 2
     pts, lat = [], []
-    for l in range(1, m + 1):
+    for col in range(1, m + 1):
         for k in range(1, n + 1):
-            x = x0 + 0.5 * radius + (l - 1) * 1.5 * radius
-            y = y0 + (k - 1) * s + (s / 2 if l % 2 == 0 else 0.0)
+            x = x0 + 0.5 * radius + (col - 1) * 1.5 * radius
+            y = y0 + (k - 1) * s + (s / 2 if col % 2 == 0 else 0.0)
             pts.append((x, y))
-            lat.append((l, k))
+            lat.append((col, k))
     pts = np.array(pts)
     lat = np.array(lat)
     keep = shapely.covers(polygon, shapely.points(pts))
