@@ -25,7 +25,9 @@ def _pair(name: str, value: Sequence[float]) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in value)
     except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"Obstacle.{name} must be a pair [x, y], got {value!r}") from exc
+        raise InvalidParameterError(
+            f"Obstacle.{name} must be a pair [x, y], got {value!r}"
+        ) from exc
     if not (math.isfinite(x) and math.isfinite(y)):
         raise InvalidParameterError(f"Obstacle.{name} must be finite, got {value!r}")
     return x, y
