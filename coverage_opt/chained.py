@@ -21,7 +21,7 @@ Integrals are taken over the leg with ``|D|``, so ``J >= 0`` for either sign of 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -40,6 +40,9 @@ INDEX_ORDER: dict[str, int] = {"length": 1, "curvature": 2}
 # s^3 (s - 1)^3 = -s^3 + 3 s^4 - 3 s^5 + s^6, ascending powers of s.
 _DIRECTION = np.array([0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0])
 _DIRECTION.flags.writeable = False
+_DIRECTION_DERIVS = tuple(P.polyder(_DIRECTION, k) for k in range(7))
+for _c in _DIRECTION_DERIVS:
+    _c.flags.writeable = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +69,14 @@ class PolynomialFamily:
     x0: float
     xf: float
     base: FloatArray
+    # s-derivatives of ``base`` (orders 0..6), cached because evaluation sits in ODE loops.
+    _base_derivs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        derivs = tuple(P.polyder(np.asarray(self.base, dtype=float), k) for k in range(7))
+        for c in derivs:
+            c.flags.writeable = False
+        object.__setattr__(self, "_base_derivs", derivs)
 
     @classmethod
     def from_boundary(cls, z_start: ArrayLike, z_goal: ArrayLike) -> PolynomialFamily:
@@ -174,8 +185,8 @@ class PolynomialFamily:
             raise InvalidParameterError(f"derivative must be 0..6, got {derivative!r}")
         s = self.s_of(z1)
         scale = self.length ** (-derivative)
-        b = P.polyval(s, P.polyder(self.base, derivative)) * scale
-        h = P.polyval(s, P.polyder(_DIRECTION, derivative)) * scale
+        b = P.polyval(s, self._base_derivs[derivative]) * scale
+        h = P.polyval(s, _DIRECTION_DERIVS[derivative]) * scale
         return np.asarray(b, dtype=float), np.asarray(h, dtype=float)
 
     def evaluate(self, z1: ArrayLike, alpha: float, derivative: int = 0) -> FloatArray:
@@ -233,4 +244,3 @@ class PolynomialFamily:
     def optimal_a6(self, index: Index = "length") -> float:
         """Unconstrained minimiser ``a6* = alpha* / D^6`` [1/m^5]."""
         return self.a6_from_alpha(self.optimal_alpha(index))
-

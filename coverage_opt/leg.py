@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numpy.polynomial import polynomial as P
 from numpy.typing import ArrayLike
 
 from coverage_opt.chained import Index, PolynomialFamily
@@ -398,6 +399,43 @@ class LegPlan:
         local = self.states(t, alpha, world=False)
         return chained_to_inputs(local, self.chained_inputs(t, alpha), self.vehicle)
 
+    def input_function(self, alpha: float) -> Callable[[float], tuple[float, float]]:
+        """Scalar ``t -> (u1, u2)`` for ODE right-hand sides: :meth:`inputs` without numpy.
+
+        Same formulas as :meth:`inputs` (map (15) written with ``cos theta = 1/sqrt(1+z3^2)``,
+        ``tan phi = l z2 cos^3 theta``), evaluated by Horner's rule in pure Python because an
+        integrator calls it thousands of times; the tests hold it equal to :meth:`inputs`.
+        """
+        fam = self.family
+        d = fam.length
+        coeffs = fam.coefficients(_finite(alpha, "alpha"))
+        # s-derivatives scaled to z1-derivatives, highest power first for Horner.
+        deriv = [[float(c) for c in P.polyder(coeffs, k)[::-1] / d**k] for k in (1, 2, 3)]
+        x0, z1_start, t_start, v1 = fam.x0, self.z_start[0], self.t_start, self.v1
+        wheelbase, rho = self.vehicle.wheelbase, self.vehicle.wheel_radius
+
+        def horner(c: list[float], s: float) -> float:
+            acc = 0.0
+            for a in c:
+                acc = acc * s + a
+            return acc
+
+        def u_of_t(t: float) -> tuple[float, float]:
+            s = (z1_start + v1 * (t - t_start) - x0) / d
+            f1, f2, f3 = (horner(c, s) for c in deriv)
+            cos_th = 1.0 / math.sqrt(1.0 + f1 * f1)
+            sin_th = f1 * cos_th
+            tan_phi = wheelbase * f2 * cos_th**3
+            cos2_phi = 1.0 / (1.0 + tan_phi * tan_phi)
+            sin2_phi = tan_phi * tan_phi * cos2_phi
+            u1 = v1 / (rho * cos_th)
+            u2 = -(3.0 * sin_th * sin2_phi) / (wheelbase * cos_th**2) * v1 + (
+                wheelbase * cos_th**3 * cos2_phi * f3 * v1
+            )
+            return u1, u2
+
+        return u_of_t
+
     def guide_points(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
         """Guide-point positions ``(x, y)(t)`` [m], shape ``t.shape + (2,)``."""
         return self.states(t, alpha, world=world)[..., :2]
@@ -755,10 +793,9 @@ def verify_leg(
     alpha = _finite(alpha, "alpha")
     t = plan.time_grid(samples)
 
-    def u_of_t(time: float) -> FloatArray:
-        return plan.inputs(min(max(time, plan.t_start), plan.t_arrival), alpha)
-
-    q_int = integrate_inputs(veh, plan.start_state, t, u_of_t, rtol=rtol, atol=atol)
+    q_int = integrate_inputs(
+        veh, plan.start_state, t, plan.input_function(alpha), rtol=rtol, atol=atol
+    )
     q_plan = plan.states(t, alpha)
     u = plan.inputs(t, alpha)
     dev = np.hypot(q_int[:, 0] - q_plan[:, 0], q_int[:, 1] - q_plan[:, 1])
