@@ -22,6 +22,7 @@ Integrals are taken over the leg with ``|D|``, so ``J >= 0`` for either sign of 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -43,6 +44,26 @@ _DIRECTION.flags.writeable = False
 _DIRECTION_DERIVS = tuple(P.polyder(_DIRECTION, k) for k in range(7))
 for _c in _DIRECTION_DERIVS:
     _c.flags.writeable = False
+
+
+def _exact_moments(m: int) -> tuple[float, FloatArray]:
+    """``integral_0^1 (dir^(m))^2 ds`` and ``w_k = integral_0^1 s^k dir^(m)(s) ds``, k = 0..6.
+
+    The direction has integer coefficients, so both are evaluated in exact rationals and
+    rounded once: the float sums of products of monomial coefficients cancel badly (e.g.
+    ``integral (dir')^2 = 1/770`` from terms of size ~100).
+    """
+    dh = [Fraction(int(round(c))) for c in P.polyder(_DIRECTION, m)]
+    energy = sum(a * b / (i + j + 1) for i, a in enumerate(dh) for j, b in enumerate(dh))
+    weights = [sum(b / (k + j + 1) for j, b in enumerate(dh)) for k in range(7)]
+    w = np.array([float(x) for x in weights])
+    w.flags.writeable = False
+    return float(energy), w
+
+
+_MOMENTS = {m: _exact_moments(m) for m in (1, 2)}
+_HILBERT = np.array([[1.0 / (i + j + 1) for j in range(7)] for i in range(7)])
+_HILBERT.flags.writeable = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,7 +233,9 @@ class PolynomialFamily:
         """Exact coefficients ``(q2, q1, q0)`` with ``J(alpha) = q2 alpha^2 + q1 alpha + q0``.
 
         ``J_m = integral over the leg of (d^m F / dz1^m)^2 dz1`` with ``m = 1`` for
-        ``"length"`` and ``m = 2`` for ``"curvature"``; ``q2 > 0``.
+        ``"length"`` and ``m = 2`` for ``"curvature"``; ``q2 > 0``. The direction's moments are
+        exact rationals (``q2 = 1/(770 |D|)`` resp. ``2/(35 |D|^3)``, method notes §5), so the
+        only rounding is in the dot products with the base coefficients.
         """
         if index not in INDEX_ORDER:
             raise InvalidParameterError(
@@ -220,15 +243,12 @@ class PolynomialFamily:
             )
         m = INDEX_ORDER[index]
         scale = abs(self.length) ** (1 - 2 * m)
-        db = P.polyder(self.base, m)
-        dh = P.polyder(_DIRECTION, m)
-
-        def integral01(c: FloatArray) -> float:
-            return float(P.polyval(1.0, P.polyint(c)))
-
-        q2 = scale * integral01(P.polymul(dh, dh))
-        q1 = 2.0 * scale * integral01(P.polymul(db, dh))
-        q0 = scale * integral01(P.polymul(db, db))
+        db = self._base_derivs[m]
+        energy, weights = _MOMENTS[m]
+        n = db.size
+        q2 = scale * energy
+        q1 = 2.0 * scale * float(db @ weights[:n])
+        q0 = scale * float(db @ _HILBERT[:n, :n] @ db)
         return q2, q1, q0
 
     def index_value(self, alpha: float, index: Index = "length") -> float:
