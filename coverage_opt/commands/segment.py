@@ -1,0 +1,56 @@
+"""``coverage-opt segment``: plan one leg of a scenario file and verify it by integration."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from coverage_opt.commands._util import print_json
+from coverage_opt.scenario import load_scenario
+from coverage_opt.segment import run_segment
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``segment`` parser."""
+    parser = subparsers.add_parser(
+        "segment",
+        help="plan the [segment] leg of a scenario and verify it by integrating the model",
+        description=(
+            "Plan the scenario's [segment] leg as a chained-form polynomial, choose a6 "
+            "(without a solver: the unconstrained minimiser of planner.index; obstacles are "
+            "then ignored and the output says so), sample the guide-point trajectory every dt "
+            "and verify it by integrating the kinematic model (12)."
+        ),
+    )
+    parser.add_argument("--scenario", required=True, metavar="FILE", help="scenario TOML file")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument(
+        "--dt", type=float, default=0.01, help="trajectory sample period [s] (default 0.01)"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; return the exit status."""
+    result = run_segment(load_scenario(args.scenario), dt=args.dt)
+    if args.json:
+        print_json(result)
+        return 0
+    check = result["verification"]
+    traj = result["trajectory"]
+    lines = [
+        f"scenario      {result['scenario']}",
+        f"status        {result['status']}",
+        f"message       {result['message']}",
+        f"index         {result['index']}  objective {result['objective']:.6g}",
+        f"a6            {result['a6']:.6e} 1/m^5 (leg frame)  alpha {result['alpha']:.6g} m",
+        f"leg           length {result['frame']['length']:.6g} m, "
+        f"t = {result['t_start']:g} .. {result['t_arrival']:g} s, v1 = {result['v1']:.6g} m/s",
+        f"samples       {len(traj['t'])} (dt = {args.dt:g} s)",
+        f"max deviation {check['max_deviation']:.3e} m (model (12) integrated vs plan)",
+        f"end error     {check['end_error']:.3e} m, heading {check['end_heading_error']:.3e} rad",
+        f"max |phi|     {check['max_abs_phi']:.6g} rad (limit {check['max_steer']:.6g})",
+        f"max |u2|      {check['max_abs_u2']:.6g} rad/s (limit {check['max_steer_rate']})",
+    ]
+    print("\n".join(lines))
+    return 0
