@@ -281,6 +281,7 @@ class LegPlan:
     Build it with :func:`plan_leg` (or :func:`replan`). All ``t`` arguments are absolute times
     in ``[t_start, t_arrival]`` [s]; every method taking ``alpha`` evaluates the member
     ``F = F0 + alpha s^3 (s-1)^3`` (``alpha = a6 D^6``, see :meth:`alpha_from_a6`).
+    Plans compare by identity (the family holds arrays).
 
     Attributes
     ----------
@@ -458,10 +459,14 @@ class LegPlan:
 
 
 def _start_local_state(
-    start: Pose | ArrayLike, coords: Coords, frame: LegFrame, start_steer: float, wheelbase: float
+    start: Pose | ArrayLike,
+    coords: Coords,
+    frame: LegFrame,
+    start_steer: float,
+    wheelbase: float,
+    which: str,
 ) -> FloatArray:
     """Leg-frame chained state of the plan's start, with chart checks."""
-    which = "start"
     if coords == "chained":
         z = _finite_array(start, (4,), "chained start state z")
         if z.shape != (4,):
@@ -484,7 +489,7 @@ def _start_local_state(
         raise InvalidParameterError(f"coords must be 'world', 'local' or 'chained', got {coords!r}")
     if abs(float(q[3])) >= _HALF_PI:
         raise SingularityError(
-            f"start steering angle must satisfy |phi| < pi/2, got {float(q[3]):.6g} rad"
+            f"{which} steering angle must satisfy |phi| < pi/2, got {float(q[3]):.6g} rad"
         )
     return state_to_chained(q, wheelbase)
 
@@ -500,6 +505,7 @@ def plan_leg(
     goal_steer: float = 0.0,
     frame: LegFrame | None = None,
     coords: Coords = "world",
+    start_name: str = "start",
 ) -> LegPlan:
     """Plan a leg to ``goal`` arriving at ``t_arrival``: first plan or re-plan.
 
@@ -526,6 +532,8 @@ def plan_leg(
         Leg frame. Default: :meth:`LegFrame.from_poses` of ``start`` and ``goal`` (needs
         ``coords="world"``). Pass the first plan's frame when re-planning.
     coords : {"world", "local", "chained"}
+    start_name : str
+        Name of the start pose in error messages (:func:`replan` says ``"current"``).
 
     Returns
     -------
@@ -569,15 +577,15 @@ def plan_leg(
         else:
             q = _finite_array(start, (4,), "start state (x, y, theta, phi)")
             start_pose = Pose(float(q[0]), float(q[1]), float(q[2]))
-        frame = LegFrame.from_poses(start_pose, goal, wheelbase)
-    z_start = _start_local_state(start, coords, frame, start_steer, wheelbase)
+        frame = LegFrame.from_poses(start_pose, goal, wheelbase)  # checks both headings
+    z_start = _start_local_state(start, coords, frame, start_steer, wheelbase, start_name)
     goal_local = frame.pose_to_local(goal)
     frame.check_heading(goal.theta, "goal")
     z_goal = state_to_chained([goal_local.x, goal_local.y, goal_local.theta, goal_steer], wheelbase)
     remaining = float(z_goal[0] - z_start[0])
     if not remaining > 1e-9 * max(1.0, frame.length):
         raise InvalidParameterError(
-            f"the start's z1 = {float(z_start[0]):.6g} m must be before the goal's "
+            f"the {start_name} z1 = {float(z_start[0]):.6g} m must be before the goal's "
             f"z1 = {float(z_goal[0]):.6g} m in the leg frame (remaining {remaining:.3g} m): "
             "the leg is driven forwards"
         )
@@ -629,6 +637,7 @@ def replan(
         goal_steer=plan.goal_steer,
         frame=plan.frame,
         coords=coords,  # type: ignore[arg-type]
+        start_name="current",
     )
 
 

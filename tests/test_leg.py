@@ -224,8 +224,10 @@ def test_plan_rejects_bad_input() -> None:
         replan(plan, 3.0)
     with pytest.raises(InvalidParameterError, match="interval"):
         plan.states(10.5, 0.0)
-    with pytest.raises(SingularityError, match="current|start"):
+    with pytest.raises(SingularityError, match="^current pose heading"):
         replan(plan, 3.0, state=[3.0, 0.0, 2.0, 0.0])
+    with pytest.raises(SingularityError, match="^current steering"):
+        replan(plan, 3.0, state=[3.0, 0.0, 0.0, 1.6])
 
 
 # ====================================================================== verification
