@@ -76,6 +76,8 @@ __all__ = [
     "start_centre",
     "spiral_walk",
     "waypoint_headings",
+    "leg_margins",
+    "refine_headings",
     "plan_patrol",
     "check_patrol",
     "LEG_STEP",
@@ -1072,6 +1074,177 @@ def waypoint_headings(
     return _wrap_arr(theta)
 
 
+def leg_margins(
+    points: ArrayLike, theta: ArrayLike, gears: ArrayLike, wheelbase: float = 0.0
+) -> FloatArray:
+    """Chart margin of every leg: ``pi/2`` minus the largest end heading offset [rad].
+
+    The offset is ``|theta - psi|`` (wrapped) at both ends, where ``psi`` is the leg direction
+    in the frame the chained form is written in: the guide points' chord when
+    ``wheelbase == 0``, otherwise the chord between the **rear-axle points** ``l/2`` behind
+    the guide points (the frame of :class:`coverage_opt.leg.LegFrame`). A reverse leg counts
+    the heading turned by pi (the robot backs along it). A positive margin means the leg is
+    joinable by the chained-form polynomial; the larger the margin, the gentler the leg.
+
+    Parameters
+    ----------
+    points : array_like, shape (M, 2)
+        Waypoint positions [m].
+    theta : array_like, shape (M,)
+        Headings [rad].
+    gears : array_like of int, shape (M - 1,)
+        ``+1`` forward, ``-1`` reverse.
+    wheelbase : float, optional
+        ``l`` [m]; 0 measures in the guide-point frame.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M - 1,)
+        Margins [rad]; ``-inf`` for a leg whose (rear-axle) end points coincide.
+    """
+    p = np.asarray(points, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    g = np.asarray(gears, dtype=float)
+    flip = np.where(g < 0, np.pi, 0.0)
+    return _margins(p[:-1], p[1:], th[:-1] + flip, th[1:] + flip, 0.5 * float(wheelbase))
+
+
+def _margins(pa: FloatArray, pb: FloatArray, ha: FloatArray, hb: FloatArray, half: float):
+    """Vectorised chart margin of legs ``pa -> pb`` with effective headings ``ha``, ``hb``."""
+    ax = pa[..., 0] - half * np.cos(ha)
+    ay = pa[..., 1] - half * np.sin(ha)
+    bx = pb[..., 0] - half * np.cos(hb)
+    by = pb[..., 1] - half * np.sin(hb)
+    dx, dy = bx - ax, by - ay
+    psi = np.arctan2(dy, dx)
+    worst = np.maximum(np.abs(_wrap_arr(ha - psi)), np.abs(_wrap_arr(hb - psi)))
+    scale = 1e-9 * np.maximum(1.0, np.maximum(np.abs(pa).max(axis=-1), np.abs(pb).max(axis=-1)))
+    return np.where(np.hypot(dx, dy) > scale, 0.5 * np.pi - worst, -np.inf)
+
+
+def refine_headings(
+    points: ArrayLike,
+    gears: ArrayLike,
+    theta: ArrayLike,
+    closed: bool,
+    wheelbase: float,
+    *,
+    sweeps: int = 8,
+    candidates: int = 61,
+    target: float = math.pi / 6,
+) -> FloatArray:
+    """Adjust bisector headings so that legs are joinable in their rear-axle frames.
+
+    The trajectory stage plans a leg in the frame of the rear-axle points (``l/2`` behind the
+    guide points), whose direction differs from the guide points' chord when the headings at
+    the two ends differ; with the bisector headings a leg between two sharp opposite turns can
+    then leave the chart (``|theta - psi| >= pi/2``) once ``l`` exceeds about ``1.15 R_c``.
+    This heuristic raises the worst margin: coordinate ascent over the waypoints next to legs
+    whose margin (the smaller of the guide-frame and the rear-axle-frame margin of
+    :func:`leg_margins`) is below ``target``, each heading chosen among ``candidates`` offsets
+    in ``(-pi/2, pi/2)`` to maximise the smaller margin of its two legs (ties: the offset
+    closest to the current heading). A heading changes only when that improves the margin.
+
+    Parameters
+    ----------
+    points : array_like, shape (M, 2)
+        Waypoint positions [m].
+    gears : array_like of int, shape (M - 1,)
+        ``+1`` forward, ``-1`` reverse.
+    theta : array_like, shape (M,)
+        Initial headings [rad] (e.g. :func:`waypoint_headings`).
+    closed : bool
+        Whether ``points[-1] == points[0]`` is one waypoint (its heading stays shared).
+    wheelbase : float
+        ``l`` [m], > 0.
+    sweeps, candidates : int, optional
+        Number of passes and of trial offsets per heading.
+    target : float, optional
+        Margin [rad] above which a leg is left alone.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M,)
+        Headings [rad].
+    """
+    p = np.asarray(points, dtype=float)
+    g = np.asarray(gears, dtype=float)
+    th = np.array(theta, dtype=float)
+    m = p.shape[0]
+    half = 0.5 * float(wheelbase)
+    if m < 2 or half <= 0.0:
+        return _wrap_arr(th)
+    nv = m - 1 if closed else m  # heading variables
+    v = th[:nv].copy()
+    legs = m - 1
+    a_idx = np.arange(legs)
+    b_idx = (a_idx + 1) % nv
+    flip = np.where(g < 0, np.pi, 0.0)
+    pa, pb = p[:-1], p[1:]
+
+    def score(k: IntArray, ha: FloatArray, hb: FloatArray) -> FloatArray:
+        rear = _margins(pa[k], pb[k], ha + flip[k], hb + flip[k], half)
+        guide = _margins(pa[k], pb[k], ha + flip[k], hb + flip[k], 0.0)
+        return np.minimum(rear, guide)
+
+    current = score(a_idx, v[a_idx], v[b_idx])
+    weak = np.flatnonzero(current < target)
+    if weak.size == 0:
+        return _wrap_arr(th)
+    active = np.zeros(nv, dtype=bool)
+    for k in (weak - 1, weak, weak + 1):  # ends of the weak legs and of their neighbours
+        ok = (k >= 0) & (k < legs) if not closed else np.ones(k.size, dtype=bool)
+        k = k[ok] % legs
+        active[a_idx[k]] = True
+        active[b_idx[k]] = True
+    var = np.flatnonzero(active)
+    colour = var % 2
+    if closed and nv % 2 == 1:
+        colour[var == nv - 1] = 2  # variables nv-1 and 0 share a leg
+    offsets = np.linspace(-0.5 * np.pi, 0.5 * np.pi, candidates + 2)[1:-1]
+    order = np.argsort(np.abs(offsets), kind="stable")  # ties: smallest change first
+    offsets = offsets[order]
+    k_in = np.where(var > 0, var - 1, legs - 1 if closed else -1)
+    k_out = np.where(var < legs, var, -1)
+    if closed:
+        k_out = var.copy()
+    for _ in range(sweeps):
+        changed = False
+        for c in range(3):
+            sel = colour == c
+            if not np.any(sel):
+                continue
+            j = var[sel]
+            cand = v[j][:, None] + offsets[None, :]
+            best = np.full(cand.shape, np.inf)
+            cur = np.full(j.size, np.inf)
+            kin, kout = k_in[sel], k_out[sel]
+            has = kin >= 0
+            if np.any(has):
+                k = kin[has]
+                left = v[a_idx[k]][:, None]
+                best[has] = np.minimum(best[has], score(k[:, None], left, cand[has]))
+                cur[has] = np.minimum(cur[has], score(k, v[a_idx[k]], v[j[has]]))
+            has = kout >= 0
+            if np.any(has):
+                k = kout[has]
+                right = v[b_idx[k]][:, None]
+                best[has] = np.minimum(best[has], score(k[:, None], cand[has], right))
+                cur[has] = np.minimum(cur[has], score(k, v[j[has]], v[b_idx[k]]))
+            pick = np.argmax(best, axis=1)
+            gain = best[np.arange(j.size), pick] > cur + 1e-12
+            if np.any(gain):
+                v[j[gain]] = cand[np.flatnonzero(gain), pick[gain]]
+                changed = True
+        if not changed:
+            break
+    out = np.empty(m)
+    out[:nv] = v
+    if closed:
+        out[-1] = v[0]
+    return _wrap_arr(out)
+
+
 def _wrap_arr(a: ArrayLike) -> FloatArray:
     return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
 
@@ -1115,6 +1288,8 @@ class PatrolPath:
         ``K / N``.
     length : float
         Total length of all legs [m].
+    wheelbase : float
+        The wheelbase [m] the headings were refined for (0: plain bisectors).
     """
 
     cover: DiskCover
@@ -1129,6 +1304,7 @@ class PatrolPath:
     jump_length: float
     visited_fraction: float
     length: float
+    wheelbase: float = 0.0
 
     @property
     def waypoints(self) -> tuple[Pose, ...]:
@@ -1151,7 +1327,9 @@ class PatrolPath:
             (``nan`` for N = 1), ``jumps``, ``jump_length`` [m], ``revisit_length`` [m] (legs
             of jumps and return that end at an already visited centre), ``reverse_legs``,
             ``max_heading_offset`` [rad] (largest ``|theta - leg heading direction|`` over both
-            ends of every leg; below pi/2 means every leg is joinable), ``closed``, ``mode``.
+            ends of every leg; below pi/2 means every leg is joinable), ``min_rear_margin``
+            [rad] (smallest :func:`leg_margins` in the rear-axle frames, only when built with a
+            wheelbase, else ``None``), ``closed``, ``mode``.
         """
         n = int(self.cover.centers.shape[0])
         lower = (n - 1) * math.sqrt(3.0) * float(self.cover.radius)
@@ -1178,7 +1356,15 @@ class PatrolPath:
             "revisit_length": revisit,
             "reverse_legs": int(np.count_nonzero(self.gears < 0)),
             "max_heading_offset": _max_heading_offset(self.poses, self.gears),
+            "min_rear_margin": _min_rear_margin_of(self),
         }
+
+
+def _min_rear_margin_of(path: PatrolPath) -> float | None:
+    if path.wheelbase <= 0 or path.route.size < 2:
+        return None
+    p = path.poses
+    return float(leg_margins(p[:, :2], p[:, 2], path.gears, path.wheelbase).min())
 
 
 def _max_heading_offset(poses: FloatArray, gears: np.ndarray) -> float:
@@ -1198,6 +1384,7 @@ def plan_patrol(
     closed: bool = False,
     *,
     eps: float = NEIGHBOUR_EPS,
+    wheelbase: float = 0.0,
 ) -> PatrolPath:
     """Plan the patrol through the centres of a cover (Sec. III-B).
 
@@ -1216,6 +1403,10 @@ def plan_patrol(
         Return to the start at the end (for repeated patrols).
     eps : float, optional
         Slack of the distance rule for off-lattice centres (see :func:`lattice_neighbours`).
+    wheelbase : float, optional
+        The robot's ``l`` [m]. When positive, the bisector headings are adjusted with
+        :func:`refine_headings` so that every leg is also joinable in the frame of its
+        rear-axle points (the frame the trajectory stage plans in). 0 (default): bisectors.
 
     Returns
     -------
@@ -1254,7 +1445,15 @@ def plan_patrol(
         polygon=polygon,
     )
     pts = centers[walk.route]
-    theta = waypoint_headings(pts, walk.gears, closed and walk.route.size > 1, heading)
+    wb = float(wheelbase)
+    if not (math.isfinite(wb) and wb >= 0.0):
+        raise InvalidParameterError(
+            f"wheelbase must be a finite number >= 0 [m], got {wheelbase!r}"
+        )
+    is_closed = bool(closed and walk.route.size > 1)
+    theta = waypoint_headings(pts, walk.gears, is_closed, heading)
+    if wb > 0.0:
+        theta = refine_headings(pts, walk.gears, theta, is_closed, wb)
     poses = _frozen(np.column_stack([pts, theta]))
     lengths = np.hypot(*np.diff(pts, axis=0).T)
     return PatrolPath(
@@ -1265,11 +1464,12 @@ def plan_patrol(
         poses=poses,
         gears=walk.gears,
         kinds=walk.kinds,
-        closed=bool(closed and walk.route.size > 1),
+        closed=is_closed,
         jumps=walk.jumps,
         jump_length=float(lengths[walk.kinds == LEG_JUMP].sum()),
         visited_fraction=walk.order.size / centers.shape[0],
         length=float(lengths.sum()),
+        wheelbase=wb,
     )
 
 
@@ -1278,13 +1478,19 @@ def plan_patrol(
 # --------------------------------------------------------------------------------------------
 
 
+def _gear_flip(gears: ArrayLike) -> FloatArray:
+    """Heading offset of each leg's driving direction: 0 forward, pi reverse [rad]."""
+    return np.where(np.asarray(gears) < 0, np.pi, 0.0)
+
+
 def check_patrol(path: PatrolPath, *, tol: float = 1e-9) -> tuple[str, ...]:
     """Check a patrol path independently of the planner; return the problems found.
 
     The check does not use the planner's neighbour graph. It verifies: every waypoint sits on
     its centre and lies in the region (or on its boundary); every leg lies in the region; every
     leg joins two distinct centres and is driven with ``|theta - leg heading direction| < pi/2``
-    at both ends (the chained-form condition in a frame along the leg); ``order`` lists the first
+    at both ends (the chained-form condition in a frame along the leg; also in the rear-axle
+    frame when the path was built for a wheelbase); ``order`` lists the first
     visits of ``route``; ``closed`` paths end at their first pose; ``visited_fraction`` and
     ``length`` match the route.
 
@@ -1340,6 +1546,20 @@ def check_patrol(path: PatrolPath, *, tol: float = 1e-9) -> tuple[str, ...]:
                 f"{int(np.sum(worst >= math.pi / 2))} legs have a heading pi/2 or more off the "
                 "leg direction at an end"
             )
+        if path.wheelbase > 0:
+            half = 0.5 * path.wheelbase
+            h0, h1 = poses[:-1, 2] + _gear_flip(gears), poses[1:, 2] + _gear_flip(gears)
+            ra = poses[:-1, :2] - half * np.column_stack([np.cos(h0), np.sin(h0)])
+            rb = poses[1:, :2] - half * np.column_stack([np.cos(h1), np.sin(h1)])
+            dr = rb - ra
+            psi = np.arctan2(dr[:, 1], dr[:, 0])
+            rear = np.maximum(np.abs(_wrap_arr(h0 - psi)), np.abs(_wrap_arr(h1 - psi)))
+            short = np.hypot(dr[:, 0], dr[:, 1]) <= eps_len
+            if np.any((rear >= math.pi / 2) | short):
+                problems.append(
+                    f"{int(np.sum((rear >= math.pi / 2) | short))} legs are not joinable in their "
+                    f"rear-axle frames (wheelbase {path.wheelbase} m)"
+                )
         if abs(float(length.sum()) - path.length) > 1e-9 * max(1.0, path.length):
             problems.append(f"length {path.length} differs from the sum of legs {length.sum()}")
     _, first = np.unique(route, return_index=True)

@@ -457,3 +457,52 @@ def test_draw_patrol():
         assert len(artists) >= 5
     finally:
         plt.close(fig)
+
+
+def test_refined_headings_are_joinable_in_rear_axle_frames():
+    from coverage_opt.leg import LegFrame
+    from coverage_opt.patrol import leg_margins
+
+    wheelbase = 1.0
+    for name in sorted(REGIONS):
+        poly = shapely.affinity.scale(REGIONS[name], 0.5, 0.5, origin=(0, 0))
+        cov = fake_cover(poly, 0.5)  # l = 2 R_c: bisector headings break some rear frames
+        plain = plan_patrol(cov, closed=True)
+        refined = plan_patrol(cov, closed=True, wheelbase=wheelbase)
+        np.testing.assert_array_equal(plain.route, refined.route)
+        pts = refined.poses[:, :2]
+        before = leg_margins(pts, plain.poses[:, 2], plain.gears, wheelbase)
+        after = leg_margins(pts, refined.poses[:, 2], refined.gears, wheelbase)
+        assert after.min() > 0.0 and after.min() >= before.min()
+        assert leg_margins(pts, refined.poses[:, 2], refined.gears).min() > 0.0  # guide frame
+        assert refined.metrics()["min_rear_margin"] == pytest.approx(after.min())
+        assert check_patrol(refined) == ()
+        # the trajectory stage's own leg frame accepts every leg (reverse legs turned round)
+        wps = refined.waypoints
+        for a, b, g in zip(wps[:-1], wps[1:], refined.gears.tolist(), strict=True):
+            if g < 0:
+                a, b = Pose(a.x, a.y, a.theta + math.pi), Pose(b.x, b.y, b.theta + math.pi)
+            LegFrame.from_poses(a, b, wheelbase)
+    # the square has a leg that the plain bisectors leave outside the chart at this wheelbase
+    cov = fake_cover(shapely.box(0, 0, 10, 10), 0.5)
+    plain = plan_patrol(cov, closed=True)
+    assert leg_margins(plain.poses[:, :2], plain.poses[:, 2], plain.gears, wheelbase).min() < 0
+    bad = dataclasses_replace(plain, wheelbase=wheelbase)
+    assert any("rear-axle" in p for p in check_patrol(bad))
+
+
+def dataclasses_replace(obj, **kw):
+    import dataclasses
+
+    return dataclasses.replace(obj, **kw)
+
+
+def test_refine_leaves_good_headings_alone():
+    from coverage_opt.patrol import refine_headings
+
+    cov = fake_cover(REGIONS["hexagon"], 3.0)
+    path = plan_patrol(cov)
+    th = refine_headings(path.poses[:, :2], path.gears, path.poses[:, 2], False, 0.5, target=0.1)
+    np.testing.assert_array_equal(th, path.poses[:, 2])
+    with pytest.raises(InvalidParameterError, match="wheelbase"):
+        plan_patrol(cov, wheelbase=-1.0)
