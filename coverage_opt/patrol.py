@@ -886,12 +886,7 @@ def spiral_walk(
         jump_graph = steps
     else:
         jump_graph = _Graph(sparse.csr_array(neighbours + bridges), pts)
-    boundary = None
-    if polygon is not None:
-        import shapely
-
-        boundary = polygon.boundary
-        shapely.prepare(boundary)
+    segments = _segments(polygon) if polygon is not None else None
 
     s_ptr, s_idx, s_ang = steps.ptr_l, steps.idx_l, steps.ang_l
     bd = bd_arr.tolist()
@@ -934,8 +929,8 @@ def spiral_walk(
                     best_d = d
         if best_w >= 0 and tie:
             to_b = math.nan
-            if boundary is not None:
-                to_b = _boundary_direction(boundary, pts[u])
+            if segments is not None:
+                to_b = _boundary_direction(segments, pts[u])
                 if to_b == to_b:
                     cross = math.sin(to_b - phi)
                     if abs(cross) > 1e-9:
@@ -1006,15 +1001,28 @@ def spiral_walk(
     )
 
 
-def _boundary_direction(boundary: Any, point: FloatArray) -> float:
-    """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
-    import shapely
+def _segments(polygon: Any) -> FloatArray:
+    """Boundary segments ``(S, 4)`` = ``x0, y0, x1, y1`` of a polygon, holes included [m]."""
+    rings = [polygon.exterior, *polygon.interiors]
+    parts = []
+    for ring in rings:
+        c = np.asarray(ring.coords, dtype=float)
+        parts.append(np.hstack([c[:-1], c[1:]]))
+    return np.vstack(parts)
 
-    line = shapely.shortest_line(shapely.Point(point), boundary)
-    (x0, y0), (x1, y1) = line.coords
-    if math.hypot(x1 - x0, y1 - y0) <= 0.0:
+
+def _boundary_direction(segments: FloatArray, point: FloatArray) -> float:
+    """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
+    a, b = segments[:, :2], segments[:, 2:]
+    ab = b - a
+    den = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+    foot = a + t[:, None] * ab
+    d = np.hypot(foot[:, 0] - point[0], foot[:, 1] - point[1])
+    i = int(np.argmin(d))
+    if d[i] <= 0.0:
         return math.nan
-    return math.atan2(y1 - y0, x1 - x0)
+    return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
