@@ -768,14 +768,16 @@ def _return(
     start: int,
     phi_first: float,
     bd: FloatArray,
+    visited: np.ndarray,
 ) -> Legs | None:
-    """Path back to ``start`` arriving with a heading compatible with the first leg.
+    """Path back to ``start`` through visited centres, arriving with a heading compatible with
+    the first leg.
 
     Forward arrival if possible; otherwise (the start is a leaf) back into the start from a
     neighbour, facing along the first leg.
     """
     n = graph.n
-    through = np.ones(n, dtype=bool)
+    through = visited
     target = np.zeros(n, dtype=bool)
     target[start] = True
     found = _node_search(
@@ -786,7 +788,7 @@ def _return(
     best: tuple[float, Legs] | None = None
     for e in range(graph.ptr_l[start], graph.ptr_l[start + 1]):
         p, a = graph.idx_l[e], graph.ang_l[e]  # reverse leg p -> start keeps heading a
-        if abs(_wrap(phi_first - a)) > MAX_TURN:
+        if not visited[p] or abs(_wrap(phi_first - a)) > MAX_TURN:
             continue
         if p == u:
             legs: Legs = [(start, -1)]
@@ -984,7 +986,7 @@ def spiral_walk(
         phi_first = math.atan2(d0[1], d0[0])
         if gears[0] == -1:  # pragma: no cover - the first leg is a greedy step or a jump leg
             phi_first = _wrap(phi_first + math.pi)
-        legs = _return(jump_graph, pts, u, phi, start, phi_first, bd_arr)
+        legs = _return(jump_graph, pts, u, phi, start, phi_first, bd_arr, visited)
         if legs is None:  # pragma: no cover - the walk's own legs always lead back
             raise RuntimeError("no way back to the start along the visited centres")
         for w, g in legs:

@@ -351,6 +351,10 @@ def test_closed_loop(name):
     open_path = plan_patrol(cov)
     np.testing.assert_array_equal(path.order, open_path.order)
     assert path.length > open_path.length
+    # the paper's walk closed: the return runs through visited centres only
+    paper = plan_patrol(cov, mode="paper", closed=True)
+    assert check_patrol(paper) == () and paper.route[-1] == paper.route[0]
+    assert set(paper.route.tolist()) == set(paper.order.tolist())
 
 
 def test_closed_loop_from_a_leaf_start():
