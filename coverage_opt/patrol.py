@@ -38,8 +38,10 @@ path ``P`` (eq. (11)) and gives every waypoint a heading for the trajectory stag
   exception a forward-driving car cannot avoid: leaving a centre that has a single neighbour (a
   leaf) means going back the way it came. Such a leg is driven in **reverse** (``gears == -1``,
   a cusp at the leaf): the robot keeps facing the leaf and backs out, which is again a chained
-  form leg in the frame along the reversed leg direction. Jump paths minimise first the number
-  of reverse legs, then the length, so reverse legs appear only where a leaf forces them.
+  form leg in the frame along the reversed leg direction. Jump paths use a reverse leg only when
+  no forward path exists, so reverse legs appear only where a leaf forces them. With
+  ``wheelbase=l`` the headings are further adjusted (:func:`refine_headings`) so that the legs
+  are also joinable in the frames of the rear-axle points, the frames the trajectory stage uses.
 
 Everything in this module is deterministic: the same cover and start give the same path.
 """
