@@ -1,0 +1,339 @@
+"""Exact coverage certificate: the coverage radius of a region for any set of disk centres.
+
+The *coverage radius* of Ω by centres P is ``max_{q in Ω} min_i ||q - p_i||``. Inside the
+Voronoi cell of ``p_i`` the distance to the nearest centre is the convex function
+``||q - p_i||``, and ``cell_i ∩ Ω`` is a polygon (possibly with several pieces when Ω is not
+convex or has holes), so the maximum over it is attained at one of its vertices. Those vertices
+are, over all cells:
+
+1. Voronoi vertices that lie in Ω,
+2. intersections of Voronoi edges with ∂Ω (exterior ring and holes),
+3. vertices of Ω (exterior and holes).
+
+:func:`certify` evaluates the nearest-centre distance at all of them (a k-d tree query) and
+returns the maximum: the coverage radius, exact up to floating-point rounding. The cover with
+disks of radius ``R_c`` is complete iff the coverage radius is ``<= R_c`` (we accept a relative
+rounding slack of 1e-9).
+
+Robustness: the Voronoi diagram is built with four far-away dummy sites, so one or two centres,
+collinear centres and unbounded cells need no special case: the dummies are far enough that no
+point of Ω is closer to a dummy than to its nearest real centre, so the diagram restricted to Ω
+is unchanged. Duplicate centres are merged. Near-parallel Voronoi edges and boundary edges
+contribute the projections of the Voronoi edge's endpoints, and Voronoi vertices within a tiny
+distance of Ω count as inside (both can only *raise* the reported radius, by at most the
+rounding slack). The cost is O(N log N) for N centres (Qhull, k-d tree, an STR tree over the
+boundary).
+
+The *uncovered area* is computed cell by cell: in the cell of ``p_i`` a point is covered iff it
+lies in the disk of ``p_i``, so the uncovered area is the sum over the cells with a vertex
+farther than ``R_c`` of ``area((cell_i ∩ Ω) minus disk_i)``. The disks are replaced by inscribed
+polygons with ``k = 4 * quad_segs`` sides, so the area is approximate (an over-estimate, by less
+than ``(1 - sin(2 pi / k) k / (2 pi)) pi R_c^2`` per such cell: 1.0e-4 pi R_c^2 for the default
+k = 256), while the radius is exact. A cover proved complete reports an
+uncovered area of exactly 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike
+from scipy.spatial import Delaunay, QhullError, cKDTree
+
+from coverage_opt.errors import InvalidParameterError, InvalidRegionError
+from coverage_opt.types import FloatArray
+
+__all__ = ["CoverageCertificate", "certify", "coverage_radius", "COMPLETE_RTOL"]
+
+COMPLETE_RTOL = 1e-9
+"""Relative slack accepted for floating-point rounding: complete iff radius <= R_c (1 + 1e-9)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class CoverageCertificate:
+    """The outcome of :func:`certify`.
+
+    Attributes
+    ----------
+    radius : float
+        The disk radius R_c the cover was checked against [m].
+    coverage_radius : float
+        Largest distance from a point of Ω to its nearest centre [m] (exact; ``inf`` when there
+        are no centres).
+    witness : (2,) ndarray
+        A point of Ω where the coverage radius is attained [m].
+    uncovered_area : float
+        Area of Ω outside every disk [m²] (approximate, see the module notes; 0 when complete;
+        ``nan`` when not computed).
+    complete : bool
+        ``coverage_radius <= radius * (1 + COMPLETE_RTOL)``.
+    uncovered_points : (k, 2) ndarray
+        Every candidate point (see the module notes) farther than R_c from all centres [m]:
+        empty when complete. The ``min`` mode adds them as witness points.
+    n_candidates : int
+        Number of candidate points evaluated.
+    quad_segs : int
+        Polygonal resolution of the disks used for the area (segments per quarter circle).
+    """
+
+    radius: float
+    coverage_radius: float
+    witness: FloatArray
+    uncovered_area: float
+    complete: bool
+    uncovered_points: FloatArray
+    n_candidates: int
+    quad_segs: int
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready summary (without the uncovered points)."""
+        return {
+            "radius": self.radius,
+            "coverage_radius": self.coverage_radius,
+            "witness": self.witness.tolist(),
+            "uncovered_area": self.uncovered_area,
+            "complete": self.complete,
+            "n_candidates": self.n_candidates,
+        }
+
+
+def _geometry(region: object) -> shapely.Geometry:
+    geom = getattr(region, "polygon", region)
+    if not isinstance(geom, shapely.Polygon | shapely.MultiPolygon):
+        raise InvalidRegionError(
+            f"certify needs a Region, Polygon or MultiPolygon, got {type(region).__name__}"
+        )
+    if geom.is_empty or not geom.area > 0:
+        raise InvalidRegionError("certify needs a region with positive area")
+    return geom
+
+
+def _centers(centers: ArrayLike) -> FloatArray:
+    pts = np.asarray(centers, dtype=float)
+    if pts.size == 0:
+        return np.empty((0, 2))
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidParameterError(f"centers must have shape (N, 2), got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise InvalidParameterError("centers must be finite")
+    return np.unique(pts, axis=0)
+
+
+def _boundary_segments(geom: shapely.Geometry) -> FloatArray:
+    rings = shapely.get_rings(shapely.get_parts(geom))
+    segs = []
+    for ring in rings:
+        c = shapely.get_coordinates(ring)
+        segs.append(np.stack([c[:-1], c[1:]], axis=1))
+    return np.concatenate(segs, axis=0)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+@dataclass(frozen=True, slots=True)
+class _Diagram:
+    centers: FloatArray
+    tree: cKDTree
+    simplices: np.ndarray  # (T, 3) Delaunay triangles of centres + dummies
+    circumcenters: FloatArray  # (T, 2) = the Voronoi vertices
+    candidates: FloatArray
+
+
+def _circumcenters(p: FloatArray) -> FloatArray:
+    """Circumcentres of triangles ``p`` of shape (T, 3, 2)."""
+    a = p[:, 0]
+    b, c = p[:, 1] - a, p[:, 2] - a
+    d = 2.0 * _cross(b, c)
+    bb, cc = np.einsum("ij,ij->i", b, b), np.einsum("ij,ij->i", c, c)
+    ux = (c[:, 1] * bb - b[:, 1] * cc) / d
+    uy = (b[:, 0] * cc - c[:, 0] * bb) / d
+    return a + np.stack([ux, uy], axis=1)
+
+
+def _build(geom: shapely.Geometry, centers: FloatArray) -> _Diagram:
+    """Candidate points (module notes, items 1-3) for the unique ``centers``.
+
+    The Voronoi diagram is taken as the dual of the Delaunay triangulation (Qhull): its vertices
+    are the triangles' circumcentres and its edges join the circumcentres of adjacent triangles.
+    """
+    shapely.prepare(geom)
+    verts = shapely.get_coordinates(shapely.get_rings(shapely.get_parts(geom)))
+    tree = cKDTree(centers)
+    n = len(centers)
+    lo = np.minimum(verts.min(axis=0), centers.min(axis=0))
+    hi = np.maximum(verts.max(axis=0), centers.max(axis=0))
+    mid, diag = (lo + hi) / 2, float(np.hypot(*(hi - lo))) + 1e-300
+    far = 10.0 * diag
+    dummies = mid + far * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    sites = np.concatenate([centers, dummies])
+    try:
+        tri = Delaunay(sites)
+    except QhullError:  # pragma: no cover - the dummies make the input full-dimensional
+        tri = Delaunay(sites, qhull_options="Qbb Qc Qz Q12 QJ")
+    simplices = tri.simplices
+    vv = _circumcenters(sites[simplices])
+    tol = 1e-9 * diag
+    parts = [verts]
+    finite = np.all(np.isfinite(vv), axis=1)  # a flat triangle has no circumcentre
+    inside = finite & shapely.intersects_xy(geom, vv[:, 0], vv[:, 1])
+    near = np.zeros_like(inside)
+    rest = finite & ~inside
+    if np.any(rest):
+        near[rest] = shapely.dwithin(geom, shapely.points(vv[rest]), tol)
+    parts.append(vv[inside | near])
+    # Voronoi edges: dual of each interior Delaunay edge, kept when both sites are real
+    t_idx, e_idx = np.nonzero(tri.neighbors > np.arange(len(simplices))[:, None])
+    nb = tri.neighbors[t_idx, e_idx]
+    s1 = simplices[t_idx, (e_idx + 1) % 3]
+    s2 = simplices[t_idx, (e_idx + 2) % 3]
+    keep = (s1 < n) & (s2 < n) & finite[t_idx] & finite[nb]
+    ridges = np.stack([vv[t_idx[keep]], vv[nb[keep]]], axis=1)
+    # a zero-length ridge (cocircular sites) is a Voronoi vertex, already a candidate
+    ridges = ridges[np.hypot(*(ridges[:, 1] - ridges[:, 0]).T) > 0]
+    if len(ridges):
+        segs = _boundary_segments(geom)
+        seg_tree = shapely.STRtree(shapely.linestrings(segs))
+        ri, si = seg_tree.query(shapely.linestrings(ridges), predicate="intersects")
+        if len(ri):
+            a, b = ridges[ri, 0], ridges[ri, 1]
+            c, d = segs[si, 0], segs[si, 1]
+            r, q, w = b - a, d - c, c - a
+            den = _cross(r, q)
+            scale = np.hypot(*r.T) * np.hypot(*q.T)
+            crossing = np.abs(den) > 1e-12 * scale
+            t = np.where(crossing, _cross(w, r) / np.where(crossing, den, 1.0), 0.0)
+            pts = c + np.clip(t, 0.0, 1.0)[:, None] * q
+            parts.append(pts[crossing])
+            if np.any(~crossing):  # (near-)parallel overlap: project the ridge ends on the edge
+                cp, qp = c[~crossing], q[~crossing]
+                qq = np.einsum("ij,ij->i", qp, qp)
+                for end in (a[~crossing], b[~crossing]):
+                    tt = np.clip(np.einsum("ij,ij->i", end - cp, qp) / qq, 0.0, 1.0)
+                    parts.append(cp + tt[:, None] * qp)
+    return _Diagram(centers, tree, simplices, vv, np.concatenate(parts, axis=0))
+
+
+def coverage_radius(region: object, centers: ArrayLike) -> tuple[float, FloatArray]:
+    """Exact coverage radius of a region by centres, and a point where it is attained.
+
+    Parameters
+    ----------
+    region : Region, shapely Polygon or MultiPolygon
+        The closed region Ω (holes allowed).
+    centers : (N, 2) array_like
+        Disk centres [m] (anywhere; duplicates allowed).
+
+    Returns
+    -------
+    radius : float
+        ``max_{q in Ω} min_i ||q - p_i||`` [m]; ``inf`` if there are no centres.
+    witness : (2,) ndarray
+        A point of Ω attaining it [m].
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> r, w = coverage_radius(box(0, 0, 2, 1), [[0.5, 0.5], [1.5, 0.5]])
+    >>> round(r, 12)  # attained at the corners and where the bisector x = 1 meets the boundary
+    0.707106781187
+    """
+    cert = certify(region, centers, radius=np.inf, area=False)
+    return cert.coverage_radius, cert.witness
+
+
+def certify(
+    region: object,
+    centers: ArrayLike,
+    radius: float,
+    *,
+    area: bool = True,
+    quad_segs: int = 64,
+) -> CoverageCertificate:
+    """Certify a disk cover of a region: exact coverage radius and uncovered area.
+
+    Parameters
+    ----------
+    region : Region, shapely Polygon or MultiPolygon
+        The closed region Ω (non-convex and with holes allowed).
+    centers : (N, 2) array_like
+        Disk centres [m].
+    radius : float
+        Disk radius R_c [m], ``> 0`` (``inf`` to compute the radius only).
+    area : bool
+        Compute the uncovered area (only costs anything when the cover is incomplete).
+    quad_segs : int
+        Segments per quarter circle of the polygonal disks used for the area.
+
+    Returns
+    -------
+    CoverageCertificate
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> c = certify(box(0, 0, 2, 1), [[0.5, 0.5], [1.5, 0.5]], radius=0.6)
+    >>> c.complete, round(c.coverage_radius, 6), round(c.uncovered_area, 3)
+    (False, 0.707107, 0.098)
+    >>> certify(box(0, 0, 2, 1), [[0.5, 0.5], [1.5, 0.5]], radius=0.75).uncovered_area
+    0.0
+    """
+    geom = _geometry(region)
+    radius = float(radius)
+    if not radius > 0:
+        raise InvalidParameterError(f"radius must be > 0, got {radius!r}")
+    pts = _centers(centers)
+    if len(pts) == 0:
+        witness = np.asarray(shapely.get_coordinates(geom.representative_point())[0])
+        return CoverageCertificate(
+            radius, float("inf"), witness, float(geom.area) if area else float("nan"),
+            False, witness[None, :], 0, quad_segs,
+        )
+    diagram = _build(geom, pts)
+    dist, _ = diagram.tree.query(diagram.candidates)
+    k = int(np.argmax(dist))
+    cov = float(dist[k])
+    limit = radius * (1.0 + COMPLETE_RTOL)
+    complete = cov <= limit
+    bad = dist > limit
+    uncovered_points = diagram.candidates[bad]
+    if complete:
+        uncovered = 0.0
+    elif area and np.isfinite(radius):
+        uncovered = _uncovered_area(geom, diagram, uncovered_points, dist[bad], radius, quad_segs)
+    else:
+        uncovered = float("nan")
+    return CoverageCertificate(
+        radius, cov, diagram.candidates[k].copy(), uncovered, bool(complete), uncovered_points,
+        len(diagram.candidates), quad_segs,
+    )
+
+
+def _uncovered_area(
+    geom: shapely.Geometry,
+    diagram: _Diagram,
+    bad_points: FloatArray,
+    bad_dist: FloatArray,
+    radius: float,
+    quad_segs: int,
+) -> float:
+    """Sum over the cells with an uncovered vertex of area((cell ∩ Ω) minus disk)."""
+    lists = diagram.tree.query_ball_point(bad_points, bad_dist * (1 + 1e-9) + 1e-300)
+    cells = np.array(sorted({i for lst in lists for i in lst}), dtype=np.int64)
+    # triangles incident to each bad site: their circumcentres are the cell's vertices
+    flat = diagram.simplices.ravel()
+    order = np.argsort(flat, kind="stable")
+    sorted_sites = flat[order]
+    lo = np.searchsorted(sorted_sites, cells, side="left")
+    hi = np.searchsorted(sorted_sites, cells, side="right")
+    counts = hi - lo
+    take = np.concatenate([order[a:b] for a, b in zip(lo, hi, strict=True)]) // 3
+    owner = np.repeat(np.arange(len(cells)), counts)
+    hulls = shapely.multipoints(diagram.circumcenters[take], indices=owner)
+    polys = shapely.convex_hull(hulls)
+    disks = shapely.buffer(shapely.points(diagram.centers[cells]), radius, quad_segs=quad_segs)
+    pieces = shapely.difference(shapely.intersection(polys, geom), disks)
+    return float(np.sum(shapely.area(pieces)))
