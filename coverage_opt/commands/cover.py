@@ -1,0 +1,127 @@
+"""``coverage-opt cover``: cover a rectangle or a region file with disks and certify the cover."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from coverage_opt.commands._util import print_json
+from coverage_opt.errors import InvalidParameterError
+
+__all__ = ["register", "run", "parse_positive"]
+
+
+def parse_positive(name: str, text: str) -> float:
+    """Parse a finite number > 0, raising a one-line :class:`InvalidParameterError`."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(f"{name} must be a number, got {text!r}") from exc
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameterError(f"{name} must be finite and > 0, got {text!r}")
+    return value
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``cover`` subcommand."""
+    p = subparsers.add_parser(
+        "cover",
+        help="cover a rectangle or a region with disks of radius R_c and certify the cover",
+        description=(
+            "Cover a rectangle (--rect XW YW, centres in the rectangle's frame) or a region file "
+            "(--region FILE: .geojson/.json, .wkt or .toml with [region] polygon = [[x, y], ...]) "
+            "with disks of radius R_c. Modes: paper (the seed's pattern, Steps 1-4), certified "
+            "(complete, pruned), min (complete, fewest disks we can prove). The result is always "
+            "checked by the exact coverage certificate."
+        ),
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--rect", nargs=2, metavar=("XW", "YW"), help="rectangle sides [m]")
+    src.add_argument("--region", metavar="FILE", help="region file (.geojson/.json, .wkt, .toml)")
+    p.add_argument("--radius", required=True, metavar="RC", help="disk radius R_c [m]")
+    from coverage_opt.cover import MODES
+
+    p.add_argument("--mode", default="paper", choices=MODES)
+    p.add_argument(
+        "--keep-outside", action="store_true",
+        help="paper mode: skip Step 4 (keep the centres outside the region)",
+    )
+    p.add_argument(
+        "--augment-vertices", action="store_true",
+        help="paper mode: add the region's vertices farther than R_c from every centre",
+    )
+    p.add_argument(
+        "--outside", choices=("project", "allow"), default="project",
+        help="certified/min: move kept centres outside the region onto it (default) or allow them",
+    )
+    p.add_argument(
+        "--parts", choices=("single", "each"), default="single",
+        help="a MultiPolygon region is an error (single) or each part is covered (each)",
+    )
+    p.add_argument("--time-limit", default="20", metavar="S", help="min mode: MILP time [s]")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    if args.mode == "paper":
+        if args.outside != "project":
+            raise InvalidParameterError("--outside applies to the certified and min modes only")
+        return {"drop_outside": not args.keep_outside, "augment_vertices": args.augment_vertices}
+    if args.keep_outside or args.augment_vertices:
+        raise InvalidParameterError(
+            "--keep-outside and --augment-vertices apply to the paper mode only"
+        )
+    opts: dict[str, Any] = {"outside": args.outside}
+    if args.mode == "min":
+        opts["time_limit"] = parse_positive("--time-limit", args.time_limit)
+    return opts
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``coverage-opt cover``."""
+    from coverage_opt.cover import cover_rectangle, cover_region
+    from coverage_opt.geometry import OrientedRect
+    from coverage_opt.region import Region, load_regions
+
+    radius = parse_positive("--radius", args.radius)
+    opts = _options(args)
+    if args.rect is not None:
+        x_w = parse_positive("--rect XW", args.rect[0])
+        y_w = parse_positive("--rect YW", args.rect[1])
+        if args.mode == "paper" and opts["drop_outside"] is True and not opts["augment_vertices"]:
+            covers = [cover_rectangle(x_w, y_w, radius)]  # Theorem 1: all n m disks
+        else:
+            from shapely.geometry import box
+
+            region = Region(box(0.0, 0.0, x_w, y_w))
+            rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
+            covers = [cover_region(region, radius, args.mode, rect=rect, **opts)]
+    else:
+        regions = load_regions(args.region, parts=args.parts)
+        covers = [cover_region(r, radius, args.mode, **opts) for r in regions]
+
+    if args.json:
+        if len(covers) == 1:
+            print_json(covers[0].to_dict())
+        else:
+            print_json({
+                "mode": args.mode,
+                "radius": radius,
+                "count": sum(c.count for c in covers),
+                "complete": all(c.complete for c in covers),
+                "coverage_radius": max(c.certificate.coverage_radius for c in covers),
+                "uncovered_area": sum(c.certificate.uncovered_area for c in covers),
+                "parts": [c.to_dict() for c in covers],
+            })
+        return 0
+    for i, c in enumerate(covers):
+        cert = c.certificate
+        label = f"part {i + 1}: " if len(covers) > 1 else ""
+        print(
+            f"{label}mode {c.mode}: {c.count} disks of radius {radius:g} (pattern n={c.n}, "
+            f"m={c.m}); coverage radius {cert.coverage_radius:.6g}; uncovered area "
+            f"{cert.uncovered_area:.6g}; {'complete' if cert.complete else 'INCOMPLETE'}"
+        )
+    return 0

@@ -1,0 +1,66 @@
+"""``coverage-opt density``: the Theorem 1 experiment (density of the paper's pattern)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from coverage_opt.commands._util import print_json, to_jsonable
+from coverage_opt.commands.cover import parse_positive
+from coverage_opt.errors import InvalidParameterError
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``density`` subcommand."""
+    p = subparsers.add_parser(
+        "density",
+        help="density of the paper's pattern on rectangles against the limit 1.2092",
+        description=(
+            "For rectangles y_w = SIZE R_c, x_w = ASPECT y_w: n, m (eq. 4/5), count n m, eq. (6) "
+            "without rounding, density count pi R_c^2 / (x_w y_w) and the limit 2 pi sqrt(3)/9."
+        ),
+    )
+    p.add_argument("--sizes", nargs="+", metavar="SIZE", help="heights y_w in units of R_c")
+    p.add_argument("--aspects", nargs="+", metavar="ASPECT", help="ratios x_w / y_w")
+    p.add_argument("--radius", default="1", metavar="RC", help="disk radius R_c [m]")
+    p.add_argument("--check-limit", default="20000", metavar="N",
+                   help="certify coverage of W for patterns with at most N disks")
+    p.add_argument("--json", action="store_true", help="print a JSON list of rows")
+    p.add_argument("--output", metavar="FILE", help="also write the JSON rows to FILE")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``coverage-opt density``."""
+    from coverage_opt.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
+
+    radius = parse_positive("--radius", args.radius)
+    sizes = [parse_positive("--sizes", s) for s in args.sizes] if args.sizes else DEFAULT_SIZES
+    aspects = (
+        [parse_positive("--aspects", a) for a in args.aspects] if args.aspects else DEFAULT_ASPECTS
+    )
+    try:
+        check_limit = int(args.check_limit)
+    except ValueError as exc:
+        raise InvalidParameterError(
+            f"--check-limit must be an integer, got {args.check_limit!r}"
+        ) from exc
+    rows = density_table(sizes, aspects, radius, check_limit=check_limit)
+    if args.output:
+        Path(args.output).write_text(json.dumps(to_jsonable(rows), indent=1) + "\n")
+    if args.json:
+        print_json(rows)
+        return 0
+    print(f"{'x_w':>9} {'y_w':>8} {'n':>5} {'m':>5} {'count':>9} {'eq.(6)':>11} "
+          f"{'density':>8} {'excess':>8} {'trimmed':>9} {'cov.radius':>10}")
+    for r in rows:
+        cov = "-" if r["coverage_radius"] is None else f"{r['coverage_radius']:.6f}"
+        print(f"{r['x_w']:9g} {r['y_w']:8g} {r['n']:5d} {r['m']:5d} {r['count']:9d} "
+              f"{r['count_eq6']:11.2f} {r['density']:8.4f} {100 * r['excess']:7.2f}% "
+              f"{r['count_trimmed']:9d} {cov:>10}")
+    print(f"limit 2 pi sqrt(3)/9 = {rows[0]['density_limit']:.4f}")
+    return 0
