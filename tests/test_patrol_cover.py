@@ -13,12 +13,10 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
+from coverage_opt.cover import cover_region
 from coverage_opt.patrol import LEG_STEP, check_patrol, lattice_neighbours, plan_patrol
+from coverage_opt.region import Region
 from coverage_opt.types import Pose
-
-# The cover stage (issue 2) is written in parallel; until it is on this branch these tests skip.
-cover_region = pytest.importorskip("coverage_opt.cover").cover_region
-Region = pytest.importorskip("coverage_opt.region").Region
 
 S3 = math.sqrt(3.0)
 
