@@ -520,9 +520,7 @@ def build_problem(
         )
     max_heading = float(max_heading)
     if not (math.isfinite(max_heading) and 0.0 < max_heading < 0.5 * math.pi):
-        raise InvalidParameterError(
-            f"max_heading must lie in (0, pi/2) [rad], got {max_heading!r}"
-        )
+        raise InvalidParameterError(f"max_heading must lie in (0, pi/2) [rad], got {max_heading!r}")
     obs = tuple(obstacles)
     for k, o in enumerate(obs):
         if not isinstance(o, MeasuredObstacle):

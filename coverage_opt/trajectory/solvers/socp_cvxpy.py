@@ -17,12 +17,14 @@ sampled problem; its ``alpha`` (``details["relaxation_alpha"]``) may be infeasib
 lateral offset ``Dy0 + alpha_r d`` at the window sample of largest half chord ``w`` (the x-wise
 closest approach); exact ties go to option ``prefer`` (default ``"low"``, the +y side). Each
 clearance sample then becomes the half-space ``e >= w`` or ``e <= -w`` (linear in ``alpha``);
-the steering constraint is replaced by its tangent (inner) linearisation at the relaxation's
-``F'``: ``k (1 + u^2)^(3/2) >= k [(1 + u0^2)^(3/2) + 3 u0 sqrt(1 + u0^2)(u - u0)] >= |F''|``.
+the steering constraint is replaced by its tangent (inner) linearisation at a point ``u0 = F'``:
+``k (1 + u^2)^(3/2) >= k [(1 + u0^2)^(3/2) + 3 u0 sqrt(1 + u0^2)(u - u0)] >= |F''|``.
 Both are restrictions, so the convex QP's optimum is **feasible** for the sampled problem and an
-upper bound. If steering rows are active, one convex-concave step re-linearises at the answer
-(never worse). If the restriction is infeasible, it is retried linearised at ``alpha_star``,
-then with each obstacle's side flipped in turn; if all fail the status is ``INFEASIBLE`` with
+upper bound. Linearisation points, tried in order until the restriction is feasible: the warm
+start (previous plan's ``a6``, if given), the relaxation's ``alpha``, ``alpha_star``; then the
+relaxation sides are flipped one obstacle at a time. While steering rows are active, up to three
+convex-concave steps re-linearise at the answer (each keeps it feasible, so the index never
+increases). If every attempt fails the status is ``INFEASIBLE`` with
 ``details["proven"] = False``.
 
 Reported: ``alpha`` of the restriction, ``objective`` (upper bound), ``lower_bound``
@@ -64,6 +66,7 @@ _STATUS_MAP: dict[str, SolverStatus] = {
 """cvxpy ``problem.status`` -> :class:`SolverStatus` (unknown strings map to ``ERROR``)."""
 
 _GAP_RTOL = 1e-7
+_CCP_STEPS = 3
 
 
 def _normalise(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -244,10 +247,14 @@ class SocpSolver:
 
         # ---- (b) restriction
         sides = self._sides(problem, alpha_r, prefer)
+        lin_points = [(alpha_r, "tangent at relaxation alpha")]
+        if opts["warm_a6"] is not None:
+            lin_points.insert(0, (problem.alpha_from_a6(opts["warm_a6"]), "tangent at warm start"))
+        lin_points.append((problem.alpha_star, "tangent at alpha_star"))
         attempts: list[tuple[FloatArray, float, str]] = [
-            (sides, alpha_r, "relaxation sides, tangent at relaxation alpha"),
-            (sides, problem.alpha_star, "relaxation sides, tangent at alpha_star"),
+            (sides, a_lin, f"relaxation sides, {label}") for a_lin, label in lin_points
         ]
+        n_primary = len(attempts)
         if opts["flip_sides"]:
             for i in range(n_obs):
                 if problem.window_active[i]:
@@ -255,6 +262,7 @@ class SocpSolver:
                     flipped[i] = -flipped[i]
                     attempts.append((flipped, alpha_r, f"side of obstacle {i} flipped"))
         best: tuple[float, FloatArray, str, str] | None = None
+        best_alpha = math.nan
         tried = []
         for k_try, (sd, a_lin, label) in enumerate(attempts):
             status, native, alpha, it = self._restrict(comp, problem, scale, sd, a_lin)
@@ -265,8 +273,8 @@ class SocpSolver:
                 if best is None or obj < best[0]:
                     best = (obj, sd, label, native)
                     best_alpha = alpha
-                if k_try <= 1:
-                    break  # the primary side choice worked: no flips needed
+                if k_try < n_primary:
+                    break  # the relaxation's side choice worked: no flips needed
         details["attempts"] = tried
         if best is None:
             elapsed = time.perf_counter() - t1
@@ -283,16 +291,24 @@ class SocpSolver:
                 message="restriction infeasible for every side choice tried (not a proof)",
                 details=details,
             )
-        # one convex-concave step: re-linearise the steering tangent at the answer
+        # convex-concave steps: re-linearise the steering tangent at the answer (each step
+        # keeps the current point feasible, so the index never increases)
         obj, sd, label, native = best
-        if n_steer and np.any(problem.steering_values(best_alpha) > -1e-6 * problem.steer_bound):
+        for _ in range(_CCP_STEPS):
+            if not (
+                n_steer
+                and np.any(problem.steering_values(best_alpha) > -1e-6 * problem.steer_bound)
+            ):
+                break
             status, native2, alpha2, it = self._restrict(comp, problem, scale, sd, best_alpha)
             iterations += it
-            if status is SolverStatus.OPTIMAL and alpha2 is not None:
-                obj2 = problem.objective(alpha2)
-                if obj2 <= obj:
-                    best_alpha, obj = alpha2, obj2
-                    label += " + one re-linearisation"
+            if status is not SolverStatus.OPTIMAL or alpha2 is None:
+                break
+            obj2 = problem.objective(alpha2)
+            if not obj2 < obj - 1e-12 * max(1.0, abs(obj)):
+                break
+            best_alpha, obj = alpha2, obj2
+            label += " + re-linearised"
         elapsed = time.perf_counter() - t1
         gap = obj - lower
         details.update(

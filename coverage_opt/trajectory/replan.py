@@ -1,0 +1,543 @@
+"""The re-planning loop of one leg among moving obstacles (issue 6, item 7; seed Sec. III-C).
+
+A leg from ``start`` to ``goal`` is executed in steps of ``Ts``:
+
+1. at ``t_k`` the planner *measures* every obstacle (:meth:`Obstacle.measure`: true position and
+   the velocity of the current schedule piece) and predicts it at constant velocity; velocity
+   changes of the true schedule are not known in advance;
+2. it re-plans from the robot's current (integrated) state with the same goal and arrival time
+   (:func:`coverage_opt.leg.plan_leg` in the first plan's leg frame), builds the
+   :class:`~coverage_opt.trajectory.problem.TrajectoryProblem` and asks the chosen solver for
+   ``a6`` (warm start: the previous ``a6``, which is invariant under re-planning in the same
+   frame; tie-break: the previous side);
+3. every answer goes through the independent verifier (:func:`~.verify.verify`) against the
+   prediction; only a verified answer is driven;
+4. the robot executes the plan's inputs ``(u1, u2)`` for ``Ts`` through the integrated model (12)
+   (:func:`coverage_opt.leg.integrate_inputs`, open loop); the end state starts the next step,
+   so position, heading and steering angle are continuous and each new plan starts on the
+   executed state (the path stays C2).
+
+**Fallback policy** (when the solver has no verified answer), in this order, each recorded:
+
+* ``"stretch"``: re-plan with a later arrival ``T + k dT`` (``dT = max(Ts, 0.25 (T - t))``,
+  ``k = 1..max_stretch``); the first verified plan is driven and its arrival time kept;
+* ``"hold"``: stop (``u1 = u2 = 0``) for ``Ts`` if the stationary robot disk stays clear of
+  every predicted obstacle over the step (the true constraint (2), closest approach exact); the
+  arrival time moves by the held time;
+* ``"previous_plan"``: otherwise keep driving the last verified plan (verified against older
+  predictions: flagged ``unsafe``);
+* ``"hold_unsafe"``: no plan at all (the first plan failed): stop anyway, flagged ``unsafe``.
+
+The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
+``arrived = False``). Nothing is ever driven without a record saying why.
+
+Afterwards the executed guide-point trajectory is checked against every obstacle's **true**
+path: ``min_clearance = min_t |O(t) - O_i(t)| - (r0 + r_i)`` and ``collision`` (``< 0``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.chained import Index
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.leg import LegFrame, LegPlan, integrate_inputs, plan_leg, wrap_angle
+from coverage_opt.obstacles import Obstacle
+from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
+from coverage_opt.trajectory.result import SolverResult
+from coverage_opt.trajectory.solvers import get_solver
+from coverage_opt.trajectory.verify import Verification, verify
+from coverage_opt.types import FloatArray, Pose
+from coverage_opt.vehicle import Vehicle
+
+__all__ = [
+    "ReplanRecord",
+    "FallbackRecord",
+    "ReplanRun",
+    "measure_obstacles",
+    "run_replanning",
+]
+
+_EPS_T = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class ReplanRecord:
+    """One planning call (a first plan, a re-plan or a stretch attempt).
+
+    Attributes
+    ----------
+    t : float
+        Planning instant [s].
+    t_arrival : float
+        Arrival time the plan was made for [s].
+    status : str
+        Solver status value.
+    a6, alpha, objective, lower_bound : float or None
+    solve_time_s, build_time_s : float
+        Solver wall times [s] (``build_time_s``: backend build, 0 when cached).
+    problem_time_s : float
+        :func:`build_problem` wall time [s].
+    verified : bool or None
+        Verifier verdict on the answer (``None`` when there was no answer).
+    verifier_disagrees : bool
+        The solver reported success but the verifier rejected the answer.
+    min_margin : float or None
+        Verifier's rear-axle margin of the answer [m].
+    side : str or None
+        Side the answer took (``"low"``/``"high"``/``"free"``) relative to ``alpha_star``.
+    driven : bool
+        Whether this plan was executed.
+    purpose : str
+        ``"plan"`` (regular) or ``"stretch"`` (fallback attempt).
+    message : str
+    """
+
+    t: float
+    t_arrival: float
+    status: str
+    a6: float | None
+    alpha: float | None
+    objective: float | None
+    lower_bound: float | None
+    solve_time_s: float
+    build_time_s: float
+    problem_time_s: float
+    verified: bool | None
+    verifier_disagrees: bool
+    min_margin: float | None
+    side: str | None
+    driven: bool
+    purpose: str
+    message: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON."""
+        return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True, slots=True)
+class FallbackRecord:
+    """One fallback decision.
+
+    Attributes
+    ----------
+    t : float
+        When [s].
+    kind : str
+        ``"stretch"``, ``"hold"``, ``"previous_plan"``, ``"hold_unsafe"`` or ``"abort"``.
+    t_arrival : float
+        Arrival time after the decision [s].
+    unsafe : bool
+        True when the robot moves (or stays) without a verified safe plan.
+    detail : str
+    """
+
+    t: float
+    kind: str
+    t_arrival: float
+    unsafe: bool
+    detail: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON."""
+        return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True, slots=True)
+class ReplanRun:
+    """Outcome of :func:`run_replanning`.
+
+    Attributes
+    ----------
+    solver : str
+    frame : LegFrame
+    replans : tuple of ReplanRecord
+    fallbacks : tuple of FallbackRecord
+    trajectory : dict of numpy.ndarray
+        Executed guide-point trajectory (world): ``t, x, y, theta, phi, u1, u2``; ``u`` are the
+        inputs that produced it (held steps: zeros).
+    min_clearance : float
+        ``min |O(t) - O_i(t)| - (r0 + r_i)`` over the executed samples and the obstacles' true
+        paths [m] (``inf`` without obstacles).
+    clearance_by_obstacle : tuple of float
+    collision : bool
+        ``min_clearance < 0``.
+    arrived : bool
+        The run reached its (possibly delayed) arrival time.
+    t_arrival_planned, t_arrival : float
+        Original and final arrival times [s].
+    end_error, end_heading_error : float
+        Distance of the final guide point to the goal [m]; heading error [rad].
+    max_abs_phi : float
+        Largest executed ``|phi|`` [rad].
+    max_deviation : float
+        Largest distance between executed and planned guide point within driven steps [m].
+    verifier_disagreements : int
+        Number of plans the solver reported ``ok`` but the verifier rejected.
+    """
+
+    solver: str
+    frame: LegFrame
+    replans: tuple[ReplanRecord, ...]
+    fallbacks: tuple[FallbackRecord, ...]
+    trajectory: dict[str, FloatArray]
+    min_clearance: float
+    clearance_by_obstacle: tuple[float, ...]
+    collision: bool
+    arrived: bool
+    t_arrival_planned: float
+    t_arrival: float
+    end_error: float
+    end_heading_error: float
+    max_abs_phi: float
+    max_deviation: float
+    verifier_disagreements: int
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_replans(self) -> int:
+        """Planning calls of kind ``"plan"``."""
+        return sum(1 for r in self.replans if r.purpose == "plan")
+
+    def solve_times(self) -> FloatArray:
+        """Solver wall times of every planning call [s]."""
+        return np.array([r.solve_time_s for r in self.replans], dtype=float)
+
+
+def measure_obstacles(
+    obstacles: Sequence[Obstacle], t: float, frame: LegFrame
+) -> list[MeasuredObstacle]:
+    """What the planner sees at ``t``: true centres and current velocities, in the leg frame."""
+    out = []
+    for ob in obstacles:
+        pos, vel = ob.measure(t)
+        out.append(
+            MeasuredObstacle(
+                tuple(frame.points_to_local(pos)), tuple(frame.vectors_to_local(vel)), ob.radius
+            )
+        )
+    return out
+
+
+def _times(t0: float, t1: float, dt: float) -> FloatArray:
+    n = max(1, int(math.ceil((t1 - t0) / dt - 1e-9)))
+    return np.linspace(t0, t1, n + 1)
+
+
+def _hold_is_safe(q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span):
+    """Stationary robot disk vs constant-velocity obstacles over ``[0, span]`` (exact)."""
+    p = frame.points_to_local(q[:2])
+    for ob in measured:
+        c = np.asarray(ob.center) - p
+        v = np.asarray(ob.velocity)
+        vv = float(v @ v)
+        tau = 0.0 if vv == 0.0 else float(np.clip(-(c @ v) / vv, 0.0, span))
+        if float(np.hypot(*(c + v * tau))) < vehicle.radius + ob.radius:
+            return False
+    return True
+
+
+def run_replanning(
+    start: Pose,
+    goal: Pose,
+    vehicle: Vehicle,
+    obstacles: Sequence[Obstacle] = (),
+    *,
+    t_arrival: float | None = None,
+    solver: str = "interval",
+    index: Index = "length",
+    sample_period: float = 0.5,
+    n_samples: int = 200,
+    start_steer: float = 0.0,
+    goal_steer: float = 0.0,
+    dt: float = 0.01,
+    options: Mapping[str, Any] | None = None,
+    max_stretch: int = 3,
+    max_delay: float | None = None,
+) -> ReplanRun:
+    """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
+
+    Parameters
+    ----------
+    start, goal : Pose
+        World guide-point poses.
+    vehicle : Vehicle
+    obstacles : sequence of Obstacle
+        True obstacles (their schedules are *not* shown to the planner).
+    t_arrival : float, optional
+        Planned arrival ``T`` [s] (start at ``t = 0``); default: rear-axle distance / speed.
+    solver : str
+        Registry name of the ``a6`` solver.
+    index : {"length", "curvature"}
+    sample_period : float
+        ``Ts`` [s].
+    n_samples : int
+        Clearance samples per obstacle window.
+    start_steer, goal_steer : float
+        Steering angles at the ends [rad].
+    dt : float
+        Output sample period of the executed trajectory [s].
+    options : Mapping, optional
+        Solver options other than ``warm_a6``/``prefer`` (which the loop sets).
+    max_stretch : int
+        Stretch attempts per fallback.
+    max_delay : float, optional
+        Largest total delay of the arrival [s]; default: the planned duration.
+
+    Returns
+    -------
+    ReplanRun
+
+    Raises
+    ------
+    InvalidParameterError, SingularityError
+        Bad input (as :func:`coverage_opt.leg.plan_leg`), unknown solver options.
+    UnknownSolverError
+        Unknown ``solver``.
+    """
+    for name, value in (("sample_period", sample_period), ("dt", dt)):
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+            raise InvalidParameterError(f"{name} must be a finite number > 0 [s], got {value!r}")
+    if isinstance(max_stretch, bool) or not isinstance(max_stretch, int) or max_stretch < 0:
+        raise InvalidParameterError(f"max_stretch must be an integer >= 0, got {max_stretch!r}")
+    backend = get_solver(solver)
+    extra = dict(options or {})
+    for key in ("warm_a6", "prefer"):
+        if key in extra:
+            raise InvalidParameterError(f"option {key!r} is set by the re-planning loop")
+    plan0 = plan_leg(
+        start,
+        goal,
+        vehicle,
+        t_start=0.0,
+        t_arrival=t_arrival,
+        start_steer=start_steer,
+        goal_steer=goal_steer,
+    )
+    frame = plan0.frame
+    t_planned = plan0.t_arrival
+    cap = t_planned if max_delay is None else float(max_delay)
+    t_end = t_planned
+    t = 0.0
+    q = plan0.start_state
+    prev_a6: float | None = None
+    prev_side: str | None = None
+    last: tuple[LegPlan, float] | None = None  # last verified plan and its alpha
+    replans: list[ReplanRecord] = []
+    fallbacks: list[FallbackRecord] = []
+    pieces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    max_dev = 0.0
+    arrived = True
+
+    def attempt(t_now: float, arrival: float, purpose: str):
+        """Plan from the current state for ``arrival``; return (plan, alpha, record)."""
+        plan = plan_leg(
+            q,
+            goal,
+            vehicle,
+            t_start=t_now,
+            t_arrival=arrival,
+            goal_steer=goal_steer,
+            frame=frame,
+            coords="world",
+            start_name="current",
+        )
+        measured = measure_obstacles(obstacles, t_now, frame)
+        problem = build_problem(
+            plan.z_start,
+            plan.z_goal,
+            t_now,
+            arrival,
+            vehicle,
+            measured,
+            index=index,
+            n_samples=n_samples,
+        )
+        opts = dict(extra)
+        opts["warm_a6"] = prev_a6
+        opts["prefer"] = prev_side
+        res = backend.solve(problem, options=opts)
+        check = verify(problem, res.alpha) if res.ok else None
+        record = _record(t_now, arrival, res, problem, check, purpose)
+        return plan, problem, res, check, record
+
+    while t_end - t > _EPS_T:
+        step_end = min(t + sample_period, t_end)
+        if t_end - step_end < 1e-6:
+            step_end = t_end
+        plan, problem, res, check, rec = attempt(t, t_end, "plan")
+        chosen: tuple[LegPlan, float] | None = None
+        if check is not None and check.ok:
+            chosen = (plan, float(res.alpha))
+            replans.append(rec)
+        else:
+            replans.append(rec)
+            # ---- fallback 1: stretch the arrival time
+            stretch = max(sample_period, 0.25 * (t_end - t))
+            for k in range(1, max_stretch + 1):
+                arrival = t_end + k * stretch
+                if arrival - t_planned > cap + _EPS_T:
+                    break
+                plan_s, problem_s, res_s, check_s, rec_s = attempt(t, arrival, "stretch")
+                replans.append(rec_s)
+                if check_s is not None and check_s.ok:
+                    chosen = (plan_s, float(res_s.alpha))
+                    res = res_s
+                    t_end = arrival
+                    step_end = min(t + sample_period, t_end)
+                    fallbacks.append(
+                        FallbackRecord(t, "stretch", t_end, False, f"arrival +{k * stretch:.3g} s")
+                    )
+                    break
+        if chosen is not None:
+            replans[-1] = _driven(replans[-1])
+            plan_c, alpha = chosen
+            prev_a6 = plan_c.a6_from_alpha(alpha)
+            side = replans[-1].side
+            prev_side = side if side in ("low", "high") else prev_side
+            last = chosen
+            tt = _times(t, step_end, dt)
+            q_int = integrate_inputs(
+                vehicle, q, tt, plan_c.input_function(alpha), max_step=sample_period
+            )
+            q_plan = plan_c.states(tt, alpha)
+            max_dev = max(max_dev, float(np.max(np.hypot(*(q_int[:, :2] - q_plan[:, :2]).T))))
+            pieces.append((tt, q_int, plan_c.inputs(tt, alpha)))
+            q = q_int[-1]
+            t = step_end
+            continue
+        # ---- fallback 2: hold if safe, 3: previous plan, 4: hold anyway
+        measured = measure_obstacles(obstacles, t, frame)
+        span = sample_period
+        delay = (t_end + span) - t_planned
+        if delay > cap + _EPS_T:
+            fallbacks.append(FallbackRecord(t, "abort", t_end, True, "delay cap reached"))
+            arrived = False
+            break
+        if _hold_is_safe(q, measured, frame, vehicle, span):
+            fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
+            t_end += span
+            tt = _times(t, t + span, dt)
+            pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
+            t = t + span
+            continue
+        if last is not None and last[0].t_arrival - t > _EPS_T:
+            plan_p, alpha = last
+            step_end = min(t + sample_period, plan_p.t_arrival)
+            fallbacks.append(
+                FallbackRecord(t, "previous_plan", t_end, True, "no verified plan; hold unsafe")
+            )
+            tt = _times(t, step_end, dt)
+            q_int = integrate_inputs(
+                vehicle, q, tt, plan_p.input_function(alpha), max_step=sample_period
+            )
+            pieces.append((tt, q_int, plan_p.inputs(tt, alpha)))
+            q = q_int[-1]
+            t = step_end
+            continue
+        fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end + span, True, "no plan at all"))
+        t_end += span
+        tt = _times(t, t + span, dt)
+        pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
+        t = t + span
+
+    traj = _concat(pieces, q, t)
+    clear = _clearance(traj, obstacles, vehicle)
+    min_clear = min(clear) if clear else math.inf
+    end = np.array([traj["x"][-1], traj["y"][-1], traj["theta"][-1]])
+    return ReplanRun(
+        solver=solver,
+        frame=frame,
+        replans=tuple(replans),
+        fallbacks=tuple(fallbacks),
+        trajectory=traj,
+        min_clearance=float(min_clear),
+        clearance_by_obstacle=tuple(clear),
+        collision=bool(min_clear < 0.0),
+        arrived=arrived,
+        t_arrival_planned=t_planned,
+        t_arrival=t_end,
+        end_error=float(math.hypot(end[0] - goal.x, end[1] - goal.y)),
+        end_heading_error=float(abs(wrap_angle(end[2] - goal.theta))),
+        max_abs_phi=float(np.max(np.abs(traj["phi"]))),
+        max_deviation=max_dev,
+        verifier_disagreements=sum(1 for r in replans if r.verifier_disagrees),
+    )
+
+
+def _record(
+    t: float,
+    arrival: float,
+    res: SolverResult,
+    problem: TrajectoryProblem,
+    check: Verification | None,
+    purpose: str,
+) -> ReplanRecord:
+    side = res.details.get("side")
+    if side is None and res.alpha is not None:
+        side = "low" if res.alpha < problem.alpha_star else "high"
+    return ReplanRecord(
+        t=t,
+        t_arrival=arrival,
+        status=res.status.value,
+        a6=res.a6,
+        alpha=res.alpha,
+        objective=res.objective,
+        lower_bound=res.lower_bound,
+        solve_time_s=res.solve_time_s,
+        build_time_s=res.build_time_s,
+        problem_time_s=problem.build_time_s,
+        verified=None if check is None else check.ok,
+        verifier_disagrees=bool(res.ok and check is not None and not check.ok),
+        min_margin=None if check is None else check.min_margin,
+        side=side if res.alpha is not None else None,
+        driven=False,
+        purpose=purpose,
+        message=res.message,
+    )
+
+
+def _driven(rec: ReplanRecord) -> ReplanRecord:
+    d = rec.to_dict()
+    d["driven"] = True
+    return ReplanRecord(**d)
+
+
+def _concat(pieces, q_last: FloatArray, t_last: float) -> dict[str, FloatArray]:
+    if not pieces:
+        tt = np.array([t_last])
+        qs = q_last[None, :]
+        us = np.zeros((1, 2))
+    else:
+        ts, qs_, us_ = [], [], []
+        for k, (tt, qq, uu) in enumerate(pieces):
+            sl = slice(0, None) if k == 0 else slice(1, None)  # shared step ends once
+            ts.append(tt[sl])
+            qs_.append(qq[sl])
+            us_.append(uu[sl])
+        tt, qs, us = np.concatenate(ts), np.concatenate(qs_), np.concatenate(us_)
+    return {
+        "t": tt,
+        "x": qs[:, 0],
+        "y": qs[:, 1],
+        "theta": qs[:, 2],
+        "phi": qs[:, 3],
+        "u1": us[:, 0],
+        "u2": us[:, 1],
+    }
+
+
+def _clearance(traj, obstacles: Sequence[Obstacle], vehicle: Vehicle) -> list[float]:
+    t = traj["t"]
+    xy = np.stack([traj["x"], traj["y"]], axis=1)
+    out = []
+    for ob in obstacles:
+        d = np.hypot(*(xy - ob.position(t)).T)
+        out.append(float(np.min(d)) - (vehicle.radius + ob.radius))
+    return out
