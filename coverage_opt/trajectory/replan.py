@@ -17,6 +17,12 @@ A leg from ``start`` to ``goal`` is executed in steps of ``Ts``:
    so position, heading and steering angle are continuous and each new plan starts on the
    executed state (the path stays C2).
 
+Every re-plan re-optimises the index over the *remaining* leg (as the paper determines ``a6^k``
+recursively), so ``a6`` changes from plan to plan even in free space: the path stays C2 (the
+new plan starts on the executed position, heading and steering angle) but ``u2`` jumps at the
+re-plan instants, and the greedy re-optimisation tends to defer curvature towards the goal
+(large steering rates in the last steps; ``max_abs_u2`` reports it, the solvers do not limit it).
+
 **Fallback policy** (when the solver has no verified answer), in this order, each recorded:
 
 * ``"stretch"``: re-plan with a later arrival ``T + k dT`` (``dT = max(Ts, 0.25 (T - t))``,
@@ -53,12 +59,13 @@ from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
 from coverage_opt.trajectory.verify import Verification, verify
 from coverage_opt.types import FloatArray, Pose
-from coverage_opt.vehicle import Vehicle
+from coverage_opt.vehicle import Vehicle, state_to_chained
 
 __all__ = [
     "ReplanRecord",
     "FallbackRecord",
     "ReplanRun",
+    "StepRecord",
     "measure_obstacles",
     "run_replanning",
 ]
@@ -150,6 +157,33 @@ class FallbackRecord:
 
 
 @dataclass(frozen=True, slots=True)
+class StepRecord:
+    """One executed step ``[t0, t1]``.
+
+    Attributes
+    ----------
+    t0, t1 : float
+        Step interval [s].
+    kind : str
+        ``"plan"`` (verified plan driven), ``"hold"``, ``"hold_unsafe"`` or ``"previous_plan"``.
+    z_start : tuple of 4 floats
+        Chained state (leg frame) of the executed state at ``t0``: the driven plan's boundary
+        data.
+    z_planned_end : tuple of 4 floats
+        Chained state the driven plan predicts at ``t1``.
+    z_executed_end : tuple of 4 floats
+        Chained state of the integrated model (12) at ``t1``.
+    """
+
+    t0: float
+    t1: float
+    kind: str
+    z_start: tuple[float, float, float, float]
+    z_planned_end: tuple[float, float, float, float]
+    z_executed_end: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
 class ReplanRun:
     """Outcome of :func:`run_replanning`.
 
@@ -178,8 +212,12 @@ class ReplanRun:
         Largest executed ``|phi|`` [rad].
     max_deviation : float
         Largest distance between executed and planned guide point within driven steps [m].
+    max_abs_u2 : float
+        Largest executed steering rate ``|u2|`` [rad/s] (not constrained by the solvers).
     verifier_disagreements : int
         Number of plans the solver reported ``ok`` but the verifier rejected.
+    steps : tuple of StepRecord
+        The executed steps, in order (continuity checks).
     """
 
     solver: str
@@ -197,7 +235,9 @@ class ReplanRun:
     end_heading_error: float
     max_abs_phi: float
     max_deviation: float
+    max_abs_u2: float
     verifier_disagreements: int
+    steps: tuple[StepRecord, ...] = ()
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -332,6 +372,7 @@ def run_replanning(
     replans: list[ReplanRecord] = []
     fallbacks: list[FallbackRecord] = []
     pieces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    steps: list[StepRecord] = []
     max_dev = 0.0
     arrived = True
 
@@ -409,6 +450,16 @@ def run_replanning(
             q_plan = plan_c.states(tt, alpha)
             max_dev = max(max_dev, float(np.max(np.hypot(*(q_int[:, :2] - q_plan[:, :2]).T))))
             pieces.append((tt, q_int, plan_c.inputs(tt, alpha)))
+            steps.append(
+                StepRecord(
+                    t,
+                    step_end,
+                    "plan",
+                    tuple(float(v) for v in plan_c.z_start),  # type: ignore[arg-type]
+                    tuple(float(v) for v in plan_c.chained(step_end, alpha)),  # type: ignore[arg-type]
+                    _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
+                )
+            )
             q = q_int[-1]
             t = step_end
             continue
@@ -425,6 +476,8 @@ def run_replanning(
             t_end += span
             tt = _times(t, t + span, dt)
             pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
+            zq = _chained_local(q, frame, vehicle)
+            steps.append(StepRecord(t, t + span, "hold", zq, zq, zq))  # type: ignore[arg-type]
             t = t + span
             continue
         if last is not None and last[0].t_arrival - t > _EPS_T:
@@ -438,6 +491,16 @@ def run_replanning(
                 vehicle, q, tt, plan_p.input_function(alpha), max_step=sample_period
             )
             pieces.append((tt, q_int, plan_p.inputs(tt, alpha)))
+            steps.append(
+                StepRecord(
+                    t,
+                    step_end,
+                    "previous_plan",
+                    _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
+                    tuple(float(v) for v in plan_p.chained(step_end, alpha)),  # type: ignore[arg-type]
+                    _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
+                )
+            )
             q = q_int[-1]
             t = step_end
             continue
@@ -445,6 +508,8 @@ def run_replanning(
         t_end += span
         tt = _times(t, t + span, dt)
         pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
+        zq = _chained_local(q, frame, vehicle)
+        steps.append(StepRecord(t, t + span, "hold_unsafe", zq, zq, zq))  # type: ignore[arg-type]
         t = t + span
 
     traj = _concat(pieces, q, t)
@@ -467,8 +532,14 @@ def run_replanning(
         end_heading_error=float(abs(wrap_angle(end[2] - goal.theta))),
         max_abs_phi=float(np.max(np.abs(traj["phi"]))),
         max_deviation=max_dev,
+        max_abs_u2=float(np.max(np.abs(traj["u2"]))),
         verifier_disagreements=sum(1 for r in replans if r.verifier_disagrees),
+        steps=tuple(steps),
     )
+
+
+def _chained_local(q: FloatArray, frame: LegFrame, vehicle: Vehicle) -> tuple[float, ...]:
+    return tuple(float(v) for v in state_to_chained(frame.states_to_local(q), vehicle.wheelbase))
 
 
 def _record(
