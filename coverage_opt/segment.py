@@ -7,8 +7,14 @@ coefficient, the trajectory sampled every ``dt`` and the verification by integra
 
 Without a solver the coefficient is the unconstrained minimiser ``a6*`` of the scenario's
 performance index. Obstacles are then **not** considered: the result says so
-(``obstacles_ignored``, ``message``, ``status``). Choosing ``a6`` among obstacles is the job of
-the solvers (``solver=...``), which plug in at :func:`choose_coefficient`.
+(``obstacles_ignored``, ``message``, ``status``).
+
+With ``solver=...`` (a name of :data:`coverage_opt.trajectory.solvers.REGISTRY`) the leg is
+driven by the re-planning loop :func:`coverage_opt.trajectory.replan.run_replanning` among the
+scenario's obstacles (true schedules; the planner only sees current positions and velocities
+every ``planner.sample_period``), and the result adds ``replans``, ``fallbacks``,
+``min_clearance`` and ``collision``; ``trajectory`` is then the *executed* one (model (12)
+integrated under the inputs that produced it).
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ __all__ = [
     "sample_trajectory",
     "choose_coefficient",
     "run_segment",
+    "run_solved_segment",
+    "replan_run_to_dict",
 ]
 
 MAX_TRAJECTORY_SAMPLES = 1_000_000
@@ -126,13 +134,15 @@ def choose_coefficient(
     Raises
     ------
     UnknownSolverError
-        For any ``solver`` name: no a6 solver is registered in this module yet.
+        For any ``solver`` name: with a solver the leg is re-planned among the obstacles,
+        which :func:`run_segment` does through :func:`run_solved_segment`; this function only
+        gives the obstacle-free choice.
     """
     index = scenario.planner.index
     if solver is not None:
         raise UnknownSolverError(
-            f"no a6 solver named {solver!r} is available to the segment command yet; "
-            "omit the solver to plan the unconstrained minimiser"
+            f"choose_coefficient gives the obstacle-free a6*; solver {solver!r} runs through "
+            "run_segment(..., solver=...) (re-planning among obstacles)"
         )
     alpha = plan.optimal_alpha(index) + 0.0  # type: ignore[arg-type]  # (+0.0: no "-0")
     return {
@@ -201,6 +211,8 @@ def run_segment(
         (``t, x, y, theta, phi, u1, u2`` arrays) and ``verification``
         (:meth:`LegVerification.as_dict`).
     """
+    if solver is not None:
+        return run_solved_segment(scenario, solver, dt=dt)
     plan = plan_segment(scenario)
     index = scenario.planner.index
     choice = choose_coefficient(plan, scenario, solver)
@@ -228,3 +240,106 @@ def run_segment(
         "trajectory": sample_trajectory(plan, alpha, dt),
         "verification": check.as_dict(),
     }
+
+
+def replan_run_to_dict(run: Any) -> dict[str, Any]:
+    """The issue-6 fields of a :class:`~coverage_opt.trajectory.replan.ReplanRun`."""
+    return {
+        "replans": [r.to_dict() for r in run.replans],
+        "fallbacks": [f.to_dict() for f in run.fallbacks],
+        "min_clearance": run.min_clearance,
+        "clearance_by_obstacle": list(run.clearance_by_obstacle),
+        "collision": run.collision,
+        "arrived": run.arrived,
+        "t_arrival_planned": run.t_arrival_planned,
+        "verifier_disagreements": run.verifier_disagreements,
+    }
+
+
+def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> dict[str, Any]:
+    """Drive the scenario's leg with re-planning and the solver ``solver``.
+
+    Returns
+    -------
+    dict
+        As :func:`run_segment` (``a6``/``alpha``/``objective`` of the first plan), with
+        ``status`` one of ``"optimal"``/``"feasible"`` (the first plan's status, no fallback),
+        ``"fallback"`` (safe fallbacks used), ``"unsafe_fallback"``, ``"aborted"`` or
+        ``"collision"``; plus ``replans``, ``fallbacks``, ``min_clearance``, ``collision``,
+        ``arrived``; ``trajectory`` is the executed one and ``verification`` holds
+        ``max_deviation`` (executed vs planned within each driven step), ``max_abs_phi``,
+        ``max_abs_u2``, ``end_error`` and ``end_heading_error``.
+    """
+    from coverage_opt.trajectory.replan import run_replanning
+
+    seg = scenario.segment
+    if seg is None:
+        raise ScenarioError(
+            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
+        )
+    planner = scenario.planner
+    run = run_replanning(
+        seg.start,
+        seg.goal,
+        scenario.vehicle,
+        scenario.obstacles,
+        t_arrival=seg.duration,
+        solver=solver,
+        index=planner.index,  # type: ignore[arg-type]
+        sample_period=planner.sample_period,
+        n_samples=planner.samples,
+        start_steer=seg.start_steer,
+        goal_steer=seg.goal_steer,
+        dt=dt,
+    )
+    first = run.replans[0]
+    if run.collision:
+        status = "collision"
+    elif not run.arrived:
+        status = "aborted"
+    elif any(f.unsafe for f in run.fallbacks):
+        status = "unsafe_fallback"
+    elif run.fallbacks:
+        status = "fallback"
+    else:
+        status = first.status
+    kinds = sorted({f.kind for f in run.fallbacks})
+    message = (
+        f"{run.n_replans} re-plans with {solver!r}, {len(run.fallbacks)} fallbacks"
+        + (f" ({', '.join(kinds)})" if kinds else "")
+        + f"; min clearance {run.min_clearance:.3g} m"
+    )
+    v1 = None
+    if first.alpha is not None:
+        v1 = (run.frame.length) / (first.t_arrival - first.t)
+    out = {
+        "status": status,
+        "message": message,
+        "scenario": scenario.name,
+        "solver": solver,
+        "index": planner.index,
+        "a6": first.a6,
+        "alpha": first.alpha,
+        "objective": first.objective,
+        "obstacles_ignored": 0,
+        "frame": {
+            "origin": list(run.frame.origin),
+            "angle": run.frame.angle,
+            "length": run.frame.length,
+        },
+        "t_start": 0.0,
+        "t_arrival": run.t_arrival,
+        "v1": v1,
+        "trajectory": run.trajectory,
+        "verification": {
+            "max_deviation": run.max_deviation,
+            "max_abs_phi": run.max_abs_phi,
+            "max_steer": scenario.vehicle.max_steer,
+            "max_abs_u2": run.max_abs_u2,
+            "max_steer_rate": scenario.vehicle.max_steer_rate,
+            "end_error": run.end_error,
+            "end_heading_error": run.end_heading_error,
+        },
+    }
+    out.update(replan_run_to_dict(run))
+    return out

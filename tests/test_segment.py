@@ -103,8 +103,8 @@ def test_run_segment_library_interface() -> None:
     doc = run_segment(sc, dt=0.5)
     assert doc["status"] == "violates_limits" and "max_steer" in doc["message"]
     assert doc["verification"]["steer_ok"] is False
-    with pytest.raises(UnknownSolverError, match="interval"):
-        run_segment(sc, solver="interval")
+    with pytest.raises(UnknownSolverError, match="interval, ipopt, socp"):
+        run_segment(sc, solver="simplex")
     with pytest.raises(ScenarioError):
         run_segment(parse_scenario(""))
 

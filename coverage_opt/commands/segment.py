@@ -8,6 +8,7 @@ from typing import Any
 from coverage_opt.commands._util import print_json
 from coverage_opt.scenario import load_scenario
 from coverage_opt.segment import run_segment
+from coverage_opt.trajectory.solvers import SOLVER_NAMES
 
 
 def register(subparsers: Any) -> None:
@@ -25,6 +26,13 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--scenario", required=True, metavar="FILE", help="scenario TOML file")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument(
+        "--solver",
+        choices=list(SOLVER_NAMES),
+        default=None,
+        help="choose a6 with this solver and re-plan every planner.sample_period among the "
+        "obstacles (default: no solver, unconstrained a6*, obstacles ignored)",
+    )
+    parser.add_argument(
         "--dt", type=float, default=0.01, help="trajectory sample period [s] (default 0.01)"
     )
     parser.set_defaults(func=run)
@@ -32,10 +40,12 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
-    result = run_segment(load_scenario(args.scenario), dt=args.dt)
+    result = run_segment(load_scenario(args.scenario), solver=args.solver, dt=args.dt)
     if args.json:
         print_json(result)
         return 0
+    if args.solver is not None:
+        return _print_solved(result, args)
     check = result["verification"]
     traj = result["trajectory"]
     lines = [
@@ -51,6 +61,26 @@ def run(args: argparse.Namespace) -> int:
         f"end error     {check['end_error']:.3e} m, heading {check['end_heading_error']:.3e} rad",
         f"max |phi|     {check['max_abs_phi']:.6g} rad (limit {check['max_steer']:.6g})",
         f"max |u2|      {check['max_abs_u2']:.6g} rad/s (limit {check['max_steer_rate']})",
+    ]
+    print("\n".join(lines))
+    return 0
+
+
+def _print_solved(result: dict[str, Any], args: argparse.Namespace) -> int:
+    check = result["verification"]
+    a6 = "none" if result["a6"] is None else f"{result['a6']:.6e} 1/m^5 (first plan)"
+    lines = [
+        f"scenario      {result['scenario']}",
+        f"solver        {result['solver']}",
+        f"status        {result['status']}",
+        f"message       {result['message']}",
+        f"a6            {a6}",
+        f"arrival       {result['t_arrival']:g} s (planned {result['t_arrival_planned']:g} s)",
+        f"min clearance {result['min_clearance']:.4g} m (executed vs true obstacle paths)",
+        f"collision     {result['collision']}",
+        f"end error     {check['end_error']:.3e} m, heading {check['end_heading_error']:.3e} rad",
+        f"max |phi|     {check['max_abs_phi']:.6g} rad (limit {check['max_steer']:.6g})",
+        f"max |u2|      {check['max_abs_u2']:.6g} rad/s",
     ]
     print("\n".join(lines))
     return 0

@@ -87,10 +87,15 @@ __all__ = [
     "build_problem",
     "STEER_TAPER",
     "DEFAULT_MAX_HEADING",
+    "GRAZE_TOL",
 ]
 
 STEER_TAPER = 0.05
 """Fraction of the remaining leg (in ``s``) over which the steering guard grows from 0."""
+
+GRAZE_TOL = 1e-9
+"""Distance deficit [m] below which an alpha-independent clearance row (``d = 0``) is taken as
+satisfied: a robot re-planning exactly on the inflated disc (grazing) is not "inside" it."""
 
 DEFAULT_MAX_HEADING = math.radians(80.0)
 """Default chart guard ``|theta| <= 80 deg`` relative to the leg axis [rad]."""
@@ -370,7 +375,8 @@ def _lateral(
     tau: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     z1 = z1_now + v1 * tau
-    s = (z1 - family.x0) / family.length
+    # clipped: at tau = H round-off may give s = 1 + eps, and d = (s (s-1))^3 must stay <= 0
+    s = np.clip((z1 - family.x0) / family.length, 0.0, 1.0)
     base = _horner(family.base, s)
     d = s * (s - 1.0)
     d = d * d * d
@@ -600,6 +606,11 @@ def build_problem(
     g2 = d * d
     g1 = 2.0 * d * dy0
     g0 = dy0 * dy0 - w * w
+    # rows at the leg ends (d = 0) do not depend on alpha; at a grazing re-plan instant the
+    # distance deficit is round-off: up to GRAZE_TOL [m] it counts as satisfied
+    graze = (d == 0.0) & (g0 < 0.0) & (np.abs(dy0) >= w - GRAZE_TOL)
+    if graze.any():
+        g0[graze] = 0.0
     if not window_active.all():
         g0[~window_active] = 1.0
 

@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.trajectory.problem import TrajectoryProblem
+from coverage_opt.trajectory.problem import GRAZE_TOL, TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import COMMON_OPTIONS, check_options, make_result
 from coverage_opt.types import FloatArray
@@ -75,7 +75,7 @@ def _root_values(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
         # d = 0 (leg ends): the condition does not depend on alpha. Inside the inflated disc
         # -> the whole line; clear with Dy0 >= 0 -> limits +inf (the forbidden interval
         # reaches +inf nearby), Dy0 < 0 -> -inf.
-        inside = np.abs(dy0) < w
+        inside = np.abs(dy0) < w - GRAZE_TOL  # round-off at a grazing re-plan is not inside
         limit = np.where(dy0 >= 0.0, np.inf, -np.inf)
         a_minus = np.where(zero, np.where(inside, -np.inf, limit), a_minus)
         a_plus = np.where(zero, np.where(inside, np.inf, limit), a_plus)
@@ -100,9 +100,9 @@ def _refine_min(fun, b, lo, hi, h, best):
         fa, fb, fc = fun(np.stack([a, b, c]))
         np.minimum(best, np.fmin(np.fmin(fa, fb), fc), out=best)
         ba, bc = b - a, b - c
-        p = ba * (fb - fc)
-        q = bc * (fb - fa)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
+            q = bc * (fb - fa)
             v = b - (ba * p - bc * q) / (2.0 * (p - q))
         b = np.clip(np.where(np.isfinite(v), v, b), a, c)
         h = h * 0.1
@@ -164,7 +164,7 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
             with np.errstate(divide="ignore", invalid="ignore"):
                 tau = np.where(angular, (rho * np.cos(u) - offset) * inv_rel, u)
                 z1 = z0 + v1 * tau
-                sv = (z1 - x0) * inv_len
+                sv = np.clip((z1 - x0) * inv_len, 0.0, 1.0)  # d <= 0 despite round-off
                 base = np.full_like(sv, coeffs[0])
                 for c in coeffs[1:]:
                     base *= sv

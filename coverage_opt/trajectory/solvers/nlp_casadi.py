@@ -96,7 +96,7 @@ class IpoptSolver:
     default_options: Mapping[str, Any] = {
         **COMMON_OPTIONS,
         "multistart": False,
-        "max_iter": 200,
+        "max_iter": 100,
         "tol": 1e-9,
         "feasibility_rtol": 1e-7,
     }
