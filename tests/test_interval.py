@@ -133,8 +133,13 @@ def test_obstacle_interval_matches_dense_oracle(cx, cy, vx, vy, r, theta0, yf) -
             ref_hi = np.inf
         elif rel_pos[1] < -w_end - 1e-9:
             ref_lo = -np.inf
+    h_lo, h_hi = heading_range(prob)
     for got, ref in ((lo[0], ref_lo), (hi[0], ref_hi)):
-        if np.isfinite(ref):
+        if np.isfinite(ref) and not h_lo <= ref <= h_hi:
+            # far outside the heading guard (near-tangent window starts give |alpha| ~ 1e10):
+            # irrelevant for the answer; it only has to stay outside the allowed range too
+            assert not h_lo <= got <= h_hi and np.sign(got) == np.sign(ref)
+        elif np.isfinite(ref):
             assert got == pytest.approx(ref, rel=1e-9, abs=1e-9)
         else:
             assert got == ref

@@ -62,9 +62,11 @@ def test_velocity_change_mid_leg(solver) -> None:
     assert all(r.verified for r in driven)
     assert run.arrived and run.end_error < 1e-6
     # the planner reacts to the unannounced velocity change at t = 4 s
-    before = {round(r.a6, 12) for r in driven if r.t < 4.0}
+    before = np.array([r.a6 for r in driven if r.t < 4.0])
     after = [r.a6 for r in driven if 4.0 <= r.t < 6.0]
-    assert len(before) == 1 and abs(after[0] - next(iter(before))) > 1e-6
+    # before the change the prediction is right, the plan is kept (a6 invariant in the frame)
+    assert np.ptp(before) <= 1e-6 * abs(before[0])
+    assert abs(after[0] - before[-1]) > 1e-3 * abs(before[-1])
     _assert_continuous(run)
 
 

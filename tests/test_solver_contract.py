@@ -151,7 +151,7 @@ def test_s1_both_sides_reachable(solver) -> None:
     prob = PROBLEMS["S1-static"][0]
     for prefer, sign in (("low", -1.0), ("high", 1.0)):
         res = solver.solve(prob, options={"prefer": prefer})
-        assert res.ok and math.copysign(1.0, res.a6) == sign
+        assert res.ok and math.copysign(1.0, res.a6) == sign, res.details
         assert res.a6 == pytest.approx(sign * 6.4e-5, rel=1e-4)  # sampled solvers: 1e-4
         assert verify(prob, res.alpha).ok
 

@@ -15,7 +15,9 @@
    refinement can only widen the forbidden interval towards the exact one (safe); for smooth
    ``a+-`` the remaining value error is ``O(h^4)``, below 1e-12 relative. Only the
    neighbourhood of the best sample is refined: a second local extreme between other samples
-   that beats it by less than the sampling error would be missed.
+   that beats it by less than the sampling error would be missed. Extremes at a window edge
+   that nearly touches a leg end (``|d| ~ s^3`` tiny there, ``|alpha| ~ 1e10``) are not fully
+   converged; they lie far outside the heading guard's range and cannot be the answer.
 2. **Heading guard.** ``|F'| <= heading_bound`` at the steering samples is linear in ``alpha``:
    it allows one closed range ``[h_lo, h_hi]`` (two forbidden rays).
 3. **Steering.** At each steering sample the forbidden set of

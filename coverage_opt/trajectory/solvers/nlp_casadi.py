@@ -96,7 +96,7 @@ class IpoptSolver:
     default_options: Mapping[str, Any] = {
         **COMMON_OPTIONS,
         "multistart": False,
-        "max_iter": 100,
+        "max_iter": 200,
         "tol": 1e-9,
         "feasibility_rtol": 1e-7,
     }
@@ -145,6 +145,9 @@ class IpoptSolver:
                 "tol": float(tol),
                 "constr_viol_tol": 1e-10,
                 "hessian_approximation": "exact",
+                # adaptive barrier update: 2-5x fewer iterations than monotone on these
+                # problems (measured on the contract problems)
+                "mu_strategy": "adaptive",
             },
         }
         return ca.nlpsol("a6_ipopt", "ipopt", nlp, opts)

@@ -13,9 +13,13 @@ contains the true one), the heading guard is linear already, the index becomes
 constraint keeps a relaxation. The optimum is a **lower bound** on the optimal index over the
 sampled problem; its ``alpha`` (``details["relaxation_alpha"]``) may be infeasible.
 
-**(b) Restriction.** For each obstacle pick the side the relaxation indicates: the sign of the
-lateral offset ``Dy0 + alpha_r d`` at the window sample of largest half chord ``w`` (the x-wise
-closest approach); exact ties go to option ``prefer`` (default ``"low"``, the +y side). Each
+**(b) Restriction.** For each obstacle pick the side the relaxation indicates. If the relaxation
+is tight (``t = x^2``: its ``alpha_r`` is a real member), that is the sign of the lateral offset
+``Dy0 + alpha_r d`` at the window sample of largest half chord ``w`` (the x-wise closest
+approach). If it is not tight, ``alpha_r`` is not meaningful (e.g. a symmetric obstacle: every
+``x`` with ``x^2 <= t`` is optimal), and the side is the one of ``alpha_star`` relative to the
+middle of the obstacle's sampled forbidden interval. Exact ties go to option ``prefer``
+(default ``"low"``, the +y side). Each
 clearance sample then becomes the half-space ``e >= w`` or ``e <= -w`` (linear in ``alpha``);
 the steering constraint is replaced by its tangent (inner) linearisation at a point ``u0 = F'``:
 ``k (1 + u^2)^(3/2) >= k [(1 + u0^2)^(3/2) + 3 u0 sqrt(1 + u0^2)(u - u0)] >= |F''|``.
@@ -179,15 +183,33 @@ class SocpSolver:
         return _normalise(a.ravel(), b.ravel())
 
     @staticmethod
-    def _sides(problem: TrajectoryProblem, alpha_r: float, prefer: str) -> FloatArray:
-        if problem.n_obstacles == 0:
+    def _sides(problem: TrajectoryProblem, alpha_r: float, tight: bool, prefer: str) -> FloatArray:
+        """+1: pass on the +y side (alpha below the obstacle's interval), -1: the -y side."""
+        n = problem.n_obstacles
+        if n == 0:
             return np.empty(0)
-        j = np.argmax(np.where(problem.active, problem.half_width, -1.0), axis=1)
-        rows = np.arange(problem.n_obstacles)
-        e = problem.lateral0[rows, j] + alpha_r * problem.lateral1[rows, j]
-        tie = np.abs(e) <= 1e-9 * np.maximum(1.0, problem.half_width[rows, j])
         default = 1.0 if prefer == "low" else -1.0
-        return np.where(tie, default, np.sign(e))
+        rows = np.arange(n)
+        # midpoint rule: alpha_star below the middle of the sampled forbidden interval -> +y
+        mag = -problem.lateral1
+        ok = problem.active & (mag > 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            am = np.where(ok, (problem.lateral0 - problem.half_width) / mag, np.inf)
+            ap = np.where(ok, (problem.lateral0 + problem.half_width) / mag, -np.inf)
+        lo, hi = am.min(axis=1), ap.max(axis=1)
+        with np.errstate(invalid="ignore"):  # inactive rows: inf + -inf
+            mid = 0.5 * (lo + hi)
+            off = problem.alpha_star - mid
+            width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        mid_side = np.where(np.abs(off) <= 1e-9 * np.maximum(1.0, width), default, -np.sign(off))
+        if not tight:
+            return mid_side
+        # a tight relaxation (t = x^2) is a real point: its lateral offset at the x-wise closest
+        # approach says where it passes; ties fall back to the midpoint rule
+        j = np.argmax(np.where(problem.active, problem.half_width, -1.0), axis=1)
+        e = problem.lateral0[rows, j] + alpha_r * problem.lateral1[rows, j]
+        tie = np.abs(e) <= 1e-6 * np.maximum(1e-3, problem.half_width[rows, j])
+        return np.where(tie, mid_side, np.sign(e))
 
     # ------------------------------------------------------------------ solve
     def solve(
@@ -241,12 +263,15 @@ class SocpSolver:
                 details=details,
             )
         alpha_r = float(comp.x.value) * scale
+        x_r, t_r = float(comp.x.value), float(comp.t.value)
+        tight = t_r - x_r * x_r <= 1e-6 * max(1.0, t_r)
         lower = float(comp.relax.value) + problem.q0
         details["relaxation_alpha"] = alpha_r
+        details["relaxation_tight"] = tight
         details["relaxation_objective"] = lower
 
         # ---- (b) restriction
-        sides = self._sides(problem, alpha_r, prefer)
+        sides = self._sides(problem, alpha_r, tight, prefer)
         lin_points = [(alpha_r, "tangent at relaxation alpha")]
         if opts["warm_a6"] is not None:
             lin_points.insert(0, (problem.alpha_from_a6(opts["warm_a6"]), "tangent at warm start"))
