@@ -588,7 +588,8 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 def _fmt(value: Any, spec: str) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
+        width = int(spec.split(".")[0]) if spec[0].isdigit() else 1
+        return "-".rjust(width)
     return format(value, spec)
 
 
@@ -596,7 +597,7 @@ def format_summary(summary: Mapping[str, Any]) -> str:
     """The summary as a fixed-width text table (one row per solver)."""
     head = (
         f"{'solver':<9}{'scen':>5}{'1st ok':>8}{'calls ok':>9}{'cost/best':>10}{'max':>8}"
-        f"{'gap med':>9}{'gap max':>9}{'replans':>8}{'fallb':>6}{'unsafe':>7}{'coll':>5}"
+        f"{'gap med':>10}{'gap max':>10}{'replans':>8}{'fallb':>6}{'unsafe':>7}{'coll':>5}"
         f"{'min clr':>8}{'ms med':>8}{'ms p95':>8}{'disagr':>7}"
     )
     lines = [head, "-" * len(head)]
@@ -604,8 +605,8 @@ def format_summary(summary: Mapping[str, Any]) -> str:
         lines.append(
             f"{r['solver']:<9}{r['scenarios']:>5}{_fmt(r['first_feasible_rate'], '8.3f')}"
             f"{_fmt(r['call_feasible_rate'], '9.3f')}{_fmt(r['cost_rel_best_mean'], '10.5f')}"
-            f"{_fmt(r['cost_rel_best_max'], '8.4f')}{_fmt(r['gap_median'], '9.2e')}"
-            f"{_fmt(r['gap_max'], '9.2e')}{r['replans']:>8}{r['fallbacks']:>6}"
+            f"{_fmt(r['cost_rel_best_max'], '8.4f')}{_fmt(r['gap_median'], '10.2e')}"
+            f"{_fmt(r['gap_max'], '10.2e')}{r['replans']:>8}{r['fallbacks']:>6}"
             f"{r['unsafe_fallbacks']:>7}{r['collisions']:>5}{_fmt(r['min_clearance'], '8.3f')}"
             f"{_fmt(r['solve_ms_median'], '8.2f')}{_fmt(r['solve_ms_p95'], '8.2f')}"
             f"{r['verifier_disagreements']:>7}"

@@ -1,0 +1,118 @@
+"""``coverage-opt compare``: run the solver comparison suite and summarise it (issue 6)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from coverage_opt.commands._util import print_json, to_jsonable
+from coverage_opt.errors import InvalidParameterError, ScenarioError
+
+__all__ = ["register", "run", "read_records"]
+
+RECORDS = "records.jsonl"
+SUMMARY_JSON = "summary.json"
+SUMMARY_TXT = "summary.txt"
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``compare`` subcommand."""
+    p = subparsers.add_parser(
+        "compare",
+        help="run every scenario of a suite with every solver (re-planning) and summarise",
+        description=(
+            "Run each case of the suite through the re-planning loop with each solver. One "
+            f"JSON record per (case, solver) is appended to OUT/{RECORDS} as it finishes; cases "
+            "already recorded there are skipped (resume). Then OUT/summary.json and "
+            "OUT/summary.txt hold the per-solver table: verified-feasible rate, cost relative "
+            "to the best, SOCP gap, re-plans, fallbacks, minimum clearance, solve time."
+        ),
+    )
+    p.add_argument("--suite", required=True, metavar="FILE", help="suite TOML file")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--solvers", default=None, metavar="A,B", help="subset of the suite's solvers")
+    p.add_argument(
+        "--limit", type=int, default=None, metavar="N", help="run only the first N cases"
+    )
+    p.add_argument("--dt", type=float, default=0.05, help="executed-trajectory sample period [s]")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=run)
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """Records of a JSON-lines file (a torn last line from an interrupted run is ignored)."""
+    p = Path(path)
+    if not p.exists():
+        return []
+    out = []
+    lines = p.read_text(encoding="utf-8").splitlines()
+    for k, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError as exc:
+            if k == len(lines) - 1:
+                break
+            raise ScenarioError(f"{p}:{k + 1}: not a JSON record ({exc.msg})") from exc
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; return the exit status."""
+    from coverage_opt.comparison import format_summary, iter_records, load_suite, summarize
+
+    suite = load_suite(args.suite)
+    solvers = suite.solvers
+    if args.solvers:
+        solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
+        bad = [s for s in solvers if s not in suite.solvers]
+        if bad:
+            raise InvalidParameterError(
+                f"--solvers: {bad} not in the suite's solvers {list(suite.solvers)}"
+            )
+    if args.limit is not None:
+        if args.limit < 0:
+            raise InvalidParameterError(f"--limit must be >= 0, got {args.limit}")
+        suite = type(suite)(suite.name, suite.solvers, suite.cases[: args.limit], suite.source)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameterError(f"--out {str(out)!r}: cannot create ({exc.strerror})") from exc
+    path = out / RECORDS
+    existing = read_records(path)
+    done = {(r["scenario"], r["solver"]) for r in existing}
+    total = len(suite.cases) * len(solvers)
+    count = len([k for k in done if k[1] in solvers and k[0] in {c.name for c in suite.cases}])
+    with path.open("a", encoding="utf-8") as fh:
+        for rec in iter_records(suite, solvers=solvers, done=done, dt=args.dt):
+            fh.write(json.dumps(to_jsonable(rec), allow_nan=False) + "\n")
+            fh.flush()
+            count += 1
+            if not args.quiet:
+                print(
+                    f"[{count}/{total}] {rec['scenario']} {rec['solver']}: "
+                    f"{rec['first_status']}, fallbacks {rec['n_fallbacks']}, "
+                    f"min clearance {rec['min_clearance']:.3g} m, {rec['wall_time_s']:.1f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    names = {c.name for c in suite.cases}
+    records = [r for r in read_records(path) if r["scenario"] in names and r["solver"] in solvers]
+    summary = summarize(records)
+    summary["suite"] = suite.name
+    (out / SUMMARY_JSON).write_text(
+        json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
+    table = format_summary(summary)
+    (out / SUMMARY_TXT).write_text(table + "\n", encoding="utf-8")
+    if args.json:
+        print_json(summary)
+    else:
+        print(table)
+    return 0
