@@ -21,6 +21,7 @@ Integrals are taken over the leg with ``|D|``, so ``J >= 0`` for either sign of 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal
@@ -62,6 +63,8 @@ def _exact_moments(m: int) -> tuple[float, FloatArray]:
 
 
 _MOMENTS = {m: _exact_moments(m) for m in (1, 2)}
+# falling factorials j!/(j-k)! for j = k..6: the k-th derivative of s^j is that times s^(j-k)
+_FALLING = tuple(np.array([float(math.perm(j, k)) for j in range(k, 7)]) for k in range(7))
 _HILBERT = np.array([[1.0 / (i + j + 1) for j in range(7)] for i in range(7)])
 _HILBERT.flags.writeable = False
 
@@ -94,7 +97,10 @@ class PolynomialFamily:
     _base_derivs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        derivs = tuple(P.polyder(np.asarray(self.base, dtype=float), k) for k in range(7))
+        base = np.asarray(self.base, dtype=float)
+        # same values as P.polyder(base, k), without its per-call overhead (re-plans build
+        # families at every step)
+        derivs = tuple(base[k:] * _FALLING[k] for k in range(7))
         for c in derivs:
             c.flags.writeable = False
         object.__setattr__(self, "_base_derivs", derivs)

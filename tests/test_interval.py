@@ -231,3 +231,33 @@ def test_merge_and_nearest_helpers() -> None:
     assert nearest_feasible(lo, hi, 5.0) == (5.0, "free")
     assert nearest_feasible(np.array([-np.inf]), np.array([np.inf]), 0.0) == (None, "none")
     assert nearest_feasible(np.array([-np.inf]), np.array([5.0]), 0.0) == (5.0, "high")
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), steer=st.floats(0.1, 0.8))
+def test_lazy_steering_refinement_equals_full_computation(seed, steer) -> None:
+    rng = np.random.default_rng(seed)
+    obs = [
+        MeasuredObstacle(
+            (rng.uniform(2, 9), rng.uniform(-1.5, 1.5)),
+            rng.normal(0, 0.4, 2),
+            rng.uniform(0.1, 0.5),
+        )
+        for _ in range(3)
+    ]
+    za, zb = [0, 0, rng.uniform(-0.3, 0.3), 0], [10, 0, rng.uniform(-0.3, 0.3), rng.uniform(-1, 1)]
+    prob = build_problem(za, zb, 0.0, 11.0, Vehicle(max_steer=steer), obs, n_samples=60)
+    res = SOLVER.solve(prob)
+    ob_lo, ob_hi = obstacle_intervals(prob)
+    h_lo, h_hi = heading_range(prob)
+    st_lo, st_hi = steering_intervals(prob)  # every steering interval exact
+    lo, hi = merge_intervals(
+        np.concatenate([ob_lo, st_lo, [-np.inf, h_hi]]),
+        np.concatenate([ob_hi, st_hi, [h_lo, np.inf]]),
+    )
+    alpha, _ = nearest_feasible(lo, hi, prob.alpha_star)
+    if alpha is None:
+        assert res.status is SolverStatus.INFEASIBLE
+    else:
+        assert res.ok and res.alpha == pytest.approx(alpha, rel=1e-12, abs=1e-12)
+        assert prob.is_sample_feasible(res.alpha)

@@ -404,31 +404,6 @@ def _steer_grid(n_steer: int):
     return tuple(_frozen(a) for a in (s, m1, m2, m1 @ direction, m2 @ direction, taper))
 
 
-@functools.lru_cache(maxsize=4)
-def _gram(m: int) -> FloatArray:
-    """``G[i, j] = integral_0^1 (d^m s^i)(d^m s^j) ds`` for powers 0..6."""
-    g = np.zeros((7, 7))
-    for i in range(m, 7):
-        fi = math.perm(i, m)
-        for j in range(m, 7):
-            g[i, j] = fi * math.perm(j, m) / (i + j - 2 * m + 1)
-    return _frozen(g)
-
-
-def _index_quadratic(base: FloatArray, length: float, m: int) -> tuple[float, float, float]:
-    """``(q2, q1, q0)`` of ``J_m`` from the Gram matrix (same values as
-    :meth:`PolynomialFamily.index_quadratic`, without polynomial arithmetic per call)."""
-    g = _gram(m)
-    direction = np.array([0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0])
-    scale = abs(length) ** (1 - 2 * m)
-    gd = g @ direction
-    return (
-        float(scale * (direction @ gd)),
-        float(2.0 * scale * (base @ gd)),
-        float(scale * (base @ g @ base)),
-    )
-
-
 def _check_state(name: str, z: ArrayLike) -> FloatArray:
     arr = np.asarray(z, dtype=float)
     if arr.shape != (4,) or not np.all(np.isfinite(arr)):
@@ -538,7 +513,7 @@ def build_problem(
     horizon = t_arrival - t_now
     length = family.length
     v1 = length / horizon
-    q2, q1, q0 = _index_quadratic(family.base, length, INDEX_ORDER[index])
+    q2, q1, q0 = family.index_quadratic(index)
     alpha_star = -q1 / (2.0 * q2)
 
     # ---------------------------------------------------------------- clearance (method notes §4)

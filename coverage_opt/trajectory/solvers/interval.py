@@ -29,12 +29,17 @@
    function from outside its roots converges monotonically and never crosses them, so the
    computed intervals always contain the exact ones (safe even if not fully converged).
 4. **Selection.** The forbidden intervals are merged; the feasible set is the complement
-   (a union of closed intervals). The answer is ``alpha_star`` when feasible, else the nearer
-   end of the merged interval containing it; exact ties (relative 1e-9) go to the side the
-   previous re-plan took (option ``prefer``), else to ``"low"`` (smaller ``alpha``, the +y /
-   left side). Empty feasible set: ``INFEASIBLE``. The index is symmetric about
-   ``alpha_star`` (convex quadratic), so this is the global optimum over the feasible set:
-   status ``OPTIMAL`` with ``lower_bound = objective``.
+   (a union of closed intervals). Steering intervals start as the closed-form minorant
+   intervals (which contain the exact ones) and are made exact lazily: only those that lie in
+   the merged component containing ``alpha_star`` are refined, repeatedly, until that
+   component consists of exact intervals only (refining only shrinks intervals, so the other
+   components cannot grow into it). ``details["forbidden"]`` therefore holds exact
+   intervals around the answer and outer bounds elsewhere. The answer is ``alpha_star`` when
+   feasible, else the nearer end of the merged interval containing it; exact ties (relative
+   1e-9) go to the side the previous re-plan took (option ``prefer``), else to ``"low"``
+   (smaller ``alpha``, the +y / left side). Empty feasible set: ``INFEASIBLE``. The index
+   is symmetric about ``alpha_star`` (convex quadratic), so this is the global optimum over
+   the feasible set: status ``OPTIMAL`` with ``lower_bound = objective``.
 """
 
 from __future__ import annotations
@@ -187,6 +192,86 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
 
 
 # ---------------------------------------------------------------------------- steering
+class _Steering:
+    """Per-sample steering data (``2 k`` rows: ``+F''`` then ``-F''``) and its intervals.
+
+    :meth:`outer` gives, in closed form, intervals that contain the exact forbidden ones (the
+    roots of the Bernoulli minorant); :meth:`refine` turns chosen rows into the exact ones.
+    """
+
+    def __init__(self, problem: TrajectoryProblem) -> None:
+        k = problem.n_steer
+        sig = np.repeat([1.0, -1.0], k)
+        self.b1 = np.concatenate([problem.slope_base, problem.slope_base])
+        self.d1 = np.concatenate([problem.slope_dir, problem.slope_dir])
+        self.b2 = sig * np.concatenate([problem.curv_base, problem.curv_base])  # sigma F''
+        self.d2 = sig * np.concatenate([problem.curv_dir, problem.curv_dir])
+        self.kk = np.concatenate([problem.steer_bound, problem.steer_bound])
+        self.left = np.full(2 * k, np.inf)
+        self.right = np.full(2 * k, -np.inf)
+        self.exact = np.ones(2 * k, dtype=bool)  # rows whose interval is exact
+
+    def outer(self, within: tuple[float, float]) -> None:
+        """Fill every row: exact for ``d1 = 0`` (linear), the minorant's interval otherwise."""
+        b1, d1, b2, d2, kk = self.b1, self.d1, self.b2, self.d2, self.kk
+        left, right = self.left, self.right
+        lin = d1 == 0.0
+        if lin.any():
+            # d1 = 0: phi = c - d2 alpha is linear; forbidden where phi < 0 (a ray, all, none)
+            c = kk * (1.0 + b1 * b1) ** 1.5 - b2
+            with np.errstate(divide="ignore", invalid="ignore"):
+                root = c / d2
+            up = lin & (d2 > 0.0)  # alpha > root
+            dn = lin & (d2 < 0.0)  # alpha < root
+            bad = lin & (d2 == 0.0) & (c < 0.0)
+            left[up], right[up] = root[up], np.inf
+            left[dn], right[dn] = -np.inf, root[dn]
+            left[bad], right[bad] = -np.inf, np.inf
+        # Bernoulli minorant psi = A a^2 + B a + C <= phi ((1+x)^1.5 >= 1 + 1.5 x): the
+        # forbidden set {phi < 0} lies inside {psi < 0}
+        qa = 1.5 * kk * d1 * d1
+        qb = 3.0 * kk * b1 * d1 - d2
+        qc = kk * (1.0 + 1.5 * b1 * b1) - b2
+        disc = qb * qb - 4.0 * qa * qc
+        cand = (~lin) & (disc > 0.0)
+        if not cand.any():
+            return
+        sq = np.sqrt(np.where(cand, disc, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            qq = -0.5 * (qb + np.copysign(sq, qb))
+            r1, r2 = qq / qa, qc / qq
+        lo_b, hi_b = np.minimum(r1, r2), np.maximum(r1, r2)
+        # intervals that cannot meet the allowed range are irrelevant: left empty
+        cand &= (hi_b >= within[0]) & (lo_b <= within[1])
+        left[cand] = lo_b[cand]
+        right[cand] = hi_b[cand]
+        self.exact[cand] = False
+
+    def refine(self, rows: np.ndarray) -> None:
+        """Exact intervals of ``rows`` (outer ones): existence test, then Newton."""
+        b1, d1, b2, d2, kk = (a[rows] for a in (self.b1, self.d1, self.b2, self.d2, self.kk))
+        # minimiser of the convex phi: 3 k u sqrt(1 + u^2) d1 = d2, in closed form for u
+        q = d2 / (3.0 * kk * d1)
+        u_min = np.sign(q) * np.sqrt(0.5 * (np.sqrt(1.0 + 4.0 * q * q) - 1.0))
+        x_min = (u_min - b1) / d1
+        phi_min = kk * (1.0 + u_min * u_min) ** 1.5 - (b2 + d2 * x_min)
+        exists = phi_min < 0.0
+        # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
+        x = np.stack([np.minimum(self.left[rows], x_min), np.maximum(self.right[rows], x_min)])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for _it in range(_NEWTON_STEPS):
+                u = b1 + d1 * x
+                r = 1.0 + u * u
+                sr = np.sqrt(r)
+                step = (kk * r * sr - (b2 + d2 * x)) / (3.0 * kk * u * sr * d1 - d2)
+                x -= np.where(np.isfinite(step), step, 0.0)
+                if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
+                    break
+        self.left[rows] = np.where(exists, x[0], np.inf)
+        self.right[rows] = np.where(exists, x[1], -np.inf)
+        self.exact[rows] = True
+
+
 def steering_intervals(
     problem: TrajectoryProblem, within: tuple[float, float] = (-np.inf, np.inf)
 ) -> tuple[FloatArray, FloatArray]:
@@ -205,67 +290,12 @@ def steering_intervals(
         Left and right ends (first ``k``: ``F'' > bound``, last ``k``: ``F'' < -bound``);
         empty intervals have ``left >= right``.
     """
-    k = problem.n_steer
-    left = np.full(2 * k, np.inf)
-    right = np.full(2 * k, -np.inf)
-    sig = np.repeat([1.0, -1.0], k)
-    b1 = np.concatenate([problem.slope_base, problem.slope_base])
-    d1 = np.concatenate([problem.slope_dir, problem.slope_dir])
-    b2 = sig * np.concatenate([problem.curv_base, problem.curv_base])  # sigma F'' = b2 + d2 a
-    d2 = sig * np.concatenate([problem.curv_dir, problem.curv_dir])
-    kk = np.concatenate([problem.steer_bound, problem.steer_bound])
-    lin = d1 == 0.0
-    if lin.any():
-        # d1 = 0: phi = c - d2 alpha is linear; forbidden where phi < 0 (a ray, all or none)
-        c = kk * (1.0 + b1 * b1) ** 1.5 - b2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            root = c / d2
-        up = lin & (d2 > 0.0)  # alpha > root
-        dn = lin & (d2 < 0.0)  # alpha < root
-        bad = lin & (d2 == 0.0) & (c < 0.0)
-        left[up], right[up] = root[up], np.inf
-        left[dn], right[dn] = -np.inf, root[dn]
-        left[bad], right[bad] = -np.inf, np.inf
-    # Bernoulli minorant psi = A a^2 + B a + C <= phi (since (1+x)^1.5 >= 1 + 1.5 x): the
-    # forbidden set {phi < 0} lies inside {psi < 0}, which prefilters the samples cheaply.
-    qa = 1.5 * kk * d1 * d1
-    qb = 3.0 * kk * b1 * d1 - d2
-    qc = kk * (1.0 + 1.5 * b1 * b1) - b2
-    disc = qb * qb - 4.0 * qa * qc
-    cand = (~lin) & (disc > 0.0)
-    if not cand.any():
-        return left, right
-    sq = np.sqrt(np.where(cand, disc, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        qq = -0.5 * (qb + np.copysign(sq, qb))
-        r1, r2 = qq / qa, qc / qq
-    lo_b, hi_b = np.minimum(r1, r2), np.maximum(r1, r2)
-    cand &= (hi_b >= within[0]) & (lo_b <= within[1])
-    idx = np.flatnonzero(cand)
-    if idx.size == 0:
-        return left, right
-    b1, d1, b2, d2, kk = b1[idx], d1[idx], b2[idx], d2[idx], kk[idx]
-    # minimiser of the convex phi: 3 k u sqrt(1 + u^2) d1 = d2, solved for u in closed form
-    q = d2 / (3.0 * kk * d1)
-    u_min = np.sign(q) * np.sqrt(0.5 * (np.sqrt(1.0 + 4.0 * q * q) - 1.0))
-    x_min = (u_min - b1) / d1
-    phi_min = kk * (1.0 + u_min * u_min) ** 1.5 - (b2 + d2 * x_min)
-    exists = phi_min < 0.0
-    # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
-    x = np.stack([np.minimum(lo_b[idx], x_min), np.maximum(hi_b[idx], x_min)])
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _it in range(_NEWTON_STEPS):
-            u = b1 + d1 * x
-            r = 1.0 + u * u
-            sr = np.sqrt(r)
-            step = (kk * r * sr - (b2 + d2 * x)) / (3.0 * kk * u * sr * d1 - d2)
-            x -= np.where(np.isfinite(step), step, 0.0)
-            if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
-                break
-    ok = idx[exists]
-    left[ok] = x[0, exists]
-    right[ok] = x[1, exists]
-    return left, right
+    st = _Steering(problem)
+    st.outer(within)
+    rows = np.flatnonzero(~st.exact)
+    if rows.size:
+        st.refine(rows)
+    return st.left, st.right
 
 
 def heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
@@ -366,12 +396,24 @@ class IntervalSolver:
         start = time.perf_counter()
         obs_lo, obs_hi = obstacle_intervals(problem)
         h_lo, h_hi = heading_range(problem)
-        st_lo, st_hi = steering_intervals(problem, within=(h_lo, h_hi))
-        lo, hi = merge_intervals(
-            np.concatenate([obs_lo, st_lo, [-np.inf, h_hi]]),
-            np.concatenate([obs_hi, st_hi, [h_lo, np.inf]]),
-        )
-        alpha, side = nearest_feasible(lo, hi, problem.alpha_star, opts["prefer"] or "low")
+        st = _Steering(problem)
+        st.outer((h_lo, h_hi))
+        fixed_lo = np.concatenate([obs_lo, [-np.inf, h_hi]])
+        fixed_hi = np.concatenate([obs_hi, [h_lo, np.inf]])
+        target = problem.alpha_star
+        while True:
+            lo, hi = merge_intervals(
+                np.concatenate([fixed_lo, st.left]), np.concatenate([fixed_hi, st.right])
+            )
+            k = int(np.searchsorted(lo, target, side="left")) - 1
+            if k < 0 or not target < hi[k]:
+                break  # alpha_star is feasible
+            # outer steering intervals inside the component holding alpha_star: make exact
+            rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
+            if rows.size == 0:
+                break  # the component is made of exact intervals only
+            st.refine(rows)
+        alpha, side = nearest_feasible(lo, hi, target, opts["prefer"] or "low")
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
