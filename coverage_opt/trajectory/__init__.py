@@ -11,7 +11,9 @@ casadi and cvxpy are imported only inside the ``ipopt`` and ``socp`` adapters.
 from __future__ import annotations
 
 from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
+from coverage_opt.trajectory.replan import ReplanRun, run_replanning
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
+from coverage_opt.trajectory.solvers import REGISTRY, get_solver
 from coverage_opt.trajectory.verify import Verification, verify, verify_result
 
 __all__ = [
@@ -19,6 +21,10 @@ __all__ = [
     "TrajectoryProblem",
     "build_problem",
     "SolverResult",
+    "REGISTRY",
+    "get_solver",
+    "ReplanRun",
+    "run_replanning",
     "SolverStatus",
     "Verification",
     "verify",
