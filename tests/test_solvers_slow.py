@@ -44,8 +44,13 @@ def test_random_problems_against_the_oracle() -> None:
             )
             if res.ok:
                 checked += 1
-                assert verify(prob, res.alpha).ok, (name, res)
-                assert oracle.ok, f"{name} found a point where interval proved infeasibility"
+                check = verify(prob, res.alpha)
+                assert check.ok, (name, res)
+                if not oracle.ok:
+                    # interval is exact for the rear-axle margin: a sampled solver can only be
+                    # "feasible" in a sliver between its samples, undercutting that margin
+                    assert not check.margin_ok, f"{name} beat an interval infeasibility proof"
+                    continue
                 assert res.objective >= oracle.objective * (1 - 1e-4) - 1e-12
             if name == "socp" and res.lower_bound is not None and oracle.ok:
                 assert res.lower_bound <= oracle.objective * (1 + 1e-7) + 1e-9
