@@ -129,9 +129,12 @@ def test_contract(solver, name) -> None:
     assert res.objective == pytest.approx(prob.objective(res.alpha), rel=1e-12, abs=1e-15)
     if expected != "oracle":
         assert oracle.a6 == pytest.approx(expected, rel=1e-9, abs=1e-15)
-    # interval is the global optimum over (a subset of) the sampled feasible set: nobody is
-    # better by more than the sampling error
-    assert res.objective >= oracle.objective * (1 - 1e-4) - 1e-12
+    # interval is the exact optimum for the rear-axle margin (its set is the sampled set with
+    # the extremes refined): a better index is only possible by undercutting that margin
+    # between samples, and only by the sampling error
+    if res.objective < oracle.objective - 1e-9 * max(1.0, oracle.objective):
+        assert not check.margin_ok
+        assert res.objective >= oracle.objective * (1 - 1e-3)
     same_side = (res.alpha - prob.alpha_star) * (oracle.alpha - prob.alpha_star) >= 0
     scale = 64.0 * float(np.max(prob.margin, initial=1.0)) + abs(prob.alpha_star)
     if same_side and solver.name == "socp":

@@ -37,6 +37,18 @@ the two sides of the quadratic are the half-spaces ``e >= w`` (pass on the +y si
 inactive rows ``(g2, g1, g0) = (0, 0, 1)`` so that the arrays keep the fixed shape
 ``(n_obstacles, n_samples)`` across re-plans (compiled solvers are cached per shape).
 
+**Inherited deficit.** If the rear axle is *already* closer to obstacle ``i`` than
+``rho_i`` at ``t_now`` (a sampled solver's previous plan undercut the margin between samples by
+~1e-5 m, or the obstacle changed velocity unannounced), no ``alpha`` can undo it: the family's
+lateral freedom grows like ``s^3`` from the start, so every sample near ``tau = 0`` would forbid
+every ``alpha``. If the deficit is at most ``max_inherited_deficit`` (default
+``INHERITED_DEFICIT = 1e-3`` m, far above the sampling undercut and far below the ``l/2`` slack
+of the sufficient condition), that obstacle's margin for this plan is the current distance
+(``margin_deficit`` records the reduction): the plan must not get closer than now. Larger
+deficits (an obstacle that came closer than predicted) are not inherited: the plan is then
+infeasible and the re-planning loop falls back. The independent verifier still checks the true
+constraint (2) and reports the rear-axle margin against the full ``rho_i``.
+
 **Steering.** ``|phi| <= phi_max`` is, through the chained map ``tan phi = l z2 cos^3 theta``,
 ``z2 = F''`` and ``z3 = tan theta = F'``, exactly
 
@@ -88,10 +100,14 @@ __all__ = [
     "STEER_TAPER",
     "DEFAULT_MAX_HEADING",
     "GRAZE_TOL",
+    "INHERITED_DEFICIT",
 ]
 
 STEER_TAPER = 0.05
 """Fraction of the remaining leg (in ``s``) over which the steering guard grows from 0."""
+
+INHERITED_DEFICIT = 1e-3
+"""Largest margin deficit [m] at the planning instant that a plan inherits (see module doc)."""
 
 GRAZE_TOL = 1e-9
 """Distance deficit [m] below which an alpha-independent clearance row (``d = 0``) is taken as
@@ -191,7 +207,10 @@ class TrajectoryProblem:
     obstacle_center, obstacle_velocity : numpy.ndarray, shape (n, 2)
         The measured obstacles as arrays [m], [m/s].
     margin : numpy.ndarray, shape (n,)
-        ``rho_i = r_i + r0 + l/2`` [m].
+        Margin used for each obstacle [m]: ``rho_i = r_i + r0 + l/2``, or the current
+        rear-axle distance when that is smaller (``inherit_deficit``).
+    margin_deficit : numpy.ndarray, shape (n,)
+        ``r_i + r0 + l/2`` minus the margin used (0 unless the robot starts inside it) [m].
     window : numpy.ndarray, shape (n, 2)
         Time window ``[tau_lo, tau_hi]`` of each obstacle (``nan`` when empty) [s].
     window_active : numpy.ndarray of bool, shape (n,)
@@ -243,6 +262,7 @@ class TrajectoryProblem:
     obstacle_center: FloatArray
     obstacle_velocity: FloatArray
     margin: FloatArray
+    margin_deficit: FloatArray
     window: FloatArray
     window_active: np.ndarray
     angle_window: FloatArray
@@ -426,6 +446,7 @@ def build_problem(
     n_steer: int | None = None,
     steer_margin: float = 1e-3,
     max_heading: float = DEFAULT_MAX_HEADING,
+    max_inherited_deficit: float = INHERITED_DEFICIT,
 ) -> TrajectoryProblem:
     """Build the :class:`TrajectoryProblem` of one plan (first plan or re-plan).
 
@@ -452,6 +473,10 @@ def build_problem(
         Chart guard on the heading relative to the leg axis [rad], in ``(0, pi/2)``: the
         plan keeps ``|theta| <= max_heading`` at the steering samples (raised to 0.05 rad
         above the larger end heading when an end is steeper).
+    max_inherited_deficit : float
+        When the rear axle is already closer to an obstacle than its margin ``rho_i`` by at
+        most this much [m], the current distance is that obstacle's margin for this plan (see
+        the module docstring; ``margin_deficit`` records it). ``0`` disables it.
 
     Returns
     -------
@@ -521,8 +546,14 @@ def build_problem(
     centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
     vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
     radii = np.array([o.radius for o in obs], dtype=float)
-    rho = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # Vehicle.clearance_margin
+    full_margin = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # Vehicle.clearance_margin
     offset = za[0] - centers[:, 0]  # Dx at tau = 0
+    # inherited deficit: a rear axle already inside the sufficient margin (a sampled plan
+    # undercut it between samples, or the obstacle moved differently than predicted) cannot be
+    # undone by alpha (d ~ s^3 at the start); the margin is lowered to the current distance
+    now = np.hypot(offset, za[3] - centers[:, 1])
+    small = (now < full_margin) & (full_margin - now <= max_inherited_deficit)
+    rho = np.where(small, now, full_margin)
     rel = v1 - vels[:, 0]  # d Dx / d tau
     with np.errstate(divide="ignore", invalid="ignore"):
         ta = (-rho - offset) / rel
@@ -618,6 +649,7 @@ def build_problem(
         obstacle_center=_frozen(centers),
         obstacle_velocity=_frozen(vels),
         margin=_frozen(rho),
+        margin_deficit=_frozen(full_margin - rho),
         window=_frozen(window),
         window_active=_frozen_bool(window_active),
         angle_window=_frozen(np.stack([psi_lo, psi_hi], axis=1)),

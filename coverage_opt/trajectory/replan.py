@@ -30,9 +30,9 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
 * ``"hold"``: stop (``u1 = u2 = 0``) for ``Ts`` if the stationary robot disk stays clear of
   every predicted obstacle over the step (the true constraint (2), closest approach exact); the
   arrival time moves by the held time;
-* ``"previous_plan"``: otherwise keep driving the last verified plan (verified against older
-  predictions: flagged ``unsafe``);
-* ``"hold_unsafe"``: no plan at all (the first plan failed): stop anyway, flagged ``unsafe``.
+* otherwise the less bad of the two, by the predicted clearance over the step (both flagged
+  ``unsafe``): ``"previous_plan"`` keeps driving the last verified plan (verified against older
+  predictions), ``"hold_unsafe"`` stops anyway (also when there is no plan at all).
 
 The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
 ``arrived = False``). Nothing is ever driven without a record saying why.
@@ -270,17 +270,28 @@ def _times(t0: float, t1: float, dt: float) -> FloatArray:
     return np.linspace(t0, t1, n + 1)
 
 
-def _hold_is_safe(q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span):
-    """Stationary robot disk vs constant-velocity obstacles over ``[0, span]`` (exact)."""
+def _hold_clearance(q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span):
+    """Predicted clearance of the stationary robot disk over ``[0, span]`` (exact) [m]."""
     p = frame.points_to_local(q[:2])
+    worst = math.inf
     for ob in measured:
         c = np.asarray(ob.center) - p
         v = np.asarray(ob.velocity)
         vv = float(v @ v)
         tau = 0.0 if vv == 0.0 else float(np.clip(-(c @ v) / vv, 0.0, span))
-        if float(np.hypot(*(c + v * tau))) < vehicle.radius + ob.radius:
-            return False
-    return True
+        worst = min(worst, float(np.hypot(*(c + v * tau))) - (vehicle.radius + ob.radius))
+    return worst
+
+
+def _plan_clearance(plan: LegPlan, alpha: float, t0: float, t1: float, measured, vehicle):
+    """Predicted clearance of a plan's guide point over ``[t0, t1]`` (201 samples) [m]."""
+    tt = np.linspace(t0, t1, 201)
+    xy = plan.states(tt, alpha, world=False)[:, :2]
+    worst = math.inf
+    for ob in measured:
+        d = np.hypot(*(xy - ob.predict(tt - t0)).T) - (vehicle.radius + ob.radius)
+        worst = min(worst, float(np.min(d)))
+    return worst
 
 
 def run_replanning(
@@ -471,7 +482,8 @@ def run_replanning(
             fallbacks.append(FallbackRecord(t, "abort", t_end, True, "delay cap reached"))
             arrived = False
             break
-        if _hold_is_safe(q, measured, frame, vehicle, span):
+        hold_c = _hold_clearance(q, measured, frame, vehicle, span)
+        if hold_c >= 0.0:
             fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
             t_end += span
             tt = _times(t, t + span, dt)
@@ -480,11 +492,21 @@ def run_replanning(
             steps.append(StepRecord(t, t + span, "hold", zq, zq, zq))  # type: ignore[arg-type]
             t = t + span
             continue
+        prev_c = -math.inf
         if last is not None and last[0].t_arrival - t > _EPS_T:
-            plan_p, alpha = last
-            step_end = min(t + sample_period, plan_p.t_arrival)
+            step_end = min(t + sample_period, last[0].t_arrival)
+            prev_c = _plan_clearance(last[0], last[1], t, step_end, measured, vehicle)
+        if prev_c > hold_c:
+            plan_p, alpha = last  # type: ignore[misc]
             fallbacks.append(
-                FallbackRecord(t, "previous_plan", t_end, True, "no verified plan; hold unsafe")
+                FallbackRecord(
+                    t,
+                    "previous_plan",
+                    t_end,
+                    True,
+                    f"no verified plan; predicted clearance {prev_c:.3g} m driving on, "
+                    f"{hold_c:.3g} m holding",
+                )
             )
             tt = _times(t, step_end, dt)
             q_int = integrate_inputs(
@@ -504,7 +526,10 @@ def run_replanning(
             q = q_int[-1]
             t = step_end
             continue
-        fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end + span, True, "no plan at all"))
+        detail = f"no verified plan; predicted clearance {hold_c:.3g} m holding" + (
+            "" if last is None else f", {prev_c:.3g} m driving on the previous plan"
+        )
+        fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end + span, True, detail))
         t_end += span
         tt = _times(t, t + span, dt)
         pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
