@@ -152,3 +152,20 @@ def test_measured_obstacle_validation() -> None:
         MeasuredObstacle((0, 0), (0, 0), -1.0)
     with pytest.raises(ValueError, match="pair"):
         MeasuredObstacle((0, 0, 0), (0, 0), 1.0)
+
+
+def test_small_inherited_deficit_lowers_the_margin_large_one_does_not() -> None:
+    from coverage_opt.trajectory.solvers.interval import IntervalSolver
+
+    # the rear axle is 0.9999 m from a static obstacle (margin 1): a sampled plan undercut it
+    close = MeasuredObstacle((0.0, 0.9999), (0.0, 0.0), 0.0)
+    prob = build_problem(*STRAIGHT, 0.0, 10.0, UNIT, [close])
+    assert prob.margin[0] == pytest.approx(0.9999) and prob.margin_deficit[0] == pytest.approx(1e-4)
+    res = IntervalSolver().solve(prob)
+    assert res.ok  # the plan may continue, not getting closer than now
+    strict = build_problem(*STRAIGHT, 0.0, 10.0, UNIT, [close], max_inherited_deficit=0.0)
+    assert strict.margin[0] == 1.0 and not IntervalSolver().solve(strict).ok
+    # an obstacle 0.5 m away is a real problem: not inherited, no plan
+    near = MeasuredObstacle((0.0, 0.5), (0.0, 0.0), 0.0)
+    prob = build_problem(*STRAIGHT, 0.0, 10.0, UNIT, [near])
+    assert prob.margin[0] == 1.0 and not IntervalSolver().solve(prob).ok
