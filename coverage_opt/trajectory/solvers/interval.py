@@ -118,12 +118,6 @@ def _refine_min(fun, b, lo, hi, h, best):
     return best
 
 
-def _angle_grid(angles: FloatArray, m: int) -> FloatArray:
-    """The chord-angle sample grid of each row (as the problem builder lays it out)."""
-    frac = np.linspace(0.0, 1.0, m)
-    return angles[:, 0:1] + (angles[:, 1:2] - angles[:, 0:1]) * frac
-
-
 def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
     """Forbidden open interval ``(a_lo_i, a_hi_i)`` of ``alpha`` per obstacle.
 
@@ -145,15 +139,18 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
     sel = np.flatnonzero(np.isfinite(best))
     if sel.size:
         obst = sel % n
-        r = np.arange(sel.size)
         # refine in the sampling variable u: the chord angle psi where the obstacle moves
         # relative to the robot in x (smooth there), else time
         angles = problem.angle_window[obst]
         angular = np.isfinite(angles[:, 0])
-        grid = np.where(angular[:, None], _angle_grid(angles, m), problem.tau[obst])
+        all_angular = bool(angular.all())
+        j_sel = jj[sel]
+        frac = np.linspace(0.0, 1.0, m)[j_sel]  # the builder's grid: psi_lo + (psi_hi - psi_lo) f
+        start = np.where(
+            angular, angles[:, 0] + (angles[:, 1] - angles[:, 0]) * frac, problem.tau[obst, j_sel]
+        )
         u_lo = np.where(angular, np.minimum(angles[:, 0], angles[:, 1]), problem.window[obst, 0])
         u_hi = np.where(angular, np.maximum(angles[:, 0], angles[:, 1]), problem.window[obst, 1])
-        start = grid[r, jj[sel]]
         h = (u_hi - u_lo) / (m - 1)
         # a- = (Dy0 - w)/|d| on rows < n;  -a+ = (-Dy0 - w)/|d| on rows >= n
         sign = np.where(sel < n, 1.0, -1.0)
@@ -165,25 +162,35 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
         offset = z0 - cx
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_rel = 1.0 / (v1 - vx)
-        coeffs = [float(c) for c in fam.base[::-1]]
+        coeffs = [float(c) for c in fam.base[::-1]]  # highest power first; base[6] == 0
+        horizon = problem.horizon
 
         def fun(u: FloatArray) -> FloatArray:
             with np.errstate(divide="ignore", invalid="ignore"):
-                tau = np.where(angular, (rho * np.cos(u) - offset) * inv_rel, u)
+                if all_angular:
+                    tau = (rho * np.cos(u) - offset) * inv_rel
+                else:
+                    tau = np.where(angular, (rho * np.cos(u) - offset) * inv_rel, u)
                 z1 = z0 + v1 * tau
                 sv = np.clip((z1 - x0) * inv_len, 0.0, 1.0)  # d <= 0 despite round-off
-                base = np.full_like(sv, coeffs[0])
-                for c in coeffs[1:]:
-                    base *= sv
+                base = coeffs[1] * sv
+                for c in coeffs[2:-1]:
                     base += c
+                    base *= sv
+                base += coeffs[-1]
                 dd = sv * (sv - 1.0)
-                dx = z1 - cx - vx * tau
-                w = np.where(
-                    angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0))
-                )
+                if all_angular:
+                    w = rho * np.abs(np.sin(u))
+                else:
+                    dx = z1 - cx - vx * tau
+                    w = np.where(
+                        angular,
+                        rho * np.abs(np.sin(u)),
+                        np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)),
+                    )
                 val = (sign * (base - cy - vy * tau) - w) / -(dd * dd * dd)
             # outside the horizon (tau < 0 or > H) the sample is not part of the problem
-            return np.where((tau >= 0.0) & (tau <= problem.horizon), val, np.inf)
+            return np.where((tau >= 0.0) & (tau <= horizon), val, np.inf)
 
         best[sel] = _refine_min(fun, start, u_lo, u_hi, h, best[sel])
     lo = np.where(problem.window_active, best[:n], np.inf)
@@ -258,13 +265,15 @@ class _Steering:
         exists = phi_min < 0.0
         # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
         x = np.stack([np.minimum(self.left[rows], x_min), np.maximum(self.right[rows], x_min)])
+        c3 = 3.0 * kk * d1
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for _it in range(_NEWTON_STEPS):
                 u = b1 + d1 * x
                 r = 1.0 + u * u
                 sr = np.sqrt(r)
-                step = (kk * r * sr - (b2 + d2 * x)) / (3.0 * kk * u * sr * d1 - d2)
-                x -= np.where(np.isfinite(step), step, 0.0)
+                step = (kk * r * sr - b2 - d2 * x) / (c3 * u * sr - d2)
+                step[~np.isfinite(step)] = 0.0
+                x -= step
                 if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
                     break
         self.left[rows] = np.where(exists, x[0], np.inf)
