@@ -289,14 +289,8 @@ def certify(
     if len(pts) == 0:
         witness = np.asarray(shapely.get_coordinates(geom.representative_point())[0])
         return CoverageCertificate(
-            radius,
-            float("inf"),
-            witness,
-            float(geom.area) if area else float("nan"),
-            False,
-            witness[None, :],
-            0,
-            quad_segs,
+            radius, float("inf"), witness, float(geom.area) if area else float("nan"),
+            False, witness[None, :], 0, quad_segs,
         )
     diagram = _build(geom, pts)
     dist, _ = diagram.tree.query(diagram.candidates)
@@ -313,14 +307,8 @@ def certify(
     else:
         uncovered = float("nan")
     return CoverageCertificate(
-        radius,
-        cov,
-        diagram.candidates[k].copy(),
-        uncovered,
-        bool(complete),
-        uncovered_points,
-        len(diagram.candidates),
-        quad_segs,
+        radius, cov, diagram.candidates[k].copy(), uncovered, bool(complete), uncovered_points,
+        len(diagram.candidates), quad_segs,
     )
 
 

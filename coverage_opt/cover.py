@@ -327,7 +327,11 @@ class DiskCover:
 
     def index_of(self) -> dict[tuple[int, int], int]:
         """Map lattice index ``(l, k)`` -> row of :attr:`centers`, for lattice points only."""
-        return {(int(c), int(k)): i for i, (c, k) in enumerate(self.lattice) if c != NOT_ON_LATTICE}
+        return {
+            (int(c), int(k)): i
+            for i, (c, k) in enumerate(self.lattice)
+            if c != NOT_ON_LATTICE
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (the ``coverage-opt cover --json`` object)."""
@@ -382,16 +386,8 @@ def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
     rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
     cert = certify(region, pattern.centers, radius)
     return DiskCover(
-        region,
-        radius,
-        pattern.centers,
-        pattern.lattice,
-        rect,
-        "paper",
-        cert,
-        pattern.n,
-        pattern.m,
-        _paper_lattice(radius, rect),
+        region, radius, pattern.centers, pattern.lattice, rect, "paper", cert,
+        pattern.n, pattern.m, _paper_lattice(radius, rect),
         {"drop_outside": False, "augment_vertices": False, "lattice_count": pattern.n * pattern.m},
     )
 
@@ -485,17 +481,8 @@ def _cover_paper(
         "vertices_added": added,
     }
     return DiskCover(
-        region,
-        radius,
-        centers,
-        lattice,
-        rect,
-        "paper",
-        cert,
-        pattern.n,
-        pattern.m,
-        _paper_lattice(radius, rect),
-        info,
+        region, radius, centers, lattice, rect, "paper", cert, pattern.n, pattern.m,
+        _paper_lattice(radius, rect), info,
     )
 
 

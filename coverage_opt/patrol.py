@@ -748,7 +748,9 @@ def _jump(
         legs = best[1] if best is not None else None
     if legs is not None and _turns_ok(phi, _leg_headings(pts, u, legs)):
         return legs
-    return _state_search(graph, u, phi, through, lambda x, _h, g: bool(target[x]) and g == 1, bd)
+    return _state_search(
+        graph, u, phi, through, lambda x, _h, g: bool(target[x]) and g == 1, bd
+    )
 
 
 def _arrivals_against(graph: _Graph, node: int, heading: float) -> IntArray:
@@ -880,7 +882,9 @@ def spiral_walk(
     start = int(start)
     bd_arr = np.asarray(boundary_distance, dtype=float)
     if bd_arr.shape != (n,):
-        raise InvalidParameterError(f"boundary_distance must have shape ({n},), got {bd_arr.shape}")
+        raise InvalidParameterError(
+            f"boundary_distance must have shape ({n},), got {bd_arr.shape}"
+        )
     steps = _Graph(neighbours, pts)
     if bridges is None or bridges.nnz == 0:
         jump_graph = steps

@@ -63,7 +63,9 @@ def _as_ring(points: ArrayLike, what: str) -> FloatArray:
         arr = arr[:-1]
     n_distinct = len(np.unique(arr, axis=0))
     if n_distinct < 3:
-        raise InvalidRegionError(f"{what} needs at least 3 distinct vertices, got {n_distinct}")
+        raise InvalidRegionError(
+            f"{what} needs at least 3 distinct vertices, got {n_distinct}"
+        )
     return arr
 
 
@@ -162,7 +164,9 @@ class Region:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_vertices(cls, vertices: ArrayLike, holes: Sequence[ArrayLike] | None = None) -> Region:
+    def from_vertices(
+        cls, vertices: ArrayLike, holes: Sequence[ArrayLike] | None = None
+    ) -> Region:
         """Build a region from an exterior vertex list and optional hole vertex lists.
 
         Parameters
@@ -255,7 +259,9 @@ class Region:
         ring = _as_ring(points, "closed curve")
         poly = Polygon(ring)
         if not poly.is_valid:
-            raise InvalidRegionError(f"the closed curve crosses itself: {explain_validity(poly)}")
+            raise InvalidRegionError(
+                f"the closed curve crosses itself: {explain_validity(poly)}"
+            )
         if tolerance > 0.0:
             poly = poly.simplify(tolerance, preserve_topology=True)
         return cls._from_shapely(poly)
@@ -378,9 +384,8 @@ def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
         except FileNotFoundError as exc:
             raise InvalidRegionError(f"region file not found: {path}") from exc
         except json.JSONDecodeError as exc:
-            raise InvalidRegionError(
-                f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})"
-            ) from exc
+            raise InvalidRegionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") \
+                from exc
     elif isinstance(obj, str):
         try:
             obj = json.loads(obj)

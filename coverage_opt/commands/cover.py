@@ -44,25 +44,19 @@ def register(subparsers: Any) -> None:
 
     p.add_argument("--mode", default="paper", choices=MODES)
     p.add_argument(
-        "--keep-outside",
-        action="store_true",
+        "--keep-outside", action="store_true",
         help="paper mode: skip Step 4 (keep the centres outside the region)",
     )
     p.add_argument(
-        "--augment-vertices",
-        action="store_true",
+        "--augment-vertices", action="store_true",
         help="paper mode: add the region's vertices farther than R_c from every centre",
     )
     p.add_argument(
-        "--outside",
-        choices=("project", "allow"),
-        default="project",
+        "--outside", choices=("project", "allow"), default="project",
         help="certified/min: move kept centres outside the region onto it (default) or allow them",
     )
     p.add_argument(
-        "--parts",
-        choices=("single", "each"),
-        default="single",
+        "--parts", choices=("single", "each"), default="single",
         help="a MultiPolygon region is an error (single) or each part is covered (each)",
     )
     p.add_argument("--time-limit", default="20", metavar="S", help="min mode: MILP time [s]")
@@ -112,17 +106,15 @@ def run(args: argparse.Namespace) -> int:
         if len(covers) == 1:
             print_json(covers[0].to_dict())
         else:
-            print_json(
-                {
-                    "mode": args.mode,
-                    "radius": radius,
-                    "count": sum(c.count for c in covers),
-                    "complete": all(c.complete for c in covers),
-                    "coverage_radius": max(c.certificate.coverage_radius for c in covers),
-                    "uncovered_area": sum(c.certificate.uncovered_area for c in covers),
-                    "parts": [c.to_dict() for c in covers],
-                }
-            )
+            print_json({
+                "mode": args.mode,
+                "radius": radius,
+                "count": sum(c.count for c in covers),
+                "complete": all(c.complete for c in covers),
+                "coverage_radius": max(c.certificate.coverage_radius for c in covers),
+                "uncovered_area": sum(c.certificate.uncovered_area for c in covers),
+                "parts": [c.to_dict() for c in covers],
+            })
         return 0
     for i, c in enumerate(covers):
         cert = c.certificate

@@ -27,12 +27,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--sizes", nargs="+", metavar="SIZE", help="heights y_w in units of R_c")
     p.add_argument("--aspects", nargs="+", metavar="ASPECT", help="ratios x_w / y_w")
     p.add_argument("--radius", default="1", metavar="RC", help="disk radius R_c [m]")
-    p.add_argument(
-        "--check-limit",
-        default="20000",
-        metavar="N",
-        help="certify coverage of W for patterns with at most N disks",
-    )
+    p.add_argument("--check-limit", default="20000", metavar="N",
+                   help="certify coverage of W for patterns with at most N disks")
     p.add_argument("--json", action="store_true", help="print a JSON list of rows")
     p.add_argument("--output", metavar="FILE", help="also write the JSON rows to FILE")
     p.set_defaults(func=run)
@@ -59,16 +55,12 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(rows)
         return 0
-    print(
-        f"{'x_w':>9} {'y_w':>8} {'n':>5} {'m':>5} {'count':>9} {'eq.(6)':>11} "
-        f"{'density':>8} {'excess':>8} {'trimmed':>9} {'cov.radius':>10}"
-    )
+    print(f"{'x_w':>9} {'y_w':>8} {'n':>5} {'m':>5} {'count':>9} {'eq.(6)':>11} "
+          f"{'density':>8} {'excess':>8} {'trimmed':>9} {'cov.radius':>10}")
     for r in rows:
         cov = "-" if r["coverage_radius"] is None else f"{r['coverage_radius']:.6f}"
-        print(
-            f"{r['x_w']:9g} {r['y_w']:8g} {r['n']:5d} {r['m']:5d} {r['count']:9d} "
-            f"{r['count_eq6']:11.2f} {r['density']:8.4f} {100 * r['excess']:7.2f}% "
-            f"{r['count_trimmed']:9d} {cov:>10}"
-        )
+        print(f"{r['x_w']:9g} {r['y_w']:8g} {r['n']:5d} {r['m']:5d} {r['count']:9d} "
+              f"{r['count_eq6']:11.2f} {r['density']:8.4f} {100 * r['excess']:7.2f}% "
+              f"{r['count_trimmed']:9d} {cov:>10}")
     print(f"limit 2 pi sqrt(3)/9 = {rows[0]['density_limit']:.4f}")
     return 0

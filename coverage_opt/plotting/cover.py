@@ -45,11 +45,8 @@ def draw_region(
         verts.append(closed)
         codes += [Path.MOVETO] + [Path.LINETO] * (len(ring) - 1) + [Path.CLOSEPOLY]
     patch = PathPatch(
-        Path(np.concatenate(verts), codes),
-        facecolor=facecolor,
-        edgecolor=edgecolor,
-        lw=kwargs.pop("lw", 1.2),
-        **kwargs,
+        Path(np.concatenate(verts), codes), facecolor=facecolor, edgecolor=edgecolor,
+        lw=kwargs.pop("lw", 1.2), **kwargs,
     )
     ax.add_patch(patch)
     ax.set_aspect("equal")
@@ -105,8 +102,7 @@ def draw_cover(
     ax.autoscale_view()
     ax.set_title(
         f"{cover.mode}: N = {cover.count}, coverage radius "
-        f"{cover.certificate.coverage_radius / cover.radius:.3f} R_c",
-        fontsize=9,
+        f"{cover.certificate.coverage_radius / cover.radius:.3f} R_c", fontsize=9,
     )
     return artists
 
@@ -132,17 +128,12 @@ def draw_density(ax: Axes, rows: Sequence[dict[str, Any]]) -> list[Any]:
             (r for r in rows if abs(r["x_w"] / r["y_w"] - a) <= 1e-9 * a), key=lambda r: r["y_w"]
         )
         size = [r["y_w"] / r["radius"] for r in sel]
-        artists += ax.plot(
-            size, [r["density"] for r in sel], "o-", ms=3, label=f"paper, x_w = {a:g} y_w"
-        )
-        artists += ax.plot(
-            size, [r["density_trimmed"] for r in sel], ":", lw=1, color=artists[-1].get_color()
-        )
-    artists.append(
-        ax.axhline(
-            DENSITY_LIMIT, color="k", lw=0.8, ls="--", label=f"limit 2π√3/9 = {DENSITY_LIMIT:.4f}"
-        )
-    )
+        artists += ax.plot(size, [r["density"] for r in sel], "o-", ms=3,
+                           label=f"paper, x_w = {a:g} y_w")
+        artists += ax.plot(size, [r["density_trimmed"] for r in sel], ":", lw=1,
+                           color=artists[-1].get_color())
+    artists.append(ax.axhline(DENSITY_LIMIT, color="k", lw=0.8, ls="--",
+                              label=f"limit 2π√3/9 = {DENSITY_LIMIT:.4f}"))
     ax.set_xscale("log")
     ax.set_xlabel("y_w / R_c")
     ax.set_ylabel("density N π R_c² / (x_w y_w)")

@@ -13,7 +13,9 @@ __all__ = ["draw_patrol"]
 
 
 def _rings(polygon: Any) -> list[np.ndarray]:
-    return [np.asarray(polygon.exterior.coords)] + [np.asarray(r.coords) for r in polygon.interiors]
+    return [np.asarray(polygon.exterior.coords)] + [
+        np.asarray(r.coords) for r in polygon.interiors
+    ]
 
 
 def draw_patrol(
@@ -81,15 +83,8 @@ def draw_patrol(
     if headings and pts.shape[0] > 0:
         th = np.asarray(path.poses)[:, 2]
         q = ax.quiver(
-            pts[:, 0],
-            pts[:, 1],
-            np.cos(th),
-            np.sin(th),
-            angles="xy",
-            scale_units="xy",
-            scale=1.0 / (0.45 * r),
-            width=0.003,
-            color=color,
+            pts[:, 0], pts[:, 1], np.cos(th), np.sin(th),
+            angles="xy", scale_units="xy", scale=1.0 / (0.45 * r), width=0.003, color=color,
         )
         artists.append(q)
     if pts.shape[0] > 0:
