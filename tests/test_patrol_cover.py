@@ -47,6 +47,9 @@ def random_regions(draw):
         ang = np.sort(rng.uniform(0, 2 * np.pi - 1e-2, n)) + np.linspace(0, 1e-2, n)
         rad = scale * rng.uniform(0.45, 1.0, n)
         shell = np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+        # sorted angles do not make a simple polygon when a gap exceeds pi (or the angles wrap
+        # past 2 pi): such shells are invalid inputs, rejected before Region raises on them
+        assume(shapely.Polygon(shell).is_valid)
         holes = None
         if kind == "holed":
             holes = [0.15 * scale * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1.0]])]
