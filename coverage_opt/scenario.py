@@ -137,7 +137,13 @@ class Number:
     def parse(self, value: Any, path: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
-        out = float(value)
+        try:
+            out = float(value)
+        except OverflowError:  # a TOML integer beyond the float range (tomllib allows it)
+            raise ScenarioError(
+                f"{path}: expected {self.expected}, got an integer of {len(str(abs(value)))} "
+                "digits, too large for a float"
+            ) from None
         ok = math.isfinite(out)
         ok = ok and (self.gt is None or out > self.gt) and (self.ge is None or out >= self.ge)
         ok = ok and (self.lt is None or out < self.lt) and (self.le is None or out <= self.le)

@@ -135,6 +135,14 @@ def test_defaults_fill_absent_tables_and_keys() -> None:
         ),
         ("[obstacles]\ncenter = [1, 2]", "obstacles: expected an array of tables, got a table"),
         ("name = 'x'\n[robot\n", "invalid TOML"),
+        (  # tomllib accepts integers of any size; float() of this one overflows
+            "[robot]\nwheelbase = " + "9" * 400,
+            "robot.wheelbase: expected a number > 0 [m], got an integer of 400 digits",
+        ),
+        (
+            "[segment]\nstart = [0, 0, " + "1" * 320 + "]\ngoal = [1, 2, 3]",
+            "segment.start[2]: expected a number, got an integer of 320 digits",
+        ),
     ],
 )
 def test_errors_name_the_key(text: str, message: str) -> None:
