@@ -25,6 +25,7 @@ The maps are valid for ``|theta| < pi/2`` and ``|phi| < pi/2``; outside that cha
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +82,11 @@ class Vehicle:
     speed: float = 1.0
 
     def __post_init__(self) -> None:
+        for name in ("wheelbase", "wheel_radius", "radius", "max_steer", "speed"):
+            object.__setattr__(self, name, _as_number(name, getattr(self, name)))
+        if self.max_steer_rate is not None:
+            rate = _as_number("max_steer_rate", self.max_steer_rate)
+            object.__setattr__(self, "max_steer_rate", rate)
         for name in ("wheelbase", "wheel_radius", "speed"):
             _check_positive(name, getattr(self, name))
         if not (math.isfinite(self.radius) and self.radius >= 0.0):
@@ -112,6 +118,13 @@ class Vehicle:
         ``|O - O_i| >= r_i + r0``.
         """
         return float(obstacle_radius) + self.radius + 0.5 * self.wheelbase
+
+
+def _as_number(name: str, value: object) -> float:
+    """``value`` as a float: any real number (numpy scalars too), not a bool or a string."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameterError(f"Vehicle.{name} must be a number, got {value!r}")
+    return float(value)
 
 
 def _check_positive(name: str, value: float) -> None:

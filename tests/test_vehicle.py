@@ -60,6 +60,32 @@ def test_vehicle_rejects_bad_parameters(kwargs: dict, fragment: str) -> None:
         Vehicle(**kwargs)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"wheelbase": True}, "Vehicle.wheelbase must be a number, got True"),
+        ({"radius": "0.5"}, "Vehicle.radius must be a number, got '0.5'"),
+        ({"max_steer": None}, "Vehicle.max_steer must be a number, got None"),
+        ({"max_steer_rate": "fast"}, "Vehicle.max_steer_rate must be a number"),
+    ],
+)
+def test_vehicle_rejects_non_numbers(kwargs: dict, fragment: str) -> None:
+    with pytest.raises(InvalidParameterError, match=fragment):
+        Vehicle(**kwargs)
+
+
+def test_vehicle_accepts_numpy_scalars_and_stores_floats() -> None:
+    v = Vehicle(
+        wheelbase=np.float32(1.5), wheel_radius=np.float64(0.2), radius=np.int64(1),
+        max_steer=np.float32(0.5), max_steer_rate=np.int32(2), speed=np.int64(3),
+    )
+    assert v.wheelbase == 1.5 and v.radius == 1.0 and v.speed == 3.0 and v.max_steer_rate == 2.0
+    assert all(
+        type(getattr(v, name)) is float
+        for name in ("wheelbase", "wheel_radius", "radius", "max_steer", "max_steer_rate", "speed")
+    )
+
+
 def test_vehicle_derived_quantities() -> None:
     v = Vehicle(wheelbase=2.0, max_steer=math.atan(0.5), radius=0.6)
     assert v.min_turning_radius == pytest.approx(4.0, rel=1e-14)
