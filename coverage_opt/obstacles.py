@@ -68,13 +68,24 @@ class Obstacle:
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _pair("center", self.center))
         object.__setattr__(self, "velocity", _pair("velocity", self.velocity))
-        r = float(self.radius)
+        try:
+            r = float(self.radius)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameterError(
+                f"Obstacle.radius must be a number [m], got {self.radius!r}"
+            ) from exc
         if not (math.isfinite(r) and r >= 0.0):
             raise InvalidParameterError(f"Obstacle.radius must be finite and >= 0 [m], got {r!r}")
         object.__setattr__(self, "radius", r)
         sched: list[tuple[float, float, float]] = []
         last = 0.0
-        for entry in self.schedule:
+        try:
+            entries = list(self.schedule)
+        except TypeError as exc:
+            raise InvalidParameterError(
+                f"Obstacle.schedule must be a sequence of [t, vx, vy], got {self.schedule!r}"
+            ) from exc
+        for entry in entries:
             try:
                 t, vx, vy = (float(v) for v in entry)
             except (TypeError, ValueError) as exc:

@@ -58,6 +58,9 @@ def test_prediction_uses_velocity_seen_now_not_future_changes() -> None:
         ({"center": (0, 0), "radius": 1, "schedule": ((0.0, 1, 1),)}, "strictly increasing"),
         ({"center": (0, 0), "radius": 1, "schedule": ((2, 1, 1), (1, 0, 0))}, "strictly"),
         ({"center": (0, 0), "radius": 1, "schedule": ((2, 1),)}, r"\[t, vx, vy\]"),
+        ({"center": (0, 0), "radius": "big"}, "radius must be a number"),
+        ({"center": (0, 0), "radius": None}, "radius must be a number"),
+        ({"center": (0, 0), "radius": 1, "schedule": 3}, "schedule must be a sequence"),
     ],
 )
 def test_invalid_obstacles_are_rejected(kwargs: dict, match: str) -> None:
