@@ -10,6 +10,7 @@ import pytest
 import shapely
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
@@ -70,7 +71,12 @@ def test_property_waypoints_in_region_and_steps_between_neighbours(region, mode,
     # every waypoint in the region or on its boundary
     assert np.all(shapely.distance(poly, shapely.points(path.poses[:, :2])) <= 1e-9)
     lat = cover.lattice
-    graph = lattice_neighbours(lat, cover.centers, cover.radius)
+    graph = lattice_neighbours(lat, cover.centers, cover.radius).tocoo()
+    # the walk may only drive Def. 1 edges whose segment lies in the region (brute force here)
+    inside = shapely.covers(
+        poly, shapely.linestrings(np.stack([cover.centers[graph.row], cover.centers[graph.col]], 1))
+    )
+    graph = csr_array((graph.data[inside], (graph.row[inside], graph.col[inside])), graph.shape)
     connected = connected_components(graph, directed=False)[0] == 1
     for i, (a, b) in enumerate(zip(path.route[:-1], path.route[1:], strict=True)):
         on = lat[a, 0] > 0 and lat[b, 0] > 0
@@ -172,3 +178,4 @@ def test_cli_patrol_bad_input(region_file, tmp_path, capsys):
     argv = ["patrol", "--region", str(region_file), "--radius", "1", "--start", "nan", "0", "0"]
     assert main(argv) == 2
     assert "--start" in capsys.readouterr().err
+
