@@ -1433,6 +1433,12 @@ def plan_patrol(
         raise InvalidParameterError(f"patrol mode must be 'paper' or 'complete', got {mode!r}")
     if start is not None and not isinstance(start, Pose):
         raise InvalidParameterError(f"start must be a Pose or None, got {type(start).__name__}")
+    if np.asarray(cover.centers).size == 0:
+        raise InvalidParameterError(
+            f"the cover has no disk centres (cover mode {getattr(cover, 'mode', '?')!r}, "
+            f"R_c = {float(cover.radius):g} m): nothing to patrol; the paper mode's Step 4 drops "
+            "every centre outside the region, so try a smaller radius or another cover mode"
+        )
     centers = _check_centres(cover.centers)
     region = cover.region
     polygon = region.polygon

@@ -15,6 +15,7 @@ from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
 from coverage_opt.cover import cover_region
+from coverage_opt.errors import InvalidParameterError
 from coverage_opt.patrol import LEG_STEP, check_patrol, lattice_neighbours, plan_patrol
 from coverage_opt.region import Region
 from coverage_opt.types import Pose
@@ -179,3 +180,15 @@ def test_cli_patrol_bad_input(region_file, tmp_path, capsys):
     assert main(argv) == 2
     assert "--start" in capsys.readouterr().err
 
+
+def test_cover_without_centres_is_a_clear_error(tmp_path, capsys):
+    tiny = Region.from_vertices([[0.0, 0.1], [0.3, 0.1], [0.1, 0.3]])
+    cover = cover_region(tiny, 1.0)
+    assert cover.count == 0  # Step 4 drops the only centre, which lies outside the triangle
+    with pytest.raises(InvalidParameterError, match="the cover has no disk centres"):
+        plan_patrol(cover)
+    f = tmp_path / "tiny.toml"
+    f.write_text("[region]\npolygon = [[0, 0.1], [0.3, 0.1], [0.1, 0.3]]\n")
+    assert main(["patrol", "--region", str(f), "--radius", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "no disk centres" in err and "smaller radius" in err and len(err.splitlines()) == 1
