@@ -1,0 +1,60 @@
+"""``coverage-opt run FILE --out DIR [--jobs N]``: run an experiment (or one scenario)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="run an experiment TOML (sweep of scenarios x solvers x seeds) with resume",
+        description=(
+            "Run every not-yet-recorded run of an experiment (or of a single scenario file), in "
+            "parallel over processes, appending one JSON line per finished run to "
+            "OUT/<experiment>.jsonl. Re-running the same command resumes a killed sweep."
+        ),
+    )
+    p.add_argument("file", help="experiment or scenario TOML file (or builtin:NAME)")
+    p.add_argument("--out", default="reports/runs", help="output folder (default: reports/runs)")
+    p.add_argument(
+        "--jobs", type=int, default=1, help="worker processes (default 1; 0 = all usable CPUs)"
+    )
+    p.add_argument("--max-runs", type=int, default=None, help="stop after N new runs")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from coverage_opt.commands._util import print_json
+    from coverage_opt.experiments.runner import run_experiment, summary_line
+
+    summary = run_experiment(
+        args.file,
+        args.out,
+        jobs=args.jobs,
+        progress=not args.no_progress,
+        max_runs=args.max_runs,
+    )
+    if args.json:
+        print_json(
+            {
+                "experiment": summary.experiment,
+                "records": str(summary.records),
+                "total": summary.total,
+                "resumed": summary.resumed,
+                "completed": summary.completed,
+                "failed": summary.failed,
+                "wall_s": summary.wall_s,
+                "failures": [{"run_id": r, "error": e} for r, e in summary.failures],
+            }
+        )
+    else:
+        print(summary_line(summary))
+    for run_id, error in summary.failures:
+        print(f"failed: {run_id}: {error}", file=sys.stderr)
+    return 0 if summary.failed == 0 else 1

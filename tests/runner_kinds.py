@@ -1,0 +1,31 @@
+"""Run kinds used by the runner tests (referenced as ``tests.runner_kinds:<name>``)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def square(scenario, *, solver, seed, params):
+    """A deterministic, seeded result with an artifact; optional delay [s]."""
+    delay = float(params.get("delay", 0.0))
+    if delay:
+        time.sleep(delay)
+    rng = np.random.default_rng(seed)
+    value = float(rng.normal())
+    return {
+        "value": value,
+        "square": value * value,
+        "solver": solver,
+        "artifact": {"samples": rng.normal(size=5).tolist()},
+    }
+
+
+def flaky(scenario, *, solver, seed, params):
+    """Raises for odd seeds unless the marker file named in params exists."""
+    import os
+
+    if seed % 2 == 1 and not os.path.exists(params["marker"]):
+        raise RuntimeError(f"seed {seed} fails")
+    return {"seed_echo": seed}
