@@ -178,8 +178,8 @@ def resolve_path(entry: str, base_dir: Path | None) -> Path:
 
     Examples
     --------
-    >>> resolve_path("builtin:report_quick.toml", None).name
-    'report_quick.toml'
+    >>> resolve_path("builtin:corrections.toml", None).name
+    'corrections.toml'
     """
     if entry.startswith(BUILTIN_PREFIX):
         name = entry[len(BUILTIN_PREFIX) :]
