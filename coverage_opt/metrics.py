@@ -58,7 +58,9 @@ class ClearanceReport:
     collisions : int
         Number of maximal time intervals during which some clearance is negative.
     collision_time : float
-        Total time spent with negative clearance [s] (sample resolution).
+        Total time spent with negative clearance [s].
+    collision_intervals : tuple of (float, float)
+        Those intervals [s] (exact for motions linear between samples).
     """
 
     clearance: FloatArray
@@ -68,6 +70,7 @@ class ClearanceReport:
     per_obstacle: FloatArray
     collisions: int
     collision_time: float
+    collision_intervals: tuple[tuple[float, float], ...] = ()
 
     @property
     def collision(self) -> bool:
@@ -163,19 +166,52 @@ def clearance_check(
     flat = int(np.argmin(best))
     k, j = divmod(flat, m)
     per_sample = clr.min(axis=1)
-    bad = np.minimum(per_sample, best.min(axis=1)) < 0.0
-    starts = int(np.count_nonzero(bad[1:] & ~bad[:-1]) + (1 if bad[0] else 0))
-    dt = np.diff(t)
-    coll_time = float(np.sum(dt[bad[:-1] | bad[1:]])) if t.size > 1 else 0.0
+    intervals = _collision_intervals(t, rel, radii, best)
     return ClearanceReport(
         clearance=per_sample,
         min_clearance=float(best[k, j]),
         min_time=float(best_t[k, j]),
         min_obstacle=int(j),
         per_obstacle=best.min(axis=0),
-        collisions=starts,
-        collision_time=coll_time,
+        collisions=len(intervals),
+        collision_time=float(sum(b - a for a, b in intervals)),
+        collision_intervals=tuple(intervals),
     )
+
+
+def _collision_intervals(
+    t: FloatArray, rel: FloatArray, radii: FloatArray, best: FloatArray
+) -> list[tuple[float, float]]:
+    """Maximal time intervals with negative clearance (linear motion between samples)."""
+    pieces: list[tuple[float, float]] = []
+    if t.size == 1:
+        if np.any(best[0] < 0.0):
+            pieces.append((float(t[0]), float(t[0])))
+        return pieces
+    for k, jj in zip(*np.nonzero(best[:-1] < 0.0), strict=True):
+        d0, delta = rel[k, jj], rel[k + 1, jj] - rel[k, jj]
+        a2 = float(delta @ delta)
+        a1 = 2.0 * float(d0 @ delta)
+        a0 = float(d0 @ d0) - float(radii[jj]) ** 2
+        if a2 == 0.0:
+            lo, hi = (0.0, 1.0) if a0 < 0.0 else (1.0, 0.0)
+        else:
+            disc = a1 * a1 - 4.0 * a2 * a0
+            if disc <= 0.0:
+                continue
+            root = math.sqrt(disc)
+            lo, hi = max((-a1 - root) / (2 * a2), 0.0), min((-a1 + root) / (2 * a2), 1.0)
+        if hi > lo:
+            span = float(t[k + 1] - t[k])
+            pieces.append((float(t[k]) + lo * span, float(t[k]) + hi * span))
+    pieces.sort()
+    merged: list[tuple[float, float]] = []
+    for a, b in pieces:
+        if merged and a <= merged[-1][1] + 1e-12:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((a, b))
+    return merged
 
 
 def path_length(xy: ArrayLike) -> float:
@@ -239,7 +275,6 @@ def coverage_timeline(
     >>> bool(f[0] < 0.25), bool(abs(f[1] - 1.0) < 1e-12)
     (True, True)
     """
-    import shapely
 
     t, xy = _check_samples(t, xy)
     radius = float(radius)
