@@ -1,0 +1,496 @@
+"""Closed-loop patrol simulation: region -> cover -> patrol -> re-planned legs -> metrics.
+
+The seed's patrolling control problem, put together from the stages:
+
+1. cover the region with disks of radius ``R_c`` (:func:`coverage_opt.cover.cover_region`);
+2. order the centres into a patrol (:func:`coverage_opt.patrol.plan_patrol`): the waypoints;
+3. drive one leg per consecutive pair of waypoints (from the robot's start pose to the first
+   waypoint first). Each leg is executed by the issue-6 re-planning loop
+   (:func:`coverage_opt.trajectory.replan.execute_leg`): every ``Ts`` the planner measures the
+   obstacles it can sense, re-plans from the current state with the chosen ``a6`` solver and
+   the robot executes the inputs through the integrated model (12);
+4. measure the run independently (:mod:`coverage_opt.metrics`): collisions (true constraint (2)
+   on the guide point, densely), clearance, coverage over time (eq. (1) corrected), time to
+   full coverage, lengths, planning time against simulated time.
+
+**Sensing (Assumption 3).** An obstacle is known only while its centre is within ``R_m`` of the
+guide point (:class:`coverage_opt.world.Sensor`); the planner gets its current centre and
+velocity (optionally noisy) and predicts at constant velocity. Obstacles move by their *true*
+piecewise-constant schedules (explicit ``[[obstacles]]`` and seeded random movers).
+
+**Leg geometry.** A chained-form leg needs both end headings within ``(-pi/2, pi/2)`` of the leg
+direction. Patrol legs satisfy this by construction (bisector headings). Legs that start
+elsewhere (after a skip, or from the start pose) are prepared by :func:`approach_poses`: if the
+robot's heading is more than ``max_start_offset`` off the direction to the goal, intermediate
+poses on arcs of radius ``turn_radius_factor * l / tan(phi_max)`` turn it towards the goal first
+(at most ``pi/3`` per arc); a goal heading more than ``max_goal_offset`` off the leg direction is
+replaced by the leg direction. Patrol legs marked *reverse* (out of a leaf) are driven backwards
+through the mirror symmetry of model (12) (:func:`mirror_states`): heading ``theta + pi``,
+steering ``-phi``, inputs ``-u``, guide point reflected through the rear axle; the rear-axle
+path, on which the planner's clearance margin is written, is the same.
+
+**Fallback and skip policy.** Inside a leg the re-planning loop applies its own documented
+fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.replan`). A leg that
+ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
+where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
+the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
+next waypoint from where it is. Skipped waypoints that are never reached are reported. The run
+also stops at ``max_time``.
+
+**Replay.** The result holds the scenario, the seed, every obstacle's schedule, the waypoints,
+each re-plan (time, sensed obstacles, status, ``a6``, objective, times) and the executed states
+and inputs. Within one re-planning step the inputs are smooth; at each step boundary the
+trajectory holds the instant twice (end of one step, start of the next) so that integrating the
+exported inputs step by step reproduces the exported states.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.obstacles import Obstacle
+from coverage_opt.types import FloatArray, Pose
+from coverage_opt.vehicle import Vehicle
+from coverage_opt.world import Measurement, Sensor
+
+__all__ = [
+    "SimulationOptions",
+    "LegRequest",
+    "LegRun",
+    "LegRecord",
+    "SimulationResult",
+    "approach_poses",
+    "mirror_states",
+    "mirror_inputs",
+    "run_patrol",
+]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationOptions:
+    """Knobs of the closed-loop simulation (the ``[simulation]`` scenario table).
+
+    Attributes
+    ----------
+    dt : float
+        Output sample period of the executed trajectory [s].
+    max_time : float
+        Stop the run at this simulated time [s].
+    max_revisits : int
+        Attempts to reach a skipped waypoint again after the route (0 = never revisit).
+    max_start_offset : float
+        Largest heading offset from the direction to the goal a leg may start with [rad];
+        larger offsets get turning arcs first.
+    max_goal_offset : float
+        Largest goal-heading offset from the leg direction [rad]; larger ones are replaced by
+        the leg direction.
+    turn_radius_factor : float
+        Radius of the turning arcs in units of the minimum turning radius.
+    reach_tolerance : float
+        A waypoint counts as reached when the guide point ends within this distance [m].
+    position_noise, velocity_noise : float
+        Standard deviations of the sensor's measurement noise [m], [m/s].
+    """
+
+    dt: float = 0.05
+    max_time: float = 3600.0
+    max_revisits: int = 1
+    max_start_offset: float = 1.2
+    max_goal_offset: float = 1.2
+    turn_radius_factor: float = 2.0
+    reach_tolerance: float = 0.05
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0.0):
+                raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
+        for name in ("max_start_offset", "max_goal_offset"):
+            v = float(getattr(self, name))
+            if not (0.0 < v < 0.5 * math.pi):
+                raise InvalidParameterError(f"simulation.{name} must lie in (0, pi/2), got {v!r}")
+        if isinstance(self.max_revisits, bool) or int(self.max_revisits) != self.max_revisits:
+            raise InvalidParameterError(
+                f"simulation.max_revisits must be an integer >= 0, got {self.max_revisits!r}"
+            )
+        if self.max_revisits < 0:
+            raise InvalidParameterError(
+                f"simulation.max_revisits must be >= 0, got {self.max_revisits}"
+            )
+
+
+# --------------------------------------------------------------------------------------------
+# leg geometry
+
+
+def mirror_states(q: FloatArray, wheelbase: float) -> FloatArray:
+    """Map guide-point states to the mirrored car that drives the same rear-axle path forwards.
+
+    ``theta' = theta + pi``, ``phi' = -phi``, guide point ``G' = G - l (cos theta, sin theta)``
+    (reflected through the rear axle). The map is an involution.
+
+    Examples
+    --------
+    >>> q = np.array([1.0, 2.0, 0.3, 0.1])
+    >>> np.allclose(mirror_states(mirror_states(q, 1.0), 1.0), q)
+    True
+    """
+    q = np.asarray(q, dtype=float)
+    out = q.copy()
+    th = q[..., 2]
+    out[..., 0] = q[..., 0] - wheelbase * np.cos(th)
+    out[..., 1] = q[..., 1] - wheelbase * np.sin(th)
+    out[..., 2] = (th + 2.0 * math.pi) % _TWO_PI - math.pi  # theta + pi, wrapped
+    out[..., 3] = -q[..., 3]
+    return out
+
+
+def mirror_inputs(u: FloatArray) -> FloatArray:
+    """Inputs of the mirrored car: ``u' = -u`` (an involution)."""
+    return -np.asarray(u, dtype=float)
+
+
+def approach_poses(
+    state: FloatArray,
+    goal: Pose,
+    vehicle: Vehicle,
+    options: SimulationOptions,
+    reverse: bool = False,
+) -> list[tuple[Pose, bool]]:
+    """Sub-goals that take the robot from ``state`` to ``goal`` with drivable legs.
+
+    Returns ``[(pose, reverse), ...]`` ending with the goal (its heading possibly replaced by
+    the leg direction). See the module docstring for the rule.
+
+    Examples
+    --------
+    >>> veh, opt = Vehicle(), SimulationOptions()
+    >>> [(round(p.x, 3), round(p.y, 3), r) for p, r in approach_poses(
+    ...     np.array([0.0, 0.0, 0.0, 0.0]), Pose(5.0, 0.0, 0.0), veh, opt)]
+    [(5.0, 0.0, False)]
+    >>> len(approach_poses(np.array([0.0, 0.0, math.pi, 0.0]), Pose(5.0, 0.0, 0.0), veh, opt)) > 1
+    True
+    """
+    x, y, th = float(state[0]), float(state[1]), float(state[2])
+    radius = options.turn_radius_factor * vehicle.min_turning_radius
+    out: list[tuple[Pose, bool]] = []
+    if reverse:
+        d = math.atan2(goal.y - y, goal.x - x)
+        if abs(_wrap(d - (th + math.pi))) > options.max_start_offset:
+            reverse = False  # not where the route expected us: drive forwards instead
+    if not reverse:
+        for _ in range(6):
+            d = math.atan2(goal.y - y, goal.x - x)
+            beta = _wrap(d - th)
+            if abs(beta) <= options.max_start_offset:
+                break
+            turn = math.copysign(min(abs(beta), math.pi / 3.0), beta)
+            # arc of the given radius turning by `turn`: chord of length 2 R sin(|turn|/2)
+            chord = 2.0 * radius * math.sin(abs(turn) / 2.0)
+            mid = th + turn / 2.0
+            x, y, th = x + chord * math.cos(mid), y + chord * math.sin(mid), _wrap(th + turn)
+            out.append((Pose(x, y, th), False))
+    d = math.atan2(goal.y - y, goal.x - x)
+    heading_dir = goal.theta + (math.pi if reverse else 0.0)
+    theta = goal.theta
+    if abs(_wrap(heading_dir - d)) > options.max_goal_offset:
+        theta = _wrap(d + (math.pi if reverse else 0.0))
+    out.append((Pose(goal.x, goal.y, theta), reverse))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# the leg executor interface
+
+
+@dataclass(frozen=True, slots=True)
+class LegRequest:
+    """One leg to execute.
+
+    Attributes
+    ----------
+    state : numpy.ndarray, shape (4,)
+        Current guide-point state ``(x, y, theta, phi)`` (world).
+    t_start : float
+        Current time [s].
+    goal : Pose
+        Goal guide-point pose (world); the steering angle at the goal is 0.
+    reverse : bool
+        Drive backwards (see :func:`mirror_states`).
+    sense : callable
+        ``sense(t, state) -> list[Measurement]``: what the robot knows at time ``t``.
+    """
+
+    state: FloatArray
+    t_start: float
+    goal: Pose
+    reverse: bool
+    sense: Callable[[float, FloatArray], list[Measurement]]
+
+
+@dataclass(frozen=True, slots=True)
+class LegRun:
+    """An executed leg.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (n,)
+        Sample times [s]; each re-planning step's samples include both of its end instants,
+        so step boundaries appear twice.
+    states : numpy.ndarray, shape (n, 4)
+        Executed guide-point states (integrated model (12)).
+    inputs : numpy.ndarray, shape (n, 2)
+        Inputs ``(u1, u2)`` applied at those instants [rad/s].
+    steps : numpy.ndarray of int, shape (S + 1,)
+        Sample index where each re-planning step starts (last entry = n).
+    reached : bool
+        Whether the leg ended at its goal.
+    status : str
+    replans : list of dict
+        One per plan: ``t``, ``status``, ``a6``, ``objective``, ``lower_bound``,
+        ``solve_time_s``, ``build_time_s``, ``sensed`` (obstacle indices).
+    fallbacks : list of dict
+        ``t``, ``kind``, ``message``.
+    """
+
+    t: FloatArray
+    states: FloatArray
+    inputs: FloatArray
+    steps: np.ndarray
+    reached: bool
+    status: str
+    replans: list[dict[str, Any]]
+    fallbacks: list[dict[str, Any]]
+
+
+LegExecutor = Callable[[LegRequest], LegRun]
+
+
+@dataclass(frozen=True, slots=True)
+class LegRecord:
+    """Bookkeeping of one executed leg of the patrol.
+
+    Attributes
+    ----------
+    target : int
+        Index into the route (the waypoint aimed at); ``-1`` for a turning sub-goal.
+    goal : tuple (x, y, theta)
+    reverse : bool
+    t_start, t_end : float
+    reached : bool
+    status : str
+    replans, fallbacks : int
+    sample_range : (int, int)
+        Rows of the run's trajectory that belong to the leg.
+    """
+
+    target: int
+    goal: tuple[float, float, float]
+    reverse: bool
+    t_start: float
+    t_end: float
+    reached: bool
+    status: str
+    replans: int
+    fallbacks: int
+    sample_range: tuple[int, int]
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationResult:
+    """A finished closed-loop run (see :func:`run_patrol`). All arrays are read-only."""
+
+    t: FloatArray
+    states: FloatArray
+    inputs: FloatArray
+    steps: np.ndarray
+    waypoints: FloatArray
+    route: np.ndarray
+    legs: tuple[LegRecord, ...]
+    replans: tuple[dict[str, Any], ...]
+    fallbacks: tuple[dict[str, Any], ...]
+    visits: tuple[tuple[int, float], ...]
+    skipped: tuple[int, ...]
+    stopped: str
+    wall_s: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    @property
+    def planning_time(self) -> float:
+        """Total solver + problem-build time over every re-plan [s]."""
+        return float(
+            sum(r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in self.replans)
+        )
+
+
+def run_patrol(
+    waypoints: FloatArray,
+    gears: Sequence[int],
+    start: FloatArray,
+    vehicle: Vehicle,
+    obstacles: Sequence[Obstacle],
+    sensor: Sensor,
+    executor: LegExecutor,
+    options: SimulationOptions,
+    rng: np.random.Generator | None = None,
+) -> SimulationResult:
+    """Drive the patrol route with the given leg executor (the patrol-level loop).
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (M, 3)
+        The route's poses ``x, y, theta`` [m, m, rad] (the patrol's driven sequence).
+    gears : sequence of int, shape (M - 1,)
+        ``+1`` forward, ``-1`` reverse for each route leg.
+    start : array_like, shape (4,)
+        Initial state ``(x, y, theta, phi)``.
+    vehicle : Vehicle
+    obstacles : sequence of Obstacle
+        True obstacles.
+    sensor : Sensor
+    executor : callable
+        Executes one :class:`LegRequest` (the issue-6 re-planning loop, see
+        :func:`coverage_opt.simulate_run.replan_executor`).
+    options : SimulationOptions
+    rng : numpy.random.Generator, optional
+        Measurement noise source (needed when the options ask for noise).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    t0_wall = time.perf_counter()
+    wps = np.asarray(waypoints, dtype=float)
+    if wps.ndim != 2 or wps.shape[1] != 3 or wps.shape[0] < 1:
+        raise InvalidParameterError(f"waypoints must have shape (M, 3), got {wps.shape}")
+    gears = [int(g) for g in gears]
+    if len(gears) != wps.shape[0] - 1:
+        raise InvalidParameterError(
+            f"need one gear per route leg ({wps.shape[0] - 1}), got {len(gears)}"
+        )
+    q = np.asarray(start, dtype=float).copy()
+    now = 0.0
+    noisy_sensor = Sensor(sensor.radius, options.position_noise, options.velocity_noise)
+    if (options.position_noise or options.velocity_noise) and rng is None:
+        raise InvalidParameterError("measurement noise needs a numpy.random.Generator")
+
+    def sense(t: float, state: FloatArray) -> list[Measurement]:
+        return noisy_sensor.measure(t, (float(state[0]), float(state[1])), obstacles, rng)
+
+    ts: list[FloatArray] = []
+    qs: list[FloatArray] = []
+    us: list[FloatArray] = []
+    step_starts: list[int] = []
+    n_rows = 0
+    legs: list[LegRecord] = []
+    replans: list[dict[str, Any]] = []
+    fallbacks: list[dict[str, Any]] = []
+    visits: list[tuple[int, float]] = []
+    attempts: dict[int, int] = {}
+    skipped: list[int] = []
+    stopped = "route complete"
+    # (route index, reverse) in driving order; revisits are appended at the end
+    queue: deque[tuple[int, bool]] = deque(
+        (i, i > 0 and gears[i - 1] < 0) for i in range(wps.shape[0])
+    )
+    while queue:
+        if now >= options.max_time:
+            stopped = "time limit"
+            break
+        target, reverse = queue.popleft()
+        goal = Pose(*wps[target])
+        if math.hypot(goal.x - q[0], goal.y - q[1]) <= options.reach_tolerance:
+            visits.append((target, now))
+            continue
+        reached = True
+        for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
+            is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
+            run = executor(LegRequest(q.copy(), now, sub_goal, sub_reverse, sense))
+            first = n_rows
+            if run.t.size:
+                ts.append(run.t)
+                qs.append(run.states)
+                us.append(run.inputs)
+                step_starts.extend(int(s) + n_rows for s in run.steps[:-1])
+                n_rows += run.t.size
+                q = run.states[-1].copy()
+                now = float(run.t[-1])
+            tag = target if is_target else -1
+            replans.extend(dict(r, leg=len(legs), target=tag) for r in run.replans)
+            fallbacks.extend(dict(f, leg=len(legs), target=tag) for f in run.fallbacks)
+            ok = run.reached and (
+                math.hypot(sub_goal.x - q[0], sub_goal.y - q[1]) <= options.reach_tolerance
+            )
+            legs.append(
+                LegRecord(
+                    target=tag,
+                    goal=(sub_goal.x, sub_goal.y, sub_goal.theta),
+                    reverse=sub_reverse,
+                    t_start=float(run.t[0]) if run.t.size else now,
+                    t_end=now,
+                    reached=ok,
+                    status=run.status,
+                    replans=len(run.replans),
+                    fallbacks=len(run.fallbacks),
+                    sample_range=(first, n_rows),
+                )
+            )
+            if not ok:
+                reached = False
+                break
+            if now >= options.max_time:
+                break
+        if reached:
+            visits.append((target, now))
+        else:
+            attempts[target] = attempts.get(target, 0) + 1
+            if attempts[target] <= options.max_revisits:
+                queue.append((target, False))
+            else:
+                skipped.append(target)
+    if stopped == "time limit":
+        skipped.extend(tq for tq, _ in queue if tq not in {v for v, _ in visits})
+    visited_targets = {v for v, _ in visits}
+    skipped = [s for s in dict.fromkeys(skipped) if s not in visited_targets]
+    t_all = np.concatenate(ts) if ts else np.array([now])
+    q_all = np.concatenate(qs) if qs else q[None, :]
+    u_all = np.concatenate(us) if us else np.zeros((1, 2))
+    steps = np.array(step_starts + [t_all.size], dtype=int)
+    for arr in (t_all, q_all, u_all, steps):
+        arr.flags.writeable = False
+    return SimulationResult(
+        t=t_all,
+        states=q_all,
+        inputs=u_all,
+        steps=steps,
+        waypoints=wps,
+        route=np.arange(wps.shape[0]),
+        legs=tuple(legs),
+        replans=tuple(replans),
+        fallbacks=tuple(fallbacks),
+        visits=tuple(visits),
+        skipped=tuple(skipped),
+        stopped=stopped,
+        wall_s=time.perf_counter() - t0_wall,
+    )
