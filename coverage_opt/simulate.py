@@ -494,3 +494,273 @@ def run_patrol(
         stopped=stopped,
         wall_s=time.perf_counter() - t0_wall,
     )
+
+
+# --------------------------------------------------------------------------------------------
+# the full simulation: region -> cover -> patrol -> legs -> metrics
+
+
+@dataclass(frozen=True, slots=True)
+class PatrolConfig:
+    """Everything a closed-loop patrol run needs (built from a patrol scenario).
+
+    Attributes
+    ----------
+    name : str
+    region : Region
+        The region ``Omega`` (:class:`coverage_opt.region.Region`).
+    coverage_radius : float
+        ``R_c`` [m].
+    cover_mode : {"paper", "certified", "min"}
+    patrol_mode : {"complete", "paper"}
+    closed : bool
+        Return to the start at the end.
+    vehicle : Vehicle
+    start : Pose or None
+        Robot start pose (guide point); ``None`` = the patrol's first waypoint.
+    sensing_radius : float
+        ``R_m`` [m] (``inf`` = every obstacle known).
+    index : {"length", "curvature"}
+        Performance index of ``a6``.
+    sample_period : float
+        Re-planning period ``Ts`` [s].
+    samples : int
+        Constraint samples per plan.
+    solver : str
+        ``"interval"``, ``"ipopt"`` or ``"socp"``.
+    obstacles : tuple of Obstacle
+        Explicit obstacles.
+    random_obstacles : RandomObstacleSpec or None
+        Random movers, drawn from the run's seed.
+    seed : int
+        Seed of the random movers and of the measurement noise.
+    options : SimulationOptions
+    """
+
+    name: str
+    region: Any
+    coverage_radius: float
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    cover_mode: str = "certified"
+    patrol_mode: str = "complete"
+    closed: bool = False
+    start: Pose | None = None
+    sensing_radius: float = math.inf
+    index: str = "length"
+    sample_period: float = 0.5
+    samples: int = 200
+    solver: str = "interval"
+    obstacles: tuple[Obstacle, ...] = ()
+    random_obstacles: Any = None
+    seed: int = 0
+    options: SimulationOptions = field(default_factory=SimulationOptions)
+
+
+@dataclass(frozen=True, slots=True)
+class PatrolRun:
+    """A simulated patrol with its inputs, the executed run and its metrics.
+
+    Attributes
+    ----------
+    config : PatrolConfig
+        The configuration actually run (solver and seed overrides applied).
+    cover : DiskCover
+    patrol : PatrolPath
+    obstacles : tuple of Obstacle
+        Every obstacle of the world (explicit, then random), with its true schedule.
+    start : numpy.ndarray, shape (4,)
+        Initial state.
+    result : SimulationResult
+    clearance : ClearanceReport
+    coverage_t, coverage_fraction : numpy.ndarray
+        Covered fraction of the region against time (shapely buffers, see
+        :func:`coverage_opt.metrics.coverage_timeline`).
+    time_to_full : float or None
+        First time the executed path covers the region exactly (certificate), ``None`` if never.
+    final_coverage_radius : float
+        Exact coverage radius of the region by the whole executed path [m].
+    metrics : dict
+        Summary numbers (see :func:`simulate`).
+    """
+
+    config: PatrolConfig
+    cover: Any
+    patrol: Any
+    obstacles: tuple[Obstacle, ...]
+    start: FloatArray
+    result: SimulationResult
+    clearance: Any
+    coverage_t: FloatArray
+    coverage_fraction: FloatArray
+    time_to_full: float | None
+    final_coverage_radius: float
+    metrics: dict[str, Any]
+
+
+def _percentile(values: Sequence[float], q: float) -> float | None:
+    return float(np.percentile(values, q)) if len(values) else None
+
+
+def simulate(
+    config: PatrolConfig,
+    *,
+    solver: str | None = None,
+    seed: int | None = None,
+    executor: LegExecutor | None = None,
+) -> PatrolRun:
+    """Run the closed-loop patrol of a configuration and measure it.
+
+    Parameters
+    ----------
+    config : PatrolConfig
+    solver : str, optional
+        Overrides ``config.solver``.
+    seed : int, optional
+        Overrides ``config.seed`` (random movers and noise).
+    executor : callable, optional
+        Leg executor; default the issue-6 re-planning loop with the configured solver
+        (:func:`replan_executor`).
+
+    Returns
+    -------
+    PatrolRun
+        ``metrics`` holds: ``collisions`` (number of intervals with constraint (2) violated),
+        ``collision``, ``collision_time_s``, ``min_clearance`` [m] and its time,
+        ``final_coverage`` (fraction, buffers), ``coverage_complete`` (exact certificate of the
+        executed path), ``time_to_full_coverage`` [s], ``final_coverage_radius`` [m],
+        ``patrol_length`` (planned) and ``path_length`` (executed guide point) [m],
+        ``duration_s`` (simulated), ``waypoints``, ``visited``, ``skipped``, ``legs``,
+        ``replans``, ``planning_time_s`` (total, build + solve), ``replan_time_median_s``,
+        ``replan_time_p95_s``, ``replan_time_max_s``, ``real_time_factor`` (planning time /
+        simulated time: below 1 the planner keeps up), ``max_replan_over_ts``, ``fallbacks``
+        (count and by kind), ``statuses`` (re-plan statuses), ``wall_s``.
+    """
+    from coverage_opt.certificate import coverage_radius
+    from coverage_opt.cover import cover_region
+    from coverage_opt.metrics import clearance_check, coverage_complete_time, coverage_timeline
+    from coverage_opt.metrics import path_length as polyline_length
+    from coverage_opt.patrol import plan_patrol
+    from coverage_opt.world import random_obstacles
+
+    t_wall = time.perf_counter()
+    from dataclasses import replace
+
+    config = replace(
+        config,
+        solver=config.solver if solver is None else solver,
+        seed=config.seed if seed is None else int(seed),
+    )
+    opts = config.options
+    region = config.region
+    cover = cover_region(region, config.coverage_radius, config.cover_mode)
+    patrol = plan_patrol(cover, config.start, config.patrol_mode, config.closed)
+    poses = np.asarray(patrol.poses, dtype=float)
+    start_pose = config.start if config.start is not None else Pose(*poses[0])
+    start = np.array([start_pose.x, start_pose.y, start_pose.theta, 0.0])
+
+    world_rng, noise_rng = np.random.default_rng(config.seed).spawn(2)
+    obstacles = tuple(config.obstacles)
+    if config.random_obstacles is not None and config.random_obstacles.count > 0:
+        estimate = 3.0 * float(patrol.length) / config.vehicle.speed + 120.0
+        obstacles += random_obstacles(
+            config.random_obstacles,
+            region.bounds,
+            min(opts.max_time, estimate),
+            world_rng,
+            start=(start_pose.x, start_pose.y),
+        )
+    sensor = Sensor(config.sensing_radius)
+    if executor is None:
+        executor = replan_executor(config, obstacles)
+    result = run_patrol(
+        poses,
+        patrol.gears,
+        start,
+        config.vehicle,
+        obstacles,
+        sensor,
+        executor,
+        opts,
+        rng=noise_rng,
+    )
+    xy = np.asarray(result.states[:, :2])
+    clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)
+    cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
+    full_t, final_r = coverage_complete_time(
+        result.t, xy, config.coverage_radius, lambda pts: coverage_radius(region, pts)[0]
+    )
+    solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
+    duration = result.duration
+    fb_kinds: dict[str, int] = {}
+    for f in result.fallbacks:
+        fb_kinds[str(f.get("kind"))] = fb_kinds.get(str(f.get("kind")), 0) + 1
+    statuses: dict[str, int] = {}
+    for r in result.replans:
+        statuses[str(r.get("status"))] = statuses.get(str(r.get("status")), 0) + 1
+    visited = {v for v, _ in result.visits}
+    metrics = {
+        "name": config.name,
+        "solver": config.solver,
+        "seed": config.seed,
+        "cover_mode": config.cover_mode,
+        "patrol_mode": config.patrol_mode,
+        "centers": int(cover.count),
+        "obstacles": len(obstacles),
+        "collisions": clearance.collisions,
+        "collision": clearance.collision,
+        "collision_time_s": clearance.collision_time,
+        "min_clearance": clearance.min_clearance if obstacles else None,
+        "min_clearance_time": clearance.min_time if obstacles else None,
+        "final_coverage": float(cov_f[-1]),
+        "coverage_complete": full_t is not None,
+        "time_to_full_coverage": full_t,
+        "final_coverage_radius": final_r,
+        "patrol_length": float(patrol.length),
+        "path_length": polyline_length(_unique_rows(xy)),
+        "duration_s": duration,
+        "waypoints": int(poses.shape[0]),
+        "visited": len(visited),
+        "skipped": len(result.skipped),
+        "skipped_waypoints": list(result.skipped),
+        "legs": len(result.legs),
+        "replans": len(result.replans),
+        "planning_time_s": float(sum(solve_times)),
+        "replan_time_median_s": _percentile(solve_times, 50),
+        "replan_time_p95_s": _percentile(solve_times, 95),
+        "replan_time_max_s": max(solve_times) if solve_times else None,
+        "real_time_factor": float(sum(solve_times)) / duration if duration > 0 else None,
+        "max_replan_over_ts": (max(solve_times) / config.sample_period) if solve_times else None,
+        "fallbacks": len(result.fallbacks),
+        "fallback_kinds": fb_kinds,
+        "statuses": statuses,
+        "stopped": result.stopped,
+        "wall_s": time.perf_counter() - t_wall,
+    }
+    return PatrolRun(
+        config=config,
+        cover=cover,
+        patrol=patrol,
+        obstacles=obstacles,
+        start=start,
+        result=result,
+        clearance=clearance,
+        coverage_t=cov_t,
+        coverage_fraction=cov_f,
+        time_to_full=full_t,
+        final_coverage_radius=final_r,
+        metrics=metrics,
+    )
+
+
+def _unique_rows(xy: FloatArray) -> FloatArray:
+    """Drop consecutive duplicate rows (the doubled step-boundary instants)."""
+    if xy.shape[0] < 2:
+        return xy
+    keep = np.ones(xy.shape[0], dtype=bool)
+    keep[1:] = np.any(np.diff(xy, axis=0) != 0.0, axis=1)
+    return xy[keep]
+
+
+def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
+    """The leg executor backed by the issue-6 re-planning loop (see the module docstring)."""
+    raise NotImplementedError  # bound when coverage_opt.trajectory.replan lands
