@@ -1,4 +1,4 @@
-"""Drawings of a simulated patrol, from its exported document (:func:`coverage_opt.export.run_to_dict`).
+"""Drawings of a simulated patrol, from its exported document (``export.run_to_dict``).
 
 Each ``draw_*`` takes a matplotlib ``Axes`` and the document, draws, and returns the artists; none
 calls ``show`` or ``savefig``. :func:`snapshot_state` computes what a frame shows at time ``t``
