@@ -75,6 +75,14 @@ __all__ = [
     "SEGMENT_SCHEMA",
     "PLANNER_SCHEMA",
     "OBSTACLE_SCHEMA",
+    "REGION_SCHEMA",
+    "COVERAGE_SCHEMA",
+    "PATROL_SCHEMA",
+    "SIMULATION_SCHEMA",
+    "RANDOM_OBSTACLES_SCHEMA",
+    "RegionSpec",
+    "CoverageSpec",
+    "PatrolSpec",
     "PlannerSettings",
     "SegmentSpec",
     "Scenario",
@@ -348,8 +356,12 @@ ROBOT_SCHEMA: dict[str, Any] = {
     "max_steer": Number(_DEFAULT_VEHICLE.max_steer, gt=0.0, lt=_HALF_PI, unit="[rad]"),
     "max_steer_rate": Number(None, gt=0.0, unit="[rad/s]"),
     "speed": Number(_DEFAULT_VEHICLE.speed, gt=0.0, unit="[m/s]"),
+    # patrol scenarios (issue 7): not part of the Vehicle
+    "sensing_radius": Number(None, gt=0.0, unit="[m]"),
+    "start": Vector(3, None, names=_POSE),
 }
-"""``[robot]``: the :class:`~coverage_opt.vehicle.Vehicle` (all keys optional)."""
+"""``[robot]``: the :class:`~coverage_opt.vehicle.Vehicle` (all keys optional), plus the patrol
+keys ``sensing_radius`` (``R_m`` [m]) and ``start`` (start pose)."""
 
 SEGMENT_SCHEMA: dict[str, Any] = {
     "start": Vector(3, names=_POSE),
@@ -421,6 +433,157 @@ class SegmentSpec:
     goal_steer: float = 0.0
 
 
+# ---------------------------------------------------------------- patrol scenarios (issue 7)
+@dataclass(frozen=True, slots=True)
+class RegionSpec:
+    """The validated ``[region]`` table: a polygon (with holes) or a GeoJSON file.
+
+    The :class:`~coverage_opt.region.Region` itself is built by
+    :func:`coverage_opt.simulate.patrol_config` (validation of the geometry happens there).
+
+    Attributes
+    ----------
+    polygon : tuple of (x, y) or None
+        Exterior vertices [m].
+    holes : tuple of rings
+        Interior rings [m].
+    geojson : str or None
+        Path of a GeoJSON file with one Polygon feature (relative to the scenario file).
+    """
+
+    polygon: tuple[tuple[float, ...], ...] | None = None
+    holes: tuple[tuple[tuple[float, ...], ...], ...] = ()
+    geojson: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class CoverageSpec:
+    """The ``[coverage]`` table: disk radius ``R_c`` [m] and cover mode."""
+
+    radius: float
+    mode: str = "certified"
+
+
+@dataclass(frozen=True, slots=True)
+class PatrolSpec:
+    """The ``[patrol]`` table: patrol mode and whether the route closes."""
+
+    mode: str = "complete"
+    closed: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class _Rings:
+    """An array of rings, each an array of ``[x, y]`` rows (``[region].holes``)."""
+
+    default: Any = ()
+
+    @property
+    def expected(self) -> str:
+        return "an array of rings, each an array of [x, y] rows"
+
+    def parse(self, value: Any, path: str) -> tuple[tuple[tuple[float, ...], ...], ...]:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        rows = Rows(2, names=("x [m]", "y [m]"))
+        return tuple(rows.parse(ring, f"{path}[{i}]") for i, ring in enumerate(value))
+
+
+REGION_SCHEMA: dict[str, Any] = {
+    "polygon": Rows(2, None, names=("x [m]", "y [m]")),
+    "holes": _Rings(),
+    "geojson": String(None),
+}
+"""``[region]``: exactly one of ``polygon`` (with optional ``holes``) or ``geojson``."""
+
+COVERAGE_SCHEMA: dict[str, Any] = {
+    "radius": Number(gt=0.0, unit="[m]"),
+    "mode": String("certified", choices=("paper", "certified", "min")),
+}
+"""``[coverage]``: disk radius ``R_c`` and cover mode."""
+
+PATROL_SCHEMA: dict[str, Any] = {
+    "mode": String("complete", choices=("complete", "paper")),
+    "closed": Boolean(False),
+}
+"""``[patrol]``: patrol mode and whether the route returns to its start."""
+
+SIMULATION_SCHEMA: dict[str, Any] = {
+    "dt": Number(0.05, gt=0.0, unit="[s]"),
+    "max_time": Number(3600.0, gt=0.0, unit="[s]"),
+    "max_revisits": Integer(1, ge=0),
+    "position_noise": Number(0.0, ge=0.0, unit="[m]"),
+    "velocity_noise": Number(0.0, ge=0.0, unit="[m/s]"),
+    "max_start_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
+    "max_goal_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
+    "turn_radius_factor": Number(2.0, gt=0.0),
+    "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
+}
+"""``[simulation]``: options of :class:`coverage_opt.simulate.SimulationOptions`."""
+
+RANDOM_OBSTACLES_SCHEMA: dict[str, Any] = {
+    "count": Integer(ge=0),
+    "radius": Vector(2, (0.3, 0.8), names=("min [m]", "max [m]")),
+    "speed": Vector(2, (0.0, 0.5), names=("min [m/s]", "max [m/s]")),
+    "mean_change": Number(10.0, gt=0.0, unit="[s]"),
+    "margin": Number(5.0, ge=0.0, unit="[m]"),
+    "clear_start": Number(2.0, ge=0.0, unit="[m]"),
+    "seed": Integer(0),
+}
+"""``[obstacles.random]``: seeded random movers (:class:`coverage_opt.world.RandomObstacleSpec`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class _ObstacleTables:
+    """``[[obstacles]]`` entries and an optional ``[obstacles.random]`` table.
+
+    TOML attaches ``[obstacles.random]`` written after ``[[obstacles]]`` entries to the last
+    entry; written alone it makes ``obstacles`` a table. Both forms are accepted; the value is
+    ``(explicit entries, random table or None)``.
+    """
+
+    default: Any = ((), None)
+
+    @property
+    def expected(self) -> str:
+        return "[[obstacles]] tables and/or an [obstacles.random] table"
+
+    def parse(self, value: Any, path: str) -> tuple[tuple[dict[str, Any], ...], Any]:
+        random = None
+        if isinstance(value, dict):
+            extra = set(value) - {"random"}
+            if extra:
+                raise ScenarioError(
+                    f"{path}: expected an array of tables, got a table (only [obstacles.random] "
+                    f"may be a table; found key {sorted(extra)[0]!r})"
+                )
+            entries: list[Any] = []
+            random = value.get("random")
+        elif isinstance(value, list):
+            entries = list(value)
+            if entries and isinstance(entries[-1], dict) and "random" in entries[-1]:
+                last = dict(entries[-1])
+                random = last.pop("random")
+                entries[-1] = last
+        else:
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        explicit = Tables(OBSTACLE_SCHEMA).parse(entries, path)
+        spec = None
+        if random is not None:
+            spec = validate_table(random, RANDOM_OBSTACLES_SCHEMA, f"{path}.random")
+            lo, hi = spec["radius"]
+            if not (0.0 <= lo <= hi):
+                raise ScenarioError(
+                    f"{path}.random.radius: expected 0 <= min <= max, got {list(spec['radius'])}"
+                )
+            lo, hi = spec["speed"]
+            if not (0.0 <= lo <= hi):
+                raise ScenarioError(
+                    f"{path}.random.speed: expected 0 <= min <= max, got {list(spec['speed'])}"
+                )
+        return explicit, spec
+
+
 @dataclass(frozen=True, slots=True)
 class Scenario:
     """A parsed, validated scenario.
@@ -435,6 +598,21 @@ class Scenario:
     obstacles : tuple of Obstacle
     source : str or None
         Path of the file it was read from.
+    region : RegionSpec or None
+        Patrol scenarios: the ``[region]`` table.
+    coverage : CoverageSpec or None
+        Patrol scenarios: ``[coverage]``.
+    patrol : PatrolSpec
+        Patrol scenarios: ``[patrol]``.
+    simulation : dict
+        Patrol scenarios: the validated ``[simulation]`` table (options of
+        :class:`coverage_opt.simulate.SimulationOptions`).
+    random_obstacles : dict or None
+        Patrol scenarios: the validated ``[obstacles.random]`` table.
+    sensing_radius : float
+        ``robot.sensing_radius`` ``R_m`` [m] (``inf`` when absent).
+    start : Pose or None
+        ``robot.start``.
     """
 
     name: str
@@ -443,6 +621,18 @@ class Scenario:
     segment: SegmentSpec | None = None
     obstacles: tuple[Obstacle, ...] = ()
     source: str | None = None
+    region: RegionSpec | None = None
+    coverage: CoverageSpec | None = None
+    patrol: PatrolSpec = field(default_factory=lambda: PatrolSpec())
+    simulation: dict[str, Any] = field(default_factory=dict)
+    random_obstacles: dict[str, Any] | None = None
+    sensing_radius: float = math.inf
+    start: Pose | None = None
+
+    @property
+    def is_patrol(self) -> bool:
+        """True for a patrol scenario (a ``[region]`` table)."""
+        return self.region is not None
 
 
 # ====================================================================== sections
@@ -473,7 +663,13 @@ def _build_name(value: Any, path: str) -> dict[str, Any]:
 
 
 def _build_robot(value: dict[str, Any], path: str) -> dict[str, Any]:
-    return {"vehicle": _wrap(path, lambda: Vehicle(**value))}
+    value = dict(value)
+    sensing = value.pop("sensing_radius")
+    start = value.pop("start")
+    out: dict[str, Any] = {"vehicle": _wrap(path, lambda: Vehicle(**value))}
+    out["sensing_radius"] = math.inf if sensing is None else sensing
+    out["start"] = None if start is None else _wrap(f"{path}.start", lambda: Pose(*start))
+    return out
 
 
 def _build_segment(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
@@ -496,15 +692,42 @@ def _build_planner(value: dict[str, Any], path: str) -> dict[str, Any]:
     return {"planner": PlannerSettings(**value)}
 
 
-def _build_obstacles(value: tuple[dict[str, Any], ...], path: str) -> dict[str, Any]:
+def _build_obstacles(value: tuple[Any, Any], path: str) -> dict[str, Any]:
+    entries, random = value
     obstacles = tuple(
         _wrap(
             f"{path}[{i}]",
             lambda o=o: Obstacle(o["center"], o["radius"], o["velocity"], o["schedule"]),
         )
-        for i, o in enumerate(value)
+        for i, o in enumerate(entries)
     )
-    return {"obstacles": obstacles}
+    return {"obstacles": obstacles, "random_obstacles": random}
+
+
+def _build_region(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if (value["polygon"] is None) == (value["geojson"] is None):
+        raise ScenarioError(f"{path}: expected exactly one of 'polygon' or 'geojson'")
+    if value["geojson"] is not None and value["holes"]:
+        raise ScenarioError(f"{path}.holes: only with 'polygon' (a GeoJSON polygon has its own)")
+    if value["polygon"] is not None and len(value["polygon"]) < 3:
+        raise ScenarioError(
+            f"{path}.polygon: expected at least 3 vertices, got {len(value['polygon'])}"
+        )
+    return {"region": RegionSpec(value["polygon"], value["holes"], value["geojson"])}
+
+
+def _build_coverage(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
+    return {} if value is None else {"coverage": CoverageSpec(**value)}
+
+
+def _build_patrol(value: dict[str, Any], path: str) -> dict[str, Any]:
+    return {"patrol": PatrolSpec(**value)}
+
+
+def _build_simulation(value: dict[str, Any], path: str) -> dict[str, Any]:
+    return {"simulation": dict(value)}
 
 
 SECTIONS: dict[str, Section] = {
@@ -512,7 +735,12 @@ SECTIONS: dict[str, Section] = {
     "robot": Section(Table(ROBOT_SCHEMA, {}), _build_robot),
     "segment": Section(Table(SEGMENT_SCHEMA, None), _build_segment),
     "planner": Section(Table(PLANNER_SCHEMA, {}), _build_planner),
-    "obstacles": Section(Tables(OBSTACLE_SCHEMA, ()), _build_obstacles),
+    "obstacles": Section(_ObstacleTables(), _build_obstacles),
+    # patrol scenarios (issue 7)
+    "region": Section(Table(REGION_SCHEMA, None), _build_region),
+    "coverage": Section(Table(COVERAGE_SCHEMA, None), _build_coverage),
+    "patrol": Section(Table(PATROL_SCHEMA, {}), _build_patrol),
+    "simulation": Section(Table(SIMULATION_SCHEMA, {}), _build_simulation),
 }
 """Top-level keys of a scenario file, in the order they are built."""
 
@@ -541,6 +769,11 @@ def scenario_from_dict(
     kwargs: dict[str, Any] = {"name": default_name, "source": source}
     for key, section in SECTIONS.items():
         kwargs.update(section.build(values[key], key))
+    if kwargs.get("region") is not None:
+        if kwargs.get("segment") is not None:
+            raise ScenarioError("a patrol scenario ([region]) cannot also have a [segment] table")
+        if kwargs.get("coverage") is None:
+            raise ScenarioError("coverage: a patrol scenario ([region]) needs a [coverage] table")
     return Scenario(**kwargs)
 
 

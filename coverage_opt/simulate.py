@@ -764,3 +764,75 @@ def _unique_rows(xy: FloatArray) -> FloatArray:
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
     """The leg executor backed by the issue-6 re-planning loop (see the module docstring)."""
     raise NotImplementedError  # bound when coverage_opt.trajectory.replan lands
+
+
+def patrol_config(scenario: Any) -> PatrolConfig:
+    """Build the :class:`PatrolConfig` of a patrol scenario (a ``Scenario`` with ``[region]``).
+
+    The region is built here (:class:`coverage_opt.region.Region`), so its geometric validation
+    errors (self-intersection, zero area, ...) name the scenario's ``[region]`` table.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario has no ``[region]`` (not a patrol scenario), or its region is invalid.
+    """
+    from pathlib import Path
+
+    from coverage_opt.errors import CoverageOptError, ScenarioError
+    from coverage_opt.world import RandomObstacleSpec
+
+    if getattr(scenario, "region", None) is None:
+        raise ScenarioError(
+            f"scenario {scenario.name!r} has no [region] table: simulate needs a patrol scenario"
+        )
+    spec = scenario.region
+    try:
+        from coverage_opt.region import Region, load_region
+
+        if spec.geojson is not None:
+            gpath = Path(spec.geojson)
+            if not gpath.is_absolute() and scenario.source:
+                gpath = Path(scenario.source).parent / gpath
+            region = load_region(gpath)
+        else:
+            import shapely
+
+            region = Region(shapely.Polygon(spec.polygon, [list(h) for h in spec.holes]))
+    except ScenarioError:
+        raise
+    except CoverageOptError as exc:
+        raise ScenarioError(f"region: {exc}") from exc
+    random_spec = None
+    seed = 0
+    if scenario.random_obstacles is not None:
+        r = dict(scenario.random_obstacles)
+        seed = int(r.pop("seed"))
+        try:
+            random_spec = RandomObstacleSpec(**r)
+        except CoverageOptError as exc:
+            raise ScenarioError(f"obstacles.random: {exc}") from exc
+    try:
+        options = SimulationOptions(**scenario.simulation)
+    except CoverageOptError as exc:
+        raise ScenarioError(f"simulation: {exc}") from exc
+    planner = scenario.planner
+    return PatrolConfig(
+        name=scenario.name,
+        region=region,
+        coverage_radius=scenario.coverage.radius,
+        vehicle=scenario.vehicle,
+        cover_mode=scenario.coverage.mode,
+        patrol_mode=scenario.patrol.mode,
+        closed=scenario.patrol.closed,
+        start=scenario.start,
+        sensing_radius=scenario.sensing_radius,
+        index=planner.index,
+        sample_period=planner.sample_period,
+        samples=planner.samples,
+        solver=planner.solver,
+        obstacles=tuple(scenario.obstacles),
+        random_obstacles=random_spec,
+        seed=seed,
+        options=options,
+    )

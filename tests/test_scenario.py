@@ -198,9 +198,20 @@ def test_validator_kinds() -> None:
 
 def test_sections_registry_drives_the_top_level() -> None:
     """Every top-level key comes from SECTIONS (the extension point)."""
-    assert list(SECTIONS) == ["name", "robot", "segment", "planner", "obstacles"]
-    with pytest.raises(ScenarioError, match="expected one of: name, obstacles, planner, robot"):
-        parse_scenario("[region]\nx = 1")
+    assert list(SECTIONS) == [
+        "name",
+        "robot",
+        "segment",
+        "planner",
+        "obstacles",
+        # patrol scenarios (issue 7)
+        "region",
+        "coverage",
+        "patrol",
+        "simulation",
+    ]
+    with pytest.raises(ScenarioError, match="expected one of: coverage, name, obstacles, patrol"):
+        parse_scenario("[area]\nx = 1")
 
 
 def test_robot_limits_and_values() -> None:
