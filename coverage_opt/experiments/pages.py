@@ -60,7 +60,15 @@ def new_page(title: str, subtitle: str | None = None):
     fig = Figure(figsize=PAGE_SIZE)
     fig.text(_LEFT, 0.955, title, fontsize=15, fontweight="bold", va="top")
     if subtitle:
-        fig.text(_LEFT, 0.915, subtitle, fontsize=9, va="top", color="0.3")
+        fig.text(
+            _LEFT,
+            0.915,
+            "\n".join(textwrap.wrap(subtitle, 165)),
+            fontsize=9,
+            va="top",
+            color="0.3",
+            linespacing=1.3,
+        )
     return fig
 
 

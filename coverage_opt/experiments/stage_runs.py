@@ -16,7 +16,7 @@ from typing import Any
 
 from coverage_opt.errors import ScenarioError
 
-__all__ = ["run_density"]
+__all__ = ["run_density", "run_cover_modes", "run_square_cover", "run_patrol", "load_named_regions"]
 
 
 def _params(params: Mapping[str, Any], allowed: Mapping[str, Any], kind: str) -> dict[str, Any]:
@@ -50,3 +50,140 @@ def run_density(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     t0 = time.perf_counter()
     rows = density_table(p["sizes"], p["aspects"], p["radius"], check_limit=p["check_limit"])
     return {"rows": rows, "params": p, "elapsed_s": time.perf_counter() - t0}
+
+
+def load_named_regions(names: list[str] | None = None, source: str = "builtin:regions.toml"):
+    """Named regions of a regions TOML (``[[region]] name, polygon, holes``), in file order.
+
+    Returns ``{name: Region}``; ``names`` selects (and orders) a subset.
+    """
+    import tomllib
+
+    import shapely
+
+    from coverage_opt.experiments.runner import resolve_path
+    from coverage_opt.region import Region
+
+    with open(resolve_path(source, None), "rb") as fh:
+        doc = tomllib.load(fh)
+    table = {}
+    for entry in doc.get("region", []):
+        poly = shapely.Polygon(entry["polygon"], entry.get("holes", []))
+        table[entry["name"]] = Region(poly)
+    if names is None:
+        return table
+    missing = [n for n in names if n not in table]
+    if missing:
+        raise ScenarioError(f"unknown region(s) {missing}; available: {sorted(table)}")
+    return {n: table[n] for n in names}
+
+
+def _region_doc(region) -> dict[str, Any]:
+    return {"exterior": region.vertices, "holes": list(region.holes)}
+
+
+def run_cover_modes(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """Cover modes comparison (issue 3) on named regions: count, coverage radius, uncovered area.
+
+    ``params``: ``regions`` (names in ``coverage_opt/data/regions.toml``; default all),
+    ``radius`` [m], ``min_options`` (options of the ``min`` mode), ``figure_region`` (the region
+    whose four covers are drawn; default the first).
+    """
+    from coverage_opt.cover import cover_region
+    from coverage_opt.cover_modes import cover_comparison
+
+    p = _params(
+        params,
+        {"regions": None, "radius": 2.0, "min_options": {}, "figure_region": None},
+        "cover_modes",
+    )
+    regions = load_named_regions(p["regions"])
+    t0 = time.perf_counter()
+    rows = cover_comparison(regions, p["radius"], min_options=p["min_options"])
+    elapsed = time.perf_counter() - t0
+    name = p["figure_region"] or next(iter(regions))
+    region = regions[name]
+    covers = {
+        "paper": cover_region(region, p["radius"]),
+        "paper+vertices": cover_region(region, p["radius"], augment_vertices=True),
+        "certified": cover_region(region, p["radius"], "certified"),
+        "min": cover_region(region, p["radius"], "min", **p["min_options"]),
+    }
+    artifact = {
+        "region_name": name,
+        "region": _region_doc(region),
+        "radius": p["radius"],
+        "covers": {
+            mode: {
+                "centers": c.centers,
+                "count": c.count,
+                "complete": c.complete,
+                "coverage_radius": c.certificate.coverage_radius,
+                "witness": getattr(c.certificate, "witness", None),
+            }
+            for mode, c in covers.items()
+        },
+    }
+    return {"rows": rows, "params": p, "elapsed_s": elapsed, "artifact": artifact}
+
+
+def run_square_cover(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """Unit square, n = 1..12: disks each cover mode needs at the best-known radius r(n)."""
+    from coverage_opt.cover_modes import square_table
+
+    p = _params(params, {"ns": list(range(1, 13)), "min_options": {}}, "square_cover")
+    t0 = time.perf_counter()
+    rows = square_table(p["ns"], min_options=p["min_options"])
+    return {"rows": rows, "params": p, "elapsed_s": time.perf_counter() - t0}
+
+
+def run_patrol(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """Patrol (issue 4) of named regions: paper and complete modes on one cover per region.
+
+    ``params``: ``regions`` (names; default all), ``radius`` [m], ``cover`` (cover mode),
+    ``closed``.
+    """
+    from coverage_opt.cover import cover_region
+    from coverage_opt.patrol import plan_patrol
+
+    p = _params(
+        params,
+        {"regions": None, "radius": 2.0, "cover": "certified", "closed": False},
+        "patrol",
+    )
+    regions = load_named_regions(p["regions"])
+    rows = []
+    paths = {}
+    t0 = time.perf_counter()
+    for name, region in regions.items():
+        cover = cover_region(region, p["radius"], p["cover"])
+        paper = plan_patrol(cover, None, "paper", False)
+        complete = plan_patrol(cover, None, "complete", p["closed"])
+        rows.append(
+            {
+                "region": name,
+                "convex": region.is_convex,
+                "holes": len(region.holes),
+                "cover": p["cover"],
+                "radius": p["radius"],
+                "paper": paper.metrics(),
+                "complete": complete.metrics(),
+            }
+        )
+        paths[name] = {
+            "region": _region_doc(region),
+            "centers": cover.centers,
+            "paper": {"poses": paper.poses, "route": paper.route},
+            "complete": {
+                "poses": complete.poses,
+                "route": complete.route,
+                "gears": complete.gears,
+                "kinds": complete.kinds,
+            },
+        }
+    return {
+        "rows": rows,
+        "params": p,
+        "elapsed_s": time.perf_counter() - t0,
+        "artifact": {"radius": p["radius"], "paths": paths},
+    }
