@@ -264,7 +264,10 @@ def section_cover(ctx: Any) -> list[Any] | None:
                     f"{row[m]['count']}{'' if row[m]['complete'] else ' (incomplete)'}"
                     for m in _MODES
                 ]
-                + [f"{row['min']['count'] / row['n']:.2f}"]
+                + [
+                    f"{row['min']['count'] / row['n']:.2f}",
+                    "yes" if row.get("min_optimal") else "no (time limit)",
+                ]
             )
         pages += table_pages(
             "Unit square: disks needed at the best-known radius r(n)",
@@ -275,7 +278,7 @@ def section_cover(ctx: Any) -> list[Any] | None:
                 Column("n m", 0.5),
             ]
             + [Column(m, 1.1) for m in _MODES]
-            + [Column("min / n", 0.7)],
+            + [Column("min / n", 0.7), Column("min MILP optimal", 1.1)],
             rows,
             subtitle="The optimum covers the unit square with n disks of radius r(n) (method notes "
             "section 8, sourced rows only); our modes need this many disks of that radius.",

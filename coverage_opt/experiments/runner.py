@@ -206,6 +206,17 @@ def _read_toml(path: Path, what: str) -> dict[str, Any]:
         raise ScenarioError(f"{what} file {path} is not valid TOML: {exc}") from exc
 
 
+def _absolute_files(doc: dict[str, Any], path: Path) -> dict[str, Any]:
+    """Make a scenario's file references (``region.geojson``) absolute, so the recorded
+    scenario document can be run without knowing where it was read from."""
+    region = doc.get("region")
+    if isinstance(region, dict) and isinstance(region.get("geojson"), str):
+        ref = Path(region["geojson"]).expanduser()
+        if not ref.is_absolute():
+            doc = {**doc, "region": {**region, "geojson": str((path.parent / ref).resolve())}}
+    return doc
+
+
 def _canonical(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
 
@@ -305,6 +316,8 @@ def expand_experiment(
     from coverage_opt.experiments.kinds import check_kind
 
     if "experiment" not in doc and "sweep" not in doc:
+        if base_dir is not None:
+            doc = _absolute_files(dict(doc), base_dir / f"{default_name}.toml")
         kind = _single_scenario_kind(doc, Path(path or default_name))
         check_kind(kind)
         name = str(doc.get("name", default_name))
@@ -375,7 +388,7 @@ def expand_experiment(
             for entry in _strings(sweep["scenarios"], f"{where}.scenarios"):
                 spath = resolve_path(entry, base_dir)
                 if spath not in scenario_cache:
-                    scenario_cache[spath] = _read_toml(spath, "scenario")
+                    scenario_cache[spath] = _absolute_files(_read_toml(spath, "scenario"), spath)
                 sdoc = scenario_cache[spath]
                 sname = sdoc.get("name", spath.stem)
                 entries.append((str(sname), entry, sdoc))

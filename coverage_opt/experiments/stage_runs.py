@@ -16,7 +16,15 @@ from typing import Any
 
 from coverage_opt.errors import ScenarioError
 
-__all__ = ["run_density", "run_cover_modes", "run_square_cover", "run_patrol", "load_named_regions"]
+__all__ = [
+    "run_density",
+    "run_cover_modes",
+    "run_square_cover",
+    "run_patrol",
+    "run_segment",
+    "run_simulate",
+    "load_named_regions",
+]
 
 
 def _params(params: Mapping[str, Any], allowed: Mapping[str, Any], kind: str) -> dict[str, Any]:
@@ -187,3 +195,64 @@ def run_patrol(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
         "elapsed_s": time.perf_counter() - t0,
         "artifact": {"radius": p["radius"], "paths": paths},
     }
+
+
+def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """One leg of a segment scenario, planned with a solver (issues 5 and 6).
+
+    The result is what :func:`coverage_opt.segment.run_segment` returns (the executed
+    trajectory goes to the artifact, the rest into the record), plus the scenario's obstacles
+    with their true motion sampled over the leg for the report's figure. ``params``: ``dt``
+    [s] (output sample period).
+    """
+    import numpy as np
+
+    from coverage_opt.scenario import scenario_from_dict
+    from coverage_opt.segment import run_segment as segment_run
+
+    p = _params(params, {"dt": 0.02}, "segment")
+    sc = scenario_from_dict(scenario or {}, default_name="segment")
+    out = segment_run(sc, solver=solver, dt=p["dt"])
+    trajectory = out.pop("trajectory")
+    t = np.asarray(trajectory["t"], dtype=float)
+    obstacles = [
+        {
+            "radius": ob.radius,
+            "t": t,
+            "xy": ob.position(t),
+            "center": ob.center,
+            "velocity": ob.velocity,
+            "schedule": ob.schedule,
+        }
+        for ob in sc.obstacles
+    ]
+    return {
+        **out,
+        "params": p,
+        "artifact": {
+            "trajectory": trajectory,
+            "obstacles": obstacles,
+            "robot_radius": sc.vehicle.radius,
+            "start": list(sc.segment.start.as_array()),
+            "goal": list(sc.segment.goal.as_array()),
+        },
+    }
+
+
+def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.simulate.simulate`).
+
+    The record gets the metrics; the artifact is the full replayable run document
+    (:func:`coverage_opt.export.run_to_dict`, the same JSON ``coverage-opt simulate --json``
+    writes and ``coverage-opt animate`` reads). ``params`` may override ``[simulation]`` keys.
+    """
+    from coverage_opt.export import run_to_dict
+    from coverage_opt.scenario import scenario_from_dict
+    from coverage_opt.simulate import patrol_config, simulate
+
+    doc = dict(scenario or {})
+    if params:
+        doc["simulation"] = {**doc.get("simulation", {}), **params}
+    config = patrol_config(scenario_from_dict(doc, default_name="patrol"))
+    run = simulate(config, solver=solver, seed=seed)
+    return {**run.metrics, "artifact": run_to_dict(run)}
