@@ -390,9 +390,153 @@ def section_patrol(ctx: Any) -> list[Any] | None:
     return pages
 
 
+# --------------------------------------------------------------------------------- trajectory
+def _clearance_series(art: dict[str, Any]) -> np.ndarray | None:
+    tr = art["trajectory"]
+    obs = art.get("obstacles") or []
+    if not obs:
+        return None
+    xy = np.column_stack([tr["x"], tr["y"]]).astype(float)
+    r0 = float(art["robot_radius"])
+    c = [
+        np.hypot(*(xy - np.asarray(o["xy"], dtype=float)).T) - (r0 + float(o["radius"]))
+        for o in obs
+    ]
+    return np.min(np.asarray(c), axis=0)
+
+
+def section_trajectory(ctx: Any) -> list[Any] | None:
+    """Legs among obstacles: executed path, obstacle motion, steering and inputs."""
+    from matplotlib.patches import Circle
+
+    recs = [r for r in ctx.kind("segment") if r.get("status") == "ok"]
+    if not recs:
+        return None
+    pages: list[Any] = []
+    by_scenario: dict[str, list[dict[str, Any]]] = {}
+    for r in recs:
+        by_scenario.setdefault(r.get("scenario_name") or "?", []).append(r)
+    for name, group in by_scenario.items():
+        fig = new_page(
+            f"Trajectory among obstacles: {name}",
+            "Guide-point path executed through model (12) (body disk r0 drawn every 1.5 s) and the "
+            "obstacles' true motion (same instants, same colours); right: clearance "
+            "|O - O_i| - (r0 + r_i), steering angle and inputs against time.",
+        )
+        ax = fig.add_axes((0.05, 0.10, 0.55, 0.75))
+        sig = [fig.add_axes((0.67, 0.10 + 0.195 * k, 0.30, 0.15)) for k in range(4)]
+        colors = ["tab:blue", "tab:green", "tab:purple", "tab:brown"]
+        for j, rec in enumerate(group):
+            art = ctx.artifact(rec)
+            if art is None:
+                continue
+            tr = art["trajectory"]
+            t = np.asarray(tr["t"], dtype=float)
+            label = rec.get("solver") or rec["result"].get("solver") or "a6*"
+            col = colors[j % len(colors)]
+            ax.plot(
+                tr["x"],
+                tr["y"],
+                "-",
+                color=col,
+                lw=1.3,
+                label=f"{label}: {rec['result'].get('status')}",
+            )
+            stamps = np.arange(0.0, t[-1] + 1e-9, 1.5)
+            idx = np.clip(np.searchsorted(t, stamps), 0, t.size - 1)
+            cmap = __import__("matplotlib").colormaps["viridis"]
+            if j == 0:
+                for k, i in enumerate(idx):
+                    shade = cmap(k / max(len(idx) - 1, 1))
+                    for o in art["obstacles"]:
+                        oxy = np.asarray(o["xy"], dtype=float)
+                        ax.add_patch(
+                            Circle(
+                                tuple(oxy[i]), float(o["radius"]), fc=shade, ec="none", alpha=0.35
+                            )
+                        )
+                    ax.add_patch(
+                        Circle(
+                            (tr["x"][i], tr["y"][i]),
+                            float(art["robot_radius"]),
+                            fill=False,
+                            ec=shade,
+                            lw=0.8,
+                        )
+                    )
+                for o in art["obstacles"]:
+                    oxy = np.asarray(o["xy"], dtype=float)
+                    ax.plot(oxy[:, 0], oxy[:, 1], ":", color="0.4", lw=0.8)
+            clr = _clearance_series(art)
+            if clr is not None:
+                sig[3].plot(t, clr, color=col, lw=0.9)
+            sig[2].plot(t, tr["phi"], color=col, lw=0.9)
+            sig[1].plot(t, tr["u1"], color=col, lw=0.9)
+            sig[0].plot(t, tr["u2"], color=col, lw=0.9)
+        ax.set_aspect("equal")
+        ax.legend(fontsize=7, loc="best")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        for a, lab in zip(
+            sig, ("u2 [rad/s]", "u1 [rad/s]", "phi [rad]", "clearance [m]"), strict=True
+        ):
+            a.set_ylabel(lab, fontsize=7)
+            a.tick_params(labelsize=6)
+            a.grid(True, lw=0.3)
+        sig[3].axhline(0.0, color="k", lw=0.7)
+        sig[0].set_xlabel("t [s]", fontsize=7)
+        pages.append(fig)
+    rows = []
+    for r in recs:
+        res = r["result"]
+        ver = res.get("verification") or {}
+        rows.append(
+            [
+                r.get("scenario_name"),
+                r.get("solver") or "-",
+                res.get("status"),
+                fmt(res.get("a6")),
+                fmt(res.get("objective")),
+                fmt(res.get("min_clearance")),
+                fmt(res.get("collision")),
+                len(res.get("replans") or [])
+                if isinstance(res.get("replans"), list)
+                else fmt(res.get("replans")),
+                len(res.get("fallbacks") or [])
+                if isinstance(res.get("fallbacks"), list)
+                else fmt(res.get("fallbacks")),
+                fmt(ver.get("max_deviation")),
+                fmt(ver.get("end_error")),
+            ]
+        )
+    pages += table_pages(
+        "Trajectory legs: summary",
+        [
+            Column("scenario", 1.4),
+            Column("solver", 0.8),
+            Column("status", 1.2),
+            Column("a6", 1.0),
+            Column("objective", 0.9),
+            Column("min clearance [m]", 1.1),
+            Column("collision", 0.7),
+            Column("re-plans", 0.7),
+            Column("fallbacks", 0.7),
+            Column("max deviation [m]", 1.1),
+            Column("end error [m]", 1.0),
+        ],
+        rows,
+        notes=[
+            "max deviation / end error: integrating model (12) under the computed inputs "
+            "against the planned guide-point path (issue 5 verification)."
+        ],
+    )
+    return pages
+
+
 STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("density", "Theorem 1: density and the finite-size gap", section_density),
     ("cover", "Cover modes: paper, certified, min", section_cover),
     ("patrol", "Patrol path through the disk centres", section_patrol),
+    ("trajectory", "Trajectories among moving obstacles", section_trajectory),
 ]
 """``(key, title, builder)`` in report order."""
