@@ -20,7 +20,15 @@ from coverage_opt.errors import CoverageOptError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS: tuple[str, ...] = ("segment", "simulate", "animate", "run", "report")
+COMMANDS: tuple[str, ...] = (
+    "cover",
+    "density",
+    "segment",
+    "simulate",
+    "animate",
+    "run",
+    "report",
+)
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""
 
 
