@@ -160,7 +160,7 @@ def test_load_scenario_file_errors(tmp_path: Path) -> None:
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.stem)
 def test_shipped_scenarios_are_valid(path: Path) -> None:
     sc = load_scenario(path)
-    assert sc.name == path.stem and sc.segment is not None
+    assert sc.name == path.stem and (sc.segment is not None or sc.is_patrol)
 
 
 def test_shipped_scenarios_exist() -> None:
