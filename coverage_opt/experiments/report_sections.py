@@ -46,15 +46,16 @@ def section_density(ctx: Any) -> list[Any] | None:
     )
     ax1 = _axes(fig, (0.07, 0.22, 0.40, 0.62))
     ax2 = _axes(fig, (0.56, 0.22, 0.40, 0.62))
+    from coverage_opt.plotting.cover import draw_density
+
+    draw_density(ax1, rows)
+    ax1.set_title("density (dotted: even columns with their own count)", fontsize=9)
     aspects = sorted({r["x_w"] / r["y_w"] for r in rows})
     for a in aspects:
         sel = sorted(
             (r for r in rows if abs(r["x_w"] / r["y_w"] - a) < 1e-9), key=lambda r: r["y_w"]
         )
         size = [r["y_w"] / r["radius"] for r in sel]
-        ax1.plot(size, [r["density"] for r in sel], "o-", ms=3, label=f"x_w/y_w = {a:g}")
-        if "density_trimmed" in sel[0]:
-            ax1.plot(size, [r["density_trimmed"] for r in sel], "--", lw=0.8, color="0.5")
         ax2.loglog(
             size,
             [max(r["density"] / DENSITY_LIMIT - 1.0, 1e-6) for r in sel],
@@ -62,12 +63,6 @@ def section_density(ctx: Any) -> list[Any] | None:
             ms=3,
             label=f"x_w/y_w = {a:g}",
         )
-    ax1.axhline(DENSITY_LIMIT, color="k", lw=0.8, ls=":", label="limit 1.2092")
-    ax1.set_xscale("log")
-    ax1.set_xlabel("rectangle height y_w / R_c")
-    ax1.set_ylabel("density")
-    ax1.set_title("density (dashed: even columns one disk fewer)", fontsize=9)
-    ax1.legend(fontsize=8)
     ax2.set_xlabel("rectangle height y_w / R_c")
     ax2.set_ylabel("density / 1.2092 - 1")
     ax2.set_title("finite-size gap", fontsize=9)
