@@ -20,12 +20,13 @@ piecewise-constant schedules (explicit ``[[obstacles]]`` and seeded random mover
 
 **Leg geometry.** A chained-form leg needs both end headings within ``(-pi/2, pi/2)`` of the leg
 direction. Patrol legs satisfy this by construction (bisector headings). Legs that start
-elsewhere (after a skip, or from the start pose) are prepared by :func:`approach_poses`: if the
-robot's heading is more than ``max_start_offset`` off the direction to the goal, intermediate
-poses on arcs of radius ``turn_radius_factor * l / tan(phi_max)`` turn it towards the goal first
-(at most ``pi/3`` per arc); a goal heading more than ``max_goal_offset`` off the leg direction is
-replaced by the leg direction. Patrol legs marked *reverse* (out of a leaf) are driven backwards
-through the mirror symmetry of model (12) (:func:`mirror_states`): heading ``theta + pi``,
+elsewhere (after a skip, or from the start pose) are prepared by :func:`approach_poses`: when
+the direct leg's start or goal heading is more than ``max_start_offset`` / ``max_goal_offset``
+off the leg direction, the robot follows the shortest Dubins path of radius
+``turn_radius_factor * l / tan(phi_max)`` instead, cut into arcs of at most ``pi/3`` and straight
+pieces (:mod:`coverage_opt.dubins`). Each leg's duration is its ``a6*`` path length at the
+nominal speed (:func:`leg_duration`). Patrol legs marked *reverse* (out of a leaf) are driven
+backwards through the mirror symmetry of model (12) (:func:`mirror_states`): heading ``theta + pi``,
 steering ``-phi``, inputs ``-u``, guide point reflected through the rear axle; the rear-axle
 path, on which the planner's clearance margin is written, is the same.
 
@@ -175,8 +176,13 @@ def approach_poses(
 ) -> list[tuple[Pose, bool]]:
     """Sub-goals that take the robot from ``state`` to ``goal`` with drivable legs.
 
-    Returns ``[(pose, reverse), ...]`` ending with the goal (its heading possibly replaced by
-    the leg direction). See the module docstring for the rule.
+    Returns ``[(pose, reverse), ...]`` ending with the goal. A *direct* leg is used when the
+    direction to the goal is within ``max_start_offset`` of the robot's heading and within
+    ``max_goal_offset`` of the goal's heading (for a reverse leg, of the headings turned by pi).
+    Otherwise the robot drives forwards along the shortest Dubins path
+    (:func:`coverage_opt.dubins.dubins_path`) of radius ``turn_radius_factor * l /
+    tan(phi_max)``, cut into arcs of at most pi/3 and straight pieces: every sub-leg then starts
+    and ends within pi/6 of its direction.
 
     Examples
     --------
@@ -187,32 +193,21 @@ def approach_poses(
     >>> len(approach_poses(np.array([0.0, 0.0, math.pi, 0.0]), Pose(5.0, 0.0, 0.0), veh, opt)) > 1
     True
     """
+    from coverage_opt.dubins import dubins_path, dubins_waypoints
+
     x, y, th = float(state[0]), float(state[1]), float(state[2])
-    radius = options.turn_radius_factor * vehicle.min_turning_radius
-    out: list[tuple[Pose, bool]] = []
-    if reverse:
-        d = math.atan2(goal.y - y, goal.x - x)
-        if abs(_wrap(d - (th + math.pi))) > options.max_start_offset:
-            reverse = False  # not where the route expected us: drive forwards instead
-    if not reverse:
-        for _ in range(6):
-            d = math.atan2(goal.y - y, goal.x - x)
-            beta = _wrap(d - th)
-            if abs(beta) <= options.max_start_offset:
-                break
-            turn = math.copysign(min(abs(beta), math.pi / 3.0), beta)
-            # arc of the given radius turning by `turn`: chord of length 2 R sin(|turn|/2)
-            chord = 2.0 * radius * math.sin(abs(turn) / 2.0)
-            mid = th + turn / 2.0
-            x, y, th = x + chord * math.cos(mid), y + chord * math.sin(mid), _wrap(th + turn)
-            out.append((Pose(x, y, th), False))
     d = math.atan2(goal.y - y, goal.x - x)
-    heading_dir = goal.theta + (math.pi if reverse else 0.0)
-    theta = goal.theta
-    if abs(_wrap(heading_dir - d)) > options.max_goal_offset:
-        theta = _wrap(d + (math.pi if reverse else 0.0))
-    out.append((Pose(goal.x, goal.y, theta), reverse))
-    return out
+    flip = math.pi if reverse else 0.0
+    if (
+        abs(_wrap(d - th - flip)) <= options.max_start_offset
+        and abs(_wrap(d - goal.theta - flip)) <= options.max_goal_offset
+    ):
+        return [(goal, reverse)]
+    radius = options.turn_radius_factor * vehicle.min_turning_radius
+    path = dubins_path(Pose(x, y, th), goal, radius)
+    poses = dubins_waypoints(path) or [goal]
+    poses[-1] = goal  # exactly the goal (the path ends there up to rounding)
+    return [(p, False) for p in poses]
 
 
 # --------------------------------------------------------------------------------------------
@@ -232,9 +227,12 @@ class LegRequest:
     goal : Pose
         Goal guide-point pose (world); the steering angle at the goal is 0.
     reverse : bool
-        Drive backwards (see :func:`mirror_states`).
+        Always ``False`` for an executor: :func:`run_patrol` mirrors reverse legs
+        (:func:`mirror_states`) so that executors only drive forwards.
     sense : callable
         ``sense(t, state) -> list[Measurement]``: what the robot knows at time ``t``.
+    duration : float or None
+        Leg duration ``T`` [s] (:func:`leg_duration`); ``None`` = the executor's default.
     """
 
     state: FloatArray
@@ -242,6 +240,7 @@ class LegRequest:
     goal: Pose
     reverse: bool
     sense: Callable[[float, FloatArray], list[Measurement]]
+    duration: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -280,6 +279,71 @@ class LegRun:
 
 
 LegExecutor = Callable[[LegRequest], LegRun]
+"""Executes one forward leg (``request.reverse`` is always False: reverse legs are mirrored by
+:func:`run_patrol` before they reach the executor)."""
+
+
+def _mirror_pose(pose: Pose, wheelbase: float) -> Pose:
+    m = mirror_states(np.array([pose.x, pose.y, pose.theta, 0.0]), wheelbase)
+    return Pose(float(m[0]), float(m[1]), float(m[2]))
+
+
+def leg_duration(state: FloatArray, goal: Pose, vehicle: Vehicle, index: str = "length") -> float:
+    """Duration of a leg [s]: the length of its unconstrained (``a6*``) guide-point path at the
+    nominal speed, so that curved legs are not driven faster than straight ones (the default of
+    :func:`coverage_opt.leg.plan_leg` divides the straight rear-axle distance by the speed).
+
+    Examples
+    --------
+    >>> round(leg_duration(np.zeros(4), Pose(10.0, 0.0, 0.0), Vehicle(speed=2.0)), 9)
+    5.0
+    """
+    from coverage_opt.leg import plan_leg
+
+    plan = plan_leg(np.asarray(state, dtype=float), goal, vehicle)
+    alpha = plan.optimal_alpha(index)  # type: ignore[arg-type]
+    t = np.linspace(plan.t_start, plan.t_arrival, 201)
+    xy = plan.guide_points(t, alpha)
+    length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+    return max(length, 1e-9) / vehicle.speed
+
+
+def _execute(
+    executor: LegExecutor,
+    vehicle: Vehicle,
+    q: FloatArray,
+    now: float,
+    goal: Pose,
+    reverse: bool,
+    sense: Callable[[float, FloatArray], list[Measurement]],
+    index: str = "length",
+) -> LegRun:
+    """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back."""
+    if not reverse:
+        duration = leg_duration(q, goal, vehicle, index)
+        return executor(LegRequest(q.copy(), now, goal, False, sense, duration))
+    l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
+    mq, mgoal = mirror_states(q, l), _mirror_pose(goal, l)
+    run = executor(
+        LegRequest(
+            mq,
+            now,
+            mgoal,
+            False,
+            lambda t, state: sense(t, mirror_states(state, l)),
+            leg_duration(mq, mgoal, vehicle, index),
+        )
+    )
+    return LegRun(
+        t=run.t,
+        states=mirror_states(run.states, l),
+        inputs=mirror_inputs(run.inputs),
+        steps=run.steps,
+        reached=run.reached,
+        status=run.status,
+        replans=[dict(r, reverse=True) for r in run.replans],
+        fallbacks=run.fallbacks,
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -354,6 +418,7 @@ def run_patrol(
     executor: LegExecutor,
     options: SimulationOptions,
     rng: np.random.Generator | None = None,
+    index: str = "length",
 ) -> SimulationResult:
     """Drive the patrol route with the given leg executor (the patrol-level loop).
 
@@ -375,6 +440,8 @@ def run_patrol(
     options : SimulationOptions
     rng : numpy.random.Generator, optional
         Measurement noise source (needed when the options ask for noise).
+    index : {"length", "curvature"}
+        Performance index (for the leg durations, :func:`leg_duration`).
 
     Returns
     -------
@@ -426,7 +493,7 @@ def run_patrol(
         reached = True
         for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
             is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
-            run = executor(LegRequest(q.copy(), now, sub_goal, sub_reverse, sense))
+            run = _execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index)
             first = n_rows
             if run.t.size:
                 ts.append(run.t)
@@ -682,6 +749,7 @@ def simulate(
         executor,
         opts,
         rng=noise_rng,
+        index=config.index,
     )
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)

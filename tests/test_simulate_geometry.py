@@ -54,32 +54,43 @@ def test_approach_direct_leg():
     assert subs == [(Pose(4.0, 1.0, 0.2), False)]
 
 
-@pytest.mark.parametrize("heading", [math.pi, 2.0, -2.5, math.pi / 2])
-def test_approach_turns_until_the_goal_is_ahead(heading):
-    opt = SimulationOptions()
-    q = np.array([0.0, 0.0, heading, 0.0])
-    goal = Pose(6.0, 0.0, 0.0)
-    subs = approach_poses(q, goal, VEH, opt)
-    assert subs[-1][0].x == 6.0 and len(subs) >= 2
-    x, y, th = 0.0, 0.0, heading
-    radius = opt.turn_radius_factor * VEH.min_turning_radius
+def _check_drivable(q0, subs, opt):
+    """Every sub-leg starts and ends within the offsets of its own direction."""
+    x, y, th = q0
     for pose, rev in subs:
-        assert not rev
         d = math.atan2(pose.y - y, pose.x - x)
-        # every sub-leg is drivable: both headings within the limits of its direction
-        assert abs((d - th + math.pi) % (2 * math.pi) - math.pi) <= opt.max_start_offset + 1e-12
-        assert abs((pose.theta - d + math.pi) % (2 * math.pi) - math.pi) <= max(
-            opt.max_goal_offset, math.pi / 6 + 1e-12
-        )
-        if pose is not subs[-1][0]:
-            assert math.hypot(pose.x - x, pose.y - y) <= 2 * radius + 1e-12
+        flip = math.pi if rev else 0.0
+        assert abs(math.remainder(d - th - flip, 2 * math.pi)) <= opt.max_start_offset + 1e-9
+        assert abs(math.remainder(d - pose.theta - flip, 2 * math.pi)) <= opt.max_goal_offset + 1e-9
         x, y, th = pose.x, pose.y, pose.theta
 
 
-def test_approach_replaces_a_goal_heading_facing_away():
+@pytest.mark.parametrize("heading", [math.pi, 2.0, -2.5, math.pi / 2])
+@pytest.mark.parametrize("goal_heading", [0.0, math.pi, -math.pi / 2])
+def test_approach_follows_a_dubins_path_of_drivable_pieces(heading, goal_heading):
     opt = SimulationOptions()
-    subs = approach_poses(np.array([0.0, 0.0, 0.0, 0.0]), Pose(5.0, 0.0, math.pi), VEH, opt)
-    assert subs == [(Pose(5.0, 0.0, 0.0), False)]
+    q = np.array([0.0, 0.0, heading, 0.0])
+    goal = Pose(6.0, 0.0, goal_heading)
+    subs = approach_poses(q, goal, VEH, opt)
+    assert subs[-1] == (goal, False)  # the goal itself, with its own heading
+    if len(subs) > 1:
+        _check_drivable((0.0, 0.0, heading), subs, opt)
+        # pieces of at most pi/3 of turn
+        th = heading
+        for pose, _ in subs:
+            assert abs(math.remainder(pose.theta - th, 2 * math.pi)) <= math.pi / 3 + 1e-9
+            th = pose.theta
+
+
+def test_approach_close_goal_behind():
+    """The start leg case: the first waypoint 1.5 m behind-right of the start pose."""
+    opt = SimulationOptions()
+    subs = approach_poses(np.array([1.5, 1.5, 0.0, 0.0]), Pose(1.5, 0.0, math.pi / 2), VEH, opt)
+    _check_drivable((1.5, 1.5, 0.0), subs, opt)
+    assert subs[-1][0] == Pose(1.5, 0.0, math.pi / 2)
+    radius = opt.turn_radius_factor * VEH.min_turning_radius
+    length = sum(math.hypot(b[0].x - a[0].x, b[0].y - a[0].y) for a, b in zip(subs, subs[1:], strict=False))
+    assert length < 4 * math.pi * radius  # at most about one loop, not circling
 
 
 def test_reverse_kept_only_when_backing_out_makes_sense():
@@ -87,9 +98,10 @@ def test_reverse_kept_only_when_backing_out_makes_sense():
     # facing +x at (5, 0), backing out to (0, 0) keeps facing +x
     subs = approach_poses(np.array([5.0, 0.0, 0.0, 0.0]), Pose(0.0, 0.0, 0.0), VEH, opt, True)
     assert subs == [(Pose(0.0, 0.0, 0.0), True)]
-    # facing -x: the goal is ahead, so drive forwards instead
+    # facing -x: backing out is impossible, so drive forwards to the goal pose
     subs = approach_poses(np.array([5.0, 0.0, math.pi, 0.0]), Pose(0.0, 0.0, 0.0), VEH, opt, True)
-    assert subs[-1][1] is False and math.cos(subs[-1][0].theta) == pytest.approx(-1.0)
+    assert all(not rev for _, rev in subs) and subs[-1][0] == Pose(0.0, 0.0, 0.0)
+    _check_drivable((5.0, 0.0, math.pi), subs, opt)
 
 
 def test_bad_options():

@@ -1,0 +1,180 @@
+"""Dubins paths: the shortest forward path of bounded curvature between two poses.
+
+Used by the closed-loop simulation to join poses that one chained-form leg cannot (the start
+heading or the goal heading too far off the leg direction): the Dubins path is cut into pieces
+-- arcs of at most ``pi/3`` and straight segments -- whose end poses are drivable legs.
+
+The six words (LSL, RSR, LSR, RSL, RLR, LRL) follow Shkel & Lumelsky, "Classification of the
+Dubins set" (2001), in the normalised form with ``d = D / R``, ``a = theta0 - phi``,
+``b = theta1 - phi``; every candidate is checked by integrating its segments
+(:func:`dubins_end`), so a wrong formula can only drop a candidate, never return a wrong path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.types import Pose
+
+__all__ = ["DubinsPath", "dubins_path", "dubins_end", "dubins_waypoints"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _mod(a: float) -> float:
+    return a % _TWO_PI
+
+
+@dataclass(frozen=True, slots=True)
+class DubinsPath:
+    """A Dubins path: three segments ``word[i]`` in ``"LSR"`` of lengths ``lengths[i]``.
+
+    Attributes
+    ----------
+    start : Pose
+    radius : float
+        Turning radius ``R`` [m].
+    word : str
+        Three letters: ``L`` (left arc), ``S`` (straight), ``R`` (right arc).
+    lengths : (float, float, float)
+        Segment lengths in units of ``R`` (arc angles [rad] for ``L``/``R``).
+    """
+
+    start: Pose
+    radius: float
+    word: str
+    lengths: tuple[float, float, float]
+
+    @property
+    def length(self) -> float:
+        """Total length [m]."""
+        return self.radius * sum(self.lengths)
+
+
+def _step(pose: tuple[float, float, float], kind: str, length: float, radius: float):
+    x, y, th = pose
+    if kind == "S":
+        return x + radius * length * math.cos(th), y + radius * length * math.sin(th), th
+    sign = 1.0 if kind == "L" else -1.0
+    th2 = th + sign * length
+    x2 = x + sign * radius * (math.sin(th2) - math.sin(th))
+    y2 = y - sign * radius * (math.cos(th2) - math.cos(th))
+    return x2, y2, th2
+
+
+def dubins_end(path: DubinsPath) -> Pose:
+    """End pose of a Dubins path (integrating its segments).
+
+    Examples
+    --------
+    >>> p = DubinsPath(Pose(0.0, 0.0, 0.0), 1.0, "LSL", (math.pi / 2, 2.0, 0.0))
+    >>> e = dubins_end(p)
+    >>> round(e.x, 9), round(e.y, 9), round(e.theta, 9)
+    (1.0, 3.0, 1.570796327)
+    """
+    pose = (path.start.x, path.start.y, path.start.theta)
+    for kind, length in zip(path.word, path.lengths, strict=True):
+        pose = _step(pose, kind, length, path.radius)
+    return Pose(pose[0], pose[1], math.remainder(pose[2], _TWO_PI))
+
+
+def _candidates(d: float, a: float, b: float) -> list[tuple[str, tuple[float, float, float]]]:
+    sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+    cab = math.cos(a - b)
+    out: list[tuple[str, tuple[float, float, float]]] = []
+    # LSL
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)
+    if p2 >= 0.0:
+        tmp = math.atan2(cb - ca, d + sa - sb)
+        out.append(("LSL", (_mod(-a + tmp), math.sqrt(p2), _mod(b - tmp))))
+    # RSR
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
+    if p2 >= 0.0:
+        tmp = math.atan2(ca - cb, d - sa + sb)
+        out.append(("RSR", (_mod(a - tmp), math.sqrt(p2), _mod(-b + tmp))))
+    # LSR
+    p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
+    if p2 >= 0.0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        out.append(("LSR", (_mod(-a + tmp), p, _mod(-_mod(b) + tmp))))
+    # RSL
+    p2 = d * d - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)
+    if p2 >= 0.0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        out.append(("RSL", (_mod(a - tmp), p, _mod(b - tmp))))
+    # RLR
+    tmp = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = _mod(_TWO_PI - math.acos(tmp))
+        t = _mod(a - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+        out.append(("RLR", (t, p, _mod(a - b - t + p))))
+    # LRL
+    tmp = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = _mod(_TWO_PI - math.acos(tmp))
+        t = _mod(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
+        out.append(("LRL", (t, p, _mod(_mod(b) - a - t + p))))
+    return out
+
+
+def dubins_path(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> DubinsPath:
+    """The shortest Dubins path from ``start`` to ``goal`` with turning radius ``radius``.
+
+    Every candidate word is integrated and kept only if it ends at ``goal`` (within ``tol``
+    relative to ``radius``).
+
+    Examples
+    --------
+    >>> p = dubins_path(Pose(0.0, 0.0, 0.0), Pose(10.0, 0.0, 0.0), 1.0)
+    >>> p.word[1], round(p.length, 9)
+    ('S', 10.0)
+    >>> q = dubins_path(Pose(0.0, 0.0, 0.0), Pose(0.0, 0.0, math.pi), 1.0)  # turn on the spot
+    >>> round(q.length, 6) > 2 * 1.0 * math.pi / 2
+    True
+    """
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise InvalidParameterError(f"radius must be finite and > 0 [m], got {radius!r}")
+    dx, dy = goal.x - start.x, goal.y - start.y
+    d = math.hypot(dx, dy) / radius
+    phi = math.atan2(dy, dx) if d > 0 else 0.0
+    a, b = _mod(start.theta - phi), _mod(goal.theta - phi)
+    best: DubinsPath | None = None
+    for word, lengths in _candidates(d, a, b):
+        cand = DubinsPath(start, radius, word, lengths)
+        end = dubins_end(cand)
+        err = math.hypot(end.x - goal.x, end.y - goal.y) / radius
+        err += abs(math.remainder(end.theta - goal.theta, _TWO_PI))
+        if err <= tol and (best is None or cand.length < best.length):
+            best = cand
+    if best is None:  # pragma: no cover - some word always exists between two poses
+        raise RuntimeError(f"no Dubins path found from {start} to {goal}")
+    return best
+
+
+def dubins_waypoints(path: DubinsPath, max_turn: float = math.pi / 3) -> list[Pose]:
+    """Poses along a Dubins path: the end of every straight segment and of every arc piece
+    (arcs cut into pieces of at most ``max_turn`` [rad]); ends with the path's end pose.
+
+    Examples
+    --------
+    >>> p = dubins_path(Pose(0.0, 0.0, 0.0), Pose(0.0, 4.0, math.pi), 1.0)
+    >>> w = dubins_waypoints(p)
+    >>> all(abs(math.remainder(b.theta - a.theta, 2 * math.pi)) <= math.pi / 3 + 1e-9
+    ...     for a, b in zip([p.start] + w[:-1], w))
+    True
+    """
+    out: list[Pose] = []
+    pose = (path.start.x, path.start.y, path.start.theta)
+    for kind, length in zip(path.word, path.lengths, strict=True):
+        if length <= 1e-9:
+            continue
+        pieces = 1 if kind == "S" else max(int(math.ceil(length / max_turn - 1e-9)), 1)
+        for _ in range(pieces):
+            pose = _step(pose, kind, length / pieces, path.radius)
+            out.append(Pose(pose[0], pose[1], math.remainder(pose[2], _TWO_PI)))
+    return out
