@@ -89,7 +89,9 @@ def test_approach_close_goal_behind():
     _check_drivable((1.5, 1.5, 0.0), subs, opt)
     assert subs[-1][0] == Pose(1.5, 0.0, math.pi / 2)
     radius = opt.turn_radius_factor * VEH.min_turning_radius
-    length = sum(math.hypot(b[0].x - a[0].x, b[0].y - a[0].y) for a, b in zip(subs, subs[1:], strict=False))
+    length = sum(
+        math.hypot(b[0].x - a[0].x, b[0].y - a[0].y) for a, b in zip(subs, subs[1:], strict=False)
+    )
     assert length < 4 * math.pi * radius  # at most about one loop, not circling
 
 
