@@ -516,7 +516,7 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "velocity_noise": Number(0.0, ge=0.0, unit="[m/s]"),
     "max_start_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
     "max_goal_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
-    "turn_radius_factor": Number(2.0, gt=0.0),
+    "turn_radius_factor": Number(3.0, gt=0.0),
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
 }
 """``[simulation]``: options of :class:`coverage_opt.simulate.SimulationOptions`."""

@@ -112,7 +112,7 @@ class SimulationOptions:
     max_revisits: int = 1
     max_start_offset: float = 1.2
     max_goal_offset: float = 1.2
-    turn_radius_factor: float = 2.0
+    turn_radius_factor: float = 3.0
     reach_tolerance: float = 0.05
     position_noise: float = 0.0
     velocity_noise: float = 0.0
@@ -181,8 +181,9 @@ def approach_poses(
     ``max_goal_offset`` of the goal's heading (for a reverse leg, of the headings turned by pi).
     Otherwise the robot drives forwards along the shortest Dubins path
     (:func:`coverage_opt.dubins.dubins_path`) of radius ``turn_radius_factor * l /
-    tan(phi_max)``, cut into arcs of at most pi/3 and straight pieces: every sub-leg then starts
-    and ends within pi/6 of its direction.
+    tan(phi_max)``, cut into arcs of at most pi/3 and straight pieces (every sub-leg then starts
+    and ends within pi/6 of its direction); pieces shorter than ``R/2`` are merged into the next
+    one when the merged leg still meets the offsets.
 
     Examples
     --------
@@ -207,7 +208,23 @@ def approach_poses(
     path = dubins_path(Pose(x, y, th), goal, radius)
     poses = dubins_waypoints(path) or [goal]
     poses[-1] = goal  # exactly the goal (the path ends there up to rounding)
-    return [(p, False) for p in poses]
+    # drop intermediate poses closer than R/2 to the previous kept one when the merged leg is
+    # still drivable: very short legs need very large curvature (zero steering at both ends)
+    kept: list[Pose] = []
+    prev = Pose(x, y, th)
+    for i, p in enumerate(poses):
+        last = i == len(poses) - 1
+        if not last and math.hypot(p.x - prev.x, p.y - prev.y) < 0.5 * radius:
+            nxt = poses[i + 1]
+            dn = math.atan2(nxt.y - prev.y, nxt.x - prev.x)
+            if (
+                abs(_wrap(dn - prev.theta)) <= options.max_start_offset
+                and abs(_wrap(dn - nxt.theta)) <= options.max_goal_offset
+            ):
+                continue
+        kept.append(p)
+        prev = p
+    return [(p, False) for p in kept]
 
 
 # --------------------------------------------------------------------------------------------
