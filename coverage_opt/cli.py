@@ -23,6 +23,7 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 COMMANDS: tuple[str, ...] = (
     "cover",
     "density",
+    "patrol",
     "segment",
     "simulate",
     "animate",

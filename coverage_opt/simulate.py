@@ -737,7 +737,9 @@ def simulate(
     opts = config.options
     region = config.region
     cover = cover_region(region, config.coverage_radius, config.cover_mode)
-    patrol = plan_patrol(cover, config.start, config.patrol_mode, config.closed)
+    patrol = plan_patrol(
+        cover, config.start, config.patrol_mode, config.closed, wheelbase=config.vehicle.wheelbase
+    )
     poses = np.asarray(patrol.poses, dtype=float)
     start_pose = config.start if config.start is not None else Pose(*poses[0])
     start = np.array([start_pose.x, start_pose.y, start_pose.theta, 0.0])
