@@ -158,8 +158,8 @@ def test_export_documents(tiny_run, tmp_path):
 
 
 def test_same_seed_same_run_other_seed_other_world():
-    cfg = small_config(options=SimulationOptions(dt=0.1, max_time=8.0))
-    ex = free_space_executor(VEH, cfg.sample_period, 0.1, cfg.index)
+    cfg = small_config(options=SimulationOptions(dt=0.1, max_time=3.0))
+    ex = free_space_executor(VEH, 2.0, 0.1, cfg.index)
     a, b, c = (
         simulate(cfg, executor=ex),
         simulate(cfg, executor=ex),
@@ -168,18 +168,18 @@ def test_same_seed_same_run_other_seed_other_world():
     assert a.obstacles == b.obstacles and a.obstacles != c.obstacles
     assert np.array_equal(a.result.states, b.result.states)
     # the time limit is checked between legs: the leg in progress is finished
-    assert a.result.stopped == "time limit" and 8.0 <= a.result.t[-1] <= 8.0 + 10.0
+    assert a.result.stopped == "time limit" and 3.0 <= a.result.t[-1] <= 3.0 + 10.0
 
 
 def test_skip_and_revisit_policy():
     """A leg that cannot reach its waypoint is skipped and retried after the route."""
-    wps = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [10.0, 0.0, 0.0], [15.0, 0.0, 0.0]])
-    base = free_space_executor(VEH, 0.5, 0.1, "curvature")
+    wps = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0], [9.0, 0.0, 0.0]])
+    base = free_space_executor(VEH, 1.5, 0.1, "curvature")
     attempts = {"n": 0}
 
     def blocked_once(req):
         run = base(req)
-        if abs(req.goal.x - 10.0) < 1e-9 and attempts["n"] == 0:
+        if abs(req.goal.x - 6.0) < 1e-9 and attempts["n"] == 0:
             attempts["n"] += 1
             half = run.t.size // 2  # stop half-way: waypoint not reached
             cut = int(np.searchsorted(run.steps, half))
