@@ -14,7 +14,13 @@ from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
 from coverage_opt.cover import cover_region
-from coverage_opt.patrol import LEG_STEP, check_patrol, lattice_neighbours, plan_patrol
+from coverage_opt.patrol import (
+    LEG_STEP,
+    check_patrol,
+    drop_edges_outside,
+    lattice_neighbours,
+    plan_patrol,
+)
 from coverage_opt.region import Region
 from coverage_opt.types import Pose
 
@@ -71,6 +77,10 @@ def test_property_waypoints_in_region_and_steps_between_neighbours(region, mode,
     assert np.all(shapely.distance(poly, shapely.points(path.poses[:, :2])) <= 1e-9)
     lat = cover.lattice
     graph = lattice_neighbours(lat, cover.centers, cover.radius)
+    # the planner drives only Def. 1 pairs whose segment stays in the region
+    graph = drop_edges_outside(
+        graph, cover.centers, poly, region.distance_to_boundary(cover.centers)
+    )
     connected = connected_components(graph, directed=False)[0] == 1
     for i, (a, b) in enumerate(zip(path.route[:-1], path.route[1:], strict=True)):
         on = lat[a, 0] > 0 and lat[b, 0] > 0
