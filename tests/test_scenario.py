@@ -168,7 +168,7 @@ def test_load_scenario_file_errors(tmp_path: Path) -> None:
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.stem)
 def test_shipped_scenarios_are_valid(path: Path) -> None:
     sc = load_scenario(path)
-    assert sc.name == path.stem and sc.segment is not None
+    assert sc.name == path.stem and (sc.segment is not None or sc.is_patrol)
 
 
 def test_shipped_scenarios_exist() -> None:
@@ -206,9 +206,20 @@ def test_validator_kinds() -> None:
 
 def test_sections_registry_drives_the_top_level() -> None:
     """Every top-level key comes from SECTIONS (the extension point)."""
-    assert list(SECTIONS) == ["name", "robot", "segment", "planner", "obstacles"]
-    with pytest.raises(ScenarioError, match="expected one of: name, obstacles, planner, robot"):
-        parse_scenario("[region]\nx = 1")
+    assert list(SECTIONS) == [
+        "name",
+        "robot",
+        "segment",
+        "planner",
+        "obstacles",
+        # patrol scenarios (issue 7)
+        "region",
+        "coverage",
+        "patrol",
+        "simulation",
+    ]
+    with pytest.raises(ScenarioError, match="expected one of: coverage, name, obstacles, patrol"):
+        parse_scenario("[area]\nx = 1")
 
 
 def test_robot_limits_and_values() -> None:
