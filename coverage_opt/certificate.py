@@ -45,7 +45,7 @@ from scipy.spatial import Delaunay, QhullError, cKDTree
 from coverage_opt.errors import InvalidParameterError, InvalidRegionError
 from coverage_opt.types import FloatArray
 
-__all__ = ["CoverageCertificate", "certify", "coverage_radius", "COMPLETE_RTOL"]
+__all__ = ["CoverageCertificate", "certify", "coverage_radius", "region_cells", "COMPLETE_RTOL"]
 
 COMPLETE_RTOL = 1e-9
 """Relative slack accepted for floating-point rounding: complete iff radius <= R_c (1 + 1e-9)."""
@@ -337,3 +337,43 @@ def _uncovered_area(
     disks = shapely.buffer(shapely.points(diagram.centers[cells]), radius, quad_segs=quad_segs)
     pieces = shapely.difference(shapely.intersection(polys, geom), disks)
     return float(np.sum(shapely.area(pieces)))
+
+
+def region_cells(region: object, centers: ArrayLike) -> np.ndarray:
+    """The Voronoi cell of each centre clipped to Ω: ``cell_i ∩ Ω`` as shapely geometries.
+
+    Parameters
+    ----------
+    region : Region, shapely Polygon or MultiPolygon
+    centers : (N, 2) array_like
+        Distinct disk centres [m] (duplicates raise).
+
+    Returns
+    -------
+    (N,) object ndarray of shapely geometries
+        Possibly empty, or with several pieces when Ω is not convex or has holes.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> cells = region_cells(box(0, 0, 2, 1), [[0.5, 0.5], [1.5, 0.5]])
+    >>> [round(c.area, 12) for c in cells]
+    [1.0, 1.0]
+    """
+    geom = _geometry(region)
+    pts = np.asarray(centers, dtype=float).reshape(-1, 2)
+    if len(np.unique(pts, axis=0)) != len(pts):
+        raise InvalidParameterError("region_cells needs distinct centres")
+    if len(pts) == 0:
+        return np.empty(0, dtype=object)
+    diagram = _build(geom, pts)
+    flat = diagram.simplices.ravel()
+    order = np.argsort(flat, kind="stable")
+    sorted_sites = flat[order]
+    ids = np.arange(len(pts))
+    lo = np.searchsorted(sorted_sites, ids, side="left")
+    hi = np.searchsorted(sorted_sites, ids, side="right")
+    take = np.concatenate([order[a:b] for a, b in zip(lo, hi, strict=True)]) // 3
+    owner = np.repeat(ids, hi - lo)
+    cells = shapely.convex_hull(shapely.multipoints(diagram.circumcenters[take], indices=owner))
+    return shapely.intersection(cells, geom)

@@ -56,8 +56,8 @@ SQRT3 = math.sqrt(3.0)
 DENSITY_LIMIT = 2.0 * math.pi * SQRT3 / 9.0
 """Kershner's thinnest covering density 2 pi sqrt(3) / 9 = 1.2092 (eq. (8))."""
 
-MODES: tuple[str, ...] = ("paper",)
-"""Cover modes available (``certified`` and ``min`` arrive with issue 3)."""
+MODES: tuple[str, ...] = ("paper", "certified", "min")
+"""The cover modes of :func:`cover_region`."""
 Mode = Literal["paper", "certified", "min"]
 NOT_ON_LATTICE = -1
 """Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""

@@ -323,13 +323,37 @@ class Region:
         return shapely.intersects_xy(self.polygon, pts[:, 0], pts[:, 1])
 
     def nearest_points(self, points: ArrayLike) -> FloatArray:
-        """The nearest point of Ω to each query point [m], shape (k, 2) (itself if inside)."""
+        """The nearest point of Ω to each query point [m], shape (k, 2) (itself if inside).
+
+        A projected point that rounding leaves just outside Ω is nudged along the inward normal
+        of the nearest boundary edge (by at most 1e-9 of the region's size) so that
+        :meth:`contains` holds for the returned points.
+        """
         pts = _points(points)
         out = pts.copy()
         outside = ~self.contains(pts)
         if np.any(outside):
             lines = shapely.shortest_line(self.polygon, shapely.points(pts[outside]))
             out[outside] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0, :]
+            idx = np.nonzero(outside)[0]
+            x0, y0, x1, y1 = self.polygon.bounds
+            size = max(x1 - x0, y1 - y0)
+            step = 1e-15 * size
+            bad = idx[~self.contains(out[idx])]
+            if len(bad):
+                # inward normal of the nearest boundary edge (Ω lies to the left of every edge:
+                # exterior counter-clockwise, holes clockwise)
+                segs = self.boundary_segments
+                tree = shapely.STRtree(shapely.linestrings(segs))
+                nearest = tree.nearest(shapely.points(out[bad]))
+                e = segs[nearest, 1] - segs[nearest, 0]
+                normal = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(*e.T)[:, None]
+                base = out[bad].copy()
+                while len(bad) and step <= 1e-9 * size:
+                    out[bad] = base + step * normal
+                    still = ~self.contains(out[bad])
+                    bad, base, normal = bad[still], base[still], normal[still]
+                    step *= 4.0
         return out
 
 
