@@ -179,9 +179,11 @@ def move_inside(
     every vertex ``v`` of ``S_i`` (then the disk covers the polygon ``S_i``, its convex hull
     being inside the disk). Tried in order: the nearest point of Ω to ``p_i`` (always works for
     convex Ω, projection onto a convex set being non-expansive); the point nearest ``p_i`` of
-    ``Ω ∩ ⋂_v D(v, R_c)`` (disks replaced by inscribed polygons, so the point is feasible);
-    otherwise each connected piece of ``S_i`` separately. A centre whose piece is empty is
-    dropped. Pieces that no point of Ω can cover alone are left to the caller's repair step.
+    ``Ω ∩ ⋂_v D(v, R_c)`` (disks replaced by inscribed polygons, so the point is feasible); the
+    nearest point of Ω if, with the neighbouring disks as placed so far, it covers ``S_i``
+    (exact local certificate; a later move of a neighbour can undo this, which the caller's
+    global certificate and repair catch); otherwise each connected piece of ``S_i`` gets its own
+    centre. A centre whose piece is empty is dropped.
 
     Returns
     -------
@@ -196,32 +198,43 @@ def move_inside(
     if not np.any(outside):
         return centers, lattice, stats
     cells = region_cells(region, centers)
-    new_c = [c for c, o in zip(centers, outside, strict=True) if not o]
-    new_l = [lk for lk, o in zip(lattice, outside, strict=True) if not o]
+    current = centers.copy()  # positions as moves happen (outside ones not yet processed)
+    alive = np.ones(len(centers), dtype=bool)
+    extra_c: list[FloatArray] = []
+    new_l = lattice.copy()
     limit = radius * (1.0 + 1e-10)  # hex-lattice pieces have vertices at exactly R_c
+    tree = cKDTree(centers)
     for i in np.nonzero(outside)[0]:
         piece = _polygonal(cells[i])
         if piece is None:
             stats["dropped"] += 1
+            alive[i] = False
             continue
         c = _covering_point(region, piece, centers[i], limit)
+        if c is None:
+            # the nearest point of Ω, if it covers the piece together with the other disks
+            near = region.nearest_points(centers[i][None, :])[0]
+            others = [j for j in tree.query_ball_point(centers[i], 3.0 * radius)
+                      if j != i and alive[j]]
+            pool = np.concatenate([near[None, :], current[others], *[e[None] for e in extra_c]])
+            if coverage_radius(piece, pool)[0] <= limit:
+                c = near
         if c is not None:
-            new_c.append(c)
-            new_l.append(np.array([NOT_ON_LATTICE, NOT_ON_LATTICE]))
+            current[i] = c
+            new_l[i] = (NOT_ON_LATTICE, NOT_ON_LATTICE)
             stats["moved"] += 1
             continue
-        parts = list(shapely.get_parts(piece))
         stats["split"] += 1
-        for part in parts:
+        alive[i] = False
+        for part in shapely.get_parts(piece):
             c = _covering_point(region, part, centers[i], limit)
             if c is None:
-                # keep the best effort (nearest point of the part's centroid); repaired later
+                # best effort (nearest point to the part's centroid); the caller repairs
                 c = region.nearest_points(np.asarray(part.centroid.coords))[0]
                 stats["unresolved"] += 1
-            new_c.append(c)
-            new_l.append(np.array([NOT_ON_LATTICE, NOT_ON_LATTICE]))
-    out_c = np.asarray(new_c, dtype=float).reshape(-1, 2)
-    out_l = np.asarray(new_l, dtype=np.int64).reshape(-1, 2)
+            extra_c.append(c)
+    out_c = np.concatenate([current[alive], np.asarray(extra_c).reshape(-1, 2)])
+    out_l = np.concatenate([new_l[alive], np.full((len(extra_c), 2), NOT_ON_LATTICE)])
     out_c, idx = np.unique(out_c, axis=0, return_index=True)
     return out_c, out_l[idx], stats
 
@@ -460,16 +473,26 @@ def _boundary_samples(region: Region, spacing: float) -> FloatArray:
     return np.concatenate(pts)
 
 
-def _grid_inside(region: Region, spacing: float, hexagonal: bool = True) -> FloatArray:
-    x0, y0, x1, y1 = region.bounds
-    dy = spacing * (SQRT3 / 2 if hexagonal else 1.0)
-    ys = np.arange(y0, y1 + dy, dy)
-    rows = []
-    for j, y in enumerate(ys):
-        shift = 0.5 * spacing if (hexagonal and j % 2) else 0.0
-        xs = np.arange(x0 + shift, x1 + spacing, spacing)
-        rows.append(np.stack([xs, np.full_like(xs, y)], axis=1))
-    grid = np.concatenate(rows)
+def _grid_inside(
+    region: Region, spacing: float, rect: OrientedRect | None = None
+) -> FloatArray:
+    """Points of a triangular grid with the given spacing [m] that lie in Ω.
+
+    With ``rect`` the grid is aligned with the rectangle's axes and centred on its centre
+    (symmetric placements such as the centre of a square are then grid points).
+    """
+    if rect is None:
+        x0, y0, x1, y1 = region.bounds
+        rect = OrientedRect(((x0 + x1) / 2, (y0 + y1) / 2), x1 - x0 + 1e-300,
+                            y1 - y0 + 1e-300, 0.0)
+    dy = spacing * SQRT3 / 2
+    nx = int(math.ceil(rect.width / (2 * spacing))) + 1
+    ny = int(math.ceil(rect.height / (2 * dy))) + 1
+    jj, ii = np.meshgrid(np.arange(-ny, ny + 1), np.arange(-nx, nx + 1), indexing="ij")
+    x = (ii + 0.5 * (jj % 2)) * spacing
+    y = jj * dy
+    local = np.stack([x.ravel(), y.ravel()], axis=1)
+    grid = local @ rect.rotation.T + np.asarray(rect.center)
     return grid[region.contains(grid)]
 
 
@@ -482,6 +505,63 @@ def _unique_index(a: FloatArray, scale: float) -> IntArray:
 
 def _unique_rows(a: FloatArray, scale: float) -> FloatArray:
     return a[_unique_index(a, scale)]
+
+
+def _reduce(a: Any) -> tuple[Any, IntArray]:
+    """Shrink a set-cover matrix without changing its optimum value.
+
+    Identical and dominated rows (a witness whose covering set contains another witness's
+    covering set is implied) and dominated columns (a candidate covering a subset of what
+    another candidate covers; of identical ones the first is kept) are removed.
+
+    Returns
+    -------
+    a : csr_matrix
+        The reduced 0/1 matrix.
+    cols : (k,) int ndarray
+        Original indices of the kept columns.
+    """
+    a = a.tocsr()
+    a.sort_indices()
+    # identical rows (hash of the sorted column indices)
+    seen: dict[bytes, int] = {}
+    for i in range(a.shape[0]):
+        seen.setdefault(a.indices[a.indptr[i]:a.indptr[i + 1]].tobytes(), i)
+    a = a[np.sort(np.fromiter(seen.values(), dtype=np.int64))]
+    # dominated rows: row i goes if some shorter row j is a subset of it; such an i contains
+    # the rarest column of j, so only the rows of that column are compared with j
+    drop_rows = np.zeros(a.shape[0], dtype=bool)
+    csc = a.tocsc()
+    colcount = np.diff(csc.indptr)
+    rlen = np.diff(a.indptr)
+    row_of = np.repeat(np.arange(a.shape[0]), rlen)
+    by_rarity = np.lexsort((colcount[a.indices], row_of))
+    rarest = a.indices[by_rarity[a.indptr[:-1]]]
+    counts = colcount[rarest]
+    js = np.repeat(np.arange(a.shape[0]), counts)
+    offsets = np.repeat(csc.indptr[rarest] - np.cumsum(counts) + counts, counts)
+    is_ = csc.indices[offsets + np.arange(int(counts.sum()))]
+    keep_pairs = rlen[is_] > rlen[js]
+    js, is_ = js[keep_pairs], is_[keep_pairs]
+    # subset test on bitsets of the rows (64 columns per word)
+    words = (a.shape[1] + 63) // 64
+    bits = np.zeros((a.shape[0], words), dtype=np.uint64)
+    shift = (a.indices % 64).astype(np.uint64)
+    np.bitwise_or.at(bits, (row_of, a.indices // 64), np.left_shift(np.uint64(1), shift))
+    for start in range(0, len(js), 500000):  # bounded memory
+        jj, ii = js[start:start + 500000], is_[start:start + 500000]
+        subset = ~np.any(bits[jj] & ~bits[ii], axis=1)
+        drop_rows[ii[subset]] = True
+    a = a[~drop_rows]
+    clen = np.asarray(a.sum(axis=0)).ravel()
+    t = (a.T @ a).tocoo()
+    dom = (t.data == clen[t.row]) & ((clen[t.col] > clen[t.row]) | (
+        (clen[t.col] == clen[t.row]) & (t.col < t.row)))
+    drop_cols = np.zeros(a.shape[1], dtype=bool)
+    drop_cols[t.row[dom]] = True
+    drop_cols |= clen == 0
+    cols = np.nonzero(~drop_cols)[0]
+    return a[:, cols].tocsr(), cols
 
 
 def _solve_set_cover(
@@ -513,13 +593,14 @@ def _solve_set_cover(
     a.data[:] = 1.0
     if np.any(np.diff(a.indptr) == 0):
         return None, {"status": "uncoverable witness"}
+    a, col_ids = _reduce(a)
     constraints = [LinearConstraint(a, lb=1.0, ub=np.inf)]
     if max_count is not None:
-        constraints.append(LinearConstraint(np.ones((1, len(candidates))), lb=0, ub=max_count))
+        constraints.append(LinearConstraint(np.ones((1, a.shape[1])), lb=0, ub=max_count))
     res = milp(
-        c=np.ones(len(candidates)),
+        c=np.ones(a.shape[1]),
         constraints=constraints,
-        integrality=np.ones(len(candidates)),
+        integrality=np.ones(a.shape[1]),
         bounds=Bounds(0.0, 1.0),
         options={"time_limit": max(time_limit, 0.1), "disp": False},
     )
@@ -531,10 +612,13 @@ def _solve_set_cover(
         "bound": getattr(res, "mip_dual_bound", None),
         "rows": int(a.shape[0]),
         "cols": int(a.shape[1]),
+        "witness_rows": int(len(witnesses)),
     }
     if res.x is None:
         return None, info
-    return res.x > 0.5, info
+    x = np.zeros(len(candidates), dtype=bool)
+    x[col_ids[res.x > 0.5]] = True
+    return x, info
 
 
 def _arrangement_witnesses(
@@ -698,6 +782,7 @@ def cover_min(
     time_limit: float = 20.0,
     fine_limit: int = 30,
     fine_spacing: float = 0.5,
+    fine_time: float = 8.0,
     witness_spacing: float = 1 / 3,
     patch: float = 0.25,
     max_rounds: int = 60,
@@ -722,6 +807,8 @@ def cover_min(
         candidates inside Ω and on ∂Ω.
     fine_spacing : float
         Spacing of that grid in units of R_c.
+    fine_time : float
+        MILP budget of the second phase [s] (within ``time_limit``).
     witness_spacing : float
         Spacing of the initial witness grid inside Ω, in units of R_c (boundary witnesses at
         half of it).
@@ -788,14 +875,17 @@ def cover_min(
     remaining = time_limit - state.milp_time
     if best["count"] <= fine_limit and remaining > 0:
         fine = np.concatenate([
-            _grid_inside(region, fine_spacing * radius),
+            _grid_inside(region, fine_spacing * radius, rect),
             _boundary_samples(region, fine_spacing * radius),
+            region.nearest_points(
+                np.array([rect.center, region.polygon.centroid.coords[0]])
+            ),
         ])
         all_c = np.concatenate([state.candidates, fine])
         all_lk = np.concatenate([state.cand_lk, np.full((len(fine), 2), NOT_ON_LATTICE)])
         keep = _unique_index(all_c, scale)
         state.optimal, state.lower_bound = False, 1  # the bounds refer to the new, larger C
-        state.run(all_c[keep], all_lk[keep], remaining, max_rounds)
+        state.run(all_c[keep], all_lk[keep], min(remaining, fine_time), max_rounds)
         phases = 2
     best_centers, best_lattice, source = state.best
     optimal, lower_bound, rounds = state.optimal, state.lower_bound, state.rounds
