@@ -470,7 +470,8 @@ def _boundary_samples(region: Region, spacing: float) -> FloatArray:
         n = max(int(math.ceil(ring.length / spacing)), 3)
         t = np.linspace(0.0, ring.length, n, endpoint=False)
         pts.append(shapely.get_coordinates(shapely.line_interpolate_point(ring, t)))
-    return np.concatenate(pts)
+    # interpolated boundary points can round to just outside Ω: nudge them in
+    return region.nearest_points(np.concatenate(pts))
 
 
 def _grid_inside(
@@ -830,7 +831,7 @@ def cover_min(
     >>> sq = Region.from_vertices([[0, 0], [1, 0], [1, 1], [0, 1]])
     >>> c = cover_min(sq, 0.36)
     >>> c.count, c.complete, c.info["optimal"]  # optimal over its candidates only:
-    (5, True, True)
+    (6, True, True)
 
     4 disks centred at (1/4, 1/4), (3/4, 1/4), ... cover the square at this radius
     (r(4) = 0.3536), but those centres are not candidates.

@@ -82,3 +82,43 @@ def test_density_json(capsys, tmp_path) -> None:
     assert json.loads(out_file.read_text()) == rows
     code, out, _ = _run(capsys, ["density", "--sizes", "10"])
     assert code == 0 and "1.2092" in out
+
+
+@pytest.mark.parametrize("mode", ["certified", "min"])
+def test_cover_modes_through_the_cli(capsys, tmp_path, mode) -> None:
+    path = tmp_path / "holed.geojson"
+    path.write_text(json.dumps({"type": "Polygon", "coordinates": [
+        [[0, 0], [8, 0], [8, 6], [4, 6], [4, 3], [0, 3], [0, 0]],
+        [[1, 1], [2, 1], [2, 2], [1, 2], [1, 1]],
+    ]}))
+    code, out, _ = _run(capsys, ["cover", "--region", str(path), "--radius", "1", "--mode",
+                                 mode, "--json"])
+    assert code == 0
+    d = json.loads(out)
+    assert d["mode"] == mode and d["complete"] is True and d["uncovered_area"] == 0.0
+    assert d["coverage_radius"] <= 1.0 + 1e-9 and d["count"] == len(d["centers"])
+    assert d["convex"] is False
+    code, out, _ = _run(capsys, ["cover", "--rect", "6", "4", "--radius", "1", "--mode", mode,
+                                 "--json"])
+    assert code == 0 and json.loads(out)["complete"] is True
+
+
+def test_parts_each_and_mode_options(capsys, tmp_path) -> None:
+    path = tmp_path / "two.geojson"
+    path.write_text(json.dumps({"type": "MultiPolygon", "coordinates": [
+        [[[0, 0], [3, 0], [3, 2], [0, 2], [0, 0]]],
+        [[[5, 0], [7, 0], [6, 2], [5, 0]]],
+    ]}))
+    code, _, err = _run(capsys, ["cover", "--region", str(path), "--radius", "1"])
+    assert code == 2 and "--parts each" in err
+    code, out, _ = _run(capsys, ["cover", "--region", str(path), "--radius", "1", "--parts",
+                                 "each", "--mode", "certified", "--json"])
+    d = json.loads(out)
+    assert code == 0 and len(d["parts"]) == 2 and d["complete"] is True
+    assert d["count"] == sum(p["count"] for p in d["parts"])
+    code, _, err = _run(capsys, ["cover", "--rect", "2", "2", "--radius", "1", "--mode", "min",
+                                 "--augment-vertices"])
+    assert code == 2 and "paper mode only" in err
+    code, _, err = _run(capsys, ["cover", "--rect", "2", "2", "--radius", "1", "--outside",
+                                 "allow"])
+    assert code == 2 and "certified and min" in err
