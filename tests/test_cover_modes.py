@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from cover_strategies import regions, sampled_radius
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 
-from cover_strategies import regions, sampled_radius
 from coverage_opt.certificate import certify
 from coverage_opt.cover import cover_region, paper_pattern
 from coverage_opt.cover_modes import (
