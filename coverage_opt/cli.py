@@ -20,7 +20,16 @@ from coverage_opt.errors import CoverageOptError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS: tuple[str, ...] = ("cover", "density")
+COMMANDS: tuple[str, ...] = (
+    "cover",
+    "density",
+    "patrol",
+    "segment",
+    "simulate",
+    "animate",
+    "run",
+    "report",
+)
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""
 
 
