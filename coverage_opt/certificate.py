@@ -24,6 +24,19 @@ distance of Ω count as inside (both can only *raise* the reported radius, by at
 rounding slack). The cost is O(N log N) for N centres (Qhull, k-d tree, an STR tree over the
 boundary).
 
+Local frame: everything (region, centres, dummies, tolerances) is computed in coordinates
+centred on the midpoint of the region's bounding box, and the witness and uncovered points are
+translated back to world coordinates. Delaunay, circumcentres and edge intersections on raw
+coordinates far from the origin lose the digits that distinguish nearby points (a 10 x 10 box at
+offset 1e8 under-reported the radius by 10 %, at 1e9 by 85 %); in the local frame the result
+depends on the inputs only through their differences, so it is the same as for the region moved
+to the origin. Subtracting the centre is exact for coordinates within a factor 2 of it
+(Sterbenz), otherwise it rounds by half an ulp of the local coordinate. The one limit left is the
+inputs' own resolution: a coordinate of magnitude X is only known to half an ulp of X
+(7.5e-9 m at X = 1e8), so the radius of a cover given at that offset can differ from the same
+cover given at the origin by that much; the certificate cannot know which digits were lost
+before it was called.
+
 The *uncovered area* is computed cell by cell: in the cell of ``p_i`` a point is covered iff it
 lies in the disk of ``p_i``, so the uncovered area is the sum over the cells with a vertex
 farther than ``R_c`` of ``area((cell_i ∩ Ω) minus disk_i)``. The disks are replaced by inscribed
@@ -119,6 +132,13 @@ def _centers(centers: ArrayLike) -> FloatArray:
     if not np.all(np.isfinite(pts)):
         raise InvalidParameterError("centers must be finite")
     return np.unique(pts, axis=0)
+
+
+def _local_frame(geom: shapely.Geometry) -> tuple[FloatArray, shapely.Geometry]:
+    """The midpoint of the bounding box and the geometry translated to it (module notes)."""
+    x0, y0, x1, y1 = geom.bounds
+    origin = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0])
+    return origin, shapely.transform(geom, lambda c: c - origin)
 
 
 def _boundary_segments(geom: shapely.Geometry) -> FloatArray:
@@ -281,18 +301,19 @@ def certify(
     >>> certify(box(0, 0, 2, 1), [[0.5, 0.5], [1.5, 0.5]], radius=0.75).uncovered_area
     0.0
     """
-    geom = _geometry(region)
+    world = _geometry(region)
     radius = float(radius)
     if not radius > 0:
         raise InvalidParameterError(f"radius must be > 0, got {radius!r}")
     pts = _centers(centers)
     if len(pts) == 0:
-        witness = np.asarray(shapely.get_coordinates(geom.representative_point())[0])
+        witness = np.asarray(shapely.get_coordinates(world.representative_point())[0])
         return CoverageCertificate(
-            radius, float("inf"), witness, float(geom.area) if area else float("nan"),
+            radius, float("inf"), witness, float(world.area) if area else float("nan"),
             False, witness[None, :], 0, quad_segs,
         )
-    diagram = _build(geom, pts)
+    origin, geom = _local_frame(world)
+    diagram = _build(geom, np.unique(pts - origin, axis=0))
     dist, _ = diagram.tree.query(diagram.candidates)
     k = int(np.argmax(dist))
     cov = float(dist[k])
@@ -307,8 +328,8 @@ def certify(
     else:
         uncovered = float("nan")
     return CoverageCertificate(
-        radius, cov, diagram.candidates[k].copy(), uncovered, bool(complete), uncovered_points,
-        len(diagram.candidates), quad_segs,
+        radius, cov, diagram.candidates[k] + origin, uncovered, bool(complete),
+        uncovered_points + origin, len(diagram.candidates), quad_segs,
     )
 
 
@@ -366,7 +387,8 @@ def region_cells(region: object, centers: ArrayLike) -> np.ndarray:
         raise InvalidParameterError("region_cells needs distinct centres")
     if len(pts) == 0:
         return np.empty(0, dtype=object)
-    diagram = _build(geom, pts)
+    origin, local = _local_frame(geom)
+    diagram = _build(local, pts - origin)
     flat = diagram.simplices.ravel()
     order = np.argsort(flat, kind="stable")
     sorted_sites = flat[order]
@@ -376,4 +398,4 @@ def region_cells(region: object, centers: ArrayLike) -> np.ndarray:
     take = np.concatenate([order[a:b] for a, b in zip(lo, hi, strict=True)]) // 3
     owner = np.repeat(ids, hi - lo)
     cells = shapely.convex_hull(shapely.multipoints(diagram.circumcenters[take], indices=owner))
-    return shapely.intersection(cells, geom)
+    return shapely.transform(shapely.intersection(cells, local), lambda c: c + origin)

@@ -135,3 +135,37 @@ def test_complete_iff_no_sample_is_uncovered(region: Region, radius: float, seed
         assert len(cert.uncovered_points) > 0
         # the samples see the gap unless it is thinner than the sampling
         assert d.max() > radius - (1 / math.sqrt(2) + 0.5) * radius / 40
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e6, 1e8])
+def test_certificate_is_translation_invariant(offset: float) -> None:
+    # regression: Delaunay on raw coordinates under-reported the radius by 10 % at offset 1e8
+    # (85 % at 1e9), so incomplete covers passed as complete
+    from shapely import affinity
+
+    rng = np.random.default_rng(5)
+    sq = box(0, 0, 10, 10)
+    holed = Region.from_vertices(
+        [[0, 0], [10, 0], [10, 4], [4, 4], [4, 10], [0, 10]], holes=[[[1, 1], [3, 1], [2, 3]]]
+    ).polygon
+    for geom in (sq, holed):
+        moved = affinity.translate(geom, offset, offset)
+        for _ in range(20):
+            # dyadic centres: c + offset is exact, so both calls see the same cover
+            c = np.round(rng.uniform(-1, 11, (8, 2)) * 2**20) / 2**20
+            r0 = certify(geom, c, 1.0)
+            r1 = certify(moved, c + offset, 1.0)
+            assert r1.coverage_radius == pytest.approx(r0.coverage_radius, rel=1e-9, abs=0)
+            assert r1.complete == r0.complete
+            assert r1.uncovered_area == pytest.approx(r0.uncovered_area, rel=1e-9, abs=1e-12)
+            # the world witness is rounded to the resolution of coordinates near the offset
+            ulp = float(np.spacing(offset + 20.0))
+            assert np.max(np.abs(r1.witness - offset - r0.witness)) <= ulp + 1e-12
+            # the witness is a world point of the moved region, at the reported distance
+            d = np.min(np.hypot(*(c + offset - r1.witness).T))
+            assert d == pytest.approx(r1.coverage_radius, rel=1e-6)
+            # non-dyadic centres: the only difference is the rounding of c + offset itself
+            g = rng.uniform(-1, 11, (8, 2))
+            seen = (g + offset) - offset  # exact (Sterbenz): what the moved call is given
+            ref = coverage_radius(geom, seen)[0]
+            assert coverage_radius(moved, g + offset)[0] == pytest.approx(ref, rel=1e-9, abs=0)
