@@ -40,6 +40,8 @@ from coverage_opt.types import FloatArray, IntArray
 __all__ = [
     "SQRT3",
     "DENSITY_LIMIT",
+    "MAX_LATTICE_POINTS",
+    "check_point_count",
     "MODES",
     "HexLattice",
     "Pattern",
@@ -59,6 +61,17 @@ DENSITY_LIMIT = 2.0 * math.pi * SQRT3 / 9.0
 MODES: tuple[str, ...] = ("paper", "certified", "min")
 """The cover modes of :func:`cover_region`."""
 Mode = Literal["paper", "certified", "min"]
+MAX_LATTICE_POINTS = 10_000_000
+"""Default maximum number of points a cover may allocate (``max_points`` keyword).
+
+Counted before any array is allocated: the ``n m`` lattice points of the paper's pattern (paper
+and certified modes, the density check), the lattice points of each orientation/offset tried by
+``min`` and its witness grids. Larger requests raise
+:class:`~coverage_opt.errors.InvalidParameterError` naming both sizes (CLI: exit 2) instead of
+dying with a MemoryError, a numpy size error or an hours-long run. Measured on the development
+machine: certifying 1.54e6 disks takes 64 s and 2.0 GB peak memory, so 1e7 points mean about
+7 minutes and 13 GB; pass a larger ``max_points`` if the machine has the memory.
+"""
 NOT_ON_LATTICE = -1
 """Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""
 
@@ -71,6 +84,38 @@ def _check_positive(name: str, value: float) -> float:
     if not (math.isfinite(v) and v > 0):
         raise InvalidParameterError(f"{name} must be finite and > 0, got {value!r}")
     return v
+
+
+def check_point_count(count: int, max_points: int, what: str) -> None:
+    """Raise if ``count`` points (of ``what``) exceed ``max_points``, before allocating them.
+
+    Examples
+    --------
+    >>> check_point_count(10, 100, "the pattern")
+    >>> check_point_count(10**12, 100, "the pattern")
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.InvalidParameterError: the pattern needs 1000000000000 points: expected \
+at most max_points = 100 (use a larger R_c, a smaller region or a larger max_points)
+    """
+    if count > max_points:
+        raise InvalidParameterError(
+            f"{what} needs {_count_text(count)} points: expected at most max_points = "
+            f"{max_points} (use a larger R_c, a smaller region or a larger max_points)"
+        )
+
+
+def _count_text(count: int) -> str:
+    """An integer in full, or in scientific notation beyond 15 digits."""
+    return str(count) if count < 10**15 else f"{float(count):.3e}"
+
+
+def _check_max_points(max_points: object) -> int:
+    if isinstance(max_points, bool) or not isinstance(max_points, int | np.integer):
+        raise InvalidParameterError(f"max_points must be an integer, got {max_points!r}")
+    if max_points < 1:
+        raise InvalidParameterError(f"max_points must be >= 1, got {max_points!r}")
+    return int(max_points)
 
 
 # ---------------------------------------------------------------------- the lattice
@@ -184,6 +229,11 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     radius = _check_positive("radius", radius)
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
+    if not (math.isfinite(t) and math.isfinite(s)):
+        raise InvalidParameterError(
+            f"the rectangle {x_w!r} x {y_w!r} is too large for R_c = {radius!r}: the counts "
+            "n, m overflow a float"
+        )
     # rounding slack so that exact ties of the printed comparisons (e.g. x_w = 10 R_c, where
     # s = 20/3 has Re(s) = 2/3) are resolved as in exact arithmetic
     eps_t, eps_s = 1e-12 * max(1.0, t), 1e-12 * max(1.0, s)
@@ -206,7 +256,9 @@ class Pattern(NamedTuple):
     """(N, 2) 1-based indices (l, k)."""
 
 
-def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
+def paper_pattern(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> Pattern:
     """All ``n m`` centres of the paper's pattern (eq. (3) corrected) for a rectangle.
 
     Parameters
@@ -215,6 +267,8 @@ def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
         Rectangle sides along x and y [m].
     radius : float
         Disk radius R_c [m].
+    max_points : int
+        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`); checked before allocating.
 
     Returns
     -------
@@ -231,13 +285,16 @@ def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
     [[0.5, 0.0], [0.5, 1.7321], [2.0, 0.866]]
     """
     n, m = paper_counts(x_w, y_w, radius)
+    _check_pattern(n, m, x_w, y_w, radius, max_points)
     ll, kk = np.meshgrid(np.arange(1, m + 1), np.arange(1, n + 1), indexing="ij")
     lattice = np.stack([ll.ravel(), kk.ravel()], axis=1).astype(np.int64)
     centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
 
 
-def trimmed_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
+def trimmed_pattern(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> Pattern:
     """The paper's pattern with even columns given their own count ``ceil(y_w / (sqrt(3) R_c))``.
 
     ERRATA, eq. (4)/(5): the shifted (even) columns need one disk fewer whenever
@@ -250,11 +307,22 @@ def trimmed_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
     (3, 3, 8)
     """
     n, m = paper_counts(x_w, y_w, radius)
+    _check_pattern(n, m, x_w, y_w, radius, max_points)
     n_even = max(1, math.ceil(y_w / (SQRT3 * radius)))
     lk = [(c, k) for c in range(1, m + 1) for k in range(1, (n if c % 2 else n_even) + 1)]
     lattice = np.asarray(lk, dtype=np.int64).reshape(-1, 2)
     centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
+
+
+def _check_pattern(
+    n: int, m: int, x_w: float, y_w: float, radius: float, max_points: int
+) -> None:
+    check_point_count(
+        n * m, _check_max_points(max_points),
+        f"the pattern of the {x_w:g} x {y_w:g} rectangle at R_c = {radius:g} "
+        f"(n m = {_count_text(n)} x {_count_text(m)})",
+    )
 
 
 def _paper_lattice(radius: float, rect: OrientedRect | None = None) -> HexLattice:
@@ -360,7 +428,9 @@ class DiskCover:
 
 
 # ---------------------------------------------------------------------- rectangle (Theorem 1)
-def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
+def cover_rectangle(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> DiskCover:
     """Cover the rectangle W = [0, x_w] x [0, y_w] with the paper's pattern (Theorem 1).
 
     All ``n m`` disks are kept, including those whose centres lie just outside W; every centre
@@ -372,6 +442,8 @@ def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
         Rectangle sides [m].
     radius : float
         Disk radius R_c [m].
+    max_points : int
+        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`).
 
     Examples
     --------
@@ -381,7 +453,7 @@ def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
     """
     x_w, y_w = _check_positive("x_w", x_w), _check_positive("y_w", y_w)
     radius = _check_positive("radius", radius)
-    pattern = paper_pattern(x_w, y_w, radius)
+    pattern = paper_pattern(x_w, y_w, radius, max_points=max_points)
     region = Region(box(0.0, 0.0, x_w, y_w))
     rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
     cert = certify(region, pattern.centers, radius)
@@ -401,6 +473,7 @@ def cover_region(
     drop_outside: bool = True,
     augment_vertices: bool = False,
     rect: OrientedRect | None = None,
+    max_points: int = MAX_LATTICE_POINTS,
     **options: Any,
 ) -> DiskCover:
     """Cover a region with disks of radius R_c.
@@ -424,6 +497,10 @@ def cover_region(
         holes) in order and add each vertex farther than R_c from every centre kept so far.
     rect : OrientedRect, optional
         Use this rectangle instead of the minimum-area one (it must enclose Ω).
+    max_points : int
+        Largest number of lattice (and, for ``min``, witness) points any mode may allocate
+        (:data:`MAX_LATTICE_POINTS`); checked before allocating, larger requests raise
+        :class:`~coverage_opt.errors.InvalidParameterError`.
     **options
         Options of the ``certified`` and ``min`` modes.
 
@@ -441,6 +518,7 @@ def cover_region(
     True
     """
     radius = _check_positive("radius", radius)
+    max_points = _check_max_points(max_points)
     if not isinstance(region, Region):
         raise InvalidParameterError(f"region must be a Region, got {type(region).__name__}")
     if mode not in MODES:
@@ -451,20 +529,27 @@ def cover_region(
         if options:
             raise InvalidParameterError(
                 f"unknown option(s) for mode 'paper': {sorted(options)}; expected drop_outside, "
-                "augment_vertices, rect"
+                "augment_vertices, rect, max_points"
             )
-        return _cover_paper(region, radius, rect, drop_outside, augment_vertices)
+        return _cover_paper(region, radius, rect, drop_outside, augment_vertices, max_points)
     from coverage_opt import cover_modes
 
     if mode == "certified":
-        return cover_modes.cover_certified(region, radius, rect=rect, **options)
-    return cover_modes.cover_min(region, radius, rect=rect, **options)
+        return cover_modes.cover_certified(
+            region, radius, rect=rect, max_points=max_points, **options
+        )
+    return cover_modes.cover_min(region, radius, rect=rect, max_points=max_points, **options)
 
 
 def _cover_paper(
-    region: Region, radius: float, rect: OrientedRect, drop_outside: bool, augment: bool
+    region: Region,
+    radius: float,
+    rect: OrientedRect,
+    drop_outside: bool,
+    augment: bool,
+    max_points: int,
 ) -> DiskCover:
-    pattern = paper_pattern(rect.width, rect.height, radius)
+    pattern = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     centers = rect.to_world(pattern.centers)
     lattice = pattern.lattice
     if drop_outside:

@@ -44,11 +44,14 @@ from scipy.spatial import cKDTree
 
 from coverage_opt.certificate import COMPLETE_RTOL, certify, coverage_radius, region_cells
 from coverage_opt.cover import (
+    MAX_LATTICE_POINTS,
     NOT_ON_LATTICE,
     SQRT3,
     DiskCover,
     HexLattice,
+    _check_max_points,
     _paper_lattice,
+    check_point_count,
     paper_counts,
     paper_pattern,
 )
@@ -285,6 +288,7 @@ def cover_certified(
     rect: OrientedRect | None = None,
     outside: Outside = "project",
     prune_disks: bool = True,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> DiskCover:
     """The ``certified`` mode: a complete cover from the paper's pattern, pruned.
 
@@ -299,6 +303,8 @@ def cover_certified(
         Move kept centres outside Ω into Ω (default; see :func:`move_inside`) or allow them.
     prune_disks : bool
         Remove redundant disks (:func:`prune`).
+    max_points : int
+        Largest ``n m`` of the pattern (:data:`~coverage_opt.cover.MAX_LATTICE_POINTS`).
 
     Returns
     -------
@@ -317,7 +323,7 @@ def cover_certified(
     t0 = time.perf_counter()
     if rect is None:
         rect = min_area_rectangle(region)
-    pattern = paper_pattern(rect.width, rect.height, radius)
+    pattern = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     centers = rect.to_world(pattern.centers)
     lattice = pattern.lattice
     meets = region.distance(centers) <= radius * (1.0 + 1e-12)
@@ -372,7 +378,11 @@ def _hexagons(points: FloatArray, radius: float, angle: float) -> np.ndarray:
 
 
 def _lattice_points(
-    rect: OrientedRect, angle: float, offset: tuple[float, float], radius: float
+    rect: OrientedRect,
+    angle: float,
+    offset: tuple[float, float],
+    radius: float,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> tuple[HexLattice, IntArray, FloatArray]:
     """Lattice points (column direction ``angle``, shifted by ``offset``) around ``rect``."""
     c = np.asarray(rect.center)
@@ -383,6 +393,7 @@ def _lattice_points(
     lat = HexLattice((float(origin[0]), float(origin[1])), angle, radius)
     m = int(math.ceil(2 * half / (1.5 * radius))) + 2
     n = int(math.ceil((2 * half + SQRT3 * radius) / (SQRT3 * radius))) + 2
+    check_point_count(m * n, max_points, f"a lattice of the min search ({m} x {n})")
     ll, kk = np.meshgrid(np.arange(1, m + 1), np.arange(1, n + 1), indexing="ij")
     lk = np.stack([ll.ravel(), kk.ravel()], axis=1).astype(np.int64)
     return lat, lk, lat.point(lk)
@@ -408,7 +419,11 @@ def _hex_select(region: Region, points: FloatArray, radius: float, angle: float)
 
 
 def lattice_search(
-    region: Region, radius: float, rect: OrientedRect, offsets: int = 8
+    region: Region,
+    radius: float,
+    rect: OrientedRect,
+    offsets: int = 8,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> list[dict[str, Any]]:
     """Count, for each orientation and offset of the lattice, the hexagons that meet Ω.
 
@@ -416,6 +431,7 @@ def lattice_search(
     ``offsets`` x ``offsets`` grid over one lattice cell ``[0, 1.5 R_c) x [0, sqrt(3) R_c)``
     (the lattice is invariant under ``(1.5, sqrt(3)/2) R_c`` and ``(0, sqrt(3)) R_c``, so this
     covers every translation). The paper's own placement is included as the first entry.
+    Each lattice may hold at most ``max_points`` points (checked before allocating).
 
     Returns
     -------
@@ -426,8 +442,11 @@ def lattice_search(
     if offsets < 1:
         raise InvalidParameterError(f"offsets must be >= 1, got {offsets}")
     results = []
+    max_points = _check_max_points(max_points)
     paper = _paper_lattice(radius, rect)
-    p = paper_pattern(rect.width, rect.height, radius)
+    n_p, m_p = paper_counts(rect.width, rect.height, radius)
+    check_point_count((n_p + 2) * (m_p + 2), max_points, "the paper's lattice of the min search")
+    p = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     # the paper's lattice (extended one ring beyond the rectangle)
     configs = [(rect.angle, None)]
     for angle in (rect.angle, rect.angle + math.pi / 2):
@@ -443,7 +462,7 @@ def lattice_search(
             ]).astype(np.int64)
             pts = lat.point(lk)
         else:
-            lat, lk, pts = _lattice_points(rect, angle, off, radius)
+            lat, lk, pts = _lattice_points(rect, angle, off, radius, max_points)
         mask = _hex_select(region, pts, radius, angle)
         results.append({
             "count": int(mask.sum()), "angle": angle, "offset": off, "lattice": lat,
@@ -464,10 +483,14 @@ def _rebase(lat: HexLattice, lk: IntArray) -> tuple[HexLattice, IntArray]:
 
 
 # ---------------------------------------------------------------------- min: set cover
-def _boundary_samples(region: Region, spacing: float) -> FloatArray:
+def _boundary_samples(
+    region: Region, spacing: float, max_points: int = MAX_LATTICE_POINTS
+) -> FloatArray:
     pts = [region.all_vertices]
-    for ring in shapely.get_rings(region.polygon):
-        n = max(int(math.ceil(ring.length / spacing)), 3)
+    rings = shapely.get_rings(region.polygon)
+    counts = [max(int(math.ceil(ring.length / spacing)), 3) for ring in rings]
+    check_point_count(sum(counts), max_points, f"boundary samples at spacing {spacing:g} m")
+    for ring, n in zip(rings, counts, strict=True):
         t = np.linspace(0.0, ring.length, n, endpoint=False)
         pts.append(shapely.get_coordinates(shapely.line_interpolate_point(ring, t)))
     # interpolated boundary points can round to just outside Ω: nudge them in
@@ -475,7 +498,10 @@ def _boundary_samples(region: Region, spacing: float) -> FloatArray:
 
 
 def _grid_inside(
-    region: Region, spacing: float, rect: OrientedRect | None = None
+    region: Region,
+    spacing: float,
+    rect: OrientedRect | None = None,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> FloatArray:
     """Points of a triangular grid with the given spacing [m] that lie in Ω.
 
@@ -489,6 +515,9 @@ def _grid_inside(
     dy = spacing * SQRT3 / 2
     nx = int(math.ceil(rect.width / (2 * spacing))) + 1
     ny = int(math.ceil(rect.height / (2 * dy))) + 1
+    check_point_count(
+        (2 * nx + 1) * (2 * ny + 1), max_points, f"a grid of spacing {spacing:g} m over the region"
+    )
     jj, ii = np.meshgrid(np.arange(-ny, ny + 1), np.arange(-nx, nx + 1), indexing="ij")
     x = (ii + 0.5 * (jj % 2)) * spacing
     y = jj * dy
@@ -687,13 +716,20 @@ class _SetCover:
     """
 
     def __init__(
-        self, region: Region, radius: float, scale: float, spacing: float, patch: float
+        self,
+        region: Region,
+        radius: float,
+        scale: float,
+        spacing: float,
+        patch: float,
+        max_points: int = MAX_LATTICE_POINTS,
     ) -> None:
         self.region, self.radius, self.scale, self.patch = region, radius, scale, patch
-        initial = [_grid_inside(region, spacing * radius),
-                   _boundary_samples(region, 0.5 * spacing * radius)]
+        # the finest grid first: it is the largest allocation
+        self.fine_w = _grid_inside(region, 0.5 * spacing * radius, max_points=max_points)
+        initial = [_grid_inside(region, spacing * radius, max_points=max_points),
+                   _boundary_samples(region, 0.5 * spacing * radius, max_points)]
         self.witnesses = _unique_rows(np.concatenate(initial), scale)
-        self.fine_w = _grid_inside(region, 0.5 * spacing * radius)
         self.best: tuple[FloatArray, IntArray, str] = (np.empty((0, 2)), np.empty((0, 2)), "")
         self.use_arrangement = True
         self.optimal = False
@@ -787,6 +823,7 @@ def cover_min(
     witness_spacing: float = 1 / 3,
     patch: float = 0.25,
     max_rounds: int = 60,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> DiskCover:
     """The ``min`` mode: fewest disks we can find, proved complete by the certificate.
 
@@ -818,6 +855,9 @@ def cover_min(
         ``patch R_c`` of the uncovered gaps become witnesses too.
     max_rounds : int
         Maximum number of witness-refinement rounds.
+    max_points : int
+        Largest number of points of any lattice, witness grid or sample set the search
+        allocates (:data:`~coverage_opt.cover.MAX_LATTICE_POINTS`); checked before allocating.
 
     Returns
     -------
@@ -845,8 +885,19 @@ def cover_min(
     x0, y0, x1, y1 = region.bounds
     scale = max(x1 - x0, y1 - y0, radius)
 
-    certified = cover_certified(region, radius, rect=rect, outside=outside)
-    search = lattice_search(region, radius, rect, offsets)
+    max_points = _check_max_points(max_points)
+    # the largest allocation (the fine witness grid) is checked before any work
+    x0r, y0r, x1r, y1r = region.bounds
+    fine_dy = 0.5 * witness_spacing * radius * SQRT3 / 2
+    fine_n = (2 * int(math.ceil((x1r - x0r) / (witness_spacing * radius))) + 3) * (
+        2 * int(math.ceil((y1r - y0r) / (2 * fine_dy))) + 3
+    )
+    check_point_count(
+        fine_n, max_points,
+        f"the witness grid of the min mode (spacing {0.5 * witness_spacing * radius:g} m)",
+    )
+    certified = cover_certified(region, radius, rect=rect, outside=outside, max_points=max_points)
+    search = lattice_search(region, radius, rect, offsets, max_points)
     best = search[0]
     t_search = time.perf_counter() - t0
 
@@ -864,20 +915,20 @@ def cover_min(
         pts = other["points"]
         near_edge = region.distance_to_boundary(pts) <= 1.5 * radius
         cand.append(place(pts[near_edge | ~region.contains(pts)]))
-    cand.append(_boundary_samples(region, 0.5 * radius))
+    cand.append(_boundary_samples(region, 0.5 * radius, max_points))
     all_c = np.concatenate(cand)
     all_lk = np.full((len(all_c), 2), NOT_ON_LATTICE, dtype=np.int64)
     all_lk[: len(backbone)] = backbone_lk
     keep = _unique_index(all_c, scale)
-    state = _SetCover(region, radius, scale, witness_spacing, patch)
+    state = _SetCover(region, radius, scale, witness_spacing, patch, max_points)
     state.best = (certified.centers, certified.lattice, "certified")
     state.run(all_c[keep], all_lk[keep], time_limit, max_rounds)
     phases = 1
     remaining = time_limit - state.milp_time
     if best["count"] <= fine_limit and remaining > 0:
         fine = np.concatenate([
-            _grid_inside(region, fine_spacing * radius, rect),
-            _boundary_samples(region, fine_spacing * radius),
+            _grid_inside(region, fine_spacing * radius, rect, max_points),
+            _boundary_samples(region, fine_spacing * radius, max_points),
             region.nearest_points(
                 np.array([rect.center, region.polygon.centroid.coords[0]])
             ),

@@ -16,7 +16,14 @@ from collections.abc import Sequence
 from typing import Any
 
 from coverage_opt.certificate import certify
-from coverage_opt.cover import DENSITY_LIMIT, SQRT3, paper_counts, paper_pattern, trimmed_pattern
+from coverage_opt.cover import (
+    DENSITY_LIMIT,
+    MAX_LATTICE_POINTS,
+    SQRT3,
+    paper_counts,
+    paper_pattern,
+    trimmed_pattern,
+)
 from coverage_opt.errors import InvalidParameterError
 
 __all__ = ["DEFAULT_SIZES", "DEFAULT_ASPECTS", "density_row", "density_table"]
@@ -28,7 +35,14 @@ DEFAULT_ASPECTS: tuple[float, ...] = (1, 2, 4)
 """Aspect ratios x_w / y_w."""
 
 
-def density_row(x_w: float, y_w: float, radius: float, *, check: bool = True) -> dict[str, Any]:
+def density_row(
+    x_w: float,
+    y_w: float,
+    radius: float,
+    *,
+    check: bool = True,
+    max_points: int = MAX_LATTICE_POINTS,
+) -> dict[str, Any]:
     """One row of the density table for the rectangle ``x_w`` x ``y_w``.
 
     Parameters
@@ -39,6 +53,10 @@ def density_row(x_w: float, y_w: float, radius: float, *, check: bool = True) ->
         Disk radius R_c [m].
     check : bool
         Certify that the ``n m`` disks cover W (exact coverage radius).
+    max_points : int
+        Largest ``n m`` that may be certified (:data:`~coverage_opt.cover.MAX_LATTICE_POINTS`);
+        a larger check raises :class:`~coverage_opt.errors.InvalidParameterError`. The counts
+        themselves need no allocation.
 
     Returns
     -------
@@ -81,8 +99,10 @@ def density_row(x_w: float, y_w: float, radius: float, *, check: bool = True) ->
         from shapely.geometry import box
 
         w = box(0.0, 0.0, x_w, y_w)
-        cert = certify(w, paper_pattern(x_w, y_w, radius).centers, radius, area=False)
-        trimmed = certify(w, trimmed_pattern(x_w, y_w, radius).centers, radius, area=False)
+        full = paper_pattern(x_w, y_w, radius, max_points=max_points)
+        cert = certify(w, full.centers, radius, area=False)
+        part = trimmed_pattern(x_w, y_w, radius, max_points=max_points)
+        trimmed = certify(w, part.centers, radius, area=False)
         row["coverage_radius"] = cert.coverage_radius
         row["complete"] = cert.complete and trimmed.complete
     return row
@@ -94,6 +114,7 @@ def density_table(
     radius: float = 1.0,
     *,
     check_limit: int = 20000,
+    max_points: int = MAX_LATTICE_POINTS,
 ) -> list[dict[str, Any]]:
     """Density of the paper's pattern over rectangle sizes and aspect ratios.
 
@@ -106,7 +127,11 @@ def density_table(
     radius : float
         Disk radius R_c [m].
     check_limit : int
-        Certify coverage of W for the patterns with at most this many disks (0: never).
+        Certify coverage of W for the patterns with at most this many disks (0: never). A
+        pattern to certify with more than ``max_points`` disks raises
+        :class:`~coverage_opt.errors.InvalidParameterError`.
+    max_points : int
+        See :func:`density_row`.
 
     Returns
     -------
@@ -124,5 +149,7 @@ def density_table(
             y_w = float(size) * radius
             x_w = float(aspect) * y_w
             n, m = paper_counts(x_w, y_w, radius)
-            rows.append(density_row(x_w, y_w, radius, check=n * m <= check_limit))
+            rows.append(
+                density_row(x_w, y_w, radius, check=n * m <= check_limit, max_points=max_points)
+            )
     return rows

@@ -122,3 +122,27 @@ def test_parts_each_and_mode_options(capsys, tmp_path) -> None:
     code, _, err = _run(capsys, ["cover", "--rect", "2", "2", "--radius", "1", "--outside",
                                  "allow"])
     assert code == 2 and "certified and min" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["cover", "--rect", "10", "10", "--radius", "1e-5"], "needs 384900859117 points"),
+        (["cover", "--rect", "1e300", "1", "--radius", "1"], "needs 1.333e+300 points"),
+        (["cover", "--rect", "10", "10", "--radius", "1", "--max-points", "48"], "needs 49"),
+        (["cover", "--rect", "10", "10", "--radius", "1", "--max-points", "0"], ">= 1"),
+    ],
+)
+def test_too_many_disks_exit_2(capsys, argv, needle) -> None:
+    # regression: MemoryError (2.8 TiB) and "Maximum allowed size exceeded" tracebacks
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_patrol_with_too_many_disks_exits_2(capsys, tmp_path) -> None:
+    # regression: patrol at R_c = 1e-4 on a 10 m square hung (3.8e9 lattice points)
+    path = tmp_path / "sq.toml"
+    path.write_text("[region]\npolygon = [[0, 0], [10, 0], [10, 10], [0, 10]]\n")
+    code, out, err = _run(capsys, ["patrol", "--region", str(path), "--radius", "1e-4"])
+    assert code == 2 and out == "" and "max_points" in err and err.count("\n") == 1

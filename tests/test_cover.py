@@ -201,3 +201,40 @@ def test_to_dict_has_the_interface_keys() -> None:
                 "rectangle", "mode"):
         assert key in d
     assert set(d["rectangle"]) == {"center", "width", "height", "angle"}
+
+
+def test_point_count_is_checked_before_allocating() -> None:
+    # regression: R_c = 1e-5 on a 10 x 10 square died with a MemoryError (2.8 TiB), a 1e300 x 1
+    # rectangle with "Maximum allowed size exceeded"
+    from coverage_opt.cover import MAX_LATTICE_POINTS
+    from coverage_opt.density import density_row
+
+    sq = Region.from_vertices([[0, 0], [10, 0], [10, 10], [0, 10]])
+    for call in (
+        lambda: paper_pattern(10.0, 10.0, 1e-5),
+        lambda: trimmed_pattern(10.0, 10.0, 1e-5),
+        lambda: cover_rectangle(10.0, 10.0, 1e-5),
+        lambda: cover_rectangle(1e300, 1.0, 1.0),
+        lambda: cover_region(sq, 1e-5),
+        lambda: cover_region(sq, 1e-5, "certified"),
+        lambda: cover_region(sq, 1e-5, "min"),
+        lambda: density_row(10.0, 10.0, 1e-5),
+    ):
+        limit = f"at most max_points = {MAX_LATTICE_POINTS}"
+        with pytest.raises(InvalidParameterError, match=limit):
+            call()
+    with pytest.raises(InvalidParameterError, match=r"n m = 577351 x 666667\) needs 384900859117"):
+        paper_pattern(10.0, 10.0, 1e-5)
+    with pytest.raises(InvalidParameterError, match="overflow"):
+        paper_counts(1e308, 1e308, 1e-300)
+    # the limit is a keyword: 49 disks pass with max_points = 49 and not with 48
+    assert cover_rectangle(10.0, 10.0, 1.0, max_points=49).count == 49
+    with pytest.raises(InvalidParameterError, match="needs 49 points"):
+        cover_rectangle(10.0, 10.0, 1.0, max_points=48)
+    with pytest.raises(InvalidParameterError, match=r"\(n m = 2 x 2\) needs 4 points"):
+        cover_region(sq, 4.0, "certified", max_points=3)
+    with pytest.raises(InvalidParameterError, match="witness grid"):
+        cover_region(sq, 1.0, "min", max_points=1000)
+    with pytest.raises(InvalidParameterError, match="max_points must be >= 1"):
+        cover_region(sq, 1.0, max_points=0)
+    assert density_row(10.0, 10.0, 1e-5, check=False)["count"] == 577351 * 666667

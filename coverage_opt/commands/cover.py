@@ -23,6 +23,21 @@ def parse_positive(name: str, text: str) -> float:
     return value
 
 
+def _parse_count(name: str, text: str) -> int:
+    """Parse an integer >= 1 (``1e7`` accepted when it is an integer)."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(f"{name} must be an integer >= 1, got {text!r}") from exc
+    if not (math.isfinite(value) and value >= 1 and value == int(value)):
+        raise InvalidParameterError(f"{name} must be an integer >= 1, got {text!r}")
+    return int(value)
+
+
+def _only(opts: dict[str, Any], *keys: str) -> dict[str, Any]:
+    return {k: opts[k] for k in keys if k in opts}
+
+
 def register(subparsers: Any) -> None:
     """Add the ``cover`` subcommand."""
     p = subparsers.add_parser(
@@ -60,6 +75,10 @@ def register(subparsers: Any) -> None:
         help="a MultiPolygon region is an error (single) or each part is covered (each)",
     )
     p.add_argument("--time-limit", default="20", metavar="S", help="min mode: MILP time [s]")
+    p.add_argument(
+        "--max-points", default=None, metavar="N",
+        help="largest number of lattice/witness points a mode may allocate (default 1e7)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -87,11 +106,14 @@ def run(args: argparse.Namespace) -> int:
 
     radius = parse_positive("--radius", args.radius)
     opts = _options(args)
+    if args.max_points is not None:
+        opts["max_points"] = _parse_count("--max-points", args.max_points)
     if args.rect is not None:
         x_w = parse_positive("--rect XW", args.rect[0])
         y_w = parse_positive("--rect YW", args.rect[1])
         if args.mode == "paper" and opts["drop_outside"] is True and not opts["augment_vertices"]:
-            covers = [cover_rectangle(x_w, y_w, radius)]  # Theorem 1: all n m disks
+            # Theorem 1: all n m disks
+            covers = [cover_rectangle(x_w, y_w, radius, **_only(opts, "max_points"))]
         else:
             from shapely.geometry import box
 
