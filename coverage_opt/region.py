@@ -367,6 +367,19 @@ def _points(points: ArrayLike) -> FloatArray:
 
 
 # ---------------------------------------------------------------------- GeoJSON / files
+def _read_text(path: Path) -> str:
+    """The text of a region file, decoded as UTF-8 (RFC 7946, TOML 1.0; WKT is ASCII)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise InvalidRegionError(f"region file not found: {path}") from exc
+    except UnicodeDecodeError as exc:
+        raise InvalidRegionError(
+            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}: "
+            f"{exc.reason}); expected a UTF-8 encoded region file"
+        ) from exc
+
+
 def _polygon_from_geojson_coords(coords: Any, where: str) -> Polygon:
     if not isinstance(coords, list) or not coords:
         raise InvalidRegionError(
@@ -403,10 +416,9 @@ def _geometries(obj: Any) -> list[dict[str, Any]]:
 def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
     if isinstance(obj, str | Path) and not (isinstance(obj, str) and obj.lstrip().startswith("{")):
         path = Path(obj)
+        text = _read_text(path)
         try:
-            obj = json.loads(path.read_text())
-        except FileNotFoundError as exc:
-            raise InvalidRegionError(f"region file not found: {path}") from exc
+            obj = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InvalidRegionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") \
                 from exc
@@ -437,7 +449,7 @@ def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
 
 def _regions_from_toml(path: Path) -> list[Region]:
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(_read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise InvalidRegionError(f"{path}: not valid TOML ({exc})") from exc
     section = data.get("region")
@@ -481,7 +493,7 @@ def load_regions(path: str | Path, parts: Parts = "single") -> list[Region]:
     if suffix in (".geojson", ".json"):
         return _regions_from_geojson(path, parts)
     if suffix == ".wkt":
-        text = path.read_text()
+        text = _read_text(path)
         if parts == "each":
             try:
                 geom = shapely.from_wkt(text.strip())

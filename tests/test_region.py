@@ -200,3 +200,25 @@ def test_plain_constructor_rejects_other_geometries() -> None:
         Region(shapely.LineString([(0, 0), (1, 1)]))
     with pytest.raises(InvalidRegionError, match="empty"):
         Region(Polygon())
+
+
+@pytest.mark.parametrize(
+    ("suffix", "text"),
+    [
+        (".geojson", '{"type": "Polygon", "name": "Z\xfcrich", "coordinates": '
+                     "[[[0, 0], [1, 0], [1, 1], [0, 0]]]}"),
+        (".wkt", "POLYGON ((0 0, 1 0, 1 1, 0 0)) -- Gr\xfcn"),
+        (".toml", '# M\xfcnchen\n[region]\npolygon = [[0, 0], [1, 0], [1, 1]]\n'),
+    ],
+)
+def test_non_utf8_files_are_a_region_error(tmp_path, suffix, text) -> None:
+    # regression: latin-1 files crashed with a UnicodeDecodeError traceback
+    path = tmp_path / f"latin1{suffix}"
+    path.write_bytes(text.encode("latin-1"))
+    with pytest.raises(InvalidRegionError, match=r"latin1.*not UTF-8 text \(byte 0xfc at offset"):
+        load_region(path)
+    with pytest.raises(InvalidRegionError, match="not UTF-8"):
+        load_regions(path, parts="each")
+    from coverage_opt.cli import main
+
+    assert main(["cover", "--region", str(path), "--radius", "1"]) == 2
