@@ -80,12 +80,28 @@ def _ring_coords(ring: Any) -> FloatArray:
 
 
 def _is_convex(vertices: FloatArray) -> bool:
-    """True iff the simple polygon with these CCW vertices is convex (collinear runs allowed)."""
-    d1 = np.roll(vertices, -1, axis=0) - vertices
+    """True iff the simple polygon with these CCW vertices is convex (collinear runs allowed).
+
+    Translation-invariant: the turn at each vertex, ``cross(d1, d2)`` of its two edges, may be
+    negative by at most ``1e-12 |d1| |d2|`` (a relative turn of 1e-12 rad) plus the rounding
+    the inputs themselves carry (half an ulp of the largest coordinate per coordinate, which
+    moves the cross product by at most ``2 ulp (|d1| + |d2|)``). The coordinates are centred
+    first. The previous tolerance grew with the square of the absolute coordinates: a 10 m
+    square with a 1 cm notch was "convex" at offset 5e6.
+
+    Examples
+    --------
+    >>> notch = np.array([[0, 0], [4.9, 0], [5, 0.01], [5.1, 0], [10, 0], [10, 10], [0, 10]])
+    >>> _is_convex(notch + 5e6), _is_convex(np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]]))
+    (False, True)
+    """
+    v = vertices - vertices.mean(axis=0)
+    d1 = np.roll(v, -1, axis=0) - v
     d2 = np.roll(d1, -1, axis=0)
     cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    scale = np.max(np.abs(vertices)) + 1.0
-    return bool(np.all(cross >= -1e-12 * scale * scale))
+    len1, len2 = np.hypot(d1[:, 0], d1[:, 1]), np.hypot(d2[:, 0], d2[:, 1])
+    ulp = float(np.spacing(np.max(np.abs(vertices))))
+    return bool(np.all(cross >= -(1e-12 * len1 * len2 + 4.0 * ulp * (len1 + len2))))
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -222,3 +222,18 @@ def test_non_utf8_files_are_a_region_error(tmp_path, suffix, text) -> None:
     from coverage_opt.cli import main
 
     assert main(["cover", "--region", str(path), "--radius", "1"]) == 2
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e3, 5e6, 1e9])
+def test_convexity_is_translation_invariant(offset: float) -> None:
+    # regression: the tolerance grew with the square of the coordinates, so a 10 m square with
+    # a 1 cm notch was "convex" at offset 5e6
+    notch = np.array([[0, 0], [4.9, 0], [5, 0.01], [5.1, 0], [10, 0], [10, 10], [0, 10]])
+    assert not Region.from_vertices(notch + offset).is_convex
+    # a 1 mm notch on a 10 m edge too (a turn of 2e-4 rad)
+    fine = np.array([[0, 0], [5, 0], [5, 0.001], [5.001, 0], [10, 0], [10, 10], [0, 10]])
+    assert not Region.from_vertices(fine + offset).is_convex
+    # collinear vertices given in decimals stay convex at any offset despite input rounding
+    ring = [[0.1 * k, 0.0] for k in range(101)] + [[10.0, 10.0], [0.0, 10.0]]
+    assert Region.from_vertices(np.array(ring) + offset).is_convex
+    assert Region.from_vertices(np.array(SQUARE, dtype=float) + offset).is_convex
