@@ -29,6 +29,7 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.spatial import cKDTree
 from shapely.geometry import box
 
 from coverage_opt.certificate import CoverageCertificate, certify
@@ -576,26 +577,54 @@ def augment_with_vertices(
 ) -> tuple[FloatArray, IntArray, int]:
     """The seed's optional step: add each vertex of Ω farther than R_c from the set A.
 
-    Vertices are visited in order (exterior ring, then holes); a vertex added to A counts for
-    the vertices after it.
+    Order: the vertices are visited as :attr:`Region.all_vertices` lists them (the exterior
+    ring counter-clockwise from its first vertex, then each hole clockwise), and each is
+    checked against the *current* set A, i.e. the given centres plus the vertices added before
+    it: a vertex added to A counts for the vertices after it. A vertex is added iff its
+    Euclidean distance to every point of A is ``> R_c``.
+
+    Cost: O((N + V) log N) with k-d trees instead of O(V N): one query of all vertices against
+    the centres (a vertex within R_c of a centre is never added), then, in order, each
+    remaining vertex against the remaining vertices already added (pairs within R_c are found
+    once with a k-d tree). The k-d trees only propose pairs (radius ``R_c (1 + 1e-9)``); the
+    decision uses the same ``hypot`` distance as the direct rule, so the result is identical.
 
     Returns
     -------
     centers, lattice, added
         The augmented arrays (added vertices get lattice index ``(-1, -1)``) and how many were
         added.
+
+    Examples
+    --------
+    >>> tri = Region.from_vertices([[0, 0], [3, 0], [0, 3]])
+    >>> c, lk, added = augment_with_vertices(tri, np.array([[0.5, 0.5]]), np.ones((1, 2)), 1.0)
+    >>> added, c.tolist(), lk[1:].tolist()
+    (2, [[0.5, 0.5], [3.0, 0.0], [0.0, 3.0]], [[-1, -1], [-1, -1]])
     """
-    pts = [c for c in np.asarray(centers, dtype=float)]
-    added = 0
-    for v in region.all_vertices:
-        if pts:
-            d = np.min(np.hypot(*(np.asarray(pts) - v).T))
-        else:
-            d = math.inf
-        if d > radius:
-            pts.append(v.copy())
-            added += 1
-    new_centers = np.asarray(pts, dtype=float).reshape(-1, 2)
+    base = np.asarray(centers, dtype=float).reshape(-1, 2)
+    verts = region.all_vertices
+    reach = radius * (1.0 + 1e-9)
+
+    def within(points: FloatArray, v: FloatArray) -> bool:
+        return bool(len(points)) and bool(np.min(np.hypot(*(points - v).T)) <= radius)
+
+    free = np.ones(len(verts), dtype=bool)  # farther than R_c from every given centre
+    if len(base):
+        near = cKDTree(base).query_ball_point(verts, reach)
+        for i, lst in enumerate(near):
+            free[i] = not within(base[lst], verts[i])
+    cand = np.nonzero(free)[0]
+    chosen = np.zeros(len(cand), dtype=bool)
+    if len(cand):
+        pts = verts[cand]
+        nb = cKDTree(pts).query_ball_point(pts, reach)
+        for j in range(len(cand)):  # in order: earlier added vertices are in A
+            earlier = [i for i in nb[j] if i < j and chosen[i]]
+            chosen[j] = not within(pts[earlier], pts[j])
+    extra_pts = verts[cand[chosen]]
+    added = len(extra_pts)
+    new_centers = np.concatenate([base, extra_pts]).reshape(-1, 2)
     extra = np.full((added, 2), NOT_ON_LATTICE, dtype=np.int64)
     new_lattice = np.concatenate([np.asarray(lattice, dtype=np.int64).reshape(-1, 2), extra])
     return new_centers, new_lattice, added

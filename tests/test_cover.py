@@ -238,3 +238,77 @@ def test_point_count_is_checked_before_allocating() -> None:
     with pytest.raises(InvalidParameterError, match="max_points must be >= 1"):
         cover_region(sq, 1.0, max_points=0)
     assert density_row(10.0, 10.0, 1e-5, check=False)["count"] == 577351 * 666667
+
+
+def _augment_reference(region: Region, centers: np.ndarray, radius: float) -> np.ndarray:
+    """The seed's vertex rule verbatim: each vertex in order against the current set A."""
+    a = [c for c in centers]
+    for v in region.all_vertices:
+        if not a or np.min(np.hypot(*(np.asarray(a) - v).T)) > radius:
+            a.append(v.copy())
+    return np.asarray(a).reshape(-1, 2)
+
+
+def _wavy(n: int, holes: bool = False) -> Region:
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 10 * (1 + 0.3 * np.sin(7 * t))
+    hole = [[[-1, -1], [1, -1], [1, 1], [-1, 1]]] if holes else None
+    return Region.from_vertices(np.c_[r * np.cos(t), r * np.sin(t)], holes=hole)
+
+
+def test_vertex_augmentation_rule_order_and_cost(monkeypatch) -> None:
+    # regression: the rule rebuilt an array of all centres per vertex, O(V N) (29.7 s for 5000
+    # vertices and 29k centres); the k-d tree version must give the identical result
+    import coverage_opt.cover as cover_mod
+    from coverage_opt.cover import augment_with_vertices
+
+    # a vertex added to A serves the vertices after it: on this segment-like triangle the
+    # vertices are 0.6 apart, so with R_c = 1 only every second one is added
+    tri = Region.from_vertices([[0, 0], [0.6, 0], [1.2, 0], [1.8, 0], [1.8, 0.1]])
+    out, lk, added = augment_with_vertices(tri, np.empty((0, 2)), np.empty((0, 2)), 1.0)
+    assert out.tolist() == [[0.0, 0.0], [1.2, 0.0]] and added == 2
+    assert lk.tolist() == [[-1, -1], [-1, -1]]
+    assert np.array_equal(out, _augment_reference(tri, np.empty((0, 2)), 1.0))
+    for holes in (False, True):
+        region = _wavy(700, holes)
+        for radius, step in ((0.3, 1), (0.5, 7), (2.0, 3)):
+            base = cover_region(region, radius).centers[::step]
+            got, _, n_add = augment_with_vertices(region, base, np.ones((len(base), 2)), radius)
+            ref = _augment_reference(region, base, radius)
+            assert np.array_equal(got, ref) and n_add == len(ref) - len(base)
+
+    # cost: count the point-to-point distances evaluated (old rule: one per vertex and centre)
+    class Counting:
+        evaluated = 0
+
+        def __getattr__(self, name: str):
+            return getattr(np, name)
+
+        def hypot(self, *args):
+            out = np.hypot(*args)
+            Counting.evaluated += np.size(out)
+            return out
+
+    region = _wavy(2000)
+    cover = cover_region(region, 0.12)
+    monkeypatch.setattr(cover_mod, "np", Counting())
+    augment_with_vertices(region, cover.centers, cover.lattice, 0.12)
+    n_v, n_c = len(region.all_vertices), cover.count
+    assert n_c > 5000 and Counting.evaluated <= 10 * n_v  # V N would be > 1e7
+
+
+@pytest.mark.bench
+def test_bench_vertex_augmentation() -> None:
+    import time
+
+    from coverage_opt.cover import augment_with_vertices
+
+    region = _wavy(5000)
+    cover = cover_region(region, 0.066)
+    t0 = time.perf_counter()
+    got = augment_with_vertices(region, cover.centers, cover.lattice, 0.066)[0]
+    t1 = time.perf_counter()
+    ref = _augment_reference(region, cover.centers, 0.066)
+    t2 = time.perf_counter()
+    assert np.array_equal(got, ref)
+    print(f"V = 5000, N = {cover.count}: k-d tree {t1 - t0:.3f} s, direct rule {t2 - t1:.3f} s")
