@@ -60,7 +60,13 @@ DENSITY_LIMIT = 2.0 * math.pi * SQRT3 / 9.0
 """Kershner's thinnest covering density 2 pi sqrt(3) / 9 = 1.2092 (eq. (8))."""
 
 MODES: tuple[str, ...] = ("paper", "certified", "min")
-"""The cover modes of :func:`cover_region`."""
+"""The cover modes of :func:`cover_region` (the CLI's ``cover --mode`` and ``patrol --cover``)."""
+MODE_SUMMARY: dict[str, str] = {
+    "paper": "the seed's pattern, Steps 1-4; may be incomplete",
+    "certified": "complete, centres moved into the region, pruned",
+    "min": "complete, fewest disks we can prove over its candidates",
+}
+"""One-line description of each mode in :data:`MODES` (CLI help)."""
 Mode = Literal["paper", "certified", "min"]
 MAX_LATTICE_POINTS = 10_000_000
 """Default maximum number of points a cover may allocate (``max_points`` keyword).

@@ -146,3 +146,45 @@ def test_patrol_with_too_many_disks_exits_2(capsys, tmp_path) -> None:
     path.write_text("[region]\npolygon = [[0, 0], [10, 0], [10, 10], [0, 10]]\n")
     code, out, err = _run(capsys, ["patrol", "--region", str(path), "--radius", "1e-4"])
     assert code == 2 and out == "" and "max_points" in err and err.count("\n") == 1
+
+
+def test_cli_mode_lists_follow_modes(monkeypatch) -> None:
+    # regression: patrol --cover had its own hard-coded list of cover modes
+    import coverage_opt.cover as cover_mod
+    from coverage_opt.cli import build_parser
+
+    def choices(parser, command: str, flag: str) -> tuple[str, ...]:
+        sub = next(a for a in parser._actions if a.dest == "command" or a.choices)
+        action = next(a for a in sub.choices[command]._actions if flag in a.option_strings)
+        return tuple(action.choices)
+
+    assert set(cover_mod.MODE_SUMMARY) == set(cover_mod.MODES)
+    parser = build_parser()
+    assert choices(parser, "cover", "--mode") == cover_mod.MODES
+    assert choices(parser, "patrol", "--cover") == cover_mod.MODES
+    for command in ("cover", "patrol"):
+        text = next(a for a in parser._actions if a.choices).choices[command].description
+        assert all(f"{m} ({cover_mod.MODE_SUMMARY[m]})" in text for m in cover_mod.MODES)
+    monkeypatch.setattr(cover_mod, "MODES", (*cover_mod.MODES, "future"))
+    monkeypatch.setitem(cover_mod.MODE_SUMMARY, "future", "a later mode")
+    parser = build_parser()
+    assert choices(parser, "cover", "--mode")[-1] == "future"
+    assert choices(parser, "patrol", "--cover")[-1] == "future"
+
+
+@pytest.mark.parametrize("mode", ["certified", "min"])
+def test_patrol_with_the_complete_cover_modes(capsys, tmp_path, mode) -> None:
+    path = tmp_path / "room.toml"
+    path.write_text("[region]\npolygon = [[0, 0], [6, 0], [6, 4], [2, 4], [2, 2], [0, 2]]\n")
+    argv = ["patrol", "--region", str(path), "--radius", "1", "--cover", mode]
+    code, out, err = _run(capsys, [*argv, "--json"])
+    assert code == 0 and err == ""
+    d = json.loads(out)
+    assert d["cover_mode"] == mode and d["check"] == [] and d["visited_fraction"] == 1.0
+    assert sorted(set(d["route"])) == list(range(len(d["centers"])))
+    from coverage_opt.certificate import certify
+    from coverage_opt.region import load_region
+
+    assert certify(load_region(path), d["centers"], 1.0).complete  # complete modes
+    code, out, _ = _run(capsys, argv)
+    assert code == 0 and f"cover {mode}" in out

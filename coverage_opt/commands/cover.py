@@ -38,6 +38,13 @@ def _only(opts: dict[str, Any], *keys: str) -> dict[str, Any]:
     return {k: opts[k] for k in keys if k in opts}
 
 
+def modes_text() -> str:
+    """``"paper (...), certified (...), min (...)"`` from :data:`~coverage_opt.cover.MODES`."""
+    from coverage_opt.cover import MODE_SUMMARY, MODES
+
+    return ", ".join(f"{m} ({MODE_SUMMARY[m]})" for m in MODES)
+
+
 def register(subparsers: Any) -> None:
     """Add the ``cover`` subcommand."""
     p = subparsers.add_parser(
@@ -46,9 +53,8 @@ def register(subparsers: Any) -> None:
         description=(
             "Cover a rectangle (--rect XW YW, centres in the rectangle's frame) or a region file "
             "(--region FILE: .geojson/.json, .wkt or .toml with [region] polygon = [[x, y], ...]) "
-            "with disks of radius R_c. Modes: paper (the seed's pattern, Steps 1-4), certified "
-            "(complete, pruned), min (complete, fewest disks we can prove). The result is always "
-            "checked by the exact coverage certificate."
+            f"with disks of radius R_c. Modes: {modes_text()}. The result is always checked by "
+            "the exact coverage certificate."
         ),
     )
     src = p.add_mutually_exclusive_group(required=True)

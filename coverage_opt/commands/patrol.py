@@ -12,6 +12,9 @@ from coverage_opt.types import Pose
 
 def register(subparsers: Any) -> None:
     """Add the ``patrol`` parser."""
+    from coverage_opt.commands.cover import modes_text
+    from coverage_opt.cover import MODES
+
     parser = subparsers.add_parser(
         "patrol",
         help="cover a region with disks and plan the spiral patrol through their centres",
@@ -20,7 +23,8 @@ def register(subparsers: Any) -> None:
             "centres into a patrol path (seed Sec. III-B): the paper's greedy spiral (--mode "
             "paper, stops at the first dead end) or the complete patrol (--mode complete, jumps "
             "from dead ends along the neighbour graph until every centre is visited). Each "
-            "waypoint gets a heading (bisector of the incoming and outgoing legs)."
+            "waypoint gets a heading (bisector of the incoming and outgoing legs). Cover modes: "
+            f"{modes_text()}."
         ),
     )
     parser.add_argument("--region", required=True, metavar="FILE", help="GeoJSON, WKT or TOML")
@@ -30,7 +34,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--cover",
-        choices=("paper", "certified", "min"),
+        choices=MODES,
         default="paper",
         help="cover mode passed to the cover stage (default: paper)",
     )
