@@ -401,9 +401,20 @@ def _polygon_from_geojson_coords(coords: Any, where: str) -> Polygon:
         raise InvalidRegionError(
             f"{where}: Polygon coordinates must be a non-empty list of rings, got {_short(coords)}"
         )
-    shell = _as_ring(coords[0], f"{where} exterior ring")
-    holes = [_as_ring(r, f"{where} hole {i + 1}") for i, r in enumerate(coords[1:])]
+    shell = _as_ring(_xy(coords[0]), f"{where} exterior ring")
+    holes = [_as_ring(_xy(r), f"{where} hole {i + 1}") for i, r in enumerate(coords[1:])]
     return Polygon(shell, holes)
+
+
+def _xy(ring: Any) -> Any:
+    """GeoJSON positions without their altitude: ``[x, y, z, ...]`` -> ``[x, y]`` (RFC 7946).
+
+    Anything that is not a list of positions with at least two elements is returned unchanged,
+    for :func:`_as_ring` to report.
+    """
+    if isinstance(ring, list) and all(isinstance(p, list) and len(p) >= 2 for p in ring):
+        return [p[:2] for p in ring]
+    return ring
 
 
 def _geometries(obj: Any) -> list[dict[str, Any]]:

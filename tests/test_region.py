@@ -237,3 +237,16 @@ def test_convexity_is_translation_invariant(offset: float) -> None:
     ring = [[0.1 * k, 0.0] for k in range(101)] + [[10.0, 10.0], [0.0, 10.0]]
     assert Region.from_vertices(np.array(ring) + offset).is_convex
     assert Region.from_vertices(np.array(SQUARE, dtype=float) + offset).is_convex
+
+
+def test_geojson_positions_with_altitude(tmp_path) -> None:
+    # regression: [x, y, z] positions (RFC 7946 section 3.1.1) were rejected as shape (n, 3)
+    shell = [[0, 0, 12.5], [5, 0, 13.0], [5, 3, 12.0], [0, 3, 11.0], [0, 0, 12.5]]
+    hole = [[1, 1], [2, 1, 7.0], [2, 2, 7.0], [1, 2], [1, 1]]  # mixed 2D and 3D positions
+    r = Region.from_geojson({"type": "Polygon", "coordinates": [shell, hole]})
+    assert r.area == pytest.approx(14.0) and r.vertices.shape == (4, 2)
+    path = tmp_path / "z.geojson"
+    path.write_text(json.dumps({"type": "MultiPolygon", "coordinates": [[shell]]}))
+    assert load_regions(path, parts="each")[0].area == pytest.approx(15.0)
+    with pytest.raises(InvalidRegionError, match=r"\[x, y\] pairs"):
+        Region.from_geojson({"type": "Polygon", "coordinates": [[[0, 0], [1], [1, 1]]]})
