@@ -140,6 +140,10 @@ def density_table(
     """
     if not (math.isfinite(radius) and radius > 0):
         raise InvalidParameterError(f"radius must be finite and > 0, got {radius!r}")
+    if isinstance(check_limit, bool) or not isinstance(check_limit, int) or check_limit < 0:
+        raise InvalidParameterError(
+            f"check_limit must be an integer >= 0 (0: never certify), got {check_limit!r}"
+        )
     for name, seq in (("sizes", sizes), ("aspects", aspects)):
         if not seq or any(not (math.isfinite(float(v)) and float(v) > 0) for v in seq):
             raise InvalidParameterError(f"{name} must be non-empty and > 0, got {list(seq)}")

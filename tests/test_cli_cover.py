@@ -188,3 +188,13 @@ def test_patrol_with_the_complete_cover_modes(capsys, tmp_path, mode) -> None:
     assert certify(load_region(path), d["centers"], 1.0).complete  # complete modes
     code, out, _ = _run(capsys, argv)
     assert code == 0 and f"cover {mode}" in out
+
+
+@pytest.mark.parametrize("value", ["-1", "-20000", "x", "2.5"])
+def test_density_rejects_a_negative_check_limit(capsys, value) -> None:
+    # regression: --check-limit -1 was silently accepted
+    code, out, err = _run(capsys, ["density", "--sizes", "3", f"--check-limit={value}"])
+    assert code == 2 and out == "" and "--check-limit must be an integer >= 0" in err
+    assert err.count("\n") == 1
+    code, out, _ = _run(capsys, ["density", "--sizes", "3", "--check-limit", "0", "--json"])
+    assert code == 0 and json.loads(out)[0]["complete"] is None

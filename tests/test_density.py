@@ -49,3 +49,12 @@ def test_density_table_rejects_bad_input() -> None:
         density_table(sizes=(1,), aspects=(0,))
     with pytest.raises(InvalidParameterError, match="radius"):
         density_table(radius=-1.0)
+
+
+def test_check_limit_must_be_a_non_negative_integer() -> None:
+    # regression: check_limit = -1 was silently accepted (and meant the same as 0)
+    for bad in (-1, -20000, 2.5, True, "10"):
+        with pytest.raises(InvalidParameterError, match="check_limit must be an integer >= 0"):
+            density_table(sizes=(1,), aspects=(1,), check_limit=bad)
+    rows = density_table(sizes=(1,), aspects=(1,), check_limit=0)  # 0: never certify
+    assert rows[0]["complete"] is None

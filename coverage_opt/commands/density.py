@@ -28,7 +28,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--aspects", nargs="+", metavar="ASPECT", help="ratios x_w / y_w")
     p.add_argument("--radius", default="1", metavar="RC", help="disk radius R_c [m]")
     p.add_argument("--check-limit", default="20000", metavar="N",
-                   help="certify coverage of W for patterns with at most N disks")
+                   help="certify coverage of W for patterns with at most N disks (integer >= 0; "
+                        "0: never)")
     p.add_argument("--json", action="store_true", help="print a JSON list of rows")
     p.add_argument("--output", metavar="FILE", help="also write the JSON rows to FILE")
     p.set_defaults(func=run)
@@ -47,8 +48,12 @@ def run(args: argparse.Namespace) -> int:
         check_limit = int(args.check_limit)
     except ValueError as exc:
         raise InvalidParameterError(
-            f"--check-limit must be an integer, got {args.check_limit!r}"
+            f"--check-limit must be an integer >= 0, got {args.check_limit!r}"
         ) from exc
+    if check_limit < 0:
+        raise InvalidParameterError(
+            f"--check-limit must be an integer >= 0 (0: never certify), got {args.check_limit!r}"
+        )
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
         Path(args.output).write_text(json.dumps(to_jsonable(rows), indent=1) + "\n")
