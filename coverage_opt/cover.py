@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
@@ -42,6 +43,7 @@ __all__ = [
     "SQRT3",
     "DENSITY_LIMIT",
     "MAX_LATTICE_POINTS",
+    "COUNT_SLACK_CAP",
     "check_point_count",
     "MODES",
     "HexLattice",
@@ -218,12 +220,33 @@ def lattice_neighbors(col: int, row: int) -> list[tuple[int, int]]:
 
 
 # ---------------------------------------------------------------------- the paper's pattern
+COUNT_SLACK_CAP = 1e-10
+"""Largest slack of the eq. (4)/(5) comparisons, in units of the column spacing (see
+:func:`paper_counts`)."""
+
+
 def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     """Disks per column ``n`` (eq. (4)) and number of columns ``m`` (eq. (5)).
 
     ``I`` is the integer part and ``Re(x) = x - I(x)``:
     ``n = I(t) + 1`` if ``Re(t) <= 1/2`` else ``I(t) + 2`` with ``t = y_w / (sqrt(3) R_c)``;
     ``m = I(s) + 1`` if ``Re(s) <= 2/3`` else ``I(s) + 2`` with ``s = x_w / (1.5 R_c)``.
+    Equivalently ``n`` and ``m`` are the smallest counts with ``t <= n - 1/2`` and
+    ``s <= m - 1/3``: the widths the pattern covers.
+
+    Slack (a documented decision): the comparisons are ``t <= n - 1/2 + sigma_t`` and
+    ``s <= m - 1/3 + sigma_s`` with ``sigma = min(1e-12 max(1, q), 1e-10)`` for ``q = t, s``,
+    evaluated in exact rational arithmetic on the given floats (``s = 2 x_w / (3 R_c)`` exactly;
+    ``t`` through ``y_w^2 <= 3 R_c^2 (n - 1/2 + sigma_t)^2``). The slack makes an input that is
+    a tie only up to its decimal representation (``x_w = 10 R_c``, ``R_c = 0.1``, ``x_w = 1``)
+    count as the tie, instead of paying a whole column for the representation error. It is
+    capped so that the pattern still covers W within the certificate's tolerance: the strip it
+    may leave is at most ``1.5e-10 R_c`` wide (x) or ``sqrt(3) 1e-10 R_c`` high (y), which
+    raises the coverage radius by at most ``0.75e-10 R_c`` resp. ``1e-10 R_c``, a tenth of
+    :data:`~coverage_opt.certificate.COMPLETE_RTOL`. (Before, the slack grew as ``1e-12 s``
+    without cap and the comparison was in floating point: from ``s`` of about 2700 on, inputs
+    just above a tie got one column fewer than the cover needs, 0.75e-8 R_c short at
+    ``s = 20000``.)
 
     Examples
     --------
@@ -241,12 +264,21 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
             f"the rectangle {x_w!r} x {y_w!r} is too large for R_c = {radius!r}: the counts "
             "n, m overflow a float"
         )
-    # rounding slack so that exact ties of the printed comparisons (e.g. x_w = 10 R_c, where
-    # s = 20/3 has Re(s) = 2/3) are resolved as in exact arithmetic
-    eps_t, eps_s = 1e-12 * max(1.0, t), 1e-12 * max(1.0, s)
-    it, i_s = math.floor(t + eps_t), math.floor(s + eps_s)
-    n = it + 1 if t - it <= 0.5 + eps_t else it + 2
-    m = i_s + 1 if s - i_s <= 2.0 / 3.0 + eps_s else i_s + 2
+    sig_t = Fraction(min(1e-12 * max(1.0, t), COUNT_SLACK_CAP))
+    sig_s = Fraction(min(1e-12 * max(1.0, s), COUNT_SLACK_CAP))
+    s_exact = 2 * Fraction(x_w) / (3 * Fraction(radius))
+    m = max(1, math.ceil(s_exact + Fraction(1, 3) - sig_s))
+    y2, r2 = Fraction(y_w) ** 2, 3 * Fraction(radius) ** 2
+
+    def covers(k: int) -> bool:  # t <= k - 1/2 + sigma_t, exactly
+        h = k - Fraction(1, 2) + sig_t
+        return h > 0 and y2 <= r2 * h * h
+
+    n = max(1, math.ceil(t + 0.5))
+    while n > 1 and covers(n - 1):
+        n -= 1
+    while not covers(n):
+        n += 1
     return n, m
 
 

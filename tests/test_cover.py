@@ -9,6 +9,7 @@ import pytest
 from cover_strategies import regions, sampled_radius
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from shapely.geometry import box
 
 from coverage_opt.certificate import certify
 from coverage_opt.cover import (
@@ -312,3 +313,34 @@ def test_bench_vertex_augmentation() -> None:
     t2 = time.perf_counter()
     assert np.array_equal(got, ref)
     print(f"V = 5000, N = {cover.count}: k-d tree {t1 - t0:.3f} s, direct rule {t2 - t1:.3f} s")
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("k", [3, 2000, 20000])
+@pytest.mark.parametrize("delta", [5e-11, 1e-9, 1e-8])
+def test_count_slack_is_consistent_with_the_certificate(axis: str, k: int, delta: float) -> None:
+    # regression: eq. (4)/(5) used a slack of 1e-12 q (q = t or s) in floating point, so for
+    # q >~ 2700 inputs just above a tie got one column/row fewer than the cover needs (the
+    # certificate said incomplete: 1.5e-8 R_c short for y_w = (20000.5 + 1e-8) sqrt(3) R_c)
+    from coverage_opt.cover import COUNT_SLACK_CAP
+
+    radius = 0.7
+    if axis == "x":
+        x_w, y_w = (k + 2 / 3 + delta) * 1.5 * radius, 10.0 * radius
+    else:
+        x_w, y_w = 10.0 * radius, (k + 0.5 + delta) * SQRT3 * radius
+    n, m = paper_counts(x_w, y_w, radius)
+    p = paper_pattern(x_w, y_w, radius, max_points=10**6)
+    # certify the far end of W (the only place a short count can leave a gap) exactly
+    if axis == "x":
+        far = box(max(0.0, x_w - 10 * radius), 0.0, x_w, y_w)
+        near = p.centers[p.centers[:, 0] > x_w - 14 * radius]
+    else:
+        far = box(0.0, max(0.0, y_w - 10 * radius), x_w, y_w)
+        near = p.centers[p.centers[:, 1] > y_w - 14 * radius]
+    cert = certify(far, near, radius, area=False)
+    assert cert.complete, cert.coverage_radius / radius - 1
+    assert cert.coverage_radius <= radius * (1 + 1e-10)  # well inside the 1e-9 slack
+    # the slack is capped at COUNT_SLACK_CAP (and 1e-12 q below q = 100)
+    q_count = m if axis == "x" else n
+    assert q_count == (k + 1 if delta <= min(1e-12 * max(1, k), COUNT_SLACK_CAP) else k + 2)
