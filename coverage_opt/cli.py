@@ -20,7 +20,17 @@ from coverage_opt.errors import CoverageOptError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS: tuple[str, ...] = ("cover", "density", "patrol", "segment", "compare")
+COMMANDS: tuple[str, ...] = (
+    "cover",
+    "density",
+    "patrol",
+    "segment",
+    "simulate",
+    "animate",
+    "run",
+    "report",
+    "compare",
+)
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""
 
 

@@ -25,10 +25,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.spatial import cKDTree
 from shapely.geometry import box
 
 from coverage_opt.certificate import CoverageCertificate, certify
@@ -40,6 +42,9 @@ from coverage_opt.types import FloatArray, IntArray
 __all__ = [
     "SQRT3",
     "DENSITY_LIMIT",
+    "MAX_LATTICE_POINTS",
+    "COUNT_SLACK_CAP",
+    "check_point_count",
     "MODES",
     "HexLattice",
     "Pattern",
@@ -56,9 +61,26 @@ SQRT3 = math.sqrt(3.0)
 DENSITY_LIMIT = 2.0 * math.pi * SQRT3 / 9.0
 """Kershner's thinnest covering density 2 pi sqrt(3) / 9 = 1.2092 (eq. (8))."""
 
-MODES: tuple[str, ...] = ("paper",)
-"""Cover modes available (``certified`` and ``min`` arrive with issue 3)."""
+MODES: tuple[str, ...] = ("paper", "certified", "min")
+"""The cover modes of :func:`cover_region` (the CLI's ``cover --mode`` and ``patrol --cover``)."""
+MODE_SUMMARY: dict[str, str] = {
+    "paper": "the seed's pattern, Steps 1-4; may be incomplete",
+    "certified": "complete, centres moved into the region, pruned",
+    "min": "complete, fewest disks we can prove over its candidates",
+}
+"""One-line description of each mode in :data:`MODES` (CLI help)."""
 Mode = Literal["paper", "certified", "min"]
+MAX_LATTICE_POINTS = 10_000_000
+"""Default maximum number of points a cover may allocate (``max_points`` keyword).
+
+Counted before any array is allocated: the ``n m`` lattice points of the paper's pattern (paper
+and certified modes, the density check), the lattice points of each orientation/offset tried by
+``min`` and its witness grids. Larger requests raise
+:class:`~coverage_opt.errors.InvalidParameterError` naming both sizes (CLI: exit 2) instead of
+dying with a MemoryError, a numpy size error or an hours-long run. Measured on the development
+machine: certifying 1.54e6 disks takes 64 s and 2.0 GB peak memory, so 1e7 points mean about
+7 minutes and 13 GB; pass a larger ``max_points`` if the machine has the memory.
+"""
 NOT_ON_LATTICE = -1
 """Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""
 
@@ -71,6 +93,38 @@ def _check_positive(name: str, value: float) -> float:
     if not (math.isfinite(v) and v > 0):
         raise InvalidParameterError(f"{name} must be finite and > 0, got {value!r}")
     return v
+
+
+def check_point_count(count: int, max_points: int, what: str) -> None:
+    """Raise if ``count`` points (of ``what``) exceed ``max_points``, before allocating them.
+
+    Examples
+    --------
+    >>> check_point_count(10, 100, "the pattern")
+    >>> check_point_count(10**12, 100, "the pattern")
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.InvalidParameterError: the pattern needs 1000000000000 points: expected \
+at most max_points = 100 (use a larger R_c, a smaller region or a larger max_points)
+    """
+    if count > max_points:
+        raise InvalidParameterError(
+            f"{what} needs {_count_text(count)} points: expected at most max_points = "
+            f"{max_points} (use a larger R_c, a smaller region or a larger max_points)"
+        )
+
+
+def _count_text(count: int) -> str:
+    """An integer in full, or in scientific notation beyond 15 digits."""
+    return str(count) if count < 10**15 else f"{float(count):.3e}"
+
+
+def _check_max_points(max_points: object) -> int:
+    if isinstance(max_points, bool) or not isinstance(max_points, int | np.integer):
+        raise InvalidParameterError(f"max_points must be an integer, got {max_points!r}")
+    if max_points < 1:
+        raise InvalidParameterError(f"max_points must be >= 1, got {max_points!r}")
+    return int(max_points)
 
 
 # ---------------------------------------------------------------------- the lattice
@@ -166,12 +220,33 @@ def lattice_neighbors(col: int, row: int) -> list[tuple[int, int]]:
 
 
 # ---------------------------------------------------------------------- the paper's pattern
+COUNT_SLACK_CAP = 1e-10
+"""Largest slack of the eq. (4)/(5) comparisons, in units of the column spacing (see
+:func:`paper_counts`)."""
+
+
 def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     """Disks per column ``n`` (eq. (4)) and number of columns ``m`` (eq. (5)).
 
     ``I`` is the integer part and ``Re(x) = x - I(x)``:
     ``n = I(t) + 1`` if ``Re(t) <= 1/2`` else ``I(t) + 2`` with ``t = y_w / (sqrt(3) R_c)``;
     ``m = I(s) + 1`` if ``Re(s) <= 2/3`` else ``I(s) + 2`` with ``s = x_w / (1.5 R_c)``.
+    Equivalently ``n`` and ``m`` are the smallest counts with ``t <= n - 1/2`` and
+    ``s <= m - 1/3``: the widths the pattern covers.
+
+    Slack (a documented decision): the comparisons are ``t <= n - 1/2 + sigma_t`` and
+    ``s <= m - 1/3 + sigma_s`` with ``sigma = min(1e-12 max(1, q), 1e-10)`` for ``q = t, s``,
+    evaluated in exact rational arithmetic on the given floats (``s = 2 x_w / (3 R_c)`` exactly;
+    ``t`` through ``y_w^2 <= 3 R_c^2 (n - 1/2 + sigma_t)^2``). The slack makes an input that is
+    a tie only up to its decimal representation (``x_w = 10 R_c``, ``R_c = 0.1``, ``x_w = 1``)
+    count as the tie, instead of paying a whole column for the representation error. It is
+    capped so that the pattern still covers W within the certificate's tolerance: the strip it
+    may leave is at most ``1.5e-10 R_c`` wide (x) or ``sqrt(3) 1e-10 R_c`` high (y), which
+    raises the coverage radius by at most ``0.75e-10 R_c`` resp. ``1e-10 R_c``, a tenth of
+    :data:`~coverage_opt.certificate.COMPLETE_RTOL`. (Before, the slack grew as ``1e-12 s``
+    without cap and the comparison was in floating point: from ``s`` of about 2700 on, inputs
+    just above a tie got one column fewer than the cover needs, 0.75e-8 R_c short at
+    ``s = 20000``.)
 
     Examples
     --------
@@ -184,12 +259,26 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     radius = _check_positive("radius", radius)
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
-    # rounding slack so that exact ties of the printed comparisons (e.g. x_w = 10 R_c, where
-    # s = 20/3 has Re(s) = 2/3) are resolved as in exact arithmetic
-    eps_t, eps_s = 1e-12 * max(1.0, t), 1e-12 * max(1.0, s)
-    it, i_s = math.floor(t + eps_t), math.floor(s + eps_s)
-    n = it + 1 if t - it <= 0.5 + eps_t else it + 2
-    m = i_s + 1 if s - i_s <= 2.0 / 3.0 + eps_s else i_s + 2
+    if not (math.isfinite(t) and math.isfinite(s)):
+        raise InvalidParameterError(
+            f"the rectangle {x_w!r} x {y_w!r} is too large for R_c = {radius!r}: the counts "
+            "n, m overflow a float"
+        )
+    sig_t = Fraction(min(1e-12 * max(1.0, t), COUNT_SLACK_CAP))
+    sig_s = Fraction(min(1e-12 * max(1.0, s), COUNT_SLACK_CAP))
+    s_exact = 2 * Fraction(x_w) / (3 * Fraction(radius))
+    m = max(1, math.ceil(s_exact + Fraction(1, 3) - sig_s))
+    y2, r2 = Fraction(y_w) ** 2, 3 * Fraction(radius) ** 2
+
+    def covers(k: int) -> bool:  # t <= k - 1/2 + sigma_t, exactly
+        h = k - Fraction(1, 2) + sig_t
+        return h > 0 and y2 <= r2 * h * h
+
+    n = max(1, math.ceil(t + 0.5))
+    while n > 1 and covers(n - 1):
+        n -= 1
+    while not covers(n):
+        n += 1
     return n, m
 
 
@@ -206,7 +295,9 @@ class Pattern(NamedTuple):
     """(N, 2) 1-based indices (l, k)."""
 
 
-def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
+def paper_pattern(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> Pattern:
     """All ``n m`` centres of the paper's pattern (eq. (3) corrected) for a rectangle.
 
     Parameters
@@ -215,6 +306,8 @@ def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
         Rectangle sides along x and y [m].
     radius : float
         Disk radius R_c [m].
+    max_points : int
+        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`); checked before allocating.
 
     Returns
     -------
@@ -231,13 +324,16 @@ def paper_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
     [[0.5, 0.0], [0.5, 1.7321], [2.0, 0.866]]
     """
     n, m = paper_counts(x_w, y_w, radius)
+    _check_pattern(n, m, x_w, y_w, radius, max_points)
     ll, kk = np.meshgrid(np.arange(1, m + 1), np.arange(1, n + 1), indexing="ij")
     lattice = np.stack([ll.ravel(), kk.ravel()], axis=1).astype(np.int64)
     centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
 
 
-def trimmed_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
+def trimmed_pattern(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> Pattern:
     """The paper's pattern with even columns given their own count ``ceil(y_w / (sqrt(3) R_c))``.
 
     ERRATA, eq. (4)/(5): the shifted (even) columns need one disk fewer whenever
@@ -250,11 +346,22 @@ def trimmed_pattern(x_w: float, y_w: float, radius: float) -> Pattern:
     (3, 3, 8)
     """
     n, m = paper_counts(x_w, y_w, radius)
+    _check_pattern(n, m, x_w, y_w, radius, max_points)
     n_even = max(1, math.ceil(y_w / (SQRT3 * radius)))
     lk = [(c, k) for c in range(1, m + 1) for k in range(1, (n if c % 2 else n_even) + 1)]
     lattice = np.asarray(lk, dtype=np.int64).reshape(-1, 2)
     centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
+
+
+def _check_pattern(
+    n: int, m: int, x_w: float, y_w: float, radius: float, max_points: int
+) -> None:
+    check_point_count(
+        n * m, _check_max_points(max_points),
+        f"the pattern of the {x_w:g} x {y_w:g} rectangle at R_c = {radius:g} "
+        f"(n m = {_count_text(n)} x {_count_text(m)})",
+    )
 
 
 def _paper_lattice(radius: float, rect: OrientedRect | None = None) -> HexLattice:
@@ -360,7 +467,9 @@ class DiskCover:
 
 
 # ---------------------------------------------------------------------- rectangle (Theorem 1)
-def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
+def cover_rectangle(
+    x_w: float, y_w: float, radius: float, *, max_points: int = MAX_LATTICE_POINTS
+) -> DiskCover:
     """Cover the rectangle W = [0, x_w] x [0, y_w] with the paper's pattern (Theorem 1).
 
     All ``n m`` disks are kept, including those whose centres lie just outside W; every centre
@@ -372,6 +481,8 @@ def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
         Rectangle sides [m].
     radius : float
         Disk radius R_c [m].
+    max_points : int
+        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`).
 
     Examples
     --------
@@ -381,7 +492,7 @@ def cover_rectangle(x_w: float, y_w: float, radius: float) -> DiskCover:
     """
     x_w, y_w = _check_positive("x_w", x_w), _check_positive("y_w", y_w)
     radius = _check_positive("radius", radius)
-    pattern = paper_pattern(x_w, y_w, radius)
+    pattern = paper_pattern(x_w, y_w, radius, max_points=max_points)
     region = Region(box(0.0, 0.0, x_w, y_w))
     rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
     cert = certify(region, pattern.centers, radius)
@@ -401,6 +512,7 @@ def cover_region(
     drop_outside: bool = True,
     augment_vertices: bool = False,
     rect: OrientedRect | None = None,
+    max_points: int = MAX_LATTICE_POINTS,
     **options: Any,
 ) -> DiskCover:
     """Cover a region with disks of radius R_c.
@@ -424,6 +536,10 @@ def cover_region(
         holes) in order and add each vertex farther than R_c from every centre kept so far.
     rect : OrientedRect, optional
         Use this rectangle instead of the minimum-area one (it must enclose Ω).
+    max_points : int
+        Largest number of lattice (and, for ``min``, witness) points any mode may allocate
+        (:data:`MAX_LATTICE_POINTS`); checked before allocating, larger requests raise
+        :class:`~coverage_opt.errors.InvalidParameterError`.
     **options
         Options of the ``certified`` and ``min`` modes.
 
@@ -441,6 +557,7 @@ def cover_region(
     True
     """
     radius = _check_positive("radius", radius)
+    max_points = _check_max_points(max_points)
     if not isinstance(region, Region):
         raise InvalidParameterError(f"region must be a Region, got {type(region).__name__}")
     if mode not in MODES:
@@ -451,20 +568,27 @@ def cover_region(
         if options:
             raise InvalidParameterError(
                 f"unknown option(s) for mode 'paper': {sorted(options)}; expected drop_outside, "
-                "augment_vertices, rect"
+                "augment_vertices, rect, max_points"
             )
-        return _cover_paper(region, radius, rect, drop_outside, augment_vertices)
+        return _cover_paper(region, radius, rect, drop_outside, augment_vertices, max_points)
     from coverage_opt import cover_modes
 
     if mode == "certified":
-        return cover_modes.cover_certified(region, radius, rect=rect, **options)
-    return cover_modes.cover_min(region, radius, rect=rect, **options)
+        return cover_modes.cover_certified(
+            region, radius, rect=rect, max_points=max_points, **options
+        )
+    return cover_modes.cover_min(region, radius, rect=rect, max_points=max_points, **options)
 
 
 def _cover_paper(
-    region: Region, radius: float, rect: OrientedRect, drop_outside: bool, augment: bool
+    region: Region,
+    radius: float,
+    rect: OrientedRect,
+    drop_outside: bool,
+    augment: bool,
+    max_points: int,
 ) -> DiskCover:
-    pattern = paper_pattern(rect.width, rect.height, radius)
+    pattern = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     centers = rect.to_world(pattern.centers)
     lattice = pattern.lattice
     if drop_outside:
@@ -491,26 +615,54 @@ def augment_with_vertices(
 ) -> tuple[FloatArray, IntArray, int]:
     """The seed's optional step: add each vertex of Ω farther than R_c from the set A.
 
-    Vertices are visited in order (exterior ring, then holes); a vertex added to A counts for
-    the vertices after it.
+    Order: the vertices are visited as :attr:`Region.all_vertices` lists them (the exterior
+    ring counter-clockwise from its first vertex, then each hole clockwise), and each is
+    checked against the *current* set A, i.e. the given centres plus the vertices added before
+    it: a vertex added to A counts for the vertices after it. A vertex is added iff its
+    Euclidean distance to every point of A is ``> R_c``.
+
+    Cost: O((N + V) log N) with k-d trees instead of O(V N): one query of all vertices against
+    the centres (a vertex within R_c of a centre is never added), then, in order, each
+    remaining vertex against the remaining vertices already added (pairs within R_c are found
+    once with a k-d tree). The k-d trees only propose pairs (radius ``R_c (1 + 1e-9)``); the
+    decision uses the same ``hypot`` distance as the direct rule, so the result is identical.
 
     Returns
     -------
     centers, lattice, added
         The augmented arrays (added vertices get lattice index ``(-1, -1)``) and how many were
         added.
+
+    Examples
+    --------
+    >>> tri = Region.from_vertices([[0, 0], [3, 0], [0, 3]])
+    >>> c, lk, added = augment_with_vertices(tri, np.array([[0.5, 0.5]]), np.ones((1, 2)), 1.0)
+    >>> added, c.tolist(), lk[1:].tolist()
+    (2, [[0.5, 0.5], [3.0, 0.0], [0.0, 3.0]], [[-1, -1], [-1, -1]])
     """
-    pts = [c for c in np.asarray(centers, dtype=float)]
-    added = 0
-    for v in region.all_vertices:
-        if pts:
-            d = np.min(np.hypot(*(np.asarray(pts) - v).T))
-        else:
-            d = math.inf
-        if d > radius:
-            pts.append(v.copy())
-            added += 1
-    new_centers = np.asarray(pts, dtype=float).reshape(-1, 2)
+    base = np.asarray(centers, dtype=float).reshape(-1, 2)
+    verts = region.all_vertices
+    reach = radius * (1.0 + 1e-9)
+
+    def within(points: FloatArray, v: FloatArray) -> bool:
+        return bool(len(points)) and bool(np.min(np.hypot(*(points - v).T)) <= radius)
+
+    free = np.ones(len(verts), dtype=bool)  # farther than R_c from every given centre
+    if len(base):
+        near = cKDTree(base).query_ball_point(verts, reach)
+        for i, lst in enumerate(near):
+            free[i] = not within(base[lst], verts[i])
+    cand = np.nonzero(free)[0]
+    chosen = np.zeros(len(cand), dtype=bool)
+    if len(cand):
+        pts = verts[cand]
+        nb = cKDTree(pts).query_ball_point(pts, reach)
+        for j in range(len(cand)):  # in order: earlier added vertices are in A
+            earlier = [i for i in nb[j] if i < j and chosen[i]]
+            chosen[j] = not within(pts[earlier], pts[j])
+    extra_pts = verts[cand[chosen]]
+    added = len(extra_pts)
+    new_centers = np.concatenate([base, extra_pts]).reshape(-1, 2)
     extra = np.full((added, 2), NOT_ON_LATTICE, dtype=np.int64)
     new_lattice = np.concatenate([np.asarray(lattice, dtype=np.int64).reshape(-1, 2), extra])
     return new_centers, new_lattice, added

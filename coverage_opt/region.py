@@ -80,12 +80,28 @@ def _ring_coords(ring: Any) -> FloatArray:
 
 
 def _is_convex(vertices: FloatArray) -> bool:
-    """True iff the simple polygon with these CCW vertices is convex (collinear runs allowed)."""
-    d1 = np.roll(vertices, -1, axis=0) - vertices
+    """True iff the simple polygon with these CCW vertices is convex (collinear runs allowed).
+
+    Translation-invariant: the turn at each vertex, ``cross(d1, d2)`` of its two edges, may be
+    negative by at most ``1e-12 |d1| |d2|`` (a relative turn of 1e-12 rad) plus the rounding
+    the inputs themselves carry (half an ulp of the largest coordinate per coordinate, which
+    moves the cross product by at most ``2 ulp (|d1| + |d2|)``). The coordinates are centred
+    first. The previous tolerance grew with the square of the absolute coordinates: a 10 m
+    square with a 1 cm notch was "convex" at offset 5e6.
+
+    Examples
+    --------
+    >>> notch = np.array([[0, 0], [4.9, 0], [5, 0.01], [5.1, 0], [10, 0], [10, 10], [0, 10]])
+    >>> _is_convex(notch + 5e6), _is_convex(np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]]))
+    (False, True)
+    """
+    v = vertices - vertices.mean(axis=0)
+    d1 = np.roll(v, -1, axis=0) - v
     d2 = np.roll(d1, -1, axis=0)
     cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    scale = np.max(np.abs(vertices)) + 1.0
-    return bool(np.all(cross >= -1e-12 * scale * scale))
+    len1, len2 = np.hypot(d1[:, 0], d1[:, 1]), np.hypot(d2[:, 0], d2[:, 1])
+    ulp = float(np.spacing(np.max(np.abs(vertices))))
+    return bool(np.all(cross >= -(1e-12 * len1 * len2 + 4.0 * ulp * (len1 + len2))))
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -323,13 +339,37 @@ class Region:
         return shapely.intersects_xy(self.polygon, pts[:, 0], pts[:, 1])
 
     def nearest_points(self, points: ArrayLike) -> FloatArray:
-        """The nearest point of Ω to each query point [m], shape (k, 2) (itself if inside)."""
+        """The nearest point of Ω to each query point [m], shape (k, 2) (itself if inside).
+
+        A projected point that rounding leaves just outside Ω is nudged along the inward normal
+        of the nearest boundary edge (by at most 1e-9 of the region's size) so that
+        :meth:`contains` holds for the returned points.
+        """
         pts = _points(points)
         out = pts.copy()
         outside = ~self.contains(pts)
         if np.any(outside):
             lines = shapely.shortest_line(self.polygon, shapely.points(pts[outside]))
             out[outside] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0, :]
+            idx = np.nonzero(outside)[0]
+            x0, y0, x1, y1 = self.polygon.bounds
+            size = max(x1 - x0, y1 - y0)
+            step = 1e-15 * size
+            bad = idx[~self.contains(out[idx])]
+            if len(bad):
+                # inward normal of the nearest boundary edge (Ω lies to the left of every edge:
+                # exterior counter-clockwise, holes clockwise)
+                segs = self.boundary_segments
+                tree = shapely.STRtree(shapely.linestrings(segs))
+                nearest = tree.nearest(shapely.points(out[bad]))
+                e = segs[nearest, 1] - segs[nearest, 0]
+                normal = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(*e.T)[:, None]
+                base = out[bad].copy()
+                while len(bad) and step <= 1e-9 * size:
+                    out[bad] = base + step * normal
+                    still = ~self.contains(out[bad])
+                    bad, base, normal = bad[still], base[still], normal[still]
+                    step *= 4.0
         return out
 
 
@@ -343,14 +383,38 @@ def _points(points: ArrayLike) -> FloatArray:
 
 
 # ---------------------------------------------------------------------- GeoJSON / files
+def _read_text(path: Path) -> str:
+    """The text of a region file, decoded as UTF-8 (RFC 7946, TOML 1.0; WKT is ASCII)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise InvalidRegionError(f"region file not found: {path}") from exc
+    except UnicodeDecodeError as exc:
+        raise InvalidRegionError(
+            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}: "
+            f"{exc.reason}); expected a UTF-8 encoded region file"
+        ) from exc
+
+
 def _polygon_from_geojson_coords(coords: Any, where: str) -> Polygon:
     if not isinstance(coords, list) or not coords:
         raise InvalidRegionError(
             f"{where}: Polygon coordinates must be a non-empty list of rings, got {_short(coords)}"
         )
-    shell = _as_ring(coords[0], f"{where} exterior ring")
-    holes = [_as_ring(r, f"{where} hole {i + 1}") for i, r in enumerate(coords[1:])]
+    shell = _as_ring(_xy(coords[0]), f"{where} exterior ring")
+    holes = [_as_ring(_xy(r), f"{where} hole {i + 1}") for i, r in enumerate(coords[1:])]
     return Polygon(shell, holes)
+
+
+def _xy(ring: Any) -> Any:
+    """GeoJSON positions without their altitude: ``[x, y, z, ...]`` -> ``[x, y]`` (RFC 7946).
+
+    Anything that is not a list of positions with at least two elements is returned unchanged,
+    for :func:`_as_ring` to report.
+    """
+    if isinstance(ring, list) and all(isinstance(p, list) and len(p) >= 2 for p in ring):
+        return [p[:2] for p in ring]
+    return ring
 
 
 def _geometries(obj: Any) -> list[dict[str, Any]]:
@@ -379,10 +443,9 @@ def _geometries(obj: Any) -> list[dict[str, Any]]:
 def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
     if isinstance(obj, str | Path) and not (isinstance(obj, str) and obj.lstrip().startswith("{")):
         path = Path(obj)
+        text = _read_text(path)
         try:
-            obj = json.loads(path.read_text())
-        except FileNotFoundError as exc:
-            raise InvalidRegionError(f"region file not found: {path}") from exc
+            obj = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InvalidRegionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") \
                 from exc
@@ -413,7 +476,7 @@ def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
 
 def _regions_from_toml(path: Path) -> list[Region]:
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(_read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise InvalidRegionError(f"{path}: not valid TOML ({exc})") from exc
     section = data.get("region")
@@ -457,7 +520,7 @@ def load_regions(path: str | Path, parts: Parts = "single") -> list[Region]:
     if suffix in (".geojson", ".json"):
         return _regions_from_geojson(path, parts)
     if suffix == ".wkt":
-        text = path.read_text()
+        text = _read_text(path)
         if parts == "each":
             try:
                 geom = shapely.from_wkt(text.strip())

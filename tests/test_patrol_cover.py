@@ -14,7 +14,14 @@ from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
 from coverage_opt.cover import cover_region
-from coverage_opt.patrol import LEG_STEP, check_patrol, lattice_neighbours, plan_patrol
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.patrol import (
+    LEG_STEP,
+    check_patrol,
+    drop_edges_outside,
+    lattice_neighbours,
+    plan_patrol,
+)
 from coverage_opt.region import Region
 from coverage_opt.types import Pose
 
@@ -47,6 +54,9 @@ def random_regions(draw):
         ang = np.sort(rng.uniform(0, 2 * np.pi - 1e-2, n)) + np.linspace(0, 1e-2, n)
         rad = scale * rng.uniform(0.45, 1.0, n)
         shell = np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+        # sorted angles do not make a simple polygon when a gap exceeds pi (or the angles wrap
+        # past 2 pi): such shells are invalid inputs, rejected before Region raises on them
+        assume(shapely.Polygon(shell).is_valid)
         holes = None
         if kind == "holed":
             holes = [0.15 * scale * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1.0]])]
@@ -68,6 +78,10 @@ def test_property_waypoints_in_region_and_steps_between_neighbours(region, mode,
     assert np.all(shapely.distance(poly, shapely.points(path.poses[:, :2])) <= 1e-9)
     lat = cover.lattice
     graph = lattice_neighbours(lat, cover.centers, cover.radius)
+    # the planner drives only Def. 1 pairs whose segment stays in the region
+    graph = drop_edges_outside(
+        graph, cover.centers, poly, region.distance_to_boundary(cover.centers)
+    )
     connected = connected_components(graph, directed=False)[0] == 1
     for i, (a, b) in enumerate(zip(path.route[:-1], path.route[1:], strict=True)):
         on = lat[a, 0] > 0 and lat[b, 0] > 0
@@ -169,3 +183,16 @@ def test_cli_patrol_bad_input(region_file, tmp_path, capsys):
     argv = ["patrol", "--region", str(region_file), "--radius", "1", "--start", "nan", "0", "0"]
     assert main(argv) == 2
     assert "--start" in capsys.readouterr().err
+
+
+def test_cover_without_centres_is_a_clear_error(tmp_path, capsys):
+    tiny = Region.from_vertices([[0.0, 0.1], [0.3, 0.1], [0.1, 0.3]])
+    cover = cover_region(tiny, 1.0)
+    assert cover.count == 0  # Step 4 drops the only centre, which lies outside the triangle
+    with pytest.raises(InvalidParameterError, match="the cover has no disk centres"):
+        plan_patrol(cover)
+    f = tmp_path / "tiny.toml"
+    f.write_text("[region]\npolygon = [[0, 0.1], [0.3, 0.1], [0.1, 0.3]]\n")
+    assert main(["patrol", "--region", str(f), "--radius", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "no disk centres" in err and "smaller radius" in err and len(err.splitlines()) == 1
