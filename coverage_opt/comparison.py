@@ -158,7 +158,8 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
             raise ScenarioError(f"solvers: unknown solver {s!r}; valid: {', '.join(REGISTRY)}")
     robot = validate_table(data.get("robot", {}), ROBOT_SCHEMA, "robot")
     planner = validate_table(data.get("planner", {}), PLANNER_SCHEMA, "planner")
-    vehicle = Vehicle(**robot)
+    vehicle_keys = set(Vehicle.__dataclass_fields__)  # the schema also has non-vehicle keys
+    vehicle = Vehicle(**{k: v for k, v in robot.items() if k in vehicle_keys})
     settings = PlannerSettings(**planner)
     cases: list[ComparisonCase] = []
     gen = data.get("generate")
