@@ -92,3 +92,38 @@ def test_bad_input() -> None:
         run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, sample_period=0.0)
     with pytest.raises(InvalidParameterError, match="set by the re-planning loop"):
         run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, options={"warm_a6": 1.0})
+
+
+def test_execute_leg_with_a_range_limited_sensor_from_a_later_start() -> None:
+    from coverage_opt.trajectory.replan import execute_leg
+    from coverage_opt.world import Measurement
+
+    obstacles = [Obstacle((6.0, 0.2), 0.4), Obstacle((30.0, 0.0), 0.4)]
+
+    def sense(t, state):
+        out = []
+        for k, ob in enumerate(obstacles):
+            c, v = ob.measure(t)
+            if np.hypot(*(c - state[:2])) <= 4.0:
+                out.append(Measurement(k, tuple(c), tuple(v), ob.radius))
+        return out
+
+    leg = execute_leg(
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        3.0,
+        Pose(10, 0, 0),
+        VEH,
+        sense=sense,
+        duration=10.0,
+        obstacles=obstacles,
+    )
+    assert leg["reached"] and leg["status"] == "reached"
+    t, steps = leg["t"], leg["steps"]
+    assert t[0] == 3.0 and t[-1] == pytest.approx(13.0) and steps[-1] == t.size
+    # step boundaries appear twice (end of one step, start of the next)
+    for k in steps[1:-1]:
+        assert t[k] == t[k - 1]
+        np.testing.assert_array_equal(leg["states"][k], leg["states"][k - 1])
+    sensed = [r["sensed"] for r in leg["replans"]]
+    assert sensed[0] == [] and [0] in sensed and not any(1 in s for s in sensed)
+    assert leg["run"].min_clearance > 0.0

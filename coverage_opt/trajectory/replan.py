@@ -44,11 +44,12 @@ path: ``min_clearance = min_t |O(t) - O_i(t)| - (r0 + r_i)`` and ``collision`` (
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from coverage_opt.chained import Index
 from coverage_opt.errors import InvalidParameterError
@@ -68,6 +69,7 @@ __all__ = [
     "StepRecord",
     "measure_obstacles",
     "run_replanning",
+    "execute_leg",
 ]
 
 _EPS_T = 1e-9
@@ -103,6 +105,8 @@ class ReplanRecord:
     purpose : str
         ``"plan"`` (regular) or ``"stretch"`` (fallback attempt).
     message : str
+    sensed : tuple of int
+        Indices of the obstacles the planner knew of (all, without a sensing model).
     """
 
     t: float
@@ -122,10 +126,13 @@ class ReplanRecord:
     driven: bool
     purpose: str
     message: str
+    sensed: tuple[int, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict for JSON."""
-        return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+        out = {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+        out["sensed"] = list(self.sensed)
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -218,6 +225,8 @@ class ReplanRun:
         Number of plans the solver reported ``ok`` but the verifier rejected.
     steps : tuple of StepRecord
         The executed steps, in order (continuity checks).
+    pieces : tuple of (t, states, inputs)
+        The executed samples of every step, both step ends included.
     """
 
     solver: str
@@ -238,6 +247,7 @@ class ReplanRun:
     max_abs_u2: float
     verifier_disagreements: int
     steps: tuple[StepRecord, ...] = ()
+    pieces: tuple[tuple[FloatArray, FloatArray, FloatArray], ...] = ()
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -295,12 +305,14 @@ def _plan_clearance(plan: LegPlan, alpha: float, t0: float, t1: float, measured,
 
 
 def run_replanning(
-    start: Pose,
+    start: Pose | ArrayLike,
     goal: Pose,
     vehicle: Vehicle,
     obstacles: Sequence[Obstacle] = (),
     *,
+    t_start: float = 0.0,
     t_arrival: float | None = None,
+    sense: Callable[[float, FloatArray], Sequence[Any]] | None = None,
     solver: str = "interval",
     index: Index = "length",
     sample_period: float = 0.5,
@@ -316,13 +328,24 @@ def run_replanning(
 
     Parameters
     ----------
-    start, goal : Pose
-        World guide-point poses.
+    start : Pose or array_like (4,)
+        World start: a guide-point pose (steering ``start_steer``) or a state
+        ``(x, y, theta, phi)``.
+    goal : Pose
+        World goal guide-point pose.
     vehicle : Vehicle
     obstacles : sequence of Obstacle
-        True obstacles (their schedules are *not* shown to the planner).
+        True obstacles (their schedules are *not* shown to the planner); the executed run is
+        checked against them (``min_clearance``, ``collision``).
+    t_start : float
+        Start time [s].
     t_arrival : float, optional
-        Planned arrival ``T`` [s] (start at ``t = 0``); default: rear-axle distance / speed.
+        Planned arrival ``T`` [s] (absolute); default: ``t_start`` + rear-axle distance / speed.
+    sense : callable, optional
+        ``sense(t, state) -> measurements`` with ``center``, ``velocity`` (world), ``radius``
+        and optionally ``index`` (e.g. :class:`coverage_opt.world.Measurement`): what the
+        planner knows at ``t`` (range-limited, noisy sensors). Default: every obstacle of
+        ``obstacles`` measured exactly (:meth:`Obstacle.measure`).
     solver : str
         Registry name of the ``a6`` solver.
     index : {"length", "curvature"}
@@ -363,20 +386,35 @@ def run_replanning(
         if key in extra:
             raise InvalidParameterError(f"option {key!r} is set by the re-planning loop")
     plan0 = plan_leg(
-        start,
+        start,  # type: ignore[arg-type]
         goal,
         vehicle,
-        t_start=0.0,
+        t_start=t_start,
         t_arrival=t_arrival,
         start_steer=start_steer,
         goal_steer=goal_steer,
     )
     frame = plan0.frame
     t_planned = plan0.t_arrival
-    cap = t_planned if max_delay is None else float(max_delay)
+    cap = (t_planned - plan0.t_start) if max_delay is None else float(max_delay)
     t_end = t_planned
-    t = 0.0
+    t = plan0.t_start
     q = plan0.start_state
+
+    def measure(t_now: float, state: FloatArray) -> tuple[list[MeasuredObstacle], tuple[int, ...]]:
+        if sense is None:
+            return measure_obstacles(obstacles, t_now, frame), tuple(range(len(obstacles)))
+        seen = list(sense(t_now, np.asarray(state, dtype=float)))
+        local = [
+            MeasuredObstacle(
+                tuple(frame.points_to_local(m.center)),  # type: ignore[arg-type]
+                tuple(frame.vectors_to_local(m.velocity)),  # type: ignore[arg-type]
+                m.radius,
+            )
+            for m in seen
+        ]
+        return local, tuple(int(getattr(m, "index", k)) for k, m in enumerate(seen))
+
     prev_a6: float | None = None
     prev_side: str | None = None
     last: tuple[LegPlan, float] | None = None  # last verified plan and its alpha
@@ -400,7 +438,7 @@ def run_replanning(
             coords="world",
             start_name="current",
         )
-        measured = measure_obstacles(obstacles, t_now, frame)
+        measured, sensed = measure(t_now, q)
         problem = build_problem(
             plan.z_start,
             plan.z_goal,
@@ -416,7 +454,7 @@ def run_replanning(
         opts["prefer"] = prev_side
         res = backend.solve(problem, options=opts)
         check = verify(problem, res.alpha) if res.ok else None
-        record = _record(t_now, arrival, res, problem, check, purpose)
+        record = _record(t_now, arrival, res, problem, check, purpose, sensed)
         return plan, problem, res, check, record
 
     while t_end - t > _EPS_T:
@@ -475,7 +513,7 @@ def run_replanning(
             t = step_end
             continue
         # ---- fallback 2: hold if safe, 3: previous plan, 4: hold anyway
-        measured = measure_obstacles(obstacles, t, frame)
+        measured, _ = measure(t, q)
         span = sample_period
         delay = (t_end + span) - t_planned
         if delay > cap + _EPS_T:
@@ -560,6 +598,7 @@ def run_replanning(
         max_abs_u2=float(np.max(np.abs(traj["u2"]))),
         verifier_disagreements=sum(1 for r in replans if r.verifier_disagrees),
         steps=tuple(steps),
+        pieces=tuple(pieces),
     )
 
 
@@ -574,6 +613,7 @@ def _record(
     problem: TrajectoryProblem,
     check: Verification | None,
     purpose: str,
+    sensed: tuple[int, ...] = (),
 ) -> ReplanRecord:
     side = res.details.get("side")
     if side is None and res.alpha is not None:
@@ -596,6 +636,7 @@ def _record(
         driven=False,
         purpose=purpose,
         message=res.message,
+        sensed=sensed,
     )
 
 
@@ -637,3 +678,80 @@ def _clearance(traj, obstacles: Sequence[Obstacle], vehicle: Vehicle) -> list[fl
         d = np.hypot(*(xy - ob.position(t)).T)
         out.append(float(np.min(d)) - (vehicle.radius + ob.radius))
     return out
+
+
+def execute_leg(
+    state: ArrayLike,
+    t_start: float,
+    goal: Pose,
+    vehicle: Vehicle,
+    *,
+    sense: Callable[[float, FloatArray], Sequence[Any]] | None = None,
+    duration: float | None = None,
+    obstacles: Sequence[Obstacle] = (),
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """One forward leg from ``state`` at ``t_start`` for a patrol simulation (plain data).
+
+    A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
+    ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``) for
+    executors such as :func:`coverage_opt.simulate.replan_executor`.
+
+    Returns
+    -------
+    dict
+        ``t``, ``states`` (n, 4), ``inputs`` (n, 2) with every step's samples, both of its ends
+        included (step boundaries appear twice); ``steps`` (index where each step starts, last
+        entry ``n``); ``reached`` (the leg ended at its arrival time, not aborted); ``status``;
+        ``replans`` (:meth:`ReplanRecord.to_dict` each, with ``sensed``); ``fallbacks``
+        (``t``, ``kind``, ``message``, ``unsafe``, ``t_arrival``); ``run`` (the
+        :class:`ReplanRun`).
+    """
+    t_start = float(t_start)
+    run = run_replanning(
+        state,
+        goal,
+        vehicle,
+        obstacles,
+        t_start=t_start,
+        t_arrival=None if duration is None else t_start + float(duration),
+        sense=sense,
+        **kwargs,
+    )
+    if run.pieces:
+        t = np.concatenate([p[0] for p in run.pieces])
+        states = np.concatenate([p[1] for p in run.pieces])
+        inputs = np.concatenate([p[2] for p in run.pieces])
+        steps = np.cumsum([0] + [p[0].size for p in run.pieces])
+    else:  # pragma: no cover - a leg always has at least one step
+        t, states, inputs, steps = np.array([t_start]), np.zeros((1, 4)), np.zeros((1, 2)), [0, 1]
+    if run.collision:
+        status = "collision"
+    elif not run.arrived:
+        status = "aborted"
+    elif any(f.unsafe for f in run.fallbacks):
+        status = "unsafe_fallback"
+    elif run.fallbacks:
+        status = "fallback"
+    else:
+        status = "reached"
+    return {
+        "t": t,
+        "states": states,
+        "inputs": inputs,
+        "steps": np.asarray(steps, dtype=np.int64),
+        "reached": bool(run.arrived),
+        "status": status,
+        "replans": [r.to_dict() for r in run.replans],
+        "fallbacks": [
+            {
+                "t": f.t,
+                "kind": f.kind,
+                "message": f.detail,
+                "unsafe": f.unsafe,
+                "t_arrival": f.t_arrival,
+            }
+            for f in run.fallbacks
+        ],
+        "run": run,
+    }
