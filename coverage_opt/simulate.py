@@ -849,8 +849,41 @@ def _unique_rows(xy: FloatArray) -> FloatArray:
 
 
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
-    """The leg executor backed by the issue-6 re-planning loop (see the module docstring)."""
-    raise NotImplementedError  # bound when coverage_opt.trajectory.replan lands
+    """The leg executor backed by the issue-6 re-planning loop (see the module docstring).
+
+    Each leg is :func:`coverage_opt.trajectory.replan.execute_leg` with the configured solver,
+    index, ``Ts`` and samples; the planner sees only ``request.sense``, the executed run is
+    checked against the true ``obstacles``.
+    """
+    from coverage_opt.trajectory.replan import execute_leg
+
+    def run(request: LegRequest) -> LegRun:
+        leg = execute_leg(
+            request.state,
+            request.t_start,
+            request.goal,
+            config.vehicle,
+            sense=request.sense,
+            duration=request.duration,
+            obstacles=obstacles,
+            solver=config.solver,
+            index=config.index,
+            sample_period=config.sample_period,
+            n_samples=config.samples,
+            dt=config.options.dt,
+        )
+        return LegRun(
+            t=leg["t"],
+            states=leg["states"],
+            inputs=leg["inputs"],
+            steps=leg["steps"],
+            reached=leg["reached"],
+            status=leg["status"],
+            replans=leg["replans"],
+            fallbacks=leg["fallbacks"],
+        )
+
+    return run
 
 
 def patrol_config(scenario: Any) -> PatrolConfig:
