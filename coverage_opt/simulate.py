@@ -40,9 +40,10 @@ also stops at ``max_time``.
 
 **Replay.** The result holds the scenario, the seed, every obstacle's schedule, the waypoints,
 each re-plan (time, sensed obstacles, status, ``a6``, objective, times) and the executed states
-and inputs. Within one re-planning step the inputs are smooth; at each step boundary the
-trajectory holds the instant twice (end of one step, start of the next) so that integrating the
-exported inputs step by step reproduces the exported states.
+and inputs. Within one re-planning step the inputs are smooth; ``steps`` gives the row where
+each step starts (the instant it shares with the previous step carries the previous step's
+inputs; between legs the instant appears twice, end of one leg and start of the next), so that
+integrating the exported inputs step by step reproduces the exported states.
 """
 
 from __future__ import annotations
@@ -267,14 +268,17 @@ class LegRun:
     Attributes
     ----------
     t : numpy.ndarray, shape (n,)
-        Sample times [s]; each re-planning step's samples include both of its end instants,
-        so step boundaries appear twice.
+        Sample times [s] (strictly increasing within a leg).
     states : numpy.ndarray, shape (n, 4)
         Executed guide-point states (integrated model (12)).
     inputs : numpy.ndarray, shape (n, 2)
-        Inputs ``(u1, u2)`` applied at those instants [rad/s].
+        Inputs ``(u1, u2)`` applied at those instants [rad/s]. At an instant where one
+        re-planning step ends and the next begins, the row holds the *ending* step's inputs
+        (the left limit; ``u2`` may jump there).
     steps : numpy.ndarray of int, shape (S + 1,)
-        Sample index where each re-planning step starts (last entry = n).
+        Row where each re-planning step starts; step ``k`` spans rows ``steps[k]`` to
+        ``steps[k + 1]`` (inclusive, the shared boundary instant), the last one to ``n - 1``;
+        the last entry is ``n``.
     reached : bool
         Whether the leg ended at its goal.
     status : str
@@ -848,9 +852,105 @@ def _unique_rows(xy: FloatArray) -> FloatArray:
     return xy[keep]
 
 
+def shift_obstacle(obstacle: Obstacle, t0: float) -> Obstacle:
+    """The same true motion on a clock that starts at ``t0``: ``shifted.position(t) ==
+    obstacle.position(t0 + t)`` for ``t >= 0``.
+
+    Examples
+    --------
+    >>> ob = Obstacle((0.0, 0.0), 0.5, (1.0, 0.0), schedule=((2.0, 0.0, 1.0),))
+    >>> sh = shift_obstacle(ob, 1.5)
+    >>> sh.position(2.0).tolist() == ob.position(3.5).tolist()
+    True
+    """
+    p, v = obstacle.measure(t0)
+    later = tuple((t - t0, vx, vy) for t, vx, vy in obstacle.schedule if t > t0 + 1e-12)
+    return Obstacle((float(p[0]), float(p[1])), obstacle.radius, (float(v[0]), float(v[1])), later)
+
+
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
-    """The leg executor backed by the issue-6 re-planning loop (see the module docstring)."""
-    raise NotImplementedError  # bound when coverage_opt.trajectory.replan lands
+    """The leg executor backed by the issue-6 re-planning loop.
+
+    Each leg is one call of :func:`coverage_opt.trajectory.replan.run_replanning` on a clock
+    starting at the leg's start time (obstacles shifted with :func:`shift_obstacle`), with the
+    configured solver, index, ``Ts`` and samples, the leg duration of the request, and the
+    robot's sensor as the loop's ``measure`` hook (only sensed obstacles, with their noise, in
+    the leg frame). The loop's fallbacks (stretch, hold, previous plan, abort) are reported as
+    they are; a leg counts as reached when the loop arrived and ended within the reach tolerance.
+    """
+    from coverage_opt.trajectory.problem import MeasuredObstacle
+    from coverage_opt.trajectory.replan import run_replanning
+
+    vehicle = config.vehicle
+    opts = config.options
+
+    def run(req: LegRequest) -> LegRun:
+        t0 = float(req.t_start)
+        shifted = [shift_obstacle(ob, t0) for ob in obstacles]
+        sensed_log: dict[float, list[int]] = {}
+
+        def measure(t: float, q: FloatArray, frame: Any) -> list[MeasuredObstacle]:
+            seen = req.sense(t0 + t, q)
+            sensed_log[round(t, 9)] = [m.index for m in seen]
+            return [
+                MeasuredObstacle(
+                    tuple(frame.points_to_local(np.asarray(m.center))),
+                    tuple(frame.vectors_to_local(np.asarray(m.velocity))),
+                    m.radius,
+                )
+                for m in seen
+            ]
+
+        q = np.asarray(req.state, dtype=float)
+        out = run_replanning(
+            Pose(float(q[0]), float(q[1]), float(q[2])),
+            req.goal,
+            vehicle,
+            shifted,
+            t_arrival=req.duration,
+            solver=config.solver,
+            index=config.index,  # type: ignore[arg-type]
+            sample_period=config.sample_period,
+            n_samples=config.samples,
+            start_steer=float(q[3]),
+            goal_steer=0.0,
+            dt=opts.dt,
+            measure=measure,
+        )
+        tr = out.trajectory
+        t = np.asarray(tr["t"], dtype=float) + t0
+        states = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
+        inputs = np.column_stack([tr["u1"], tr["u2"]])
+        local_t = np.asarray(tr["t"], dtype=float)
+        starts = [int(np.searchsorted(local_t, st.t0 - 1e-9)) for st in out.steps]
+        steps = np.array(sorted(set(starts)) + [t.size], dtype=int)
+        replans = []
+        for r in out.replans:
+            d = r.to_dict()
+            d["sensed"] = sensed_log.get(round(r.t, 9), [])
+            d["t"] = r.t + t0
+            d["t_arrival"] = r.t_arrival + t0
+            replans.append(d)
+        fallbacks = []
+        for f in out.fallbacks:
+            d = f.to_dict()
+            d["t"] = f.t + t0
+            d["t_arrival"] = f.t_arrival + t0
+            fallbacks.append(d)
+        reached = bool(out.arrived and out.end_error <= opts.reach_tolerance)
+        status = "reached" if reached else ("aborted" if not out.arrived else "missed goal")
+        return LegRun(
+            t=t,
+            states=states,
+            inputs=inputs,
+            steps=steps,
+            reached=reached,
+            status=status,
+            replans=replans,
+            fallbacks=fallbacks,
+        )
+
+    return run
 
 
 def patrol_config(scenario: Any) -> PatrolConfig:

@@ -23,24 +23,42 @@ def free_space_executor(vehicle, sample_period=0.5, dt=0.05, index="length"):
         while t_now < t_end - 1e-9:
             alpha = plan.optimal_alpha(index)
             sensed = [m.index for m in req.sense(t_now, state)]
-            replans.append({"t": t_now, "status": "optimal", "a6": plan.a6_from_alpha(alpha),
-                            "objective": plan.objective(alpha, index), "lower_bound": None,
-                            "solve_time_s": 0.0, "build_time_s": 0.0, "sensed": sensed})
+            replans.append(
+                {
+                    "t": t_now,
+                    "status": "optimal",
+                    "a6": plan.a6_from_alpha(alpha),
+                    "objective": plan.objective(alpha, index),
+                    "lower_bound": None,
+                    "solve_time_s": 0.0,
+                    "build_time_s": 0.0,
+                    "sensed": sensed,
+                }
+            )
             t_next = min(t_now + sample_period, t_end)
             k = max(int(np.ceil((t_next - t_now) / dt - 1e-9)), 1)
             grid = np.linspace(t_now, t_next, k + 1)
             q = integrate_inputs(vehicle, state, grid, plan.input_function(alpha))
             u = plan.inputs(grid, alpha)
-            ts.append(grid)
-            qs.append(q)
-            us.append(u)
-            n += grid.size
-            steps.append(n)
+            sl = slice(0, None) if not ts else slice(1, None)  # shared step ends once
+            ts.append(grid[sl])
+            qs.append(q[sl])
+            us.append(u[sl])
+            n += grid[sl].size
+            steps.append(n - 1)  # the next step starts at this (shared) row
             state, t_now = q[-1], t_next
             if t_now < t_end - 1e-9:
                 plan = replan(plan, t_now, state=state)
-        return LegRun(t=np.concatenate(ts), states=np.concatenate(qs), inputs=np.concatenate(us),
-                      steps=np.array(steps), reached=True, status="reached", replans=replans,
-                      fallbacks=[])
+        steps[-1] = n  # the last entry is the number of rows
+        return LegRun(
+            t=np.concatenate(ts),
+            states=np.concatenate(qs),
+            inputs=np.concatenate(us),
+            steps=np.array(steps),
+            reached=True,
+            status="reached",
+            replans=replans,
+            fallbacks=[],
+        )
 
     return run
