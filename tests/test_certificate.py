@@ -98,9 +98,8 @@ def test_exact_radius_brackets_dense_sampling(region: Region, n: int, seed: int)
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = region.bounds
     span = max(x1 - x0, y1 - y0)
-    centers = rng.uniform(
-        [x0 - 0.2 * span, y0 - 0.2 * span], [x1 + 0.2 * span, y1 + 0.2 * span], size=(n, 2)
-    )
+    centers = rng.uniform([x0 - 0.2 * span, y0 - 0.2 * span], [x1 + 0.2 * span, y1 + 0.2 * span],
+                          size=(n, 2))
     if rng.random() < 0.3:  # collinear centres
         centers[:, 1] = centers[0, 1]
     h = span / 150
@@ -121,9 +120,8 @@ def test_complete_iff_no_sample_is_uncovered(region: Region, radius: float, seed
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = region.bounds
     # a jittered grid that covers most of the region
-    xs, ys = np.meshgrid(
-        np.arange(x0, x1 + radius, 1.2 * radius), np.arange(y0, y1 + radius, 1.2 * radius)
-    )
+    xs, ys = np.meshgrid(np.arange(x0, x1 + radius, 1.2 * radius),
+                         np.arange(y0, y1 + radius, 1.2 * radius))
     centers = np.c_[xs.ravel(), ys.ravel()] + rng.normal(scale=0.1 * radius, size=(xs.size, 2))
     cert = certify(region, centers, radius)
     from scipy.spatial import cKDTree

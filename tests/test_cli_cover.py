@@ -30,18 +30,8 @@ def test_cover_rect_json(capsys) -> None:
 def test_cover_region_files(capsys, tmp_path, suffix) -> None:
     path = tmp_path / f"r{suffix}"
     if suffix == ".geojson":
-        path.write_text(
-            json.dumps(
-                {
-                    "type": "Feature",
-                    "properties": {},
-                    "geometry": {
-                        "type": "Polygon",
-                        "coordinates": [[[0, 0], [8, 1], [7, 6], [1, 5], [0, 0]]],
-                    },
-                }
-            )
-        )
+        path.write_text(json.dumps({"type": "Feature", "properties": {}, "geometry": {
+            "type": "Polygon", "coordinates": [[[0, 0], [8, 1], [7, 6], [1, 5], [0, 0]]]}}))
     elif suffix == ".wkt":
         path.write_text("POLYGON ((0 0, 8 1, 7 6, 1 5, 0 0))")
     else:
@@ -52,9 +42,8 @@ def test_cover_region_files(capsys, tmp_path, suffix) -> None:
     assert d["count"] == len(d["centers"]) and d["mode"] == "paper"
     assert set(d["rectangle"]) == {"center", "width", "height", "angle"}
     assert d["region_area"] == pytest.approx(35.0)
-    code, out, _ = _run(
-        capsys, ["cover", "--region", str(path), "--radius", "1", "--augment-vertices"]
-    )
+    code, out, _ = _run(capsys, ["cover", "--region", str(path), "--radius", "1",
+                                 "--augment-vertices"])
     assert code == 0 and "mode paper" in out
 
 
@@ -82,10 +71,8 @@ def test_bad_region_file_exits_2(capsys, tmp_path) -> None:
 
 def test_density_json(capsys, tmp_path) -> None:
     out_file = tmp_path / "d.json"
-    code, out, _ = _run(
-        capsys,
-        ["density", "--sizes", "5", "1000", "--aspects", "1", "--json", "--output", str(out_file)],
-    )
+    code, out, _ = _run(capsys, ["density", "--sizes", "5", "1000", "--aspects", "1", "--json",
+                                 "--output", str(out_file)])
     assert code == 0
     rows = json.loads(out)
     assert len(rows) == 2

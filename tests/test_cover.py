@@ -54,12 +54,7 @@ def test_eq3_positions_with_the_corrected_offset() -> None:
     p = paper_pattern(3.0, 2.0, 1.0)
     # x = 0.5 R + (l - 1) 1.5 R ; odd columns y = (k-1) sqrt3 R, even shifted up sqrt3/2 R
     expected = [
-        [0.5, 0.0],
-        [0.5, SQRT3],
-        [2.0, SQRT3 / 2],
-        [2.0, 1.5 * SQRT3],
-        [3.5, 0],
-        [3.5, SQRT3],
+        [0.5, 0.0], [0.5, SQRT3], [2.0, SQRT3 / 2], [2.0, 1.5 * SQRT3], [3.5, 0], [3.5, SQRT3]
     ]
     np.testing.assert_allclose(p.centers, expected, atol=1e-12)
     np.testing.assert_array_equal(p.lattice, [[1, 1], [1, 2], [2, 1], [2, 2], [3, 1], [3, 2]])
@@ -202,16 +197,7 @@ def test_given_rectangle_is_used() -> None:
 
 def test_to_dict_has_the_interface_keys() -> None:
     d = cover_rectangle(3.0, 2.0, 1.0).to_dict()
-    for key in (
-        "centers",
-        "n",
-        "m",
-        "count",
-        "coverage_radius",
-        "uncovered_area",
-        "complete",
-        "rectangle",
-        "mode",
-    ):
+    for key in ("centers", "n", "m", "count", "coverage_radius", "uncovered_area", "complete",
+                "rectangle", "mode"):
         assert key in d
     assert set(d["rectangle"]) == {"center", "width", "height", "angle"}
