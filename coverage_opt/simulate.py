@@ -40,10 +40,9 @@ also stops at ``max_time``.
 
 **Replay.** The result holds the scenario, the seed, every obstacle's schedule, the waypoints,
 each re-plan (time, sensed obstacles, status, ``a6``, objective, times) and the executed states
-and inputs. Within one re-planning step the inputs are smooth; ``steps`` gives the row where
-each step starts (the instant it shares with the previous step carries the previous step's
-inputs; between legs the instant appears twice, end of one leg and start of the next), so that
-integrating the exported inputs step by step reproduces the exported states.
+and inputs. Within one re-planning step the inputs are smooth; at each step boundary the
+trajectory holds the instant twice (end of one step, start of the next, with each side's
+inputs) so that integrating the exported inputs step by step reproduces the exported states.
 """
 
 from __future__ import annotations
@@ -268,17 +267,16 @@ class LegRun:
     Attributes
     ----------
     t : numpy.ndarray, shape (n,)
-        Sample times [s] (strictly increasing within a leg).
+        Sample times [s]; each re-planning step's samples include both of its end instants,
+        so a step boundary appears twice (end of one step, start of the next: same state, the
+        inputs of each side).
     states : numpy.ndarray, shape (n, 4)
         Executed guide-point states (integrated model (12)).
     inputs : numpy.ndarray, shape (n, 2)
-        Inputs ``(u1, u2)`` applied at those instants [rad/s]. At an instant where one
-        re-planning step ends and the next begins, the row holds the *ending* step's inputs
-        (the left limit; ``u2`` may jump there).
+        Inputs ``(u1, u2)`` applied at those instants [rad/s].
     steps : numpy.ndarray of int, shape (S + 1,)
-        Row where each re-planning step starts; step ``k`` spans rows ``steps[k]`` to
-        ``steps[k + 1]`` (inclusive, the shared boundary instant), the last one to ``n - 1``;
-        the last entry is ``n``.
+        Row where each re-planning step starts (last entry = n): step ``k`` is rows
+        ``steps[k]:steps[k + 1]``.
     reached : bool
         Whether the leg ended at its goal.
     status : str
@@ -868,6 +866,61 @@ def shift_obstacle(obstacle: Obstacle, t0: float) -> Obstacle:
     return Obstacle((float(p[0]), float(p[1])), obstacle.radius, (float(v[0]), float(v[1])), later)
 
 
+def _split_steps(out: Any, goal: Pose, vehicle: Vehicle):
+    """Rows of a re-planning run with every step boundary twice (each side's inputs).
+
+    The loop's trajectory holds a boundary instant once, with the *ending* step's inputs. The
+    starting step's inputs there are those of the plan it drove, re-evaluated exactly: the plan
+    is rebuilt from the executed state, the goal, the recorded arrival time and the leg frame
+    (:func:`coverage_opt.leg.plan_leg`, as the loop built it) and evaluated at the driven
+    ``alpha``; held steps have zero inputs; a "previous plan" step continues the last plan.
+    """
+    from coverage_opt.leg import plan_leg
+
+    tr = out.trajectory
+    t = np.asarray(tr["t"], dtype=float)
+    q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
+    u = np.column_stack([tr["u1"], tr["u2"]])
+    driven = {round(r.t, 9): r for r in out.replans if r.driven}
+    rows_t, rows_q, rows_u, starts = [], [], [], []
+    last = None
+    n = 0
+    for k, st in enumerate(out.steps):
+        a = int(np.searchsorted(t, st.t0 - 1e-9))
+        b = int(np.searchsorted(t, st.t1 - 1e-9))
+        b = min(b, t.size - 1)
+        if st.kind == "plan":
+            rec = driven[round(st.t0, 9)]
+            plan = plan_leg(
+                q[a],
+                goal,
+                vehicle,
+                t_start=st.t0,
+                t_arrival=rec.t_arrival,
+                goal_steer=0.0,
+                frame=out.frame,
+                coords="world",
+            )
+            last = (plan, float(rec.alpha))
+            u0 = plan.inputs(st.t0, last[1])
+        elif st.kind == "previous_plan" and last is not None:
+            u0 = last[0].inputs(st.t0, last[1])
+        else:
+            u0 = np.zeros(2)
+        starts.append(n)
+        seg_t, seg_q, seg_u = t[a : b + 1].copy(), q[a : b + 1].copy(), u[a : b + 1].copy()
+        if k > 0:
+            seg_u[0] = u0  # the right limit at the shared instant
+        rows_t.append(seg_t)
+        rows_q.append(seg_q)
+        rows_u.append(seg_u)
+        n += seg_t.size
+    if not rows_t:
+        return t, q, u, np.array([0, t.size], dtype=int)
+    steps = np.array(starts + [n], dtype=int)
+    return np.concatenate(rows_t), np.concatenate(rows_q), np.concatenate(rows_u), steps
+
+
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
     """The leg executor backed by the issue-6 re-planning loop.
 
@@ -917,13 +970,8 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             dt=opts.dt,
             measure=measure,
         )
-        tr = out.trajectory
-        t = np.asarray(tr["t"], dtype=float) + t0
-        states = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
-        inputs = np.column_stack([tr["u1"], tr["u2"]])
-        local_t = np.asarray(tr["t"], dtype=float)
-        starts = [int(np.searchsorted(local_t, st.t0 - 1e-9)) for st in out.steps]
-        steps = np.array(sorted(set(starts)) + [t.size], dtype=int)
+        t, states, inputs, steps = _split_steps(out, req.goal, vehicle)
+        t = t + t0
         replans = []
         for r in out.replans:
             d = r.to_dict()

@@ -40,16 +40,14 @@ def free_space_executor(vehicle, sample_period=0.5, dt=0.05, index="length"):
             grid = np.linspace(t_now, t_next, k + 1)
             q = integrate_inputs(vehicle, state, grid, plan.input_function(alpha))
             u = plan.inputs(grid, alpha)
-            sl = slice(0, None) if not ts else slice(1, None)  # shared step ends once
-            ts.append(grid[sl])
-            qs.append(q[sl])
-            us.append(u[sl])
-            n += grid[sl].size
-            steps.append(n - 1)  # the next step starts at this (shared) row
+            ts.append(grid)  # both end instants: step boundaries appear twice
+            qs.append(q)
+            us.append(u)
+            n += grid.size
+            steps.append(n)
             state, t_now = q[-1], t_next
             if t_now < t_end - 1e-9:
                 plan = replan(plan, t_now, state=state)
-        steps[-1] = n  # the last entry is the number of rows
         return LegRun(
             t=np.concatenate(ts),
             states=np.concatenate(qs),

@@ -90,8 +90,8 @@ def test_metrics_are_consistent(tiny_run):
     assert m["replans"] == len(run.result.replans) > 0
 
 
-def _integrate_step(t, u, q0, t_fit=None):
-    spline = CubicSpline(t if t_fit is None else t_fit, u, axis=0)
+def _integrate_step(t, u, q0):
+    spline = CubicSpline(t, u, axis=0)
     sol = solve_ivp(
         lambda tt, qq: kinematics(qq, spline(tt), VEH),
         (t[0], t[-1]),
@@ -107,16 +107,15 @@ def _integrate_step(t, u, q0, t_fit=None):
 def test_export_reintegrates_step_by_step(tiny_run):
     """Feeding the exported inputs to model (12) reproduces the exported states.
 
-    Each re-planning step (rows ``steps[k]`` to ``steps[k+1]``, the shared boundary included)
-    is integrated from its exported first state under a cubic spline of its exported inputs, and
-    the whole run step after step from the first state only. A boundary row carries the ending
-    step's inputs (left limit), so a step's spline is fitted on its other rows and extrapolated
-    over its first 10 ms: that, and interpolating inputs sampled every 10 ms where u2 varies
-    fastest (the last steps of a leg), leaves a residual of a few 1e-5 m per step.
+    Each re-planning step (rows ``steps[k]:steps[k+1]``, both end instants included) is
+    integrated from its exported first state under a cubic spline of its exported inputs, and
+    the whole run step after step from the first state only. The residual is the error of
+    interpolating inputs sampled every 10 ms (largest in the last steps of a leg, where u2
+    varies fastest): about 1e-6 m per step.
     """
     _, doc = tiny_run
     per_step, chained = reintegrate(doc)
-    assert per_step <= 1e-4, per_step
+    assert per_step <= 1e-5, per_step
     assert chained <= 1e-3, chained
 
 
@@ -127,24 +126,18 @@ def reintegrate(doc):
     q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
     u = np.column_stack([tr["u1"], tr["u2"]])
     steps = list(tr["steps"])
-    n = t.size
-    assert steps[0] == 0 and steps[-1] == n
+    assert steps[0] == 0 and steps[-1] == t.size
     per_step = chained = 0.0
     state = q[0]
-    for k in range(len(steps) - 1):
-        a, b = steps[k], min(steps[k + 1], n - 1)
-        if steps[k + 1] < n and t[steps[k + 1]] == t[steps[k + 1] - 1]:
-            b = steps[k + 1] - 1  # the next step starts a new leg: its row is not shared
-        if b <= a:
+    for a, b in zip(steps[:-1], steps[1:], strict=True):
+        if b - a < 2:
             continue
-        fresh = a == 0 or t[a] == t[a - 1]  # a leg's first row carries its own inputs
-        fit = slice(a, b + 1) if fresh else slice(a + 1, b + 1)
-        if t[fit].size < 2:
-            continue
-        own = _integrate_step(t[a : b + 1], u[fit], q[a], t[fit])
-        per_step = max(per_step, float(np.abs(own[:, :2] - q[a : b + 1, :2]).max()))
-        whole = _integrate_step(t[a : b + 1], u[fit], state, t[fit])
-        chained = max(chained, float(np.abs(whole[:, :2] - q[a : b + 1, :2]).max()))
+        if a > 0:  # consecutive steps share their boundary instant and state
+            assert t[a] == t[a - 1] and np.array_equal(q[a], q[a - 1])
+        own = _integrate_step(t[a:b], u[a:b], q[a])
+        per_step = max(per_step, float(np.abs(own[:, :2] - q[a:b, :2]).max()))
+        whole = _integrate_step(t[a:b], u[a:b], state)
+        chained = max(chained, float(np.abs(whole[:, :2] - q[a:b, :2]).max()))
         state = whole[-1]
     return per_step, chained
 
