@@ -511,13 +511,14 @@ PATROL_SCHEMA: dict[str, Any] = {
 SIMULATION_SCHEMA: dict[str, Any] = {
     "dt": Number(0.05, gt=0.0, unit="[s]"),
     "max_time": Number(3600.0, gt=0.0, unit="[s]"),
-    "max_revisits": Integer(1, ge=0),
+    "max_revisits": Integer(3, ge=0),
     "position_noise": Number(0.0, ge=0.0, unit="[m]"),
     "velocity_noise": Number(0.0, ge=0.0, unit="[m/s]"),
     "max_start_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
     "max_goal_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
     "turn_radius_factor": Number(3.0, gt=0.0),
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
+    "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
 }
 """``[simulation]``: options of :class:`coverage_opt.simulate.SimulationOptions`."""
 

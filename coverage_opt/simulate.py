@@ -35,8 +35,9 @@ fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.repla
 ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
 where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
 the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
-next waypoint from where it is. Skipped waypoints that are never reached are reported. The run
-also stops at ``max_time``.
+next waypoint from where it is. On a revisit the loop may hold up to ``revisit_delay`` seconds
+(while holding is safe) for the blocking obstacle to move away. Skipped waypoints that are never
+reached are reported. The run also stops at ``max_time``.
 
 **Replay.** The result holds the scenario, the seed, every obstacle's schedule, the waypoints,
 each re-plan (time, sensed obstacles, status, ``a6``, objective, times) and the executed states
@@ -103,22 +104,27 @@ class SimulationOptions:
         Radius of the turning arcs in units of the minimum turning radius.
     reach_tolerance : float
         A waypoint counts as reached when the guide point ends within this distance [m].
+    revisit_delay : float
+        On a revisit, how long the re-planning loop may hold (wait for the blocking obstacle
+        to move away) before giving up [s]; first attempts use the loop's default (the leg's
+        duration).
     position_noise, velocity_noise : float
         Standard deviations of the sensor's measurement noise [m], [m/s].
     """
 
     dt: float = 0.05
     max_time: float = 3600.0
-    max_revisits: int = 1
+    max_revisits: int = 3
     max_start_offset: float = 1.2
     max_goal_offset: float = 1.2
     turn_radius_factor: float = 3.0
     reach_tolerance: float = 0.05
+    revisit_delay: float = 30.0
     position_noise: float = 0.0
     velocity_noise: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance"):
+        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance", "revisit_delay"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
@@ -250,6 +256,9 @@ class LegRequest:
         ``sense(t, state) -> list[Measurement]``: what the robot knows at time ``t``.
     duration : float or None
         Leg duration ``T`` [s] (:func:`leg_duration`); ``None`` = the executor's default.
+    max_delay : float or None
+        Largest delay of the arrival the executor's fallbacks may add (holding while the leg
+        is blocked) before giving up [s]; ``None`` = the executor's default.
     """
 
     state: FloatArray
@@ -258,6 +267,7 @@ class LegRequest:
     reverse: bool
     sense: Callable[[float, FloatArray], list[Measurement]]
     duration: float | None = None
+    max_delay: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -336,11 +346,12 @@ def _execute(
     reverse: bool,
     sense: Callable[[float, FloatArray], list[Measurement]],
     index: str = "length",
+    max_delay: float | None = None,
 ) -> LegRun:
     """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back."""
     if not reverse:
         duration = leg_duration(q, goal, vehicle, index)
-        return executor(LegRequest(q.copy(), now, goal, False, sense, duration))
+        return executor(LegRequest(q.copy(), now, goal, False, sense, duration, max_delay))
     l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
     mq, mgoal = mirror_states(q, l), _mirror_pose(goal, l)
     run = executor(
@@ -351,6 +362,7 @@ def _execute(
             False,
             lambda t, state: sense(t, mirror_states(state, l)),
             leg_duration(mq, mgoal, vehicle, index),
+            max_delay,
         )
     )
     return LegRun(
@@ -512,7 +524,8 @@ def run_patrol(
         reached = True
         for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
             is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
-            run = _execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index)
+            delay = options.revisit_delay if attempts.get(target, 0) > 0 else None
+            run = _execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index, delay)
             first = n_rows
             if run.t.size:
                 ts.append(run.t)
@@ -969,6 +982,7 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             goal_steer=0.0,
             dt=opts.dt,
             measure=measure,
+            max_delay=req.max_delay,
         )
         t, states, inputs, steps = _split_steps(out, req.goal, vehicle)
         t = t + t0
