@@ -256,3 +256,22 @@ def test_bad_jobs(tmp_path):
     path = write_experiment(tmp_path, count=2)
     with pytest.raises(ValueError, match="jobs"):
         run_experiment(path, tmp_path / "out", jobs=-1)
+
+
+def test_grid_expands_params(tmp_path):
+    path = tmp_path / "g.toml"
+    path.write_text(
+        '[[sweep]]\nkind = "tests.runner_kinds:square"\nsolvers = ["a", "b"]\n'
+        'params = {delay = 0.0}\ngrid = {case = {count = 3}, size = [1, 2]}\n'
+    )
+    runs = load_experiment(path).runs
+    assert len(runs) == 3 * 2 * 2
+    assert {(r.params["case"], r.params["size"]) for r in runs} == {
+        (c, s) for c in range(3) for s in (1, 2)
+    }
+    assert all(r.params["delay"] == 0.0 for r in runs)
+    assert len({r.run_id for r in runs}) == 12
+    assert "case0-size1" in runs[0].run_id
+    path.write_text('[[sweep]]\nkind = "simulate"\ngrid = {case = []}\n')
+    with pytest.raises(ScenarioError, match="grid.case"):
+        load_experiment(path)

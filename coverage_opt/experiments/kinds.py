@@ -29,6 +29,7 @@ KINDS: dict[str, str] = {
     "cover_modes": "coverage_opt.experiments.stage_runs:run_cover_modes",
     "square_cover": "coverage_opt.experiments.stage_runs:run_square_cover",
     "patrol": "coverage_opt.experiments.stage_runs:run_patrol",
+    "compare": "coverage_opt.experiments.stage_runs:run_compare",
 }
 """Built-in run kinds (name -> ``module:function``)."""
 

@@ -528,6 +528,166 @@ def section_trajectory(ctx: Any) -> list[Any] | None:
     return pages
 
 
+# --------------------------------------------------------------------------------- solvers
+_SOLVER_COLORS = {"interval": "tab:blue", "ipopt": "tab:orange", "socp": "tab:green"}
+
+
+def section_solvers(ctx: Any) -> list[Any] | None:
+    """The three-solver comparison (issue 6 suite): summary table, per-kind table, plots."""
+    from coverage_opt.comparison import summarize
+
+    recs = [r["result"] for r in ctx.kind("compare") if r.get("status") == "ok"]
+    if not recs:
+        return None
+    summary = summarize(recs)
+    solvers = [row["solver"] for row in summary["solvers"]]
+    pages: list[Any] = []
+    rows = []
+    for row in summary["solvers"]:
+        rows.append(
+            [
+                row["solver"],
+                row["scenarios"],
+                f"{fmt(row['first_feasible_rate'], 3)} ({row['first_feasible']}/"
+                f"{row['first_eligible']})",
+                fmt(row["call_feasible_rate"], 3),
+                fmt(row["cost_rel_best_mean"], 5),
+                fmt(row["cost_rel_best_max"], 4),
+                fmt(row["gap_median"], 2),
+                fmt(row["gap_max"], 2),
+                row["replans"],
+                row["fallbacks"],
+                row["unsafe_fallbacks"],
+                row["collisions"],
+                row["arrived"],
+                fmt(row["min_clearance"], 3),
+                fmt(row["solve_ms_median"], 3),
+                fmt(row["solve_ms_p95"], 3),
+                row["verifier_disagreements"],
+            ]
+        )
+    pages += table_pages(
+        f"Three solvers on one problem: summary ({summary['scenarios']} scenarios)",
+        [
+            Column("solver", 0.8),
+            Column("scen.", 0.5),
+            Column("1st plan feasible", 1.3),
+            Column("calls feasible", 0.9),
+            Column("cost / best (mean)", 1.0),
+            Column("cost / best (max)", 1.0),
+            Column("SOCP gap (median)", 1.0),
+            Column("SOCP gap (max)", 0.9),
+            Column("re-plans", 0.7),
+            Column("fallbacks", 0.7),
+            Column("unsafe", 0.6),
+            Column("collisions", 0.7),
+            Column("arrived", 0.6),
+            Column("min clear. [m]", 0.9),
+            Column("solve ms (median)", 0.9),
+            Column("solve ms (p95)", 0.9),
+            Column("verifier disagr.", 0.9),
+        ],
+        rows,
+        subtitle="Every case of the comparison suite driven through the re-planning loop with "
+        "each solver (interval: the paper's closed form; ipopt: CasADi NLP; socp: "
+        "cvxpy/Clarabel relaxation + restriction). Feasible = solver success confirmed "
+        "by the independent verifier.",
+        notes=[
+            "1st plan feasible: over the scenarios whose first plan interval solved. cost / "
+            "best: first-plan index over the best verified first plan of any solver on the "
+            "same scenario. SOCP gap: (objective - lower bound) / max(1, |objective|) of "
+            "every verified call with a bound. min clear.: smallest true clearance of the "
+            "executed trajectories (negative = collision). verifier disagr.: solver "
+            "reported success, verifier rejected (never driven)."
+        ],
+        fontsize=6.8,
+    )
+    kinds = sorted({r["kind"] for r in recs})
+    krows = []
+    for kind in kinds:
+        cells: list[Any] = [kind, len({r["scenario"] for r in recs if r["kind"] == kind})]
+        for sv in solvers:
+            sel = [r for r in recs if r["kind"] == kind and r["solver"] == sv]
+            ok = sum(1 for r in sel if r["first_verified"])
+            arrived = sum(1 for r in sel if r["arrived"])
+            coll = sum(1 for r in sel if r["collision"])
+            fb = sum(r["n_fallbacks"] for r in sel)
+            cells.append(f"{ok}/{len(sel)} | {arrived} | {coll} | {fb}")
+        krows.append(cells)
+    pages += table_pages(
+        "Three solvers by scenario kind",
+        [Column("kind", 1.2), Column("scen.", 0.5)]
+        + [Column(f"{sv}: 1st ok | arrived | collisions | fallbacks", 2.2) for sv in solvers],
+        krows,
+        notes=[
+            "blocked: an obstacle parked on the goal (no feasible a6 until it leaves, or ever); "
+            "tight_steering: small max_steer with an obstacle on the leg."
+        ],
+        fontsize=7.5,
+    )
+    fig = new_page(
+        "Three solvers: solve times, cost and gap",
+        "Left: solve time of every planning call (build excluded); middle: first-plan "
+        "index relative to the best solver per scenario; right: SOCP relaxation gap.",
+    )
+    ax_t = fig.add_axes((0.05, 0.12, 0.27, 0.70))
+    ax_c = fig.add_axes((0.38, 0.12, 0.27, 0.70))
+    ax_g = fig.add_axes((0.71, 0.12, 0.26, 0.70))
+    best: dict[str, float] = {}
+    for r in recs:
+        if r["first_verified"] and r["first_objective"] is not None:
+            best[r["scenario"]] = min(best.get(r["scenario"], math.inf), r["first_objective"])
+    for sv in solvers:
+        col = _SOLVER_COLORS.get(sv)
+        times = np.sort(
+            [
+                c["solve_time_s"] * 1e3
+                for r in recs
+                if r["solver"] == sv
+                for c in r["calls"]
+                if c["solve_time_s"] is not None
+            ]
+        )
+        if times.size:
+            ax_t.plot(times, np.linspace(0, 1, times.size), color=col, label=sv)
+        rel = np.sort(
+            [
+                r["first_objective"] / best[r["scenario"]]
+                for r in recs
+                if r["solver"] == sv
+                and r["first_verified"]
+                and r["scenario"] in best
+                and best[r["scenario"]] > 0
+            ]
+        )
+        if rel.size:
+            ax_c.plot(rel, np.linspace(0, 1, rel.size), color=col, label=sv)
+        gaps = np.sort(
+            [
+                (c["objective"] - c["lower_bound"]) / max(1.0, abs(c["objective"]))
+                for r in recs
+                if r["solver"] == sv
+                for c in r["calls"]
+                if c["objective"] is not None and c["lower_bound"] is not None and c["verified"]
+            ]
+        )
+        if gaps.size and sv != "interval":
+            ax_g.plot(np.maximum(gaps, 1e-12), np.linspace(0, 1, gaps.size), color=col, label=sv)
+    ax_t.set_xscale("log")
+    ax_t.set_xlabel("solve time per call [ms]")
+    ax_t.set_ylabel("fraction of calls")
+    ax_c.set_xlabel("first-plan index / best")
+    ax_c.set_ylabel("fraction of scenarios")
+    ax_g.set_xscale("log")
+    ax_g.set_xlabel("relative gap (objective - lower bound)")
+    ax_g.set_ylabel("fraction of calls")
+    for ax in (ax_t, ax_c, ax_g):
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8)
+    pages.append(fig)
+    return pages
+
+
 # --------------------------------------------------------------------------------- dynamic
 def _pct(v: Any) -> str:
     return "-" if v is None else f"{100 * float(v):.2f}"
@@ -667,6 +827,7 @@ STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("cover", "Cover modes: paper, certified, min", section_cover),
     ("patrol", "Patrol path through the disk centres", section_patrol),
     ("trajectory", "Trajectories among moving obstacles", section_trajectory),
+    ("solvers", "Three a6 solvers: comparison", section_solvers),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
 ]
 """``(key, title, builder)`` in report order."""

@@ -12,6 +12,8 @@ Experiment file format (full reference in ``docs/experiments.md``)::
     solvers = ["interval", "socp"]     # optional: omitted -> the scenario's own choice
     seeds = [0, 1, 2]                  # or {start = 0, count = 3}; omitted -> scenario's seed
     params = {dt = 0.05}               # optional: passed to every run of the sweep
+    grid = {case = {start = 0, count = 12}}  # optional: one run per value (product of keys),
+                                       # each value merged into params
 
 A file without ``[experiment]`` / ``[[sweep]]`` is a *single scenario*: one run whose kind follows
 from its content (``[segment]`` -> ``segment``, ``[region]`` -> ``simulate``).
@@ -72,7 +74,7 @@ BUILTIN_PREFIX = "builtin:"
 """Prefix of paths that name a file shipped in ``coverage_opt/data/``."""
 
 _EXPERIMENT_KEYS = {"name", "description"}
-_SWEEP_KEYS = {"kind", "scenarios", "solvers", "seeds", "params"}
+_SWEEP_KEYS = {"kind", "scenarios", "solvers", "seeds", "params", "grid"}
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -286,6 +288,26 @@ def _seeds(value: Any, where: str) -> list[int | None]:
     )
 
 
+def _grid(value: Any, where: str) -> list[dict[str, Any]]:
+    """Points of a sweep's ``grid`` table: the product of its keys' value lists."""
+    import itertools
+
+    if value is None:
+        return [{}]
+    if not isinstance(value, dict) or not value:
+        raise ScenarioError(f"{where}.grid must be a non-empty table of value lists, got {value!r}")
+    axes: list[list[Any]] = []
+    for key, vals in value.items():
+        if isinstance(vals, dict):
+            vals = _seeds(vals, f"{where}.grid.{key}")
+        if not isinstance(vals, list) or not vals:
+            raise ScenarioError(
+                f"{where}.grid.{key} must be a non-empty list (or {{start, count}}), got {vals!r}"
+            )
+        axes.append(vals)
+    return [dict(zip(value, combo, strict=True)) for combo in itertools.product(*axes)]
+
+
 def _strings(value: Any, where: str) -> list[str]:
     if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
         raise ScenarioError(f"{where} must be a non-empty list of strings, got {value!r}")
@@ -383,6 +405,7 @@ def expand_experiment(
             list(_strings(sweep["solvers"], f"{where}.solvers")) if "solvers" in sweep else [None]
         )
         seeds = _seeds(sweep.get("seeds"), where)
+        grid = _grid(sweep.get("grid"), where)
         entries: list[tuple[str | None, str | None, dict[str, Any] | None]] = []
         if "scenarios" in sweep:
             for entry in _strings(sweep["scenarios"], f"{where}.scenarios"):
@@ -395,26 +418,32 @@ def expand_experiment(
         else:
             entries.append((None, None, None))
         for sname, spath_s, sdoc in entries:
-            for solver in solvers:
-                for seed in seeds:
-                    run_id = make_run_id(kind, sname, sdoc, solver, seed, params)
-                    if run_id in seen:
-                        raise ScenarioError(
-                            f"{where} repeats run {run_id} (first defined in {seen[run_id]})"
+            for point in grid:
+                run_params = {**params, **point}
+                label = sname
+                if point:
+                    tag = "-".join(f"{k}{v}" for k, v in point.items())
+                    label = f"{sname}-{tag}" if sname else tag
+                for solver in solvers:
+                    for seed in seeds:
+                        run_id = make_run_id(kind, label, sdoc, solver, seed, run_params)
+                        if run_id in seen:
+                            raise ScenarioError(
+                                f"{where} repeats run {run_id} (first defined in {seen[run_id]})"
+                            )
+                        seen[run_id] = where
+                        runs.append(
+                            RunSpec(
+                                run_id=run_id,
+                                kind=kind,
+                                scenario_name=sname,
+                                scenario_path=spath_s,
+                                scenario=sdoc,
+                                solver=solver,
+                                seed=seed,
+                                params=run_params,
+                            )
                         )
-                    seen[run_id] = where
-                    runs.append(
-                        RunSpec(
-                            run_id=run_id,
-                            kind=kind,
-                            scenario_name=sname,
-                            scenario_path=spath_s,
-                            scenario=sdoc,
-                            solver=solver,
-                            seed=seed,
-                            params=dict(params),
-                        )
-                    )
     return Experiment(name=name, description=description, path=path, runs=tuple(runs))
 
 

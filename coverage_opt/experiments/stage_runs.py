@@ -23,6 +23,7 @@ __all__ = [
     "run_patrol",
     "run_segment",
     "run_simulate",
+    "run_compare",
     "load_named_regions",
 ]
 
@@ -256,3 +257,28 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     config = patrol_config(scenario_from_dict(doc, default_name="patrol"))
     run = simulate(config, solver=solver, seed=seed)
     return {**run.metrics, "artifact": run_to_dict(run)}
+
+
+def run_compare(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
+    """One case of the issue-6 solver comparison suite with one solver.
+
+    ``params``: ``suite`` (suite TOML, default the built-in copy of
+    ``experiments/solver_comparison.toml``), ``case`` (index into the suite's cases: generated
+    first, then named), ``dt`` [s]. The result is :func:`coverage_opt.comparison.run_case`'s
+    record plus ``case_index`` and ``suite``.
+    """
+    from coverage_opt.comparison import load_suite, run_case
+    from coverage_opt.experiments.runner import resolve_path
+
+    p = _params(
+        params, {"suite": "builtin:solver_comparison.toml", "case": 0, "dt": 0.05}, "compare"
+    )
+    suite = load_suite(resolve_path(p["suite"], None))
+    index = p["case"]
+    if not isinstance(index, int) or not 0 <= index < len(suite.cases):
+        raise ScenarioError(
+            f"run kind 'compare': case must be an index in [0, {len(suite.cases)}), got {index!r}"
+        )
+    name = solver or suite.solvers[0]
+    record = run_case(suite.cases[index], name, dt=p["dt"])
+    return {**record, "case_index": index, "suite": suite.name}
