@@ -72,6 +72,7 @@ __all__ = [
     "Section",
     "SECTIONS",
     "ROBOT_SCHEMA",
+    "SCENARIO_ROBOT_SCHEMA",
     "SEGMENT_SCHEMA",
     "PLANNER_SCHEMA",
     "OBSTACLE_SCHEMA",
@@ -356,12 +357,17 @@ ROBOT_SCHEMA: dict[str, Any] = {
     "max_steer": Number(_DEFAULT_VEHICLE.max_steer, gt=0.0, lt=_HALF_PI, unit="[rad]"),
     "max_steer_rate": Number(None, gt=0.0, unit="[rad/s]"),
     "speed": Number(_DEFAULT_VEHICLE.speed, gt=0.0, unit="[m/s]"),
+}
+"""``[robot]``: the :class:`~coverage_opt.vehicle.Vehicle` (all keys optional)."""
+
+SCENARIO_ROBOT_SCHEMA: dict[str, Any] = {
+    **ROBOT_SCHEMA,
     # patrol scenarios (issue 7): not part of the Vehicle
     "sensing_radius": Number(None, gt=0.0, unit="[m]"),
     "start": Vector(3, None, names=_POSE),
 }
-"""``[robot]``: the :class:`~coverage_opt.vehicle.Vehicle` (all keys optional), plus the patrol
-keys ``sensing_radius`` (``R_m`` [m]) and ``start`` (start pose)."""
+"""``[robot]`` of a scenario file: :data:`ROBOT_SCHEMA` plus the patrol keys
+``sensing_radius`` (``R_m`` [m]) and ``start`` (start pose)."""
 
 SEGMENT_SCHEMA: dict[str, Any] = {
     "start": Vector(3, names=_POSE),
@@ -733,7 +739,7 @@ def _build_simulation(value: dict[str, Any], path: str) -> dict[str, Any]:
 
 SECTIONS: dict[str, Section] = {
     "name": Section(String(None), _build_name),
-    "robot": Section(Table(ROBOT_SCHEMA, {}), _build_robot),
+    "robot": Section(Table(SCENARIO_ROBOT_SCHEMA, {}), _build_robot),
     "segment": Section(Table(SEGMENT_SCHEMA, None), _build_segment),
     "planner": Section(Table(PLANNER_SCHEMA, {}), _build_planner),
     "obstacles": Section(_ObstacleTables(), _build_obstacles),
