@@ -63,7 +63,7 @@ def new_page(title: str, subtitle: str | None = None):
         fig.text(
             _LEFT,
             0.915,
-            "\n".join(textwrap.wrap(subtitle, 165)),
+            "\n".join(textwrap.wrap(subtitle, 150)),
             fontsize=9,
             va="top",
             color="0.3",
@@ -140,14 +140,16 @@ def table_pages(
 
     figs = []
     i, n = 0, len(wrapped)
+    sub_lines = len(textwrap.wrap(subtitle, 150)) if subtitle else 0
     y = top
     while True:
         first = not figs
         fig = new_page(title if first else f"{title} (cont.)", subtitle if first else None)
-        y = top - 0.01
+        y = top - 0.01 - (0.022 * max(sub_lines - 1, 0) if first else 0.0)
+        header_lines = max(len(c.header.split("\n")) for c in columns)
         for c, xc in zip(columns, xs, strict=True):
             _cell(fig, xc, y, c, c.header, fontsize, bold=True, col_width=c.width / total_w)
-        y -= line_h * 1.2
+        y -= line_h * (header_lines + 0.2)
         fig.add_artist(_hline(fig, y + line_h * 0.35))
         on_page = 0
         while i < n:
