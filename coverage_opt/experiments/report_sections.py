@@ -534,11 +534,11 @@ _SOLVER_COLORS = {"interval": "tab:blue", "ipopt": "tab:orange", "socp": "tab:gr
 
 def section_solvers(ctx: Any) -> list[Any] | None:
     """The three-solver comparison (issue 6 suite): summary table, per-kind table, plots."""
-    from coverage_opt.comparison import summarize
-
     recs = [r["result"] for r in ctx.kind("compare") if r.get("status") == "ok"]
     if not recs:
         return None
+    from coverage_opt.comparison import summarize
+
     summary = summarize(recs)
     solvers = [row["solver"] for row in summary["solvers"]]
     pages: list[Any] = []
