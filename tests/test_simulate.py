@@ -133,7 +133,10 @@ def reintegrate(doc):
         if b - a < 2:
             continue
         if a > 0:  # consecutive steps share their boundary instant and state
-            assert t[a] == t[a - 1] and np.array_equal(q[a], q[a - 1])
+            assert t[a] == t[a - 1]
+            dq = q[a] - q[a - 1]
+            dq[2] = (dq[2] + np.pi) % (2 * np.pi) - np.pi  # headings modulo 2 pi
+            assert np.allclose(dq, 0.0, rtol=0.0, atol=1e-9)
         own = _integrate_step(t[a:b], u[a:b], q[a])
         per_step = max(per_step, float(np.abs(own[:, :2] - q[a:b, :2]).max()))
         whole = _integrate_step(t[a:b], u[a:b], state)
