@@ -25,6 +25,18 @@ kind = "density"
 params = {sizes = [1, 3, 10, 30], aspects = [1, 2], check_limit = 500}
 
 [[sweep]]
+kind = "cover_modes"
+params = {regions = ["triangle", "L-shape"], radius = 6.0, min_options = {time_limit = 2.0}}
+
+[[sweep]]
+kind = "square_cover"
+params = {ns = [1, 2, 3], min_options = {time_limit = 2.0}}
+
+[[sweep]]
+kind = "patrol"
+params = {regions = ["triangle", "L-shape"], radius = 6.0}
+
+[[sweep]]
 kind = "segment"
 scenarios = ["builtin:segment_movers.toml"]
 params = {dt = 0.05}
@@ -49,7 +61,7 @@ def test_report_has_the_sections_of_its_records(small_report):
     assert pdf.is_file() and pdf.read_bytes().startswith(b"%PDF")
     manifest = json.loads((out / "report.json").read_text())
     keys = [s["key"] for s in manifest["sections"]]
-    assert keys == ["density", "trajectory", "corrections", "environment"]
+    assert keys == ["density", "cover", "patrol", "trajectory", "corrections", "environment"]
     assert manifest["pages"] == 1 + sum(s["pages"] for s in manifest["sections"])
     # sections follow each other without gaps, after the title page
     page = 2
@@ -80,7 +92,14 @@ def test_rebuild_only_uses_the_records_without_running(small_report, tmp_path):
     assert (out / "records" / "small.jsonl").read_text() == before
     # rebuilding elsewhere from the same records gives the same sections
     res = build_report(out / "records" / "small.jsonl", tmp_path / "copy.pdf")
-    assert [s.key for s in res.sections] == ["density", "trajectory", "corrections", "environment"]
+    assert [s.key for s in res.sections] == [
+        "density",
+        "cover",
+        "patrol",
+        "trajectory",
+        "corrections",
+        "environment",
+    ]
 
 
 def test_rebuild_only_without_records_is_a_clear_error(tmp_path, capsys):
