@@ -348,7 +348,48 @@ def _execute(
     index: str = "length",
     max_delay: float | None = None,
 ) -> LegRun:
-    """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back."""
+    """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back.
+
+    A leg the planner cannot even set up (a heading outside the chained-form chart, a goal
+    behind the rear axle: :class:`~coverage_opt.errors.CoverageOptError` from the leg stage)
+    is a failed leg (status ``"planning error: ..."``, no motion), handled by the skip policy.
+    """
+    from coverage_opt.errors import CoverageOptError
+
+    try:
+        return _execute_leg(executor, vehicle, q, now, goal, reverse, sense, index, max_delay)
+    except CoverageOptError as exc:
+        empty = np.empty((0,))
+        return LegRun(
+            t=empty,
+            states=np.empty((0, 4)),
+            inputs=np.empty((0, 2)),
+            steps=np.array([0]),
+            reached=False,
+            status=f"planning error: {' '.join(str(exc).split())}",
+            replans=[],
+            fallbacks=[
+                {
+                    "t": now,
+                    "kind": "planning_error",
+                    "unsafe": False,
+                    "detail": " ".join(str(exc).split()),
+                }
+            ],
+        )
+
+
+def _execute_leg(
+    executor: LegExecutor,
+    vehicle: Vehicle,
+    q: FloatArray,
+    now: float,
+    goal: Pose,
+    reverse: bool,
+    sense: Callable[[float, FloatArray], list[Measurement]],
+    index: str,
+    max_delay: float | None,
+) -> LegRun:
     if not reverse:
         duration = leg_duration(q, goal, vehicle, index)
         return executor(LegRequest(q.copy(), now, goal, False, sense, duration, max_delay))

@@ -269,3 +269,30 @@ def test_animate_rejects_other_json(tmp_path, capsys):
     bad.write_text(json.dumps({"rows": []}))
     assert main(["animate", str(bad), "--out", str(tmp_path / "x.gif")]) == 2
     assert "not a run document" in capsys.readouterr().err
+
+
+def test_planning_error_is_a_failed_leg_not_a_crash():
+    from coverage_opt.errors import SingularityError
+
+    wps = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0]])
+    base = free_space_executor(VEH, 1.5, 0.1, "curvature")
+
+    def refuses_three(req):
+        if abs(req.goal.x - 3.0) < 1e-9:
+            raise SingularityError("heading outside the chart (test)")
+        return base(req)
+
+    res = run_patrol(
+        wps,
+        [1, 1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        refuses_three,
+        SimulationOptions(dt=0.1, max_revisits=1),
+    )
+    assert res.skipped == (1,) and [v for v, _ in res.visits] == [0, 2]
+    errs = [f for f in res.fallbacks if f["kind"] == "planning_error"]
+    assert len(errs) == 2 and "outside the chart" in errs[0]["detail"]
+    assert any(leg.status.startswith("planning error") for leg in res.legs)
