@@ -191,9 +191,9 @@ def draw_snapshot(
     ax.set_ylim(miny - pad, maxy + pad)
     if title:
         ax.set_title(
-            f"t = {st.t:.1f} s, covered {100 * st.coverage:.1f} %, "
+            f"t = {st.t:.1f} s, covered {100 * st.coverage:.1f} %\n"
             f"{int(st.sensed.sum())}/{len(st.sensed)} obstacles sensed",
-            fontsize=8,
+            fontsize=7,
         )
     return artists
 
