@@ -780,7 +780,7 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
                 fmt(m["replan_time_median_s"], 2),
                 fmt(m["replan_time_p95_s"], 2),
                 fmt(m["real_time_factor"], 3),
-                m["fallbacks"],
+                f"{m['fallbacks']} ({m.get('unsafe_fallbacks', '-')})",
             ]
         )
     pages += table_pages(
@@ -804,7 +804,7 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
             Column("median [s]", 0.7),
             Column("p95 [s]", 0.6),
             Column("RTF", 0.55),
-            Column("fallb.", 0.5),
+            Column("fallb.\n(unsafe)", 0.6),
         ],
         rows,
         subtitle="Collisions: intervals where the true constraint (2) |O - O_i| >= r0 + r_i fails "
@@ -815,11 +815,25 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
             "RTF (real-time factor) = total planning time (problem build + solve, every "
             "re-plan) / simulated time: below 1 the planner needs less compute than the time "
             "it plans for. median / p95: per re-plan. Fallbacks: re-plans with no feasible "
-            "a6 handled by the re-planning loop's fallback; skip: waypoints never reached."
+            "a6 handled by the re-planning loop's fallback (unsafe: driven or held without a "
+            "verified safe plan); skip: waypoints never reached.",
+            _collision_note(recs),
         ],
         fontsize=6.5,
     )
     return pages
+
+
+def _collision_note(recs: list[dict[str, Any]]) -> str:
+    """What the recorded runs say about collisions and unsafe fallbacks."""
+    hit = [r["result"] for r in recs if r["result"]["collisions"]]
+    if not hit:
+        return f"No collision in the {len(recs)} recorded runs."
+    unsafe = sum(1 for m in hit if m.get("unsafe_fallbacks"))
+    return (
+        f"{len(hit)} of the {len(recs)} runs had collisions; {unsafe} of those {len(hit)} also "
+        "had unsafe fallbacks (the loop found no verified plan and holding was not safe)."
+    )
 
 
 STAGE_SECTIONS: list[tuple[str, str, Any]] = [
