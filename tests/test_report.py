@@ -123,7 +123,7 @@ def test_corrections_are_package_data_matching_the_errata():
 
 
 def test_default_experiments_are_shipped_and_cover_every_section():
-    kinds = {"density", "cover_modes", "square_cover", "patrol", "segment", "simulate"}
+    kinds = {"density", "cover_modes", "square_cover", "patrol", "segment", "simulate", "compare"}
     for name in ("builtin:report_quick.toml", "builtin:report_full.toml"):
         exp = load_experiment(name)
         assert kinds <= {r.kind for r in exp.runs}, name
@@ -159,6 +159,7 @@ def test_quick_report_from_any_directory(tmp_path):
         "cover",
         "patrol",
         "trajectory",
+        "solvers",
         "dynamic",
         "corrections",
         "environment",
