@@ -166,3 +166,18 @@ def test_quick_report_from_any_directory(tmp_path):
     ):
         assert key in keys
     assert _pdf_pages(out / "report.pdf") == manifest["pages"]
+
+
+def test_builtin_suite_copy_matches_the_experiments_suite():
+    """The report's package-data suite is experiments/solver_comparison.toml, file cases inlined."""
+    comparison = pytest.importorskip("coverage_opt.comparison")
+    from dataclasses import replace
+
+    from coverage_opt.experiments.runner import resolve_path
+
+    ours = comparison.load_suite(resolve_path("builtin:solver_comparison.toml", None))
+    theirs = comparison.load_suite(ROOT / "experiments" / "solver_comparison.toml")
+    assert ours.solvers == theirs.solvers
+    assert [c.name for c in ours.cases] == [c.name for c in theirs.cases]
+    for a, b in zip(ours.cases, theirs.cases, strict=True):
+        assert replace(a.scenario, source=None) == replace(b.scenario, source=None), a.name
