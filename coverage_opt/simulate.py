@@ -508,7 +508,7 @@ def run_patrol(
     sensor : Sensor
     executor : callable
         Executes one :class:`LegRequest` (the issue-6 re-planning loop, see
-        :func:`coverage_opt.simulate_run.replan_executor`).
+        :func:`replan_executor`).
     options : SimulationOptions
     rng : numpy.random.Generator, optional
         Measurement noise source (needed when the options ask for noise).
@@ -616,7 +616,7 @@ def run_patrol(
     t_all = np.concatenate(ts) if ts else np.array([now])
     q_all = np.concatenate(qs) if qs else q[None, :]
     u_all = np.concatenate(us) if us else np.zeros((1, 2))
-    steps = np.array(step_starts + [t_all.size], dtype=int)
+    steps = np.array((step_starts or [0]) + [t_all.size], dtype=int)
     for arr in (t_all, q_all, u_all, steps):
         arr.flags.writeable = False
     return SimulationResult(
