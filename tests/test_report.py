@@ -25,6 +25,18 @@ kind = "density"
 params = {sizes = [1, 3, 10, 30], aspects = [1, 2], check_limit = 500}
 
 [[sweep]]
+kind = "cover_modes"
+params = {regions = ["triangle", "L-shape"], radius = 6.0, min_options = {time_limit = 2.0}}
+
+[[sweep]]
+kind = "square_cover"
+params = {ns = [1, 2, 3], min_options = {time_limit = 2.0}}
+
+[[sweep]]
+kind = "patrol"
+params = {regions = ["triangle", "L-shape"], radius = 6.0}
+
+[[sweep]]
 kind = "segment"
 scenarios = ["builtin:segment_movers.toml"]
 params = {dt = 0.05}
@@ -49,7 +61,7 @@ def test_report_has_the_sections_of_its_records(small_report):
     assert pdf.is_file() and pdf.read_bytes().startswith(b"%PDF")
     manifest = json.loads((out / "report.json").read_text())
     keys = [s["key"] for s in manifest["sections"]]
-    assert keys == ["density", "trajectory", "corrections", "environment"]
+    assert keys == ["density", "cover", "patrol", "trajectory", "corrections", "environment"]
     assert manifest["pages"] == 1 + sum(s["pages"] for s in manifest["sections"])
     # sections follow each other without gaps, after the title page
     page = 2
@@ -80,7 +92,14 @@ def test_rebuild_only_uses_the_records_without_running(small_report, tmp_path):
     assert (out / "records" / "small.jsonl").read_text() == before
     # rebuilding elsewhere from the same records gives the same sections
     res = build_report(out / "records" / "small.jsonl", tmp_path / "copy.pdf")
-    assert [s.key for s in res.sections] == ["density", "trajectory", "corrections", "environment"]
+    assert [s.key for s in res.sections] == [
+        "density",
+        "cover",
+        "patrol",
+        "trajectory",
+        "corrections",
+        "environment",
+    ]
 
 
 def test_rebuild_only_without_records_is_a_clear_error(tmp_path, capsys):
@@ -104,7 +123,7 @@ def test_corrections_are_package_data_matching_the_errata():
 
 
 def test_default_experiments_are_shipped_and_cover_every_section():
-    kinds = {"density", "cover_modes", "square_cover", "patrol", "segment", "simulate"}
+    kinds = {"density", "cover_modes", "square_cover", "patrol", "segment", "simulate", "compare"}
     for name in ("builtin:report_quick.toml", "builtin:report_full.toml"):
         exp = load_experiment(name)
         assert kinds <= {r.kind for r in exp.runs}, name
@@ -140,9 +159,25 @@ def test_quick_report_from_any_directory(tmp_path):
         "cover",
         "patrol",
         "trajectory",
+        "solvers",
         "dynamic",
         "corrections",
         "environment",
     ):
         assert key in keys
     assert _pdf_pages(out / "report.pdf") == manifest["pages"]
+
+
+def test_builtin_suite_copy_matches_the_experiments_suite():
+    """The report's package-data suite is experiments/solver_comparison.toml, file cases inlined."""
+    comparison = pytest.importorskip("coverage_opt.comparison")
+    from dataclasses import replace
+
+    from coverage_opt.experiments.runner import resolve_path
+
+    ours = comparison.load_suite(resolve_path("builtin:solver_comparison.toml", None))
+    theirs = comparison.load_suite(ROOT / "experiments" / "solver_comparison.toml")
+    assert ours.solvers == theirs.solvers
+    assert [c.name for c in ours.cases] == [c.name for c in theirs.cases]
+    for a, b in zip(ours.cases, theirs.cases, strict=True):
+        assert replace(a.scenario, source=None) == replace(b.scenario, source=None), a.name

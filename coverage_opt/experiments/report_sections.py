@@ -512,12 +512,12 @@ def section_trajectory(ctx: Any) -> list[Any] | None:
             Column("status", 1.2),
             Column("a6", 1.0),
             Column("objective", 0.9),
-            Column("min clearance [m]", 1.1),
+            Column("min clear.\n[m]", 0.9),
             Column("collision", 0.7),
             Column("re-plans", 0.7),
             Column("fallbacks", 0.7),
-            Column("max deviation [m]", 1.1),
-            Column("end error [m]", 1.0),
+            Column("max deviation\n[m]", 1.0),
+            Column("end error\n[m]", 0.9),
         ],
         rows,
         notes=[
@@ -525,6 +525,166 @@ def section_trajectory(ctx: Any) -> list[Any] | None:
             "against the planned guide-point path (issue 5 verification)."
         ],
     )
+    return pages
+
+
+# --------------------------------------------------------------------------------- solvers
+_SOLVER_COLORS = {"interval": "tab:blue", "ipopt": "tab:orange", "socp": "tab:green"}
+
+
+def section_solvers(ctx: Any) -> list[Any] | None:
+    """The three-solver comparison (issue 6 suite): summary table, per-kind table, plots."""
+    recs = [r["result"] for r in ctx.kind("compare") if r.get("status") == "ok"]
+    if not recs:
+        return None
+    from coverage_opt.comparison import summarize
+
+    summary = summarize(recs)
+    solvers = [row["solver"] for row in summary["solvers"]]
+    pages: list[Any] = []
+    rows = []
+    for row in summary["solvers"]:
+        rows.append(
+            [
+                row["solver"],
+                row["scenarios"],
+                f"{fmt(row['first_feasible_rate'], 3)} ({row['first_feasible']}/"
+                f"{row['first_eligible']})",
+                fmt(row["call_feasible_rate"], 3),
+                fmt(row["cost_rel_best_mean"], 5),
+                fmt(row["cost_rel_best_max"], 4),
+                fmt(row["gap_median"], 2),
+                fmt(row["gap_max"], 2),
+                row["replans"],
+                row["fallbacks"],
+                row["unsafe_fallbacks"],
+                row["collisions"],
+                row["arrived"],
+                fmt(row["min_clearance"], 3),
+                fmt(row["solve_ms_median"], 3),
+                fmt(row["solve_ms_p95"], 3),
+                row["verifier_disagreements"],
+            ]
+        )
+    pages += table_pages(
+        f"Three solvers on one problem: summary ({summary['scenarios']} scenarios)",
+        [
+            Column("solver", 0.8),
+            Column("scen.", 0.5),
+            Column("1st plan\nfeasible", 1.2),
+            Column("calls\nfeasible", 0.8),
+            Column("cost/best\nmean", 0.9),
+            Column("cost/best\nmax", 0.9),
+            Column("SOCP gap\nmedian", 0.9),
+            Column("SOCP gap\nmax", 0.8),
+            Column("re-plans", 0.7),
+            Column("fall-\nbacks", 0.6),
+            Column("unsafe", 0.6),
+            Column("colli-\nsions", 0.6),
+            Column("arrived", 0.6),
+            Column("min clear.\n[m]", 0.8),
+            Column("solve ms\nmedian", 0.8),
+            Column("solve ms\np95", 0.8),
+            Column("verifier\ndisagr.", 0.7),
+        ],
+        rows,
+        subtitle="Every case of the comparison suite driven through the re-planning loop with "
+        "each solver (interval: the paper's closed form; ipopt: CasADi NLP; socp: "
+        "cvxpy/Clarabel relaxation + restriction). Feasible = solver success confirmed "
+        "by the independent verifier.",
+        notes=[
+            "1st plan feasible: over the scenarios whose first plan interval solved. cost / "
+            "best: first-plan index over the best verified first plan of any solver on the "
+            "same scenario. SOCP gap: (objective - lower bound) / max(1, |objective|) of "
+            "every verified call with a bound. min clear.: smallest true clearance of the "
+            "executed trajectories (negative = collision). verifier disagr.: solver "
+            "reported success, verifier rejected (never driven)."
+        ],
+        fontsize=6.8,
+    )
+    kinds = sorted({r["kind"] for r in recs})
+    krows = []
+    for kind in kinds:
+        cells: list[Any] = [kind, len({r["scenario"] for r in recs if r["kind"] == kind})]
+        for sv in solvers:
+            sel = [r for r in recs if r["kind"] == kind and r["solver"] == sv]
+            ok = sum(1 for r in sel if r["first_verified"])
+            arrived = sum(1 for r in sel if r["arrived"])
+            coll = sum(1 for r in sel if r["collision"])
+            fb = sum(r["n_fallbacks"] for r in sel)
+            cells.append(f"{ok}/{len(sel)} | {arrived} | {coll} | {fb}")
+        krows.append(cells)
+    pages += table_pages(
+        "Three solvers by scenario kind",
+        [Column("kind", 1.2), Column("scen.", 0.5)]
+        + [Column(f"{sv}: 1st ok | arrived | collisions | fallbacks", 2.2) for sv in solvers],
+        krows,
+        notes=[
+            "blocked: an obstacle parked on the goal (no feasible a6 until it leaves, or ever); "
+            "tight_steering: small max_steer with an obstacle on the leg."
+        ],
+        fontsize=7.5,
+    )
+    fig = new_page(
+        "Three solvers: solve times, cost and gap",
+        "Left: solve time of every planning call (build excluded); middle: first-plan "
+        "index relative to the best solver per scenario; right: SOCP relaxation gap.",
+    )
+    ax_t = fig.add_axes((0.05, 0.12, 0.27, 0.70))
+    ax_c = fig.add_axes((0.38, 0.12, 0.27, 0.70))
+    ax_g = fig.add_axes((0.71, 0.12, 0.26, 0.70))
+    best: dict[str, float] = {}
+    for r in recs:
+        if r["first_verified"] and r["first_objective"] is not None:
+            best[r["scenario"]] = min(best.get(r["scenario"], math.inf), r["first_objective"])
+    for sv in solvers:
+        col = _SOLVER_COLORS.get(sv)
+        times = np.sort(
+            [
+                c["solve_time_s"] * 1e3
+                for r in recs
+                if r["solver"] == sv
+                for c in r["calls"]
+                if c["solve_time_s"] is not None
+            ]
+        )
+        if times.size:
+            ax_t.plot(times, np.linspace(0, 1, times.size), color=col, label=sv)
+        rel = np.sort(
+            [
+                r["first_objective"] / best[r["scenario"]]
+                for r in recs
+                if r["solver"] == sv
+                and r["first_verified"]
+                and r["scenario"] in best
+                and best[r["scenario"]] > 0
+            ]
+        )
+        if rel.size:
+            ax_c.plot(rel, np.linspace(0, 1, rel.size), color=col, label=sv)
+        gaps = np.sort(
+            [
+                (c["objective"] - c["lower_bound"]) / max(1.0, abs(c["objective"]))
+                for r in recs
+                if r["solver"] == sv
+                for c in r["calls"]
+                if c["objective"] is not None and c["lower_bound"] is not None and c["verified"]
+            ]
+        )
+        if gaps.size and sv != "interval":
+            ax_g.plot(np.maximum(gaps, 1e-12), np.linspace(0, 1, gaps.size), color=col, label=sv)
+    ax_t.set_xscale("log")
+    ax_t.set_xlabel("solve time per call [ms]")
+    ax_t.set_ylabel("fraction of calls")
+    ax_c.set_xlabel("first-plan index / best")
+    ax_c.set_ylabel("fraction of scenarios")
+    ax_g.set_xscale("log")
+    ax_g.set_xlabel("relative gap (objective - lower bound)")
+    ax_g.set_ylabel("fraction of calls")
+    for ax in (ax_t, ax_c, ax_g):
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=8)
+    pages.append(fig)
     return pages
 
 
@@ -620,7 +780,7 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
                 fmt(m["replan_time_median_s"], 2),
                 fmt(m["replan_time_p95_s"], 2),
                 fmt(m["real_time_factor"], 3),
-                m["fallbacks"],
+                f"{m['fallbacks']} ({m.get('unsafe_fallbacks', '-')})",
             ]
         )
     pages += table_pages(
@@ -644,7 +804,7 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
             Column("median [s]", 0.7),
             Column("p95 [s]", 0.6),
             Column("RTF", 0.55),
-            Column("fallb.", 0.5),
+            Column("fallb.\n(unsafe)", 0.6),
         ],
         rows,
         subtitle="Collisions: intervals where the true constraint (2) |O - O_i| >= r0 + r_i fails "
@@ -655,11 +815,25 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
             "RTF (real-time factor) = total planning time (problem build + solve, every "
             "re-plan) / simulated time: below 1 the planner needs less compute than the time "
             "it plans for. median / p95: per re-plan. Fallbacks: re-plans with no feasible "
-            "a6 handled by the re-planning loop's fallback; skip: waypoints never reached."
+            "a6 handled by the re-planning loop's fallback (unsafe: driven or held without a "
+            "verified safe plan); skip: waypoints never reached.",
+            _collision_note(recs),
         ],
         fontsize=6.5,
     )
     return pages
+
+
+def _collision_note(recs: list[dict[str, Any]]) -> str:
+    """What the recorded runs say about collisions and unsafe fallbacks."""
+    hit = [r["result"] for r in recs if r["result"]["collisions"]]
+    if not hit:
+        return f"No collision in the {len(recs)} recorded runs."
+    unsafe = sum(1 for m in hit if m.get("unsafe_fallbacks"))
+    return (
+        f"{len(hit)} of the {len(recs)} runs had collisions; {unsafe} of those {len(hit)} also "
+        "had unsafe fallbacks (the loop found no verified plan and holding was not safe)."
+    )
 
 
 STAGE_SECTIONS: list[tuple[str, str, Any]] = [
@@ -667,6 +841,7 @@ STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("cover", "Cover modes: paper, certified, min", section_cover),
     ("patrol", "Patrol path through the disk centres", section_patrol),
     ("trajectory", "Trajectories among moving obstacles", section_trajectory),
+    ("solvers", "Three a6 solvers: comparison", section_solvers),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
 ]
 """``(key, title, builder)`` in report order."""
