@@ -20,7 +20,7 @@ from coverage_opt.errors import CoverageOptError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS: tuple[str, ...] = ()
+COMMANDS: tuple[str, ...] = ("bench",)
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""
 
 

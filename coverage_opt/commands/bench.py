@@ -1,0 +1,163 @@
+"""``coverage-opt bench``: run the benchmark suites, write JSON, check ratios against the baseline.
+
+Examples::
+
+    coverage-opt bench                         # quick profile, all suites -> reports/bench/
+    coverage-opt bench --profile full --suite scaling --out reports/bench
+    coverage-opt bench --check                 # quick run, compare ratios, exit 1 on regression
+    coverage-opt bench --check --results reports/bench/bench-quick.json   # no re-run
+    coverage-opt bench --update-baseline       # quick run, rewrite the packaged baseline
+
+Exit status: 0 ok, 1 a ratio regressed beyond its tolerance (``--check``), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from coverage_opt.bench.run import PROFILES, SUITES
+
+    p = subparsers.add_parser(
+        "bench",
+        help="benchmarks: scaling, solver ratios, distance to the limits; --check for regressions",
+        description=(
+            "Run the benchmark suites (not part of the test run), write the numbers to JSON, "
+            "and optionally compare the ratios with the stored baseline."
+        ),
+    )
+    p.add_argument(
+        "--suite",
+        action="append",
+        choices=SUITES,
+        help="suite to run (repeatable; default: all)",
+    )
+    p.add_argument(
+        "--profile",
+        choices=PROFILES,
+        default="quick",
+        help="quick (what --check and the baseline use) or full (docs/benchmarks.md numbers)",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("reports/bench"), help="directory for the result JSON"
+    )
+    p.add_argument(
+        "--results",
+        type=Path,
+        help="use this result JSON instead of running (for --check / --update-baseline)",
+    )
+    p.add_argument("--json", action="store_true", help="print the result document on stdout")
+    p.add_argument(
+        "--check", action="store_true", help="compare ratios with the baseline; exit 1 if worse"
+    )
+    p.add_argument("--baseline", type=Path, help="baseline file (default: the packaged one)")
+    p.add_argument(
+        "--update-baseline",
+        action="store_true",
+        help="write the ratios of this run to the baseline file",
+    )
+    p.add_argument(
+        "--max-disks",
+        type=float,
+        help="scaling suite: largest decade of disk counts (e.g. 1e6)",
+    )
+    p.add_argument(
+        "--profile-hotspots",
+        action="store_true",
+        help="scaling suite: cProfile the largest decade and record the top functions",
+    )
+    p.set_defaults(func=run)
+
+
+def _load_results(path: Path) -> dict:
+    from coverage_opt.bench.run import SCHEMA
+    from coverage_opt.errors import ScenarioError
+
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ScenarioError(f"cannot read bench results {path}: {exc}") from exc
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        raise ScenarioError(f"{path} is not a bench result file (expected schema {SCHEMA!r})")
+    return doc
+
+
+def _summary(doc: dict) -> str:
+    from coverage_opt.bench.report import summary_text
+
+    return summary_text(doc)
+
+
+def run(args: argparse.Namespace) -> int:
+    from coverage_opt.bench import baseline as bl
+    from coverage_opt.bench.run import SUITES, run_suites
+    from coverage_opt.commands._util import to_jsonable
+
+    if args.results is not None:
+        doc = _load_results(args.results)
+    else:
+        options: dict[str, dict] = {}
+        if args.max_disks is not None:
+            options.setdefault("scaling", {})["max_disks"] = int(args.max_disks)
+        if args.profile_hotspots:
+            options.setdefault("scaling", {})["hotspots"] = True
+        doc = run_suites(
+            args.suite or SUITES,
+            profile=args.profile,
+            options=options,
+            progress=lambda msg: print(msg, file=sys.stderr, flush=True),
+        )
+        doc = to_jsonable(doc)
+        args.out.mkdir(parents=True, exist_ok=True)
+        name = (
+            f"bench-{args.profile}.json"
+            if args.suite is None
+            else (f"bench-{args.profile}-{'-'.join(args.suite)}.json")
+        )
+        path = args.out / name
+        path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        print(f"wrote {path}", file=sys.stderr)
+
+    if args.json:
+        json.dump(doc, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(_summary(doc))
+
+    status = 0
+    if args.check:
+        base = bl.load_baseline(args.baseline)
+        made_from = base.get("source", {}).get("profile")
+        if made_from is not None and made_from != doc.get("profile"):
+            from coverage_opt.errors import InvalidParameterError
+
+            raise InvalidParameterError(
+                f"the baseline was made from the {made_from!r} profile but these results are "
+                f"{doc.get('profile')!r}; run --check with --profile {made_from}"
+            )
+        checks = bl.check_ratios(doc["ratios"], base, skipped_prefixes=doc.get("skipped", {}))
+        print(bl.format_checks(checks), file=sys.stderr if args.json else sys.stdout)
+        if any(c.failed for c in checks):
+            status = 1
+    if args.update_baseline:
+        from coverage_opt.bench.baseline import DEFAULT_BASELINE
+
+        target = args.baseline or Path(__file__).resolve().parents[1] / "data" / DEFAULT_BASELINE
+        source = {
+            "profile": doc.get("profile"),
+            "machine": {
+                "cpu": doc["machine"]["cpu"].get("model"),
+                "cores": doc["machine"]["cpu"].get("usable_cores"),
+                "git_commit": doc["machine"].get("git_commit"),
+                "timestamp": doc["machine"].get("timestamp"),
+            },
+        }
+        bl.save_baseline(bl.make_baseline(doc["ratios"], source), target)
+        print(f"wrote baseline {target} ({len(doc['ratios'])} ratios)", file=sys.stderr)
+    return status
