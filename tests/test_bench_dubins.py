@@ -26,7 +26,10 @@ TWO_PI = 2.0 * math.pi
 
 
 def _mod2pi(a: float) -> float:
-    return a % TWO_PI
+    # Angles a rounding error below 2 pi are 0: otherwise coincident headings that differ in the
+    # last bit would cost a full circle.
+    m = a % TWO_PI
+    return 0.0 if m > TWO_PI - 1e-12 else m
 
 
 def reference_dubins(
