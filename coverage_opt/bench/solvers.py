@@ -1,5 +1,301 @@
-"""Solver suite (issue 8, item 2): per-re-plan time ratios of interval, ipopt and socp."""
+"""Solver suite (issue 8, item 2): per-re-plan time of interval, warm ipopt and DPP socp.
+
+The same problems go to the three solvers in one run, so their time *ratios* are comparable even
+on a noisy machine. A problem set for ``(K obstacles, S samples)`` is ``LEGS`` seeded legs, each
+re-planned at ``REPLANS`` instants ``t_k = k Ts``: the leg runs 10 m along the leg frame's x axis
+in ``T = 10 s`` (curved ends: start heading drawn in [-0.4, 0.4] rad, goal heading 0), the
+re-plan states lie on the obstacle-free optimal plan (so every solver sees *identical* problems,
+whatever it chose before), and ``K`` circular obstacles (radius 0.2--0.6 m) start around the leg
+(x in [1, 14] m, y in [-3, 3] m) with speeds up to 1 m/s, measured at each ``t_k`` at their
+constant-velocity position. ``build_problem`` makes one :class:`TrajectoryProblem` per re-plan.
+
+Per re-plan, each solver is timed as it is used in the re-planning loop:
+
+* ``interval``: stateless, closed form;
+* ``ipopt``: one solver instance per problem shape, reused across the whole run (the NLP is built
+  once, in a warm-up pass that is not timed), warm-started from its own previous ``a6`` on the
+  same leg (``warm_a6``);
+* ``socp``: one instance reused, so cvxpy's DPP re-solve skips canonicalisation after the first
+  solve of a shape (warm-up pass not timed either).
+
+The recorded per-re-plan time is ``build_problem`` (shared, timed once per problem) plus the
+solver's wall time around ``solve`` (``time.perf_counter``; the solvers' own ``solve_time_s`` is
+recorded too). Ratios are of medians over the cell's re-plans: ``ipopt / interval`` and
+``socp / interval`` (both for solve only and for build + solve). The issue's targets are
+``interval >= 100x faster than warm ipopt`` and ``>= 30x faster than warm socp`` at 5 obstacles
+x 200 samples.
+
+The suite also measures the **whole-patrol planning time against its simulated duration** when
+:mod:`coverage_opt.simulate` is present (see :func:`patrol_planning`).
+"""
 
 from __future__ import annotations
 
-REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory",)
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.bench.run import target
+from coverage_opt.bench.timing import summarize
+
+__all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
+
+REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory", "coverage_opt.trajectory.solvers")
+
+SOLVERS: tuple[str, ...] = ("interval", "ipopt", "socp")
+
+GRIDS: dict[str, dict[str, tuple[int, ...]]] = {
+    "quick": {"obstacles": (1, 5, 16), "samples": (50, 200, 800)},
+    "full": {"obstacles": (1, 2, 4, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
+}
+LEGS: dict[str, int] = {"quick": 4, "full": 8}
+REPLANS = 5
+TS = 1.0  # re-plan period [s]
+LEG_LENGTH = 10.0  # [m]
+LEG_TIME = 10.0  # [s]
+REFERENCE_CELL = (5, 200)  # the issue's benchmark cell: 5 obstacles x 200 samples
+
+
+def get_solver(name: str) -> Any:
+    """A solver instance from the registry of :mod:`coverage_opt.trajectory.solvers`."""
+    from coverage_opt.trajectory import solvers as reg
+
+    if hasattr(reg, "get_solver"):
+        return reg.get_solver(name)
+    return reg.REGISTRY[name]
+
+
+def _new_solver(name: str) -> Any:
+    """A fresh instance (so the per-shape caches of ipopt and socp belong to this run)."""
+    solver = get_solver(name)
+    try:
+        return type(solver)()
+    except TypeError:  # pragma: no cover - registry entries that need arguments are shared
+        return solver
+
+
+def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[list[Any]]:
+    """Re-plan sequences: ``legs`` lists of ``REPLANS`` :class:`TrajectoryProblem` each.
+
+    Parameters
+    ----------
+    n_obstacles, n_samples : int
+        Obstacles per problem; clearance samples per obstacle window.
+    legs : int
+    seed : int
+        Seed of the :class:`numpy.random.Generator` drawing headings and obstacles.
+    """
+    from coverage_opt.chained import PolynomialFamily
+    from coverage_opt.trajectory import MeasuredObstacle, build_problem
+    from coverage_opt.vehicle import Vehicle
+
+    vehicle = Vehicle()
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(legs):
+        theta0 = float(rng.uniform(-0.4, 0.4))
+        z_start = np.array([0.0, 0.0, math.tan(theta0), 0.0])
+        z_goal = np.array([LEG_LENGTH, 0.0, 0.0, 0.0])
+        family = PolynomialFamily.from_boundary(z_start, z_goal)
+        alpha = family.optimal_alpha("length") if hasattr(family, "optimal_alpha") else 0.0
+        centers = np.column_stack(
+            [rng.uniform(1.0, 14.0, n_obstacles), rng.uniform(-3, 3, n_obstacles)]
+        )
+        speed = rng.uniform(0.0, 1.0, n_obstacles)
+        heading = rng.uniform(-math.pi, math.pi, n_obstacles)
+        vel = np.column_stack([speed * np.cos(heading), speed * np.sin(heading)])
+        radii = rng.uniform(0.2, 0.6, n_obstacles)
+        seq = []
+        for k in range(REPLANS):
+            t = k * TS
+            z1 = LEG_LENGTH * t / LEG_TIME
+            z_now = np.asarray(family.chained_state(z1, alpha), dtype=float) if k else z_start
+            obstacles = [
+                MeasuredObstacle(tuple(centers[i] + vel[i] * t), tuple(vel[i]), float(radii[i]))
+                for i in range(n_obstacles)
+            ]
+            seq.append(
+                build_problem(z_now, z_goal, t, LEG_TIME, vehicle, obstacles, n_samples=n_samples)
+            )
+        out.append(seq)
+    return out
+
+
+def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
+    options = {"warm_a6": warm} if (warm is not None and solver.name == "ipopt") else None
+    start = time.perf_counter()
+    result = solver.solve(problem, options=options)
+    return result, time.perf_counter() - start
+
+
+def measure_cell(
+    n_obstacles: int, n_samples: int, legs: int, seed: int, solvers: dict[str, Any]
+) -> dict[str, Any]:
+    """Time the solvers on one cell's problems (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``obstacles``, ``samples``, ``replans``, ``build_s`` (summary of ``build_problem``
+        times), per solver ``wall_s`` / ``replan_s`` summaries, status counts, objective gap to
+        ``interval`` where both succeed, and the ratios.
+    """
+    from coverage_opt.trajectory import build_problem  # noqa: F401 - imported for timing below
+
+    t0 = time.perf_counter()
+    sets = problem_set(n_obstacles, n_samples, legs, seed)
+    build_total = time.perf_counter() - t0
+    build_each = [p.build_time_s for seq in sets for p in seq]
+    # Warm-up pass: builds ipopt's NLP and socp's DPP problem for this shape (not timed).
+    for name, solver in solvers.items():
+        if name != "interval":
+            solver.solve(sets[0][0])
+    per: dict[str, dict[str, Any]] = {}
+    results: dict[str, list[Any]] = {name: [] for name in solvers}
+    for name, solver in solvers.items():
+        walls: list[float] = []
+        own: list[float] = []
+        for seq in sets:
+            warm = None
+            for problem in seq:
+                res, wall = _solve(solver, problem, warm)
+                walls.append(wall)
+                own.append(float(res.solve_time_s))
+                results[name].append(res)
+                if res.a6 is not None:
+                    warm = res.a6
+        statuses: dict[str, int] = {}
+        for res in results[name]:
+            key = getattr(res.status, "value", str(res.status))
+            statuses[str(key)] = statuses.get(str(key), 0) + 1
+        replan = [w + b for w, b in zip(walls, build_each, strict=True)]
+        per[name] = {
+            "wall_s": summarize(walls),
+            "solver_reported_s": summarize(own),
+            "replan_s": summarize(replan),
+            "statuses": statuses,
+        }
+    gaps: dict[str, dict[str, Any]] = {}
+    ref = results.get("interval", [])
+    for name in solvers:
+        if name == "interval" or not ref:
+            continue
+        rel = []
+        for a, b in zip(ref, results[name], strict=True):
+            if a.objective is not None and b.objective is not None and _ok(a) and _ok(b):
+                rel.append((b.objective - a.objective) / max(abs(a.objective), 1e-12))
+        gaps[name] = summarize(rel)
+    ratios: dict[str, float] = {}
+    if "interval" in per:
+        base_wall = per["interval"]["wall_s"]["median"]
+        base_replan = per["interval"]["replan_s"]["median"]
+        for name in solvers:
+            if name == "interval":
+                continue
+            ratios[f"{name}_over_interval.solve"] = per[name]["wall_s"]["median"] / base_wall
+            ratios[f"{name}_over_interval.replan"] = per[name]["replan_s"]["median"] / base_replan
+    return {
+        "obstacles": n_obstacles,
+        "samples": n_samples,
+        "replans": len(build_each),
+        "build_s": summarize(build_each),
+        "problem_set_s": build_total,
+        "solvers": per,
+        "objective_gap_to_interval": gaps,
+        "ratios": ratios,
+    }
+
+
+def _ok(result: Any) -> bool:
+    ok = getattr(result, "ok", None)
+    if ok is not None:
+        return bool(ok)
+    return str(getattr(result.status, "value", result.status)).lower() in ("optimal", "feasible")
+
+
+def patrol_planning(profile: str) -> dict[str, Any] | None:
+    """Total planning time of a whole simulated patrol against its simulated duration.
+
+    Uses :func:`coverage_opt.simulate.simulate_patrol` on the packaged default scenario when the
+    simulation stage is present; ``None`` otherwise.
+    """
+    try:
+        from coverage_opt import simulate as sim  # noqa: F401
+    except ImportError:
+        return None
+    return _patrol_planning(profile)
+
+
+def _patrol_planning(profile: str) -> dict[str, Any] | None:  # filled in once simulate lands
+    return None
+
+
+def run(
+    profile: str,
+    progress: Callable[[str], None] | None = None,
+    seed: int = 20240,
+) -> dict[str, Any]:
+    """Run the solver suite on the ``profile`` grid (see :data:`GRIDS`)."""
+    say = progress or (lambda _m: None)
+    available = {}
+    skipped = {}
+    for name in SOLVERS:
+        try:
+            solver = _new_solver(name)
+        except Exception as exc:  # noqa: BLE001 - an unregistered solver is reported, not fatal
+            skipped[f"solvers.speedup.{name}"] = f"{name} not available: {exc}"
+            continue
+        if hasattr(solver, "is_available") and not solver.is_available():
+            skipped[f"solvers.speedup.{name}"] = f"{name} backend not installed"
+            continue
+        available[name] = solver
+    grid = GRIDS[profile]
+    cells = []
+    ratios: dict[str, float] = {}
+    for k in grid["obstacles"]:
+        for s in grid["samples"]:
+            say(f"  solvers: {k} obstacles x {s} samples")
+            cell = measure_cell(k, s, LEGS[profile], seed + 1000 * k + s, available)
+            cells.append(cell)
+            for key, value in cell["ratios"].items():
+                ratios[f"solvers.speedup.{key}.k{k}_s{s}"] = value
+    # Speed-ups are stored as "how many times slower than interval" (higher = interval wins).
+    targets = []
+    ref = next((c for c in cells if (c["obstacles"], c["samples"]) == REFERENCE_CELL), None)
+    if ref is not None:
+        if "ipopt_over_interval.replan" in ref["ratios"]:
+            targets.append(
+                target(
+                    "interval speed-up over warm ipopt (5 x 200, per re-plan)",
+                    ref["ratios"]["ipopt_over_interval.replan"],
+                    ">=",
+                    100.0,
+                )
+            )
+        if "socp_over_interval.replan" in ref["ratios"]:
+            targets.append(
+                target(
+                    "interval speed-up over DPP socp (5 x 200, per re-plan)",
+                    ref["ratios"]["socp_over_interval.replan"],
+                    ">=",
+                    30.0,
+                )
+            )
+    results: dict[str, Any] = {
+        "solvers": sorted(available),
+        "legs": LEGS[profile],
+        "replans_per_leg": REPLANS,
+        "seed": seed,
+        "cells": cells,
+    }
+    patrol = patrol_planning(profile)
+    if patrol is not None:
+        results["patrol"] = patrol
+        if patrol.get("realtime_factor") is not None:
+            ratios["solvers.realtime_factor.interval"] = patrol["realtime_factor"]
+    else:
+        skipped["solvers.realtime_factor"] = "coverage_opt.simulate not available"
+    return {"results": results, "ratios": ratios, "targets": targets, "skipped": skipped}
