@@ -169,6 +169,14 @@ def _git_commit() -> str | None:
     return commit + ("-dirty" if dirty else "")
 
 
+def _load_average() -> list[float] | None:
+    """1, 5 and 15 minute load averages: other work on the machine skews absolute times."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
+
+
 def describe_machine() -> dict[str, Any]:
     """Everything needed to read a benchmark's absolute numbers in context.
 
@@ -176,7 +184,8 @@ def describe_machine() -> dict[str, Any]:
     -------
     dict
         ``cpu`` (see :func:`cpu_info`), ``memory_total_bytes``, ``platform``, ``python``,
-        ``packages``, ``blas``, ``thread_env``, ``git_commit``, ``timestamp`` (UTC, ISO 8601).
+        ``packages``, ``blas``, ``thread_env``, ``load_average``, ``git_commit``,
+        ``timestamp`` (UTC, ISO 8601).
 
     Examples
     --------
@@ -193,6 +202,7 @@ def describe_machine() -> dict[str, Any]:
         "packages": package_versions(),
         "blas": _blas(),
         "thread_env": {name: os.environ.get(name) for name in THREAD_ENV},
+        "load_average": _load_average(),
         "git_commit": _git_commit(),
         "timestamp": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }

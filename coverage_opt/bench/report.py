@@ -11,7 +11,17 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Table", "load_results", "bench_tables", "summary_text", "machine_text"]
+__all__ = [
+    "Table",
+    "load_results",
+    "bench_tables",
+    "bench_pages",
+    "summary_text",
+    "machine_text",
+    "scaling_tables",
+    "solver_tables",
+    "limits_tables",
+]
 
 
 def load_results(path: str | Path) -> dict[str, Any]:
@@ -77,6 +87,7 @@ def machine_text(machine: Mapping[str, Any]) -> str:
         + ", ".join(f"{k} {v}" for k, v in pk.items() if v is not None)
         + f"; BLAS {blas.get('name', '?')} {blas.get('version', '')}; thread env "
         + (", ".join(f"{k}={v}" for k, v in threads.items()) or "unset")
+        + f"; load average {machine.get('load_average')}"
         + f"; commit {machine.get('git_commit')}; {machine.get('timestamp')}"
     )
 
@@ -114,4 +125,233 @@ def summary_text(doc: Mapping[str, Any]) -> str:
     return "\n\n".join(parts)
 
 
-_BUILDERS: list[tuple[str, Any]] = []
+def _ms(x: Any) -> str:
+    return "-" if x is None else f"{1e3 * x:.3g}"
+
+
+def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Time and memory per decade, and the growth per decade."""
+    growth = {g["decade"]: g for g in results.get("growth", [])}
+    rows = []
+    for r in results["decades"]:
+        t = r["timing"]
+        g = growth.get(r["target_disks"], {})
+        traced = r.get("traced_peak_bytes", {})
+        rows.append(
+            [
+                f"{r['target_disks']:.0e}",
+                str(r["disks"]),
+                _ms(t["rectangle"]["median_s"]),
+                _ms(t["cover"]["median_s"]),
+                _ms(t["certificate"]["median_s"]),
+                _ms(t["patrol"]["median_s"]),
+                _fmt(r["total_s"], ".3g"),
+                _fmt(g.get("total"), ".3g"),
+                _mib(traced.get("cover")),
+                _mib(traced.get("patrol")),
+                _mib(r.get("rss_peak_delta_bytes")),
+                _fmt(r["complete"]),
+            ]
+        )
+    return [
+        Table(
+            "Scaling: rectangle + paper cover + certificate, and the complete patrol",
+            [
+                "decade",
+                "N",
+                "rect [ms]",
+                "cover [ms]",
+                "(cert) [ms]",
+                "patrol [ms]",
+                "cover+patrol [s]",
+                "growth/decade",
+                "cover heap [MiB]",
+                "patrol heap [MiB]",
+                "RSS peak [MiB]",
+                "complete",
+            ],
+            rows,
+            "cover = cover_region('paper'): rectangle, pattern, Step 4 and the exact certificate "
+            "(cert = certify alone, part of cover). Medians of repeats in a fresh process per "
+            "decade. heap = tracemalloc peak (Python + numpy); RSS = ru_maxrss above the "
+            "resident size before the decade (all allocations). growth = (t2/t1)^(1/log10(N2/N1)).",
+        )
+    ]
+
+
+def solver_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Per-re-plan medians and the ratios to interval, per (obstacles, samples) cell."""
+    names = list(results["solvers"])
+    rows = []
+    for c in results["cells"]:
+        row = [str(c["obstacles"]), str(c["samples"]), _ms(c["build_s"].get("median"))]
+        for name in names:
+            row.append(_ms(c["solvers"].get(name, {}).get("replan_s", {}).get("median")))
+        for name in names:
+            if name != "interval":
+                row.append(_fmt(c["ratios"].get(f"{name}_over_interval.replan"), ".3g"))
+        for name in names:
+            st = c["solvers"].get(name, {}).get("statuses", {})
+            row.append(" ".join(f"{k[:4]}{v}" for k, v in sorted(st.items())))
+        rows.append(row)
+    header = ["obst.", "samples", "build [ms]"]
+    header += [f"{n} [ms]" for n in names]
+    header += [f"{n}/interval" for n in names if n != "interval"]
+    header += [f"{n} status" for n in names]
+    tables = [
+        Table(
+            "Solvers: median time per re-plan (build_problem + solve), same problems",
+            header,
+            rows,
+            "ratios are of medians over the cell's re-plans (build + solve); ipopt warm-started "
+            "with its NLP built once per shape, socp re-solved through cvxpy DPP.",
+        )
+    ]
+    patrol = results.get("patrol")
+    if patrol:
+        tables.append(
+            Table(
+                "Whole patrol: planning time against simulated time",
+                ["key", "value"],
+                [[k, _fmt(v)] for k, v in patrol.items() if not isinstance(v, dict | list)],
+            )
+        )
+    return tables
+
+
+def limits_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Kershner density ratios, patrol length ratios and the Dubins ratio distribution."""
+    tables = [
+        Table(
+            "Disk count against Kershner's limit: N pi R_c^2 / area / 1.2092",
+            ["mode", "region", "area/R_c^2", "N", "ratio", "complete", "R_cov/R_c"],
+            [
+                [
+                    r["mode"],
+                    r["region"],
+                    _fmt(r["area_rc2"], "g"),
+                    str(r["count"]),
+                    _fmt(r["ratio_to_kershner"], ".4f"),
+                    _fmt(r["complete"]),
+                    _fmt(r["coverage_radius_rc"], ".4f"),
+                ]
+                for r in results["kershner"]
+            ],
+            "ratio < 1 only for incomplete covers (complete = no): the paper mode's Step 4 "
+            "drops centres outside the region and may leave its boundary uncovered.",
+        ),
+        Table(
+            "Complete patrol length against (N - 1) sqrt(3) R_c",
+            ["region", "area/R_c^2", "N", "length/bound", "jumps", "paper visited"],
+            [
+                [
+                    r["region"],
+                    _fmt(r["area_rc2"], "g"),
+                    str(r["count"]),
+                    _fmt(r["ratio"], ".4f"),
+                    str(r["jumps"]),
+                    _fmt(r["paper_visited_fraction"], ".3f"),
+                ]
+                for r in results["patrol"]
+            ],
+        ),
+    ]
+    dub = results.get("dubins")
+    if dub:
+        qs = ("min", "p05", "p25", "median", "p75", "p95", "max")
+        rows = []
+        for key, label in (
+            ("dubins", "/ Dubins (all legs)"),
+            ("reeds_shepp", "/ Reeds-Shepp (all legs)"),
+            ("dubins_steer_ok", "/ Dubins (legs within phi_max)"),
+            ("max_steer_ratio", "max |phi| / phi_max"),
+        ):
+            s = dub["summary"][key]
+            rows.append([label, str(s.get("count", 0))] + [_fmt(s.get(q), ".4f") for q in qs])
+        veh = dub["vehicle"]
+        tables.append(
+            Table(
+                "Executed rear-axle leg length against the shortest car path (OMPL)",
+                ["ratio", "legs", *qs],
+                rows,
+                f"{dub['forward_legs']} forward legs of a complete patrol ({dub['region']}, "
+                f"R_c = {dub['radius']} m), l = {veh['wheelbase']} m, phi_max = "
+                f"{veh['max_steer']} rad, r = l/tan(phi_max) = {veh['min_turning_radius']:.4f} m; "
+                f"alpha from {', '.join(dub['alpha_from'])}; {dub['legs_over_steer_limit']} legs "
+                f"exceed phi_max, {dub['legs_below_dubins']} are shorter than Dubins, "
+                f"{dub['reverse_legs_skipped']} reverse legs and "
+                f"{len(dub['planning_failures'])} planning failures left out.",
+            )
+        )
+    return tables
+
+
+_BUILDERS: list[tuple[str, Any]] = [
+    ("scaling", scaling_tables),
+    ("solvers", solver_tables),
+    ("limits", limits_tables),
+]
+
+
+def bench_pages(doc: Mapping[str, Any]) -> list[Any]:
+    """Report pages (matplotlib Figures, A4 landscape) of a result document: text and figures.
+
+    For the PDF report (issue 7): ``for fig in bench_pages(load_results(path)): pdf.savefig(fig)``.
+    """
+    import matplotlib.pyplot as plt
+
+    from coverage_opt.plotting import bench as pb
+
+    pages = []
+    suites = doc.get("suites", {})
+
+    def text_page(title: str, body: str) -> Any:
+        fig = plt.figure(figsize=(11.69, 8.27))
+        fig.text(0.04, 0.95, title, fontsize=13, weight="bold", va="top")
+        fig.text(0.04, 0.90, body, fontsize=6.2, family="monospace", va="top")
+        return fig
+
+    import textwrap
+
+    head = "\n".join(textwrap.wrap("Machine: " + machine_text(doc.get("machine", {})), 170))
+    tables = bench_tables(doc)
+    chunk: list[str] = [head]
+    lines = head.count("\n") + 1
+    for t in tables:
+        text = t.to_text()
+        if t.note:
+            text = text[: -len(t.note)] + "\n".join(textwrap.wrap(t.note, 170))
+        n = text.count("\n") + 2
+        if lines + n > 88 and chunk:
+            pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
+            chunk, lines = [], 0
+        chunk.append(text)
+        lines += n
+    if chunk:
+        pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
+    if "scaling" in suites or "solvers" in suites or "limits" in suites:
+        fig, axes = plt.subplots(2, 2, figsize=(11.69, 8.27))
+        fig.suptitle("Benchmarks", fontsize=13)
+        flat = axes.ravel()
+        if "scaling" in suites:
+            pb.draw_scaling(flat[0], suites["scaling"]["results"], "time")
+            pb.draw_scaling(flat[1], suites["scaling"]["results"], "memory")
+        if "solvers" in suites and suites["solvers"]["results"]["cells"]:
+            pb.draw_speedups(flat[2], suites["solvers"]["results"])
+        if "limits" in suites:
+            res = suites["limits"]["results"]
+            if res.get("dubins"):
+                pb.draw_dubins(flat[3], res)
+            else:
+                pb.draw_kershner(flat[3], res)
+        for ax in flat:
+            if not ax.has_data():
+                ax.set_axis_off()
+        fig.tight_layout()
+        pages.append(fig)
+        if "limits" in suites:
+            fig, ax = plt.subplots(figsize=(11.69, 8.27))
+            pb.draw_kershner(ax, suites["limits"]["results"])
+            ax.set_title("Disk count against Kershner's limit")
+            pages.append(fig)
+    return pages
