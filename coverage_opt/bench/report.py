@@ -144,6 +144,7 @@ def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
                 _ms(t["rectangle"]["median_s"]),
                 _ms(t["cover"]["median_s"]),
                 _ms(t["certificate"]["median_s"]),
+                _ms(t.get("delaunay", {}).get("median_s")),
                 _ms(t["patrol"]["median_s"]),
                 _fmt(r["total_s"], ".3g"),
                 _fmt(g.get("total"), ".3g"),
@@ -162,6 +163,7 @@ def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
                 "rect [ms]",
                 "cover [ms]",
                 "(cert) [ms]",
+                "(Qhull) [ms]",
                 "patrol [ms]",
                 "cover+patrol [s]",
                 "growth/decade",
@@ -172,9 +174,10 @@ def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
             ],
             rows,
             "cover = cover_region('paper'): rectangle, pattern, Step 4 and the exact certificate "
-            "(cert = certify alone, part of cover). Medians of repeats in a fresh process per "
-            "decade. heap = tracemalloc peak (Python + numpy); RSS = ru_maxrss above the "
-            "resident size before the decade (all allocations). growth = (t2/t1)^(1/log10(N2/N1)).",
+            "(cert = certify alone, part of cover; Qhull = its Delaunay triangulation). "
+            "Medians of repeats in a fresh process per decade. heap = tracemalloc peak "
+            "(Python + numpy); RSS = ru_maxrss above the resident size before the decade "
+            "(all allocations). growth = (t2/t1)^(1/log10(N2/N1)).",
         )
     ]
 

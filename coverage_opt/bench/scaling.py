@@ -11,6 +11,9 @@ area of one hexagonal cell) equals the target -- and measures, **in a fresh chil
   pattern, Step 4, **and** the exact certificate, which ``cover_region`` always computes;
 * ``certificate``: :func:`coverage_opt.certificate.certify` alone on the same centres (the part
   of ``cover`` spent proving coverage);
+* ``delaunay``: the Qhull Delaunay triangulation (:class:`scipy.spatial.Delaunay`) of the
+  certificate's sites alone -- the part of ``certificate`` that cProfile cannot see (it runs
+  inside a compiled constructor and is booked as the Python caller's own time);
 * ``patrol``: :func:`coverage_opt.patrol.plan_patrol` in ``complete`` mode.
 
 Times are medians of ``repeats`` runs (:func:`~coverage_opt.bench.timing.time_call`) after a
@@ -56,7 +59,7 @@ DECADES: dict[str, tuple[int, ...]] = {
 }
 REPEATS: dict[int, int] = {1_000: 7, 10_000: 5, 100_000: 3, 1_000_000: 1}
 
-STAGES: tuple[str, ...] = ("rectangle", "cover", "certificate", "patrol")
+STAGES: tuple[str, ...] = ("rectangle", "cover", "certificate", "delaunay", "patrol")
 
 # An irregular convex octagon (angles [deg], radii): not symmetric, no side axis-aligned.
 _ANGLES = np.radians([0.0, 40.0, 95.0, 150.0, 200.0, 240.0, 290.0, 330.0])
@@ -107,6 +110,22 @@ def _top_functions(profile: Any, limit: int = 12) -> list[dict[str, Any]]:
     return rows[:limit]
 
 
+def _certificate_sites(region: Any, centers: np.ndarray) -> np.ndarray:
+    """The sites the certificate triangulates: unique centres plus four far dummies.
+
+    Mirrors :func:`coverage_opt.certificate.certify`'s construction so that the Qhull
+    triangulation -- invisible to cProfile, which sees only the Python caller -- can be timed
+    on its own.
+    """
+    pts = np.unique(np.asarray(centers, dtype=float), axis=0)
+    verts = np.asarray(region.all_vertices, dtype=float)
+    lo = np.minimum(verts.min(axis=0), pts.min(axis=0))
+    hi = np.maximum(verts.max(axis=0), pts.max(axis=0))
+    mid, diag = (lo + hi) / 2, float(np.hypot(*(hi - lo)))
+    dummies = mid + 10.0 * diag * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    return np.concatenate([pts, dummies])
+
+
 def measure_decade(
     target_disks: int, repeats: int = 3, traced: bool = True, hotspots: bool = False
 ) -> dict[str, Any]:
@@ -121,6 +140,8 @@ def measure_decade(
         stage, cover facts (``complete``, ``coverage_radius``, ``lattice_count``) and patrol facts
         (``length``, ``length_ratio``, ``visited_fraction``, ``jumps``), optional ``hotspots``.
     """
+    from scipy.spatial import Delaunay
+
     from coverage_opt.certificate import certify
     from coverage_opt.cover import cover_region
     from coverage_opt.geometry import min_area_rectangle
@@ -140,6 +161,9 @@ def measure_decade(
     t, cert = time_call(lambda: certify(region, cover.centers, RADIUS), repeats=repeats, warmup=0)
     timings["certificate"] = t.to_dict()
     rss["certificate"] = rss_high_water()
+    sites = _certificate_sites(region, cover.centers)
+    t, _ = time_call(lambda: Delaunay(sites), repeats=repeats, warmup=0)
+    timings["delaunay"] = t.to_dict()
     t, path = time_call(lambda: plan_patrol(cover, mode="complete"), repeats=repeats, warmup=0)
     timings["patrol"] = t.to_dict()
     rss["patrol"] = rss_high_water()
@@ -244,7 +268,7 @@ def run(
         g["total"] = growth_per_decade(a["disks"], a["total_s"], b["disks"], b["total_s"])
         growth.append(g)
         tag = f"{b['target_disks']:.0e}".replace("+0", "")
-        for stage in ("cover", "certificate", "patrol", "total"):
+        for stage in ("cover", "certificate", "delaunay", "patrol", "total"):
             ratios[f"scaling.growth.{stage}.{tag}"] = g[stage]
     targets = []
     at_1e5 = next((r for r in rows if r["target_disks"] == 100_000), None)

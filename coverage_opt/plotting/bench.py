@@ -16,6 +16,7 @@ _STAGE_STYLE = {
     "rectangle": ("0.6", ":"),
     "cover": ("C0", "-"),
     "certificate": ("C1", "--"),
+    "delaunay": ("C3", ":"),
     "patrol": ("C2", "-"),
     "total": ("k", "-"),
 }
@@ -30,8 +31,10 @@ def draw_scaling(ax: Any, results: Mapping[str, Any], what: str = "time") -> lis
     n = [r["disks"] for r in rows]
     artists: list[Any] = []
     if what == "time":
-        for stage in ("rectangle", "cover", "certificate", "patrol"):
+        for stage in ("rectangle", "cover", "certificate", "delaunay", "patrol"):
             color, ls = _STAGE_STYLE[stage]
+            if not all(stage in r["timing"] for r in rows):
+                continue
             y = [r["timing"][stage]["median_s"] for r in rows]
             artists += ax.loglog(n, y, marker="o", ms=3, color=color, ls=ls, label=stage)
         total = [r["total_s"] for r in rows]
