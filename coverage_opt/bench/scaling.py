@@ -32,6 +32,7 @@ with the largest own time are recorded.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -110,6 +111,14 @@ def _top_functions(profile: Any, limit: int = 12) -> list[dict[str, Any]]:
     return rows[:limit]
 
 
+def _load() -> float | None:
+    """1-minute load average: other processes on the machine inflate long timings."""
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        return None
+
+
 def _certificate_sites(region: Any, centers: np.ndarray) -> np.ndarray:
     """The sites the certificate triangulates: unique centres plus four far dummies.
 
@@ -151,6 +160,7 @@ def measure_decade(
     plan_patrol(cover_region(small, RADIUS, "paper"), mode="complete")
 
     region = bench_region(target_disks)
+    load_start = _load()
     rss: dict[str, int] = {"start": rss_high_water()}
     timings: dict[str, dict[str, Any]] = {}
     t, _ = time_call(lambda: min_area_rectangle(region), repeats=repeats, warmup=0)
@@ -176,6 +186,7 @@ def measure_decade(
         "timing": timings,
         "total_s": timings["cover"]["median_s"] + timings["patrol"]["median_s"],
         "rss_high_water_bytes": rss,
+        "load_average": {"start": load_start, "end": _load()},
         "complete": bool(cover.complete),
         "coverage_radius": float(cert.coverage_radius),
         "lattice_count": int(cover.n * cover.m),
