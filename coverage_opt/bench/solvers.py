@@ -48,10 +48,12 @@ REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory", "coverage_opt.trajectory
 SOLVERS: tuple[str, ...] = ("interval", "ipopt", "socp")
 
 GRIDS: dict[str, dict[str, tuple[int, ...]]] = {
-    "quick": {"obstacles": (1, 5, 16), "samples": (50, 200, 800)},
-    "full": {"obstacles": (1, 2, 4, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
+    "quick": {"obstacles": (1, 5), "samples": (50, 200)},
+    "full": {"obstacles": (1, 2, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
 }
 LEGS: dict[str, int] = {"quick": 4, "full": 8}
+BUDGET_S: dict[str, float] = {"quick": 8.0, "full": 30.0}
+"""Per-solver time budget of one cell [s]: a slow solver is measured on fewer legs."""
 REPLANS = 5
 TS = 1.0  # re-plan period [s]
 LEG_LENGTH = 10.0  # [m]
@@ -101,13 +103,7 @@ def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[
         z_goal = np.array([LEG_LENGTH, 0.0, 0.0, 0.0])
         family = PolynomialFamily.from_boundary(z_start, z_goal)
         alpha = family.optimal_alpha("length") if hasattr(family, "optimal_alpha") else 0.0
-        centers = np.column_stack(
-            [rng.uniform(1.0, 14.0, n_obstacles), rng.uniform(-3, 3, n_obstacles)]
-        )
-        speed = rng.uniform(0.0, 1.0, n_obstacles)
-        heading = rng.uniform(-math.pi, math.pi, n_obstacles)
-        vel = np.column_stack([speed * np.cos(heading), speed * np.sin(heading)])
-        radii = rng.uniform(0.2, 0.6, n_obstacles)
+        centers, vel, radii = _draw_obstacles(rng, n_obstacles, vehicle)
         seq = []
         for k in range(REPLANS):
             t = k * TS
@@ -124,6 +120,34 @@ def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[
     return out
 
 
+def _draw_obstacles(
+    rng: np.random.Generator, n: int, vehicle: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` obstacles around the leg that neither cover the start nor the goal.
+
+    Centres uniform in x [-2, 16] m, y [-6, 6] m; speed uniform in [0, 1] m/s, uniform
+    direction; radius uniform in [0.2, 0.6] m. A draw is rejected (and redrawn) when its
+    inflated disk (margin ``r_i + r0 + l/2``, plus 0.5 m) would hold the start at t = 0 or the
+    goal at the arrival time, the two cases no a6 can avoid (method notes §4): infeasible
+    problems then come from the steering limit and from combinations of obstacles.
+    """
+    centers = np.empty((n, 2))
+    vel = np.empty((n, 2))
+    radii = np.empty(n)
+    goal = np.array([LEG_LENGTH, 0.0])
+    for i in range(n):
+        for _ in range(1000):
+            c = np.array([rng.uniform(-2.0, 16.0), rng.uniform(-6.0, 6.0)])
+            speed, heading = rng.uniform(0.0, 1.0), rng.uniform(-math.pi, math.pi)
+            v = speed * np.array([math.cos(heading), math.sin(heading)])
+            r = rng.uniform(0.2, 0.6)
+            margin = vehicle.clearance_margin(r) + 0.5
+            if np.hypot(*c) > margin and np.hypot(*(c + v * LEG_TIME - goal)) > margin:
+                break
+        centers[i], vel[i], radii[i] = c, v, r
+    return centers, vel, radii
+
+
 def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
     options = {"warm_a6": warm} if (warm is not None and solver.name == "ipopt") else None
     start = time.perf_counter()
@@ -132,7 +156,12 @@ def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
 
 
 def measure_cell(
-    n_obstacles: int, n_samples: int, legs: int, seed: int, solvers: dict[str, Any]
+    n_obstacles: int,
+    n_samples: int,
+    legs: int,
+    seed: int,
+    solvers: dict[str, Any],
+    budget_s: float = 30.0,
 ) -> dict[str, Any]:
     """Time the solvers on one cell's problems (see the module docstring).
 
@@ -154,19 +183,30 @@ def measure_cell(
         if name != "interval":
             solver.solve(sets[0][0])
     per: dict[str, dict[str, Any]] = {}
-    results: dict[str, list[Any]] = {name: [] for name in solvers}
+    timed: dict[str, list[tuple[Any, float]]] = {name: [] for name in solvers}
+    # A slow solver stops after ``budget_s`` (whole legs only, at least one leg); all solvers
+    # are then compared on the legs every one of them completed.
+    done = len(sets)
     for name, solver in solvers.items():
-        walls: list[float] = []
-        own: list[float] = []
-        for seq in sets:
+        spent = 0.0
+        for j, seq in enumerate(sets[:done]):
             warm = None
             for problem in seq:
                 res, wall = _solve(solver, problem, warm)
-                walls.append(wall)
-                own.append(float(res.solve_time_s))
-                results[name].append(res)
+                spent += wall
+                timed[name].append((res, wall))
                 if res.a6 is not None:
                     warm = res.a6
+            if spent > budget_s and j + 1 < done:
+                done = j + 1
+                break
+    n_done = done * REPLANS
+    build_each = build_each[:n_done]
+    results: dict[str, list[Any]] = {}
+    for name in solvers:
+        results[name] = [r for r, _ in timed[name][:n_done]]
+        walls = [w for _, w in timed[name][:n_done]]
+        own = [float(r.solve_time_s) for r in results[name]]
         statuses: dict[str, int] = {}
         for res in results[name]:
             key = getattr(res.status, "value", str(res.status))
@@ -201,6 +241,8 @@ def measure_cell(
         "obstacles": n_obstacles,
         "samples": n_samples,
         "replans": len(build_each),
+        "legs_measured": done,
+        "budget_s": budget_s,
         "build_s": summarize(build_each),
         "problem_set_s": build_total,
         "solvers": per,
@@ -258,7 +300,9 @@ def run(
     for k in grid["obstacles"]:
         for s in grid["samples"]:
             say(f"  solvers: {k} obstacles x {s} samples")
-            cell = measure_cell(k, s, LEGS[profile], seed + 1000 * k + s, available)
+            cell = measure_cell(
+                k, s, LEGS[profile], seed + 1000 * k + s, available, BUDGET_S[profile]
+            )
             cells.append(cell)
             for key, value in cell["ratios"].items():
                 ratios[f"solvers.speedup.{key}.k{k}_s{s}"] = value
