@@ -195,3 +195,16 @@ def test_pages_render() -> None:
     assert any(ax.has_data() for ax in pages[-2].axes)
     for fig in pages:
         plt.close(fig)
+
+
+def test_find_results_prefers_full(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from coverage_opt.bench.report import find_results
+
+    assert find_results(tmp_path) is None
+    doc = _fake_doc()
+    (tmp_path / "bench-quick.json").write_text(json.dumps(doc))
+    (tmp_path / "bench-other.json").write_text("{broken")
+    assert find_results(tmp_path)["profile"] == "quick"
+    (tmp_path / "bench-full.json").write_text(json.dumps(dict(doc, profile="full")))
+    found = find_results(tmp_path / "missing", tmp_path)
+    assert found["profile"] == "full" and found["source_file"].endswith("bench-full.json")

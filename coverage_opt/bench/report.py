@@ -14,6 +14,7 @@ from typing import Any
 __all__ = [
     "Table",
     "load_results",
+    "find_results",
     "bench_tables",
     "bench_pages",
     "summary_text",
@@ -27,6 +28,33 @@ __all__ = [
 def load_results(path: str | Path) -> dict[str, Any]:
     """Read a bench result JSON (see :mod:`coverage_opt.bench.run`)."""
     return json.loads(Path(path).read_text())
+
+
+def find_results(*dirs: str | Path) -> dict[str, Any] | None:
+    """The most complete bench result in ``dirs`` (default ``reports/bench``), or None.
+
+    Prefers ``bench-full.json`` over ``bench-quick.json``; otherwise the newest ``bench-*.json``
+    with the result schema. This is what a report section calls to include the benchmarks.
+    """
+    from coverage_opt.bench.run import SCHEMA
+
+    candidates: list[Path] = []
+    for d in dirs or ("reports/bench",):
+        d = Path(d)
+        if not d.is_dir():
+            continue
+        named = [d / "bench-full.json", d / "bench-quick.json"]
+        others = sorted(d.glob("bench-*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
+        candidates += [p for p in named if p.is_file()] + [p for p in others if p not in named]
+    for path in candidates:
+        try:
+            doc = load_results(path)
+        except (OSError, json.JSONDecodeError):
+            continue
+        if isinstance(doc, dict) and doc.get("schema") == SCHEMA:
+            doc.setdefault("source_file", str(path))
+            return doc
+    return None
 
 
 class Table:
