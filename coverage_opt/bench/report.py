@@ -239,12 +239,48 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
         )
     ]
     patrol = results.get("patrol")
-    if patrol:
+    if patrol and patrol.get("runs"):
+        rows = []
+        for name, r in patrol["runs"].items():
+            dub = (r.get("dubins_summary") or {}).get("dubins", {})
+            rows.append(
+                [
+                    name,
+                    _fmt(r.get("planning_time_s"), ".3g"),
+                    _fmt(r.get("duration_s"), ".4g"),
+                    _fmt(r.get("real_time_factor"), ".3g"),
+                    _fmt(r.get("replans")),
+                    _ms(r.get("replan_time_median_s")),
+                    _ms(r.get("replan_time_p95_s")),
+                    _fmt(r.get("fallbacks")),
+                    _fmt(r.get("collisions")),
+                    _fmt(r.get("final_coverage"), ".4f"),
+                    _fmt(dub.get("median"), ".4f"),
+                    _fmt(dub.get("p95"), ".4f"),
+                ]
+            )
         tables.append(
             Table(
-                "Whole patrol: planning time against simulated time",
-                ["key", "value"],
-                [[k, _fmt(v)] for k, v in patrol.items() if not isinstance(v, dict | list)],
+                f"Whole patrol ({patrol['scenario']}, seed {patrol['seed']}): planning time "
+                "against simulated time",
+                [
+                    "solver",
+                    "planning [s]",
+                    "simulated [s]",
+                    "real-time factor",
+                    "re-plans",
+                    "median [ms]",
+                    "p95 [ms]",
+                    "fallbacks",
+                    "collisions",
+                    "coverage",
+                    "leg/Dubins med",
+                    "leg/Dubins p95",
+                ],
+                rows,
+                "real-time factor = total planning time (build + solve of every re-plan) / "
+                "simulated duration; leg/Dubins: executed rear-axle length of each forward leg "
+                "over the Dubins distance between its rear-axle end poses.",
             )
         )
     return tables

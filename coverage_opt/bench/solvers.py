@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -258,21 +258,89 @@ def _ok(result: Any) -> bool:
     return str(getattr(result.status, "value", result.status)).lower() in ("optimal", "feasible")
 
 
-def patrol_planning(profile: str) -> dict[str, Any] | None:
+PATROL_SCENARIO = "experiments/scenarios/patrol-small.toml"
+"""The dynamic patrol run (issue 7's quick-report scenario), relative to the project root."""
+
+
+def _scenario_path() -> Any:
+    from pathlib import Path
+
+    for root in (Path.cwd(), Path(__file__).resolve().parents[2]):
+        path = root / PATROL_SCENARIO
+        if path.is_file():
+            return path
+    return None
+
+
+def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | None:
     """Total planning time of a whole simulated patrol against its simulated duration.
 
-    Uses :func:`coverage_opt.simulate.simulate_patrol` on the packaged default scenario when the
-    simulation stage is present; ``None`` otherwise.
+    Runs :func:`coverage_opt.simulate.simulate` on :data:`PATROL_SCENARIO` once per solver
+    (same seed, so the same movers). ``None`` when the simulation stage or the scenario is
+    missing.
+
+    Returns
+    -------
+    dict or None
+        Per solver: ``planning_time_s`` (sum of build + solve over all re-plans),
+        ``duration_s`` (simulated), ``real_time_factor`` (their ratio: below 1 the planner keeps
+        up with the robot), re-plan count and time quantiles, fallbacks, collisions, final
+        coverage, wall time; and the executed legs for the Dubins comparison (``legs``).
     """
     try:
-        from coverage_opt import simulate as sim  # noqa: F401
+        from coverage_opt.scenario import load_scenario
+        from coverage_opt.simulate import patrol_config, simulate
     except ImportError:
         return None
-    return _patrol_planning(profile)
+    path = _scenario_path()
+    if path is None:
+        return None
+    config = patrol_config(load_scenario(path))
+    out: dict[str, Any] = {"scenario": PATROL_SCENARIO, "seed": seed, "runs": {}}
+    keys = (
+        "planning_time_s",
+        "duration_s",
+        "real_time_factor",
+        "replans",
+        "replan_time_median_s",
+        "replan_time_p95_s",
+        "replan_time_max_s",
+        "max_replan_over_ts",
+        "fallbacks",
+        "collisions",
+        "final_coverage",
+        "coverage_complete",
+        "skipped",
+        "legs",
+        "wall_s",
+    )
+    for name in solvers:
+        run = simulate(config, solver=name, seed=seed)
+        rec = {k: run.metrics.get(k) for k in keys}
+        rec["legs_executed"] = _executed_legs(run)
+        out["runs"][name] = rec
+    return out
 
 
-def _patrol_planning(profile: str) -> dict[str, Any] | None:  # filled in once simulate lands
-    return None
+def _executed_legs(run: Any) -> list[dict[str, Any]]:
+    """Rear-axle length of each executed forward leg against Dubins / Reeds--Shepp."""
+    from coverage_opt.bench.dubins import ompl_available
+    from coverage_opt.bench.limits import leg_ratios
+
+    if not ompl_available():
+        return []
+    vehicle = run.config.vehicle
+    states = np.asarray(run.result.states)
+    legs = []
+    for leg in run.result.legs:
+        first, last = leg.sample_range
+        if leg.reverse or last - first < 3 or not leg.reached:
+            continue
+        rat = leg_ratios(states[first:last], vehicle.wheelbase, vehicle.min_turning_radius)
+        rat["max_steer_ratio"] = float(np.max(np.abs(states[first:last, 3])) / vehicle.max_steer)
+        rat["fallbacks"] = int(leg.fallbacks)
+        legs.append(rat)
+    return legs
 
 
 def run(
@@ -335,11 +403,20 @@ def run(
         "seed": seed,
         "cells": cells,
     }
-    patrol = patrol_planning(profile)
+    say("  solvers: whole patrol (simulate)")
+    patrol = patrol_planning(sorted(available))
     if patrol is not None:
         results["patrol"] = patrol
-        if patrol.get("realtime_factor") is not None:
-            ratios["solvers.realtime_factor.interval"] = patrol["realtime_factor"]
+        for name, rec in patrol["runs"].items():
+            if rec.get("real_time_factor") is not None:
+                ratios[f"solvers.realtime_factor.{name}"] = rec["real_time_factor"]
+            legs = rec.get("legs_executed") or []
+            if legs:
+                rec["dubins_summary"] = {
+                    "dubins": summarize([g["ratio_dubins"] for g in legs]),
+                    "reeds_shepp": summarize([g["ratio_reeds_shepp"] for g in legs]),
+                    "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
+                }
     else:
-        skipped["solvers.realtime_factor"] = "coverage_opt.simulate not available"
+        skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
     return {"results": results, "ratios": ratios, "targets": targets, "skipped": skipped}
