@@ -177,3 +177,15 @@ def test_missing_ompl_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(SolverUnavailableError, match=r"pip install"):
         dub.dubins_distance((0, 0, 0), (1, 0, 0), 1.0)
     assert not dub.ompl_available()
+
+
+@needs_ompl
+@settings(max_examples=60, deadline=None)
+@given(p=pose, q=pose, r=st.floats(0.2, 5.0))
+def test_ompl_agrees_with_the_simulations_dubins_paths(p, q, r) -> None:  # type: ignore[no-untyped-def]
+    # coverage_opt.dubins (the simulation's own Dubins paths, checked by integration) is a third,
+    # independent implementation.
+    from coverage_opt.dubins import dubins_path
+
+    own = dubins_path(Pose(*p), Pose(*q), r).length
+    assert dub.dubins_distance(p, q, r) == pytest.approx(own, rel=1e-6, abs=1e-6)

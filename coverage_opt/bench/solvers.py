@@ -258,18 +258,15 @@ def _ok(result: Any) -> bool:
     return str(getattr(result.status, "value", result.status)).lower() in ("optimal", "feasible")
 
 
-PATROL_SCENARIO = "experiments/scenarios/patrol-small.toml"
-"""The dynamic patrol run (issue 7's quick-report scenario), relative to the project root."""
+PATROL_SCENARIO = "patrol_small.toml"
+"""The dynamic patrol run (the quick report's scenario), packaged in ``coverage_opt/data``."""
 
 
 def _scenario_path() -> Any:
-    from pathlib import Path
+    from importlib import resources
 
-    for root in (Path.cwd(), Path(__file__).resolve().parents[2]):
-        path = root / PATROL_SCENARIO
-        if path.is_file():
-            return path
-    return None
+    ref = resources.files("coverage_opt").joinpath("data", PATROL_SCENARIO)
+    return ref if ref.is_file() else None
 
 
 def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | None:
@@ -295,7 +292,7 @@ def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | N
     path = _scenario_path()
     if path is None:
         return None
-    config = patrol_config(load_scenario(path))
+    config = patrol_config(load_scenario(str(path)))
     out: dict[str, Any] = {"scenario": PATROL_SCENARIO, "seed": seed, "runs": {}}
     keys = (
         "planning_time_s",
