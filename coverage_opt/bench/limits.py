@@ -91,6 +91,9 @@ MODES: tuple[tuple[str, str, dict[str, Any]], ...] = (
 MODE_MAX_AREA: dict[str, float] = {"certified": 30000.0, "min": 3000.0}
 """Largest area [R_c^2] per mode (the optimising modes cost more; measured below that)."""
 
+DUBINS_RADII: tuple[float, ...] = (2.0, 4.0)
+"""Cover radii [m] of the patrols whose legs are compared with Dubins (spacing sqrt(3) R_c)."""
+
 PATROL_SIZES: dict[str, tuple[float, ...]] = {
     "quick": (300.0, 3000.0),
     "full": (300.0, 3000.0, 30000.0),
@@ -260,7 +263,8 @@ def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[
     area = {"quick": 400.0, "full": 1600.0}[profile] * radius**2
     region = unit_region("octagon", area)
     cover = cover_region(region, radius, "paper")
-    path = plan_patrol(cover, mode="complete")
+    # Headings refined for rear-axle leg frames, as the simulation plans them.
+    path = plan_patrol(cover, mode="complete", wheelbase=vehicle.wheelbase)
     poses = np.asarray(path.poses, dtype=float)
     gears = np.asarray(path.gears)
     legs, failures, reverse = [], [], 0
@@ -337,14 +341,18 @@ def run(profile: str, progress: Callable[[str], None] | None = None) -> dict[str
         ratios[f"limits.patrol.{row['region']}.a{row['area_rc2']:g}"] = row["ratio"]
     results: dict[str, Any] = {"kershner_limit": KERSHNER, "kershner": kershner, "patrol": patrol}
     if ompl_available():
-        say("  limits: legs vs Dubins")
-        legs = dubins_legs(profile)
-        results["dubins"] = legs
-        for kind in ("dubins", "reeds_shepp"):
-            s = legs["summary"][kind]
-            for q in ("median", "p95", "max"):
-                if q in s:
-                    ratios[f"limits.{kind}.{q}"] = s[q]
+        runs = []
+        for rc in DUBINS_RADII:
+            say(f"  limits: legs vs Dubins (R_c = {rc:g} m)")
+            legs = dubins_legs(profile, radius=rc)
+            runs.append(legs)
+            for kind in ("dubins", "reeds_shepp"):
+                s = legs["summary"][kind]
+                for q in ("median", "p95"):
+                    if q in s:
+                        ratios[f"limits.{kind}.rc{rc:g}.{q}"] = s[q]
+        results["dubins"] = runs[0]
+        results["dubins_runs"] = runs
     else:
         skipped["limits.dubins"] = "ompl not installed (pip install 'coverage-opt[bench]')"
         skipped["limits.reeds_shepp"] = skipped["limits.dubins"]

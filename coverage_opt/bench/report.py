@@ -323,8 +323,7 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
             ],
         ),
     ]
-    dub = results.get("dubins")
-    if dub:
+    for dub in results.get("dubins_runs") or ([results["dubins"]] if results.get("dubins") else []):
         qs = ("min", "p05", "p25", "median", "p75", "p95", "max")
         rows = []
         for key, label in (
@@ -338,7 +337,8 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
         veh = dub["vehicle"]
         tables.append(
             Table(
-                "Executed rear-axle leg length against the shortest car path (OMPL)",
+                f"Executed rear-axle leg length against the shortest car path (OMPL), "
+                f"R_c = {dub['radius']:g} m",
                 ["ratio", "legs", *qs],
                 rows,
                 f"{dub['forward_legs']} forward legs of a complete patrol ({dub['region']}, "
