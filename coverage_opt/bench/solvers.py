@@ -14,9 +14,10 @@ Per re-plan, each solver is timed as it is used in the re-planning loop:
 * ``interval``: stateless, closed form;
 * ``ipopt``: one solver instance per problem shape, reused across the whole run (the NLP is built
   once, in a warm-up pass that is not timed), warm-started from its own previous ``a6`` on the
-  same leg (``warm_a6``);
+  same leg (``warm_a6``, as the re-planning loop passes it);
 * ``socp``: one instance reused, so cvxpy's DPP re-solve skips canonicalisation after the first
-  solve of a shape (warm-up pass not timed either).
+  solve of a shape (warm-up pass not timed either); it gets ``warm_a6`` too (its restriction is
+  linearised there first).
 
 The recorded per-re-plan time is ``build_problem`` (shared, timed once per problem) plus the
 solver's wall time around ``solve`` (``time.perf_counter``; the solvers' own ``solve_time_s`` is
@@ -40,6 +41,7 @@ import numpy as np
 
 from coverage_opt.bench.run import target
 from coverage_opt.bench.timing import summarize
+from coverage_opt.errors import CoverageOptError
 
 __all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
 
@@ -149,7 +151,9 @@ def _draw_obstacles(
 
 
 def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
-    options = {"warm_a6": warm} if (warm is not None and solver.name == "ipopt") else None
+    # As the re-planning loop does: every solver gets the previous a6 of the leg (ipopt starts
+    # there, socp linearises its restriction there, interval ignores it).
+    options = {"warm_a6": warm} if warm is not None else None
     start = time.perf_counter()
     result = solver.solve(problem, options=options)
     return result, time.perf_counter() - start
@@ -401,7 +405,11 @@ def run(
         "cells": cells,
     }
     say("  solvers: whole patrol (simulate)")
-    patrol = patrol_planning(sorted(available))
+    try:
+        patrol = patrol_planning(sorted(available))
+    except (CoverageOptError, ImportError) as exc:  # a stage the scenario needs is missing
+        patrol = None
+        skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
     if patrol is not None:
         results["patrol"] = patrol
         for name, rec in patrol["runs"].items():
@@ -414,6 +422,6 @@ def run(
                     "reeds_shepp": summarize([g["ratio_reeds_shepp"] for g in legs]),
                     "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
                 }
-    else:
+    elif "solvers.realtime_factor" not in skipped:
         skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
     return {"results": results, "ratios": ratios, "targets": targets, "skipped": skipped}
