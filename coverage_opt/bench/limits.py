@@ -88,8 +88,11 @@ MODES: tuple[tuple[str, str, dict[str, Any]], ...] = (
 )
 """(label, cover mode, options) of the Kershner table."""
 
-MODE_MAX_AREA: dict[str, float] = {"certified": 30000.0, "min": 3000.0}
-"""Largest area [R_c^2] per mode (the optimising modes cost more; measured below that)."""
+MODE_MAX_AREA: dict[str, dict[str, float]] = {
+    "quick": {"certified": 3000.0, "min": 300.0},
+    "full": {"certified": 30000.0, "min": 3000.0},
+}
+"""Largest area [R_c^2] per profile and mode (``min`` optimises: 1--9 s per region)."""
 
 DUBINS_RADII: tuple[float, ...] = (2.0, 4.0)
 """Cover radii [m] of the patrols whose legs are compared with Dubins (spacing sqrt(3) R_c)."""
@@ -130,7 +133,7 @@ def kershner_rows(profile: str, radius: float = 1.0, say: Callable[[str], None] 
             continue
         for name in REGIONS:
             for size in SIZES[profile]:
-                if size > MODE_MAX_AREA.get(mode, math.inf):
+                if size > MODE_MAX_AREA[profile].get(mode, math.inf):
                     continue
                 region = unit_region(name, size * radius**2)
                 start = time.perf_counter()
