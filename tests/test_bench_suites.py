@@ -208,3 +208,24 @@ def test_find_results_prefers_full(tmp_path) -> None:  # type: ignore[no-untyped
     (tmp_path / "bench-full.json").write_text(json.dumps(dict(doc, profile="full")))
     found = find_results(tmp_path / "missing", tmp_path)
     assert found["profile"] == "full" and found["source_file"].endswith("bench-full.json")
+
+
+def test_section_builder_finds_results_or_omits(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from coverage_opt.bench.report import section_bench
+
+    class Ctx:
+        base_dir = tmp_path / "run"
+
+    monkeypatch.chdir(tmp_path)  # so that the fallback reports/bench is empty too
+    assert section_bench(Ctx()) is None
+    (tmp_path / "run" / "bench").mkdir(parents=True)
+    (tmp_path / "run" / "bench" / "bench-quick.json").write_text(json.dumps(_fake_doc()))
+    pages = section_bench(Ctx())
+    assert pages and len(pages) >= 3
+    for fig in pages:
+        plt.close(fig)

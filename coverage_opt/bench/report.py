@@ -17,6 +17,7 @@ __all__ = [
     "find_results",
     "bench_tables",
     "bench_pages",
+    "section_bench",
     "summary_text",
     "machine_text",
     "scaling_tables",
@@ -358,6 +359,20 @@ _BUILDERS: list[tuple[str, Any]] = [
     ("solvers", solver_tables),
     ("limits", limits_tables),
 ]
+
+
+def section_bench(ctx: Any) -> list[Any] | None:
+    """Report section builder (issue 7's ``SectionBuilder`` signature): the benchmark pages.
+
+    Looks for a result document (:func:`find_results`) in ``<base_dir>/bench``,
+    ``<base_dir>/../bench`` and ``reports/bench``; returns ``None`` when there is none (the
+    section is then omitted). Register it in
+    ``coverage_opt.experiments.report_sections.STAGE_SECTIONS`` as
+    ``("bench", "Benchmarks: scaling, solver ratios, limits", section_bench)``.
+    """
+    base = Path(getattr(ctx, "base_dir", "."))
+    doc = find_results(base / "bench", base.parent / "bench", Path("reports") / "bench")
+    return None if doc is None else bench_pages(doc)
 
 
 def bench_pages(doc: Mapping[str, Any]) -> list[Any]:
