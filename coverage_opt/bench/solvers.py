@@ -54,7 +54,7 @@ GRIDS: dict[str, dict[str, tuple[int, ...]]] = {
     "full": {"obstacles": (1, 2, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
 }
 LEGS: dict[str, int] = {"quick": 4, "full": 8}
-BUDGET_S: dict[str, float] = {"quick": 8.0, "full": 30.0}
+BUDGET_S: dict[str, float] = {"quick": 8.0, "full": 12.0}
 """Per-solver time budget of one cell [s]: a slow solver is measured on fewer legs."""
 REPLANS = 5
 TS = 1.0  # re-plan period [s]
