@@ -233,3 +233,27 @@ def test_cli_check_refuses_profile_mismatch(
     res.write_text(json.dumps(_results_doc({"limits.patrol.a": 1.2})))
     assert main(["bench", "--results", str(res), "--check", "--baseline", str(base)]) == 2
     assert "profile" in capsys.readouterr().err
+
+
+def test_merge_documents_combines_suites(tmp_path: Path) -> None:
+    from coverage_opt.bench.run import merge_documents
+
+    a = _results_doc({"scaling.growth.total.1e4": 9.0})
+    a["suites"] = {"scaling": {"results": {}, "elapsed_s": 1.0}}
+    a["skipped"] = {"limits": "not run"}
+    b = _results_doc({"limits.patrol.a": 1.1})
+    b["suites"] = {"limits": {"results": {}, "elapsed_s": 2.0}}
+    merged = merge_documents([a, b])
+    assert set(merged["suites"]) == {"scaling", "limits"}
+    assert merged["ratios"] == {"scaling.growth.total.1e4": 9.0, "limits.patrol.a": 1.1}
+    assert "limits" not in merged["skipped"]
+    with pytest.raises(InvalidParameterError, match="profiles"):
+        merge_documents([a, dict(b, profile="full")])
+    pa, pb = tmp_path / "a.json", tmp_path / "b.json"
+    pa.write_text(json.dumps(a))
+    pb.write_text(json.dumps(b))
+    assert main(["bench", "--results", str(pa), str(pb), "--out", str(tmp_path / "o")]) == 0
+    assert set(json.loads((tmp_path / "o" / "bench-quick.json").read_text())["suites"]) == {
+        "scaling",
+        "limits",
+    }

@@ -160,6 +160,8 @@ def _ms(x: Any) -> str:
 
 def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
     """Time and memory per decade, and the growth per decade."""
+    if not results.get("decades"):
+        return []
     growth = {g["decade"]: g for g in results.get("growth", [])}
     rows = []
     for r in results["decades"]:
@@ -213,6 +215,8 @@ def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
 
 def solver_tables(results: Mapping[str, Any]) -> list[Table]:
     """Per-re-plan medians and the ratios to interval, per (obstacles, samples) cell."""
+    if not results.get("cells"):
+        return []
     names = list(results["solvers"])
     rows = []
     for c in results["cells"]:
@@ -289,6 +293,8 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
 
 def limits_tables(results: Mapping[str, Any]) -> list[Table]:
     """Kershner density ratios, patrol length ratios and the Dubins ratio distribution."""
+    if "kershner" not in results or "patrol" not in results:
+        return []
     tables = [
         Table(
             "Disk count against Kershner's limit: N pi R_c^2 / area / 1.2092",

@@ -23,7 +23,15 @@ from typing import Any
 from coverage_opt.bench.machine import describe_machine
 from coverage_opt.errors import InvalidParameterError
 
-__all__ = ["SUITES", "PROFILES", "SCHEMA", "run_suites", "suite_available", "target"]
+__all__ = [
+    "SUITES",
+    "PROFILES",
+    "SCHEMA",
+    "run_suites",
+    "suite_available",
+    "target",
+    "merge_documents",
+]
 
 SUITES: tuple[str, ...] = ("scaling", "solvers", "limits")
 """Suite names, in run order (each is ``coverage_opt.bench.<name>``)."""
@@ -128,3 +136,46 @@ def target(name: str, value: float | None, op: str, bound: float, unit: str = ""
         raise InvalidParameterError(f"target op must be '<=' or '>=', got {op!r}")
     met = None if value is None else (value <= bound if op == "<=" else value >= bound)
     return {"name": name, "value": value, "op": op, "bound": bound, "unit": unit, "met": met}
+
+
+def merge_documents(docs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Combine result documents of suites run separately (later documents win per suite).
+
+    The machine description is the first document's; each suite keeps the machine it ran on
+    under ``suites[name]["machine"]``. Profiles must agree.
+
+    Raises
+    ------
+    InvalidParameterError
+        Empty input or documents of different profiles.
+    """
+    if not docs:
+        raise InvalidParameterError("merge_documents needs at least one result document")
+    profiles = {d.get("profile") for d in docs}
+    if len(profiles) != 1:
+        raise InvalidParameterError(f"cannot merge results of different profiles: {profiles}")
+    if len(docs) == 1:
+        return docs[0]
+    out: dict[str, Any] = {
+        "schema": SCHEMA,
+        "profile": docs[0]["profile"],
+        "machine": docs[0]["machine"],
+        "suites": {},
+        "ratios": {},
+        "targets": [],
+        "skipped": {},
+    }
+    for doc in docs:
+        for name, suite in doc.get("suites", {}).items():
+            out["suites"][name] = dict(suite, machine=suite.get("machine", doc.get("machine")))
+            prefix = {"scaling": "scaling.", "solvers": "solvers.", "limits": "limits."}[name]
+            out["ratios"] = {k: v for k, v in out["ratios"].items() if not k.startswith(prefix)}
+            out["targets"] = [t for t in out["targets"] if t.get("suite") != name]
+            out["skipped"] = {k: v for k, v in out["skipped"].items() if not k.startswith(name)}
+        for key, value in doc.get("ratios", {}).items():
+            out["ratios"][key] = value
+        out["targets"].extend(doc.get("targets", []))
+        out["skipped"].update(doc.get("skipped", {}))
+    for name in out["suites"]:
+        out["skipped"].pop(name, None)
+    return out

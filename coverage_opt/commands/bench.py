@@ -50,7 +50,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--results",
         type=Path,
-        help="use this result JSON instead of running (for --check / --update-baseline)",
+        nargs="+",
+        help="use these result JSON files instead of running (merged in order; for --check, "
+        "--update-baseline, or to combine suites run separately into --out)",
     )
     p.add_argument("--json", action="store_true", help="print the result document on stdout")
     p.add_argument(
@@ -100,7 +102,14 @@ def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._util import to_jsonable
 
     if args.results is not None:
-        doc = _load_results(args.results)
+        from coverage_opt.bench.run import merge_documents
+
+        doc = merge_documents([_load_results(path) for path in args.results])
+        if len(args.results) > 1:
+            args.out.mkdir(parents=True, exist_ok=True)
+            path = args.out / f"bench-{doc['profile']}.json"
+            path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+            print(f"wrote {path} (merged {len(args.results)} files)", file=sys.stderr)
     else:
         options: dict[str, dict] = {}
         if args.max_disks is not None:
