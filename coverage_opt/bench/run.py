@@ -117,7 +117,7 @@ def run_suites(
         elapsed = time.perf_counter() - start
         doc["suites"][name] = {"results": out["results"], "elapsed_s": elapsed}
         doc["ratios"].update(out.get("ratios", {}))
-        doc["targets"].extend(out.get("targets", []))
+        doc["targets"].extend(dict(t, suite=name) for t in out.get("targets", []))
         for sub, why in out.get("skipped", {}).items():
             doc["skipped"][sub] = why
         say(f"bench {name}: done in {elapsed:.1f} s")
