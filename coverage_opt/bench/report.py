@@ -19,6 +19,7 @@ __all__ = [
     "bench_pages",
     "section_bench",
     "summary_text",
+    "markdown_text",
     "machine_text",
     "scaling_tables",
     "solver_tables",
@@ -147,6 +148,13 @@ def bench_tables(doc: Mapping[str, Any]) -> list[Table]:
     return tables
 
 
+def markdown_text(doc: Mapping[str, Any]) -> str:
+    """The machine paragraph and every table in Markdown (for ``docs/benchmarks.md``)."""
+    parts = [f"Machine ({doc.get('profile')} profile): " + machine_text(doc.get("machine", {}))]
+    parts += [t.to_markdown() for t in bench_tables(doc)]
+    return "\n\n".join(parts)
+
+
 def summary_text(doc: Mapping[str, Any]) -> str:
     """Plain-text summary of a result document: machine, every table."""
     parts = [f"bench ({doc.get('profile')} profile) on " + machine_text(doc.get("machine", {}))]
@@ -209,6 +217,32 @@ def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
             "Medians of repeats in a fresh process per decade. heap = tracemalloc peak "
             "(Python + numpy); RSS = ru_maxrss above the resident size before the decade "
             "(all allocations). growth = (t2/t1)^(1/log10(N2/N1)).",
+        )
+    ]
+
+
+def hotspot_table(results: Mapping[str, Any], limit: int = 10) -> list[Table]:
+    """cProfile's functions with the largest own time at the largest profiled decade."""
+    rows = [r for r in results.get("decades", []) if r.get("hotspots")]
+    if not rows:
+        return []
+    r = rows[-1]
+    return [
+        Table(
+            f"Hot spots of cover + patrol at N = {r['disks']} (cProfile, own time)",
+            ["function", "where", "calls", "own [s]", "cumulative [s]"],
+            [
+                [
+                    h["function"][:40],
+                    h["where"].rsplit("/coverage_opt/", 1)[-1][:48],
+                    str(h["calls"]),
+                    _fmt(h["tottime_s"], ".3g"),
+                    _fmt(h["cumtime_s"], ".3g"),
+                ]
+                for h in r["hotspots"][:limit]
+            ],
+            "Compiled code is booked to its Python caller: certificate._build's own time is "
+            "mostly the Qhull triangulation (timed alone in the scaling table).",
         )
     ]
 
@@ -362,6 +396,7 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
 
 _BUILDERS: list[tuple[str, Any]] = [
     ("scaling", scaling_tables),
+    ("scaling", hotspot_table),
     ("solvers", solver_tables),
     ("limits", limits_tables),
 ]

@@ -56,6 +56,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the result document on stdout")
     p.add_argument(
+        "--markdown", action="store_true", help="print the machine and every table as Markdown"
+    )
+    p.add_argument(
         "--check", action="store_true", help="compare ratios with the baseline; exit 1 if worse"
     )
     p.add_argument("--baseline", type=Path, help="baseline file (default: the packaged one)")
@@ -136,6 +139,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         json.dump(doc, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
+    elif args.markdown:
+        from coverage_opt.bench.report import markdown_text
+
+        print(markdown_text(doc))
     else:
         print(_summary(doc))
 
