@@ -109,7 +109,7 @@ def test_describe_machine_has_the_essentials(monkeypatch: pytest.MonkeyPatch) ->
 
 
 def test_rules_cover_every_prefix() -> None:
-    assert bl.rule_for("scaling.growth.cover.max") == ("lower", 0.5)
+    assert bl.rule_for("scaling.growth.cover.max") == ("lower", 1.0)
     assert bl.rule_for("limits.kershner.paper.square_100") == ("lower", 0.01)
     with pytest.raises(InvalidParameterError, match="no baseline rule"):
         bl.rule_for("wallclock.seconds")
@@ -127,7 +127,7 @@ def test_check_directions_and_statuses() -> None:
     current = {
         "solvers.speedup.ipopt_over_interval": 60.0,  # 100/1.5 = 66.7 is the limit: regressed
         "limits.patrol.square": 1.0,  # 1.1/1.01 = 1.089: improved
-        "scaling.growth.total.max": 13.0,  # limit 13.5: ok
+        "scaling.growth.total.max": 17.0,  # limit 18: ok
         "limits.kershner.paper.x": 1.3,  # not in the baseline: new
     }
     checks = {c.name: c for c in bl.check_ratios(current, base, skipped_prefixes=["limits.dubins"])}
@@ -162,6 +162,14 @@ def test_baseline_round_trip_and_validation(tmp_path: Path) -> None:
         bl.load_baseline(path)
     with pytest.raises(ScenarioError, match="cannot read"):
         bl.load_baseline(tmp_path / "absent.json")
+
+
+def test_packaged_baseline_is_valid() -> None:
+    doc = bl.load_baseline()
+    assert doc["ratios"], "the packaged baseline holds ratios"
+    assert doc["source"]["profile"] == "quick"
+    for name, entry in doc["ratios"].items():
+        assert (entry["better"], entry["tolerance"]) == bl.rule_for(name)
 
 
 def test_target_records() -> None:

@@ -14,10 +14,14 @@ tolerance:
 
 Tolerances (see :data:`RULES`, chosen by name prefix):
 
-* timing ratios (``scaling.growth.*``, ``solvers.speedup.*``, ``solvers.realtime_factor*``):
-  ``0.5``. Ratios of two timings taken in one run on a shared 2-core machine move by 10--30 %
-  between runs; what we want to catch -- a lost vectorisation, a solver rebuilt on every
-  re-plan, an O(N^2) step -- costs a factor >= 2, so 50 % flags those and does not flap.
+* solver timing ratios (``solvers.speedup.*``, ``solvers.realtime_factor*``): ``0.5``. Ratios
+  of two timings taken in one run on a shared 2-core machine move by 10--30 % between runs;
+  what we want to catch -- a lost vectorisation, a solver rebuilt on every re-plan -- costs a
+  factor >= 2, so 50 % flags those and does not flap.
+* growth per decade (``scaling.growth.*``, from the fastest repeat of each decade): ``1.0``.
+  It compares timings of *different* sizes taken seconds apart, which other load on the machine
+  disturbs more (we measured 5x--20x for the same code at load 3--5 on 2 cores); what it is
+  there to catch is a change of complexity (linear -> quadratic is 10x -> 100x per decade).
 * deterministic quality ratios (``limits.kershner.*``, ``limits.patrol.*``): ``0.01``. They are
   exact functions of the code and the fixed inputs; any change of more than 1 % is an
   algorithmic change to be looked at (and, if intended, accepted with ``--update-baseline``).
@@ -57,7 +61,7 @@ Better = Literal["lower", "higher"]
 Status = Literal["ok", "improved", "regressed", "missing", "skipped", "new"]
 
 RULES: tuple[tuple[str, Better, float], ...] = (
-    ("scaling.growth.", "lower", 0.5),
+    ("scaling.growth.", "lower", 1.0),
     ("solvers.speedup.", "higher", 0.5),
     ("solvers.realtime_factor", "lower", 0.5),
     ("limits.kershner.", "lower", 0.01),

@@ -16,7 +16,9 @@ area of one hexagonal cell) equals the target -- and measures, **in a fresh chil
   inside a compiled constructor and is booked as the Python caller's own time);
 * ``patrol``: :func:`coverage_opt.patrol.plan_patrol` in ``complete`` mode.
 
-Times are medians of ``repeats`` runs (:func:`~coverage_opt.bench.timing.time_call`) after a
+Times are medians of ``repeats`` runs (:func:`~coverage_opt.bench.timing.time_call`; the
+growth ratios stored for the regression check use the fastest repeat instead, the least
+disturbed by other load) after a
 warm-up on a small region (imports and first-call costs are not counted). Memory: the
 ``tracemalloc`` peak of ``cover`` and of ``patrol`` (Python heap incl. numpy, separate runs),
 and the child's ``ru_maxrss`` high-water mark after each stage (all allocations, C libraries
@@ -277,10 +279,21 @@ def run(
                 b["timing"][stage]["median_s"],
             )
         g["total"] = growth_per_decade(a["disks"], a["total_s"], b["disks"], b["total_s"])
+        # The regression baseline uses the fastest repeat: on a shared machine the minimum is
+        # the least disturbed estimate of the uncontended time (the tables show medians).
+        fastest = {}
+        for stage in STAGES:
+            fastest[stage] = growth_per_decade(
+                a["disks"], a["timing"][stage]["min_s"], b["disks"], b["timing"][stage]["min_s"]
+            )
+        ta = a["timing"]["cover"]["min_s"] + a["timing"]["patrol"]["min_s"]
+        tb = b["timing"]["cover"]["min_s"] + b["timing"]["patrol"]["min_s"]
+        fastest["total"] = growth_per_decade(a["disks"], ta, b["disks"], tb)
+        g["fastest"] = fastest
         growth.append(g)
         tag = f"{b['target_disks']:.0e}".replace("+0", "")
         for stage in ("cover", "certificate", "delaunay", "patrol", "total"):
-            ratios[f"scaling.growth.{stage}.{tag}"] = g[stage]
+            ratios[f"scaling.growth.{stage}.{tag}"] = fastest[stage]
     targets = []
     at_1e5 = next((r for r in rows if r["target_disks"] == 100_000), None)
     if at_1e5 is not None:
