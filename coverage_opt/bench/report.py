@@ -277,6 +277,18 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
             "with its NLP built once per shape, socp re-solved through cvxpy DPP.",
         )
     ]
+    est = results.get("realtime_factor_estimate") or {}
+    names_est = [n for n in names if n in est]
+    if names_est:
+        tables.append(
+            Table(
+                f"Planning time per simulated time, estimated: median re-plan time "
+                f"({est['cell'][0]} obstacles x {est['cell'][1]} samples) / Ts = {est['ts_s']} s",
+                ["solver", "real-time factor (estimate)"],
+                [[n, _fmt(est[n], ".3g")] for n in names_est],
+                "One re-plan per sampling period; below 1 the planner keeps up with the robot.",
+            )
+        )
     patrol = results.get("patrol")
     if patrol and patrol.get("runs"):
         rows = []

@@ -61,6 +61,7 @@ TS = 1.0  # re-plan period [s]
 LEG_LENGTH = 10.0  # [m]
 LEG_TIME = 10.0  # [s]
 REFERENCE_CELL = (5, 200)  # the benchmark cell: 5 obstacles x 200 samples
+PATROL_TS = 0.5  # re-planning period of the packaged patrol scenario [s]
 
 
 def get_solver(name: str) -> Any:
@@ -397,7 +398,16 @@ def run(
                     30.0,
                 )
             )
+    if ref is not None:
+        # Without the closed-loop run: one re-plan per sampling period Ts, so the planning
+        # time over simulated time is about (time per re-plan) / Ts.
+        estimate = {
+            name: ref["solvers"][name]["replan_s"]["median"] / PATROL_TS for name in ref["solvers"]
+        }
+    else:
+        estimate = {}
     results: dict[str, Any] = {
+        "realtime_factor_estimate": {"ts_s": PATROL_TS, "cell": REFERENCE_CELL, **estimate},
         "solvers": sorted(available),
         "legs": LEGS[profile],
         "replans_per_leg": REPLANS,
