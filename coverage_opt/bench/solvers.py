@@ -417,7 +417,7 @@ def run(
     say("  solvers: whole patrol (simulate)")
     try:
         patrol = patrol_planning(sorted(available))
-    except (CoverageOptError, ImportError) as exc:  # a stage the scenario needs is missing
+    except (CoverageOptError, ImportError, NotImplementedError) as exc:  # a stage is missing
         patrol = None
         skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
     if patrol is not None:
