@@ -122,3 +122,79 @@ def test_parts_each_and_mode_options(capsys, tmp_path) -> None:
     code, _, err = _run(capsys, ["cover", "--rect", "2", "2", "--radius", "1", "--outside",
                                  "allow"])
     assert code == 2 and "certified and min" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["cover", "--rect", "10", "10", "--radius", "1e-5"], "needs 384900859117 points"),
+        (["cover", "--rect", "1e300", "1", "--radius", "1"], "needs 1.333e+300 points"),
+        (["cover", "--rect", "10", "10", "--radius", "1", "--max-points", "48"], "needs 49"),
+        (["cover", "--rect", "10", "10", "--radius", "1", "--max-points", "0"], ">= 1"),
+    ],
+)
+def test_too_many_disks_exit_2(capsys, argv, needle) -> None:
+    # regression: MemoryError (2.8 TiB) and "Maximum allowed size exceeded" tracebacks
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_patrol_with_too_many_disks_exits_2(capsys, tmp_path) -> None:
+    # regression: patrol at R_c = 1e-4 on a 10 m square hung (3.8e9 lattice points)
+    path = tmp_path / "sq.toml"
+    path.write_text("[region]\npolygon = [[0, 0], [10, 0], [10, 10], [0, 10]]\n")
+    code, out, err = _run(capsys, ["patrol", "--region", str(path), "--radius", "1e-4"])
+    assert code == 2 and out == "" and "max_points" in err and err.count("\n") == 1
+
+
+def test_cli_mode_lists_follow_modes(monkeypatch) -> None:
+    # regression: patrol --cover had its own hard-coded list of cover modes
+    import coverage_opt.cover as cover_mod
+    from coverage_opt.cli import build_parser
+
+    def choices(parser, command: str, flag: str) -> tuple[str, ...]:
+        sub = next(a for a in parser._actions if a.dest == "command" or a.choices)
+        action = next(a for a in sub.choices[command]._actions if flag in a.option_strings)
+        return tuple(action.choices)
+
+    assert set(cover_mod.MODE_SUMMARY) == set(cover_mod.MODES)
+    parser = build_parser()
+    assert choices(parser, "cover", "--mode") == cover_mod.MODES
+    assert choices(parser, "patrol", "--cover") == cover_mod.MODES
+    for command in ("cover", "patrol"):
+        text = next(a for a in parser._actions if a.choices).choices[command].description
+        assert all(f"{m} ({cover_mod.MODE_SUMMARY[m]})" in text for m in cover_mod.MODES)
+    monkeypatch.setattr(cover_mod, "MODES", (*cover_mod.MODES, "future"))
+    monkeypatch.setitem(cover_mod.MODE_SUMMARY, "future", "a later mode")
+    parser = build_parser()
+    assert choices(parser, "cover", "--mode")[-1] == "future"
+    assert choices(parser, "patrol", "--cover")[-1] == "future"
+
+
+@pytest.mark.parametrize("mode", ["certified", "min"])
+def test_patrol_with_the_complete_cover_modes(capsys, tmp_path, mode) -> None:
+    path = tmp_path / "room.toml"
+    path.write_text("[region]\npolygon = [[0, 0], [6, 0], [6, 4], [2, 4], [2, 2], [0, 2]]\n")
+    argv = ["patrol", "--region", str(path), "--radius", "1", "--cover", mode]
+    code, out, err = _run(capsys, [*argv, "--json"])
+    assert code == 0 and err == ""
+    d = json.loads(out)
+    assert d["cover_mode"] == mode and d["check"] == [] and d["visited_fraction"] == 1.0
+    assert sorted(set(d["route"])) == list(range(len(d["centers"])))
+    from coverage_opt.certificate import certify
+    from coverage_opt.region import load_region
+
+    assert certify(load_region(path), d["centers"], 1.0).complete  # complete modes
+    code, out, _ = _run(capsys, argv)
+    assert code == 0 and f"cover {mode}" in out
+
+
+@pytest.mark.parametrize("value", ["-1", "-20000", "x", "2.5"])
+def test_density_rejects_a_negative_check_limit(capsys, value) -> None:
+    # regression: --check-limit -1 was silently accepted
+    code, out, err = _run(capsys, ["density", "--sizes", "3", f"--check-limit={value}"])
+    assert code == 2 and out == "" and "--check-limit must be an integer >= 0" in err
+    assert err.count("\n") == 1
+    code, out, _ = _run(capsys, ["density", "--sizes", "3", "--check-limit", "0", "--json"])
+    assert code == 0 and json.loads(out)[0]["complete"] is None

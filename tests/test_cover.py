@@ -9,6 +9,7 @@ import pytest
 from cover_strategies import regions, sampled_radius
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from shapely.geometry import box
 
 from coverage_opt.certificate import certify
 from coverage_opt.cover import (
@@ -201,3 +202,145 @@ def test_to_dict_has_the_interface_keys() -> None:
                 "rectangle", "mode"):
         assert key in d
     assert set(d["rectangle"]) == {"center", "width", "height", "angle"}
+
+
+def test_point_count_is_checked_before_allocating() -> None:
+    # regression: R_c = 1e-5 on a 10 x 10 square died with a MemoryError (2.8 TiB), a 1e300 x 1
+    # rectangle with "Maximum allowed size exceeded"
+    from coverage_opt.cover import MAX_LATTICE_POINTS
+    from coverage_opt.density import density_row
+
+    sq = Region.from_vertices([[0, 0], [10, 0], [10, 10], [0, 10]])
+    for call in (
+        lambda: paper_pattern(10.0, 10.0, 1e-5),
+        lambda: trimmed_pattern(10.0, 10.0, 1e-5),
+        lambda: cover_rectangle(10.0, 10.0, 1e-5),
+        lambda: cover_rectangle(1e300, 1.0, 1.0),
+        lambda: cover_region(sq, 1e-5),
+        lambda: cover_region(sq, 1e-5, "certified"),
+        lambda: cover_region(sq, 1e-5, "min"),
+        lambda: density_row(10.0, 10.0, 1e-5),
+    ):
+        limit = f"at most max_points = {MAX_LATTICE_POINTS}"
+        with pytest.raises(InvalidParameterError, match=limit):
+            call()
+    with pytest.raises(InvalidParameterError, match=r"n m = 577351 x 666667\) needs 384900859117"):
+        paper_pattern(10.0, 10.0, 1e-5)
+    with pytest.raises(InvalidParameterError, match="overflow"):
+        paper_counts(1e308, 1e308, 1e-300)
+    # the limit is a keyword: 49 disks pass with max_points = 49 and not with 48
+    assert cover_rectangle(10.0, 10.0, 1.0, max_points=49).count == 49
+    with pytest.raises(InvalidParameterError, match="needs 49 points"):
+        cover_rectangle(10.0, 10.0, 1.0, max_points=48)
+    with pytest.raises(InvalidParameterError, match=r"\(n m = 2 x 2\) needs 4 points"):
+        cover_region(sq, 4.0, "certified", max_points=3)
+    with pytest.raises(InvalidParameterError, match="witness grid"):
+        cover_region(sq, 1.0, "min", max_points=1000)
+    with pytest.raises(InvalidParameterError, match="max_points must be >= 1"):
+        cover_region(sq, 1.0, max_points=0)
+    assert density_row(10.0, 10.0, 1e-5, check=False)["count"] == 577351 * 666667
+
+
+def _augment_reference(region: Region, centers: np.ndarray, radius: float) -> np.ndarray:
+    """The seed's vertex rule verbatim: each vertex in order against the current set A."""
+    a = [c for c in centers]
+    for v in region.all_vertices:
+        if not a or np.min(np.hypot(*(np.asarray(a) - v).T)) > radius:
+            a.append(v.copy())
+    return np.asarray(a).reshape(-1, 2)
+
+
+def _wavy(n: int, holes: bool = False) -> Region:
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 10 * (1 + 0.3 * np.sin(7 * t))
+    hole = [[[-1, -1], [1, -1], [1, 1], [-1, 1]]] if holes else None
+    return Region.from_vertices(np.c_[r * np.cos(t), r * np.sin(t)], holes=hole)
+
+
+def test_vertex_augmentation_rule_order_and_cost(monkeypatch) -> None:
+    # regression: the rule rebuilt an array of all centres per vertex, O(V N) (29.7 s for 5000
+    # vertices and 29k centres); the k-d tree version must give the identical result
+    import coverage_opt.cover as cover_mod
+    from coverage_opt.cover import augment_with_vertices
+
+    # a vertex added to A serves the vertices after it: on this segment-like triangle the
+    # vertices are 0.6 apart, so with R_c = 1 only every second one is added
+    tri = Region.from_vertices([[0, 0], [0.6, 0], [1.2, 0], [1.8, 0], [1.8, 0.1]])
+    out, lk, added = augment_with_vertices(tri, np.empty((0, 2)), np.empty((0, 2)), 1.0)
+    assert out.tolist() == [[0.0, 0.0], [1.2, 0.0]] and added == 2
+    assert lk.tolist() == [[-1, -1], [-1, -1]]
+    assert np.array_equal(out, _augment_reference(tri, np.empty((0, 2)), 1.0))
+    for holes in (False, True):
+        region = _wavy(700, holes)
+        for radius, step in ((0.3, 1), (0.5, 7), (2.0, 3)):
+            base = cover_region(region, radius).centers[::step]
+            got, _, n_add = augment_with_vertices(region, base, np.ones((len(base), 2)), radius)
+            ref = _augment_reference(region, base, radius)
+            assert np.array_equal(got, ref) and n_add == len(ref) - len(base)
+
+    # cost: count the point-to-point distances evaluated (old rule: one per vertex and centre)
+    class Counting:
+        evaluated = 0
+
+        def __getattr__(self, name: str):
+            return getattr(np, name)
+
+        def hypot(self, *args):
+            out = np.hypot(*args)
+            Counting.evaluated += np.size(out)
+            return out
+
+    region = _wavy(2000)
+    cover = cover_region(region, 0.12)
+    monkeypatch.setattr(cover_mod, "np", Counting())
+    augment_with_vertices(region, cover.centers, cover.lattice, 0.12)
+    n_v, n_c = len(region.all_vertices), cover.count
+    assert n_c > 5000 and Counting.evaluated <= 10 * n_v  # V N would be > 1e7
+
+
+@pytest.mark.bench
+def test_bench_vertex_augmentation() -> None:
+    import time
+
+    from coverage_opt.cover import augment_with_vertices
+
+    region = _wavy(5000)
+    cover = cover_region(region, 0.066)
+    t0 = time.perf_counter()
+    got = augment_with_vertices(region, cover.centers, cover.lattice, 0.066)[0]
+    t1 = time.perf_counter()
+    ref = _augment_reference(region, cover.centers, 0.066)
+    t2 = time.perf_counter()
+    assert np.array_equal(got, ref)
+    print(f"V = 5000, N = {cover.count}: k-d tree {t1 - t0:.3f} s, direct rule {t2 - t1:.3f} s")
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("k", [3, 2000, 20000])
+@pytest.mark.parametrize("delta", [5e-11, 1e-9, 1e-8])
+def test_count_slack_is_consistent_with_the_certificate(axis: str, k: int, delta: float) -> None:
+    # regression: eq. (4)/(5) used a slack of 1e-12 q (q = t or s) in floating point, so for
+    # q >~ 2700 inputs just above a tie got one column/row fewer than the cover needs (the
+    # certificate said incomplete: 1.5e-8 R_c short for y_w = (20000.5 + 1e-8) sqrt(3) R_c)
+    from coverage_opt.cover import COUNT_SLACK_CAP
+
+    radius = 0.7
+    if axis == "x":
+        x_w, y_w = (k + 2 / 3 + delta) * 1.5 * radius, 10.0 * radius
+    else:
+        x_w, y_w = 10.0 * radius, (k + 0.5 + delta) * SQRT3 * radius
+    n, m = paper_counts(x_w, y_w, radius)
+    p = paper_pattern(x_w, y_w, radius, max_points=10**6)
+    # certify the far end of W (the only place a short count can leave a gap) exactly
+    if axis == "x":
+        far = box(max(0.0, x_w - 10 * radius), 0.0, x_w, y_w)
+        near = p.centers[p.centers[:, 0] > x_w - 14 * radius]
+    else:
+        far = box(0.0, max(0.0, y_w - 10 * radius), x_w, y_w)
+        near = p.centers[p.centers[:, 1] > y_w - 14 * radius]
+    cert = certify(far, near, radius, area=False)
+    assert cert.complete, cert.coverage_radius / radius - 1
+    assert cert.coverage_radius <= radius * (1 + 1e-10)  # well inside the 1e-9 slack
+    # the slack is capped at COUNT_SLACK_CAP (and 1e-12 q below q = 100)
+    q_count = m if axis == "x" else n
+    assert q_count == (k + 1 if delta <= min(1e-12 * max(1, k), COUNT_SLACK_CAP) else k + 2)

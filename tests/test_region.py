@@ -200,3 +200,53 @@ def test_plain_constructor_rejects_other_geometries() -> None:
         Region(shapely.LineString([(0, 0), (1, 1)]))
     with pytest.raises(InvalidRegionError, match="empty"):
         Region(Polygon())
+
+
+@pytest.mark.parametrize(
+    ("suffix", "text"),
+    [
+        (".geojson", '{"type": "Polygon", "name": "Z\xfcrich", "coordinates": '
+                     "[[[0, 0], [1, 0], [1, 1], [0, 0]]]}"),
+        (".wkt", "POLYGON ((0 0, 1 0, 1 1, 0 0)) -- Gr\xfcn"),
+        (".toml", '# M\xfcnchen\n[region]\npolygon = [[0, 0], [1, 0], [1, 1]]\n'),
+    ],
+)
+def test_non_utf8_files_are_a_region_error(tmp_path, suffix, text) -> None:
+    # regression: latin-1 files crashed with a UnicodeDecodeError traceback
+    path = tmp_path / f"latin1{suffix}"
+    path.write_bytes(text.encode("latin-1"))
+    with pytest.raises(InvalidRegionError, match=r"latin1.*not UTF-8 text \(byte 0xfc at offset"):
+        load_region(path)
+    with pytest.raises(InvalidRegionError, match="not UTF-8"):
+        load_regions(path, parts="each")
+    from coverage_opt.cli import main
+
+    assert main(["cover", "--region", str(path), "--radius", "1"]) == 2
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e3, 5e6, 1e9])
+def test_convexity_is_translation_invariant(offset: float) -> None:
+    # regression: the tolerance grew with the square of the coordinates, so a 10 m square with
+    # a 1 cm notch was "convex" at offset 5e6
+    notch = np.array([[0, 0], [4.9, 0], [5, 0.01], [5.1, 0], [10, 0], [10, 10], [0, 10]])
+    assert not Region.from_vertices(notch + offset).is_convex
+    # a 1 mm notch on a 10 m edge too (a turn of 2e-4 rad)
+    fine = np.array([[0, 0], [5, 0], [5, 0.001], [5.001, 0], [10, 0], [10, 10], [0, 10]])
+    assert not Region.from_vertices(fine + offset).is_convex
+    # collinear vertices given in decimals stay convex at any offset despite input rounding
+    ring = [[0.1 * k, 0.0] for k in range(101)] + [[10.0, 10.0], [0.0, 10.0]]
+    assert Region.from_vertices(np.array(ring) + offset).is_convex
+    assert Region.from_vertices(np.array(SQUARE, dtype=float) + offset).is_convex
+
+
+def test_geojson_positions_with_altitude(tmp_path) -> None:
+    # regression: [x, y, z] positions (RFC 7946 section 3.1.1) were rejected as shape (n, 3)
+    shell = [[0, 0, 12.5], [5, 0, 13.0], [5, 3, 12.0], [0, 3, 11.0], [0, 0, 12.5]]
+    hole = [[1, 1], [2, 1, 7.0], [2, 2, 7.0], [1, 2], [1, 1]]  # mixed 2D and 3D positions
+    r = Region.from_geojson({"type": "Polygon", "coordinates": [shell, hole]})
+    assert r.area == pytest.approx(14.0) and r.vertices.shape == (4, 2)
+    path = tmp_path / "z.geojson"
+    path.write_text(json.dumps({"type": "MultiPolygon", "coordinates": [[shell]]}))
+    assert load_regions(path, parts="each")[0].area == pytest.approx(15.0)
+    with pytest.raises(InvalidRegionError, match=r"\[x, y\] pairs"):
+        Region.from_geojson({"type": "Polygon", "coordinates": [[[0, 0], [1], [1, 1]]]})
