@@ -221,7 +221,6 @@ def test_section_builder_finds_results_or_omits(tmp_path, monkeypatch) -> None: 
     class Ctx:
         base_dir = tmp_path / "run"
 
-    monkeypatch.chdir(tmp_path)  # so that the fallback reports/bench is empty too
     assert section_bench(Ctx()) is None
     (tmp_path / "run" / "bench").mkdir(parents=True)
     (tmp_path / "run" / "bench" / "bench-quick.json").write_text(json.dumps(_fake_doc()))

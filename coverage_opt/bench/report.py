@@ -417,14 +417,15 @@ _BUILDERS: list[tuple[str, Any]] = [
 def section_bench(ctx: Any) -> list[Any] | None:
     """Report section builder (issue 7's ``SectionBuilder`` signature): the benchmark pages.
 
-    Looks for a result document (:func:`find_results`) in ``<base_dir>/bench``,
-    ``<base_dir>/../bench`` and ``reports/bench``; returns ``None`` when there is none (the
-    section is then omitted). Register it in
+    Looks for a result document (:func:`find_results`) in ``<base_dir>/bench`` and
+    ``<base_dir>/../bench`` (the records' folder, e.g. ``reports/<experiment>/``, and its
+    parent: ``coverage-opt bench`` writes ``reports/bench/`` by default); returns ``None`` when
+    there is none (the section is then omitted). Register it in
     ``coverage_opt.experiments.report_sections.STAGE_SECTIONS`` as
     ``("bench", "Benchmarks: scaling, solver ratios, limits", section_bench)``.
     """
     base = Path(getattr(ctx, "base_dir", "."))
-    doc = find_results(base / "bench", base.parent / "bench", Path("reports") / "bench")
+    doc = find_results(base / "bench", base.parent / "bench")
     return None if doc is None else bench_pages(doc)
 
 

@@ -662,11 +662,19 @@ def section_dynamic(ctx: Any) -> list[Any] | None:
     return pages
 
 
+def section_bench(ctx: Any) -> list[Any] | None:
+    """Benchmarks (issue 8) from the newest ``coverage-opt bench`` result, if there is one."""
+    from coverage_opt.bench.report import section_bench as build
+
+    return build(ctx)
+
+
 STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("density", "Theorem 1: density and the finite-size gap", section_density),
     ("cover", "Cover modes: paper, certified, min", section_cover),
     ("patrol", "Patrol path through the disk centres", section_patrol),
     ("trajectory", "Trajectories among moving obstacles", section_trajectory),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
+    ("bench", "Benchmarks: scaling, solver ratios, distance to the limits", section_bench),
 ]
 """``(key, title, builder)`` in report order."""
