@@ -444,7 +444,10 @@ def bench_pages(doc: Mapping[str, Any]) -> list[Any]:
     def text_page(title: str, body: str) -> Any:
         fig = plt.figure(figsize=(11.69, 8.27))
         fig.text(0.04, 0.95, title, fontsize=13, weight="bold", va="top")
-        fig.text(0.04, 0.90, body, fontsize=6.2, family="monospace", va="top")
+        widest = max((len(line) for line in body.splitlines()), default=1)
+        # monospace glyphs are ~0.6 em wide; keep the widest line within 92 % of the page
+        size = min(6.2, 0.92 * 11.69 * 72 / (0.62 * max(widest, 1)))
+        fig.text(0.04, 0.90, body, fontsize=size, family="monospace", va="top")
         return fig
 
     import textwrap
