@@ -834,6 +834,11 @@ def _collision_note(recs: list[dict[str, Any]]) -> str:
         f"{len(hit)} of the {len(recs)} runs had collisions; {unsafe} of those {len(hit)} also "
         "had unsafe fallbacks (the loop found no verified plan and holding was not safe)."
     )
+def section_bench(ctx: Any) -> list[Any] | None:
+    """Benchmarks (issue 8) from the newest ``coverage-opt bench`` result, if there is one."""
+    from coverage_opt.bench.report import section_bench as build
+
+    return build(ctx)
 
 
 STAGE_SECTIONS: list[tuple[str, str, Any]] = [
@@ -843,5 +848,6 @@ STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("trajectory", "Trajectories among moving obstacles", section_trajectory),
     ("solvers", "Three a6 solvers: comparison", section_solvers),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
+    ("bench", "Benchmarks: scaling, solver ratios, distance to the limits", section_bench),
 ]
 """``(key, title, builder)`` in report order."""

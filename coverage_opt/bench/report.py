@@ -1,0 +1,496 @@
+"""Tables (and, through :mod:`coverage_opt.plotting.bench`, figures) from a bench result document.
+
+The report of issue 7 calls :func:`bench_tables` / :func:`add_bench_section` with a result JSON
+written by ``coverage-opt bench``; nothing here runs a benchmark.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "Table",
+    "load_results",
+    "find_results",
+    "bench_tables",
+    "bench_pages",
+    "section_bench",
+    "summary_text",
+    "markdown_text",
+    "machine_text",
+    "scaling_tables",
+    "solver_tables",
+    "limits_tables",
+]
+
+
+def load_results(path: str | Path) -> dict[str, Any]:
+    """Read a bench result JSON (see :mod:`coverage_opt.bench.run`)."""
+    return json.loads(Path(path).read_text())
+
+
+def find_results(*dirs: str | Path) -> dict[str, Any] | None:
+    """The most complete bench result in ``dirs`` (default ``reports/bench``), or None.
+
+    Prefers ``bench-full.json`` over ``bench-quick.json``; otherwise the newest ``bench-*.json``
+    with the result schema. This is what a report section calls to include the benchmarks.
+    """
+    from coverage_opt.bench.run import SCHEMA
+
+    candidates: list[Path] = []
+    for d in dirs or ("reports/bench",):
+        d = Path(d)
+        if not d.is_dir():
+            continue
+        named = [d / "bench-full.json", d / "bench-quick.json"]
+        others = sorted(d.glob("bench-*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
+        candidates += [p for p in named if p.is_file()] + [p for p in others if p not in named]
+    for path in candidates:
+        try:
+            doc = load_results(path)
+        except (OSError, json.JSONDecodeError):
+            continue
+        if isinstance(doc, dict) and doc.get("schema") == SCHEMA:
+            doc.setdefault("source_file", str(path))
+            return doc
+    return None
+
+
+class Table:
+    """A titled table of strings: ``title``, ``header`` (list), ``rows`` (list of lists)."""
+
+    __slots__ = ("title", "header", "rows", "note")
+
+    def __init__(self, title: str, header: list[str], rows: list[list[str]], note: str = ""):
+        self.title, self.header, self.rows, self.note = title, header, rows, note
+
+    def to_text(self) -> str:
+        """Fixed-width plain text."""
+        cols = [self.header, *self.rows]
+        widths = [max(len(str(r[i])) for r in cols) for i in range(len(self.header))]
+        line = lambda r: "  ".join(str(c).rjust(w) for c, w in zip(r, widths, strict=True))  # noqa: E731
+        out = [self.title, line(self.header), "  ".join("-" * w for w in widths)]
+        out += [line(r) for r in self.rows]
+        if self.note:
+            out.append(self.note)
+        return "\n".join(out)
+
+    def to_markdown(self) -> str:
+        """GitHub-flavoured Markdown."""
+        out = [f"**{self.title}**", "", "| " + " | ".join(self.header) + " |"]
+        out.append("|" + "---|" * len(self.header))
+        out += ["| " + " | ".join(str(c) for c in r) + " |" for r in self.rows]
+        if self.note:
+            out += ["", self.note]
+        return "\n".join(out)
+
+
+def _fmt(x: Any, spec: str = ".3g") -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int | float):
+        return format(x, spec)
+    return str(x)
+
+
+def _mib(b: Any) -> str:
+    return "-" if b is None else f"{b / 2**20:.1f}"
+
+
+def machine_text(machine: Mapping[str, Any]) -> str:
+    """One paragraph describing the machine of a result document."""
+    cpu = machine.get("cpu", {})
+    pk = machine.get("packages", {})
+    ram = machine.get("memory_total_bytes")
+    threads = {k: v for k, v in machine.get("thread_env", {}).items() if v is not None}
+    blas = machine.get("blas", {}).get("blas", {})
+    return (
+        f"{cpu.get('model')} ({cpu.get('mhz')} MHz), {cpu.get('usable_cores')} usable of "
+        f"{cpu.get('logical_cores')} logical cores, "
+        f"{'-' if ram is None else f'{ram / 2**30:.1f} GiB'} RAM; {machine.get('platform')}; "
+        f"Python {machine.get('python')}; "
+        + ", ".join(f"{k} {v}" for k, v in pk.items() if v is not None)
+        + f"; BLAS {blas.get('name', '?')} {blas.get('version', '')}; thread env "
+        + (", ".join(f"{k}={v}" for k, v in threads.items()) or "unset")
+        + f"; load average {machine.get('load_average')}"
+        + f"; commit {machine.get('git_commit')}; {machine.get('timestamp')}"
+    )
+
+
+def bench_tables(doc: Mapping[str, Any]) -> list[Table]:
+    """Every table of a result document, in report order (suites that did not run are absent)."""
+    tables: list[Table] = []
+    suites = doc.get("suites", {})
+    for name, builder in _BUILDERS:
+        if name in suites:
+            tables.extend(builder(suites[name]["results"]))
+    targets = doc.get("targets", [])
+    if targets:
+        tables.append(
+            Table(
+                "Targets",
+                ["target", "value", "bound", "met"],
+                [
+                    [t["name"], _fmt(t["value"]), f"{t['op']} {_fmt(t['bound'])}", _fmt(t["met"])]
+                    for t in targets
+                ],
+            )
+        )
+    if doc.get("skipped"):
+        tables.append(
+            Table("Skipped", ["part", "reason"], [[k, v] for k, v in doc["skipped"].items()])
+        )
+    return tables
+
+
+def markdown_text(doc: Mapping[str, Any]) -> str:
+    """The machine paragraph and every table in Markdown (for ``docs/benchmarks.md``)."""
+    parts = [f"Machine ({doc.get('profile')} profile): " + machine_text(doc.get("machine", {}))]
+    parts += [t.to_markdown() for t in bench_tables(doc)]
+    return "\n\n".join(parts)
+
+
+def summary_text(doc: Mapping[str, Any]) -> str:
+    """Plain-text summary of a result document: machine, every table."""
+    parts = [f"bench ({doc.get('profile')} profile) on " + machine_text(doc.get("machine", {}))]
+    parts += [t.to_text() for t in bench_tables(doc)]
+    return "\n\n".join(parts)
+
+
+def _ms(x: Any) -> str:
+    return "-" if x is None else f"{1e3 * x:.3g}"
+
+
+def scaling_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Time and memory per decade, and the growth per decade."""
+    if not results.get("decades"):
+        return []
+    growth = {g["decade"]: g for g in results.get("growth", [])}
+    rows = []
+    for r in results["decades"]:
+        t = r["timing"]
+        g = growth.get(r["target_disks"], {})
+        traced = r.get("traced_peak_bytes", {})
+        rows.append(
+            [
+                f"{r['target_disks']:.0e}",
+                str(r["disks"]),
+                _ms(t["rectangle"]["median_s"]),
+                _ms(t["cover"]["median_s"]),
+                _ms(t["certificate"]["median_s"]),
+                _ms(t.get("delaunay", {}).get("median_s")),
+                _ms(t["patrol"]["median_s"]),
+                _fmt(r["total_s"], ".3g"),
+                _fmt(g.get("total"), ".3g"),
+                _mib(traced.get("cover")),
+                _mib(traced.get("patrol")),
+                _mib(r.get("rss_peak_delta_bytes")),
+                _fmt(r["complete"]),
+            ]
+        )
+    return [
+        Table(
+            "Scaling: rectangle + paper cover + certificate, and the complete patrol",
+            [
+                "decade",
+                "N",
+                "rect [ms]",
+                "cover [ms]",
+                "(cert) [ms]",
+                "(Qhull) [ms]",
+                "patrol [ms]",
+                "cover+patrol [s]",
+                "growth/decade",
+                "cover heap [MiB]",
+                "patrol heap [MiB]",
+                "RSS peak [MiB]",
+                "complete",
+            ],
+            rows,
+            "cover = cover_region('paper'): rectangle, pattern, Step 4 and the exact certificate "
+            "(cert = certify alone, part of cover; Qhull = its Delaunay triangulation). "
+            "Medians of repeats in a fresh process per decade. heap = tracemalloc peak "
+            "(Python + numpy); RSS = ru_maxrss above the resident size before the decade "
+            "(all allocations). growth = (t2/t1)^(1/log10(N2/N1)).",
+        )
+    ]
+
+
+def hotspot_table(results: Mapping[str, Any], limit: int = 10) -> list[Table]:
+    """cProfile's functions with the largest own time at the largest profiled decade."""
+    rows = [r for r in results.get("decades", []) if r.get("hotspots")]
+    if not rows:
+        return []
+    r = rows[-1]
+    return [
+        Table(
+            f"Hot spots of cover + patrol at N = {r['disks']} (cProfile, own time)",
+            ["function", "where", "calls", "own [s]", "cumulative [s]"],
+            [
+                [
+                    h["function"][:40],
+                    h["where"].rsplit("/coverage_opt/", 1)[-1][:48],
+                    str(h["calls"]),
+                    _fmt(h["tottime_s"], ".3g"),
+                    _fmt(h["cumtime_s"], ".3g"),
+                ]
+                for h in r["hotspots"][:limit]
+            ],
+            "Compiled code is booked to its Python caller: certificate._build's own time is "
+            "mostly the Qhull triangulation (timed alone in the scaling table).",
+        )
+    ]
+
+
+def solver_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Per-re-plan medians and the ratios to interval, per (obstacles, samples) cell."""
+    if not results.get("cells"):
+        return []
+    names = list(results["solvers"])
+    rows = []
+    for c in results["cells"]:
+        row = [str(c["obstacles"]), str(c["samples"]), _ms(c["build_s"].get("median"))]
+        for name in names:
+            row.append(_ms(c["solvers"].get(name, {}).get("replan_s", {}).get("median")))
+        for name in names:
+            if name != "interval":
+                row.append(_fmt(c["ratios"].get(f"{name}_over_interval.replan"), ".3g"))
+        for name in names:
+            st = c["solvers"].get(name, {}).get("statuses", {})
+            row.append(" ".join(f"{k[:4]}{v}" for k, v in sorted(st.items())))
+        rows.append(row)
+    header = ["obst.", "samples", "build [ms]"]
+    header += [f"{n} [ms]" for n in names]
+    header += [f"{n}/interval" for n in names if n != "interval"]
+    header += [f"{n} status" for n in names]
+    tables = [
+        Table(
+            "Solvers: median time per re-plan (build_problem + solve), same problems",
+            header,
+            rows,
+            "ratios are of medians over the cell's re-plans (build + solve); ipopt warm-started "
+            "with its NLP built once per shape, socp re-solved through cvxpy DPP.",
+        )
+    ]
+    est = results.get("realtime_factor_estimate") or {}
+    names_est = [n for n in names if n in est]
+    if names_est:
+        tables.append(
+            Table(
+                f"Planning time per simulated time, estimated: median re-plan time "
+                f"({est['cell'][0]} obstacles x {est['cell'][1]} samples) / Ts = {est['ts_s']} s",
+                ["solver", "real-time factor (estimate)"],
+                [[n, _fmt(est[n], ".3g")] for n in names_est],
+                "One re-plan per sampling period; below 1 the planner keeps up with the robot.",
+            )
+        )
+    patrol = results.get("patrol")
+    if patrol and patrol.get("runs"):
+        rows = []
+        for name, r in patrol["runs"].items():
+            dub = (r.get("dubins_summary") or {}).get("dubins", {})
+            rows.append(
+                [
+                    name,
+                    _fmt(r.get("planning_time_s"), ".3g"),
+                    _fmt(r.get("duration_s"), ".4g"),
+                    _fmt(r.get("real_time_factor"), ".3g"),
+                    _fmt(r.get("replans")),
+                    _ms(r.get("replan_time_median_s")),
+                    _ms(r.get("replan_time_p95_s")),
+                    _fmt(r.get("fallbacks")),
+                    _fmt(r.get("collisions")),
+                    _fmt(r.get("final_coverage"), ".4f"),
+                    _fmt(dub.get("median"), ".4f"),
+                    _fmt(dub.get("p95"), ".4f"),
+                ]
+            )
+        tables.append(
+            Table(
+                f"Whole patrol ({patrol['scenario']}, seed {patrol['seed']}): planning time "
+                "against simulated time",
+                [
+                    "solver",
+                    "planning [s]",
+                    "simulated [s]",
+                    "real-time factor",
+                    "re-plans",
+                    "median [ms]",
+                    "p95 [ms]",
+                    "fallbacks",
+                    "collisions",
+                    "coverage",
+                    "leg/Dubins med",
+                    "leg/Dubins p95",
+                ],
+                rows,
+                "real-time factor = total planning time (build + solve of every re-plan) / "
+                "simulated duration; leg/Dubins: executed rear-axle length of each forward leg "
+                "over the Dubins distance between its rear-axle end poses.",
+            )
+        )
+    return tables
+
+
+def limits_tables(results: Mapping[str, Any]) -> list[Table]:
+    """Kershner density ratios, patrol length ratios and the Dubins ratio distribution."""
+    if "kershner" not in results or "patrol" not in results:
+        return []
+    tables = [
+        Table(
+            "Disk count against Kershner's limit: N pi R_c^2 / area / 1.2092",
+            ["mode", "region", "area/R_c^2", "N", "ratio", "complete", "R_cov/R_c"],
+            [
+                [
+                    r["mode"],
+                    r["region"],
+                    _fmt(r["area_rc2"], "g"),
+                    str(r["count"]),
+                    _fmt(r["ratio_to_kershner"], ".4f"),
+                    _fmt(r["complete"]),
+                    _fmt(r["coverage_radius_rc"], ".4f"),
+                ]
+                for r in results["kershner"]
+            ],
+            "ratio < 1 only for incomplete covers (complete = no): the paper mode's Step 4 "
+            "drops centres outside the region and may leave its boundary uncovered.",
+        ),
+        Table(
+            "Complete patrol length against (N - 1) sqrt(3) R_c",
+            ["region", "area/R_c^2", "N", "length/bound", "jumps", "paper visited"],
+            [
+                [
+                    r["region"],
+                    _fmt(r["area_rc2"], "g"),
+                    str(r["count"]),
+                    _fmt(r["ratio"], ".4f"),
+                    str(r["jumps"]),
+                    _fmt(r["paper_visited_fraction"], ".3f"),
+                ]
+                for r in results["patrol"]
+            ],
+        ),
+    ]
+    for dub in results.get("dubins_runs") or ([results["dubins"]] if results.get("dubins") else []):
+        qs = ("min", "p05", "p25", "median", "p75", "p95", "max")
+        rows = []
+        for key, label in (
+            ("dubins", "/ Dubins (all legs)"),
+            ("reeds_shepp", "/ Reeds-Shepp (all legs)"),
+            ("dubins_steer_ok", "/ Dubins (legs within phi_max)"),
+            ("max_steer_ratio", "max |phi| / phi_max"),
+        ):
+            s = dub["summary"][key]
+            rows.append([label, str(s.get("count", 0))] + [_fmt(s.get(q), ".4f") for q in qs])
+        veh = dub["vehicle"]
+        tables.append(
+            Table(
+                f"Executed rear-axle leg length against the shortest car path (OMPL), "
+                f"R_c = {dub['radius']:g} m",
+                ["ratio", "legs", *qs],
+                rows,
+                f"{dub['forward_legs']} forward legs of a complete patrol ({dub['region']}, "
+                f"R_c = {dub['radius']} m), l = {veh['wheelbase']} m, phi_max = "
+                f"{veh['max_steer']} rad, r = l/tan(phi_max) = {veh['min_turning_radius']:.4f} m; "
+                f"alpha from {', '.join(dub['alpha_from'])}; {dub['legs_over_steer_limit']} legs "
+                f"exceed phi_max, {dub['legs_below_dubins']} are shorter than Dubins, "
+                f"{dub['reverse_legs_skipped']} reverse legs and "
+                f"{len(dub['planning_failures'])} planning failures left out.",
+            )
+        )
+    return tables
+
+
+_BUILDERS: list[tuple[str, Any]] = [
+    ("scaling", scaling_tables),
+    ("scaling", hotspot_table),
+    ("solvers", solver_tables),
+    ("limits", limits_tables),
+]
+
+
+def section_bench(ctx: Any) -> list[Any] | None:
+    """Report section builder (issue 7's ``SectionBuilder`` signature): the benchmark pages.
+
+    Looks for a result document (:func:`find_results`) in ``<base_dir>/bench`` and
+    ``<base_dir>/../bench`` (the records' folder, e.g. ``reports/<experiment>/``, and its
+    parent: ``coverage-opt bench`` writes ``reports/bench/`` by default); returns ``None`` when
+    there is none (the section is then omitted). Register it in
+    ``coverage_opt.experiments.report_sections.STAGE_SECTIONS`` as
+    ``("bench", "Benchmarks: scaling, solver ratios, limits", section_bench)``.
+    """
+    base = Path(getattr(ctx, "base_dir", "."))
+    doc = find_results(base / "bench", base.parent / "bench")
+    return None if doc is None else bench_pages(doc)
+
+
+def bench_pages(doc: Mapping[str, Any]) -> list[Any]:
+    """Report pages (matplotlib Figures, A4 landscape) of a result document: text and figures.
+
+    For the PDF report (issue 7): ``for fig in bench_pages(load_results(path)): pdf.savefig(fig)``.
+    """
+    import matplotlib.pyplot as plt
+
+    from coverage_opt.plotting import bench as pb
+
+    pages = []
+    suites = doc.get("suites", {})
+
+    def text_page(title: str, body: str) -> Any:
+        fig = plt.figure(figsize=(11.69, 8.27))
+        fig.text(0.04, 0.95, title, fontsize=13, weight="bold", va="top")
+        widest = max((len(line) for line in body.splitlines()), default=1)
+        # monospace glyphs are ~0.6 em wide; keep the widest line within 92 % of the page
+        size = min(6.2, 0.92 * 11.69 * 72 / (0.62 * max(widest, 1)))
+        fig.text(0.04, 0.90, body, fontsize=size, family="monospace", va="top")
+        return fig
+
+    import textwrap
+
+    head = "\n".join(textwrap.wrap("Machine: " + machine_text(doc.get("machine", {})), 170))
+    tables = bench_tables(doc)
+    chunk: list[str] = [head]
+    lines = head.count("\n") + 1
+    for t in tables:
+        text = t.to_text()
+        if t.note:
+            text = text[: -len(t.note)] + "\n".join(textwrap.wrap(t.note, 170))
+        n = text.count("\n") + 2
+        if lines + n > 88 and chunk:
+            pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
+            chunk, lines = [], 0
+        chunk.append(text)
+        lines += n
+    if chunk:
+        pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
+    if "scaling" in suites or "solvers" in suites or "limits" in suites:
+        fig, axes = plt.subplots(2, 2, figsize=(11.69, 8.27))
+        fig.suptitle("Benchmarks", fontsize=13)
+        flat = axes.ravel()
+        if "scaling" in suites:
+            pb.draw_scaling(flat[0], suites["scaling"]["results"], "time")
+            pb.draw_scaling(flat[1], suites["scaling"]["results"], "memory")
+        if "solvers" in suites and suites["solvers"]["results"]["cells"]:
+            pb.draw_speedups(flat[2], suites["solvers"]["results"])
+        if "limits" in suites:
+            res = suites["limits"]["results"]
+            if res.get("dubins"):
+                pb.draw_dubins(flat[3], res)
+            else:
+                pb.draw_kershner(flat[3], res)
+        for ax in flat:
+            if not ax.has_data():
+                ax.set_axis_off()
+        fig.tight_layout()
+        pages.append(fig)
+        if "limits" in suites:
+            fig, ax = plt.subplots(figsize=(11.69, 8.27))
+            pb.draw_kershner(ax, suites["limits"]["results"])
+            ax.set_title("Disk count against Kershner's limit")
+            pages.append(fig)
+    return pages
