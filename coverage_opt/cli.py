@@ -30,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "run",
     "report",
     "compare",
+    "bench",
 )
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""
 

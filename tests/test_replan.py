@@ -127,3 +127,23 @@ def test_execute_leg_with_a_range_limited_sensor_from_a_later_start() -> None:
     sensed = [r["sensed"] for r in leg["replans"]]
     assert sensed[0] == [] and [0] in sensed and not any(1 in s for s in sensed)
     assert leg["run"].min_clearance > 0.0
+
+
+def test_measure_hook_gives_leg_frame_obstacles_directly() -> None:
+    from coverage_opt.trajectory.problem import MeasuredObstacle
+
+    ob = Obstacle((6.0, 0.2), 0.4)
+    calls = []
+
+    def measure(t, state, frame):
+        calls.append(t)
+        c = frame.points_to_local(ob.center)
+        return [MeasuredObstacle(tuple(c), (0.0, 0.0), ob.radius)]
+
+    run = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], measure=measure)
+    ref = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob])
+    assert calls and [r.a6 for r in run.replans] == pytest.approx([r.a6 for r in ref.replans])
+    with pytest.raises(InvalidParameterError, match="at most one"):
+        run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, measure=measure, sense=lambda t, q: [])
+    with pytest.raises(InvalidParameterError, match="MeasuredObstacle"):
+        run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, measure=lambda t, q, f: [(1, 2)])

@@ -313,6 +313,7 @@ def run_replanning(
     t_start: float = 0.0,
     t_arrival: float | None = None,
     sense: Callable[[float, FloatArray], Sequence[Any]] | None = None,
+    measure: Callable[[float, FloatArray, LegFrame], Sequence[MeasuredObstacle]] | None = None,
     solver: str = "interval",
     index: Index = "length",
     sample_period: float = 0.5,
@@ -346,6 +347,9 @@ def run_replanning(
         and optionally ``index`` (e.g. :class:`coverage_opt.world.Measurement`): what the
         planner knows at ``t`` (range-limited, noisy sensors). Default: every obstacle of
         ``obstacles`` measured exactly (:meth:`Obstacle.measure`).
+    measure : callable, optional
+        Lower-level hook instead of ``sense``: ``measure(t, state, frame)`` returns the
+        :class:`MeasuredObstacle` list in the leg ``frame`` directly.
     solver : str
         Registry name of the ``a6`` solver.
     index : {"length", "curvature"}
@@ -401,7 +405,22 @@ def run_replanning(
     t = plan0.t_start
     q = plan0.start_state
 
-    def measure(t_now: float, state: FloatArray) -> tuple[list[MeasuredObstacle], tuple[int, ...]]:
+    if sense is not None and measure is not None:
+        raise InvalidParameterError("give at most one of sense= and measure=")
+    hook = measure
+
+    def measure_now(
+        t_now: float, state: FloatArray
+    ) -> tuple[list[MeasuredObstacle], tuple[int, ...]]:
+        if hook is not None:
+            local = list(hook(t_now, np.asarray(state, dtype=float), frame))
+            for k, m in enumerate(local):
+                if not isinstance(m, MeasuredObstacle):
+                    raise InvalidParameterError(
+                        f"measure() must return MeasuredObstacle items, got {type(m).__name__} "
+                        f"at position {k}"
+                    )
+            return local, tuple(range(len(local)))
         if sense is None:
             return measure_obstacles(obstacles, t_now, frame), tuple(range(len(obstacles)))
         seen = list(sense(t_now, np.asarray(state, dtype=float)))
@@ -438,7 +457,7 @@ def run_replanning(
             coords="world",
             start_name="current",
         )
-        measured, sensed = measure(t_now, q)
+        measured, sensed = measure_now(t_now, q)
         problem = build_problem(
             plan.z_start,
             plan.z_goal,
@@ -513,7 +532,7 @@ def run_replanning(
             t = step_end
             continue
         # ---- fallback 2: hold if safe, 3: previous plan, 4: hold anyway
-        measured, _ = measure(t, q)
+        measured, _ = measure_now(t, q)
         span = sample_period
         delay = (t_end + span) - t_planned
         if delay > cap + _EPS_T:

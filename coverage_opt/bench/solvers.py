@@ -1,0 +1,437 @@
+"""Solver suite (issue 8, item 2): per-re-plan time of interval, warm ipopt and DPP socp.
+
+The same problems go to the three solvers in one run, so their time *ratios* are comparable even
+on a noisy machine. A problem set for ``(K obstacles, S samples)`` is ``LEGS`` seeded legs, each
+re-planned at ``REPLANS`` instants ``t_k = k Ts``: the leg runs 10 m along the leg frame's x axis
+in ``T = 10 s`` (curved ends: start heading drawn in [-0.4, 0.4] rad, goal heading 0), the
+re-plan states lie on the obstacle-free optimal plan (so every solver sees *identical* problems,
+whatever it chose before), and ``K`` circular obstacles (radius 0.2--0.6 m) start around the leg
+(x in [1, 14] m, y in [-3, 3] m) with speeds up to 1 m/s, measured at each ``t_k`` at their
+constant-velocity position. ``build_problem`` makes one :class:`TrajectoryProblem` per re-plan.
+
+Per re-plan, each solver is timed as it is used in the re-planning loop:
+
+* ``interval``: stateless, closed form;
+* ``ipopt``: one solver instance per problem shape, reused across the whole run (the NLP is built
+  once, in a warm-up pass that is not timed), warm-started from its own previous ``a6`` on the
+  same leg (``warm_a6``, as the re-planning loop passes it);
+* ``socp``: one instance reused, so cvxpy's DPP re-solve skips canonicalisation after the first
+  solve of a shape (warm-up pass not timed either); it gets ``warm_a6`` too (its restriction is
+  linearised there first).
+
+The recorded per-re-plan time is ``build_problem`` (shared, timed once per problem) plus the
+solver's wall time around ``solve`` (``time.perf_counter``; the solvers' own ``solve_time_s`` is
+recorded too). Ratios are of medians over the cell's re-plans: ``ipopt / interval`` and
+``socp / interval`` (both for solve only and for build + solve). The issue's targets are
+``interval >= 100x faster than warm ipopt`` and ``>= 30x faster than warm socp`` at 5 obstacles
+x 200 samples.
+
+The suite also measures the **whole-patrol planning time against its simulated duration** when
+:mod:`coverage_opt.simulate` is present (see :func:`patrol_planning`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.bench.run import target
+from coverage_opt.bench.timing import summarize
+from coverage_opt.errors import CoverageOptError
+
+__all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
+
+REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory", "coverage_opt.trajectory.solvers")
+
+SOLVERS: tuple[str, ...] = ("interval", "ipopt", "socp")
+
+GRIDS: dict[str, dict[str, tuple[int, ...]]] = {
+    "quick": {"obstacles": (1, 5), "samples": (50, 200)},
+    "full": {"obstacles": (1, 2, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
+}
+LEGS: dict[str, int] = {"quick": 4, "full": 8}
+BUDGET_S: dict[str, float] = {"quick": 8.0, "full": 12.0}
+"""Per-solver time budget of one cell [s]: a slow solver is measured on fewer legs."""
+REPLANS = 5
+TS = 1.0  # re-plan period [s]
+LEG_LENGTH = 10.0  # [m]
+LEG_TIME = 10.0  # [s]
+REFERENCE_CELL = (5, 200)  # the issue's benchmark cell: 5 obstacles x 200 samples
+PATROL_TS = 0.5  # re-planning period of the packaged patrol scenario [s]
+
+
+def get_solver(name: str) -> Any:
+    """A solver instance from the registry of :mod:`coverage_opt.trajectory.solvers`."""
+    from coverage_opt.trajectory import solvers as reg
+
+    if hasattr(reg, "get_solver"):
+        return reg.get_solver(name)
+    return reg.REGISTRY[name]
+
+
+def _new_solver(name: str) -> Any:
+    """A fresh instance (so the per-shape caches of ipopt and socp belong to this run)."""
+    solver = get_solver(name)
+    try:
+        return type(solver)()
+    except TypeError:  # pragma: no cover - registry entries that need arguments are shared
+        return solver
+
+
+def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[list[Any]]:
+    """Re-plan sequences: ``legs`` lists of ``REPLANS`` :class:`TrajectoryProblem` each.
+
+    Parameters
+    ----------
+    n_obstacles, n_samples : int
+        Obstacles per problem; clearance samples per obstacle window.
+    legs : int
+    seed : int
+        Seed of the :class:`numpy.random.Generator` drawing headings and obstacles.
+    """
+    from coverage_opt.chained import PolynomialFamily
+    from coverage_opt.trajectory import MeasuredObstacle, build_problem
+    from coverage_opt.vehicle import Vehicle
+
+    vehicle = Vehicle()
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(legs):
+        theta0 = float(rng.uniform(-0.4, 0.4))
+        z_start = np.array([0.0, 0.0, math.tan(theta0), 0.0])
+        z_goal = np.array([LEG_LENGTH, 0.0, 0.0, 0.0])
+        family = PolynomialFamily.from_boundary(z_start, z_goal)
+        alpha = family.optimal_alpha("length") if hasattr(family, "optimal_alpha") else 0.0
+        centers, vel, radii = _draw_obstacles(rng, n_obstacles, vehicle)
+        seq = []
+        for k in range(REPLANS):
+            t = k * TS
+            z1 = LEG_LENGTH * t / LEG_TIME
+            z_now = np.asarray(family.chained_state(z1, alpha), dtype=float) if k else z_start
+            obstacles = [
+                MeasuredObstacle(tuple(centers[i] + vel[i] * t), tuple(vel[i]), float(radii[i]))
+                for i in range(n_obstacles)
+            ]
+            seq.append(
+                build_problem(z_now, z_goal, t, LEG_TIME, vehicle, obstacles, n_samples=n_samples)
+            )
+        out.append(seq)
+    return out
+
+
+def _draw_obstacles(
+    rng: np.random.Generator, n: int, vehicle: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` obstacles around the leg that neither cover the start nor the goal.
+
+    Centres uniform in x [-2, 16] m, y [-6, 6] m; speed uniform in [0, 1] m/s, uniform
+    direction; radius uniform in [0.2, 0.6] m. A draw is rejected (and redrawn) when its
+    inflated disk (margin ``r_i + r0 + l/2``, plus 0.5 m) would hold the start at t = 0 or the
+    goal at the arrival time, the two cases no a6 can avoid (method notes §4): infeasible
+    problems then come from the steering limit and from combinations of obstacles.
+    """
+    centers = np.empty((n, 2))
+    vel = np.empty((n, 2))
+    radii = np.empty(n)
+    goal = np.array([LEG_LENGTH, 0.0])
+    for i in range(n):
+        for _ in range(1000):
+            c = np.array([rng.uniform(-2.0, 16.0), rng.uniform(-6.0, 6.0)])
+            speed, heading = rng.uniform(0.0, 1.0), rng.uniform(-math.pi, math.pi)
+            v = speed * np.array([math.cos(heading), math.sin(heading)])
+            r = rng.uniform(0.2, 0.6)
+            margin = vehicle.clearance_margin(r) + 0.5
+            if np.hypot(*c) > margin and np.hypot(*(c + v * LEG_TIME - goal)) > margin:
+                break
+        centers[i], vel[i], radii[i] = c, v, r
+    return centers, vel, radii
+
+
+def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
+    # As the re-planning loop does: every solver gets the previous a6 of the leg (ipopt starts
+    # there, socp linearises its restriction there, interval ignores it).
+    options = {"warm_a6": warm} if warm is not None else None
+    start = time.perf_counter()
+    result = solver.solve(problem, options=options)
+    return result, time.perf_counter() - start
+
+
+def measure_cell(
+    n_obstacles: int,
+    n_samples: int,
+    legs: int,
+    seed: int,
+    solvers: dict[str, Any],
+    budget_s: float = 30.0,
+) -> dict[str, Any]:
+    """Time the solvers on one cell's problems (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``obstacles``, ``samples``, ``replans``, ``build_s`` (summary of ``build_problem``
+        times), per solver ``wall_s`` / ``replan_s`` summaries, status counts, objective gap to
+        ``interval`` where both succeed, and the ratios.
+    """
+    from coverage_opt.trajectory import build_problem  # noqa: F401 - imported for timing below
+
+    t0 = time.perf_counter()
+    sets = problem_set(n_obstacles, n_samples, legs, seed)
+    build_total = time.perf_counter() - t0
+    build_each = [p.build_time_s for seq in sets for p in seq]
+    # Warm-up pass: builds ipopt's NLP and socp's DPP problem for this shape (not timed).
+    for name, solver in solvers.items():
+        if name != "interval":
+            solver.solve(sets[0][0])
+    per: dict[str, dict[str, Any]] = {}
+    timed: dict[str, list[tuple[Any, float]]] = {name: [] for name in solvers}
+    # A slow solver stops after ``budget_s`` (whole legs only, at least one leg); all solvers
+    # are then compared on the legs every one of them completed.
+    done = len(sets)
+    for name, solver in solvers.items():
+        spent = 0.0
+        for j, seq in enumerate(sets[:done]):
+            warm = None
+            for problem in seq:
+                res, wall = _solve(solver, problem, warm)
+                spent += wall
+                timed[name].append((res, wall))
+                if res.a6 is not None:
+                    warm = res.a6
+            if spent > budget_s and j + 1 < done:
+                done = j + 1
+                break
+    n_done = done * REPLANS
+    build_each = build_each[:n_done]
+    results: dict[str, list[Any]] = {}
+    for name in solvers:
+        results[name] = [r for r, _ in timed[name][:n_done]]
+        walls = [w for _, w in timed[name][:n_done]]
+        own = [float(r.solve_time_s) for r in results[name]]
+        statuses: dict[str, int] = {}
+        for res in results[name]:
+            key = getattr(res.status, "value", str(res.status))
+            statuses[str(key)] = statuses.get(str(key), 0) + 1
+        replan = [w + b for w, b in zip(walls, build_each, strict=True)]
+        per[name] = {
+            "wall_s": summarize(walls),
+            "solver_reported_s": summarize(own),
+            "replan_s": summarize(replan),
+            "statuses": statuses,
+        }
+    gaps: dict[str, dict[str, Any]] = {}
+    ref = results.get("interval", [])
+    for name in solvers:
+        if name == "interval" or not ref:
+            continue
+        rel = []
+        for a, b in zip(ref, results[name], strict=True):
+            if a.objective is not None and b.objective is not None and _ok(a) and _ok(b):
+                rel.append((b.objective - a.objective) / max(abs(a.objective), 1e-12))
+        gaps[name] = summarize(rel)
+    ratios: dict[str, float] = {}
+    if "interval" in per:
+        base_wall = per["interval"]["wall_s"]["median"]
+        base_replan = per["interval"]["replan_s"]["median"]
+        for name in solvers:
+            if name == "interval":
+                continue
+            ratios[f"{name}_over_interval.solve"] = per[name]["wall_s"]["median"] / base_wall
+            ratios[f"{name}_over_interval.replan"] = per[name]["replan_s"]["median"] / base_replan
+    return {
+        "obstacles": n_obstacles,
+        "samples": n_samples,
+        "replans": len(build_each),
+        "legs_measured": done,
+        "budget_s": budget_s,
+        "build_s": summarize(build_each),
+        "problem_set_s": build_total,
+        "solvers": per,
+        "objective_gap_to_interval": gaps,
+        "ratios": ratios,
+    }
+
+
+def _ok(result: Any) -> bool:
+    ok = getattr(result, "ok", None)
+    if ok is not None:
+        return bool(ok)
+    return str(getattr(result.status, "value", result.status)).lower() in ("optimal", "feasible")
+
+
+PATROL_SCENARIO = "patrol_small.toml"
+"""The dynamic patrol run (the quick report's scenario), packaged in ``coverage_opt/data``."""
+
+
+def _scenario_path() -> Any:
+    from importlib import resources
+
+    ref = resources.files("coverage_opt").joinpath("data", PATROL_SCENARIO)
+    return ref if ref.is_file() else None
+
+
+def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | None:
+    """Total planning time of a whole simulated patrol against its simulated duration.
+
+    Runs :func:`coverage_opt.simulate.simulate` on :data:`PATROL_SCENARIO` once per solver
+    (same seed, so the same movers). ``None`` when the simulation stage or the scenario is
+    missing.
+
+    Returns
+    -------
+    dict or None
+        Per solver: ``planning_time_s`` (sum of build + solve over all re-plans),
+        ``duration_s`` (simulated), ``real_time_factor`` (their ratio: below 1 the planner keeps
+        up with the robot), re-plan count and time quantiles, fallbacks, collisions, final
+        coverage, wall time; and the executed legs for the Dubins comparison (``legs``).
+    """
+    try:
+        from coverage_opt.scenario import load_scenario
+        from coverage_opt.simulate import patrol_config, simulate
+    except ImportError:
+        return None
+    path = _scenario_path()
+    if path is None:
+        return None
+    config = patrol_config(load_scenario(str(path)))
+    out: dict[str, Any] = {"scenario": PATROL_SCENARIO, "seed": seed, "runs": {}}
+    keys = (
+        "planning_time_s",
+        "duration_s",
+        "real_time_factor",
+        "replans",
+        "replan_time_median_s",
+        "replan_time_p95_s",
+        "replan_time_max_s",
+        "max_replan_over_ts",
+        "fallbacks",
+        "collisions",
+        "final_coverage",
+        "coverage_complete",
+        "skipped",
+        "legs",
+        "wall_s",
+    )
+    for name in solvers:
+        run = simulate(config, solver=name, seed=seed)
+        rec = {k: run.metrics.get(k) for k in keys}
+        rec["legs_executed"] = _executed_legs(run)
+        out["runs"][name] = rec
+    return out
+
+
+def _executed_legs(run: Any) -> list[dict[str, Any]]:
+    """Rear-axle length of each executed forward leg against Dubins / Reeds--Shepp."""
+    from coverage_opt.bench.dubins import ompl_available
+    from coverage_opt.bench.limits import leg_ratios
+
+    if not ompl_available():
+        return []
+    vehicle = run.config.vehicle
+    states = np.asarray(run.result.states)
+    legs = []
+    for leg in run.result.legs:
+        first, last = leg.sample_range
+        if leg.reverse or last - first < 3 or not leg.reached:
+            continue
+        rat = leg_ratios(states[first:last], vehicle.wheelbase, vehicle.min_turning_radius)
+        rat["max_steer_ratio"] = float(np.max(np.abs(states[first:last, 3])) / vehicle.max_steer)
+        rat["fallbacks"] = int(leg.fallbacks)
+        legs.append(rat)
+    return legs
+
+
+def run(
+    profile: str,
+    progress: Callable[[str], None] | None = None,
+    seed: int = 20240,
+) -> dict[str, Any]:
+    """Run the solver suite on the ``profile`` grid (see :data:`GRIDS`)."""
+    say = progress or (lambda _m: None)
+    available = {}
+    skipped = {}
+    for name in SOLVERS:
+        try:
+            solver = _new_solver(name)
+        except Exception as exc:  # noqa: BLE001 - an unregistered solver is reported, not fatal
+            skipped[f"solvers.speedup.{name}"] = f"{name} not available: {exc}"
+            continue
+        if hasattr(solver, "is_available") and not solver.is_available():
+            skipped[f"solvers.speedup.{name}"] = f"{name} backend not installed"
+            continue
+        available[name] = solver
+    grid = GRIDS[profile]
+    cells = []
+    ratios: dict[str, float] = {}
+    for k in grid["obstacles"]:
+        for s in grid["samples"]:
+            say(f"  solvers: {k} obstacles x {s} samples")
+            cell = measure_cell(
+                k, s, LEGS[profile], seed + 1000 * k + s, available, BUDGET_S[profile]
+            )
+            cells.append(cell)
+            for key, value in cell["ratios"].items():
+                ratios[f"solvers.speedup.{key}.k{k}_s{s}"] = value
+    # Speed-ups are stored as "how many times slower than interval" (higher = interval wins).
+    targets = []
+    ref = next((c for c in cells if (c["obstacles"], c["samples"]) == REFERENCE_CELL), None)
+    if ref is not None:
+        if "ipopt_over_interval.replan" in ref["ratios"]:
+            targets.append(
+                target(
+                    "interval speed-up over warm ipopt (5 x 200, per re-plan)",
+                    ref["ratios"]["ipopt_over_interval.replan"],
+                    ">=",
+                    100.0,
+                )
+            )
+        if "socp_over_interval.replan" in ref["ratios"]:
+            targets.append(
+                target(
+                    "interval speed-up over DPP socp (5 x 200, per re-plan)",
+                    ref["ratios"]["socp_over_interval.replan"],
+                    ">=",
+                    30.0,
+                )
+            )
+    if ref is not None:
+        # Without the closed-loop run: one re-plan per sampling period Ts, so the planning
+        # time over simulated time is about (time per re-plan) / Ts.
+        estimate = {
+            name: ref["solvers"][name]["replan_s"]["median"] / PATROL_TS for name in ref["solvers"]
+        }
+    else:
+        estimate = {}
+    results: dict[str, Any] = {
+        "realtime_factor_estimate": {"ts_s": PATROL_TS, "cell": REFERENCE_CELL, **estimate},
+        "solvers": sorted(available),
+        "legs": LEGS[profile],
+        "replans_per_leg": REPLANS,
+        "seed": seed,
+        "cells": cells,
+    }
+    say("  solvers: whole patrol (simulate)")
+    try:
+        patrol = patrol_planning(sorted(available))
+    except (CoverageOptError, ImportError, NotImplementedError) as exc:  # a stage is missing
+        patrol = None
+        skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
+    if patrol is not None:
+        results["patrol"] = patrol
+        for name, rec in patrol["runs"].items():
+            if rec.get("real_time_factor") is not None:
+                ratios[f"solvers.realtime_factor.{name}"] = rec["real_time_factor"]
+            legs = rec.get("legs_executed") or []
+            if legs:
+                rec["dubins_summary"] = {
+                    "dubins": summarize([g["ratio_dubins"] for g in legs]),
+                    "reeds_shepp": summarize([g["ratio_reeds_shepp"] for g in legs]),
+                    "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
+                }
+    elif "solvers.realtime_factor" not in skipped:
+        skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
+    return {"results": results, "ratios": ratios, "targets": targets, "skipped": skipped}
