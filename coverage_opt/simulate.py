@@ -906,153 +906,46 @@ def _unique_rows(xy: FloatArray) -> FloatArray:
     return xy[keep]
 
 
-def shift_obstacle(obstacle: Obstacle, t0: float) -> Obstacle:
-    """The same true motion on a clock that starts at ``t0``: ``shifted.position(t) ==
-    obstacle.position(t0 + t)`` for ``t >= 0``.
-
-    Examples
-    --------
-    >>> ob = Obstacle((0.0, 0.0), 0.5, (1.0, 0.0), schedule=((2.0, 0.0, 1.0),))
-    >>> sh = shift_obstacle(ob, 1.5)
-    >>> sh.position(2.0).tolist() == ob.position(3.5).tolist()
-    True
-    """
-    p, v = obstacle.measure(t0)
-    later = tuple((t - t0, vx, vy) for t, vx, vy in obstacle.schedule if t > t0 + 1e-12)
-    return Obstacle((float(p[0]), float(p[1])), obstacle.radius, (float(v[0]), float(v[1])), later)
-
-
-def _split_steps(out: Any, goal: Pose, vehicle: Vehicle):
-    """Rows of a re-planning run with every step boundary twice (each side's inputs).
-
-    The loop's trajectory holds a boundary instant once, with the *ending* step's inputs. The
-    starting step's inputs there are those of the plan it drove, re-evaluated exactly: the plan
-    is rebuilt from the executed state, the goal, the recorded arrival time and the leg frame
-    (:func:`coverage_opt.leg.plan_leg`, as the loop built it) and evaluated at the driven
-    ``alpha``; held steps have zero inputs; a "previous plan" step continues the last plan.
-    """
-    from coverage_opt.leg import plan_leg
-
-    tr = out.trajectory
-    t = np.asarray(tr["t"], dtype=float)
-    q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
-    u = np.column_stack([tr["u1"], tr["u2"]])
-    driven = {round(r.t, 9): r for r in out.replans if r.driven}
-    rows_t, rows_q, rows_u, starts = [], [], [], []
-    last = None
-    n = 0
-    for k, st in enumerate(out.steps):
-        a = int(np.searchsorted(t, st.t0 - 1e-9))
-        b = int(np.searchsorted(t, st.t1 - 1e-9))
-        b = min(b, t.size - 1)
-        if st.kind == "plan":
-            rec = driven[round(st.t0, 9)]
-            plan = plan_leg(
-                q[a],
-                goal,
-                vehicle,
-                t_start=st.t0,
-                t_arrival=rec.t_arrival,
-                goal_steer=0.0,
-                frame=out.frame,
-                coords="world",
-            )
-            last = (plan, float(rec.alpha))
-            u0 = plan.inputs(st.t0, last[1])
-        elif st.kind == "previous_plan" and last is not None:
-            u0 = last[0].inputs(st.t0, last[1])
-        else:
-            u0 = np.zeros(2)
-        starts.append(n)
-        seg_t, seg_q, seg_u = t[a : b + 1].copy(), q[a : b + 1].copy(), u[a : b + 1].copy()
-        if k > 0:
-            seg_u[0] = u0  # the right limit at the shared instant
-        rows_t.append(seg_t)
-        rows_q.append(seg_q)
-        rows_u.append(seg_u)
-        n += seg_t.size
-    if not rows_t:
-        return t, q, u, np.array([0, t.size], dtype=int)
-    steps = np.array(starts + [n], dtype=int)
-    return np.concatenate(rows_t), np.concatenate(rows_q), np.concatenate(rows_u), steps
-
-
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
     """The leg executor backed by the issue-6 re-planning loop.
 
-    Each leg is one call of :func:`coverage_opt.trajectory.replan.run_replanning` on a clock
-    starting at the leg's start time (obstacles shifted with :func:`shift_obstacle`), with the
-    configured solver, index, ``Ts`` and samples, the leg duration of the request, and the
-    robot's sensor as the loop's ``measure`` hook (only sensed obstacles, with their noise, in
-    the leg frame). The loop's fallbacks (stretch, hold, previous plan, abort) are reported as
-    they are; a leg counts as reached when the loop arrived and ended within the reach tolerance.
+    Each leg is one call of :func:`coverage_opt.trajectory.replan.execute_leg` from the current
+    state and time, with the configured solver, index, ``Ts`` and samples, the request's leg
+    duration and delay cap, the true obstacles (for the loop's own clearance check) and the
+    robot's sensor as the loop's ``sense`` callback (only sensed obstacles, with their noise).
+    The loop's fallbacks (stretch, hold, previous plan, abort) are reported as they are; the
+    patrol loop counts a leg as reached when the loop arrived within the reach tolerance.
     """
-    from coverage_opt.trajectory.problem import MeasuredObstacle
-    from coverage_opt.trajectory.replan import run_replanning
+    from coverage_opt.trajectory.replan import execute_leg
 
     vehicle = config.vehicle
     opts = config.options
 
     def run(req: LegRequest) -> LegRun:
-        t0 = float(req.t_start)
-        shifted = [shift_obstacle(ob, t0) for ob in obstacles]
-        sensed_log: dict[float, list[int]] = {}
-
-        def measure(t: float, q: FloatArray, frame: Any) -> list[MeasuredObstacle]:
-            seen = req.sense(t0 + t, q)
-            sensed_log[round(t, 9)] = [m.index for m in seen]
-            return [
-                MeasuredObstacle(
-                    tuple(frame.points_to_local(np.asarray(m.center))),
-                    tuple(frame.vectors_to_local(np.asarray(m.velocity))),
-                    m.radius,
-                )
-                for m in seen
-            ]
-
-        q = np.asarray(req.state, dtype=float)
-        out = run_replanning(
-            Pose(float(q[0]), float(q[1]), float(q[2])),
+        out = execute_leg(
+            np.asarray(req.state, dtype=float),
+            float(req.t_start),
             req.goal,
             vehicle,
-            shifted,
-            t_arrival=req.duration,
+            sense=req.sense,
+            duration=req.duration,
+            obstacles=obstacles,
             solver=config.solver,
-            index=config.index,  # type: ignore[arg-type]
+            index=config.index,
             sample_period=config.sample_period,
             n_samples=config.samples,
-            start_steer=float(q[3]),
-            goal_steer=0.0,
             dt=opts.dt,
-            measure=measure,
             max_delay=req.max_delay,
         )
-        t, states, inputs, steps = _split_steps(out, req.goal, vehicle)
-        t = t + t0
-        replans = []
-        for r in out.replans:
-            d = r.to_dict()
-            d["sensed"] = sensed_log.get(round(r.t, 9), [])
-            d["t"] = r.t + t0
-            d["t_arrival"] = r.t_arrival + t0
-            replans.append(d)
-        fallbacks = []
-        for f in out.fallbacks:
-            d = f.to_dict()
-            d["t"] = f.t + t0
-            d["t_arrival"] = f.t_arrival + t0
-            fallbacks.append(d)
-        reached = bool(out.arrived and out.end_error <= opts.reach_tolerance)
-        status = "reached" if reached else ("aborted" if not out.arrived else "missed goal")
         return LegRun(
-            t=t,
-            states=states,
-            inputs=inputs,
-            steps=steps,
-            reached=reached,
-            status=status,
-            replans=replans,
-            fallbacks=fallbacks,
+            t=np.asarray(out["t"], dtype=float),
+            states=np.asarray(out["states"], dtype=float),
+            inputs=np.asarray(out["inputs"], dtype=float),
+            steps=np.asarray(out["steps"], dtype=int),
+            reached=bool(out["reached"]),
+            status=str(out["status"]),
+            replans=list(out["replans"]),
+            fallbacks=list(out["fallbacks"]),
         )
 
     return run

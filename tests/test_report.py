@@ -170,9 +170,9 @@ def test_quick_report_from_any_directory(tmp_path):
 
 def test_builtin_suite_copy_matches_the_experiments_suite():
     """The report's package-data suite is experiments/solver_comparison.toml, file cases inlined."""
-    comparison = pytest.importorskip("coverage_opt.comparison")
     from dataclasses import replace
 
+    from coverage_opt import comparison
     from coverage_opt.experiments.runner import resolve_path
 
     ours = comparison.load_suite(resolve_path("builtin:solver_comparison.toml", None))

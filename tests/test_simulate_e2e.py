@@ -15,10 +15,7 @@ import numpy as np
 import pytest
 from test_simulate import reintegrate
 
-pytest.importorskip("coverage_opt.trajectory.replan")  # issue 6 (until merged)
-pytest.importorskip("coverage_opt.cover_modes")  # issue 3 (until merged)
-
-from coverage_opt.cli import main  # noqa: E402
+from coverage_opt.cli import main
 from coverage_opt.scenario import parse_scenario
 from coverage_opt.simulate import patrol_config, simulate
 
