@@ -24,7 +24,10 @@ _TWO_PI = 2.0 * math.pi
 
 
 def _mod(a: float) -> float:
-    return a % _TWO_PI
+    """``a`` modulo 2 pi in ``[0, 2 pi)``; a rounding error below 2 pi counts as 0 (otherwise
+    equal headings that differ in the last bit would cost a full circle)."""
+    m = a % _TWO_PI
+    return 0.0 if m > _TWO_PI - 1e-12 else m
 
 
 @dataclass(frozen=True, slots=True)
