@@ -143,7 +143,7 @@ def _fake_doc() -> dict:
         "legs_over_steer_limit": 0,
         "legs_below_dubins": 0,
         "summary": {
-            k: summ for k in ("dubins", "reeds_shepp", "dubins_steer_ok", "max_steer_ratio")
+            k: summ for k in ("dubins", "reeds_shepp", "dubins_all_legs", "max_steer_ratio")
         },
         "legs": [
             {"ratio_dubins": 1.0, "ratio_reeds_shepp": 1.0},

@@ -20,8 +20,12 @@ Three ratios, each against a bound no planner can beat:
   ``l / tan(phi)``); the guide point does not (see :mod:`coverage_opt.bench.dubins`). A
   chained-form leg has continuous curvature and the Dubins path does not, so the ratio is
   ``>= 1`` for every leg that respects the steering limit; a ratio below 1 would expose a
-  steering violation (the suite records ``max |phi| / phi_max`` per leg). Reverse legs (at
-  leaves of the patrol graph) are counted and left out.
+  steering violation (the suite records ``max |phi| / phi_max`` per leg). The headline
+  distribution is over the **drivable** legs (``|phi| <= phi_max`` along the executed leg, to a
+  relative 1e-3); legs without a steering-feasible polynomial (``interval`` reports
+  INFEASIBLE, then ``alpha*`` is executed to show how far off it is) are counted and reported
+  separately (``*_all_legs``). Reverse legs (at leaves of the patrol graph) are counted and left
+  out.
 """
 
 from __future__ import annotations
@@ -93,6 +97,9 @@ MODE_MAX_AREA: dict[str, dict[str, float]] = {
     "full": {"certified": 30000.0, "min": 3000.0},
 }
 """Largest area [R_c^2] per profile and mode (``min`` optimises: 1--9 s per region)."""
+
+STEER_SLACK = 1e-3
+"""Relative slack on |phi| <= phi_max for a leg to count as drivable."""
 
 DUBINS_RADII: tuple[float, ...] = (2.0, 4.0)
 """Cover radii [m] of the patrols whose legs are compared with Dubins (spacing sqrt(3) R_c)."""
@@ -299,7 +306,9 @@ def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[
         legs.append(rat)
     dub = [leg["ratio_dubins"] for leg in legs]
     rs = [leg["ratio_reeds_shepp"] for leg in legs]
-    steer_ok = [leg for leg in legs if leg["max_steer_ratio"] <= 1.0 + 1e-6]
+    # Drivable legs: the executed steering angle stays within phi_max (1e-3 relative slack:
+    # the solvers impose the limit at samples, the integration checks it everywhere).
+    steer_ok = [leg for leg in legs if leg["max_steer_ratio"] <= 1.0 + STEER_SLACK]
     return {
         "region": "octagon",
         "area_rc2": area / radius**2,
@@ -315,13 +324,18 @@ def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[
         "planning_failures": failures,
         "alpha_from": sorted({leg["alpha_from"] for leg in legs}),
         "summary": {
-            "dubins": summarize(dub),
-            "reeds_shepp": summarize(rs),
-            "dubins_steer_ok": summarize([leg["ratio_dubins"] for leg in steer_ok]),
+            "dubins": summarize([leg["ratio_dubins"] for leg in steer_ok]),
+            "reeds_shepp": summarize([leg["ratio_reeds_shepp"] for leg in steer_ok]),
+            "dubins_all_legs": summarize(dub),
+            "reeds_shepp_all_legs": summarize(rs),
             "max_steer_ratio": summarize([leg["max_steer_ratio"] for leg in legs]),
         },
+        "solver_infeasible_legs": int(
+            sum(1 for leg in legs if leg["alpha_from"].startswith("alpha* (interval"))
+        ),
         "legs_over_steer_limit": len(legs) - len(steer_ok),
         "legs_below_dubins": int(sum(1 for x in dub if x < 1.0 - 1e-9)),
+        "steer_slack": STEER_SLACK,
         "legs": legs,
     }
 

@@ -380,11 +380,14 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
         qs = ("min", "p05", "p25", "median", "p75", "p95", "max")
         rows = []
         for key, label in (
-            ("dubins", "/ Dubins (all legs)"),
-            ("reeds_shepp", "/ Reeds-Shepp (all legs)"),
-            ("dubins_steer_ok", "/ Dubins (legs within phi_max)"),
-            ("max_steer_ratio", "max |phi| / phi_max"),
+            ("dubins", "/ Dubins (drivable legs)"),
+            ("reeds_shepp", "/ Reeds-Shepp (drivable legs)"),
+            ("dubins_all_legs", "/ Dubins (all legs)"),
+            ("reeds_shepp_all_legs", "/ Reeds-Shepp (all legs)"),
+            ("max_steer_ratio", "max |phi| / phi_max (all legs)"),
         ):
+            if key not in dub["summary"]:
+                continue
             s = dub["summary"][key]
             rows.append([label, str(s.get("count", 0))] + [_fmt(s.get(q), ".4f") for q in qs])
         veh = dub["vehicle"]
@@ -397,8 +400,10 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
                 f"{dub['forward_legs']} forward legs of a complete patrol ({dub['region']}, "
                 f"R_c = {dub['radius']} m), l = {veh['wheelbase']} m, phi_max = "
                 f"{veh['max_steer']} rad, r = l/tan(phi_max) = {veh['min_turning_radius']:.4f} m; "
-                f"alpha from {', '.join(dub['alpha_from'])}; {dub['legs_over_steer_limit']} legs "
-                f"exceed phi_max, {dub['legs_below_dubins']} are shorter than Dubins, "
+                f"alpha from {', '.join(dub['alpha_from'])}; "
+                f"{dub.get('solver_infeasible_legs', 0)} legs have no steering-feasible a6; "
+                f"{dub['legs_over_steer_limit']} legs exceed phi_max (not drivable), "
+                f"{dub['legs_below_dubins']} are shorter than Dubins, "
                 f"{dub['reverse_legs_skipped']} reverse legs and "
                 f"{len(dub['planning_failures'])} planning failures left out.",
             )
