@@ -29,6 +29,7 @@ COMMANDS: tuple[str, ...] = (
     "animate",
     "run",
     "report",
+    "compare",
     "bench",
 )
 """Names of the modules in :mod:`coverage_opt.commands`, in the order ``--help`` lists them."""

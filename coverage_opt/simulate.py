@@ -35,14 +35,15 @@ fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.repla
 ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
 where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
 the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
-next waypoint from where it is. Skipped waypoints that are never reached are reported. The run
-also stops at ``max_time``.
+next waypoint from where it is. On a revisit the loop may hold up to ``revisit_delay`` seconds
+(while holding is safe) for the blocking obstacle to move away. Skipped waypoints that are never
+reached are reported. The run also stops at ``max_time``.
 
 **Replay.** The result holds the scenario, the seed, every obstacle's schedule, the waypoints,
 each re-plan (time, sensed obstacles, status, ``a6``, objective, times) and the executed states
 and inputs. Within one re-planning step the inputs are smooth; at each step boundary the
-trajectory holds the instant twice (end of one step, start of the next) so that integrating the
-exported inputs step by step reproduces the exported states.
+trajectory holds the instant twice (end of one step, start of the next, with each side's
+inputs) so that integrating the exported inputs step by step reproduces the exported states.
 """
 
 from __future__ import annotations
@@ -103,22 +104,27 @@ class SimulationOptions:
         Radius of the turning arcs in units of the minimum turning radius.
     reach_tolerance : float
         A waypoint counts as reached when the guide point ends within this distance [m].
+    revisit_delay : float
+        On a revisit, how long the re-planning loop may hold (wait for the blocking obstacle
+        to move away) before giving up [s]; first attempts use the loop's default (the leg's
+        duration).
     position_noise, velocity_noise : float
         Standard deviations of the sensor's measurement noise [m], [m/s].
     """
 
     dt: float = 0.05
     max_time: float = 3600.0
-    max_revisits: int = 1
+    max_revisits: int = 3
     max_start_offset: float = 1.2
     max_goal_offset: float = 1.2
     turn_radius_factor: float = 3.0
     reach_tolerance: float = 0.05
+    revisit_delay: float = 30.0
     position_noise: float = 0.0
     velocity_noise: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance"):
+        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance", "revisit_delay"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
@@ -250,6 +256,9 @@ class LegRequest:
         ``sense(t, state) -> list[Measurement]``: what the robot knows at time ``t``.
     duration : float or None
         Leg duration ``T`` [s] (:func:`leg_duration`); ``None`` = the executor's default.
+    max_delay : float or None
+        Largest delay of the arrival the executor's fallbacks may add (holding while the leg
+        is blocked) before giving up [s]; ``None`` = the executor's default.
     """
 
     state: FloatArray
@@ -258,6 +267,7 @@ class LegRequest:
     reverse: bool
     sense: Callable[[float, FloatArray], list[Measurement]]
     duration: float | None = None
+    max_delay: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -268,13 +278,15 @@ class LegRun:
     ----------
     t : numpy.ndarray, shape (n,)
         Sample times [s]; each re-planning step's samples include both of its end instants,
-        so step boundaries appear twice.
+        so a step boundary appears twice (end of one step, start of the next: same state, the
+        inputs of each side).
     states : numpy.ndarray, shape (n, 4)
         Executed guide-point states (integrated model (12)).
     inputs : numpy.ndarray, shape (n, 2)
         Inputs ``(u1, u2)`` applied at those instants [rad/s].
     steps : numpy.ndarray of int, shape (S + 1,)
-        Sample index where each re-planning step starts (last entry = n).
+        Row where each re-planning step starts (last entry = n): step ``k`` is rows
+        ``steps[k]:steps[k + 1]``.
     reached : bool
         Whether the leg ended at its goal.
     status : str
@@ -334,11 +346,53 @@ def _execute(
     reverse: bool,
     sense: Callable[[float, FloatArray], list[Measurement]],
     index: str = "length",
+    max_delay: float | None = None,
 ) -> LegRun:
-    """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back."""
+    """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back.
+
+    A leg the planner cannot even set up (a heading outside the chained-form chart, a goal
+    behind the rear axle: :class:`~coverage_opt.errors.CoverageOptError` from the leg stage)
+    is a failed leg (status ``"planning error: ..."``, no motion), handled by the skip policy.
+    """
+    from coverage_opt.errors import CoverageOptError
+
+    try:
+        return _execute_leg(executor, vehicle, q, now, goal, reverse, sense, index, max_delay)
+    except CoverageOptError as exc:
+        empty = np.empty((0,))
+        return LegRun(
+            t=empty,
+            states=np.empty((0, 4)),
+            inputs=np.empty((0, 2)),
+            steps=np.array([0]),
+            reached=False,
+            status=f"planning error: {' '.join(str(exc).split())}",
+            replans=[],
+            fallbacks=[
+                {
+                    "t": now,
+                    "kind": "planning_error",
+                    "unsafe": False,
+                    "detail": " ".join(str(exc).split()),
+                }
+            ],
+        )
+
+
+def _execute_leg(
+    executor: LegExecutor,
+    vehicle: Vehicle,
+    q: FloatArray,
+    now: float,
+    goal: Pose,
+    reverse: bool,
+    sense: Callable[[float, FloatArray], list[Measurement]],
+    index: str,
+    max_delay: float | None,
+) -> LegRun:
     if not reverse:
         duration = leg_duration(q, goal, vehicle, index)
-        return executor(LegRequest(q.copy(), now, goal, False, sense, duration))
+        return executor(LegRequest(q.copy(), now, goal, False, sense, duration, max_delay))
     l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
     mq, mgoal = mirror_states(q, l), _mirror_pose(goal, l)
     run = executor(
@@ -349,6 +403,7 @@ def _execute(
             False,
             lambda t, state: sense(t, mirror_states(state, l)),
             leg_duration(mq, mgoal, vehicle, index),
+            max_delay,
         )
     )
     return LegRun(
@@ -453,7 +508,7 @@ def run_patrol(
     sensor : Sensor
     executor : callable
         Executes one :class:`LegRequest` (the issue-6 re-planning loop, see
-        :func:`coverage_opt.simulate_run.replan_executor`).
+        :func:`replan_executor`).
     options : SimulationOptions
     rng : numpy.random.Generator, optional
         Measurement noise source (needed when the options ask for noise).
@@ -510,7 +565,8 @@ def run_patrol(
         reached = True
         for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
             is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
-            run = _execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index)
+            delay = options.revisit_delay if attempts.get(target, 0) > 0 else None
+            run = _execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index, delay)
             first = n_rows
             if run.t.size:
                 ts.append(run.t)
@@ -560,7 +616,7 @@ def run_patrol(
     t_all = np.concatenate(ts) if ts else np.array([now])
     q_all = np.concatenate(qs) if qs else q[None, :]
     u_all = np.concatenate(us) if us else np.zeros((1, 2))
-    steps = np.array(step_starts + [t_all.size], dtype=int)
+    steps = np.array((step_starts or [0]) + [t_all.size], dtype=int)
     for arr in (t_all, q_all, u_all, steps):
         arr.flags.writeable = False
     return SimulationResult(
@@ -717,7 +773,8 @@ def simulate(
         ``replans``, ``planning_time_s`` (total, build + solve), ``replan_time_median_s``,
         ``replan_time_p95_s``, ``replan_time_max_s``, ``real_time_factor`` (planning time /
         simulated time: below 1 the planner keeps up), ``max_replan_over_ts``, ``fallbacks``
-        (count and by kind), ``statuses`` (re-plan statuses), ``wall_s``.
+        (count and by kind), ``unsafe_fallbacks`` (the loop drove or held without a verified
+        safe plan), ``statuses`` (re-plan statuses), ``wall_s``.
     """
     from coverage_opt.certificate import coverage_radius
     from coverage_opt.cover import cover_region
@@ -818,6 +875,7 @@ def simulate(
         "real_time_factor": float(sum(solve_times)) / duration if duration > 0 else None,
         "max_replan_over_ts": (max(solve_times) / config.sample_period) if solve_times else None,
         "fallbacks": len(result.fallbacks),
+        "unsafe_fallbacks": sum(1 for f in result.fallbacks if f.get("unsafe")),
         "fallback_kinds": fb_kinds,
         "statuses": statuses,
         "stopped": result.stopped,
@@ -848,9 +906,156 @@ def _unique_rows(xy: FloatArray) -> FloatArray:
     return xy[keep]
 
 
+def shift_obstacle(obstacle: Obstacle, t0: float) -> Obstacle:
+    """The same true motion on a clock that starts at ``t0``: ``shifted.position(t) ==
+    obstacle.position(t0 + t)`` for ``t >= 0``.
+
+    Examples
+    --------
+    >>> ob = Obstacle((0.0, 0.0), 0.5, (1.0, 0.0), schedule=((2.0, 0.0, 1.0),))
+    >>> sh = shift_obstacle(ob, 1.5)
+    >>> sh.position(2.0).tolist() == ob.position(3.5).tolist()
+    True
+    """
+    p, v = obstacle.measure(t0)
+    later = tuple((t - t0, vx, vy) for t, vx, vy in obstacle.schedule if t > t0 + 1e-12)
+    return Obstacle((float(p[0]), float(p[1])), obstacle.radius, (float(v[0]), float(v[1])), later)
+
+
+def _split_steps(out: Any, goal: Pose, vehicle: Vehicle):
+    """Rows of a re-planning run with every step boundary twice (each side's inputs).
+
+    The loop's trajectory holds a boundary instant once, with the *ending* step's inputs. The
+    starting step's inputs there are those of the plan it drove, re-evaluated exactly: the plan
+    is rebuilt from the executed state, the goal, the recorded arrival time and the leg frame
+    (:func:`coverage_opt.leg.plan_leg`, as the loop built it) and evaluated at the driven
+    ``alpha``; held steps have zero inputs; a "previous plan" step continues the last plan.
+    """
+    from coverage_opt.leg import plan_leg
+
+    tr = out.trajectory
+    t = np.asarray(tr["t"], dtype=float)
+    q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
+    u = np.column_stack([tr["u1"], tr["u2"]])
+    driven = {round(r.t, 9): r for r in out.replans if r.driven}
+    rows_t, rows_q, rows_u, starts = [], [], [], []
+    last = None
+    n = 0
+    for k, st in enumerate(out.steps):
+        a = int(np.searchsorted(t, st.t0 - 1e-9))
+        b = int(np.searchsorted(t, st.t1 - 1e-9))
+        b = min(b, t.size - 1)
+        if st.kind == "plan":
+            rec = driven[round(st.t0, 9)]
+            plan = plan_leg(
+                q[a],
+                goal,
+                vehicle,
+                t_start=st.t0,
+                t_arrival=rec.t_arrival,
+                goal_steer=0.0,
+                frame=out.frame,
+                coords="world",
+            )
+            last = (plan, float(rec.alpha))
+            u0 = plan.inputs(st.t0, last[1])
+        elif st.kind == "previous_plan" and last is not None:
+            u0 = last[0].inputs(st.t0, last[1])
+        else:
+            u0 = np.zeros(2)
+        starts.append(n)
+        seg_t, seg_q, seg_u = t[a : b + 1].copy(), q[a : b + 1].copy(), u[a : b + 1].copy()
+        if k > 0:
+            seg_u[0] = u0  # the right limit at the shared instant
+        rows_t.append(seg_t)
+        rows_q.append(seg_q)
+        rows_u.append(seg_u)
+        n += seg_t.size
+    if not rows_t:
+        return t, q, u, np.array([0, t.size], dtype=int)
+    steps = np.array(starts + [n], dtype=int)
+    return np.concatenate(rows_t), np.concatenate(rows_q), np.concatenate(rows_u), steps
+
+
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
-    """The leg executor backed by the issue-6 re-planning loop (see the module docstring)."""
-    raise NotImplementedError  # bound when coverage_opt.trajectory.replan lands
+    """The leg executor backed by the issue-6 re-planning loop.
+
+    Each leg is one call of :func:`coverage_opt.trajectory.replan.run_replanning` on a clock
+    starting at the leg's start time (obstacles shifted with :func:`shift_obstacle`), with the
+    configured solver, index, ``Ts`` and samples, the leg duration of the request, and the
+    robot's sensor as the loop's ``measure`` hook (only sensed obstacles, with their noise, in
+    the leg frame). The loop's fallbacks (stretch, hold, previous plan, abort) are reported as
+    they are; a leg counts as reached when the loop arrived and ended within the reach tolerance.
+    """
+    from coverage_opt.trajectory.problem import MeasuredObstacle
+    from coverage_opt.trajectory.replan import run_replanning
+
+    vehicle = config.vehicle
+    opts = config.options
+
+    def run(req: LegRequest) -> LegRun:
+        t0 = float(req.t_start)
+        shifted = [shift_obstacle(ob, t0) for ob in obstacles]
+        sensed_log: dict[float, list[int]] = {}
+
+        def measure(t: float, q: FloatArray, frame: Any) -> list[MeasuredObstacle]:
+            seen = req.sense(t0 + t, q)
+            sensed_log[round(t, 9)] = [m.index for m in seen]
+            return [
+                MeasuredObstacle(
+                    tuple(frame.points_to_local(np.asarray(m.center))),
+                    tuple(frame.vectors_to_local(np.asarray(m.velocity))),
+                    m.radius,
+                )
+                for m in seen
+            ]
+
+        q = np.asarray(req.state, dtype=float)
+        out = run_replanning(
+            Pose(float(q[0]), float(q[1]), float(q[2])),
+            req.goal,
+            vehicle,
+            shifted,
+            t_arrival=req.duration,
+            solver=config.solver,
+            index=config.index,  # type: ignore[arg-type]
+            sample_period=config.sample_period,
+            n_samples=config.samples,
+            start_steer=float(q[3]),
+            goal_steer=0.0,
+            dt=opts.dt,
+            measure=measure,
+            max_delay=req.max_delay,
+        )
+        t, states, inputs, steps = _split_steps(out, req.goal, vehicle)
+        t = t + t0
+        replans = []
+        for r in out.replans:
+            d = r.to_dict()
+            d["sensed"] = sensed_log.get(round(r.t, 9), [])
+            d["t"] = r.t + t0
+            d["t_arrival"] = r.t_arrival + t0
+            replans.append(d)
+        fallbacks = []
+        for f in out.fallbacks:
+            d = f.to_dict()
+            d["t"] = f.t + t0
+            d["t_arrival"] = f.t_arrival + t0
+            fallbacks.append(d)
+        reached = bool(out.arrived and out.end_error <= opts.reach_tolerance)
+        status = "reached" if reached else ("aborted" if not out.arrived else "missed goal")
+        return LegRun(
+            t=t,
+            states=states,
+            inputs=inputs,
+            steps=steps,
+            reached=reached,
+            status=status,
+            replans=replans,
+            fallbacks=fallbacks,
+        )
+
+    return run
 
 
 def patrol_config(scenario: Any) -> PatrolConfig:

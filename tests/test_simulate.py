@@ -107,18 +107,25 @@ def _integrate_step(t, u, q0):
 def test_export_reintegrates_step_by_step(tiny_run):
     """Feeding the exported inputs to model (12) reproduces the exported states.
 
-    Each re-planning step (rows ``steps[k]:steps[k+1]``, its end instants included) is
-    integrated from its exported first state under a cubic spline of its exported inputs; and the
-    whole run is integrated step after step from the first state only. The residual is the
-    error of interpolating inputs sampled every 10 ms (largest in the last steps of a leg,
-    where the remaining length is short and u2 varies fastest): about 1e-6 m per step.
+    Each re-planning step (rows ``steps[k]:steps[k+1]``, both end instants included) is
+    integrated from its exported first state under a cubic spline of its exported inputs, and
+    the whole run step after step from the first state only. The residual is the error of
+    interpolating inputs sampled every 10 ms (largest in the last steps of a leg, where u2
+    varies fastest): about 1e-6 m per step.
     """
     _, doc = tiny_run
+    per_step, chained = reintegrate(doc)
+    assert per_step <= 1e-5, per_step
+    assert chained <= 1e-3, chained
+
+
+def reintegrate(doc):
+    """Largest position error re-integrating each step from its first state, and chaining."""
     tr = doc["trajectory"]
     t = np.asarray(tr["t"])
     q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
     u = np.column_stack([tr["u1"], tr["u2"]])
-    steps = tr["steps"]
+    steps = list(tr["steps"])
     assert steps[0] == 0 and steps[-1] == t.size
     per_step = chained = 0.0
     state = q[0]
@@ -126,15 +133,16 @@ def test_export_reintegrates_step_by_step(tiny_run):
         if b - a < 2:
             continue
         if a > 0:  # consecutive steps share their boundary instant and state
-            assert t[a] == t[a - 1] and np.array_equal(q[a], q[a - 1])
-        per_step = max(
-            per_step, float(np.abs(_integrate_step(t[a:b], u[a:b], q[a])[:, :2] - q[a:b, :2]).max())
-        )
+            assert t[a] == t[a - 1]
+            dq = q[a] - q[a - 1]
+            dq[2] = (dq[2] + np.pi) % (2 * np.pi) - np.pi  # headings modulo 2 pi
+            assert np.allclose(dq, 0.0, rtol=0.0, atol=1e-9)
+        own = _integrate_step(t[a:b], u[a:b], q[a])
+        per_step = max(per_step, float(np.abs(own[:, :2] - q[a:b, :2]).max()))
         whole = _integrate_step(t[a:b], u[a:b], state)
         chained = max(chained, float(np.abs(whole[:, :2] - q[a:b, :2]).max()))
         state = whole[-1]
-    assert per_step <= 1e-5, per_step
-    assert chained <= 1e-3, chained
+    return per_step, chained
 
 
 def test_export_documents(tiny_run, tmp_path):
@@ -261,3 +269,30 @@ def test_animate_rejects_other_json(tmp_path, capsys):
     bad.write_text(json.dumps({"rows": []}))
     assert main(["animate", str(bad), "--out", str(tmp_path / "x.gif")]) == 2
     assert "not a run document" in capsys.readouterr().err
+
+
+def test_planning_error_is_a_failed_leg_not_a_crash():
+    from coverage_opt.errors import SingularityError
+
+    wps = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0]])
+    base = free_space_executor(VEH, 1.5, 0.1, "curvature")
+
+    def refuses_three(req):
+        if abs(req.goal.x - 3.0) < 1e-9:
+            raise SingularityError("heading outside the chart (test)")
+        return base(req)
+
+    res = run_patrol(
+        wps,
+        [1, 1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        refuses_three,
+        SimulationOptions(dt=0.1, max_revisits=1),
+    )
+    assert res.skipped == (1,) and [v for v, _ in res.visits] == [0, 2]
+    errs = [f for f in res.fallbacks if f["kind"] == "planning_error"]
+    assert len(errs) == 2 and "outside the chart" in errs[0]["detail"]
+    assert any(leg.status.startswith("planning error") for leg in res.legs)
