@@ -41,7 +41,6 @@ import numpy as np
 
 from coverage_opt.bench.run import target
 from coverage_opt.bench.timing import summarize
-from coverage_opt.errors import CoverageOptError
 
 __all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
 
@@ -417,7 +416,7 @@ def run(
     say("  solvers: whole patrol (simulate)")
     try:
         patrol = patrol_planning(sorted(available))
-    except (CoverageOptError, ImportError, NotImplementedError) as exc:  # a stage is missing
+    except Exception as exc:  # noqa: BLE001 - the closed loop is optional here: record why it failed
         patrol = None
         skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
     if patrol is not None:
