@@ -108,6 +108,10 @@ pose = st.tuples(
 @settings(max_examples=100, deadline=None)
 @given(p=pose, q=pose, r=st.floats(0.2, 5.0))
 def test_dubins_matches_independent_oracle(p, q, r) -> None:  # type: ignore[no-untyped-def]
+    # The Dubins distance is discontinuous at coincident positions (0 for equal headings, a
+    # loop of about 2 pi r for headings a rounding error apart), so two correct implementations
+    # may disagree there by a full loop: compare only where the problem is well conditioned.
+    assume(math.hypot(q[0] - p[0], q[1] - p[1]) > 1e-6 * r)
     got = dub.dubins_distance(p, q, r)
     assert got == pytest.approx(reference_dubins(p, q, r), rel=1e-7, abs=1e-7)
 
@@ -116,6 +120,9 @@ def test_dubins_matches_independent_oracle(p, q, r) -> None:  # type: ignore[no-
 @settings(max_examples=100, deadline=None)
 @given(p=pose, q=pose, r=st.floats(0.2, 5.0))
 def test_reeds_shepp_bounds_and_symmetry(p, q, r) -> None:  # type: ignore[no-untyped-def]
+    # Near-coincident positions are ill-conditioned (distances ~ sqrt of the offset, where
+    # OMPL's rounding decides): see test_dubins_matches_independent_oracle.
+    assume(math.hypot(q[0] - p[0], q[1] - p[1]) > 1e-6 * r)
     rs = dub.reeds_shepp_distance(p, q, r)
     euclid = math.hypot(q[0] - p[0], q[1] - p[1])
     assert euclid - 1e-9 <= rs <= dub.dubins_distance(p, q, r) + 1e-9
