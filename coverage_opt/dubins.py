@@ -128,7 +128,8 @@ def dubins_path(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> Du
     """The shortest Dubins path from ``start`` to ``goal`` with turning radius ``radius``.
 
     Every candidate word is integrated and kept only if it ends at ``goal`` (within ``tol``
-    relative to ``radius``).
+    relative to ``radius``). Poses closer than ``1e-9 R`` with headings within 1e-9 rad are
+    taken as coincident (a zero-length path, not the full loop the exact problem would need).
 
     Examples
     --------
@@ -144,6 +145,9 @@ def dubins_path(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> Du
         raise InvalidParameterError(f"radius must be finite and > 0 [m], got {radius!r}")
     dx, dy = goal.x - start.x, goal.y - start.y
     d = math.hypot(dx, dy) / radius
+    if d <= 1e-9 and abs(math.remainder(goal.theta - start.theta, _TWO_PI)) <= 1e-9:
+        # coincident poses (to rounding): nothing to drive, not a full loop
+        return DubinsPath(start, radius, "LSL", (0.0, 0.0, 0.0))
     phi = math.atan2(dy, dx) if d > 0 else 0.0
     a, b = _mod(start.theta - phi), _mod(goal.theta - phi)
     best: DubinsPath | None = None
