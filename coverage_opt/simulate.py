@@ -774,7 +774,7 @@ def simulate(
         ``replan_time_p95_s``, ``replan_time_max_s``, ``real_time_factor`` (planning time /
         simulated time: below 1 the planner keeps up), ``max_replan_over_ts``, ``fallbacks``
         (count and by kind), ``unsafe_fallbacks`` (the loop drove or held without a verified
-        safe plan), ``statuses`` (re-plan statuses), ``wall_s``.
+        safe plan: its ``unsafe`` flag, aborts not counted), ``statuses`` (re-plan statuses), ``wall_s``.
     """
     from coverage_opt.certificate import coverage_radius
     from coverage_opt.cover import cover_region
@@ -875,7 +875,9 @@ def simulate(
         "real_time_factor": float(sum(solve_times)) / duration if duration > 0 else None,
         "max_replan_over_ts": (max(solve_times) / config.sample_period) if solve_times else None,
         "fallbacks": len(result.fallbacks),
-        "unsafe_fallbacks": sum(1 for f in result.fallbacks if f.get("unsafe")),
+        "unsafe_fallbacks": sum(
+            1 for f in result.fallbacks if f.get("unsafe") and f.get("kind") != "abort"
+        ),
         "fallback_kinds": fb_kinds,
         "statuses": statuses,
         "stopped": result.stopped,
