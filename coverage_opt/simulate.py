@@ -774,7 +774,8 @@ def simulate(
         ``replan_time_p95_s``, ``replan_time_max_s``, ``real_time_factor`` (planning time /
         simulated time: below 1 the planner keeps up), ``max_replan_over_ts``, ``fallbacks``
         (count and by kind), ``unsafe_fallbacks`` (the loop drove or held without a verified
-        safe plan: its ``unsafe`` flag, aborts not counted), ``statuses`` (re-plan statuses), ``wall_s``.
+        safe plan: its ``unsafe`` flag, aborts not counted), ``statuses`` (re-plan statuses),
+        ``wall_s``.
     """
     from coverage_opt.certificate import coverage_radius
     from coverage_opt.cover import cover_region
