@@ -125,14 +125,14 @@ def test_check_directions_and_statuses() -> None:
         }
     )
     current = {
-        "solvers.speedup.ipopt_over_interval": 60.0,  # 100/1.5 = 66.7 is the limit: regressed
+        "solvers.speedup.ipopt_over_interval": 45.0,  # 100/2 = 50 is the limit: regressed
         "limits.patrol.square": 1.0,  # 1.1/1.01 = 1.089: improved
         "scaling.growth.total.max": 17.0,  # limit 18: ok
         "limits.kershner.paper.x": 1.3,  # not in the baseline: new
     }
     checks = {c.name: c for c in bl.check_ratios(current, base, skipped_prefixes=["limits.dubins"])}
     assert checks["solvers.speedup.ipopt_over_interval"].status == "regressed"
-    assert checks["solvers.speedup.ipopt_over_interval"].limit == pytest.approx(100 / 1.5)
+    assert checks["solvers.speedup.ipopt_over_interval"].limit == pytest.approx(100 / 2)
     assert checks["limits.patrol.square"].status == "improved"
     assert checks["scaling.growth.total.max"].status == "ok"
     assert checks["limits.dubins.median"].status == "skipped"

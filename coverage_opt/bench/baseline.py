@@ -14,10 +14,11 @@ tolerance:
 
 Tolerances (see :data:`RULES`, chosen by name prefix):
 
-* solver timing ratios (``solvers.speedup.*``, ``solvers.realtime_factor*``): ``0.5``. Ratios
-  of two timings taken in one run on a shared 2-core machine move by 10--30 % between runs;
-  what we want to catch -- a lost vectorisation, a solver rebuilt on every re-plan -- costs a
-  factor >= 2, so 50 % flags those and does not flap.
+* solver timing ratios (``solvers.speedup.*``, ``solvers.realtime_factor*``): ``1.0``. Ratios
+  of two timings taken in one run are steady on an idle machine, but on a shared 2-core
+  machine they grow with the load (ipopt / interval at 5 x 200: 16x at load 3, 28--37x at load
+  5--7); what we want to catch -- a solver rebuilt on every re-plan, a lost vectorisation --
+  costs well over a factor 2 (an IPOPT rebuild is ~50x a warm solve).
 * growth per decade (``scaling.growth.*``, from the fastest repeat of each decade): ``1.0``.
   It compares timings of *different* sizes taken seconds apart, which other load on the machine
   disturbs more (we measured 5x--20x for the same code at load 3--5 on 2 cores); what it is
@@ -62,8 +63,8 @@ Status = Literal["ok", "improved", "regressed", "missing", "skipped", "new"]
 
 RULES: tuple[tuple[str, Better, float], ...] = (
     ("scaling.growth.", "lower", 1.0),
-    ("solvers.speedup.", "higher", 0.5),
-    ("solvers.realtime_factor", "lower", 0.5),
+    ("solvers.speedup.", "higher", 1.0),
+    ("solvers.realtime_factor", "lower", 1.0),
     ("limits.kershner.", "lower", 0.01),
     ("limits.patrol.", "lower", 0.01),
     ("limits.dubins.", "lower", 0.02),
@@ -88,7 +89,7 @@ def rule_for(name: str) -> tuple[Better, float]:
     Examples
     --------
     >>> rule_for("solvers.speedup.ipopt_over_interval")
-    ('higher', 0.5)
+    ('higher', 1.0)
     """
     for prefix, better, tol in RULES:
         if name.startswith(prefix):

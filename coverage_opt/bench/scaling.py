@@ -57,7 +57,9 @@ RADIUS = 1.0
 """Disk radius R_c of every scaling case [m]."""
 
 DECADES: dict[str, tuple[int, ...]] = {
-    "quick": (1_000, 10_000, 100_000),
+    # quick (the --check profile) skips 10^3: its millisecond timings are too noisy to give a
+    # stable growth ratio on a shared machine
+    "quick": (10_000, 100_000),
     "full": (1_000, 10_000, 100_000, 1_000_000),
 }
 REPEATS: dict[int, int] = {1_000: 7, 10_000: 5, 100_000: 3, 1_000_000: 1}

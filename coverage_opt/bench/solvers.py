@@ -49,7 +49,9 @@ REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory", "coverage_opt.trajectory
 SOLVERS: tuple[str, ...] = ("interval", "ipopt", "socp")
 
 GRIDS: dict[str, dict[str, tuple[int, ...]]] = {
-    "quick": {"obstacles": (1, 5), "samples": (50, 200)},
+    # quick (the --check profile): cells large enough that solver time, not call overhead and
+    # scheduling noise, sets the ratio
+    "quick": {"obstacles": (1, 5), "samples": (200, 400)},
     "full": {"obstacles": (1, 2, 5, 8, 16), "samples": (50, 100, 200, 400, 800)},
 }
 LEGS: dict[str, int] = {"quick": 4, "full": 8}
