@@ -293,16 +293,7 @@ def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> 
         dt=dt,
     )
     first = run.replans[0]
-    if run.collision:
-        status = "collision"
-    elif not run.arrived:
-        status = "aborted"
-    elif any(f.unsafe for f in run.fallbacks):
-        status = "unsafe_fallback"
-    elif run.fallbacks:
-        status = "fallback"
-    else:
-        status = first.status
+    status = run.problem or first.status
     kinds = sorted({f.kind for f in run.fallbacks})
     message = (
         f"{run.n_replans} re-plans with {solver!r}, {len(run.fallbacks)} fallbacks"

@@ -259,6 +259,23 @@ class ReplanRun:
         """Solver wall times of every planning call [s]."""
         return np.array([r.solve_time_s for r in self.replans], dtype=float)
 
+    @property
+    def problem(self) -> str | None:
+        """The worst thing that happened, or ``None`` for a clean run.
+
+        In order: ``"collision"``, ``"aborted"`` (arrival time never reached),
+        ``"unsafe_fallback"`` (drove or held without a verified plan), ``"fallback"``.
+        """
+        if self.collision:
+            return "collision"
+        if not self.arrived:
+            return "aborted"
+        if any(f.unsafe for f in self.fallbacks):
+            return "unsafe_fallback"
+        if self.fallbacks:
+            return "fallback"
+        return None
+
 
 def measure_obstacles(
     obstacles: Sequence[Obstacle], t: float, frame: LegFrame
@@ -744,16 +761,7 @@ def execute_leg(
         steps = np.cumsum([0] + [p[0].size for p in run.pieces])
     else:  # pragma: no cover - a leg always has at least one step
         t, states, inputs, steps = np.array([t_start]), np.zeros((1, 4)), np.zeros((1, 2)), [0, 1]
-    if run.collision:
-        status = "collision"
-    elif not run.arrived:
-        status = "aborted"
-    elif any(f.unsafe for f in run.fallbacks):
-        status = "unsafe_fallback"
-    elif run.fallbacks:
-        status = "fallback"
-    else:
-        status = "reached"
+    status = run.problem or "reached"
     return {
         "t": t,
         "states": states,
