@@ -346,6 +346,31 @@ def _executed_legs(run: Any) -> list[dict[str, Any]]:
     return legs
 
 
+def add_patrol(
+    results: dict[str, Any], ratios: dict[str, float], skipped: dict[str, str], names: list[str]
+) -> None:
+    """Run :func:`patrol_planning` for ``names`` and record it in a suite's outputs (in place)."""
+    try:
+        patrol = patrol_planning(names)
+    except Exception as exc:  # noqa: BLE001 - the closed loop is optional here: record why it failed
+        patrol = None
+        skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
+    if patrol is not None:
+        results["patrol"] = patrol
+        for name, rec in patrol["runs"].items():
+            if rec.get("real_time_factor") is not None:
+                ratios[f"solvers.realtime_factor.{name}"] = rec["real_time_factor"]
+            legs = rec.get("legs_executed") or []
+            if legs:
+                rec["dubins_summary"] = {
+                    "dubins": summarize([g["ratio_dubins"] for g in legs]),
+                    "reeds_shepp": summarize([g["ratio_reeds_shepp"] for g in legs]),
+                    "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
+                }
+    elif "solvers.realtime_factor" not in skipped:
+        skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
+
+
 def run(
     profile: str,
     progress: Callable[[str], None] | None = None,
@@ -416,23 +441,5 @@ def run(
         "cells": cells,
     }
     say("  solvers: whole patrol (simulate)")
-    try:
-        patrol = patrol_planning(sorted(available))
-    except Exception as exc:  # noqa: BLE001 - the closed loop is optional here: record why it failed
-        patrol = None
-        skipped["solvers.realtime_factor"] = f"simulate failed: {type(exc).__name__}: {exc}"
-    if patrol is not None:
-        results["patrol"] = patrol
-        for name, rec in patrol["runs"].items():
-            if rec.get("real_time_factor") is not None:
-                ratios[f"solvers.realtime_factor.{name}"] = rec["real_time_factor"]
-            legs = rec.get("legs_executed") or []
-            if legs:
-                rec["dubins_summary"] = {
-                    "dubins": summarize([g["ratio_dubins"] for g in legs]),
-                    "reeds_shepp": summarize([g["ratio_reeds_shepp"] for g in legs]),
-                    "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
-                }
-    elif "solvers.realtime_factor" not in skipped:
-        skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
+    add_patrol(results, ratios, skipped, sorted(available))
     return {"results": results, "ratios": ratios, "targets": targets, "skipped": skipped}
