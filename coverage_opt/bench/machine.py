@@ -13,24 +13,17 @@ import os
 import platform
 import subprocess
 import sys
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from coverage_opt.experiments.meta import PACKAGES as _RECORD_PACKAGES
+from coverage_opt.experiments.meta import package_versions as _record_versions
+
 __all__ = ["describe_machine", "cpu_info", "memory_total_bytes", "package_versions"]
 
-PACKAGES: tuple[str, ...] = (
-    "coverage-opt",
-    "numpy",
-    "scipy",
-    "shapely",
-    "casadi",
-    "cvxpy",
-    "clarabel",
-    "matplotlib",
-    "ompl",
-)
-"""Distributions whose versions are recorded (``None`` when not installed)."""
+PACKAGES: tuple[str, ...] = (*_RECORD_PACKAGES, "ompl")
+"""Distributions whose versions are recorded (``None`` when not installed): those of every run
+record (:data:`coverage_opt.experiments.meta.PACKAGES`) plus OMPL."""
 
 THREAD_ENV: tuple[str, ...] = (
     "OPENBLAS_NUM_THREADS",
@@ -113,18 +106,11 @@ def memory_total_bytes(path: str | Path = "/proc/meminfo") -> int | None:
 
 
 def package_versions(names: tuple[str, ...] = PACKAGES) -> dict[str, str | None]:
-    """Installed versions of ``names`` (``None`` for a missing distribution)."""
-    out: dict[str, str | None] = {}
-    for name in names:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    if out.get("coverage-opt") is None:
-        from coverage_opt import __version__
+    """Installed versions of ``names`` (``None`` for a missing distribution) and ``python``.
 
-        out["coverage-opt"] = f"{__version__} (source checkout)"
-    return out
+    The run records' function: :func:`coverage_opt.experiments.meta.package_versions`.
+    """
+    return _record_versions(names)
 
 
 def _blas() -> dict[str, Any]:
