@@ -37,6 +37,26 @@ inputs' own resolution: a coordinate of magnitude X is only known to half an ulp
 cover given at the origin by that much; the certificate cannot know which digits were lost
 before it was called.
 
+Fast path (issue 8; ``fast`` of :func:`certify`). For a lattice cover of a large region Qhull
+over all N centres dominates the cost. A centre whose six nearest centres form a regular hexagon
+around it is *interior*: its cell w.r.t. those 7 sites is a hexagon with vertices at distance
+``rho`` (about R_c for a hex cover), and its true cell is a subset, so its points are within
+``rho`` of it; ``U`` is the largest ``rho``. An interior centre that is a Voronoi neighbour of a
+non-interior ("ring") centre r is within ``2 U`` of r (their common edge lies in the hexagon),
+and a cell is the intersection of the half-planes of its Voronoi neighbours, so triangulating
+only the ring centres, the interior centres within ``2 U`` of them and the dummies (placed from
+all centres) gives every ring cell exactly. Its candidates are points of Ω (or within the
+rounding slack), evaluated against *all* centres, so their maximum ``M`` never exceeds the true
+radius; a candidate whose nearest centre is an excluded interior one lies in that centre's
+cell, hence is within ``U``. The true radius is ``max(M, interior contribution) <=
+max(M, U)``, so when ``M >= U (1 - 1e-12)`` (a lattice cover: the ring cells share hexagon
+vertices with interior cells) ``M`` is the radius to 1e-12; otherwise, or when ``U`` exceeds
+R_c (interior cells could then be uncovered), the full triangulation is used. With ``U <= R_c``
+every uncovered candidate belongs to a ring cell, so the uncovered points and the cells of the
+area below are the same. Only the triangulated sites' tree picks the cells for the area, so in
+an exact tie within the 1e-9 slack between an excluded interior centre and a ring centre the
+area could omit that interior cell's sliver (< 1e-4 pi R_c^2, see below).
+
 The *uncovered area* is computed cell by cell: in the cell of ``p_i`` a point is covered iff it
 lies in the disk of ``p_i``, so the uncovered area is the sum over the cells with a vertex
 farther than ``R_c`` of ``area((cell_i ∩ Ω) minus disk_i)``. The disks are replaced by inscribed
@@ -62,6 +82,12 @@ __all__ = ["CoverageCertificate", "certify", "coverage_radius", "region_cells", 
 
 COMPLETE_RTOL = 1e-9
 """Relative slack accepted for floating-point rounding: complete iff radius <= R_c (1 + 1e-9)."""
+
+FAST_MIN_CENTERS = 2000
+"""``certify`` tries the hexagonal-interior fast path from this many centres on."""
+
+FAST_RTOL = 1e-12
+"""The fast path is used only if its radius is >= U (1 - FAST_RTOL) (module notes)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -174,18 +200,25 @@ def _circumcenters(p: FloatArray) -> FloatArray:
     return a + np.stack([ux, uy], axis=1)
 
 
-def _build(geom: shapely.Geometry, centers: FloatArray) -> _Diagram:
+def _build(
+    geom: shapely.Geometry, centers: FloatArray, subset: np.ndarray | None = None
+) -> _Diagram:
     """Candidate points (module notes, items 1-3) for the unique ``centers``.
 
     The Voronoi diagram is taken as the dual of the Delaunay triangulation (Qhull): its vertices
     are the triangles' circumcentres and its edges join the circumcentres of adjacent triangles.
+    With ``subset`` (indices into ``centers``) only those sites are triangulated (the fast path,
+    see :func:`_fast_subset`); the dummies are still placed from all ``centers``, and the
+    returned diagram's ``centers``/``tree`` are the subset's.
     """
     shapely.prepare(geom)
     verts = shapely.get_coordinates(shapely.get_rings(shapely.get_parts(geom)))
-    tree = cKDTree(centers)
-    n = len(centers)
     lo = np.minimum(verts.min(axis=0), centers.min(axis=0))
     hi = np.maximum(verts.max(axis=0), centers.max(axis=0))
+    if subset is not None:
+        centers = centers[subset]
+    tree = cKDTree(centers)
+    n = len(centers)
     mid, diag = (lo + hi) / 2, float(np.hypot(*(hi - lo))) + 1e-300
     far = 10.0 * diag
     dummies = mid + far * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
@@ -272,6 +305,7 @@ def certify(
     *,
     area: bool = True,
     quad_segs: int = 64,
+    fast: bool | None = None,
 ) -> CoverageCertificate:
     """Certify a disk cover of a region: exact coverage radius and uncovered area.
 
@@ -287,6 +321,10 @@ def certify(
         Compute the uncovered area (only costs anything when the cover is incomplete).
     quad_segs : int
         Segments per quarter circle of the polygonal disks used for the area.
+    fast : bool or None
+        Use the hexagonal-interior fast path (module notes) when it can prove the result;
+        ``None`` (default) tries it for ``>= FAST_MIN_CENTERS`` centres, ``False`` never does.
+        The coverage radius, completeness and uncovered points are the same either way.
 
     Returns
     -------
@@ -313,11 +351,23 @@ def certify(
             False, witness[None, :], 0, quad_segs,
         )
     origin, geom = _local_frame(world)
-    diagram = _build(geom, np.unique(pts - origin, axis=0))
-    dist, _ = diagram.tree.query(diagram.candidates)
+    local = np.unique(pts - origin, axis=0)
+    limit = radius * (1.0 + COMPLETE_RTOL)
+    diagram = None
+    use_fast = len(local) >= FAST_MIN_CENTERS if fast is None else fast
+    if use_fast:
+        full_tree = cKDTree(local)
+        subset, bound = _fast_subset(local, full_tree)
+        if len(subset) < len(local) and bound <= limit:
+            sub = _build(geom, local, subset)
+            dist, _ = full_tree.query(sub.candidates)
+            if len(dist) and dist.max() >= bound * (1.0 - FAST_RTOL):
+                diagram = sub
+    if diagram is None:
+        diagram = _build(geom, local)
+        dist, _ = diagram.tree.query(diagram.candidates)
     k = int(np.argmax(dist))
     cov = float(dist[k])
-    limit = radius * (1.0 + COMPLETE_RTOL)
     complete = cov <= limit
     bad = dist > limit
     uncovered_points = diagram.candidates[bad]
@@ -331,6 +381,53 @@ def certify(
         radius, cov, diagram.candidates[k] + origin, uncovered, bool(complete),
         uncovered_points + origin, len(diagram.candidates), quad_segs,
     )
+
+
+def _fast_subset(centers: FloatArray, tree: cKDTree) -> tuple[np.ndarray, float]:
+    """Sites to triangulate on the fast path, and the bound U on the interior cells' radius.
+
+    A centre is *interior* when its six nearest other centres form a regular hexagon around it
+    (equal distances and 60° gaps, to a relative 1e-6). Its cell w.r.t. those 7 sites is the
+    hexagon whose vertices are the circumcentres of the centre and two angularly consecutive
+    neighbours; the cell w.r.t. all sites is a subset, so no point of it is farther than
+    ``rho`` (the largest of those six circumradii) from its centre; ``U = max rho``. Every
+    other centre is a *ring* centre. An interior centre q sharing a Voronoi edge with a ring
+    centre r shares a point x with |x - q| = |x - r| <= U, so |q - r| <= 2 U: the ring centres
+    plus the interior ones within 2 U of a ring centre contain every Voronoi neighbour of every
+    ring centre (and of the far dummies), hence give the ring cells exactly.
+    """
+    n = len(centers)
+    every = np.arange(n)
+    if n < 7:
+        return every, float("inf")
+    d, j = tree.query(centers, k=7)
+    q = centers[j[:, 1:]] - centers[:, None, :]
+    ang = np.arctan2(q[..., 1], q[..., 0])
+    order = np.argsort(ang, axis=1)
+    q = np.take_along_axis(q, order[..., None], axis=1)
+    ang = np.take_along_axis(ang, order, axis=1)
+    gaps = np.diff(np.concatenate([ang, ang[:, :1] + 2.0 * np.pi], axis=1), axis=1)
+    nd = d[:, 1:]
+    s = nd.mean(axis=1)
+    interior = (
+        (nd[:, 0] > 0)
+        & np.all(np.abs(nd - s[:, None]) <= 1e-6 * s[:, None], axis=1)
+        & np.all(np.abs(gaps - np.pi / 3.0) <= 1e-6, axis=1)
+    )
+    if not np.any(interior) or np.all(interior):
+        return every, float("inf")
+    b, c = q[interior], np.roll(q[interior], -1, axis=1)
+    den = 2.0 * _cross(b, c)
+    bb, cc = np.einsum("ijk,ijk->ij", b, b), np.einsum("ijk,ijk->ij", c, c)
+    ux = (c[..., 1] * bb - b[..., 1] * cc) / den
+    uy = (b[..., 0] * cc - c[..., 0] * bb) / den
+    bound = float(np.max(np.hypot(ux, uy)))
+    ring = every[~interior]
+    inner = every[interior]
+    near, _ = cKDTree(centers[ring]).query(
+        centers[inner], distance_upper_bound=2.0 * bound * (1.0 + 1e-6)
+    )
+    return np.sort(np.concatenate([ring, inner[np.isfinite(near)]])), bound
 
 
 def _uncovered_area(
