@@ -196,3 +196,25 @@ def test_cover_without_centres_is_a_clear_error(tmp_path, capsys):
     assert main(["patrol", "--region", str(f), "--radius", "1"]) == 2
     err = capsys.readouterr().err
     assert "no disk centres" in err and "smaller radius" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "known bug: on this thin triangle the neighbour graph splits into 4 components joined "
+        "only by bridges; the walk starts at an isolated centre, jumps to the end leaf, backs out "
+        "in reverse once and then cannot turn around, so `complete` stops after 2 of 9 centres"
+    ),
+)
+def test_complete_visits_every_centre_on_a_thin_triangle():
+    # Found by the property test above (hypothesis); full-precision vertices.
+    region = Region.from_vertices(
+        [
+            [-11.274874615927784, -3.5808164278350967],
+            [8.19796064307719, 1.1178530141101288],
+            [-11.044140149036638, -0.9098393248295381],
+        ]
+    )
+    assert region.is_convex
+    path = plan_patrol(cover_region(region, 1.0), mode="complete")
+    assert path.visited_fraction == 1.0
