@@ -39,7 +39,10 @@ path ``P`` (eq. (11)) and gives every waypoint a heading for the trajectory stag
   leaf) means going back the way it came. Such a leg is driven in **reverse** (``gears == -1``,
   a cusp at the leaf): the robot keeps facing the leaf and backs out, which is again a chained
   form leg in the frame along the reversed leg direction. Jump paths use a reverse leg only when
-  no forward path exists, so reverse legs appear only where a leaf forces them. With
+  no forward path exists, so reverse legs appear only where a leaf forces them; when the leaf
+  ends a straight corridor (e.g. centres chained by collinear bridges on a thin region) the
+  robot backs out along the corridor and may reach the next unvisited centre in reverse, still
+  facing the leaf, and drives on forward from there. With
   ``wheelbase=l`` the headings are further adjusted (:func:`refine_headings`) so that the legs
   are also joinable in the frames of the rear-axle points, the frames the trajectory stage uses.
 
@@ -729,7 +732,12 @@ def _jump(
     visited: np.ndarray,
     bd: FloatArray,
 ) -> Legs | None:
-    """Path from the dead end ``u`` to the nearest unvisited centre through visited ones."""
+    """Path from the dead end ``u`` to the nearest unvisited centre through visited ones.
+
+    Arrives driving forward when any such path exists (fewest reverse legs, then shortest);
+    otherwise, as a last resort, the arrival may be a reverse leg (backing out of a straight
+    corridor that ends in a leaf, where turning round would need a turn of pi).
+    """
     through = visited
     target = ~visited
     found = _node_search(graph, pts, u, phi, through, target, bd)
@@ -748,9 +756,14 @@ def _jump(
         legs = best[1] if best is not None else None
     if legs is not None and _turns_ok(phi, _leg_headings(pts, u, legs)):
         return legs
-    return _state_search(
+    legs = _state_search(
         graph, u, phi, through, lambda x, _h, g: bool(target[x]) and g == 1, bd
     )
+    if legs is None and phi is not None:
+        # Last resort: a straight corridor behind a leaf (e.g. collinear bridges on a thin
+        # region) cannot be left forward; back out along it and reach the target in reverse.
+        legs = _state_search(graph, u, phi, through, lambda x, _h, _g: bool(target[x]), bd)
+    return legs
 
 
 def _arrivals_against(graph: _Graph, node: int, heading: float) -> IntArray:
@@ -840,7 +853,8 @@ def spiral_walk(
     (if the current centre is on the boundary or the boundary is straight ahead: the side used
     last, initially ``sense``), then to the lowest index. In ``complete`` mode a dead end is left
     by the shortest path through visited centres to the nearest unvisited one, arriving forward
-    (see :func:`_jump`); the spiral continues from there.
+    (see :func:`_jump`; in reverse only when no forward arrival exists, out of a straight
+    corridor behind a leaf); the spiral continues from there.
 
     Parameters
     ----------
@@ -977,7 +991,9 @@ def spiral_walk(
             kinds.append(LEG_JUMP)
             prev, u = u, w
         d = pts[u] - pts[prev]
-        phi = math.atan2(d[1], d[0])  # the target is always reached driving forward
+        phi = math.atan2(d[1], d[0])  # heading direction on arrival (facing back if reversed)
+        if legs[-1][1] == -1:
+            phi = _wrap(phi + math.pi)
         constrained = True
         order.append(u)
         seen[u] = 1

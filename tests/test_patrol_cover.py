@@ -198,14 +198,6 @@ def test_cover_without_centres_is_a_clear_error(tmp_path, capsys):
     assert "no disk centres" in err and "smaller radius" in err and len(err.splitlines()) == 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "known bug: on this thin triangle the neighbour graph splits into 4 components joined "
-        "only by bridges; the walk starts at an isolated centre, jumps to the end leaf, backs out "
-        "in reverse once and then cannot turn around, so `complete` stops after 2 of 9 centres"
-    ),
-)
 def test_complete_visits_every_centre_on_a_thin_triangle():
     # Found by the property test above (hypothesis); full-precision vertices.
     region = Region.from_vertices(
@@ -216,5 +208,13 @@ def test_complete_visits_every_centre_on_a_thin_triangle():
         ]
     )
     assert region.is_convex
-    path = plan_patrol(cover_region(region, 1.0), mode="complete")
-    assert path.visited_fraction == 1.0
+    cov = cover_region(region, 1.0)
+    for wheelbase in (0.0, 0.5):
+        for closed in (False, True):
+            path = plan_patrol(cov, mode="complete", closed=closed, wheelbase=wheelbase)
+            assert path.visited_fraction == 1.0
+            assert check_patrol(path) == ()
+            # the graph is a chain 0-...-4 =5-6= 7 =8 (=: bridges); the walk starts at the
+            # isolated 7, jumps to the end 8 and backs out along the straight corridor 8-7-6
+            assert path.route[:4].tolist() == [7, 8, 7, 6]
+            assert path.gears[:3].tolist() == [1, -1, -1]
