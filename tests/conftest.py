@@ -4,7 +4,7 @@ Hypothesis: local runs draw fresh random examples every time (so property tests 
 new counter-examples); CI (``CI`` set in the environment, as `.ci/run` is run) uses the
 ``ci`` profile, which derandomises the examples so that a landing does not depend on the luck
 of the draw. A counter-example found locally is a bug to fix or to record as a strict xfail
-regression test (see ``tests/test_patrol_cover.py``), never a reason to loosen a property.
+regression test, never a reason to loosen a property.
 """
 
 from __future__ import annotations
