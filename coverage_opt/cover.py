@@ -40,6 +40,7 @@ from coverage_opt.region import Region
 from coverage_opt.types import FloatArray, IntArray
 
 __all__ = [
+    "check_positive",
     "SQRT3",
     "DENSITY_LIMIT",
     "MAX_LATTICE_POINTS",
@@ -85,7 +86,8 @@ NOT_ON_LATTICE = -1
 """Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""
 
 
-def _check_positive(name: str, value: float) -> float:
+def check_positive(name: str, value: float | str) -> float:
+    """Parse a finite number > 0, raising a one-line :class:`InvalidParameterError` naming it."""
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
@@ -255,8 +257,8 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     >>> paper_counts(1.0, 1.0, 1.0)
     (2, 1)
     """
-    x_w, y_w = _check_positive("x_w", x_w), _check_positive("y_w", y_w)
-    radius = _check_positive("radius", radius)
+    x_w, y_w = check_positive("x_w", x_w), check_positive("y_w", y_w)
+    radius = check_positive("radius", radius)
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
     if not (math.isfinite(t) and math.isfinite(s)):
@@ -490,8 +492,8 @@ def cover_rectangle(
     >>> c.n, c.m, c.count, c.complete
     (7, 7, 49, True)
     """
-    x_w, y_w = _check_positive("x_w", x_w), _check_positive("y_w", y_w)
-    radius = _check_positive("radius", radius)
+    x_w, y_w = check_positive("x_w", x_w), check_positive("y_w", y_w)
+    radius = check_positive("radius", radius)
     pattern = paper_pattern(x_w, y_w, radius, max_points=max_points)
     region = Region(box(0.0, 0.0, x_w, y_w))
     rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
@@ -556,7 +558,7 @@ def cover_region(
     >>> cover_region(sq, 1.0, drop_outside=False).complete
     True
     """
-    radius = _check_positive("radius", radius)
+    radius = check_positive("radius", radius)
     max_points = _check_max_points(max_points)
     if not isinstance(region, Region):
         raise InvalidParameterError(f"region must be a Region, got {type(region).__name__}")

@@ -7,20 +7,10 @@ import math
 from typing import Any
 
 from coverage_opt.commands._util import print_json
+from coverage_opt.cover import check_positive as parse_positive
 from coverage_opt.errors import InvalidParameterError
 
 __all__ = ["register", "run", "parse_positive"]
-
-
-def parse_positive(name: str, text: str) -> float:
-    """Parse a finite number > 0, raising a one-line :class:`InvalidParameterError`."""
-    try:
-        value = float(text)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be a number, got {text!r}") from exc
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameterError(f"{name} must be finite and > 0, got {text!r}")
-    return value
 
 
 def _parse_count(name: str, text: str) -> int:
