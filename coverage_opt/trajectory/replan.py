@@ -30,9 +30,24 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
 * ``"hold"``: stop (``u1 = u2 = 0``) for ``Ts`` if the stationary robot disk stays clear of
   every predicted obstacle over the step (the true constraint (2), closest approach exact); the
   arrival time moves by the held time;
-* otherwise the less bad of the two, by the predicted clearance over the step (both flagged
-  ``unsafe``): ``"previous_plan"`` keeps driving the last verified plan (verified against older
-  predictions), ``"hold_unsafe"`` stops anyway (also when there is no plan at all).
+* ``"escape"`` (``escape=True``, the default): drive for ``Ts`` the motion primitive
+  (forward/reverse at constant steering targets, or stop) of :mod:`.escape` that maximises the
+  predicted body-disk clearance over ``escape_horizon`` steps (inside the region ``Omega`` when
+  ``region`` is given), then re-plan from the new state; the arrival time moves by ``Ts``.
+  Flagged ``unsafe`` only when the best primitive's predicted clearance over the horizon is
+  still negative; if so and the previous plan's predicted clearance over the step is larger
+  than the escape's, ``"previous_plan"`` is driven instead;
+* without escape (``escape=False``) the less bad of the two, by the predicted clearance over the
+  step (both flagged ``unsafe``): ``"previous_plan"`` keeps driving the last verified plan
+  (verified against older predictions), ``"hold_unsafe"`` stops anyway (also when there is no
+  plan at all).
+
+When the robot has left the leg frame's chart (an escape turned it more than ``pi/2`` off the
+leg direction, or backed it out), the leg is re-planned in a new frame from the current pose to
+the same goal (``"reframe"``, like the start legs of :mod:`coverage_opt.simulate`); when even
+that is impossible (the goal more than ``pi/2`` off the heading) the run stops (``"abort"``,
+``arrived = False``) unless an obstacle is predicted to hit the held robot, in which case it
+escapes first.
 
 The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
 ``arrived = False``). Nothing is ever driven without a record saying why.
@@ -52,9 +67,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.chained import Index
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.errors import CoverageOptError, InvalidParameterError, SingularityError
 from coverage_opt.leg import LegFrame, LegPlan, integrate_inputs, plan_leg, wrap_angle
 from coverage_opt.obstacles import Obstacle
+from coverage_opt.trajectory.escape import PredictedObstacle, choose_escape, drive_primitive
 from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
@@ -144,12 +160,17 @@ class FallbackRecord:
     t : float
         When [s].
     kind : str
-        ``"stretch"``, ``"hold"``, ``"previous_plan"``, ``"hold_unsafe"`` or ``"abort"``.
+        ``"stretch"``, ``"hold"``, ``"escape"``, ``"previous_plan"``, ``"hold_unsafe"``,
+        ``"reframe"`` or ``"abort"``.
     t_arrival : float
         Arrival time after the decision [s].
     unsafe : bool
-        True when the robot moves (or stays) without a verified safe plan.
+        True when the robot moves (or stays) without a verified safe plan (an escape: when the
+        chosen primitive's predicted clearance is negative).
     detail : str
+    data : dict or None
+        Machine-readable decision data (``"escape"``: :meth:`.escape.EscapeDecision.to_dict`,
+        every candidate primitive with its predicted clearance).
     """
 
     t: float
@@ -157,6 +178,7 @@ class FallbackRecord:
     t_arrival: float
     unsafe: bool
     detail: str
+    data: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict for JSON."""
@@ -172,10 +194,11 @@ class StepRecord:
     t0, t1 : float
         Step interval [s].
     kind : str
-        ``"plan"`` (verified plan driven), ``"hold"``, ``"hold_unsafe"`` or ``"previous_plan"``.
+        ``"plan"`` (verified plan driven), ``"hold"``, ``"escape"``, ``"hold_unsafe"`` or
+        ``"previous_plan"``.
     z_start : tuple of 4 floats
         Chained state (leg frame) of the executed state at ``t0``: the driven plan's boundary
-        data.
+        data (NaN where the state is outside the frame's chart, e.g. after an escape).
     z_planned_end : tuple of 4 floats
         Chained state the driven plan predicts at ``t1``.
     z_executed_end : tuple of 4 floats
@@ -198,6 +221,7 @@ class ReplanRun:
     ----------
     solver : str
     frame : LegFrame
+        The first plan's leg frame.
     replans : tuple of ReplanRecord
     fallbacks : tuple of FallbackRecord
     trajectory : dict of numpy.ndarray
@@ -227,6 +251,9 @@ class ReplanRun:
         The executed steps, in order (continuity checks).
     pieces : tuple of (t, states, inputs)
         The executed samples of every step, both step ends included.
+    extras : dict
+        ``final_frame`` (the leg frame at the end: differs from ``frame`` after a
+        ``"reframe"``), ``escapes`` (number of escape steps).
     """
 
     solver: str
@@ -297,9 +324,14 @@ def _times(t0: float, t1: float, dt: float) -> FloatArray:
     return np.linspace(t0, t1, n + 1)
 
 
-def _hold_clearance(q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span):
+def _hold_clearance(
+    q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span, mirrored=False
+):
     """Predicted clearance of the stationary robot disk over ``[0, span]`` (exact) [m]."""
-    p = frame.points_to_local(q[:2])
+    centre = q[:2]
+    if mirrored:  # the real body disk: the guide point reflected through the rear axle
+        centre = centre - vehicle.wheelbase * np.array([math.cos(q[2]), math.sin(q[2])])
+    p = frame.points_to_local(centre)
     worst = math.inf
     for ob in measured:
         c = np.asarray(ob.center) - p
@@ -341,6 +373,10 @@ def run_replanning(
     options: Mapping[str, Any] | None = None,
     max_stretch: int = 3,
     max_delay: float | None = None,
+    escape: bool = True,
+    escape_horizon: int = 2,
+    region: Any = None,
+    mirrored: bool = False,
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -384,6 +420,16 @@ def run_replanning(
         Stretch attempts per fallback.
     max_delay : float, optional
         Largest total delay of the arrival [s]; default: the planned duration.
+    escape : bool
+        Use the escape fallback (:mod:`.escape`) before driving or holding unsafely.
+    escape_horizon : int
+        Escape scoring horizon in steps ``Ts``.
+    region : shapely Polygon or Region, optional
+        ``Omega``: escape primitives leaving it are ranked last.
+    mirrored : bool
+        The states are those of the mirrored car of a reverse leg
+        (:func:`coverage_opt.simulate.mirror_states`): the fallbacks' own clearance predictions
+        (hold, escape) put the body disk on the real robot's guide point.
 
     Returns
     -------
@@ -416,6 +462,7 @@ def run_replanning(
         goal_steer=goal_steer,
     )
     frame = plan0.frame
+    frame0 = frame
     t_planned = plan0.t_arrival
     cap = (t_planned - plan0.t_start) if max_delay is None else float(max_delay)
     t_end = t_planned
@@ -497,9 +544,27 @@ def run_replanning(
         step_end = min(t + sample_period, t_end)
         if t_end - step_end < 1e-6:
             step_end = t_end
-        plan, problem, res, check, rec = attempt(t, t_end, "plan")
         chosen: tuple[LegPlan, float] | None = None
-        if check is not None and check.ok:
+        chart_error: str | None = None
+        try:
+            plan, problem, res, check, rec = attempt(t, t_end, "plan")
+        except (SingularityError, InvalidParameterError) as exc:
+            # the state left the leg frame's chart (after an escape): a new frame from here
+            reason = " ".join(str(exc).split())
+            try:
+                frame = LegFrame.from_poses(
+                    Pose(float(q[0]), float(q[1]), float(q[2])), goal, vehicle.wheelbase
+                )
+                fallbacks.append(
+                    FallbackRecord(t, "reframe", t_end, False, f"new leg frame: {reason}")
+                )
+                prev_a6, prev_side, last = None, None, None
+                plan, problem, res, check, rec = attempt(t, t_end, "plan")
+            except CoverageOptError as exc2:
+                chart_error = f"{reason}; no new frame: {' '.join(str(exc2).split())}"
+        if chart_error is not None:
+            pass
+        elif check is not None and check.ok:
             chosen = (plan, float(res.alpha))
             replans.append(rec)
         else:
@@ -548,7 +613,7 @@ def run_replanning(
             q = q_int[-1]
             t = step_end
             continue
-        # ---- fallback 2: hold if safe, 3: previous plan, 4: hold anyway
+        # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
         measured, _ = measure_now(t, q)
         span = sample_period
         delay = (t_end + span) - t_planned
@@ -556,7 +621,16 @@ def run_replanning(
             fallbacks.append(FallbackRecord(t, "abort", t_end, True, "delay cap reached"))
             arrived = False
             break
-        hold_c = _hold_clearance(q, measured, frame, vehicle, span)
+        # with the escape fallback, holding counts as safe only over the escape horizon: a
+        # hold that is safe for one step but not for the next wastes the step an escape needs
+        look = span * (escape_horizon if escape else 1)
+        hold_c = _hold_clearance(q, measured, frame, vehicle, look, mirrored)
+        if chart_error is not None and (hold_c >= 0.0 or not escape):
+            fallbacks.append(
+                FallbackRecord(t, "abort", t_end, hold_c < 0.0, f"cannot re-plan: {chart_error}")
+            )
+            arrived = False
+            break
         if hold_c >= 0.0:
             fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
             t_end += span
@@ -570,6 +644,56 @@ def run_replanning(
         if last is not None and last[0].t_arrival - t > _EPS_T:
             step_end = min(t + sample_period, last[0].t_arrival)
             prev_c = _plan_clearance(last[0], last[1], t, step_end, measured, vehicle)
+        if escape:
+            world_obs = [
+                PredictedObstacle(
+                    tuple(float(v) for v in frame.points_to_world(m.center)),  # type: ignore[arg-type]
+                    tuple(float(v) for v in frame.vectors_to_world(m.velocity)),  # type: ignore[arg-type]
+                    m.radius,
+                )
+                for m in measured
+            ]
+            dec = choose_escape(
+                q,
+                world_obs,
+                vehicle,
+                span,
+                goal=(goal.x, goal.y),
+                region=region,
+                horizon_steps=escape_horizon,
+                mirrored=mirrored,
+            )
+            best = dec.chosen
+            if not dec.unsafe or best.clearance_step >= prev_c:
+                detail = (
+                    f"{best.primitive.name}: predicted clearance {best.clearance:.3g} m over "
+                    f"{dec.horizon:.3g} s ({best.clearance_step:.3g} m over the step), "
+                    f"{hold_c:.3g} m holding"
+                    + ("" if last is None else f", {prev_c:.3g} m on the previous plan")
+                    + ("" if chart_error is None else f"; {chart_error}")
+                )
+                fallbacks.append(
+                    FallbackRecord(t, "escape", t_end + span, dec.unsafe, detail, dec.to_dict())
+                )
+                t_end += span
+                tt = _times(t, t + span, dt)
+                q_int, u_int = drive_primitive(
+                    vehicle, q, tt, best.primitive, dec.steer_rate, max_step=sample_period
+                )
+                pieces.append((tt, q_int, u_int))
+                steps.append(
+                    StepRecord(
+                        t,
+                        t + span,
+                        "escape",
+                        _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
+                        _chained_local(np.asarray(best.end_state), frame, vehicle),  # type: ignore[arg-type]
+                        _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
+                    )
+                )
+                q = q_int[-1]
+                t = t + span
+                continue
         if prev_c > hold_c:
             plan_p, alpha = last  # type: ignore[misc]
             fallbacks.append(
@@ -617,7 +741,7 @@ def run_replanning(
     end = np.array([traj["x"][-1], traj["y"][-1], traj["theta"][-1]])
     return ReplanRun(
         solver=solver,
-        frame=frame,
+        frame=frame0,
         replans=tuple(replans),
         fallbacks=tuple(fallbacks),
         trajectory=traj,
@@ -635,11 +759,17 @@ def run_replanning(
         verifier_disagreements=sum(1 for r in replans if r.verifier_disagrees),
         steps=tuple(steps),
         pieces=tuple(pieces),
+        extras={"final_frame": frame, "escapes": sum(1 for f in fallbacks if f.kind == "escape")},
     )
 
 
 def _chained_local(q: FloatArray, frame: LegFrame, vehicle: Vehicle) -> tuple[float, ...]:
-    return tuple(float(v) for v in state_to_chained(frame.states_to_local(q), vehicle.wheelbase))
+    """Chained state in the frame; NaN outside its chart (possible after an escape)."""
+    try:
+        z = state_to_chained(frame.states_to_local(q), vehicle.wheelbase)
+    except SingularityError:
+        return (math.nan,) * 4
+    return tuple(float(v) for v in z)
 
 
 def _record(
@@ -730,7 +860,8 @@ def execute_leg(
     """One forward leg from ``state`` at ``t_start`` for a patrol simulation (plain data).
 
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
-    ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``) for
+    ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
+    ``escape``, ``escape_horizon``, ``region``, ``mirrored``) for
     executors such as :func:`coverage_opt.simulate.replan_executor`.
 
     Returns
@@ -777,6 +908,7 @@ def execute_leg(
                 "message": f.detail,
                 "unsafe": f.unsafe,
                 "t_arrival": f.t_arrival,
+                "data": f.data,
             }
             for f in run.fallbacks
         ],
