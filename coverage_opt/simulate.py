@@ -31,7 +31,12 @@ steering ``-phi``, inputs ``-u``, guide point reflected through the rear axle; t
 path, on which the planner's clearance margin is written, is the same.
 
 **Fallback and skip policy.** Inside a leg the re-planning loop applies its own documented
-fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.replan`). A leg that
+fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.replan`), including
+the escape manoeuvre (:mod:`coverage_opt.trajectory.escape`) when an obstacle would hit the
+held robot; the escape stays inside the region ``Omega`` when it can. After an escape the leg
+is re-planned from the new state (in a new leg frame if the robot left the old one's chart);
+a leg that cannot be re-planned at all ends there, and the route continues from the current
+pose (turning legs of :func:`approach_poses` as for any start). A leg that
 ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
 where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
 the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
@@ -259,6 +264,11 @@ class LegRequest:
     max_delay : float or None
         Largest delay of the arrival the executor's fallbacks may add (holding while the leg
         is blocked) before giving up [s]; ``None`` = the executor's default.
+    mirrored : bool
+        ``state`` and ``goal`` are those of the mirrored car of a reverse leg
+        (:func:`mirror_states`): the real body disk is centred on the reflection of the
+        request's guide point through the rear axle (for the executor's own clearance
+        predictions, e.g. the escape fallback).
     """
 
     state: FloatArray
@@ -268,6 +278,7 @@ class LegRequest:
     sense: Callable[[float, FloatArray], list[Measurement]]
     duration: float | None = None
     max_delay: float | None = None
+    mirrored: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -404,6 +415,7 @@ def _execute_leg(
             lambda t, state: sense(t, mirror_states(state, l)),
             leg_duration(mq, mgoal, vehicle, index),
             max_delay,
+            mirrored=True,
         )
     )
     return LegRun(
@@ -916,7 +928,9 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
     state and time, with the configured solver, index, ``Ts`` and samples, the request's leg
     duration and delay cap, the true obstacles (for the loop's own clearance check) and the
     robot's sensor as the loop's ``sense`` callback (only sensed obstacles, with their noise).
-    The loop's fallbacks (stretch, hold, previous plan, abort) are reported as they are; the
+    The loop's fallbacks (stretch, hold, escape, previous plan, abort) are reported as they
+    are; the escape fallback keeps the robot inside the region ``Omega`` when it can
+    (``region=config.region``) and knows whether the leg is mirrored (``req.mirrored``). The
     patrol loop counts a leg as reached when the loop arrived within the reach tolerance.
     """
     from coverage_opt.trajectory.replan import execute_leg
@@ -939,6 +953,8 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             n_samples=config.samples,
             dt=opts.dt,
             max_delay=req.max_delay,
+            region=config.region,
+            mirrored=req.mirrored,
         )
         return LegRun(
             t=np.asarray(out["t"], dtype=float),

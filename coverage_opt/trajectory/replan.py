@@ -36,7 +36,10 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
   ``region`` is given), then re-plan from the new state; the arrival time moves by ``Ts``.
   Flagged ``unsafe`` only when the best primitive's predicted clearance over the horizon is
   still negative; if so and the previous plan's predicted clearance over the step is larger
-  than the escape's, ``"previous_plan"`` is driven instead;
+  than the escape's, ``"previous_plan"`` is driven instead. After an escape, a safe hold with
+  the wheels turned straightens them in place (``"straighten"``: ``x, y, theta`` held,
+  ``phidot = u2`` at the steering-rate limit, without one ``2 phi_max / Ts``), because from
+  full lock no chained-form plan may keep ``|phi| <= phi_max``;
 * without escape (``escape=False``) the less bad of the two, by the predicted clearance over the
   step (both flagged ``unsafe``): ``"previous_plan"`` keeps driving the last verified plan
   (verified against older predictions), ``"hold_unsafe"`` stops anyway (also when there is no
@@ -160,8 +163,8 @@ class FallbackRecord:
     t : float
         When [s].
     kind : str
-        ``"stretch"``, ``"hold"``, ``"escape"``, ``"previous_plan"``, ``"hold_unsafe"``,
-        ``"reframe"`` or ``"abort"``.
+        ``"stretch"``, ``"hold"``, ``"straighten"``, ``"escape"``, ``"previous_plan"``,
+        ``"hold_unsafe"``, ``"reframe"`` or ``"abort"``.
     t_arrival : float
         Arrival time after the decision [s].
     unsafe : bool
@@ -194,8 +197,8 @@ class StepRecord:
     t0, t1 : float
         Step interval [s].
     kind : str
-        ``"plan"`` (verified plan driven), ``"hold"``, ``"escape"``, ``"hold_unsafe"`` or
-        ``"previous_plan"``.
+        ``"plan"`` (verified plan driven), ``"hold"``, ``"straighten"``, ``"escape"``,
+        ``"hold_unsafe"`` or ``"previous_plan"``.
     z_start : tuple of 4 floats
         Chained state (leg frame) of the executed state at ``t0``: the driven plan's boundary
         data (NaN where the state is outside the frame's chart, e.g. after an escape).
@@ -507,6 +510,7 @@ def run_replanning(
     steps: list[StepRecord] = []
     max_dev = 0.0
     arrived = True
+    escaped = False  # an escape was driven since the last verified plan
 
     def attempt(t_now: float, arrival: float, purpose: str):
         """Plan from the current state for ``arrival``; return (plan, alpha, record)."""
@@ -593,6 +597,7 @@ def run_replanning(
             side = replans[-1].side
             prev_side = side if side in ("low", "high") else prev_side
             last = chosen
+            escaped = False
             tt = _times(t, step_end, dt)
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_c.input_function(alpha), max_step=sample_period
@@ -631,6 +636,45 @@ def run_replanning(
             )
             arrived = False
             break
+        if hold_c >= 0.0 and escaped and q[3] != 0.0:
+            # after an escape the wheels may be at full lock, from where no chained-form plan
+            # keeps |phi| <= phi_max: straighten them in place (x, y, theta held; phidot = u2)
+            rate = (
+                vehicle.max_steer_rate
+                if vehicle.max_steer_rate is not None
+                else 2.0 * vehicle.max_steer / sample_period
+            )
+            tt = _times(t, t + span, dt)
+            phi = np.sign(q[3]) * np.maximum(abs(q[3]) - rate * (tt - t), 0.0)
+            qs = np.tile(q, (tt.size, 1))
+            qs[:, 3] = phi
+            us = np.zeros((tt.size, 2))
+            us[:, 1] = np.where(phi != 0.0, -np.sign(q[3]) * rate, 0.0)
+            fallbacks.append(
+                FallbackRecord(
+                    t,
+                    "straighten",
+                    t_end + span,
+                    False,
+                    f"hold {span:.3g} s, steering {q[3]:.3g} rad -> {phi[-1]:.3g} rad at "
+                    f"{rate:.3g} rad/s",
+                )
+            )
+            pieces.append((tt, qs, us))
+            steps.append(
+                StepRecord(
+                    t,
+                    t + span,
+                    "straighten",
+                    _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
+                    _chained_local(qs[-1], frame, vehicle),  # type: ignore[arg-type]
+                    _chained_local(qs[-1], frame, vehicle),  # type: ignore[arg-type]
+                )
+            )
+            t_end += span
+            q = qs[-1]
+            t = t + span
+            continue
         if hold_c >= 0.0:
             fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
             t_end += span
@@ -693,6 +737,7 @@ def run_replanning(
                 )
                 q = q_int[-1]
                 t = t + span
+                escaped = True
                 continue
         if prev_c > hold_c:
             plan_p, alpha = last  # type: ignore[misc]
