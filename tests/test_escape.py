@@ -286,3 +286,47 @@ def test_runs_without_threats_are_unchanged() -> None:
         assert [f.kind for f in a.fallbacks] == [f.kind for f in b.fallbacks]
         for key in ("t", "x", "y", "theta", "phi", "u1", "u2"):
             np.testing.assert_array_equal(a.trajectory[key], b.trajectory[key])
+
+
+# ------------------------------------------------------------------ patrol plumbing
+def test_patrol_legs_pass_region_and_mirroring_to_the_loop(monkeypatch) -> None:
+    import coverage_opt.trajectory.replan as replan_mod
+    from coverage_opt.region import Region
+    from coverage_opt.simulate import PatrolConfig, _execute, replan_executor
+    from coverage_opt.world import Sensor
+
+    seen = []
+
+    def fake_execute_leg(state, t_start, goal, vehicle, **kwargs):
+        seen.append((np.asarray(state).copy(), kwargs["region"], kwargs["mirrored"]))
+        return {
+            "t": np.array([t_start]),
+            "states": np.asarray(state)[None, :],
+            "inputs": np.zeros((1, 2)),
+            "steps": np.array([0, 1]),
+            "reached": False,
+            "status": "aborted",
+            "replans": [],
+            "fallbacks": [],
+        }
+
+    monkeypatch.setattr(replan_mod, "execute_leg", fake_execute_leg)
+    region = Region(shapely.box(0.0, 0.0, 10.0, 10.0))
+    cfg = PatrolConfig(name="t", region=region, coverage_radius=2.0, vehicle=VEH)
+    executor = replan_executor(cfg, ())
+    sensor = Sensor(math.inf)
+
+    def sense(t, q):
+        return sensor.measure(t, (float(q[0]), float(q[1])), (), None)
+
+    q = np.array([5.0, 5.0, 0.0, 0.0])
+    _execute(executor, VEH, q, 0.0, Pose(8.0, 5.0, 0.0), False, sense)
+    _execute(executor, VEH, q, 0.0, Pose(2.0, 5.0, 0.0), True, sense)
+    (q_fwd, reg_fwd, m_fwd), (q_rev, reg_rev, m_rev) = seen
+    assert reg_fwd is region and reg_rev is region
+    assert not m_fwd and m_rev
+    # the reverse leg reaches the loop as the mirrored car (heading turned by pi, guide point
+    # reflected through the rear axle); the escape puts the body disk back on (5, 5)
+    np.testing.assert_allclose(q_fwd, q)
+    np.testing.assert_allclose(q_rev[:2], [4.0, 5.0])
+    assert abs(abs(q_rev[2]) - math.pi) < 1e-12
