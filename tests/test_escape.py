@@ -330,3 +330,19 @@ def test_patrol_legs_pass_region_and_mirroring_to_the_loop(monkeypatch) -> None:
     np.testing.assert_allclose(q_fwd, q)
     np.testing.assert_allclose(q_rev[:2], [4.0, 5.0])
     assert abs(abs(q_rev[2]) - math.pi) < 1e-12
+
+
+def test_escape_out_of_the_chart_ends_the_leg_cleanly() -> None:
+    # starting 69 deg off the leg direction, the escapes turn the robot beyond pi/2: the leg
+    # cannot be re-planned in its frame nor in a new one from the current pose, so the run
+    # stops there (the patrol would continue with turning legs), without a collision
+    mover = Obstacle((2.0, 0.0), 0.3, (-1.2, 0.0))
+    run = run_replanning(Pose(0, 0, 1.2), Pose(8, 0, 0), VEH, [mover], t_arrival=12.0)
+    kinds = _kinds(run)
+    assert kinds.get("escape", 0) >= 1 and not run.arrived
+    last = run.fallbacks[-1]
+    assert last.kind == "abort" and "cannot re-plan" in last.detail and not last.unsafe
+    assert abs(run.trajectory["theta"][-1] - run.frame.angle) > math.pi / 2
+    # the escape step that left the chart has no chained state at its end
+    assert any(np.isnan(s.z_executed_end).all() for s in run.steps if s.kind == "escape")
+    assert _replay_escapes(run) < 1e-6 and _true_clearance(run, [mover]) > 0.0
