@@ -356,7 +356,7 @@ def choose_escape(
     *,
     goal: tuple[float, float] | None = None,
     region: Any = None,
-    horizon_steps: int = 2,
+    horizon_steps: int = 4,
     steer_levels: int = 5,
     target: float | None = None,
     mirrored: bool = False,

@@ -377,7 +377,7 @@ def run_replanning(
     max_stretch: int = 3,
     max_delay: float | None = None,
     escape: bool = True,
-    escape_horizon: int = 2,
+    escape_horizon: int = 4,
     region: Any = None,
     mirrored: bool = False,
 ) -> ReplanRun:
