@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.trajectory.problem import GRAZE_TOL, TrajectoryProblem
+from coverage_opt.trajectory.problem import GRAZE_TOL, TrajectoryProblem, _unit_grid
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import COMMON_OPTIONS, check_options, make_result
 from coverage_opt.types import FloatArray
@@ -70,52 +70,212 @@ _TIE_RTOL = 1e-9
 
 
 # ---------------------------------------------------------------------------- obstacles
-def _root_values(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
-    """``a-`` and ``a+`` at the samples, with the ``d = 0`` limits and inactive rows neutral."""
-    dy0, d, w, active = problem.lateral0, problem.lateral1, problem.half_width, problem.active
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = -1.0 / d
-        a_minus = (dy0 - w) * inv
-        a_plus = (dy0 + w) * inv
+# Everything below works on all (side, obstacle) rows at once: row ``r < n`` minimises ``a-`` of
+# obstacle ``r``, row ``n + r`` minimises ``-a+``. numpy's per-call overhead (~0.5 us), not the
+# arithmetic, sets the cost at these sizes, so the kernel is written to a small, fixed number of
+# array operations per problem: no Python loop over obstacles or samples, no ``np.stack`` /
+# ``np.clip`` / ``np.linspace`` wrappers in the hot path, one ``np.errstate`` per public call,
+# and per-row constants broadcast once to the stencil shape (broadcasting inside a ufunc costs
+# about twice a same-shape operation on small arrays).
+
+_IGNORE = {"divide": "ignore", "invalid": "ignore", "over": "ignore"}
+
+
+def _root_values(problem: TrajectoryProblem) -> FloatArray:
+    """``a-`` (rows ``0..n-1``) and ``-a+`` (rows ``n..2n-1``) at the samples, shape (2n, m).
+
+    ``d = 0`` samples (leg ends) get their limits, inactive rows ``+inf`` (neutral for the
+    minimum). Call inside ``np.errstate`` (divisions by ``d = 0``).
+    """
+    dy0, d, w = problem.lateral0, problem.lateral1, problem.half_width
+    n, m = d.shape
+    inv = -1.0 / d
+    # (-(dy0 + w)) * inv == -((dy0 + w) * inv) exactly: the same values as -a+
+    ff = np.array((dy0 - w, -(dy0 + w))) * inv
     zero = d == 0.0
+    active = problem.window_active
+    all_active = bool(active.all())
+    if not all_active:
+        zero &= problem.active
     if zero.any():
         # d = 0 (leg ends): the condition does not depend on alpha. Inside the inflated disc
         # -> the whole line; clear with Dy0 >= 0 -> limits +inf (the forbidden interval
         # reaches +inf nearby), Dy0 < 0 -> -inf.
-        inside = np.abs(dy0) < w - GRAZE_TOL  # round-off at a grazing re-plan is not inside
-        limit = np.where(dy0 >= 0.0, np.inf, -np.inf)
-        a_minus = np.where(zero, np.where(inside, -np.inf, limit), a_minus)
-        a_plus = np.where(zero, np.where(inside, np.inf, limit), a_plus)
-    a_minus = np.where(active, a_minus, np.inf)
-    a_plus = np.where(active, a_plus, -np.inf)
-    return a_minus, a_plus
+        idx = np.nonzero(zero)
+        dz, wz = dy0[idx], w[idx]
+        inside = np.abs(dz) < wz - GRAZE_TOL  # round-off at a grazing re-plan is not inside
+        limit = np.where(dz >= 0.0, np.inf, -np.inf)
+        ff[0][idx] = np.where(inside, -np.inf, limit)
+        ff[1][idx] = np.where(inside, -np.inf, -limit)
+    if not all_active:
+        ff[:, ~active] = np.inf
+    return ff.reshape(2 * n, m)
 
 
-def _refine_min(fun, b, lo, hi, h, best):
-    """Shrinking-stencil parabolic refinement of a minimum (vectorised over rows).
+def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
+    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (10, 2n).
+
+    With ``c = cos psi``: ``tau = T0 + T1 c``, ``s = tau v1 / D = S0 + S1 c``, the lateral
+    offset ``Dy0 = P0(s) - cy - vy tau`` and ``w = rho sin psi``, so that for side ``sigma``
+
+        ``sigma Dy0 - w = sum_j C_j s^j + K c - rho sin psi``,
+        ``C_j = sigma b_j`` (``j >= 1``), ``C_0 = sigma (b_0 - cy - vy T0)``, ``K = -sigma vy T1``
+
+    and the value is that over ``|d| = (s (1 - s))^3``. Rows: ``S0, S1, C5..C0, K, rho``.
+    """
+    n = problem.n_obstacles
+    cx, cy = problem.obstacle_center.T
+    vx, vy = problem.obstacle_velocity.T
+    rho = problem.margin
+    inv_rel = 1.0 / (problem.v1 - vx)
+    t0 = (cx - float(problem.z_now[0])) * inv_rel
+    t1 = rho * inv_rel
+    ks = problem.v1 / problem.family.length
+    base = problem.family.base
+    out = np.empty((10, 2, n))
+    out[0] = ks * t0
+    out[1] = ks * t1
+    out[2:7, 0] = base[5:0:-1, None]
+    out[2:7, 1] = -base[5:0:-1, None]
+    c0 = base[0] - cy - vy * t0
+    out[7, 0] = c0
+    out[7, 1] = -c0
+    k = vy * t1
+    out[8, 0] = -k
+    out[8, 1] = k
+    out[9] = rho
+    return out.reshape(10, 2 * n)
+
+
+def _value_angular(u: FloatArray, k: FloatArray) -> FloatArray:
+    """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` from
+    :func:`_stencil_constants` broadcast to ``u``'s shape. ``+inf`` outside the horizon."""
+    c = np.cos(u)
+    s = k[0] + k[1] * c
+    acc = k[2] * s
+    acc += k[3]
+    acc *= s
+    acc += k[4]
+    acc *= s
+    acc += k[5]
+    acc *= s
+    acc += k[6]
+    acc *= s
+    acc += k[7]
+    acc += k[8] * c
+    acc -= k[9] * np.sin(u)  # u in [0, pi]: sin >= 0
+    dd = s * (1.0 - s)  # |d|^(1/3) >= 0 inside the horizon; +0.0 at both leg ends
+    acc /= dd * dd * dd
+    return np.where(dd >= 0.0, acc, np.inf)
+
+
+def _twice(x: np.ndarray) -> np.ndarray:
+    """``x`` repeated for both sides (rows ``0..n-1`` and ``n..2n-1``)."""
+    return np.concatenate((x, x))
+
+
+def _value_general(problem: TrajectoryProblem, u: FloatArray, angular: FloatArray) -> FloatArray:
+    """Same as :func:`_value_angular` for rows sampled in time (no relative x motion).
+
+    ``u`` has shape (..., 2n); ``angular`` (2n,) says which rows are chord angles.
+    """
+    n = problem.n_obstacles
+    cx, cy = np.concatenate((problem.obstacle_center, problem.obstacle_center)).T
+    vx, vy = np.concatenate((problem.obstacle_velocity, problem.obstacle_velocity)).T
+    rho = _twice(problem.margin)
+    sign = np.repeat([1.0, -1.0], n)
+    fam = problem.family
+    z0, v1 = float(problem.z_now[0]), problem.v1
+    tau = np.where(angular, (rho * np.cos(u) - (z0 - cx)) / (v1 - vx), u)
+    z1 = z0 + v1 * tau
+    s = (z1 - fam.x0) / fam.length
+    sc = np.minimum(np.maximum(s, 0.0), 1.0)
+    b = fam.base
+    base = ((((b[5] * sc + b[4]) * sc + b[3]) * sc + b[2]) * sc + b[1]) * sc + b[0]
+    dx = z1 - cx - vx * tau
+    w = np.where(angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)))
+    dd = sc * (1.0 - sc)
+    val = (sign * (base - cy - vy * tau) - w) / (dd * dd * dd)
+    return np.where((tau >= 0.0) & (tau <= problem.horizon), val, np.inf)
+
+
+def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> FloatArray:
+    """Shrinking-stencil parabolic refinement of every finite row minimum (all rows at once).
 
     Step ``k`` fits the parabola through ``(b - h_k, b, b + h_k)`` (clipped into the window
-    ``[lo, hi]``), moves ``b`` to its vertex (clipped into the stencil) and shrinks
-    ``h_{k+1} = h_k / 10``: a finite-difference Newton step on ``f'``, so the vertex error
-    falls like ``h_k^2`` and the value error like ``h_k^4``. Every evaluated value is a true
-    value of ``f``, so the returned minimum (the smallest value seen, never larger than
-    ``best``) can only approach the true minimum from above.
+    ``[lo, hi]`` of the sampling variable), moves ``b`` to its vertex (clipped into the
+    stencil) and shrinks ``h_{k+1} = h_k / 10``: a finite-difference Newton step on ``f'``, so
+    the vertex error falls like ``h_k^2`` and the value error like ``h_k^4``. Every evaluated
+    value is a true value of ``f``, so the returned minimum (the smallest value seen, never
+    larger than ``best``) can only approach the true minimum from above. Rows whose sampled
+    minimum is not finite are returned unchanged.
     """
+    n, m = problem.n_obstacles, problem.n_samples
+    finite = np.isfinite(best)
+    # sampling variable u per obstacle: chord angle psi (relative x motion) or time
+    psi = problem.angle_window
+    angular = np.isfinite(psi[:, 0])
+    frac = _unit_grid(m)
+    if angular.all():
+        p0, p1 = psi[:, 0], psi[:, 1]
+        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
+        start = _twice(p0) + _twice(p1 - p0) * frac[jj]
+        general = False
+    else:
+        win = problem.window
+        p0 = np.where(angular, psi[:, 0], win[:, 0])
+        p1 = np.where(angular, psi[:, 1], win[:, 1])
+        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
+        on_grid = _twice(psi[:, 0]) + _twice(psi[:, 1] - psi[:, 0]) * frac[jj]
+        sampled = problem.tau[_twice(np.arange(n)), jj]
+        ang2 = _twice(angular)
+        start = np.where(ang2, on_grid, sampled)
+        # rows sampled in time need the general formula; inactive windows (non-finite rows)
+        # are never used, whatever their formula
+        general = bool(np.any(finite & ~ang2))
+    lo_u = _twice(lo_n)
+    hi_u = _twice(hi_n)
+    h = (hi_u - lo_u) / (m - 1)
+    rows = 2 * n
+    if general:
+        ang2 = _twice(angular)
+
+        def fun(u: FloatArray) -> FloatArray:
+            return _value_general(problem, u, ang2)
+
+        fun1 = fun
+    else:
+        consts = _stencil_constants(problem)
+        k3 = np.empty((10, 3, rows))
+        k3[...] = consts[:, None, :]
+
+        def fun(u: FloatArray) -> FloatArray:
+            return _value_angular(u, k3)
+
+        def fun1(u: FloatArray) -> FloatArray:
+            return _value_angular(u, consts)
+
+    out = best.copy()
+    b = start
+    stencil = np.empty((3, rows))
     for _ in range(_PARABOLIC_STEPS):
-        a = np.maximum(b - h, lo)
-        c = np.minimum(b + h, hi)
-        fa, fb, fc = fun(np.stack([a, b, c]))
-        np.minimum(best, np.fmin(np.fmin(fa, fb), fc), out=best)
+        a = np.maximum(b - h, lo_u)
+        c = np.minimum(b + h, hi_u)
+        stencil[0] = a
+        stencil[1] = b
+        stencil[2] = c
+        f = fun(stencil)
+        fa, fb, fc = f[0], f[1], f[2]
+        out = np.minimum(out, np.fmin(np.fmin(fa, fb), fc))
         ba, bc = b - a, b - c
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
-            q = bc * (fb - fa)
-            v = b - (ba * p - bc * q) / (2.0 * (p - q))
-        b = np.clip(np.where(np.isfinite(v), v, b), a, c)
+        p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
+        q = bc * (fb - fa)
+        v = b - (ba * p - bc * q) / (2.0 * (p - q))
+        b = np.minimum(np.maximum(np.where(np.isfinite(v), v, b), a), c)
         h = h * 0.1
-    fb = fun(b[None, :])[0]
-    np.minimum(best, np.where(np.isfinite(fb), fb, np.inf), out=best)
-    return best
+    fb = fun1(b)
+    out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
+    return np.where(finite, out, best)
 
 
 def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
@@ -127,136 +287,92 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
         ``a_lo``, ``a_hi`` [m]; ``(inf, -inf)`` (empty) for obstacles with an empty window,
         ``(-inf, inf)`` when the robot is already inside the inflated disc.
     """
-    n, m = problem.n_obstacles, problem.n_samples
+    with np.errstate(**_IGNORE):
+        return _obstacle_intervals(problem)
+
+
+def _obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+    n = problem.n_obstacles
     if n == 0:
         return np.empty(0), np.empty(0)
-    a_minus, a_plus = _root_values(problem)
-    # minimise a- and -a+ in one vectorised pass: rows 0..n-1 and n..2n-1
-    ff = np.concatenate([a_minus, -a_plus])
-    jj = np.argmin(ff, axis=1)
-    rows = np.arange(2 * n)
-    best = ff[rows, jj]
-    sel = np.flatnonzero(np.isfinite(best))
-    if sel.size:
-        obst = sel % n
-        # refine in the sampling variable u: the chord angle psi where the obstacle moves
-        # relative to the robot in x (smooth there), else time
-        angles = problem.angle_window[obst]
-        angular = np.isfinite(angles[:, 0])
-        all_angular = bool(angular.all())
-        j_sel = jj[sel]
-        frac = np.linspace(0.0, 1.0, m)[j_sel]  # the builder's grid: psi_lo + (psi_hi - psi_lo) f
-        start = np.where(
-            angular, angles[:, 0] + (angles[:, 1] - angles[:, 0]) * frac, problem.tau[obst, j_sel]
-        )
-        u_lo = np.where(angular, np.minimum(angles[:, 0], angles[:, 1]), problem.window[obst, 0])
-        u_hi = np.where(angular, np.maximum(angles[:, 0], angles[:, 1]), problem.window[obst, 1])
-        h = (u_hi - u_lo) / (m - 1)
-        # a- = (Dy0 - w)/|d| on rows < n;  -a+ = (-Dy0 - w)/|d| on rows >= n
-        sign = np.where(sel < n, 1.0, -1.0)
-        cx, cy = problem.obstacle_center[obst].T
-        vx, vy = problem.obstacle_velocity[obst].T
-        rho = problem.margin[obst]
-        fam = problem.family
-        z0, v1, x0, inv_len = float(problem.z_now[0]), problem.v1, fam.x0, 1.0 / fam.length
-        offset = z0 - cx
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_rel = 1.0 / (v1 - vx)
-        coeffs = [float(c) for c in fam.base[::-1]]  # highest power first; base[6] == 0
-        horizon = problem.horizon
-
-        def fun(u: FloatArray) -> FloatArray:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                if all_angular:
-                    tau = (rho * np.cos(u) - offset) * inv_rel
-                else:
-                    tau = np.where(angular, (rho * np.cos(u) - offset) * inv_rel, u)
-                z1 = z0 + v1 * tau
-                sv = np.clip((z1 - x0) * inv_len, 0.0, 1.0)  # d <= 0 despite round-off
-                base = coeffs[1] * sv
-                for c in coeffs[2:-1]:
-                    base += c
-                    base *= sv
-                base += coeffs[-1]
-                dd = sv * (sv - 1.0)
-                if all_angular:
-                    w = rho * np.abs(np.sin(u))
-                else:
-                    dx = z1 - cx - vx * tau
-                    w = np.where(
-                        angular,
-                        rho * np.abs(np.sin(u)),
-                        np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)),
-                    )
-                val = (sign * (base - cy - vy * tau) - w) / -(dd * dd * dd)
-            # outside the horizon (tau < 0 or > H) the sample is not part of the problem
-            return np.where((tau >= 0.0) & (tau <= horizon), val, np.inf)
-
-        best[sel] = _refine_min(fun, start, u_lo, u_hi, h, best[sel])
-    lo = np.where(problem.window_active, best[:n], np.inf)
-    hi = np.where(problem.window_active, -best[n:], -np.inf)
-    return lo, hi
+    ff = _root_values(problem)
+    best = ff.min(axis=1)
+    if np.isfinite(best).any():
+        best = _refine(problem, best, ff.argmin(axis=1))
+    active = problem.window_active
+    if active.all():
+        return best[:n], -best[n:]
+    return np.where(active, best[:n], np.inf), np.where(active, -best[n:], -np.inf)
 
 
 # ---------------------------------------------------------------------------- steering
+_SIGN2 = np.array([[1.0], [-1.0]])
+
+
 class _Steering:
     """Per-sample steering data (``2 k`` rows: ``+F''`` then ``-F''``) and its intervals.
 
     :meth:`outer` gives, in closed form, intervals that contain the exact forbidden ones (the
     roots of the Bernoulli minorant); :meth:`refine` turns chosen rows into the exact ones.
+    The ``+-F''`` sides are computed as one (2, k) array (the slope terms broadcast); call the
+    methods inside ``np.errstate``.
     """
 
     def __init__(self, problem: TrajectoryProblem) -> None:
-        k = problem.n_steer
-        sig = np.repeat([1.0, -1.0], k)
-        self.b1 = np.concatenate([problem.slope_base, problem.slope_base])
-        self.d1 = np.concatenate([problem.slope_dir, problem.slope_dir])
-        self.b2 = sig * np.concatenate([problem.curv_base, problem.curv_base])  # sigma F''
-        self.d2 = sig * np.concatenate([problem.curv_dir, problem.curv_dir])
-        self.kk = np.concatenate([problem.steer_bound, problem.steer_bound])
-        self.left = np.full(2 * k, np.inf)
-        self.right = np.full(2 * k, -np.inf)
-        self.exact = np.ones(2 * k, dtype=bool)  # rows whose interval is exact
+        self.k = problem.n_steer
+        self.b1 = problem.slope_base  # (k,), shared by both sides
+        self.d1 = problem.slope_dir
+        self.kk = problem.steer_bound
+        self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
+        self.d2 = _SIGN2 * problem.curv_dir
+        self.left = np.full(2 * self.k, np.inf)
+        self.right = np.full(2 * self.k, -np.inf)
+        self.exact = np.ones(2 * self.k, dtype=bool)  # rows whose interval is exact
 
     def outer(self, within: tuple[float, float]) -> None:
         """Fill every row: exact for ``d1 = 0`` (linear), the minorant's interval otherwise."""
         b1, d1, b2, d2, kk = self.b1, self.d1, self.b2, self.d2, self.kk
-        left, right = self.left, self.right
         lin = d1 == 0.0
-        if lin.any():
+        any_lin = bool(lin.any())
+        if any_lin:
             # d1 = 0: phi = c - d2 alpha is linear; forbidden where phi < 0 (a ray, all, none)
             c = kk * (1.0 + b1 * b1) ** 1.5 - b2
-            with np.errstate(divide="ignore", invalid="ignore"):
-                root = c / d2
+            root = c / d2
             up = lin & (d2 > 0.0)  # alpha > root
             dn = lin & (d2 < 0.0)  # alpha < root
             bad = lin & (d2 == 0.0) & (c < 0.0)
-            left[up], right[up] = root[up], np.inf
-            left[dn], right[dn] = -np.inf, root[dn]
-            left[bad], right[bad] = -np.inf, np.inf
+            left = np.where(up, root, np.where(dn | bad, -np.inf, np.inf))
+            right = np.where(dn, root, np.where(up | bad, np.inf, -np.inf))
+        else:
+            left = right = None
         # Bernoulli minorant psi = A a^2 + B a + C <= phi ((1+x)^1.5 >= 1 + 1.5 x): the
         # forbidden set {phi < 0} lies inside {psi < 0}
         qa = 1.5 * kk * d1 * d1
         qb = 3.0 * kk * b1 * d1 - d2
         qc = kk * (1.0 + 1.5 * b1 * b1) - b2
         disc = qb * qb - 4.0 * qa * qc
-        cand = (~lin) & (disc > 0.0)
-        if not cand.any():
-            return
-        sq = np.sqrt(np.where(cand, disc, 0.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            qq = -0.5 * (qb + np.copysign(sq, qb))
-            r1, r2 = qq / qa, qc / qq
+        cand = disc > 0.0
+        if any_lin:
+            cand &= ~lin
+        sq = np.sqrt(disc)  # nan where disc < 0: those rows are not candidates
+        qq = -0.5 * (qb + np.copysign(sq, qb))
+        r1, r2 = qq / qa, qc / qq
         lo_b, hi_b = np.minimum(r1, r2), np.maximum(r1, r2)
         # intervals that cannot meet the allowed range are irrelevant: left empty
         cand &= (hi_b >= within[0]) & (lo_b <= within[1])
-        left[cand] = lo_b[cand]
-        right[cand] = hi_b[cand]
-        self.exact[cand] = False
+        if any_lin:
+            self.left = np.where(cand, lo_b, left).ravel()
+            self.right = np.where(cand, hi_b, right).ravel()
+        else:
+            self.left = np.where(cand, lo_b, np.inf).ravel()
+            self.right = np.where(cand, hi_b, -np.inf).ravel()
+        self.exact = ~cand.ravel()
 
     def refine(self, rows: np.ndarray) -> None:
         """Exact intervals of ``rows`` (outer ones): existence test, then Newton."""
-        b1, d1, b2, d2, kk = (a[rows] for a in (self.b1, self.d1, self.b2, self.d2, self.kk))
+        col = rows % self.k
+        b1, d1, kk = self.b1[col], self.d1[col], self.kk[col]
+        b2, d2 = self.b2.ravel()[rows], self.d2.ravel()[rows]
         # minimiser of the convex phi: 3 k u sqrt(1 + u^2) d1 = d2, in closed form for u
         q = d2 / (3.0 * kk * d1)
         u_min = np.sign(q) * np.sqrt(0.5 * (np.sqrt(1.0 + 4.0 * q * q) - 1.0))
@@ -264,18 +380,17 @@ class _Steering:
         phi_min = kk * (1.0 + u_min * u_min) ** 1.5 - (b2 + d2 * x_min)
         exists = phi_min < 0.0
         # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
-        x = np.stack([np.minimum(self.left[rows], x_min), np.maximum(self.right[rows], x_min)])
+        x = np.array((np.minimum(self.left[rows], x_min), np.maximum(self.right[rows], x_min)))
         c3 = 3.0 * kk * d1
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            for _it in range(_NEWTON_STEPS):
-                u = b1 + d1 * x
-                r = 1.0 + u * u
-                sr = np.sqrt(r)
-                step = (kk * r * sr - b2 - d2 * x) / (c3 * u * sr - d2)
-                step[~np.isfinite(step)] = 0.0
-                x -= step
-                if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
-                    break
+        for _it in range(_NEWTON_STEPS):
+            u = b1 + d1 * x
+            r = 1.0 + u * u
+            sr = np.sqrt(r)
+            step = (kk * r * sr - b2 - d2 * x) / (c3 * u * sr - d2)
+            step[~np.isfinite(step)] = 0.0
+            x -= step
+            if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
+                break
         self.left[rows] = np.where(exists, x[0], np.inf)
         self.right[rows] = np.where(exists, x[1], -np.inf)
         self.exact[rows] = True
@@ -299,11 +414,12 @@ def steering_intervals(
         Left and right ends (first ``k``: ``F'' > bound``, last ``k``: ``F'' < -bound``);
         empty intervals have ``left >= right``.
     """
-    st = _Steering(problem)
-    st.outer(within)
-    rows = np.flatnonzero(~st.exact)
-    if rows.size:
-        st.refine(rows)
+    with np.errstate(**_IGNORE):
+        st = _Steering(problem)
+        st.outer(within)
+        rows = np.flatnonzero(~st.exact)
+        if rows.size:
+            st.refine(rows)
     return st.left, st.right
 
 
@@ -312,16 +428,23 @@ def heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
 
     Returns ``(lo, hi)``; ``lo > hi`` when no ``alpha`` is allowed.
     """
+    with np.errstate(**_IGNORE):
+        return _heading_range(problem)
+
+
+def _heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
     b1, d1, bound = problem.slope_base, problem.slope_dir, problem.heading_bound
+    ra = (-bound - b1) / d1
+    rb = (bound - b1) / d1
+    lo = np.minimum(ra, rb)
+    hi = np.maximum(ra, rb)
     fixed = d1 == 0.0
-    if np.any(fixed & (np.abs(b1) > bound)):
-        return np.inf, -np.inf
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ra = (-bound - b1) / d1
-        rb = (bound - b1) / d1
-    lo = np.where(fixed, -np.inf, np.minimum(ra, rb))
-    hi = np.where(fixed, np.inf, np.maximum(ra, rb))
-    return float(np.max(lo, initial=-np.inf)), float(np.min(hi, initial=np.inf))
+    if fixed.any():
+        if np.any(fixed & (np.abs(b1) > bound)):
+            return np.inf, -np.inf
+        lo = np.where(fixed, -np.inf, lo)
+        hi = np.where(fixed, np.inf, hi)
+    return float(lo.max(initial=-np.inf)), float(hi.min(initial=np.inf))
 
 
 # ---------------------------------------------------------------------------- selection
@@ -343,10 +466,13 @@ def merge_intervals(left: FloatArray, right: FloatArray) -> tuple[FloatArray, Fl
     order = np.argsort(lo, kind="stable")
     lo, hi = lo[order], hi[order]
     reach = np.maximum.accumulate(hi)
-    start = np.ones(lo.size, dtype=bool)
-    start[1:] = lo[1:] >= reach[:-1]
+    start = np.empty(lo.size, dtype=bool)
+    start[0] = True
+    np.greater_equal(lo[1:], reach[:-1], out=start[1:])
     first = np.flatnonzero(start)
-    last = np.append(first[1:] - 1, lo.size - 1)
+    last = np.empty_like(first)
+    last[:-1] = first[1:] - 1
+    last[-1] = lo.size - 1
     return lo[first], reach[last]
 
 
@@ -383,6 +509,10 @@ def nearest_feasible(
     return (a, "low") if da < db else (b, "high")
 
 
+def _pairs(lo: FloatArray, hi: FloatArray) -> list[list[float]]:
+    return [[a, b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+
+
 class IntervalSolver:
     """The closed-form interval method (see the module docstring); no optional dependency."""
 
@@ -403,32 +533,33 @@ class IntervalSolver:
         """Feasible ``alpha`` nearest ``alpha_star``; ``INFEASIBLE`` when there is none."""
         opts = check_options(self.name, self.default_options, options)
         start = time.perf_counter()
-        obs_lo, obs_hi = obstacle_intervals(problem)
-        h_lo, h_hi = heading_range(problem)
-        st = _Steering(problem)
-        st.outer((h_lo, h_hi))
-        fixed_lo = np.concatenate([obs_lo, [-np.inf, h_hi]])
-        fixed_hi = np.concatenate([obs_hi, [h_lo, np.inf]])
         target = problem.alpha_star
-        while True:
-            lo, hi = merge_intervals(
-                np.concatenate([fixed_lo, st.left]), np.concatenate([fixed_hi, st.right])
-            )
-            k = int(np.searchsorted(lo, target, side="left")) - 1
-            if k < 0 or not target < hi[k]:
-                break  # alpha_star is feasible
-            # outer steering intervals inside the component holding alpha_star: make exact
-            rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
-            if rows.size == 0:
-                break  # the component is made of exact intervals only
-            st.refine(rows)
+        with np.errstate(**_IGNORE):
+            obs_lo, obs_hi = _obstacle_intervals(problem)
+            h_lo, h_hi = _heading_range(problem)
+            st = _Steering(problem)
+            st.outer((h_lo, h_hi))
+            fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
+            fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
+            while True:
+                lo, hi = merge_intervals(
+                    np.concatenate((fixed_lo, st.left)), np.concatenate((fixed_hi, st.right))
+                )
+                k = int(np.searchsorted(lo, target, side="left")) - 1
+                if k < 0 or not target < hi[k]:
+                    break  # alpha_star is feasible
+                # outer steering intervals inside the component holding alpha_star: make exact
+                rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
+                if rows.size == 0:
+                    break  # the component is made of exact intervals only
+                st.refine(rows)
         alpha, side = nearest_feasible(lo, hi, target, opts["prefer"] or "low")
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
-            "alpha_star": problem.alpha_star,
-            "obstacle_intervals": np.stack([obs_lo, obs_hi], axis=1).tolist(),
-            "forbidden": np.stack([lo, hi], axis=1).tolist(),
+            "alpha_star": target,
+            "obstacle_intervals": _pairs(obs_lo, obs_hi),
+            "forbidden": _pairs(lo, hi),
         }
         if alpha is None:
             return make_result(
