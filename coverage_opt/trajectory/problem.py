@@ -124,7 +124,13 @@ def _frozen(arr: ArrayLike) -> FloatArray:
 
 
 def _horner(coeffs: FloatArray, s: FloatArray) -> FloatArray:
-    """Evaluate ascending-power coefficients at ``s`` (Horner; faster than ``polyval``)."""
+    """Evaluate ascending-power coefficients at ``s`` (Horner; faster than ``polyval``).
+
+    A zero leading coefficient (``base[6]`` of every family) is skipped: for finite ``s``
+    that gives the same bits (``0 s + c = c``) with two fewer array operations.
+    """
+    if coeffs.size > 1 and coeffs[-1] == 0.0:
+        coeffs = coeffs[:-1]
     acc = np.full_like(s, coeffs[-1])
     for c in coeffs[-2::-1]:
         acc *= s
@@ -424,6 +430,19 @@ def _steer_grid(n_steer: int):
     return tuple(_frozen(a) for a in (s, m1, m2, m1 @ direction, m2 @ direction, taper))
 
 
+@functools.lru_cache(maxsize=32)
+def _steer_limits(
+    n_steer: int, max_steer: float, steer_margin: float, wheelbase: float
+) -> tuple[FloatArray, FloatArray]:
+    """Tightened limit ``phi_lim(s)`` [rad] and ``k = tan(phi_lim) / l`` [1/m] per sample.
+
+    A function of the shape and the vehicle only: cached (read-only arrays).
+    """
+    taper = _steer_grid(n_steer)[5]
+    phi_limit = max_steer - steer_margin * taper
+    return _frozen(phi_limit), _frozen(np.tan(phi_limit) / wheelbase)
+
+
 def _check_state(name: str, z: ArrayLike) -> FloatArray:
     arr = np.asarray(z, dtype=float)
     if arr.shape != (4,) or not np.all(np.isfinite(arr)):
@@ -542,95 +561,134 @@ def build_problem(
     alpha_star = -q1 / (2.0 * q2)
 
     # ---------------------------------------------------------------- clearance (method notes §4)
+    # Written as few whole-array numpy operations as possible (numpy's per-call overhead, not
+    # the arithmetic, dominates at these sizes); the values are those of the straightforward
+    # formulation (tests/problem_reference.py), operation for operation.
     n = len(obs)
+    m = n_samples
     centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
     vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
     radii = np.array([o.radius for o in obs], dtype=float)
-    full_margin = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # Vehicle.clearance_margin
-    offset = za[0] - centers[:, 0]  # Dx at tau = 0
-    # inherited deficit: a rear axle already inside the sufficient margin (a sampled plan
-    # undercut it between samples, or the obstacle moved differently than predicted) cannot be
-    # undone by alpha (d ~ s^3 at the start); the margin is lowered to the current distance
-    now = np.hypot(offset, za[3] - centers[:, 1])
-    small = (now < full_margin) & (full_margin - now <= max_inherited_deficit)
-    rho = np.where(small, now, full_margin)
-    rel = v1 - vels[:, 0]  # d Dx / d tau
     with np.errstate(divide="ignore", invalid="ignore"):
+        full_margin = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # clearance_margin
+        offset = za[0] - centers[:, 0]  # Dx at tau = 0
+        # inherited deficit: a rear axle already inside the sufficient margin (a sampled plan
+        # undercut it between samples, or the obstacle moved differently than predicted)
+        # cannot be undone by alpha (d ~ s^3 at the start); the margin is lowered to the
+        # current distance
+        now = np.hypot(offset, za[3] - centers[:, 1])
+        small = (now < full_margin) & (full_margin - now <= max_inherited_deficit)
+        rho = np.where(small, now, full_margin) if small.any() else full_margin
+        rel = v1 - vels[:, 0]  # d Dx / d tau
         ta = (-rho - offset) / rel
         tb = (rho - offset) / rel
-    lo = np.minimum(ta, tb)
-    hi = np.maximum(ta, tb)
-    still = rel == 0.0
-    if still.any():  # no relative x motion: whole horizon or never
-        near = np.abs(offset) <= rho
-        lo = np.where(still, np.where(near, 0.0, np.inf), lo)
-        hi = np.where(still, np.where(near, horizon, -np.inf), hi)
-    np.maximum(lo, 0.0, out=lo)
-    np.minimum(hi, horizon, out=hi)
-    window_active = lo <= hi
-    if not window_active.all():
-        lo = np.where(window_active, lo, 0.0)
-        hi = np.where(window_active, hi, 0.0)
-    window = np.stack([lo, hi], axis=1)
-    if not window_active.all():
-        window[~window_active] = np.nan
+        lo = np.minimum(ta, tb)
+        hi = np.maximum(ta, tb)
+        still = rel == 0.0
+        any_still = bool(still.any())
+        if any_still:  # no relative x motion: whole horizon or never
+            near = np.abs(offset) <= rho
+            lo = np.where(still, np.where(near, 0.0, np.inf), lo)
+            hi = np.where(still, np.where(near, horizon, -np.inf), hi)
+        np.maximum(lo, 0.0, out=lo)
+        np.minimum(hi, horizon, out=hi)
+        window_active = lo <= hi
+        all_active = bool(window_active.all())
+        if not all_active:
+            inactive = ~window_active
+            lo[inactive] = 0.0
+            hi[inactive] = 0.0
+        window = np.array((lo, hi)).T.copy()
+        if not all_active:
+            window[inactive] = np.nan
 
-    # Samples uniform in the chord angle psi (Dx = rho cos psi, w = rho sin psi) where the
-    # obstacle moves relative to the robot in x: w(tau) has a square-root singularity at the
-    # window edges, w(psi) is smooth, and the samples crowd where w changes fastest.
-    frac = _unit_grid(n_samples)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        psi_lo = np.arccos(np.clip((offset + rel * lo) / rho, -1.0, 1.0))
-        psi_hi = np.arccos(np.clip((offset + rel * hi) / rho, -1.0, 1.0))
-    angular = (~still) & window_active & (rho > 0.0)
-    psi_lo = np.where(angular, psi_lo, np.nan)
-    psi_hi = np.where(angular, psi_hi, np.nan)
-    angle = psi_lo[:, None] + (psi_hi - psi_lo)[:, None] * frac
-    tau = lo[:, None] + (hi - lo)[:, None] * frac
-    if angular.any():
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tau_psi = (rho[:, None] * np.cos(angle) - offset[:, None]) / rel[:, None]
-        tau = np.where(angular[:, None], np.clip(tau_psi, lo[:, None], hi[:, None]), tau)
-        tau[:, 0] = lo  # exact window ends
-        tau[:, -1] = hi
-    dy0, d, w = _lateral(
-        family,
-        float(za[0]),
-        v1,
-        centers[:, 0:1],
-        centers[:, 1:2],
-        vels[:, 0:1],
-        vels[:, 1:2],
-        rho[:, None],
-        tau,
-    )
-    active = np.broadcast_to(window_active[:, None], tau.shape)
-    if not window_active.all():
-        dy0 = np.where(active, dy0, 0.0)
-        d = np.where(active, d, 0.0)
-        w = np.where(active, w, 0.0)
-    g2 = d * d
-    g1 = 2.0 * d * dy0
-    g0 = dy0 * dy0 - w * w
-    # rows at the leg ends (d = 0) do not depend on alpha; at a grazing re-plan instant the
-    # distance deficit is round-off: up to GRAZE_TOL [m] it counts as satisfied
-    graze = (d == 0.0) & (g0 < 0.0) & (np.abs(dy0) >= w - GRAZE_TOL)
-    if graze.any():
-        g0[graze] = 0.0
-    if not window_active.all():
-        g0[~window_active] = 1.0
+        # Samples uniform in the chord angle psi (Dx = rho cos psi, w = rho sin psi) where the
+        # obstacle moves relative to the robot in x: w(tau) has a square-root singularity at
+        # the window edges, w(psi) is smooth, and the samples crowd where w changes fastest.
+        frac = _unit_grid(m)
+        psi_lo = np.arccos(np.minimum(np.maximum((offset + rel * lo) / rho, -1.0), 1.0))
+        psi_hi = np.arccos(np.minimum(np.maximum((offset + rel * hi) / rho, -1.0), 1.0))
+        angular = window_active & (rho > 0.0)
+        if any_still:
+            angular &= ~still
+        if not angular.all():
+            psi_lo[~angular] = np.nan
+            psi_hi[~angular] = np.nan
+        # Only rows with a window are computed (about half of them in the benchmarks); the
+        # others are the constant inactive rows, filled in afterwards.
+        if all_active:
+            take = slice(None)
+        else:
+            take = np.flatnonzero(window_active)
+        lo_a, hi_a, psi_lo_a, psi_hi_a = lo[take], hi[take], psi_lo[take], psi_hi[take]
+        rho_a, offset_a, rel_a, angular_a = rho[take], offset[take], rel[take], angular[take]
+        lo_c, hi_c = lo_a[:, None], hi_a[:, None]
+        if angular_a.any():
+            angle = psi_lo_a[:, None] + (psi_hi_a - psi_lo_a)[:, None] * frac
+            tau_a = (rho_a[:, None] * np.cos(angle) - offset_a[:, None]) / rel_a[:, None]
+            np.minimum(np.maximum(tau_a, lo_c, out=tau_a), hi_c, out=tau_a)
+            if not angular_a.all():  # rows sampled uniformly in time
+                uniform = lo_c + (hi_c - lo_c) * frac
+                tau_a = np.where(angular_a[:, None], tau_a, uniform)
+            tau_a[:, 0] = lo_a  # exact window ends
+            tau_a[:, -1] = hi_a
+        else:
+            tau_a = lo_c + (hi_c - lo_c) * frac
+        cen_a, vel_a = centers[take], vels[take]
+        dy0_a, d_a, w_a = _lateral(
+            family,
+            float(za[0]),
+            v1,
+            cen_a[:, 0:1],
+            cen_a[:, 1:2],
+            vel_a[:, 0:1],
+            vel_a[:, 1:2],
+            rho_a[:, None],
+            tau_a,
+        )
+        g2_a = d_a * d_a
+        g1_a = 2.0 * d_a
+        g1_a *= dy0_a
+        g0_a = dy0_a * dy0_a
+        g0_a -= w_a * w_a
+        # rows at the leg ends (d = 0) do not depend on alpha; at a grazing re-plan instant
+        # the distance deficit is round-off: up to GRAZE_TOL [m] it counts as satisfied
+        zero = np.nonzero(d_a == 0.0)
+        if zero[0].size:
+            graze = (g0_a[zero] < 0.0) & (np.abs(dy0_a[zero]) >= w_a[zero] - GRAZE_TOL)
+            if graze.any():
+                g0_a[zero[0][graze], zero[1][graze]] = 0.0
+        if all_active:
+            tau, dy0, d, w, g2, g1, g0 = tau_a, dy0_a, d_a, w_a, g2_a, g1_a, g0_a
+        else:  # inactive rows: tau = Dy0 = d = w = 0, (g2, g1, g0) = (0, 0, 1)
+            tau, dy0, d, w, g2, g1 = (np.zeros((n, m)) for _ in range(6))
+            g0 = np.ones((n, m))
+            for full, part in (
+                (tau, tau_a),
+                (dy0, dy0_a),
+                (d, d_a),
+                (w, w_a),
+                (g2, g2_a),
+                (g1, g1_a),
+                (g0, g0_a),
+            ):
+                full[take] = part
+        active = np.empty((n, m), dtype=bool)
+        active[...] = window_active[:, None]
 
     # ---------------------------------------------------------------- steering (method notes §4)
     s, m1, m2, dir1, dir2, taper = _steer_grid(n_steer)
-    slope_base = m1 @ family.base / length
+    base = family.base
+    slope_base = m1 @ base / length
     slope_dir = dir1 / length
-    curv_base = m2 @ family.base / (length * length)
+    curv_base = m2 @ base / (length * length)
     curv_dir = dir2 / (length * length)
     # the guard never excludes the boundary headings themselves
     end_heading = max(abs(math.atan(za[2])), abs(math.atan(zb[2]))) + 0.05
     head_limit = min(max(max_heading, end_heading), 0.5 * math.pi - 1e-3)
-    phi_limit = vehicle.max_steer - steer_margin * taper
-    steer_bound = np.tan(phi_limit) / vehicle.wheelbase
+    phi_limit, steer_bound = _steer_limits(
+        n_steer, vehicle.max_steer, steer_margin, vehicle.wheelbase
+    )
 
     return TrajectoryProblem(
         family=family,
@@ -646,36 +704,36 @@ def build_problem(
         q1=q1,
         q0=q0,
         alpha_star=alpha_star,
-        obstacle_center=_frozen(centers),
-        obstacle_velocity=_frozen(vels),
-        margin=_frozen(rho),
-        margin_deficit=_frozen(full_margin - rho),
-        window=_frozen(window),
-        window_active=_frozen_bool(window_active),
-        angle_window=_frozen(np.stack([psi_lo, psi_hi], axis=1)),
-        tau=_frozen(tau),
-        active=_frozen_bool(active),
-        lateral0=_frozen(dy0),
-        lateral1=_frozen(d),
-        half_width=_frozen(w),
-        g2=_frozen(g2),
-        g1=_frozen(g1),
-        g0=_frozen(g0),
-        steer_s=_frozen(s),
-        steer_z1=_frozen(za[0] + length * s),
-        slope_base=_frozen(slope_base),
-        slope_dir=_frozen(slope_dir),
-        curv_base=_frozen(curv_base),
-        curv_dir=_frozen(curv_dir),
-        steer_phi_limit=_frozen(phi_limit),
-        steer_bound=_frozen(steer_bound),
+        obstacle_center=_ro(centers),
+        obstacle_velocity=_ro(vels),
+        margin=_ro(rho),
+        margin_deficit=_ro(full_margin - rho),
+        window=_ro(window),
+        window_active=_ro(window_active),
+        angle_window=_ro(np.array((psi_lo, psi_hi)).T.copy()),
+        tau=_ro(tau),
+        active=_ro(active),
+        lateral0=_ro(dy0),
+        lateral1=_ro(d),
+        half_width=_ro(w),
+        g2=_ro(g2),
+        g1=_ro(g1),
+        g0=_ro(g0),
+        steer_s=s,
+        steer_z1=_ro(za[0] + length * s),
+        slope_base=_ro(slope_base),
+        slope_dir=_ro(slope_dir),
+        curv_base=_ro(curv_base),
+        curv_dir=_ro(curv_dir),
+        steer_phi_limit=phi_limit,
+        steer_bound=steer_bound,
         steer_margin=steer_margin,
         heading_bound=math.tan(head_limit),
         build_time_s=time.perf_counter() - start,
     )
 
 
-def _frozen_bool(arr: ArrayLike) -> np.ndarray:
-    out = np.array(arr, dtype=bool)
-    out.flags.writeable = False
-    return out
+def _ro(arr: np.ndarray) -> np.ndarray:
+    """Mark an array this module just created read-only (no copy)."""
+    arr.flags.writeable = False
+    return arr
