@@ -65,6 +65,8 @@ __all__ = [
 ]
 
 _PARABOLIC_STEPS = 3
+_STENCIL = np.array([[-1.0], [0.0], [1.0]])
+_SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _TIE_RTOL = 1e-9
 
@@ -113,45 +115,44 @@ def _root_values(problem: TrajectoryProblem) -> FloatArray:
 
 
 def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
-    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (10, 2n).
+    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (9, 2n).
 
-    With ``c = cos psi``: ``tau = T0 + T1 c``, ``s = tau v1 / D = S0 + S1 c``, the lateral
-    offset ``Dy0 = P0(s) - cy - vy tau`` and ``w = rho sin psi``, so that for side ``sigma``
+    With ``c = cos psi``: ``tau = (rho c - Dx(0)) / (v1 - vx)`` and ``s = tau v1 / D``
+    are affine in ``c``, ``s = S0 + S1 c``; the lateral offset
+    ``Dy0 = P0(s) - cy - vy tau = P0(s) - cy - vy (D / v1) s`` is a polynomial in ``s`` and
+    ``w = rho sin psi``, so that for side ``sigma``
 
-        ``sigma Dy0 - w = sum_j C_j s^j + K c - rho sin psi``,
-        ``C_j = sigma b_j`` (``j >= 1``), ``C_0 = sigma (b_0 - cy - vy T0)``, ``K = -sigma vy T1``
+        ``sigma Dy0 - w = sum_j C_j s^j - rho sin psi``,
+        ``C_j = sigma b_j`` (``j >= 2``), ``C_1 = sigma (b_1 - vy D / v1)``,
+        ``C_0 = sigma (b_0 - cy)``,
 
-    and the value is that over ``|d| = (s (1 - s))^3``. Rows: ``S0, S1, C5..C0, K, rho``.
+    and the value is that over ``|d| = (s (1 - s))^3``. Rows: ``S0, S1, C5..C0, rho``.
     """
     n = problem.n_obstacles
     cx, cy = problem.obstacle_center.T
-    vx, vy = problem.obstacle_velocity.T
+    vy = problem.obstacle_velocity[:, 1]
     rho = problem.margin
-    inv_rel = 1.0 / (problem.v1 - vx)
-    t0 = (cx - float(problem.z_now[0])) * inv_rel
-    t1 = rho * inv_rel
-    ks = problem.v1 / problem.family.length
+    ks = problem.v1 / problem.family.length  # ds / dtau
+    scale = ks / (problem.v1 - problem.obstacle_velocity[:, 0])
     base = problem.family.base
-    out = np.empty((10, 2, n))
-    out[0] = ks * t0
-    out[1] = ks * t1
-    out[2:7, 0] = base[5:0:-1, None]
-    out[2:7, 1] = -base[5:0:-1, None]
-    c0 = base[0] - cy - vy * t0
+    out = np.empty((9, 2, n))
+    out[0] = (cx - float(problem.z_now[0])) * scale
+    out[1] = rho * scale
+    out[2:6] = _SIGN2 * base[5:1:-1, None, None]
+    c1 = base[1] - vy / ks
+    c0 = base[0] - cy
+    out[6, 0] = c1
+    out[6, 1] = -c1
     out[7, 0] = c0
     out[7, 1] = -c0
-    k = vy * t1
-    out[8, 0] = -k
-    out[8, 1] = k
-    out[9] = rho
-    return out.reshape(10, 2 * n)
+    out[8] = rho
+    return out.reshape(9, 2 * n)
 
 
 def _value_angular(u: FloatArray, k: FloatArray) -> FloatArray:
     """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` from
     :func:`_stencil_constants` broadcast to ``u``'s shape. ``+inf`` outside the horizon."""
-    c = np.cos(u)
-    s = k[0] + k[1] * c
+    s = k[0] + k[1] * np.cos(u)
     acc = k[2] * s
     acc += k[3]
     acc *= s
@@ -162,8 +163,7 @@ def _value_angular(u: FloatArray, k: FloatArray) -> FloatArray:
     acc += k[6]
     acc *= s
     acc += k[7]
-    acc += k[8] * c
-    acc -= k[9] * np.sin(u)  # u in [0, pi]: sin >= 0
+    acc -= k[8] * np.sin(u)  # u in [0, pi]: sin >= 0
     dd = s * (1.0 - s)  # |d|^(1/3) >= 0 inside the horizon; +0.0 at both leg ends
     acc /= dd * dd * dd
     return np.where(dd >= 0.0, acc, np.inf)
@@ -246,7 +246,7 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         fun1 = fun
     else:
         consts = _stencil_constants(problem)
-        k3 = np.empty((10, 3, rows))
+        k3 = np.empty((9, 3, rows))
         k3[...] = consts[:, None, :]
 
         def fun(u: FloatArray) -> FloatArray:
@@ -255,24 +255,22 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         def fun1(u: FloatArray) -> FloatArray:
             return _value_angular(u, consts)
 
-    out = best.copy()
+    out = best
     b = start
-    stencil = np.empty((3, rows))
+    spread = _STENCIL * h  # (3, rows): -h, 0, +h
     for _ in range(_PARABOLIC_STEPS):
-        a = np.maximum(b - h, lo_u)
-        c = np.minimum(b + h, hi_u)
-        stencil[0] = a
-        stencil[1] = b
-        stencil[2] = c
+        # (b - h, b, b + h) clipped into the window (b itself lies inside it)
+        stencil = np.minimum(np.maximum(b + spread, lo_u), hi_u)
         f = fun(stencil)
         fa, fb, fc = f[0], f[1], f[2]
         out = np.minimum(out, np.fmin(np.fmin(fa, fb), fc))
-        ba, bc = b - a, b - c
+        diff = b - stencil
+        ba, bc = diff[0], diff[2]
         p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
         q = bc * (fb - fa)
         v = b - (ba * p - bc * q) / (2.0 * (p - q))
-        b = np.minimum(np.maximum(np.where(np.isfinite(v), v, b), a), c)
-        h = h * 0.1
+        b = np.minimum(np.maximum(np.where(np.isfinite(v), v, b), stencil[0]), stencil[2])
+        spread = spread * 0.1
     fb = fun1(b)
     out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
     return np.where(finite, out, best)
@@ -306,9 +304,6 @@ def _obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatAr
 
 
 # ---------------------------------------------------------------------------- steering
-_SIGN2 = np.array([[1.0], [-1.0]])
-
-
 class _Steering:
     """Per-sample steering data (``2 k`` rows: ``+F''`` then ``-F''``) and its intervals.
 
