@@ -145,7 +145,9 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
                     )
                 val = (sign * (base - cy - vy * tau) - w) / -(dd * dd * dd)
             # outside the horizon (tau < 0 or > H) the sample is not part of the problem
-            return np.where((tau >= 0.0) & (tau <= horizon), val, np.inf)
+            # the one change to the old code: a stencil point exactly at a leg end (d = 0) is
+            # neutral (the samples there carry the limits); it divided by a signed zero
+            return np.where((tau >= 0.0) & (tau <= horizon) & (dd != 0.0), val, np.inf)
 
         best[sel] = _refine_min(fun, start, u_lo, u_hi, h, best[sel])
     lo = np.where(problem.window_active, best[:n], np.inf)

@@ -100,6 +100,7 @@ __all__ = [
     "STEER_TAPER",
     "DEFAULT_MAX_HEADING",
     "GRAZE_TOL",
+    "ANGULAR_MIN_SWEEP",
     "INHERITED_DEFICIT",
 ]
 
@@ -112,6 +113,11 @@ INHERITED_DEFICIT = 1e-3
 GRAZE_TOL = 1e-9
 """Distance deficit [m] below which an alpha-independent clearance row (``d = 0``) is taken as
 satisfied: a robot re-planning exactly on the inflated disc (grazing) is not "inside" it."""
+
+ANGULAR_MIN_SWEEP = 1e-6
+"""Windows are sampled in the chord angle when the obstacle's x-separation changes by at least
+this fraction of the margin over the window (``|v1 - vx| (tau_hi - tau_lo) > 1e-6 rho``),
+uniformly in time otherwise (no or almost no relative x motion, or a tangent window)."""
 
 DEFAULT_MAX_HEADING = math.radians(80.0)
 """Default chart guard ``|theta| <= 80 deg`` relative to the leg axis [rad]."""
@@ -222,7 +228,8 @@ class TrajectoryProblem:
     window_active : numpy.ndarray of bool, shape (n,)
     angle_window : numpy.ndarray, shape (n, 2)
         Chord-angle range ``[psi(tau_lo), psi(tau_hi)]`` [rad] of each window, where
-        ``Dx = rho cos psi``; ``nan`` for rows without relative x motion (uniform in time).
+        ``Dx = rho cos psi``; ``nan`` for rows sampled uniformly in time (no or almost no
+        relative x motion, see :data:`ANGULAR_MIN_SWEEP`).
     tau : numpy.ndarray, shape (n, m)
         Sample times in each window [s]: uniform in ``psi`` (so denser near the window
         edges, where ``w`` has a square-root singularity in time), uniform in ``tau`` for
@@ -608,7 +615,10 @@ def build_problem(
         frac = _unit_grid(m)
         psi_lo = np.arccos(np.minimum(np.maximum((offset + rel * lo) / rho, -1.0), 1.0))
         psi_hi = np.arccos(np.minimum(np.maximum((offset + rel * hi) / rho, -1.0), 1.0))
-        angular = window_active & (rho > 0.0)
+        # chord-angle sampling needs the obstacle to sweep its window in x: with almost no
+        # relative x motion tau(psi) = (rho cos psi - Dx0) / rel cancels catastrophically
+        # (the samples collapse onto the window ends), so such rows are sampled in time
+        angular = window_active & (np.abs(rel) * (hi - lo) > ANGULAR_MIN_SWEEP * rho)
         if any_still:
             angular &= ~still
         if not angular.all():

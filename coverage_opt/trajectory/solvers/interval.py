@@ -15,7 +15,11 @@
    refinement can only widen the forbidden interval towards the exact one (safe); for smooth
    ``a+-`` the remaining value error is ``O(h^4)``, below 1e-12 relative. Only the
    neighbourhood of the best sample is refined: a second local extreme between other samples
-   that beats it by less than the sampling error would be missed. Extremes at a window edge
+   that beats it by less than the sampling error would be missed. Stencil points exactly at a
+   leg end (``d = 0``) are left to the samples there (which carry the ``+-inf`` limits with
+   ``GRAZE_TOL``), and a stencil whose values jump by more than ``1e6 (1 + |f(b)|)`` (it
+   reaches the ``1/|d|`` singularity at a window end next to a leg end) takes no parabolic
+   step, only the shrink, like a stencil with an infinite value. Extremes at a window edge
    that nearly touches a leg end (``|d| ~ s^3`` tiny there, ``|alpha| ~ 1e10``) are not fully
    converged; they lie far outside the heading guard's range and cannot be the answer.
 2. **Heading guard.** ``|F'| <= heading_bound`` at the steering samples is linear in ``alpha``:
@@ -28,6 +32,15 @@
    the Bernoulli minorant ``k (1 + 1.5 F'^2) -+ F''`` (a quadratic): Newton on a convex
    function from outside its roots converges monotonically and never crosses them, so the
    computed intervals always contain the exact ones (safe even if not fully converged).
+**Implementation.** All of it is a few whole-array numpy passes per problem: the roots of every
+(obstacle, sample) quadratic at once, the refinement of all ``2 n`` extremes (both sides of
+every obstacle) together on one ``(3, 2 n)`` stencil, in the chord-angle form
+``s = S0 + S1 cos psi``, ``Dy0`` a polynomial in ``s``, ``w = rho sin psi`` (per-row constants
+broadcast once), the steering minorant on one ``(2, k)`` array, one sort for the union. At these
+sizes numpy's per-call overhead (~0.5 us), not the arithmetic, is the cost, so the code counts
+operations rather than elements. The straightforward per-quantity version it replaced is kept
+as the reference of the property tests (``tests/interval_reference.py``).
+
 4. **Selection.** The forbidden intervals are merged; the feasible set is the complement
    (a union of closed intervals). Steering intervals start as the closed-form minorant
    intervals (which contain the exact ones) and are made exact lazily: only those that lie in
@@ -66,6 +79,7 @@ __all__ = [
 
 _PARABOLIC_STEPS = 3
 _STENCIL = np.array([[-1.0], [0.0], [1.0]])
+_SINGULAR = 1e6  # stencil value jump (relative to 1 + |f(b)|) taken as a singularity
 _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _TIE_RTOL = 1e-9
@@ -164,9 +178,11 @@ def _value_angular(u: FloatArray, k: FloatArray) -> FloatArray:
     acc *= s
     acc += k[7]
     acc -= k[8] * np.sin(u)  # u in [0, pi]: sin >= 0
-    dd = s * (1.0 - s)  # |d|^(1/3) >= 0 inside the horizon; +0.0 at both leg ends
+    # |d|^(1/3): > 0 inside the leg; at its ends (d = 0) the value is left to the samples,
+    # which carry the limits there (with GRAZE_TOL), and outside the horizon it is +inf
+    dd = s * (1.0 - s)
     acc /= dd * dd * dd
-    return np.where(dd >= 0.0, acc, np.inf)
+    return np.where(dd > 0.0, acc, np.inf)
 
 
 def _twice(x: np.ndarray) -> np.ndarray:
@@ -196,7 +212,7 @@ def _value_general(problem: TrajectoryProblem, u: FloatArray, angular: FloatArra
     w = np.where(angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)))
     dd = sc * (1.0 - sc)
     val = (sign * (base - cy - vy * tau) - w) / (dd * dd * dd)
-    return np.where((tau >= 0.0) & (tau <= problem.horizon), val, np.inf)
+    return np.where((tau >= 0.0) & (tau <= problem.horizon) & (dd > 0.0), val, np.inf)
 
 
 def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> FloatArray:
@@ -269,7 +285,11 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
         q = bc * (fb - fa)
         v = b - (ba * p - bc * q) / (2.0 * (p - q))
-        b = np.minimum(np.maximum(np.where(np.isfinite(v), v, b), stencil[0]), stencil[2])
+        # a stencil reaching the singular end of a window (|d| -> 0 at a leg end, values up to
+        # ~1e50) is no parabola: stay at b and shrink, as for an infinite value
+        regular = np.fmax(fa, fc) - fb <= _SINGULAR * (1.0 + np.abs(fb))
+        regular &= np.isfinite(v)
+        b = np.minimum(np.maximum(np.where(regular, v, b), stencil[0]), stencil[2])
         spread = spread * 0.1
     fb = fun1(b)
     out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))

@@ -1,0 +1,236 @@
+"""The fused numpy kernels of ``build_problem`` and the ``interval`` solver against references.
+
+References (independent of the fused code):
+
+* ``tests/problem_reference.py`` and ``tests/interval_reference.py``: the straightforward
+  per-quantity implementations the kernels replaced (commit 311ea51), kept verbatim;
+* a dense ``alpha`` grid on which every sampled constraint of the problem is evaluated directly
+  (``g2 a^2 + g1 a + g0``, the steering and heading conditions), which says nothing about how
+  the intervals were computed.
+
+Random problems cover the special rows: obstacles without relative x motion (sampled in time),
+windows touching the leg ends (``d = 0`` samples), an inherited margin deficit, empty windows,
+an odd ``n_steer`` (``F'`` independent of ``alpha`` at ``s = 1/2``), zero radii.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from coverage_opt.trajectory.problem import (
+    ANGULAR_MIN_SWEEP,
+    MeasuredObstacle,
+    TrajectoryProblem,
+    build_problem,
+)
+from coverage_opt.trajectory.result import SolverStatus
+from coverage_opt.trajectory.solvers.interval import (
+    IntervalSolver,
+    heading_range,
+    merge_intervals,
+    nearest_feasible,
+    obstacle_intervals,
+    steering_intervals,
+)
+from coverage_opt.vehicle import Vehicle
+from tests import interval_reference as ref
+from tests.problem_reference import reference_build_problem
+from tests.test_interval import _reference_interval
+
+SKIP_FIELDS = {"build_time_s", "family", "vehicle", "obstacles"}
+
+
+def _random_inputs(seed: int) -> tuple[tuple, dict]:
+    """Arguments of one plan: curved ends, 0-6 obstacles with special cases mixed in."""
+    rng = np.random.default_rng(seed)
+    length = rng.uniform(4.0, 14.0)
+    z1_now = rng.uniform(-2.0, 2.0)
+    t_now = rng.uniform(0.0, 3.0)
+    horizon = rng.uniform(3.0, 15.0)
+    z_now = np.array([z1_now, rng.normal(0, 0.05), np.tan(rng.uniform(-0.5, 0.5)), 0.0])
+    z_goal = np.array([z1_now + length, 0.0, np.tan(rng.uniform(-0.3, 0.3)), rng.uniform(-2, 2)])
+    vehicle = Vehicle(max_steer=rng.uniform(0.2, 0.9))
+    t_arrival = t_now + horizon
+    v1 = (z_goal[0] - z_now[0]) / (t_arrival - t_now)  # the builder's, to the bit
+    obs = []
+    for _ in range(int(rng.integers(0, 7))):
+        kind = rng.integers(0, 6)
+        center = np.array([z1_now + rng.uniform(-2, length + 3), rng.uniform(-3, 3)])
+        vel = rng.normal(0.0, 0.6, 2)
+        radius = rng.uniform(0.0, 0.7)
+        if kind == 0:  # no relative x motion (exactly): the window is sampled in time
+            vel[0] = v1
+        elif kind == 1:  # just inside the margin now: inherited deficit
+            rho = radius + vehicle.radius + 0.5 * vehicle.wheelbase
+            ang = rng.uniform(0, 2 * np.pi)
+            center = np.array([z1_now, 0.0]) + (rho - 5e-4) * np.array([np.cos(ang), np.sin(ang)])
+        elif kind == 2:  # far away in x: empty window
+            center[0] = z1_now - 50.0
+            vel[0] = -1.0
+        elif kind == 3:
+            radius = 0.0
+        obs.append(MeasuredObstacle(tuple(center), tuple(vel), radius))
+    n_samples = int(rng.integers(3, 90))
+    n_steer = int(rng.integers(1, 90))
+    kwargs = {
+        "n_samples": n_samples,
+        "n_steer": n_steer,
+        "index": "length" if rng.random() < 0.7 else "curvature",
+    }
+    return (z_now, z_goal, t_now, t_arrival, vehicle, obs), kwargs
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_build_problem_equals_the_reference_bit_for_bit(seed) -> None:
+    args, kwargs = _random_inputs(seed)
+    new = build_problem(*args, **kwargs)
+    old = reference_build_problem(*args, **kwargs)
+    # the one intended difference: windows the obstacle barely sweeps in x (ANGULAR_MIN_SWEEP)
+    # are sampled in time, where the old builder's chord-angle map cancelled catastrophically
+    moved = np.isnan(new.angle_window[:, 0]) & ~np.isnan(old.angle_window[:, 0])
+    if moved.any():
+        sweep = np.abs(new.v1 - new.obstacle_velocity[:, 0]) * np.diff(new.window, axis=1)[:, 0]
+        assert np.all(sweep[moved] <= ANGULAR_MIN_SWEEP * new.margin[moved])
+        assume(False)
+    assert not np.any(np.isnan(old.angle_window[:, 0]) & ~np.isnan(new.angle_window[:, 0]))
+    for f in fields(TrajectoryProblem):
+        if f.name in SKIP_FIELDS:
+            continue
+        a, b = getattr(new, f.name), getattr(old, f.name)
+        if isinstance(b, np.ndarray):
+            assert a.shape == b.shape and a.dtype == b.dtype, f.name
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+            assert not a.flags.writeable, f.name
+        else:
+            assert a == b, f.name
+    assert (new.family.x0, new.family.xf) == (old.family.x0, old.family.xf)
+    np.testing.assert_array_equal(new.family.base, old.family.base)
+
+
+def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
+    """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi)."""
+    got, want = np.asarray(got), np.asarray(want)
+    fin = np.isfinite(want)
+    np.testing.assert_array_equal(got[~fin], want[~fin])
+    assert np.all(np.isfinite(got[fin]))
+    inside = fin & (want >= h_lo) & (want <= h_hi)
+    for i in np.flatnonzero(inside):
+        # the answer can only be an end inside the heading range: there, equal to 1e-11
+        # relative (both refine the same extreme; only the round-off of the stencils differs)
+        if abs(got[i] - want[i]) <= 1e-11 * max(1.0, abs(want[i])):
+            continue
+        # ... or wider than the reference where its parabolic step was thrown off by a
+        # stencil point at a singular window end (the fused kernel stays put there), and then
+        # no wider than the exact interval (dense search + Brent on the exact functions)
+        wider = got[i] < want[i] if side == 0 else got[i] > want[i]
+        assert wider and np.isfinite(prob.angle_window[i, 0]), (i, got[i], want[i])
+        exact = _reference_interval(prob, i)[side]
+        tol = 1e-9 * max(1.0, abs(exact))
+        assert (got[i] >= exact - tol) if side == 0 else (got[i] <= exact + tol)
+    # ends far outside it (windows nearly touching a leg end, |alpha| ~ 1e10) are not fully
+    # converged in either code: they must stay outside the range, on the same side
+    out = fin & ~inside
+    assert np.all(np.sign(got[out]) == np.sign(want[out]))
+    assert not np.any((got[out] >= h_lo) & (got[out] <= h_hi))
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_interval_kernel_equals_the_reference(seed) -> None:
+    args, kwargs = _random_inputs(seed)
+    prob = build_problem(*args, **kwargs)
+    h_lo, h_hi = heading_range(prob)
+    assert (h_lo, h_hi) == ref.heading_range(prob)
+    lo, hi = obstacle_intervals(prob)
+    ref_lo, ref_hi = ref.obstacle_intervals(prob)
+    _same_interval_ends(prob, lo, ref_lo, h_lo, h_hi, 0)
+    _same_interval_ends(prob, hi, ref_hi, h_lo, h_hi, 1)
+    for within in ((-np.inf, np.inf), (h_lo, h_hi)):
+        for got, want in zip(
+            steering_intervals(prob, within), ref.steering_intervals(prob, within), strict=True
+        ):
+            np.testing.assert_array_equal(got, want)
+    for prefer in ("low", "high"):
+        res = IntervalSolver().solve(prob, options={"prefer": prefer})
+        want = ref.ReferenceIntervalSolver().solve(prob, options={"prefer": prefer})
+        assert res.status is want.status
+        if want.alpha is None:
+            assert res.alpha is None
+            continue
+        scale = max(1.0, abs(want.alpha))
+        if abs(res.alpha - want.alpha) <= 1e-11 * scale:
+            assert res.details["side"] == want.details["side"]
+        else:  # only where an obstacle end was refined wider than the reference's (above)
+            changed = np.concatenate([lo[lo != ref_lo], hi[hi != ref_hi]])
+            assert np.any(np.abs(changed - res.alpha) <= 1e-11 * scale)
+
+
+def _grid_sample_violation(prob: TrajectoryProblem, alphas: np.ndarray) -> np.ndarray:
+    """Largest relative violation of every sampled constraint at each ``alpha`` (<= 0: ok)."""
+    a = alphas[:, None, None]
+    clear = (prob.g2 * a + prob.g1) * a + prob.g0
+    scale = np.maximum(1.0, np.abs(prob.g0) + np.abs(prob.g1 * a))
+    v_clear = np.max(-clear / scale, axis=(1, 2), initial=-np.inf)
+    b = alphas[:, None]
+    slope = prob.slope_base + b * prob.slope_dir
+    curv = prob.curv_base + b * prob.curv_dir
+    steer = np.abs(curv) - prob.steer_bound * (1.0 + slope * slope) ** 1.5
+    v_steer = np.max(steer / prob.steer_bound, axis=1)
+    v_head = np.max((np.abs(slope) - prob.heading_bound) / prob.heading_bound, axis=1)
+    return np.maximum(np.maximum(v_clear, v_steer), v_head)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_forbidden_set_agrees_with_a_dense_grid_of_the_sampled_constraints(seed) -> None:
+    args, kwargs = _random_inputs(seed)
+    prob = build_problem(*args, **kwargs)
+    h_lo, h_hi = heading_range(prob)
+    ob_lo, ob_hi = obstacle_intervals(prob)
+    st_lo, st_hi = steering_intervals(prob)
+    lo, hi = merge_intervals(
+        np.concatenate([ob_lo, st_lo, [-np.inf, h_hi]]),
+        np.concatenate([ob_hi, st_hi, [h_lo, np.inf]]),
+    )
+    centre = prob.alpha_star
+    width = 4.0 * max(1.0, abs(centre)) + 100.0
+    if np.isfinite(h_lo) and np.isfinite(h_hi) and h_lo <= h_hi:
+        centre, width = 0.5 * (h_lo + h_hi), 0.6 * (h_hi - h_lo) + 1.0
+    grid = np.linspace(centre - width, centre + width, 4001)
+    k = np.searchsorted(lo, grid, side="left") - 1
+    forbidden = (k >= 0) & (grid < hi[np.maximum(k, 0)])
+    viol = _grid_sample_violation(prob, grid)
+    # not forbidden -> every sampled constraint holds (the intervals are never too small)
+    assert np.all(viol[~forbidden] <= 1e-9)
+    # clearly violated at a sample -> forbidden (refinement only widens the sampled intervals)
+    assert np.all(forbidden[viol > 1e-6])
+    res = IntervalSolver().solve(prob)
+    alpha, _ = nearest_feasible(lo, hi, prob.alpha_star)
+    if alpha is None:
+        assert res.status is SolverStatus.INFEASIBLE
+    else:
+        assert res.ok and res.alpha == alpha
+        assert _grid_sample_violation(prob, np.array([res.alpha]))[0] <= 1e-9
+
+
+def test_almost_no_relative_x_motion_is_sampled_in_time() -> None:
+    # vx within round-off of v1: the chord-angle map tau(psi) cancels catastrophically (the
+    # old builder put all but the end samples on tau = 0); such rows are sampled in time and
+    # give the interval of the exactly co-moving obstacle
+    za, zb, vehicle = [0.0, 0.0, 0.1, 0.0], [10.0, 0.0, 0.0, 0.5], Vehicle()
+    v1 = 10.0 / 10.0
+    out = {}
+    for dv in (0.0, 1e-15, 1e-12):
+        ob = MeasuredObstacle((0.6, 1.4), (v1 + dv, 0.05), 0.3)
+        prob = build_problem(za, zb, 0.0, 10.0, vehicle, [ob], n_samples=50)
+        assert np.isnan(prob.angle_window[0]).all()
+        np.testing.assert_allclose(prob.tau[0], np.linspace(0.0, 10.0, 50), rtol=1e-12)
+        out[dv] = obstacle_intervals(prob)
+    for dv in (1e-15, 1e-12):
+        for got, want in zip(out[dv], out[0.0], strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-9)
