@@ -163,9 +163,9 @@ def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
     return out.reshape(9, 2 * n)
 
 
-def _value_angular(u: FloatArray, k: FloatArray) -> FloatArray:
-    """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` from
-    :func:`_stencil_constants` broadcast to ``u``'s shape. ``+inf`` outside the horizon."""
+def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
+    """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` the rows of
+    :func:`_stencil_constants`, each broadcast to ``u``'s shape. ``+inf`` off the leg."""
     s = k[0] + k[1] * np.cos(u)
     acc = k[2] * s
     acc += k[3]
@@ -264,12 +264,13 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         consts = _stencil_constants(problem)
         k3 = np.empty((9, 3, rows))
         k3[...] = consts[:, None, :]
+        rows3, rows1 = tuple(k3), tuple(consts)  # the row views, made once
 
         def fun(u: FloatArray) -> FloatArray:
-            return _value_angular(u, k3)
+            return _value_angular(u, rows3)
 
         def fun1(u: FloatArray) -> FloatArray:
-            return _value_angular(u, consts)
+            return _value_angular(u, rows1)
 
     out = best
     b = start
