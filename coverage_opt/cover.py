@@ -38,9 +38,9 @@ from coverage_opt.errors import InvalidParameterError
 from coverage_opt.geometry import OrientedRect, min_area_rectangle
 from coverage_opt.region import Region
 from coverage_opt.types import FloatArray, IntArray
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = [
-    "check_positive",
     "SQRT3",
     "DENSITY_LIMIT",
     "MAX_LATTICE_POINTS",
@@ -86,17 +86,6 @@ NOT_ON_LATTICE = -1
 """Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""
 
 
-def check_positive(name: str, value: float | str) -> float:
-    """Parse a finite number > 0, raising a one-line :class:`InvalidParameterError` naming it."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be a number, got {value!r}") from exc
-    if not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"{name} must be finite and > 0, got {value!r}")
-    return v
-
-
 def check_point_count(count: int, max_points: int, what: str) -> None:
     """Raise if ``count`` points (of ``what``) exceed ``max_points``, before allocating them.
 
@@ -119,14 +108,6 @@ at most max_points = 100 (use a larger R_c, a smaller region or a larger max_poi
 def _count_text(count: int) -> str:
     """An integer in full, or in scientific notation beyond 15 digits."""
     return str(count) if count < 10**15 else f"{float(count):.3e}"
-
-
-def _check_max_points(max_points: object) -> int:
-    if isinstance(max_points, bool) or not isinstance(max_points, int | np.integer):
-        raise InvalidParameterError(f"max_points must be an integer, got {max_points!r}")
-    if max_points < 1:
-        raise InvalidParameterError(f"max_points must be >= 1, got {max_points!r}")
-    return int(max_points)
 
 
 # ---------------------------------------------------------------------- the lattice
@@ -257,8 +238,8 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     >>> paper_counts(1.0, 1.0, 1.0)
     (2, 1)
     """
-    x_w, y_w = check_positive("x_w", x_w), check_positive("y_w", y_w)
-    radius = check_positive("radius", radius)
+    x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
+    radius = positive(radius, "radius", unit="m")
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
     if not (math.isfinite(t) and math.isfinite(s)):
@@ -360,7 +341,7 @@ def _check_pattern(
     n: int, m: int, x_w: float, y_w: float, radius: float, max_points: int
 ) -> None:
     check_point_count(
-        n * m, _check_max_points(max_points),
+        n * m, integer_at_least(max_points, "max_points", 1),
         f"the pattern of the {x_w:g} x {y_w:g} rectangle at R_c = {radius:g} "
         f"(n m = {_count_text(n)} x {_count_text(m)})",
     )
@@ -492,8 +473,8 @@ def cover_rectangle(
     >>> c.n, c.m, c.count, c.complete
     (7, 7, 49, True)
     """
-    x_w, y_w = check_positive("x_w", x_w), check_positive("y_w", y_w)
-    radius = check_positive("radius", radius)
+    x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
+    radius = positive(radius, "radius", unit="m")
     pattern = paper_pattern(x_w, y_w, radius, max_points=max_points)
     region = Region(box(0.0, 0.0, x_w, y_w))
     rect = OrientedRect((x_w / 2, y_w / 2), x_w, y_w, 0.0)
@@ -558,8 +539,8 @@ def cover_region(
     >>> cover_region(sq, 1.0, drop_outside=False).complete
     True
     """
-    radius = check_positive("radius", radius)
-    max_points = _check_max_points(max_points)
+    radius = positive(radius, "radius", unit="m")
+    max_points = integer_at_least(max_points, "max_points", 1)
     if not isinstance(region, Region):
         raise InvalidParameterError(f"region must be a Region, got {type(region).__name__}")
     if mode not in MODES:

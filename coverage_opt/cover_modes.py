@@ -49,7 +49,6 @@ from coverage_opt.cover import (
     SQRT3,
     DiskCover,
     HexLattice,
-    _check_max_points,
     _paper_lattice,
     check_point_count,
     paper_counts,
@@ -59,6 +58,7 @@ from coverage_opt.errors import InvalidParameterError
 from coverage_opt.geometry import OrientedRect, min_area_rectangle
 from coverage_opt.region import Region
 from coverage_opt.types import FloatArray, IntArray
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = [
     "cover_comparison",
@@ -439,10 +439,9 @@ def lattice_search(
         Sorted by count: ``count``, ``angle`` [rad], ``offset`` [m], ``lattice``, ``lk``
         (selected indices), ``points`` (selected world positions).
     """
-    if offsets < 1:
-        raise InvalidParameterError(f"offsets must be >= 1, got {offsets}")
+    offsets = integer_at_least(offsets, "offsets", 1)
     results = []
-    max_points = _check_max_points(max_points)
+    max_points = integer_at_least(max_points, "max_points", 1)
     paper = _paper_lattice(radius, rect)
     n_p, m_p = paper_counts(rect.width, rect.height, radius)
     check_point_count((n_p + 2) * (m_p + 2), max_points, "the paper's lattice of the min search")
@@ -877,15 +876,14 @@ def cover_min(
     (r(4) = 0.3536), but those centres are not candidates.
     """
     _check_outside(outside)
-    if not (math.isfinite(time_limit) and time_limit > 0):
-        raise InvalidParameterError(f"time_limit must be > 0 [s], got {time_limit!r}")
+    time_limit = positive(time_limit, "time_limit", unit="s")
     t0 = time.perf_counter()
     if rect is None:
         rect = min_area_rectangle(region)
     x0, y0, x1, y1 = region.bounds
     scale = max(x1 - x0, y1 - y0, radius)
 
-    max_points = _check_max_points(max_points)
+    max_points = integer_at_least(max_points, "max_points", 1)
     # the largest allocation (the fine witness grid) is checked before any work
     x0r, y0r, x1r, y1r = region.bounds
     fine_dy = 0.5 * witness_spacing * radius * SQRT3 / 2

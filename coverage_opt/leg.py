@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike
 from coverage_opt.chained import Index, PolynomialFamily
 from coverage_opt.errors import InvalidParameterError, SingularityError
 from coverage_opt.types import FloatArray, Pose
+from coverage_opt.validate import finite, finite_array, integer_at_least, positive
 from coverage_opt.vehicle import (
     Vehicle,
     chained_to_inputs,
@@ -74,30 +75,6 @@ def wrap_angle(angle: ArrayLike) -> FloatArray:
     """
     a = np.asarray(angle, dtype=float)
     return np.asarray(np.remainder(a + math.pi, 2.0 * math.pi) - math.pi, dtype=float)
-
-
-def _finite_array(value: ArrayLike, shape_tail: tuple[int, ...], what: str) -> FloatArray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{what} must be numeric, got {value!r}") from exc
-    if arr.shape[arr.ndim - len(shape_tail) :] != shape_tail:
-        raise InvalidParameterError(
-            f"{what} must have trailing shape {shape_tail}, got shape {arr.shape}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{what} must be finite, got {arr!r}")
-    return arr
-
-
-def _finite(value: float, what: str) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{what} must be a number, got {value!r}") from exc
-    if not math.isfinite(out):
-        raise InvalidParameterError(f"{what} must be finite, got {value!r}")
-    return out
 
 
 def _require_chart(rel: float, which: str, what: str, reference: str) -> None:
@@ -143,13 +120,10 @@ class LegFrame:
     length: float
 
     def __post_init__(self) -> None:
-        ox, oy = (_finite(v, "LegFrame.origin") for v in self.origin)
+        ox, oy = (finite(v, "LegFrame.origin", unit="m") for v in self.origin)
         object.__setattr__(self, "origin", (ox, oy))
-        object.__setattr__(self, "angle", _finite(self.angle, "LegFrame.angle"))
-        length = _finite(self.length, "LegFrame.length")
-        if length <= 0.0:
-            raise InvalidParameterError(f"LegFrame.length must be > 0 [m], got {length!r}")
-        object.__setattr__(self, "length", length)
+        object.__setattr__(self, "angle", finite(self.angle, "LegFrame.angle", unit="rad"))
+        object.__setattr__(self, "length", positive(self.length, "LegFrame.length", unit="m"))
 
     @classmethod
     def from_poses(cls, start: Pose, goal: Pose, wheelbase: float) -> LegFrame:
@@ -226,19 +200,19 @@ class LegFrame:
 
     def vectors_to_local(self, v: ArrayLike) -> FloatArray:
         """Rotate world vectors (velocities) ``(..., 2)`` into the leg frame."""
-        v = _finite_array(v, (2,), "vectors")
+        v = finite_array(v, "vectors", last=2)
         c, s = self._rot()
         return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
 
     def vectors_to_world(self, v: ArrayLike) -> FloatArray:
         """Rotate leg-frame vectors (velocities) ``(..., 2)`` into the world frame."""
-        v = _finite_array(v, (2,), "vectors")
+        v = finite_array(v, "vectors", last=2)
         c, s = self._rot()
         return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
     def points_to_local(self, p: ArrayLike) -> FloatArray:
         """World points ``(..., 2)`` [m] to leg-frame points [m]."""
-        p = _finite_array(p, (2,), "points")
+        p = finite_array(p, "points", last=2)
         return self.vectors_to_local(p - np.asarray(self.origin))
 
     def points_to_world(self, p: ArrayLike) -> FloatArray:
@@ -258,7 +232,7 @@ class LegFrame:
 
     def states_to_local(self, q: ArrayLike) -> FloatArray:
         """World states ``(..., 4) = (x, y, theta, phi)`` to leg-frame states (phi unchanged)."""
-        q = _finite_array(q, (4,), "states")
+        q = finite_array(q, "states", last=4)
         xy = self.points_to_local(q[..., :2])
         return np.concatenate(
             [xy, self.heading_to_local(q[..., 2])[..., None], q[..., 3:4]], axis=-1
@@ -266,7 +240,7 @@ class LegFrame:
 
     def states_to_world(self, q: ArrayLike) -> FloatArray:
         """Leg-frame states ``(..., 4)`` to world states (heading not wrapped, phi unchanged)."""
-        q = _finite_array(q, (4,), "states")
+        q = finite_array(q, "states", last=4)
         xy = self.points_to_world(q[..., :2])
         return np.concatenate(
             [xy, self.heading_to_world(q[..., 2])[..., None], q[..., 3:4]], axis=-1
@@ -350,9 +324,8 @@ class LegPlan:
     # ------------------------------------------------------------------ time law
     def time_grid(self, samples: int = 201) -> FloatArray:
         """``samples`` equally spaced times from ``t_start`` to ``t_arrival`` [s]."""
-        if int(samples) < 2:
-            raise InvalidParameterError(f"samples must be >= 2, got {samples!r}")
-        return np.linspace(self.t_start, self.t_arrival, int(samples))
+        n = integer_at_least(samples, "samples", 2)
+        return np.linspace(self.t_start, self.t_arrival, n)
 
     def _times(self, t: ArrayLike) -> FloatArray:
         t = np.asarray(t, dtype=float)
@@ -409,7 +382,7 @@ class LegPlan:
         """
         fam = self.family
         d = fam.length
-        coeffs = fam.coefficients(_finite(alpha, "alpha"))
+        coeffs = fam.coefficients(finite(alpha, "alpha"))
         # s-derivatives scaled to z1-derivatives, highest power first for Horner.
         deriv = [[float(c) for c in P.polyder(coeffs, k)[::-1] / d**k] for k in (1, 2, 3)]
         x0, z1_start, t_start, v1 = fam.x0, self.z_start[0], self.t_start, self.v1
@@ -468,14 +441,14 @@ def _start_local_state(
 ) -> FloatArray:
     """Leg-frame chained state of the plan's start, with chart checks."""
     if coords == "chained":
-        z = _finite_array(start, (4,), "chained start state z")
+        z = finite_array(start, "chained start state z", last=4)
         if z.shape != (4,):
             raise InvalidParameterError(f"chained start state must have shape (4,), got {z.shape}")
         return z.astype(float)
     if isinstance(start, Pose):
         q = np.array([start.x, start.y, start.theta, start_steer], dtype=float)
     else:
-        q = _finite_array(start, (4,), "start state (x, y, theta, phi)")
+        q = finite_array(start, "start state (x, y, theta, phi)", last=4)
         if q.shape != (4,):
             raise InvalidParameterError(f"start state must have shape (4,), got {q.shape}")
     if coords == "world":
@@ -561,9 +534,9 @@ def plan_leg(
         raise InvalidParameterError(f"goal must be a Pose, got {type(goal).__name__}")
     if not isinstance(vehicle, Vehicle):
         raise InvalidParameterError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
-    t_start = _finite(t_start, "t_start")
-    start_steer = _finite(start_steer, "start_steer")
-    goal_steer = _finite(goal_steer, "goal_steer")
+    t_start = finite(t_start, "t_start", unit="s")
+    start_steer = finite(start_steer, "start_steer", unit="rad")
+    goal_steer = finite(goal_steer, "goal_steer", unit="rad")
     if abs(goal_steer) >= _HALF_PI:
         raise SingularityError(f"goal steering angle must satisfy |phi| < pi/2, got {goal_steer}")
     wheelbase = vehicle.wheelbase
@@ -575,7 +548,7 @@ def plan_leg(
         if isinstance(start, Pose):
             start_pose = start
         else:
-            q = _finite_array(start, (4,), "start state (x, y, theta, phi)")
+            q = finite_array(start, "start state (x, y, theta, phi)", last=4)
             start_pose = Pose(float(q[0]), float(q[1]), float(q[2]))
         frame = LegFrame.from_poses(start_pose, goal, wheelbase)  # checks both headings
     z_start = _start_local_state(start, coords, frame, start_steer, wheelbase, start_name)
@@ -591,7 +564,7 @@ def plan_leg(
         )
     if t_arrival is None:
         t_arrival = t_start + remaining / vehicle.speed
-    t_arrival = _finite(t_arrival, "t_arrival")
+    t_arrival = finite(t_arrival, "t_arrival", unit="s")
     if not t_arrival > t_start:
         raise InvalidParameterError(
             f"t_arrival must be later than t_start = {t_start:g} s, got {t_arrival:g} s"
@@ -675,8 +648,8 @@ def integrate_inputs(
     """
     from scipy.integrate import solve_ivp
 
-    q0 = _finite_array(q0, (4,), "q0")
-    t = _finite_array(t_grid, (), "t_grid").ravel()
+    q0 = finite_array(q0, "q0", last=4)
+    t = finite_array(t_grid, "t_grid").ravel()
     if t.size < 2 or np.any(np.diff(t) <= 0.0):
         raise InvalidParameterError("t_grid must hold >= 2 strictly increasing times")
     span = float(t[-1] - t[0])
@@ -799,7 +772,7 @@ def verify_leg(
     LegVerification
     """
     veh = plan.vehicle if vehicle is None else vehicle
-    alpha = _finite(alpha, "alpha")
+    alpha = finite(alpha, "alpha")
     t = plan.time_grid(samples)
 
     q_int = integrate_inputs(

@@ -25,7 +25,6 @@ The maps are valid for ``|theta| < pi/2`` and ``|phi| < pi/2``; outside that cha
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +32,7 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError, SingularityError
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import finite, finite_array, nonnegative, positive
 
 __all__ = [
     "Vehicle",
@@ -82,23 +82,19 @@ class Vehicle:
     speed: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("wheelbase", "wheel_radius", "radius", "max_steer", "speed"):
-            object.__setattr__(self, name, _as_number(name, getattr(self, name)))
+        for name, unit in (("wheelbase", "m"), ("wheel_radius", "m"), ("speed", "m/s")):
+            value = positive(getattr(self, name), f"Vehicle.{name}", unit=unit)
+            object.__setattr__(self, name, value)
         if self.max_steer_rate is not None:
-            rate = _as_number("max_steer_rate", self.max_steer_rate)
+            rate = positive(self.max_steer_rate, "Vehicle.max_steer_rate", unit="rad/s")
             object.__setattr__(self, "max_steer_rate", rate)
-        for name in ("wheelbase", "wheel_radius", "speed"):
-            _check_positive(name, getattr(self, name))
-        if not (math.isfinite(self.radius) and self.radius >= 0.0):
-            raise InvalidParameterError(
-                f"Vehicle.radius must be a finite number >= 0 [m], got {self.radius!r}"
-            )
-        if not (math.isfinite(self.max_steer) and 0.0 < self.max_steer < _HALF_PI):
+        object.__setattr__(self, "radius", nonnegative(self.radius, "Vehicle.radius", unit="m"))
+        steer = finite(self.max_steer, "Vehicle.max_steer", unit="rad")
+        if not 0.0 < steer < _HALF_PI:
             raise InvalidParameterError(
                 f"Vehicle.max_steer must lie in (0, pi/2) [rad], got {self.max_steer!r}"
             )
-        if self.max_steer_rate is not None:
-            _check_positive("max_steer_rate", self.max_steer_rate)
+        object.__setattr__(self, "max_steer", steer)
 
     @property
     def min_turning_radius(self) -> float:
@@ -118,29 +114,6 @@ class Vehicle:
         ``|O - O_i| >= r_i + r0``.
         """
         return float(obstacle_radius) + self.radius + 0.5 * self.wheelbase
-
-
-def _as_number(name: str, value: object) -> float:
-    """``value`` as a float: any real number (numpy scalars too), not a bool or a string."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"Vehicle.{name} must be a number, got {value!r}")
-    return float(value)
-
-
-def _check_positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
-        raise InvalidParameterError(f"Vehicle.{name} must be a finite number > 0, got {value!r}")
-
-
-def _as_states(q: ArrayLike, width: int, what: str) -> FloatArray:
-    arr = np.asarray(q, dtype=float)
-    if arr.shape[-1:] != (width,):
-        raise InvalidParameterError(
-            f"{what} must have last dimension {width}, got an array of shape {arr.shape}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{what} must be finite, got {arr!r}")
-    return arr
 
 
 def _check_chart(theta: FloatArray, phi: FloatArray) -> None:
@@ -219,7 +192,7 @@ def state_to_chained(q: ArrayLike, wheelbase: float) -> FloatArray:
     >>> state_to_chained([1.0, 2.0, 0.0, 0.0], wheelbase=1.0).tolist()
     [0.5, 0.0, 0.0, 2.0]
     """
-    q = _as_states(q, 4, "state q")
+    q = finite_array(q, "state q", last=4)
     x, y, theta, phi = (q[..., i] for i in range(4))
     _check_chart(theta, phi)
     c = np.cos(theta)
@@ -235,7 +208,7 @@ def chained_to_state(z: ArrayLike, wheelbase: float) -> FloatArray:
 
     ``theta = atan(z3)``, ``phi = atan(l z2 cos^3 theta)``; always inside the chart.
     """
-    z = _as_states(z, 4, "chained state z")
+    z = finite_array(z, "chained state z", last=4)
     z1, z2, z3, z4 = (z[..., i] for i in range(4))
     theta = np.arctan(z3)
     c = np.cos(theta)
@@ -261,27 +234,34 @@ def chained_to_inputs(q: ArrayLike, v: ArrayLike, vehicle: Vehicle) -> FloatArra
     numpy.ndarray, shape (..., 2)
         ``u1`` [rad/s] and ``u2`` [rad/s].
     """
-    q = _as_states(q, 4, "state q")
+    rho_c, a, b = _eq15_coefficients(q, vehicle)
     v = np.asarray(v, dtype=float)
-    theta, phi = q[..., 2], q[..., 3]
-    _check_chart(theta, phi)
     v1, v2 = v[..., 0], v[..., 1]
-    l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
-    c, s = np.cos(theta), np.sin(theta)
-    u1 = v1 / (vehicle.wheel_radius * c)
-    u2 = -(3.0 * s * np.sin(phi) ** 2) / (l * c**2) * v1 + l * c**3 * np.cos(phi) ** 2 * v2
-    return np.stack([u1, u2], axis=-1)
+    return np.stack([v1 / rho_c, a * v1 + b * v2], axis=-1)
 
 
 def inputs_to_chained(q: ArrayLike, u: ArrayLike, vehicle: Vehicle) -> FloatArray:
     """Inverse of :func:`chained_to_inputs`: wheel inputs ``(u1, u2)`` to ``(v1, v2)``."""
-    q = _as_states(q, 4, "state q")
+    rho_c, a, b = _eq15_coefficients(q, vehicle)
     u = np.asarray(u, dtype=float)
+    u1, u2 = u[..., 0], u[..., 1]
+    v1 = rho_c * u1
+    return np.stack([v1, (u2 - a * v1) / b], axis=-1)
+
+
+def _eq15_coefficients(
+    q: ArrayLike, vehicle: Vehicle
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Coefficients of eq. (15) at the states ``q``: ``u1 = v1 / (rho c)``, ``u2 = a v1 + b v2``.
+
+    ``rho c = rho cos(theta)``, ``a = -3 sin(theta) sin(phi)^2 / (l cos(theta)^2)`` and
+    ``b = l cos(theta)^3 cos(phi)^2``; both directions of the input map use them.
+    """
+    q = finite_array(q, "state q", last=4)
     theta, phi = q[..., 2], q[..., 3]
     _check_chart(theta, phi)
-    u1, u2 = u[..., 0], u[..., 1]
     l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
     c, s = np.cos(theta), np.sin(theta)
-    v1 = vehicle.wheel_radius * c * u1
-    v2 = (u2 + (3.0 * s * np.sin(phi) ** 2) / (l * c**2) * v1) / (l * c**3 * np.cos(phi) ** 2)
-    return np.stack([v1, v2], axis=-1)
+    a = -(3.0 * s * np.sin(phi) ** 2) / (l * c**2)
+    b = l * c**3 * np.cos(phi) ** 2
+    return vehicle.wheel_radius * c, a, b

@@ -236,7 +236,7 @@ def test_point_count_is_checked_before_allocating() -> None:
         cover_region(sq, 4.0, "certified", max_points=3)
     with pytest.raises(InvalidParameterError, match="witness grid"):
         cover_region(sq, 1.0, "min", max_points=1000)
-    with pytest.raises(InvalidParameterError, match="max_points must be >= 1"):
+    with pytest.raises(InvalidParameterError, match="max_points must be an integer >= 1, got 0"):
         cover_region(sq, 1.0, max_points=0)
     assert density_row(10.0, 10.0, 1e-5, check=False)["count"] == 577351 * 666667
 

@@ -3,25 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.cover import check_positive as parse_positive
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.validate import integer_at_least, positive
 
-__all__ = ["register", "run", "parse_positive"]
-
-
-def _parse_count(name: str, text: str) -> int:
-    """Parse an integer >= 1 (``1e7`` accepted when it is an integer)."""
-    try:
-        value = float(text)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be an integer >= 1, got {text!r}") from exc
-    if not (math.isfinite(value) and value >= 1 and value == int(value)):
-        raise InvalidParameterError(f"{name} must be an integer >= 1, got {text!r}")
-    return int(value)
+__all__ = ["register", "run"]
 
 
 def _only(opts: dict[str, Any], *keys: str) -> dict[str, Any]:
@@ -90,7 +78,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         )
     opts: dict[str, Any] = {"outside": args.outside}
     if args.mode == "min":
-        opts["time_limit"] = parse_positive("--time-limit", args.time_limit)
+        opts["time_limit"] = positive(args.time_limit, "--time-limit", text=True)
     return opts
 
 
@@ -100,13 +88,13 @@ def run(args: argparse.Namespace) -> int:
     from coverage_opt.geometry import OrientedRect
     from coverage_opt.region import Region, load_regions
 
-    radius = parse_positive("--radius", args.radius)
+    radius = positive(args.radius, "--radius", text=True)
     opts = _options(args)
     if args.max_points is not None:
-        opts["max_points"] = _parse_count("--max-points", args.max_points)
+        opts["max_points"] = integer_at_least(args.max_points, "--max-points", 1, text=True)
     if args.rect is not None:
-        x_w = parse_positive("--rect XW", args.rect[0])
-        y_w = parse_positive("--rect YW", args.rect[1])
+        x_w = positive(args.rect[0], "--rect XW", text=True)
+        y_w = positive(args.rect[1], "--rect YW", text=True)
         if args.mode == "paper" and opts["drop_outside"] is True and not opts["augment_vertices"]:
             # Theorem 1: all n m disks
             covers = [cover_rectangle(x_w, y_w, radius, **_only(opts, "max_points"))]

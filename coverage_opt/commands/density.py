@@ -8,8 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import print_json, to_jsonable
-from coverage_opt.commands.cover import parse_positive
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run"]
 
@@ -39,21 +38,12 @@ def run(args: argparse.Namespace) -> int:
     """Run ``coverage-opt density``."""
     from coverage_opt.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
 
-    radius = parse_positive("--radius", args.radius)
-    sizes = [parse_positive("--sizes", s) for s in args.sizes] if args.sizes else DEFAULT_SIZES
-    aspects = (
-        [parse_positive("--aspects", a) for a in args.aspects] if args.aspects else DEFAULT_ASPECTS
+    radius = positive(args.radius, "--radius", text=True)
+    sizes = [positive(s, "--sizes", text=True) for s in args.sizes or ()] or DEFAULT_SIZES
+    aspects = [positive(a, "--aspects", text=True) for a in args.aspects or ()] or DEFAULT_ASPECTS
+    check_limit = integer_at_least(
+        args.check_limit, "--check-limit", 0, text=True, note="0: never certify"
     )
-    try:
-        check_limit = int(args.check_limit)
-    except ValueError as exc:
-        raise InvalidParameterError(
-            f"--check-limit must be an integer >= 0, got {args.check_limit!r}"
-        ) from exc
-    if check_limit < 0:
-        raise InvalidParameterError(
-            f"--check-limit must be an integer >= 0 (0: never certify), got {args.check_limit!r}"
-        )
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
         Path(args.output).write_text(json.dumps(to_jsonable(rows), indent=1) + "\n")
