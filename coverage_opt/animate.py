@@ -15,16 +15,16 @@ from typing import Any
 import numpy as np
 
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.validate import integer_at_least
 
 __all__ = ["animate_run", "frame_times"]
 
 
 def frame_times(doc: dict[str, Any], frames: int) -> np.ndarray:
     """``frames`` equally spaced instants over the run [s]."""
-    if frames < 2:
-        raise InvalidParameterError(f"frames must be >= 2, got {frames}")
+    frames = integer_at_least(frames, "frames", 2)
     t = np.asarray(doc["trajectory"]["t"], dtype=float)
-    return np.linspace(float(t[0]), float(t[-1]), int(frames))
+    return np.linspace(float(t[0]), float(t[-1]), frames)
 
 
 def animate_run(

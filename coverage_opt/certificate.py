@@ -77,6 +77,7 @@ from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from coverage_opt.errors import InvalidParameterError, InvalidRegionError
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import positive
 
 __all__ = ["CoverageCertificate", "certify", "coverage_radius", "region_cells", "COMPLETE_RTOL"]
 
@@ -180,7 +181,7 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class _Diagram:
     centers: FloatArray
     tree: cKDTree
@@ -340,9 +341,7 @@ def certify(
     0.0
     """
     world = _geometry(region)
-    radius = float(radius)
-    if not radius > 0:
-        raise InvalidParameterError(f"radius must be > 0, got {radius!r}")
+    radius = positive(radius, "radius", unit="m", allow_inf=True)
     pts = _centers(centers)
     if len(pts) == 0:
         witness = np.asarray(shapely.get_coordinates(world.representative_point())[0])

@@ -69,12 +69,16 @@ _HILBERT = np.array([[1.0 / (i + j + 1) for j in range(7)] for i in range(7)])
 _HILBERT.flags.writeable = False
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class PolynomialFamily:
     """The family ``F(z1; alpha)`` joining two chained-form boundary states.
 
     Build it with :meth:`from_boundary`. Coefficients are ascending powers of the normalised
     abscissa ``s``.
+
+    Two families are equal when they are the same polynomial family: exactly equal ``x0``,
+    ``xf`` and ``base`` coefficients (see :meth:`__eq__`); equal families hash alike. ``base`` is
+    stored as a read-only copy, so neither can change after construction.
 
     Attributes
     ----------
@@ -97,13 +101,41 @@ class PolynomialFamily:
     _base_derivs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        base = np.asarray(self.base, dtype=float)
+        base = np.array(self.base, dtype=float)  # a copy: equality and hash rely on it
+        base.flags.writeable = False
+        object.__setattr__(self, "base", base)
         # same values as P.polyder(base, k), without its per-call overhead (re-plans build
         # families at every step)
         derivs = tuple(base[k:] * _FALLING[k] for k in range(7))
         for c in derivs:
             c.flags.writeable = False
         object.__setattr__(self, "_base_derivs", derivs)
+
+    def __eq__(self, other: object) -> bool:
+        """Exact value equality of ``x0``, ``xf`` and the ``base`` coefficients.
+
+        The generated dataclass equality would compare the ``base`` arrays with ``==`` and raise
+        (the truth value of an array is ambiguous). Exact rather than approximate comparison
+        keeps equality transitive and consistent with :meth:`__hash__`; compare
+        :meth:`coefficients` with a tolerance for "numerically the same".
+
+        Examples
+        --------
+        >>> a = PolynomialFamily.from_boundary([0, 0, 1, 0], [10, 0, 0, 0])
+        >>> a == PolynomialFamily.from_boundary([0, 0, 1, 0], [10, 0, 0, 0]), a == "a"
+        (True, False)
+        >>> a == PolynomialFamily.from_boundary([0, 0, 1, 0], [10, 0, 0, 1])
+        False
+        """
+        if not isinstance(other, PolynomialFamily):
+            return NotImplemented
+        return (
+            self.x0 == other.x0 and self.xf == other.xf and np.array_equal(self.base, other.base)
+        )
+
+    def __hash__(self) -> int:
+        # float hashing (not the array bytes) so that 0.0 and -0.0, which are equal, hash alike
+        return hash((self.x0, self.xf, tuple(self.base.tolist())))
 
     @classmethod
     def from_boundary(cls, z_start: ArrayLike, z_goal: ArrayLike) -> PolynomialFamily:

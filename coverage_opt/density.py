@@ -25,6 +25,7 @@ from coverage_opt.cover import (
     trimmed_pattern,
 )
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["DEFAULT_SIZES", "DEFAULT_ASPECTS", "density_row", "density_table"]
 
@@ -138,12 +139,8 @@ def density_table(
     list of dict
         One :func:`density_row` per (aspect, size), sizes ascending within each aspect.
     """
-    if not (math.isfinite(radius) and radius > 0):
-        raise InvalidParameterError(f"radius must be finite and > 0, got {radius!r}")
-    if isinstance(check_limit, bool) or not isinstance(check_limit, int) or check_limit < 0:
-        raise InvalidParameterError(
-            f"check_limit must be an integer >= 0 (0: never certify), got {check_limit!r}"
-        )
+    radius = positive(radius, "radius", unit="m")
+    check_limit = integer_at_least(check_limit, "check_limit", 0, note="0: never certify")
     for name, seq in (("sizes", sizes), ("aspects", aspects)):
         if not seq or any(not (math.isfinite(float(v)) and float(v) > 0) for v in seq):
             raise InvalidParameterError(f"{name} must be non-empty and > 0, got {list(seq)}")

@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import Pose
+from coverage_opt.validate import positive
 
 __all__ = ["DubinsPath", "dubins_path", "dubins_end", "dubins_waypoints"]
 
@@ -140,9 +140,7 @@ def dubins_path(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> Du
     >>> round(q.length, 6) > 2 * 1.0 * math.pi / 2
     True
     """
-    radius = float(radius)
-    if not (math.isfinite(radius) and radius > 0.0):
-        raise InvalidParameterError(f"radius must be finite and > 0 [m], got {radius!r}")
+    radius = positive(radius, "radius", unit="m")
     dx, dy = goal.x - start.x, goal.y - start.y
     d = math.hypot(dx, dy) / radius
     if d <= 1e-9 and abs(math.remainder(goal.theta - start.theta, _TWO_PI)) <= 1e-9:

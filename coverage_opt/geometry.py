@@ -17,6 +17,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from coverage_opt.errors import InvalidParameterError, InvalidRegionError
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import finite
 
 __all__ = ["OrientedRect", "min_area_rectangle", "convex_hull"]
 
@@ -59,10 +60,8 @@ class OrientedRect:
     def __post_init__(self) -> None:
         cx, cy = (float(c) for c in self.center)
         object.__setattr__(self, "center", (cx, cy))
-        for name in ("width", "height", "angle"):
-            value = float(getattr(self, name))
-            if not math.isfinite(value):
-                raise InvalidParameterError(f"OrientedRect.{name} must be finite, got {value!r}")
+        for name, unit in (("width", "m"), ("height", "m"), ("angle", "rad")):
+            value = finite(getattr(self, name), f"OrientedRect.{name}", unit=unit)
             object.__setattr__(self, name, value)
         if not (math.isfinite(cx) and math.isfinite(cy)):
             raise InvalidParameterError(f"OrientedRect.center must be finite, got {self.center}")

@@ -248,14 +248,15 @@ class LegFrame:
 
 
 # ====================================================================== plan
-@dataclass(frozen=True, slots=True, eq=False)
+@dataclass(frozen=True, slots=True)
 class LegPlan:
     """A leg's one-parameter family with its time law; evaluate it for a coefficient ``alpha``.
 
     Build it with :func:`plan_leg` (or :func:`replan`). All ``t`` arguments are absolute times
     in ``[t_start, t_arrival]`` [s]; every method taking ``alpha`` evaluates the member
     ``F = F0 + alpha s^3 (s-1)^3`` (``alpha = a6 D^6``, see :meth:`alpha_from_a6`).
-    Plans compare by identity (the family holds arrays).
+    Plans are equal (and hash alike) when all their fields are; the family compares its
+    coefficients exactly (:meth:`PolynomialFamily.__eq__`).
 
     Attributes
     ----------

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.obstacles import Obstacle
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import nonnegative, positive
 
 __all__ = [
     "ClearanceReport",
@@ -38,9 +39,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class ClearanceReport:
-    """Result of :func:`clearance_check`.
+    """Result of :func:`clearance_check`; reports compare by identity (they hold arrays).
 
     Attributes
     ----------
@@ -130,9 +131,7 @@ def clearance_check(
     (0.3, 5.0, False)
     """
     t, xy = _check_samples(t, xy)
-    r0 = float(robot_radius)
-    if not (math.isfinite(r0) and r0 >= 0.0):
-        raise InvalidParameterError(f"robot_radius must be finite and >= 0 [m], got {r0!r}")
+    r0 = nonnegative(robot_radius, "robot_radius", unit="m")
     m = len(obstacles)
     if m == 0:
         return ClearanceReport(
@@ -277,9 +276,7 @@ def coverage_timeline(
     """
 
     t, xy = _check_samples(t, xy)
-    radius = float(radius)
-    if not (math.isfinite(radius) and radius > 0.0):
-        raise InvalidParameterError(f"radius must be finite and > 0 [m], got {radius!r}")
+    radius = positive(radius, "radius", unit="m")
     area = float(region.area)
     if not area > 0.0:
         raise InvalidParameterError("region must have positive area")

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import nonnegative
 
 __all__ = ["Obstacle"]
 
@@ -68,14 +69,7 @@ class Obstacle:
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _pair("center", self.center))
         object.__setattr__(self, "velocity", _pair("velocity", self.velocity))
-        try:
-            r = float(self.radius)
-        except (TypeError, ValueError) as exc:
-            raise InvalidParameterError(
-                f"Obstacle.radius must be a number [m], got {self.radius!r}"
-            ) from exc
-        if not (math.isfinite(r) and r >= 0.0):
-            raise InvalidParameterError(f"Obstacle.radius must be finite and >= 0 [m], got {r!r}")
+        r = nonnegative(self.radius, "Obstacle.radius", unit="m")
         object.__setattr__(self, "radius", r)
         sched: list[tuple[float, float, float]] = []
         last = 0.0

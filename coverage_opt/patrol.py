@@ -65,6 +65,7 @@ from scipy.spatial import cKDTree
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray, IntArray, Pose
+from coverage_opt.validate import nonnegative, positive
 
 if TYPE_CHECKING:  # pragma: no cover
     from coverage_opt.cover import DiskCover
@@ -134,13 +135,6 @@ def _check_centres(centers: ArrayLike) -> FloatArray:
     return pts
 
 
-def _check_radius(radius: float) -> float:
-    r = float(radius)
-    if not (math.isfinite(r) and r > 0.0):
-        raise InvalidParameterError(f"radius must be a finite positive number [m], got {radius!r}")
-    return r
-
-
 def lattice_neighbours(
     lattice: ArrayLike, centers: ArrayLike, radius: float, eps: float = NEIGHBOUR_EPS
 ) -> sparse.csr_array:
@@ -180,7 +174,7 @@ def lattice_neighbours(
     [[0.0, 1.732, 1.732], [1.732, 0.0, 1.732], [1.732, 1.732, 0.0]]
     """
     pts = _check_centres(centers)
-    r = _check_radius(radius)
+    r = positive(radius, "radius", unit="m")
     lat = np.asarray(lattice)
     if lat.shape != pts.shape:
         raise InvalidParameterError(
@@ -1479,11 +1473,7 @@ def plan_patrol(
         polygon=polygon,
     )
     pts = centers[walk.route]
-    wb = float(wheelbase)
-    if not (math.isfinite(wb) and wb >= 0.0):
-        raise InvalidParameterError(
-            f"wheelbase must be a finite number >= 0 [m], got {wheelbase!r}"
-        )
+    wb = nonnegative(wheelbase, "wheelbase", unit="m")
     is_closed = bool(closed and walk.route.size > 1)
     theta = waypoint_headings(pts, walk.gears, is_closed, heading)
     if wb > 0.0:

@@ -28,6 +28,7 @@ from coverage_opt.errors import InvalidParameterError, ScenarioError, UnknownSol
 from coverage_opt.leg import LegPlan, LegVerification, plan_leg, verify_leg
 from coverage_opt.scenario import Scenario
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import positive
 
 __all__ = [
     "MAX_TRAJECTORY_SAMPLES",
@@ -78,8 +79,7 @@ def sample_times(t_start: float, t_end: float, dt: float) -> FloatArray:
     >>> sample_times(0.0, 1.0, 0.4).tolist()
     [0.0, 0.4, 0.8, 1.0]
     """
-    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0.0):
-        raise InvalidParameterError(f"dt must be a finite number > 0 [s], got {dt!r}")
+    dt = positive(dt, "dt", unit="s")
     span = t_end - t_start
     n = int(math.floor(span / dt + 1e-9))
     if n + 2 > MAX_TRAJECTORY_SAMPLES:

@@ -21,6 +21,7 @@ import numpy as np
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.obstacles import Obstacle
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import integer_at_least, nonnegative, positive
 
 __all__ = ["RandomObstacleSpec", "random_obstacles", "Sensor", "Measurement"]
 
@@ -64,19 +65,13 @@ class RandomObstacleSpec:
     clear_start: float = 2.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 0:
-            raise InvalidParameterError(f"count must be an integer >= 0, got {self.count!r}")
+        object.__setattr__(self, "count", integer_at_least(self.count, "count", 0))
         object.__setattr__(self, "radius", _range("radius", self.radius))
         object.__setattr__(self, "speed", _range("speed", self.speed))
-        mc = float(self.mean_change)
-        if not mc > 0.0:
-            raise InvalidParameterError(f"mean_change must be > 0 [s] (or inf), got {mc!r}")
+        mc = positive(self.mean_change, "mean_change", unit="s", allow_inf=True)
         object.__setattr__(self, "mean_change", mc)
         for name in ("margin", "clear_start"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v >= 0.0):
-                raise InvalidParameterError(f"{name} must be finite and >= 0 [m], got {v!r}")
-            object.__setattr__(self, name, v)
+            object.__setattr__(self, name, nonnegative(getattr(self, name), name, unit="m"))
 
 
 def _direction(rng: np.random.Generator) -> FloatArray:
@@ -122,9 +117,7 @@ def random_obstacles(
     minx, miny, maxx, maxy = (float(v) for v in bounds)
     if not (maxx > minx and maxy > miny):
         raise InvalidParameterError(f"bounds must be (minx, miny, maxx, maxy), got {bounds!r}")
-    horizon = float(horizon)
-    if not (math.isfinite(horizon) and horizon >= 0.0):
-        raise InvalidParameterError(f"horizon must be finite and >= 0 [s], got {horizon!r}")
+    horizon = nonnegative(horizon, "horizon", unit="s")
     m = spec.margin
     lo = np.array([minx - m, miny - m])
     hi = np.array([maxx + m, maxy + m])
@@ -211,15 +204,10 @@ class Sensor:
     velocity_noise: float = 0.0
 
     def __post_init__(self) -> None:
-        r = float(self.radius)
-        if not r > 0.0:
-            raise InvalidParameterError(f"sensing radius must be > 0 [m] (or inf), got {r!r}")
+        r = positive(self.radius, "sensing radius", unit="m", allow_inf=True)
         object.__setattr__(self, "radius", r)
-        for name in ("position_noise", "velocity_noise"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v >= 0.0):
-                raise InvalidParameterError(f"{name} must be finite and >= 0, got {v!r}")
-            object.__setattr__(self, name, v)
+        for name, unit in (("position_noise", "m"), ("velocity_noise", "m/s")):
+            object.__setattr__(self, name, nonnegative(getattr(self, name), name, unit=unit))
 
     def visible(self, t: float, xy: Sequence[float], obstacles: Sequence[Obstacle]) -> list[int]:
         """Indices of the obstacles within range at time ``t`` of a guide point at ``xy``."""

@@ -187,3 +187,33 @@ def test_family_rejects_bad_input() -> None:
         fam.index_quadratic("energy")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameterError, match="derivative"):
         fam.base_and_direction(1.0, 7)
+
+
+# ---------------------------------------------------------------------- equality
+def test_family_equality_is_exact_value_equality_and_consistent_with_hash() -> None:
+    za, zb = [0.0, 0.1, 0.5, 0.0], [10.0, 0.0, 0.0, 2.0]
+    a = PolynomialFamily.from_boundary(za, zb)
+    b = PolynomialFamily.from_boundary(np.array(za), np.array(zb))
+    assert a is not b and a.base is not b.base
+    assert a == b and not (a != b) and hash(a) == hash(b)
+    assert len({a, b}) == 1 and {a: 1}[b] == 1
+    # a change of any boundary value by 1e-9 gives a different family
+    for k in range(4):
+        zc = list(zb)
+        zc[k] += 1e-9
+        c = PolynomialFamily.from_boundary(za, zc)
+        assert c != a and not (c == a)
+    assert (a == "family") is False and a != None  # noqa: E711 - compare with a non-family
+    # 0.0 and -0.0 are equal, so they must hash alike
+    pos = PolynomialFamily(0.0, 1.0, np.array([0.0, 1.0, 0, 0, 0, 0, 0]))
+    neg = PolynomialFamily(0.0, 1.0, np.array([-0.0, 1.0, 0, 0, 0, 0, 0]))
+    assert pos == neg and hash(pos) == hash(neg)
+
+
+def test_family_base_is_a_read_only_copy() -> None:
+    coeffs = np.array([0.0, 1.0, 0, 0, 0, 0, 0])
+    fam = PolynomialFamily(0.0, 1.0, coeffs)
+    coeffs[1] = 5.0  # the caller's array changing does not change the family
+    assert fam.base[1] == 1.0 and fam == PolynomialFamily(0.0, 1.0, [0.0, 1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="read-only"):
+        fam.base[0] = 1.0

@@ -351,3 +351,14 @@ def test_integrate_inputs_validates_grid() -> None:
         integrate_inputs(VEH, [0, 0, 0, 0], [0.0, 0.0], lambda t: (1.0, 0.0))
     out = integrate_inputs(VEH, [0, 0, 0, 0], [0.0, 1.0, 2.0], lambda t: (2.0, 0.0))
     np.testing.assert_allclose(out[:, 0], [0.0, 0.3, 0.6], atol=1e-12)
+
+
+def test_plans_compare_by_value_and_hash_alike() -> None:
+    a, b, dur = LEGS["issue-example"]
+    p1 = plan_leg(a, b, VEH, t_start=0.0, t_arrival=dur)
+    p2 = plan_leg(a, b, VEH, t_start=0.0, t_arrival=dur)
+    assert p1 is not p2 and p1 == p2 and hash(p1) == hash(p2) and len({p1, p2}) == 1
+    later = plan_leg(a, b, VEH, t_start=0.0, t_arrival=dur + 1.0)
+    assert later != p1  # same family, other time law
+    other = plan_leg(a, Pose(b.x, b.y + 0.1, b.theta), VEH, t_start=0.0, t_arrival=dur)
+    assert other != p1 and other.family != p1.family

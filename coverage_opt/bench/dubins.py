@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError, SolverUnavailableError
 from coverage_opt.types import FloatArray, Pose
+from coverage_opt.validate import positive
 
 __all__ = [
     "ompl_available",
@@ -83,13 +84,6 @@ def _poses(poses: ArrayLike | Sequence[Pose] | Pose, what: str) -> FloatArray:
     return arr
 
 
-def _check_radius(turning_radius: float) -> float:
-    r = float(turning_radius)
-    if not (math.isfinite(r) and r > 0.0):
-        raise InvalidParameterError(f"turning_radius must be finite and > 0 [m], got {r!r}")
-    return r
-
-
 def car_distances(
     starts: ArrayLike | Sequence[Pose],
     goals: ArrayLike | Sequence[Pose],
@@ -119,7 +113,7 @@ def car_distances(
     SolverUnavailableError
         OMPL is not installed.
     """
-    r = _check_radius(turning_radius)
+    r = positive(turning_radius, "turning_radius", unit="m")
     a = _poses(starts, "starts")
     b = _poses(goals, "goals")
     if a.shape != b.shape:

@@ -51,14 +51,13 @@ def run(args: argparse.Namespace) -> int:
     from matplotlib.animation import PillowWriter
 
     from coverage_opt.animate import animate_run
-    from coverage_opt.errors import InvalidParameterError
+    from coverage_opt.validate import integer_at_least
 
-    if args.fps < 1:
-        raise InvalidParameterError(f"--fps must be >= 1, got {args.fps}")
+    fps = integer_at_least(args.fps, "--fps", 1)
     doc = load_run_document(args.run_file)
-    fig, anim = animate_run(doc, frames=args.frames, interval_ms=int(1000 / args.fps))
+    fig, anim = animate_run(doc, frames=args.frames, interval_ms=int(1000 / fps))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(out), writer=PillowWriter(fps=args.fps), dpi=args.dpi)
+    anim.save(str(out), writer=PillowWriter(fps=fps), dpi=args.dpi)
     print(f"wrote {out} ({args.frames} frames)")
     return 0

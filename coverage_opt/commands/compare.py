@@ -10,6 +10,7 @@ from typing import Any
 
 from coverage_opt.commands._util import print_json, to_jsonable
 from coverage_opt.errors import InvalidParameterError, ScenarioError
+from coverage_opt.validate import integer_at_least
 
 __all__ = ["register", "run", "read_records"]
 
@@ -76,9 +77,8 @@ def run(args: argparse.Namespace) -> int:
                 f"--solvers: {bad} not in the suite's solvers {list(suite.solvers)}"
             )
     if args.limit is not None:
-        if args.limit < 0:
-            raise InvalidParameterError(f"--limit must be >= 0, got {args.limit}")
-        suite = type(suite)(suite.name, suite.solvers, suite.cases[: args.limit], suite.source)
+        limit = integer_at_least(args.limit, "--limit", 0)
+        suite = type(suite)(suite.name, suite.solvers, suite.cases[:limit], suite.source)
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coverage_opt.errors import CoverageOptError, InvalidParameterError, ScenarioError
+from coverage_opt.validate import integer_at_least
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -670,15 +671,14 @@ def run_experiment(
     from coverage_opt.experiments.meta import environment
     from coverage_opt.experiments.progress import ProgressBar
 
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0, got {jobs!r}")
+    jobs = integer_at_least(jobs, "jobs", 0)
     if jobs == 0:
         try:
             jobs = len(os.sched_getaffinity(0))
         except AttributeError:  # pragma: no cover
             jobs = os.cpu_count() or 1
-    if max_runs is not None and max_runs < 0:
-        raise InvalidParameterError(f"max_runs must be >= 0, got {max_runs!r}")
+    if max_runs is not None:
+        max_runs = integer_at_least(max_runs, "max_runs", 0)
     experiment = spec_path if isinstance(spec_path, Experiment) else load_experiment(spec_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

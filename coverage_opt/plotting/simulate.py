@@ -28,9 +28,9 @@ COVERED = "tab:green"
 PATH = "tab:blue"
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class SnapshotState:
-    """What a frame at time ``t`` shows.
+    """What a frame at time ``t`` shows; states compare by identity (they hold arrays).
 
     Attributes
     ----------

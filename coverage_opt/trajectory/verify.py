@@ -33,10 +33,10 @@ from numpy.polynomial import Polynomial
 from scipy.optimize import minimize_scalar
 
 from coverage_opt.chained import PolynomialFamily
-from coverage_opt.errors import InvalidParameterError
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.types import FloatArray
+from coverage_opt.validate import finite, integer_at_least
 from coverage_opt.vehicle import chained_to_state
 
 __all__ = ["Verification", "verify", "verify_result"]
@@ -163,11 +163,8 @@ def verify(
     InvalidParameterError
         If ``alpha`` is not finite or ``density < 10``.
     """
-    alpha = float(alpha)
-    if not math.isfinite(alpha):
-        raise InvalidParameterError(f"alpha must be finite, got {alpha!r}")
-    if isinstance(density, bool) or not isinstance(density, int) or density < 10:
-        raise InvalidParameterError(f"density must be an integer >= 10, got {density!r}")
+    alpha = finite(alpha, "alpha")
+    density = integer_at_least(density, "density", 10)
     vehicle = problem.vehicle
     wheelbase = vehicle.wheelbase
     family = PolynomialFamily.from_boundary(problem.z_now, problem.z_goal)
