@@ -228,3 +228,23 @@ def test_section_builder_finds_results_or_omits(tmp_path, monkeypatch) -> None: 
     assert pages and len(pages) >= 3
     for fig in pages:
         plt.close(fig)
+
+
+def test_solver_cell_records_cold_first_call_and_per_replan_ratios() -> None:
+    from coverage_opt.bench import solvers as suite
+
+    names = ("interval", "socp") if importlib.util.find_spec("cvxpy") else ("interval",)
+    cell = suite.measure_cell(1, 30, 1, 3, {n: suite._new_solver(n) for n in names})
+    assert cell["replans"] == suite.REPLANS and cell["legs_measured"] == 1
+    for name in names:
+        rec = cell["solvers"][name]
+        assert rec["replan_s"]["count"] == suite.REPLANS  # the cold call is not among them
+        assert rec["cold_first_call_s"] > 0.0
+    if "socp" in names:
+        ratio = cell["per_replan_ratio_median"]["socp"]
+        assert math.isfinite(ratio) and ratio > 0.0
+    else:
+        assert cell["per_replan_ratio_median"] == {}
+    tables = bench_tables({"suites": {"solvers": {"results": {"solvers": list(names),
+                                                                "cells": [cell]}}}})
+    assert any("cold first call" in t.title for t in tables)

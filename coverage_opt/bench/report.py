@@ -277,6 +277,31 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
             "with its NLP built once per shape, socp re-solved through cvxpy DPP.",
         )
     ]
+    tails = []
+    for c in results["cells"]:
+        per = c["solvers"]
+        row = [str(c["obstacles"]), str(c["samples"])]
+        row += [_ms(per.get(n, {}).get("cold_first_call_s")) for n in names]
+        row += [_ms(per.get(n, {}).get("replan_s", {}).get("p95")) for n in names]
+        row += [
+            _fmt(c.get("per_replan_ratio_median", {}).get(n), ".3g")
+            for n in names
+            if n != "interval"
+        ]
+        tails.append(row)
+    tables.append(
+        Table(
+            "Solvers: cold first call, 95th percentile per re-plan, median per-re-plan ratio",
+            ["obst.", "samples"]
+            + [f"{n} cold [ms]" for n in names]
+            + [f"{n} p95 [ms]" for n in names]
+            + [f"{n}/interval per re-plan" for n in names if n != "interval"],
+            tails,
+            "cold: the first solve of the cell's shape (ipopt builds its NLP, socp canonicalises "
+            "its DPP problem; interval's first call), excluded from the per-re-plan times; the "
+            "last columns are medians over re-plans of each re-plan's own time ratio.",
+        )
+    )
     est = results.get("realtime_factor_estimate") or {}
     names_est = [n for n in names if n in est]
     if names_est:

@@ -22,7 +22,10 @@ Per re-plan, each solver is timed as it is used in the re-planning loop:
 The recorded per-re-plan time is ``build_problem`` (shared, timed once per problem) plus the
 solver's wall time around ``solve`` (``time.perf_counter``; the solvers' own ``solve_time_s`` is
 recorded too). Ratios are of medians over the cell's re-plans: ``ipopt / interval`` and
-``socp / interval`` (both for solve only and for build + solve). The issue's targets are
+``socp / interval`` (both for solve only and for build + solve); each cell also records the
+median of the per-re-plan ratios (``per_replan_ratio_median``) and each solver's cold first call
+on the cell's shape (``cold_first_call_s``: building ipopt's NLP, canonicalising socp's DPP
+problem), which the per-re-plan times exclude. The issue's targets are
 ``interval >= 100x faster than warm ipopt`` and ``>= 30x faster than warm socp`` at 5 obstacles
 x 200 samples.
 
@@ -184,10 +187,13 @@ def measure_cell(
     sets = problem_set(n_obstacles, n_samples, legs, seed)
     build_total = time.perf_counter() - t0
     build_each = [p.build_time_s for seq in sets for p in seq]
-    # Warm-up pass: builds ipopt's NLP and socp's DPP problem for this shape (not timed).
+    # Warm-up pass: builds ipopt's NLP and socp's DPP problem for this shape; timed apart as the
+    # cold first call, not part of the per-re-plan times. interval is stateless: its first
+    # timed call is its cold call.
+    cold: dict[str, float] = {}
     for name, solver in solvers.items():
         if name != "interval":
-            solver.solve(sets[0][0])
+            cold[name] = _solve(solver, sets[0][0], None)[1]
     per: dict[str, dict[str, Any]] = {}
     timed: dict[str, list[tuple[Any, float]]] = {name: [] for name in solvers}
     # A slow solver stops after ``budget_s`` (whole legs only, at least one leg); all solvers
@@ -209,6 +215,7 @@ def measure_cell(
     n_done = done * REPLANS
     build_each = build_each[:n_done]
     results: dict[str, list[Any]] = {}
+    replans: dict[str, list[float]] = {}
     for name in solvers:
         results[name] = [r for r, _ in timed[name][:n_done]]
         walls = [w for _, w in timed[name][:n_done]]
@@ -222,8 +229,10 @@ def measure_cell(
             "wall_s": summarize(walls),
             "solver_reported_s": summarize(own),
             "replan_s": summarize(replan),
+            "cold_first_call_s": cold.get(name, walls[0] if walls else None),
             "statuses": statuses,
         }
+        replans[name] = replan
     gaps: dict[str, dict[str, Any]] = {}
     ref = results.get("interval", [])
     for name in solvers:
@@ -234,6 +243,14 @@ def measure_cell(
             if a.objective is not None and b.objective is not None and _ok(a) and _ok(b):
                 rel.append((b.objective - a.objective) / max(abs(a.objective), 1e-12))
         gaps[name] = summarize(rel)
+    # The median over re-plans of each re-plan's own ratio (less sensitive than the ratio of
+    # medians to a few slow re-plans of one solver).
+    per_replan_ratio: dict[str, float] = {}
+    if replans.get("interval"):
+        base = np.asarray(replans["interval"])
+        for name in solvers:
+            if name != "interval":
+                per_replan_ratio[name] = float(np.median(np.asarray(replans[name]) / base))
     ratios: dict[str, float] = {}
     if "interval" in per:
         base_wall = per["interval"]["wall_s"]["median"]
@@ -254,6 +271,7 @@ def measure_cell(
         "solvers": per,
         "objective_gap_to_interval": gaps,
         "ratios": ratios,
+        "per_replan_ratio_median": per_replan_ratio,
     }
 
 
