@@ -252,6 +252,13 @@ def _make(
     def radius() -> float:
         return float(rng.uniform(0.2, 0.7))
 
+    def meeting_mover(v: np.ndarray, frac: float, lateral: float = 0.0) -> None:
+        # a mover with velocity v that reaches the leg point at frac (plus lateral) when the
+        # robot does; the radius is drawn after the caller's draws, as before
+        obs.append(
+            Obstacle(tuple(_meeting(start, goal, duration, frac, v, lateral)), radius(), tuple(v))
+        )
+
     if kind == "static_on":
         for frac in rng.uniform(0.3, 0.7, size=int(rng.integers(1, 3))):
             obs.append(Obstacle(tuple(_on_leg(start, goal, frac, rng.normal(0, 0.2))), radius()))
@@ -262,29 +269,14 @@ def _make(
             obs.append(Obstacle(tuple(_on_leg(start, goal, frac, lat)), radius()))
     elif kind == "head_on":
         v = -u * float(rng.uniform(0.3, 1.2)) * speed
-        frac = float(rng.uniform(0.35, 0.65))
-        obs.append(
-            Obstacle(
-                tuple(_meeting(start, goal, duration, frac, v, rng.normal(0, 0.3))),
-                radius(),
-                tuple(v),
-            )
-        )
+        meeting_mover(v, float(rng.uniform(0.35, 0.65)), rng.normal(0, 0.3))
     elif kind == "crossing":
         side = float(rng.choice([-1.0, 1.0]))
         v = side * nrm * float(rng.uniform(0.3, 1.0))
-        frac = float(rng.uniform(0.3, 0.7))
-        obs.append(Obstacle(tuple(_meeting(start, goal, duration, frac, v)), radius(), tuple(v)))
+        meeting_mover(v, float(rng.uniform(0.3, 0.7)))
     elif kind == "overtaking":
         v = u * speed * float(rng.uniform(1.4, 2.2))
-        frac = float(rng.uniform(0.4, 0.7))
-        obs.append(
-            Obstacle(
-                tuple(_meeting(start, goal, duration, frac, v, rng.normal(0, 0.3))),
-                radius(),
-                tuple(v),
-            )
-        )
+        meeting_mover(v, float(rng.uniform(0.4, 0.7)), rng.normal(0, 0.3))
     elif kind == "velocity_change":
         for _ in range(int(rng.integers(1, 3))):
             frac = float(rng.uniform(0.35, 0.7))
@@ -305,9 +297,7 @@ def _make(
                     Obstacle(tuple(_on_leg(start, goal, frac, rng.uniform(-2.5, 2.5))), radius())
                 )
             else:
-                v = rng.normal(0, 0.5, size=2)
-                p0 = _meeting(start, goal, duration, frac, v, rng.uniform(-1.5, 1.5))
-                obs.append(Obstacle(tuple(p0), radius(), tuple(v)))
+                meeting_mover(rng.normal(0, 0.5, size=2), frac, rng.uniform(-1.5, 1.5))
     elif kind == "tight_steering":
         vehicle = replace(vehicle, max_steer=float(rng.uniform(0.12, 0.3)))
         frac = float(rng.uniform(0.4, 0.6))
@@ -405,26 +395,11 @@ def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str
     and ``min_margin``; per run ``min_clearance``, ``collision``, ``arrived``, fallbacks and the
     first plan's figures (the same problem for every solver).
     """
-    from coverage_opt.trajectory.replan import run_replanning
+    from coverage_opt.segment import replan_segment
 
     sc = case.scenario
-    seg = sc.segment
-    assert seg is not None
     started = time.perf_counter()
-    run = run_replanning(
-        seg.start,
-        seg.goal,
-        sc.vehicle,
-        sc.obstacles,
-        t_arrival=seg.duration,
-        solver=solver,
-        index=sc.planner.index,  # type: ignore[arg-type]
-        sample_period=sc.planner.sample_period,
-        n_samples=sc.planner.samples,
-        start_steer=seg.start_steer,
-        goal_steer=seg.goal_steer,
-        dt=dt,
-    )
+    run = replan_segment(sc, solver, dt=dt)
     first = run.replans[0]
     calls = [
         {

@@ -38,6 +38,7 @@ __all__ = [
     "choose_coefficient",
     "run_segment",
     "run_solved_segment",
+    "replan_segment",
     "replan_run_to_dict",
 ]
 
@@ -256,6 +257,45 @@ def replan_run_to_dict(run: Any) -> dict[str, Any]:
     }
 
 
+def replan_segment(scenario: Scenario, solver: str, *, dt: float) -> Any:
+    """Run the scenario's ``[segment]`` leg through the re-planning loop with ``solver``.
+
+    The leg, the vehicle, the obstacles and the ``[planner]`` settings (index, sample period,
+    samples) all come from the scenario; ``dt`` is the output sampling period [s].
+
+    Returns
+    -------
+    coverage_opt.trajectory.replan.ReplanRun
+
+    Raises
+    ------
+    ScenarioError
+        If the scenario has no ``[segment]`` table.
+    """
+    from coverage_opt.trajectory.replan import run_replanning
+
+    seg = scenario.segment
+    if seg is None:
+        raise ScenarioError(
+            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
+        )
+    planner = scenario.planner
+    return run_replanning(
+        seg.start,
+        seg.goal,
+        scenario.vehicle,
+        scenario.obstacles,
+        t_arrival=seg.duration,
+        solver=solver,
+        index=planner.index,  # type: ignore[arg-type]
+        sample_period=planner.sample_period,
+        n_samples=planner.samples,
+        start_steer=seg.start_steer,
+        goal_steer=seg.goal_steer,
+        dt=dt,
+    )
+
+
 def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> dict[str, Any]:
     """Drive the scenario's leg with re-planning and the solver ``solver``.
 
@@ -270,28 +310,7 @@ def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> 
         ``max_deviation`` (executed vs planned within each driven step), ``max_abs_phi``,
         ``max_abs_u2``, ``end_error`` and ``end_heading_error``.
     """
-    from coverage_opt.trajectory.replan import run_replanning
-
-    seg = scenario.segment
-    if seg is None:
-        raise ScenarioError(
-            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
-        )
-    planner = scenario.planner
-    run = run_replanning(
-        seg.start,
-        seg.goal,
-        scenario.vehicle,
-        scenario.obstacles,
-        t_arrival=seg.duration,
-        solver=solver,
-        index=planner.index,  # type: ignore[arg-type]
-        sample_period=planner.sample_period,
-        n_samples=planner.samples,
-        start_steer=seg.start_steer,
-        goal_steer=seg.goal_steer,
-        dt=dt,
-    )
+    run = replan_segment(scenario, solver, dt=dt)
     first = run.replans[0]
     status = run.problem or first.status
     kinds = sorted({f.kind for f in run.fallbacks})
@@ -308,7 +327,7 @@ def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> 
         "message": message,
         "scenario": scenario.name,
         "solver": solver,
-        "index": planner.index,
+        "index": scenario.planner.index,
         "a6": first.a6,
         "alpha": first.alpha,
         "objective": first.objective,
