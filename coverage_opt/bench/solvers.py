@@ -424,24 +424,11 @@ def run(
     targets = []
     ref = next((c for c in cells if (c["obstacles"], c["samples"]) == REFERENCE_CELL), None)
     if ref is not None:
-        if "ipopt_over_interval.replan" in ref["ratios"]:
-            targets.append(
-                target(
-                    "interval speed-up over warm ipopt (5 x 200, per re-plan)",
-                    ref["ratios"]["ipopt_over_interval.replan"],
-                    ">=",
-                    100.0,
-                )
-            )
-        if "socp_over_interval.replan" in ref["ratios"]:
-            targets.append(
-                target(
-                    "interval speed-up over DPP socp (5 x 200, per re-plan)",
-                    ref["ratios"]["socp_over_interval.replan"],
-                    ">=",
-                    30.0,
-                )
-            )
+        for name, label, goal in (("ipopt", "warm ipopt", 100.0), ("socp", "DPP socp", 30.0)):
+            key = f"{name}_over_interval.replan"
+            if key in ref["ratios"]:
+                title = f"interval speed-up over {label} (5 x 200, per re-plan)"
+                targets.append(target(title, ref["ratios"][key], ">=", goal))
     if ref is not None:
         # Without the closed-loop run: one re-plan per sampling period Ts, so the planning
         # time over simulated time is about (time per re-plan) / Ts.

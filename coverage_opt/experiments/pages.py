@@ -186,29 +186,17 @@ def _cell(
     bold: bool = False,
     col_width: float = 0.1,
 ) -> None:
-    if col.align == "right":
-        span = col_width * (_RIGHT - _LEFT)
-        fig.text(
-            x + span - 0.006,
-            y,
-            text,
-            fontsize=fontsize,
-            va="top",
-            ha="right",
-            fontweight="bold" if bold else "normal",
-            linespacing=1.2,
-        )
-    else:
-        fig.text(
-            x,
-            y,
-            text,
-            fontsize=fontsize,
-            va="top",
-            ha="left",
-            fontweight="bold" if bold else "normal",
-            linespacing=1.2,
-        )
+    right = col.align == "right"
+    fig.text(
+        x + col_width * (_RIGHT - _LEFT) - 0.006 if right else x,  # right-aligned: the cell's end
+        y,
+        text,
+        fontsize=fontsize,
+        va="top",
+        ha="right" if right else "left",
+        fontweight="bold" if bold else "normal",
+        linespacing=1.2,
+    )
 
 
 def _hline(fig: Any, y: float) -> Any:

@@ -76,6 +76,16 @@ BUILTIN_PREFIX = "builtin:"
 
 _EXPERIMENT_KEYS = {"name", "description"}
 _SWEEP_KEYS = {"kind", "scenarios", "solvers", "seeds", "params", "grid"}
+
+
+def _table(value: Any, where: str, allowed: set[str]) -> dict[str, Any]:
+    """``value`` if it is a TOML table with keys among ``allowed``; else a ScenarioError."""
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} must be a table, got {value!r}")
+    bad = set(value) - allowed
+    if bad:
+        raise ScenarioError(f"unknown key(s) {sorted(bad)} in {where}; allowed: {sorted(allowed)}")
+    return value
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -362,14 +372,7 @@ def expand_experiment(
             f"unknown top-level key(s) {sorted(unknown)} in experiment {path or default_name}; "
             "expected [experiment] and [[sweep]]"
         )
-    head = doc.get("experiment", {})
-    if not isinstance(head, dict):
-        raise ScenarioError(f"[experiment] must be a table, got {head!r}")
-    bad = set(head) - _EXPERIMENT_KEYS
-    if bad:
-        raise ScenarioError(
-            f"unknown key(s) {sorted(bad)} in [experiment]; allowed: name, description"
-        )
+    head = _table(doc.get("experiment", {}), "[experiment]", _EXPERIMENT_KEYS)
     name = head.get("name", default_name)
     description = head.get("description", "")
     if not isinstance(name, str) or not name or _SAFE.sub("", name) != name:
@@ -388,13 +391,7 @@ def expand_experiment(
     scenario_cache: dict[Path, dict[str, Any]] = {}
     for i, sweep in enumerate(sweeps):
         where = f"sweep[{i}]"
-        if not isinstance(sweep, dict):
-            raise ScenarioError(f"{where} must be a table, got {sweep!r}")
-        bad = set(sweep) - _SWEEP_KEYS
-        if bad:
-            raise ScenarioError(
-                f"unknown key(s) {sorted(bad)} in {where}; allowed: {sorted(_SWEEP_KEYS)}"
-            )
+        _table(sweep, where, _SWEEP_KEYS)
         kind = sweep.get("kind", "simulate")
         if not isinstance(kind, str):
             raise ScenarioError(f"{where}.kind must be a string, got {kind!r}")
