@@ -1,39 +1,69 @@
 """``socp``: a convex relaxation (lower bound) and a convex restriction (feasible answer).
 
 Both are cvxpy problems solved by Clarabel, written with cvxpy ``Parameter`` objects so that
-they are DPP: each is canonicalised **once per problem shape** and re-solved with new parameter
-values at every re-plan (inactive obstacle rows keep the shape fixed). The variable is
-``x = alpha / scale``.
+they are DPP: each is canonicalised **once per problem shape** (the first solve of a shape) and
+re-solved with new parameter values at every re-plan (inactive obstacle rows keep the shape
+fixed).
+
+**Variable and scaling.** The variable is ``x = (alpha - c) / s``: ``[c - s, c + s]`` is the
+range the (exact, linear) heading guard allows, so the feasible set lies in ``|x| <= 1``
+whatever the leg length (a leg's last re-plan over a few millimetres has ``q2 ~ 1e9`` and an
+``alpha`` range of ``1e-3``; a long leg the opposite). Without steering samples ``c = 0`` and
+``s = 64 max(1, rho) + |alpha_star|``. The index is divided by ``q2 s^2`` (it becomes
+``(x - x_star)^2`` up to a constant) and every constraint row is divided by its largest
+coefficient. The affine change of variable maps the lifted set ``T >= alpha^2`` onto
+``t >= x^2``, so the relaxation is the same as in ``alpha``; only its conditioning changes.
+
+**Backend calls.** Every Clarabel call is a *fresh* Clarabel solver (cvxpy ``warm_start=False``;
+the DPP canonicalisation stays cached). cvxpy's default ``warm_start=True`` re-uses the cached
+Clarabel object through ``DefaultSolver.update``, which keeps the Ruiz equilibration computed
+for the *first* problem of that shape; re-plan data of other magnitudes were then solved with a
+stale scaling, which made Clarabel stop "AlmostSolved"/"InsufficientProgress"/"MaxIterations" on
+a quarter of the closed-loop re-plans of ``patrol-small`` (docs/solvers.md). Clarabel's own
+tolerances are left at their defaults (``1e-8``); options ``max_iter`` and ``time_limit`` (a
+budget [s] for the whole solve, shared by all its Clarabel calls) are passed through.
 
 **(a) Relaxation.** Lift ``t >= x^2`` (a second-order cone). Every clearance sample
 ``g2 alpha^2 + g1 alpha + g0 >= 0`` becomes linear in ``(x, t)`` (``g2 >= 0``, so the lifted set
-contains the true one), the heading guard is linear already, the index becomes
-``q2 scale^2 t + q1 scale x + q0``. The steering constraint is *dropped*: its feasible set in
-``alpha`` is not convex (nor is any useful convex superset available), and dropping a
-constraint keeps a relaxation. The optimum is a **lower bound** on the optimal index over the
-sampled problem; its ``alpha`` (``details["relaxation_alpha"]``) may be infeasible.
+contains the true one), the heading guard is linear already, the index becomes linear in
+``(x, t)``. The steering constraint is *dropped*: its feasible set in ``alpha`` is not convex
+(nor is any useful convex superset available), and dropping a constraint keeps a relaxation.
+Solved to ``OPTIMAL``, its optimum is a **lower bound** on the optimal index over the sampled
+problem (``lower_bound``, never below the unconstrained minimum); its ``alpha``
+(``details["relaxation_alpha"]``) may be infeasible. Natively ``infeasible`` is a proof of
+infeasibility. Any other outcome (inaccurate, iteration/time limit, error) proves nothing:
+``lower_bound`` is then ``None`` (``details["lower_bound_proven"] = False``) and the
+restriction still runs, with the side rule below that needs no relaxation point.
 
 **(b) Restriction.** For each obstacle pick the side the relaxation indicates. If the relaxation
 is tight (``t = x^2``: its ``alpha_r`` is a real member), that is the sign of the lateral offset
 ``Dy0 + alpha_r d`` at the window sample of largest half chord ``w`` (the x-wise closest
-approach). If it is not tight, ``alpha_r`` is not meaningful (e.g. a symmetric obstacle: every
-``x`` with ``x^2 <= t`` is optimal), and the side is the one of ``alpha_star`` relative to the
-middle of the obstacle's sampled forbidden interval. Exact ties go to option ``prefer``
-(default ``"low"``, the +y side). Each
-clearance sample then becomes the half-space ``e >= w`` or ``e <= -w`` (linear in ``alpha``);
-the steering constraint is replaced by its tangent (inner) linearisation at a point ``u0 = F'``:
+approach). If it is not tight (or was not solved), ``alpha_r`` is not meaningful (e.g. a
+symmetric obstacle: every ``x`` with ``x^2 <= t`` is optimal), and the side is the one of
+``alpha_star`` relative to the middle of the obstacle's sampled forbidden interval. Exact ties
+go to option ``prefer`` (default ``"low"``, the +y side). Each clearance sample then becomes
+the half-space ``e >= w`` or ``e <= -w`` (linear in ``alpha``; rows with ``d = 0`` do not
+depend on ``alpha`` and are dropped when they hold); the steering constraint is replaced by its
+tangent (inner) linearisation at a point ``u0 = F'``:
 ``k (1 + u^2)^(3/2) >= k [(1 + u0^2)^(3/2) + 3 u0 sqrt(1 + u0^2)(u - u0)] >= |F''|``.
-Both are restrictions, so the convex QP's optimum is **feasible** for the sampled problem and an
-upper bound. Linearisation points, tried in order until the restriction is feasible: the warm
-start (previous plan's ``a6``, if given), the relaxation's ``alpha``, ``alpha_star``; then the
-relaxation sides are flipped one obstacle at a time. While steering rows are active, up to three
-convex-concave steps re-linearise at the answer (each keeps it feasible, so the index never
-increases). If every attempt fails the status is ``INFEASIBLE`` with
-``details["proven"] = False``.
+Both are restrictions, so the convex QP's optimum is feasible for the sampled problem and an
+upper bound. **Every restriction answer is checked** against the sampled constraints
+(:meth:`TrajectoryProblem.is_sample_feasible`, relative tolerance option
+``feasibility_rtol``, default ``1e-7`` as ``ipopt``): an answer that fails is never returned
+as a success, and a Clarabel "AlmostSolved" (``optimal_inaccurate``) answer that passes is
+used (``details["attempts"]`` records it). Linearisation points, tried in order until the
+restriction gives a checked answer: the warm start (previous plan's ``a6``, if given), the
+relaxation's ``alpha``, ``alpha_star``; then the sides are flipped one obstacle at a time.
+While steering rows are active, up to three convex-concave steps re-linearise at the answer
+(each keeps it feasible, so the index never increases).
 
 Reported: ``alpha`` of the restriction, ``objective`` (upper bound), ``lower_bound``
-(relaxation), ``details["gap"]``. Status ``OPTIMAL`` when the gap closes
-(``<= 1e-7 * max(1, |objective|)``), else ``FEASIBLE``.
+(relaxation, when proven), ``details["gap"]``. Status ``OPTIMAL`` when the bound is proven and
+the gap closes (``<= 1e-7 * max(1, |objective|)``), else ``FEASIBLE``. Without a checked answer:
+``INFEASIBLE`` (relaxation proof: ``details["proven"] = True``; restriction infeasible for
+every side choice tried: ``proven = False``), or the backend's failure (``INACCURATE``,
+``LIMIT``, ``ERROR``) when an attempt did not end in a definite answer; never an unchecked
+``alpha`` with an ``ok`` status.
 """
 
 from __future__ import annotations
@@ -45,6 +75,7 @@ from typing import Any
 
 import numpy as np
 
+from coverage_opt.errors import InvalidParameterError
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import (
@@ -61,13 +92,16 @@ _STATUS_MAP: dict[str, SolverStatus] = {
     "optimal": SolverStatus.OPTIMAL,
     "optimal_inaccurate": SolverStatus.INACCURATE,
     "infeasible": SolverStatus.INFEASIBLE,
-    "infeasible_inaccurate": SolverStatus.INFEASIBLE,
+    "infeasible_inaccurate": SolverStatus.INACCURATE,
     "unbounded": SolverStatus.ERROR,
     "unbounded_inaccurate": SolverStatus.ERROR,
     "user_limit": SolverStatus.LIMIT,
-    "infeasible_or_unbounded": SolverStatus.INFEASIBLE,
+    "infeasible_or_unbounded": SolverStatus.ERROR,
 }
-"""cvxpy ``problem.status`` -> :class:`SolverStatus` (unknown strings map to ``ERROR``)."""
+"""cvxpy ``problem.status`` -> :class:`SolverStatus` (unknown strings map to ``ERROR``).
+
+Only a native ``"infeasible"`` is a certificate; ``"infeasible_inaccurate"`` proves nothing
+and maps to ``INACCURATE``."""
 
 _GAP_RTOL = 1e-7
 _CCP_STEPS = 3
@@ -79,15 +113,14 @@ def _normalise(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 class _Compiled:
-    """The two DPP problems of one shape."""
+    """The two DPP problems of one shape (variable ``x``, objective divided by ``q2 s^2``)."""
 
     def __init__(self, rows: int, n_lin: int, n_steer: int) -> None:
         import cvxpy as cp
 
         self.x = cp.Variable(name="x")
         self.t = cp.Variable(name="t")
-        self.q2 = cp.Parameter(nonneg=True, name="q2")
-        self.q1 = cp.Parameter(name="q1")
+        self.c1 = cp.Parameter(name="c1")  # -2 x_star
         self.g2 = cp.Parameter(rows, name="g2")
         self.g1 = cp.Parameter(rows, name="g1")
         self.g0 = cp.Parameter(rows, name="g0")
@@ -98,15 +131,25 @@ class _Compiled:
             cp.multiply(self.g2, self.t) + cp.multiply(self.g1, self.x) + self.g0 >= 0,
             cp.multiply(self.ha, self.x) <= self.hb,
         ]
-        self.relax = cp.Problem(cp.Minimize(self.q2 * self.t + self.q1 * self.x), relax_cons)
+        self.relax = cp.Problem(cp.Minimize(self.t + self.c1 * self.x), relax_cons)
+        self.relax_cons = relax_cons
         n_rows = rows + 2 * n_steer + n_lin
         self.y = cp.Variable(name="y")
         self.ra = cp.Parameter(n_rows, name="ra")
         self.rb = cp.Parameter(n_rows, name="rb")
         self.restrict = cp.Problem(
-            cp.Minimize(self.q2 * cp.square(self.y) + self.q1 * self.y),
+            cp.Minimize(cp.square(self.y) + self.c1 * self.y),
             [cp.multiply(self.ra, self.y) <= self.rb],
         )
+        # canonicalise both now (DPP: once per shape), so that the first solve of a shape
+        # does not pay for it and build_time_s says what it costs
+        self.c1.value = 0.0
+        for p in (self.g2, self.g1, self.ha, self.ra):
+            p.value = np.zeros(p.shape)
+        for p in (self.g0, self.hb, self.rb):
+            p.value = np.ones(p.shape)
+        self.relax.get_problem_data(cp.CLARABEL)
+        self.restrict.get_problem_data(cp.CLARABEL)
 
 
 class SocpSolver:
@@ -117,7 +160,13 @@ class SocpSolver:
     handles_moving_obstacles = True
     has_lower_bound = True
     required_modules: tuple[str, ...] = ("cvxpy", "clarabel")
-    default_options: Mapping[str, Any] = {**COMMON_OPTIONS, "flip_sides": True}
+    default_options: Mapping[str, Any] = {
+        **COMMON_OPTIONS,
+        "flip_sides": True,
+        "max_iter": 200,
+        "time_limit": None,
+        "feasibility_rtol": 1e-7,
+    }
 
     def __init__(self) -> None:
         self._cache: dict[tuple[int, int, int], _Compiled] = {}
@@ -126,13 +175,38 @@ class SocpSolver:
         """Whether cvxpy and clarabel can be found."""
         return modules_available(self.required_modules)
 
+    def prepare(self, shape: tuple[int, int, int]) -> float:
+        """Import the backend and canonicalise the problems of ``shape`` now; time taken [s].
+
+        A re-planning loop can call it before its clock starts, so that neither the cvxpy
+        import nor the first canonicalisation of a shape lands inside a sampling period.
+        """
+        t0 = time.perf_counter()
+        self._compiled(shape)
+        return time.perf_counter() - t0
+
+    def _compiled(self, shape: tuple[int, int, int]) -> _Compiled:
+        comp = self._cache.get(shape)
+        if comp is None:
+            n_obs, n_samp, n_steer = shape
+            comp = _Compiled(n_obs * n_samp, 2 * n_steer, n_steer)
+            self._cache[shape] = comp
+        return comp
+
     # ------------------------------------------------------------------ backend calls
     @staticmethod
-    def _solve(prob) -> tuple[SolverStatus, str, int]:
+    def _solve(prob, settings: Mapping[str, Any], deadline: float) -> tuple[SolverStatus, str, int]:
+        """One Clarabel call on a **fresh** Clarabel solver (see the module docstring)."""
         import cvxpy as cp
 
+        kwargs = dict(settings)
+        if math.isfinite(deadline):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0.0:
+                return SolverStatus.LIMIT, "time budget spent", 0
+            kwargs["time_limit"] = remaining
         try:
-            prob.solve(solver=cp.CLARABEL)
+            prob.solve(solver=cp.CLARABEL, warm_start=False, **kwargs)
         except cp.error.SolverError as exc:
             return SolverStatus.ERROR, f"cvxpy SolverError: {exc}", 0
         native = str(prob.status)
@@ -142,20 +216,50 @@ class SocpSolver:
 
     # ------------------------------------------------------------------ translation
     @staticmethod
-    def _scale(problem: TrajectoryProblem) -> float:
+    def _frame(problem: TrajectoryProblem) -> tuple[float, float]:
+        """``(c, s)`` of the variable ``x = (alpha - c) / s`` (see the module docstring)."""
+        if problem.n_steer:
+            d1, b1, hb = problem.slope_dir, problem.slope_base, problem.heading_bound
+            ok = d1 != 0.0
+            if ok.any():
+                with np.errstate(over="ignore"):
+                    up = (hb - b1[ok]) / d1[ok]
+                    dn = (-hb - b1[ok]) / d1[ok]
+                lo = float(np.max(np.minimum(up, dn)))
+                hi = float(np.min(np.maximum(up, dn)))
+                if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+                    c = 0.5 * (lo + hi)
+                    return c, max(0.5 * (hi - lo), 1e-12 * max(1.0, abs(c)))
         rho = float(np.max(problem.margin)) if problem.n_obstacles else 1.0
-        return 64.0 * max(1.0, rho) + abs(problem.alpha_star)
+        return 0.0, 64.0 * max(1.0, rho) + abs(problem.alpha_star)
 
     @staticmethod
-    def _heading_rows(problem: TrajectoryProblem, scale: float) -> tuple[FloatArray, FloatArray]:
-        d1 = problem.slope_dir * scale
-        b1 = problem.slope_base
+    def _clearance_rows(
+        problem: TrajectoryProblem, c: float, s: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Normalised ``(G2, G1, G0)`` of ``g(c + s x) >= 0`` (``x^2`` lifted to ``t``)."""
+        d = problem.lateral1
+        e_c = problem.lateral0 + c * d
+        w = problem.half_width
+        free = d == 0.0  # rows that do not depend on alpha (leg ends, inactive): as stated
+        g2 = np.where(free, 0.0, (s * d) ** 2)
+        g1 = np.where(free, 0.0, 2.0 * s * d * e_c)
+        g0 = np.where(free, problem.g0, e_c * e_c - w * w)
+        norm = np.maximum(np.maximum(np.abs(g2), np.abs(g1)), np.maximum(np.abs(g0), 1e-300))
+        return (g2 / norm).ravel(), (g1 / norm).ravel(), (g0 / norm).ravel()
+
+    @staticmethod
+    def _heading_rows(
+        problem: TrajectoryProblem, c: float, s: float
+    ) -> tuple[FloatArray, FloatArray]:
+        d1 = problem.slope_dir
+        u_c = problem.slope_base + d1 * c
         hb = problem.heading_bound
-        return _normalise(np.concatenate([d1, -d1]), np.concatenate([hb - b1, hb + b1]))
+        return _normalise(np.concatenate([d1 * s, -d1 * s]), np.concatenate([hb - u_c, hb + u_c]))
 
     @staticmethod
     def _steer_rows(
-        problem: TrajectoryProblem, scale: float, alpha_lin: float
+        problem: TrajectoryProblem, c: float, s: float, alpha_lin: float
     ) -> tuple[FloatArray, FloatArray]:
         b1, d1 = problem.slope_base, problem.slope_dir
         b2, d2 = problem.curv_base, problem.curv_dir
@@ -164,22 +268,28 @@ class SocpSolver:
         root = np.sqrt(1.0 + u0 * u0)
         val = root**3
         slope = 3.0 * u0 * root
-        # k [val + slope (b1 + d1 alpha - u0)] >= +-(b2 + d2 alpha)
-        rhs = k * (val + slope * (b1 - u0))
+        # k [val + slope (F'(alpha) - u0)] >= +-F''(alpha), alpha = c + s x
+        u_c = b1 + d1 * c
+        curv_c = b2 + d2 * c
+        tangent_c = k * (val + slope * (u_c - u0))
         kd = k * slope * d1
-        a = np.concatenate([d2 - kd, -d2 - kd]) * scale
-        b = np.concatenate([rhs - b2, rhs + b2])
+        a = np.concatenate([d2 - kd, -d2 - kd]) * s
+        b = np.concatenate([tangent_c - curv_c, tangent_c + curv_c])
         return _normalise(a, b)
 
     @staticmethod
     def _side_rows(
-        problem: TrajectoryProblem, scale: float, sides: FloatArray
+        problem: TrajectoryProblem, c: float, s: float, sides: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         sig = sides[:, None]
-        a = -sig * problem.lateral1 * scale
-        b = sig * problem.lateral0 - problem.half_width
-        a = np.where(problem.active, a, 0.0)
-        b = np.where(problem.active, b, 1.0)
+        d = problem.lateral1
+        a = -sig * d * s
+        b = sig * (problem.lateral0 + c * d) - problem.half_width
+        # rows independent of alpha: drop the ones that hold (their side is immaterial);
+        # a violated one keeps the restriction infeasible (0 <= -1)
+        free = d == 0.0
+        a = np.where(free, 0.0, a)
+        b = np.where(free, np.where(problem.g0 >= 0.0, 1.0, -1.0), b)
         return _normalise(a.ravel(), b.ravel())
 
     @staticmethod
@@ -211,64 +321,150 @@ class SocpSolver:
         tie = np.abs(e) <= 1e-6 * np.maximum(1e-3, problem.half_width[rows, j])
         return np.where(tie, mid_side, np.sign(e))
 
+    @staticmethod
+    def _dual_bound(comp: _Compiled) -> float | None:
+        """Weak-duality bound on the scaled relaxation ``min t + c1 x`` from its multipliers.
+
+        For any ``lam, mu >= 0`` (clearance rows ``G2 t + G1 x + G0 >= 0``, heading rows
+        ``ha x <= hb``) minimising the Lagrangian over the cone ``t >= x^2`` gives
+        ``-B^2 / (4 A) - lam.G0 - mu.hb`` with ``A = 1 - lam.G2 > 0``,
+        ``B = c1 - lam.G1 + mu.ha``: a bound that does not rely on the interior-point
+        primal value (which lies *above* the optimum by up to the gap tolerance). ``None``
+        when the multipliers are missing or ``A <= 0``.
+        """
+        lam = comp.relax_cons[1].dual_value
+        mu = comp.relax_cons[2].dual_value
+        if lam is None or mu is None:
+            return None
+        lam = np.maximum(np.asarray(lam, dtype=float).ravel(), 0.0)
+        mu = np.maximum(np.asarray(mu, dtype=float).ravel(), 0.0)
+        if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(mu))):
+            return None
+        a = 1.0 - float(lam @ comp.g2.value)
+        if not a > 0.0:
+            return None
+        b = float(comp.c1.value) - float(lam @ comp.g1.value) + float(mu @ comp.ha.value)
+        bound = -b * b / (4.0 * a) - float(lam @ comp.g0.value) - float(mu @ comp.hb.value)
+        return bound if math.isfinite(bound) else None
+
+    @staticmethod
+    def _check_options(opts: Mapping[str, Any]) -> None:
+        mi = opts["max_iter"]
+        if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
+            raise InvalidParameterError(f"option 'max_iter' must be an integer >= 1, got {mi!r}")
+        tl = opts["time_limit"]
+        if tl is not None and not (
+            isinstance(tl, int | float)
+            and not isinstance(tl, bool)
+            and math.isfinite(tl)
+            and tl > 0
+        ):
+            raise InvalidParameterError(
+                f"option 'time_limit' must be None or a finite number > 0 [s], got {tl!r}"
+            )
+        rt = opts["feasibility_rtol"]
+        if not (isinstance(rt, int | float) and not isinstance(rt, bool) and 0.0 <= rt < 1e-3):
+            raise InvalidParameterError(
+                f"option 'feasibility_rtol' must be a number in [0, 1e-3), got {rt!r}"
+            )
+
     # ------------------------------------------------------------------ solve
     def solve(
         self, problem: TrajectoryProblem, *, options: Mapping[str, Any] | None = None
     ) -> SolverResult:
         """Relaxation (lower bound) then restriction (feasible answer); never raises."""
         opts = check_options(self.name, self.default_options, options)
+        self._check_options(opts)
         prefer = opts["prefer"] or "low"
+        settings = {"max_iter": int(opts["max_iter"])}
+        rtol = float(opts["feasibility_rtol"])
         t0 = time.perf_counter()
-        n_obs, n_samp, n_steer = problem.shape
-        rows = n_obs * n_samp
+        n_obs, _, n_steer = problem.shape
         build_time = 0.0
         comp = self._cache.get(problem.shape)
         if comp is None:
-            comp = _Compiled(rows, 2 * n_steer, n_steer)
-            self._cache[problem.shape] = comp
+            comp = self._compiled(problem.shape)
             build_time = time.perf_counter() - t0
         t1 = time.perf_counter()
-        scale = self._scale(problem)
+        deadline = math.inf if opts["time_limit"] is None else t1 + float(opts["time_limit"])
+        c, s = self._frame(problem)
+        x_star = (problem.alpha_star - c) / s
+        j_min = problem.objective(problem.alpha_star)
         iterations = 0
+        n_inaccurate = 0
 
-        # ---- (a) relaxation
-        g2 = problem.g2.ravel() * scale * scale
-        g1 = problem.g1.ravel() * scale
-        g0 = problem.g0.ravel()
-        norm = np.maximum(np.maximum(np.abs(g2), np.abs(g1)), np.maximum(np.abs(g0), 1e-300))
-        comp.q2.value = problem.q2 * scale * scale
-        comp.q1.value = problem.q1 * scale
-        comp.g2.value = g2 / norm
-        comp.g1.value = g1 / norm
-        comp.g0.value = g0 / norm
-        ha, hb = self._heading_rows(problem, scale)
-        comp.ha.value, comp.hb.value = ha, hb
-        r_status, r_native, it = self._solve(comp.relax)
-        iterations += it
-        details: dict[str, Any] = {"relaxation_status": r_native, "proven": True}
-        if r_status is not SolverStatus.OPTIMAL:
-            elapsed = time.perf_counter() - t1
-            status = r_status
-            proof = " (the relaxation is infeasible: proof)"
+        def finish(status, alpha, message, lower=None):
+            details["backend_inaccurate"] = n_inaccurate
             return make_result(
                 problem,
                 self.name,
                 status,
-                None,
-                solve_time_s=elapsed,
+                alpha,
+                lower_bound=lower,
+                solve_time_s=time.perf_counter() - t1,
                 build_time_s=build_time,
                 iterations=iterations,
-                message=f"relaxation: {r_native}"
-                + (proof if status is SolverStatus.INFEASIBLE else ""),
+                message=message,
                 details=details,
             )
-        alpha_r = float(comp.x.value) * scale
-        x_r, t_r = float(comp.x.value), float(comp.t.value)
-        tight = t_r - x_r * x_r <= 1e-6 * max(1.0, t_r)
-        lower = float(comp.relax.value) + problem.q0
-        details["relaxation_alpha"] = alpha_r
-        details["relaxation_tight"] = tight
-        details["relaxation_objective"] = lower
+
+        details: dict[str, Any] = {
+            "relaxation_status": "not run",
+            "proven": True,
+            "lower_bound_proven": False,
+            "variable": {"center": c, "scale": s},
+        }
+        # a violated clearance sample that does not depend on alpha (d = 0: the obstacle
+        # covers the leg's start or goal) is a proof by itself; a constant row 0 >= 1 also
+        # makes Clarabel stop with "InsufficientProgress" instead of a certificate
+        stuck = (problem.lateral1 == 0.0) & problem.active & (problem.g0 < 0.0)
+        if stuck.any():
+            i = int(np.argwhere(stuck)[0, 0])
+            return finish(
+                SolverStatus.INFEASIBLE,
+                None,
+                f"obstacle {i} violates an alpha-independent clearance sample (it covers the "
+                "leg's start or goal): proof",
+            )
+
+        # ---- (a) relaxation
+        comp.c1.value = -2.0 * x_star
+        comp.g2.value, comp.g1.value, comp.g0.value = self._clearance_rows(problem, c, s)
+        ha, hb = self._heading_rows(problem, c, s)
+        comp.ha.value, comp.hb.value = ha, hb
+        r_status, r_native, it = self._solve(comp.relax, settings, deadline)
+        iterations += it
+        n_inaccurate += r_native.endswith("_inaccurate")
+        details["relaxation_status"] = r_native
+        if r_native == "infeasible":
+            return finish(
+                SolverStatus.INFEASIBLE,
+                None,
+                "relaxation: infeasible (the relaxation is infeasible: proof)",
+            )
+        lower: float | None = None
+        alpha_r, tight = problem.alpha_star, False
+        x_v, t_v = comp.x.value, comp.t.value
+        if (
+            r_status in (SolverStatus.OPTIMAL, SolverStatus.INACCURATE)
+            and x_v is not None
+            and t_v is not None
+            and math.isfinite(float(x_v))
+            and math.isfinite(float(t_v))
+        ):
+            x_r, t_r = float(x_v), float(t_v)
+            alpha_r = c + s * x_r
+            tight = t_r - x_r * x_r <= 1e-6 * max(1.0, t_r)
+            q_s = problem.q2 * s * s
+            details["relaxation_alpha"] = alpha_r
+            details["relaxation_tight"] = tight
+            details["relaxation_objective"] = j_min + q_s * (
+                t_r - 2.0 * x_star * x_r + x_star * x_star
+            )
+            dual = self._dual_bound(comp) if r_status is SolverStatus.OPTIMAL else None
+            if dual is not None:
+                lower = max(j_min, j_min + q_s * (dual + x_star * x_star))
+                details["lower_bound_proven"] = True
 
         # ---- (b) restriction
         sides = self._sides(problem, alpha_r, tight, prefer)
@@ -286,46 +482,52 @@ class SocpSolver:
                     flipped = sides.copy()
                     flipped[i] = -flipped[i]
                     attempts.append((flipped, alpha_r, f"side of obstacle {i} flipped"))
-        best: tuple[float, FloatArray, str, str] | None = None
+        best: tuple[float, FloatArray, str] | None = None
         best_alpha = math.nan
-        tried = []
+        tried: list[dict[str, Any]] = []
+        failure: tuple[SolverStatus, float | None, str] | None = None
         for k_try, (sd, a_lin, label) in enumerate(attempts):
-            status, native, alpha, it = self._restrict(comp, problem, scale, sd, a_lin)
+            status, native, alpha, it, note = self._restrict(
+                comp, problem, c, s, sd, a_lin, settings, deadline, rtol
+            )
             iterations += it
-            tried.append({"attempt": label, "status": native})
+            n_inaccurate += native.endswith("_inaccurate")
+            tried.append({"attempt": label, "status": native, "result": note})
             if status is SolverStatus.OPTIMAL and alpha is not None:
                 obj = problem.objective(alpha)
                 if best is None or obj < best[0]:
-                    best = (obj, sd, label, native)
+                    best = (obj, sd, label)
                     best_alpha = alpha
                 if k_try < n_primary:
                     break  # the relaxation's side choice worked: no flips needed
+            elif status is not SolverStatus.INFEASIBLE and failure is None:
+                failure = (status, alpha, f"{label}: {note}")
+            if status is SolverStatus.LIMIT:
+                break  # time budget spent
         details["attempts"] = tried
         if best is None:
-            elapsed = time.perf_counter() - t1
             details["proven"] = False
-            return make_result(
-                problem,
-                self.name,
-                SolverStatus.INFEASIBLE,
-                None,
-                lower_bound=lower,
-                solve_time_s=elapsed,
-                build_time_s=build_time,
-                iterations=iterations,
-                message="restriction infeasible for every side choice tried (not a proof)",
-                details=details,
-            )
+            if failure is None:
+                return finish(
+                    SolverStatus.INFEASIBLE,
+                    None,
+                    "restriction infeasible for every side choice tried (not a proof)",
+                    lower,
+                )
+            f_status, f_alpha, f_msg = failure
+            return finish(f_status, f_alpha, f"restriction: {f_msg}", lower)
         # convex-concave steps: re-linearise the steering tangent at the answer (each step
         # keeps the current point feasible, so the index never increases)
-        obj, sd, label, native = best
+        obj, sd, label = best
         for _ in range(_CCP_STEPS):
             if not (
                 n_steer
                 and np.any(problem.steering_values(best_alpha) > -1e-6 * problem.steer_bound)
             ):
                 break
-            status, native2, alpha2, it = self._restrict(comp, problem, scale, sd, best_alpha)
+            status, _, alpha2, it, _ = self._restrict(
+                comp, problem, c, s, sd, best_alpha, settings, deadline, rtol
+            )
             iterations += it
             if status is not SolverStatus.OPTIMAL or alpha2 is None:
                 break
@@ -334,43 +536,52 @@ class SocpSolver:
                 break
             best_alpha, obj = alpha2, obj2
             label += " + re-linearised"
-        elapsed = time.perf_counter() - t1
+        details["sides"] = sd.tolist()
+        details["restriction"] = label
+        if lower is None:
+            return finish(
+                SolverStatus.FEASIBLE,
+                best_alpha,
+                f"restriction ({label}); no proven lower bound (relaxation: {r_native})",
+            )
         gap = obj - lower
-        details.update(
-            {
-                "gap": gap,
-                "relative_gap": gap / max(1.0, abs(obj)),
-                "sides": sd.tolist(),
-                "restriction": label,
-            }
-        )
+        details["gap"] = gap
+        details["relative_gap"] = gap / max(1.0, abs(obj))
         closed = gap <= _GAP_RTOL * max(1.0, abs(obj))
-        return make_result(
-            problem,
-            self.name,
+        return finish(
             SolverStatus.OPTIMAL if closed else SolverStatus.FEASIBLE,
             best_alpha,
-            lower_bound=lower,
-            solve_time_s=elapsed,
-            build_time_s=build_time,
-            iterations=iterations,
-            message=f"restriction ({label}); gap {gap:.3g}",
-            details=details,
+            f"restriction ({label}); gap {gap:.3g}",
+            lower,
         )
 
-    def _restrict(self, comp: _Compiled, problem, scale, sides, alpha_lin):
-        a_c, b_c = self._side_rows(problem, scale, sides)
+    def _restrict(self, comp, problem, c, s, sides, alpha_lin, settings, deadline, rtol):
+        """One restriction solve; ``OPTIMAL`` only for an answer that passed the sample check.
+
+        Returns ``(status, native, alpha, iterations, note)``.
+        """
+        a_c, b_c = self._side_rows(problem, c, s, sides)
         if problem.n_steer:
-            a_s, b_s = self._steer_rows(problem, scale, alpha_lin)
+            a_s, b_s = self._steer_rows(problem, c, s, alpha_lin)
         else:
             a_s, b_s = np.empty(0), np.empty(0)
-        a_h, b_h = self._heading_rows(problem, scale)
+        a_h, b_h = self._heading_rows(problem, c, s)
         comp.ra.value = np.concatenate([a_c, a_s, a_h])
         comp.rb.value = np.concatenate([b_c, b_s, b_h])
-        status, native, it = self._solve(comp.restrict)
-        if status is not SolverStatus.OPTIMAL or comp.y.value is None:
-            return status, native, None, it
-        alpha = float(comp.y.value) * scale
-        if not math.isfinite(alpha):
-            return SolverStatus.ERROR, native, None, it
-        return status, native, alpha, it
+        status, native, it = self._solve(comp.restrict, settings, deadline)
+        if status not in (SolverStatus.OPTIMAL, SolverStatus.INACCURATE):
+            return status, native, None, it, native
+        y = comp.y.value
+        alpha = None if y is None else c + s * float(y)
+        if alpha is None or not math.isfinite(alpha):
+            return SolverStatus.ERROR, native, None, it, f"{native} without a finite answer"
+        if not problem.is_sample_feasible(alpha, rtol=rtol):
+            return (
+                SolverStatus.INACCURATE,
+                native,
+                alpha,
+                it,
+                f"{native}, but the sampled constraints are violated beyond rtol={rtol}",
+            )
+        note = "optimal" if status is SolverStatus.OPTIMAL else f"{native}, sample-checked"
+        return SolverStatus.OPTIMAL, native, alpha, it, note
