@@ -920,9 +920,15 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
     patrol loop counts a leg as reached when the loop arrived within the reach tolerance.
     """
     from coverage_opt.trajectory.replan import execute_leg
+    from coverage_opt.trajectory.solvers import get_solver
 
     vehicle = config.vehicle
     opts = config.options
+    # a solver with a one-time start-up (socp: the cvxpy import, ~0.5-2 s, and a DPP
+    # canonicalisation) pays it here, before the first sampling period, not inside a re-plan
+    prepare = getattr(get_solver(config.solver), "prepare", None)
+    if prepare is not None:
+        prepare((0, config.samples, config.samples))
 
     def run(req: LegRequest) -> LegRun:
         out = execute_leg(
