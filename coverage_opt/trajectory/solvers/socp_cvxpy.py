@@ -6,13 +6,16 @@ re-solved with new parameter values at every re-plan (inactive obstacle rows kee
 fixed).
 
 **Variable and scaling.** The variable is ``x = (alpha - c) / s``: ``[c - s, c + s]`` is the
-range the (exact, linear) heading guard allows, so the feasible set lies in ``|x| <= 1``
-whatever the leg length (a leg's last re-plan over a few millimetres has ``q2 ~ 1e9`` and an
-``alpha`` range of ``1e-3``; a long leg the opposite). Without steering samples ``c = 0`` and
-``s = 64 max(1, rho) + |alpha_star|``. The index is divided by ``q2 s^2`` (it becomes
-``(x - x_star)^2`` up to a constant) and every constraint row is divided by its largest
-coefficient. The affine change of variable maps the lifted set ``T >= alpha^2`` onto
-``t >= x^2``, so the relaxation is the same as in ``alpha``; only its conditioning changes.
+intersection of two ``alpha`` ranges implied by the sampled constraints, the heading guard
+``|F'| <= hb`` (exact, linear) and its consequence for steering, ``|F''| <= k (1 + hb^2)^(3/2)``.
+The feasible set therefore lies in ``|x| <= 1`` whatever the leg length (a last re-plan over
+0.5 mm has ``q2 ~ 5e8`` and an ``alpha`` range of ``1e-4``; a 10 m leg ``q2 ~ 1e-4`` and
+``1e3``). Without steering samples ``c = 0`` and ``s = 64 max(1, rho) + |alpha_star|``. The
+index is measured in units of ``max(1, |J_min|)``, ``J_min = J(alpha_star)``: it becomes
+``kappa (x - x_star)^2`` up to a constant, ``kappa = q2 s^2 / max(1, |J_min|)``, so Clarabel's
+gap tolerance means what the ``OPTIMAL`` test below means. Every constraint row is divided by
+its largest coefficient. The affine change of variable maps the lifted set ``T >= alpha^2``
+onto ``t >= x^2``, so the relaxation is the same as in ``alpha``; only its conditioning changes.
 
 **Backend calls.** Every Clarabel call is a *fresh* Clarabel solver (cvxpy ``warm_start=False``;
 the DPP canonicalisation stays cached). cvxpy's default ``warm_start=True`` re-uses the cached
@@ -113,14 +116,15 @@ def _normalise(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 class _Compiled:
-    """The two DPP problems of one shape (variable ``x``, objective divided by ``q2 s^2``)."""
+    """The two DPP problems of one shape (variable ``x``, index in ``max(1, |J_min|)`` units)."""
 
     def __init__(self, rows: int, n_lin: int, n_steer: int) -> None:
         import cvxpy as cp
 
         self.x = cp.Variable(name="x")
         self.t = cp.Variable(name="t")
-        self.c1 = cp.Parameter(name="c1")  # -2 x_star
+        self.kt = cp.Parameter(nonneg=True, name="kt")  # kappa
+        self.c1 = cp.Parameter(name="c1")  # -2 kappa x_star
         self.g2 = cp.Parameter(rows, name="g2")
         self.g1 = cp.Parameter(rows, name="g1")
         self.g0 = cp.Parameter(rows, name="g0")
@@ -131,18 +135,19 @@ class _Compiled:
             cp.multiply(self.g2, self.t) + cp.multiply(self.g1, self.x) + self.g0 >= 0,
             cp.multiply(self.ha, self.x) <= self.hb,
         ]
-        self.relax = cp.Problem(cp.Minimize(self.t + self.c1 * self.x), relax_cons)
+        self.relax = cp.Problem(cp.Minimize(self.kt * self.t + self.c1 * self.x), relax_cons)
         self.relax_cons = relax_cons
         n_rows = rows + 2 * n_steer + n_lin
         self.y = cp.Variable(name="y")
         self.ra = cp.Parameter(n_rows, name="ra")
         self.rb = cp.Parameter(n_rows, name="rb")
         self.restrict = cp.Problem(
-            cp.Minimize(cp.square(self.y) + self.c1 * self.y),
+            cp.Minimize(self.kt * cp.square(self.y) + self.c1 * self.y),
             [cp.multiply(self.ra, self.y) <= self.rb],
         )
         # canonicalise both now (DPP: once per shape), so that the first solve of a shape
         # does not pay for it and build_time_s says what it costs
+        self.kt.value = 1.0
         self.c1.value = 0.0
         for p in (self.g2, self.g1, self.ha, self.ra):
             p.value = np.zeros(p.shape)
@@ -218,18 +223,30 @@ class SocpSolver:
     @staticmethod
     def _frame(problem: TrajectoryProblem) -> tuple[float, float]:
         """``(c, s)`` of the variable ``x = (alpha - c) / s`` (see the module docstring)."""
+
+        def box(base: FloatArray, slope: FloatArray, bound: FloatArray | float):
+            # alpha range of |base + alpha slope| <= bound at every sample with slope != 0
+            ok = slope != 0.0
+            if not ok.any():
+                return -math.inf, math.inf
+            bnd = np.broadcast_to(bound, base.shape)[ok]
+            with np.errstate(over="ignore"):
+                up = (bnd - base[ok]) / slope[ok]
+                dn = (-bnd - base[ok]) / slope[ok]
+            return float(np.max(np.minimum(up, dn))), float(np.min(np.maximum(up, dn)))
+
         if problem.n_steer:
-            d1, b1, hb = problem.slope_dir, problem.slope_base, problem.heading_bound
-            ok = d1 != 0.0
-            if ok.any():
-                with np.errstate(over="ignore"):
-                    up = (hb - b1[ok]) / d1[ok]
-                    dn = (-hb - b1[ok]) / d1[ok]
-                lo = float(np.max(np.minimum(up, dn)))
-                hi = float(np.min(np.maximum(up, dn)))
-                if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
-                    c = 0.5 * (lo + hi)
-                    return c, max(0.5 * (hi - lo), 1e-12 * max(1.0, abs(c)))
+            hb = problem.heading_bound
+            lo, hi = box(problem.slope_base, problem.slope_dir, hb)
+            # |F'| <= hb implies |F''| <= k (1 + hb^2)^(3/2): a necessary steering condition,
+            # so this box contains the feasible set too (tight on short legs)
+            lo2, hi2 = box(
+                problem.curv_base, problem.curv_dir, problem.steer_bound * (1.0 + hb * hb) ** 1.5
+            )
+            lo, hi = max(lo, lo2), min(hi, hi2)
+            if math.isfinite(lo) and math.isfinite(hi) and hi > lo:
+                c = 0.5 * (lo + hi)
+                return c, max(0.5 * (hi - lo), 1e-12 * max(1.0, abs(c)))
         rho = float(np.max(problem.margin)) if problem.n_obstacles else 1.0
         return 0.0, 64.0 * max(1.0, rho) + abs(problem.alpha_star)
 
@@ -323,11 +340,11 @@ class SocpSolver:
 
     @staticmethod
     def _dual_bound(comp: _Compiled) -> float | None:
-        """Weak-duality bound on the scaled relaxation ``min t + c1 x`` from its multipliers.
+        """Weak-duality bound on the scaled relaxation ``min kt t + c1 x`` from its multipliers.
 
         For any ``lam, mu >= 0`` (clearance rows ``G2 t + G1 x + G0 >= 0``, heading rows
         ``ha x <= hb``) minimising the Lagrangian over the cone ``t >= x^2`` gives
-        ``-B^2 / (4 A) - lam.G0 - mu.hb`` with ``A = 1 - lam.G2 > 0``,
+        ``-B^2 / (4 A) - lam.G0 - mu.hb`` with ``A = kt - lam.G2 > 0``,
         ``B = c1 - lam.G1 + mu.ha``: a bound that does not rely on the interior-point
         primal value (which lies *above* the optimum by up to the gap tolerance). ``None``
         when the multipliers are missing or ``A <= 0``.
@@ -340,7 +357,7 @@ class SocpSolver:
         mu = np.maximum(np.asarray(mu, dtype=float).ravel(), 0.0)
         if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(mu))):
             return None
-        a = 1.0 - float(lam @ comp.g2.value)
+        a = float(comp.kt.value) - float(lam @ comp.g2.value)
         if not a > 0.0:
             return None
         b = float(comp.c1.value) - float(lam @ comp.g1.value) + float(mu @ comp.ha.value)
@@ -390,6 +407,10 @@ class SocpSolver:
         c, s = self._frame(problem)
         x_star = (problem.alpha_star - c) / s
         j_min = problem.objective(problem.alpha_star)
+        # objective in units of max(1, |J_min|): Clarabel's gap tolerances then match the
+        # OPTIMAL test (gap <= 1e-7 max(1, |J|)) whatever q2 s^2 is
+        j_unit = max(1.0, abs(j_min))
+        kappa = problem.q2 * s * s / j_unit
         iterations = 0
         n_inaccurate = 0
 
@@ -428,7 +449,8 @@ class SocpSolver:
             )
 
         # ---- (a) relaxation
-        comp.c1.value = -2.0 * x_star
+        comp.kt.value = kappa
+        comp.c1.value = -2.0 * kappa * x_star
         comp.g2.value, comp.g1.value, comp.g0.value = self._clearance_rows(problem, c, s)
         ha, hb = self._heading_rows(problem, c, s)
         comp.ha.value, comp.hb.value = ha, hb
@@ -455,15 +477,14 @@ class SocpSolver:
             x_r, t_r = float(x_v), float(t_v)
             alpha_r = c + s * x_r
             tight = t_r - x_r * x_r <= 1e-6 * max(1.0, t_r)
-            q_s = problem.q2 * s * s
             details["relaxation_alpha"] = alpha_r
             details["relaxation_tight"] = tight
-            details["relaxation_objective"] = j_min + q_s * (
+            details["relaxation_objective"] = j_min + j_unit * kappa * (
                 t_r - 2.0 * x_star * x_r + x_star * x_star
             )
             dual = self._dual_bound(comp) if r_status is SolverStatus.OPTIMAL else None
             if dual is not None:
-                lower = max(j_min, j_min + q_s * (dual + x_star * x_star))
+                lower = max(j_min, j_min + j_unit * (dual + kappa * x_star * x_star))
                 details["lower_bound_proven"] = True
 
         # ---- (b) restriction
