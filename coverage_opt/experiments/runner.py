@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coverage_opt.errors import CoverageOptError, InvalidParameterError, ScenarioError
+from coverage_opt.validate import integer_at_least
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -75,6 +76,16 @@ BUILTIN_PREFIX = "builtin:"
 
 _EXPERIMENT_KEYS = {"name", "description"}
 _SWEEP_KEYS = {"kind", "scenarios", "solvers", "seeds", "params", "grid"}
+
+
+def _table(value: Any, where: str, allowed: set[str]) -> dict[str, Any]:
+    """``value`` if it is a TOML table with keys among ``allowed``; else a ScenarioError."""
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} must be a table, got {value!r}")
+    bad = set(value) - allowed
+    if bad:
+        raise ScenarioError(f"unknown key(s) {sorted(bad)} in {where}; allowed: {sorted(allowed)}")
+    return value
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -361,14 +372,7 @@ def expand_experiment(
             f"unknown top-level key(s) {sorted(unknown)} in experiment {path or default_name}; "
             "expected [experiment] and [[sweep]]"
         )
-    head = doc.get("experiment", {})
-    if not isinstance(head, dict):
-        raise ScenarioError(f"[experiment] must be a table, got {head!r}")
-    bad = set(head) - _EXPERIMENT_KEYS
-    if bad:
-        raise ScenarioError(
-            f"unknown key(s) {sorted(bad)} in [experiment]; allowed: name, description"
-        )
+    head = _table(doc.get("experiment", {}), "[experiment]", _EXPERIMENT_KEYS)
     name = head.get("name", default_name)
     description = head.get("description", "")
     if not isinstance(name, str) or not name or _SAFE.sub("", name) != name:
@@ -387,13 +391,7 @@ def expand_experiment(
     scenario_cache: dict[Path, dict[str, Any]] = {}
     for i, sweep in enumerate(sweeps):
         where = f"sweep[{i}]"
-        if not isinstance(sweep, dict):
-            raise ScenarioError(f"{where} must be a table, got {sweep!r}")
-        bad = set(sweep) - _SWEEP_KEYS
-        if bad:
-            raise ScenarioError(
-                f"unknown key(s) {sorted(bad)} in {where}; allowed: {sorted(_SWEEP_KEYS)}"
-            )
+        _table(sweep, where, _SWEEP_KEYS)
         kind = sweep.get("kind", "simulate")
         if not isinstance(kind, str):
             raise ScenarioError(f"{where}.kind must be a string, got {kind!r}")
@@ -670,15 +668,14 @@ def run_experiment(
     from coverage_opt.experiments.meta import environment
     from coverage_opt.experiments.progress import ProgressBar
 
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise InvalidParameterError(f"jobs must be an integer >= 0, got {jobs!r}")
+    jobs = integer_at_least(jobs, "jobs", 0)
     if jobs == 0:
         try:
             jobs = len(os.sched_getaffinity(0))
         except AttributeError:  # pragma: no cover
             jobs = os.cpu_count() or 1
-    if max_runs is not None and max_runs < 0:
-        raise InvalidParameterError(f"max_runs must be >= 0, got {max_runs!r}")
+    if max_runs is not None:
+        max_runs = integer_at_least(max_runs, "max_runs", 0)
     experiment = spec_path if isinstance(spec_path, Experiment) else load_experiment(spec_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
