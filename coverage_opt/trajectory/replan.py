@@ -566,12 +566,10 @@ def run_replanning(
                 plan, problem, res, check, rec = attempt(t, t_end, "plan")
             except CoverageOptError as exc2:
                 chart_error = f"{reason}; no new frame: {' '.join(str(exc2).split())}"
-        if chart_error is not None:
-            pass
-        elif check is not None and check.ok:
+        if chart_error is None and check is not None and check.ok:
             chosen = (plan, float(res.alpha))
             replans.append(rec)
-        else:
+        elif chart_error is None:
             replans.append(rec)
             # ---- fallback 1: stretch the arrival time
             stretch = max(sample_period, 0.25 * (t_end - t))
