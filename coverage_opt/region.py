@@ -341,35 +341,68 @@ class Region:
     def nearest_points(self, points: ArrayLike) -> FloatArray:
         """The nearest point of Ω to each query point [m], shape (k, 2) (itself if inside).
 
-        A projected point that rounding leaves just outside Ω is nudged along the inward normal
-        of the nearest boundary edge (by at most 1e-9 of the region's size) so that
-        :meth:`contains` holds for the returned points.
+        A projected point that rounding leaves just outside Ω (GEOS computes the foot of the
+        perpendicular in floating point) is repaired: within 1e-9 of the region's size of a
+        vertex of ∂Ω it becomes that vertex (a vertex belongs to the closed region exactly);
+        otherwise it is nudged along the inward normal of the boundary edges within that
+        distance (summed, so near a vertex it moves along the bisector: one edge's normal can
+        lead out through the other edge at an acute corner), by at most 1e-9 of the size.
+        Every returned point satisfies :meth:`contains`; if a point cannot be repaired a
+        ``RuntimeError`` says so rather than returning a point outside Ω.
+
+        Examples
+        --------
+        >>> sq = Region.from_vertices([[0, 0], [2, 0], [2, 2], [0, 2]])
+        >>> sq.nearest_points([[3.0, 1.0], [-1.0, -1.0], [1.0, 1.0]]).tolist()
+        [[2.0, 1.0], [0.0, 0.0], [1.0, 1.0]]
         """
         pts = _points(points)
         out = pts.copy()
         outside = ~self.contains(pts)
-        if np.any(outside):
-            lines = shapely.shortest_line(self.polygon, shapely.points(pts[outside]))
-            out[outside] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0, :]
-            idx = np.nonzero(outside)[0]
-            x0, y0, x1, y1 = self.polygon.bounds
-            size = max(x1 - x0, y1 - y0)
+        if not np.any(outside):
+            return out
+        lines = shapely.shortest_line(self.polygon, shapely.points(pts[outside]))
+        out[outside] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0, :]
+        bad = np.nonzero(outside)[0]
+        bad = bad[~self.contains(out[bad])]
+        if not len(bad):
+            return out
+        x0, y0, x1, y1 = self.polygon.bounds
+        size = max(x1 - x0, y1 - y0)
+        tol = 1e-9 * size
+        verts = self.all_vertices
+        gap = np.hypot(*(out[bad][:, None, :] - verts[None, :, :]).transpose(2, 0, 1))
+        j = np.argmin(gap, axis=1)
+        snap = gap[np.arange(len(bad)), j] <= tol
+        out[bad[snap]] = verts[j[snap]]
+        bad = bad[~snap]
+        if len(bad):
+            # inward normals of the edges within tol (Ω lies to the left of every edge:
+            # exterior counter-clockwise, holes clockwise)
+            segs = self.boundary_segments
+            e = segs[:, 1] - segs[:, 0]
+            unit = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(*e.T)[:, None]
+            tree = shapely.STRtree(shapely.linestrings(segs))
+            near = tree.nearest(shapely.points(out[bad]))
+            normal = unit[near].copy()
+            pi, si = tree.query(shapely.points(out[bad]), predicate="dwithin", distance=tol)
+            summed = np.zeros_like(normal)
+            np.add.at(summed, pi, unit[si])
+            length = np.hypot(*summed.T)
+            use = length > 1e-12
+            normal[use] = summed[use] / length[use, None]
+            base = out[bad].copy()
             step = 1e-15 * size
-            bad = idx[~self.contains(out[idx])]
-            if len(bad):
-                # inward normal of the nearest boundary edge (Ω lies to the left of every edge:
-                # exterior counter-clockwise, holes clockwise)
-                segs = self.boundary_segments
-                tree = shapely.STRtree(shapely.linestrings(segs))
-                nearest = tree.nearest(shapely.points(out[bad]))
-                e = segs[nearest, 1] - segs[nearest, 0]
-                normal = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(*e.T)[:, None]
-                base = out[bad].copy()
-                while len(bad) and step <= 1e-9 * size:
-                    out[bad] = base + step * normal
-                    still = ~self.contains(out[bad])
-                    bad, base, normal = bad[still], base[still], normal[still]
-                    step *= 4.0
+            while len(bad) and step <= tol:
+                out[bad] = base + step * normal
+                still = ~self.contains(out[bad])
+                bad, base, normal = bad[still], base[still], normal[still]
+                step *= 4.0
+        if len(bad):
+            raise RuntimeError(
+                f"nearest_points: {len(bad)} projected point(s) stay outside the region after "
+                f"repair, e.g. {pts[bad[0]].tolist()} -> {out[bad[0]].tolist()}"
+            )
         return out
 
 

@@ -9,6 +9,7 @@ import pytest
 import shapely
 from cover_strategies import regions
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from coverage_opt.errors import InvalidRegionError
@@ -90,8 +91,45 @@ def test_distance_to_boundary_matches_shapely_pointwise(region: Region) -> None:
     inside = [region.polygon.covers(Point(p)) for p in pts]
     np.testing.assert_array_equal(region.contains(pts), inside)
     near = region.nearest_points(pts)
+    assert np.all(region.contains(near))
     assert np.all(region.distance(near) <= 1e-9)
     np.testing.assert_allclose(np.hypot(*(near - pts).T), region.distance(pts), atol=1e-9)
+
+
+ACUTE = (
+    "POLYGON ((-0.7441692958650105 -1.1237368148525735, 1.3050368733521696 -0.8161332810933128, "
+    "0.7756559609708761 1.1078130945300013, 0.6589731354209297 1.4794022494225616, "
+    "-0.6381458386944895 0.4759252101307325, -0.7441692958650105 -1.1237368148525735))"
+)
+
+
+def test_nearest_point_at_an_acute_corner_is_inside() -> None:
+    # Found by hypothesis through cover_region(..., "certified"): GEOS's projection of this point
+    # lands ~7e-10 m outside the acute corner at vertex 0, and a nudge along one edge's inward
+    # normal only leaves through the other edge; the corner itself is the nearest point.
+    region = Region.from_wkt(ACUTE)
+    q = np.array([[-0.7057230370000949, -1.3798597204852636]])
+    near = region.nearest_points(q)
+    assert region.contains(near).all()
+    np.testing.assert_array_equal(near[0], region.vertices[0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(regions(), st.floats(0.01, 3.0), st.floats(-1.0, 1.0))
+def test_nearest_points_from_each_corner_cone_are_inside(region: Region, dist, mix) -> None:
+    # points just off every corner, between the extensions of its two edges: their nearest point
+    # is the corner or a point of an adjacent edge near it, where GEOS's rounding bites
+    for ring in (region.vertices, *region.holes):
+        prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+        a = (ring - prev) / np.hypot(*(ring - prev).T)[:, None]
+        b = (ring - nxt) / np.hypot(*(ring - nxt).T)[:, None]
+        d = (1 + mix) * a + (1 - mix) * b
+        length = np.hypot(*d.T)
+        ok = length > 1e-9
+        q = ring[ok] + dist * d[ok] / length[ok, None]
+        near = region.nearest_points(q)
+        assert np.all(region.contains(near))
+        np.testing.assert_allclose(np.hypot(*(near - q).T), region.distance(q), atol=1e-9)
 
 
 def test_wkt_round_trip_and_errors() -> None:
