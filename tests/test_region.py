@@ -9,10 +9,17 @@ import pytest
 import shapely
 from cover_strategies import regions
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from coverage_opt.errors import InvalidRegionError
-from coverage_opt.region import Region, load_region, load_regions
+from coverage_opt.region import (
+    NUMPY_DISTANCE_MAX_SEGMENTS,
+    Region,
+    load_region,
+    load_regions,
+    segment_distances,
+)
 
 SQUARE = [[0, 0], [4, 0], [4, 4], [0, 4]]
 HOLE = [[1, 1], [2, 1], [2, 2], [1, 2]]
@@ -250,3 +257,44 @@ def test_geojson_positions_with_altitude(tmp_path) -> None:
     assert load_regions(path, parts="each")[0].area == pytest.approx(15.0)
     with pytest.raises(InvalidRegionError, match=r"\[x, y\] pairs"):
         Region.from_geojson({"type": "Polygon", "coordinates": [[[0, 0], [1], [1, 1]]]})
+
+
+@settings(max_examples=60, deadline=None)
+@given(regions(), st.floats(1e-3, 1e6), st.floats(-1e6, 1e6))
+def test_numpy_boundary_distance_is_bit_identical_to_shapely(
+    region: Region, scale: float, offset: float
+) -> None:
+    """`segment_distances` reproduces GEOS's point-to-segment formula bit for bit: random
+    points inside and around the region, its vertices, points on its edges and a hair off
+    them, for scaled and shifted copies (the patrol's tie-breaks compare these values)."""
+    geom = shapely.transform(region.polygon, lambda c: c * scale + offset)
+    reg = Region(geom)
+    assert len(reg.boundary_segments) <= NUMPY_DISTANCE_MAX_SEGMENTS
+    rng = np.random.default_rng(7)
+    x0, y0, x1, y1 = reg.bounds
+    w = max(x1 - x0, y1 - y0)
+    segs = reg.boundary_segments
+    t = rng.uniform(0.0, 1.0, size=(len(segs), 1))
+    on_edges = segs[:, 0] + t * (segs[:, 1] - segs[:, 0])
+    pts = np.vstack(
+        [
+            rng.uniform([x0 - 0.2 * w, y0 - 0.2 * w], [x1 + 0.2 * w, y1 + 0.2 * w], (400, 2)),
+            reg.all_vertices,
+            on_edges,
+            on_edges + rng.normal(size=on_edges.shape) * 1e-9 * w,
+        ]
+    )
+    expected = shapely.distance(geom.boundary, shapely.points(pts))
+    got = reg.distance_to_boundary(pts)
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(segment_distances(pts, segs), expected)
+
+
+def test_boundary_distance_of_many_edges_uses_shapely_and_agrees() -> None:
+    ang = np.linspace(0.0, 2.0 * np.pi, NUMPY_DISTANCE_MAX_SEGMENTS + 20, endpoint=False)
+    reg = Region.from_vertices(np.column_stack([np.cos(ang), np.sin(ang)]) * 10.0)
+    pts = np.random.default_rng(3).uniform(-12.0, 12.0, (300, 2))
+    expected = shapely.distance(reg.polygon.boundary, shapely.points(pts))
+    np.testing.assert_array_equal(reg.distance_to_boundary(pts), expected)
+    np.testing.assert_array_equal(segment_distances(pts, reg.boundary_segments), expected)
+    assert np.all(np.isinf(segment_distances(pts, np.zeros((0, 2, 2)))))
