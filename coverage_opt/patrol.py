@@ -541,11 +541,14 @@ class _Graph:
         delta = pts[self.indices] - pts[rows]
         self.angle = np.arctan2(delta[:, 1], delta[:, 0])
         self.min_length = float(self.length.min()) if self.length.size else 1.0
-        # Python lists for the scalar loops.
-        self.ptr_l = self.indptr.tolist()
-        self.idx_l = self.indices.tolist()
-        self.ang_l = self.angle.tolist()
-        self.len_l = self.length.tolist()
+        # Scalar views for the Python loops: indexing a memoryview gives the same Python int or
+        # float as the list from ``tolist`` would, without converting 10^6..10^7 entries into
+        # Python objects first (and with 8 bytes per entry instead of 32-36, which matters for
+        # the cache once the graph no longer fits in it).
+        self.ptr_l = memoryview(self.indptr)
+        self.idx_l = memoryview(self.indices)
+        self.ang_l = memoryview(self.angle)
+        self.len_l = memoryview(self.length)
 
     def gather(self, nodes: IntArray) -> tuple[IntArray, IntArray]:
         """Source node and edge id of every out-edge of ``nodes``."""
@@ -904,21 +907,24 @@ def spiral_walk(
         jump_graph = steps
     else:
         jump_graph = _Graph(sparse.csr_array(neighbours + bridges), pts)
-    segments = _segments(polygon) if polygon is not None else None
+    boundary = _BoundaryDirection(polygon) if polygon is not None else None
 
+    # The loop below is the cost of the stage (one pass per centre): it reads the graph through
+    # memoryviews (no Python lists of 10^6 objects), keeps the visited flags in one bytearray
+    # that numpy sees as the boolean array `visited` (no per-step numpy write), and records
+    # gears and kinds only for jump and return legs (greedy steps are forward LEG_STEPs).
     s_ptr, s_idx, s_ang = steps.ptr_l, steps.idx_l, steps.ang_l
-    bd = bd_arr.tolist()
+    bd_arr = np.ascontiguousarray(bd_arr)
+    bd = memoryview(bd_arr)
     scale = float(np.median(steps.length)) if steps.length.size else 1.0
     tol = 1e-9 * max(scale, float(np.max(np.abs(pts))))
     two_pi, pi = 2.0 * math.pi, math.pi
 
-    visited = np.zeros(n, dtype=bool)
-    seen = bytearray(n)  # mirror of `visited` for the scalar loop
-    visited[start] = True
+    seen = bytearray(n)
+    visited = np.frombuffer(seen, dtype=np.bool_)  # the same memory as `seen`
     seen[start] = 1
     route = [start]
-    gears: list[int] = []
-    kinds: list[int] = []
+    special: list[tuple[int, int, list[int]]] = []  # (first leg, kind, gears) of jumps/returns
     order = [start]
     jumps = 0
     u = start
@@ -947,8 +953,8 @@ def spiral_walk(
                     best_d = d
         if best_w >= 0 and tie:
             to_b = math.nan
-            if segments is not None:
-                to_b = _boundary_direction(segments, pts[u])
+            if boundary is not None:
+                to_b = boundary.direction(pts[u])
                 if to_b == to_b:
                     cross = math.sin(to_b - phi)
                     if abs(cross) > 1e-9:
@@ -970,11 +976,8 @@ def spiral_walk(
                     best_key, best_w, best_t = key, w, t
         if best_w >= 0:
             route.append(best_w)
-            gears.append(1)
-            kinds.append(LEG_STEP)
             order.append(best_w)
             seen[best_w] = 1
-            visited[best_w] = True
             u, phi, constrained = best_w, (phi + best_t + pi) % two_pi - pi, True
             continue
         if mode == "paper" or len(order) == n:
@@ -984,11 +987,10 @@ def spiral_walk(
         if legs is None:
             break  # the rest cannot be reached: reported as unvisited
         jumps += 1
+        special.append((len(route) - 1, LEG_JUMP, [g for _, g in legs]))
         prev = u
-        for w, g in legs:
+        for w, _g in legs:
             route.append(w)
-            gears.append(g)
-            kinds.append(LEG_JUMP)
             prev, u = u, w
         d = pts[u] - pts[prev]
         phi = math.atan2(d[1], d[0])  # heading direction on arrival (facing back if reversed)
@@ -997,25 +999,28 @@ def spiral_walk(
         constrained = True
         order.append(u)
         seen[u] = 1
-        visited[u] = True
 
     if closed and len(route) > 1:
         d0 = pts[route[1]] - pts[route[0]]
         phi_first = math.atan2(d0[1], d0[0])
-        if gears[0] == -1:  # pragma: no cover - the first leg is a greedy step or a jump leg
+        first_gear = special[0][2][0] if special and special[0][0] == 0 else 1
+        if first_gear == -1:  # pragma: no cover - the first leg is a greedy step or a jump leg
             phi_first = _wrap(phi_first + math.pi)
         legs = _return(jump_graph, pts, u, phi, start, phi_first, bd_arr, visited)
         if legs is None:  # pragma: no cover - the walk's own legs always lead back
             raise RuntimeError("no way back to the start along the visited centres")
-        for w, g in legs:
-            route.append(w)
-            gears.append(g)
-            kinds.append(LEG_RETURN)
+        special.append((len(route) - 1, LEG_RETURN, [g for _, g in legs]))
+        route.extend(w for w, _ in legs)
 
+    gears = np.ones(len(route) - 1, dtype=np.int8)
+    kinds = np.full(len(route) - 1, LEG_STEP, dtype=np.int8)
+    for first, kind, leg_gears in special:
+        gears[first : first + len(leg_gears)] = leg_gears
+        kinds[first : first + len(leg_gears)] = kind
     return Walk(
         route=_frozen(np.asarray(route, dtype=np.int64)),
-        gears=_frozen(np.asarray(gears, dtype=np.int8)),
-        kinds=_frozen(np.asarray(kinds, dtype=np.int8)),
+        gears=_frozen(gears),
+        kinds=_frozen(kinds),
         order=_frozen(np.asarray(order, dtype=np.int64)),
         jumps=jumps,
     )
@@ -1031,18 +1036,31 @@ def _segments(polygon: Any) -> FloatArray:
     return np.vstack(parts)
 
 
-def _boundary_direction(segments: FloatArray, point: FloatArray) -> float:
-    """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
-    a, b = segments[:, :2], segments[:, 2:]
-    ab = b - a
-    den = np.einsum("ij,ij->i", ab, ab)
-    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(den > 0, den, 1.0), 0.0, 1.0)
-    foot = a + t[:, None] * ab
-    d = np.hypot(foot[:, 0] - point[0], foot[:, 1] - point[1])
-    i = int(np.argmin(d))
-    if d[i] <= 0.0:
-        return math.nan
-    return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
+class _BoundaryDirection:
+    """Direction [rad] from a point to its nearest point on the boundary of a polygon.
+
+    The segment data that do not depend on the point (start ``a``, vector ``ab`` and the
+    divisor ``|ab|^2``) are computed once; :meth:`direction` then does the per-point part with
+    the same numpy operations as before they were hoisted, so the results are the same.
+    """
+
+    def __init__(self, polygon: Any) -> None:
+        segments = _segments(polygon)
+        self.a = segments[:, :2]
+        self.ab = segments[:, 2:] - self.a
+        den = np.einsum("ij,ij->i", self.ab, self.ab)
+        self.den = np.where(den > 0, den, 1.0)
+
+    def direction(self, point: FloatArray) -> float:
+        """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
+        a, ab = self.a, self.ab
+        t = np.clip(np.einsum("ij,ij->i", point - a, ab) / self.den, 0.0, 1.0)
+        foot = a + t[:, None] * ab
+        d = np.hypot(foot[:, 0] - point[0], foot[:, 1] - point[1])
+        i = int(np.argmin(d))
+        if d[i] <= 0.0:
+            return math.nan
+        return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
