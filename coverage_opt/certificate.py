@@ -157,7 +157,29 @@ def _centers(centers: ArrayLike) -> FloatArray:
         raise InvalidParameterError(f"centers must have shape (N, 2), got {pts.shape}")
     if not np.all(np.isfinite(pts)):
         raise InvalidParameterError("centers must be finite")
-    return np.unique(pts, axis=0)
+    return _unique_rows(pts)
+
+
+def _unique_rows(pts: FloatArray) -> FloatArray:
+    """The distinct rows of a finite (N, 2) array, sorted by x then y.
+
+    The same rows in the same order as ``np.unique(pts, axis=0)`` (which sorts a structured
+    view, about 8x slower at 10^6 rows), by a stable ``lexsort`` of the two columns. Rows equal
+    as numbers are merged (``0.0 == -0.0``: of such rows the first in input order is kept).
+
+    Examples
+    --------
+    >>> _unique_rows(np.array([[1.0, 2.0], [0.0, 5.0], [1.0, 2.0], [1.0, -1.0]])).tolist()
+    [[0.0, 5.0], [1.0, -1.0], [1.0, 2.0]]
+    """
+    if len(pts) == 0:
+        return pts.reshape(0, 2)
+    srt = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    keep = np.empty(len(srt), dtype=bool)
+    keep[0] = True
+    np.not_equal(srt[1:, 0], srt[:-1, 0], out=keep[1:])
+    keep[1:] |= srt[1:, 1] != srt[:-1, 1]
+    return srt[keep]
 
 
 def _local_frame(geom: shapely.Geometry) -> tuple[FloatArray, shapely.Geometry]:
@@ -351,7 +373,7 @@ def certify(
             False, witness[None, :], 0, quad_segs,
         )
     origin, geom = _local_frame(world)
-    local = np.unique(pts - origin, axis=0)
+    local = _unique_rows(pts - origin)
     limit = radius * (1.0 + COMPLETE_RTOL)
     diagram = None
     use_fast = len(local) >= FAST_MIN_CENTERS if fast is None else fast
@@ -401,12 +423,19 @@ def _fast_subset(centers: FloatArray, tree: cKDTree) -> tuple[np.ndarray, float]
     if n < 7:
         return every, float("inf")
     d, j = tree.query(centers, k=7)
-    q = centers[j[:, 1:]] - centers[:, None, :]
-    ang = np.arctan2(q[..., 1], q[..., 0])
-    order = np.argsort(ang, axis=1)
-    q = np.take_along_axis(q, order[..., None], axis=1)
-    ang = np.take_along_axis(ang, order, axis=1)
-    gaps = np.diff(np.concatenate([ang, ang[:, :1] + 2.0 * np.pi], axis=1), axis=1)
+    # Coordinates kept as separate (n, 6) x and y arrays and sorted by flat indexing: the same
+    # floating-point operations as on (n, 6, 2) arrays with take_along_axis / roll / einsum,
+    # element by element (so the same U), at a fraction of the memory traffic.
+    nb = j[:, 1:]
+    cx, cy = centers[:, 0], centers[:, 1]
+    qx = cx[nb] - cx[:, None]
+    qy = cy[nb] - cy[:, None]
+    ang = np.arctan2(qy, qx)
+    flat = np.argsort(ang, axis=1) + 6 * np.arange(n)[:, None]
+    qx, qy, ang = qx.ravel()[flat], qy.ravel()[flat], ang.ravel()[flat]
+    gaps = np.empty_like(ang)
+    gaps[:, :5] = ang[:, 1:] - ang[:, :5]
+    gaps[:, 5] = (ang[:, 0] + 2.0 * np.pi) - ang[:, 5]
     nd = d[:, 1:]
     s = nd.mean(axis=1)
     interior = (
@@ -416,11 +445,13 @@ def _fast_subset(centers: FloatArray, tree: cKDTree) -> tuple[np.ndarray, float]
     )
     if not np.any(interior) or np.all(interior):
         return every, float("inf")
-    b, c = q[interior], np.roll(q[interior], -1, axis=1)
-    den = 2.0 * _cross(b, c)
-    bb, cc = np.einsum("ijk,ijk->ij", b, b), np.einsum("ijk,ijk->ij", c, c)
-    ux = (c[..., 1] * bb - b[..., 1] * cc) / den
-    uy = (b[..., 0] * cc - c[..., 0] * bb) / den
+    bx, by = qx[interior], qy[interior]
+    nxt = [1, 2, 3, 4, 5, 0]  # the angularly next neighbour
+    ox, oy = bx[:, nxt], by[:, nxt]
+    den = 2.0 * (bx * oy - by * ox)
+    bb, cc = bx * bx + by * by, ox * ox + oy * oy
+    ux = (oy * bb - by * cc) / den
+    uy = (bx * cc - ox * bb) / den
     bound = float(np.max(np.hypot(ux, uy)))
     ring = every[~interior]
     inner = every[interior]

@@ -124,3 +124,71 @@ def test_fast_path_falls_back_when_it_cannot_prove() -> None:
     assert sizes[-1] == len(centers) + 4
     _assert_same(certify(region, centers, 0.9, fast=True),
                  certify(region, centers, 0.9, fast=False), centers)
+
+
+def _fast_subset_reference(centers: np.ndarray, tree: cKDTree) -> tuple[np.ndarray, float]:
+    """``_fast_subset`` as it was before the (n, 6)-array rewrite (commit 311ea51), kept here
+    only as the oracle of the bit-for-bit test below."""
+    n = len(centers)
+    every = np.arange(n)
+    if n < 7:
+        return every, float("inf")
+    d, j = tree.query(centers, k=7)
+    q = centers[j[:, 1:]] - centers[:, None, :]
+    ang = np.arctan2(q[..., 1], q[..., 0])
+    order = np.argsort(ang, axis=1)
+    q = np.take_along_axis(q, order[..., None], axis=1)
+    ang = np.take_along_axis(ang, order, axis=1)
+    gaps = np.diff(np.concatenate([ang, ang[:, :1] + 2.0 * np.pi], axis=1), axis=1)
+    nd = d[:, 1:]
+    s = nd.mean(axis=1)
+    interior = (
+        (nd[:, 0] > 0)
+        & np.all(np.abs(nd - s[:, None]) <= 1e-6 * s[:, None], axis=1)
+        & np.all(np.abs(gaps - np.pi / 3.0) <= 1e-6, axis=1)
+    )
+    if not np.any(interior) or np.all(interior):
+        return every, float("inf")
+    b, c = q[interior], np.roll(q[interior], -1, axis=1)
+    den = 2.0 * certificate._cross(b, c)
+    bb, cc = np.einsum("ijk,ijk->ij", b, b), np.einsum("ijk,ijk->ij", c, c)
+    ux = (c[..., 1] * bb - b[..., 1] * cc) / den
+    uy = (b[..., 0] * cc - c[..., 0] * bb) / den
+    bound = float(np.max(np.hypot(ux, uy)))
+    ring = every[~interior]
+    inner = every[interior]
+    near, _ = cKDTree(centers[ring]).query(
+        centers[inner], distance_upper_bound=2.0 * bound * (1.0 + 1e-6)
+    )
+    return np.sort(np.concatenate([ring, inner[np.isfinite(near)]])), bound
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.floats(0.2, 3.0),
+    st.floats(-1e4, 1e4),
+    st.sampled_from([0.0, 1e-9, 1e-3]),
+)
+def test_fast_subset_and_unique_rows_are_bit_identical_to_the_reference(
+    seed: int, radius: float, offset: float, jitter: float
+) -> None:
+    """The rewritten ``_fast_subset`` returns the same sites and the same bound U (to the bit)
+    as the original, and ``_unique_rows`` the same array as ``np.unique(axis=0)``, on lattice
+    covers (some rotated, shifted, jittered, with duplicates and extra random centres)."""
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(0.0, 2.0 * np.pi, 7)
+    rad = rng.uniform(6.0, 14.0, 7) * radius
+    region = Region.from_vertices(np.column_stack([rad * np.cos(np.sort(ang)),
+                                                   rad * np.sin(np.sort(ang))]))
+    pts = np.asarray(cover_region(region, radius, "paper").centers) + offset
+    pts = pts + jitter * radius * rng.normal(size=pts.shape) * (rng.random(len(pts)) < 0.1)[:, None]
+    extra = rng.uniform(pts.min(axis=0), pts.max(axis=0), (rng.integers(0, 5), 2))
+    pts = np.vstack([pts, extra, pts[rng.integers(0, len(pts), 3)]])
+    uniq = certificate._unique_rows(pts)
+    np.testing.assert_array_equal(uniq, np.unique(pts, axis=0))
+    tree = cKDTree(uniq)
+    got_sites, got_bound = certificate._fast_subset(uniq, tree)
+    ref_sites, ref_bound = _fast_subset_reference(uniq, tree)
+    np.testing.assert_array_equal(got_sites, ref_sites)
+    assert got_bound == ref_bound or (np.isinf(got_bound) and np.isinf(ref_bound))
