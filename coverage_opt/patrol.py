@@ -549,6 +549,11 @@ class _Graph:
         self.idx_l = memoryview(self.indices)
         self.ang_l = memoryview(self.angle)
         self.len_l = memoryview(self.length)
+        # Scratch arrays of :func:`_node_search`, allocated once per graph and reset entry by
+        # entry after each search (a search touches a ball around the dead end, not all N).
+        self.scratch_seen = np.zeros(n, dtype=bool)
+        self.scratch_parent = np.full(n, -1, dtype=np.int64)
+        self.scratch_loc = np.full(n, -1, dtype=np.int64)
 
     def gather(self, nodes: IntArray) -> tuple[IntArray, IntArray]:
         """Source node and edge id of every out-edge of ``nodes``."""
@@ -599,18 +604,44 @@ def _node_search(
     Dijkstra then finds the shortest path inside it. Ties: smaller boundary distance, then index.
     Returns ``(legs, length)`` or ``None``.
     """
+    seen, parent, loc = graph.scratch_seen, graph.scratch_parent, graph.scratch_loc
+    reached = [np.array([u])]
+    try:
+        return _node_search_in(
+            graph, pts, u, phi, through, target, bd, banned, seen, parent, loc, reached
+        )
+    finally:  # leave the scratch arrays as found: False / -1 everywhere
+        ball = np.concatenate(reached)
+        seen[ball] = False
+        parent[ball] = -1
+        loc[ball] = -1
+
+
+def _node_search_in(
+    graph: _Graph,
+    pts: FloatArray,
+    u: int,
+    phi: float | None,
+    through: np.ndarray,
+    target: np.ndarray,
+    bd: FloatArray,
+    banned: IntArray | None,
+    seen: np.ndarray,
+    parent: IntArray,
+    loc: IntArray,
+    reached: list[IntArray],
+) -> tuple[Legs, float] | None:
+    """The body of :func:`_node_search` on its scratch arrays (``reached`` lists the touched
+    nodes, for the caller to reset)."""
     from scipy.sparse.csgraph import dijkstra
 
     n = graph.n
-    seen = np.zeros(n, dtype=bool)
     seen[u] = True
-    parent = np.full(n, -1, dtype=np.int64)
     src, eid = graph.gather(np.array([u]))
     if phi is not None:
         ok = np.abs(_wrap_arr(graph.angle[eid] - phi)) <= MAX_TURN
         src, eid = src[ok], eid[ok]
     first_edges = eid
-    reached = [np.array([u])]
     horizon = -1
     level = 0
     while src.size:
@@ -641,7 +672,6 @@ def _node_search(
     if horizon < 0:
         return None
     ball = np.concatenate(reached)
-    loc = np.full(n, -1, dtype=np.int64)
     loc[ball] = np.arange(ball.size)
     inner = ball[(through[ball] & ~target[ball]) & (ball != u)]
     src, eid = graph.gather(inner)
