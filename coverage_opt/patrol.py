@@ -71,6 +71,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "NEIGHBOUR_EPS",
+    "MAX_PATROL_CENTERS",
     "MAX_TURN",
     "PatrolMode",
     "Walk",
@@ -97,6 +98,17 @@ NEIGHBOUR_EPS = 0.05
 
 Any value below ``sqrt(3) - 1 = 0.73`` keeps the rule equal to Def. 1 on a perfect lattice
 (the next-nearest lattice points are ``3 R_c`` away).
+"""
+
+MAX_PATROL_CENTERS = 4_000_000
+"""Default largest number of disk centres :func:`plan_patrol` accepts (``max_centers``).
+
+Checked before any graph is built: a larger cover raises
+:class:`~coverage_opt.errors.InvalidParameterError` naming both numbers (CLI: exit 2) instead of
+running out of memory or for minutes. The patrol is linear in time and memory; measured for
+the scaling benchmark (docs/benchmarks.md) at 10^6 centres: about 5-7 s and 0.5 GiB of Python
+heap (1 GiB of resident memory with the neighbour graph and the cover), so the default means
+about half a minute and 4 GiB. Pass a larger ``max_centers`` if the machine has the memory.
 """
 
 MAX_TURN = math.pi - 1e-6
@@ -1461,6 +1473,7 @@ def plan_patrol(
     *,
     eps: float = NEIGHBOUR_EPS,
     wheelbase: float = 0.0,
+    max_centers: int = MAX_PATROL_CENTERS,
 ) -> PatrolPath:
     """Plan the patrol through the centres of a cover (Sec. III-B).
 
@@ -1483,6 +1496,8 @@ def plan_patrol(
         The robot's ``l`` [m]. When positive, the bisector headings are adjusted with
         :func:`refine_headings` so that every leg is also joinable in the frame of its
         rear-axle points (the frame the trajectory stage plans in). 0 (default): bisectors.
+    max_centers : int, optional
+        Largest number of centres accepted (:data:`MAX_PATROL_CENTERS`), checked first.
 
     Returns
     -------
@@ -1491,8 +1506,21 @@ def plan_patrol(
     Raises
     ------
     InvalidParameterError
-        On an unknown mode, a start pose that is not a :class:`Pose`, or an empty cover.
+        On an unknown mode, a start pose that is not a :class:`Pose`, an empty cover, a
+        ``max_centers`` that is not an integer >= 1, or a cover with more than ``max_centers``
+        centres.
     """
+    if isinstance(max_centers, bool) or not isinstance(max_centers, int | np.integer):
+        raise InvalidParameterError(f"max_centers must be an integer >= 1, got {max_centers!r}")
+    if max_centers < 1:
+        raise InvalidParameterError(f"max_centers must be an integer >= 1, got {max_centers!r}")
+    count = int(np.shape(cover.centers)[0]) if np.ndim(cover.centers) >= 1 else 0
+    if count > max_centers:
+        raise InvalidParameterError(
+            f"the cover has {count} disk centres: expected at most max_centers = {max_centers} "
+            "for a patrol (about 7 s and 1 GiB per 10^6 centres; use a larger R_c, a smaller "
+            "region or a larger max_centers)"
+        )
     if mode not in ("paper", "complete"):
         raise InvalidParameterError(f"patrol mode must be 'paper' or 'complete', got {mode!r}")
     if start is not None and not isinstance(start, Pose):

@@ -198,3 +198,15 @@ def test_density_rejects_a_negative_check_limit(capsys, value) -> None:
     assert err.count("\n") == 1
     code, out, _ = _run(capsys, ["density", "--sizes", "3", "--check-limit", "0", "--json"])
     assert code == 0 and json.loads(out)[0]["complete"] is None
+
+
+def test_patrol_max_centers_exits_2(capsys, tmp_path) -> None:
+    path = tmp_path / "sq.toml"
+    path.write_text("[region]\npolygon = [[0, 0], [10, 0], [10, 10], [0, 10]]\n")
+    argv = ["patrol", "--region", str(path), "--radius", "1", "--max-centers", "5"]
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and out == "" and "max_centers = 5" in err and err.count("\n") == 1
+    code, out, err = _run(capsys, [*argv[:-1], "1e4", "--json"])
+    assert code == 0 and json.loads(out)["metrics"]["visited_fraction"] == 1.0
+    code, out, err = _run(capsys, [*argv[:-1], "ten"])
+    assert code == 2 and "--max-centers must be an integer" in err

@@ -510,3 +510,21 @@ def test_refine_leaves_good_headings_alone():
     np.testing.assert_array_equal(th, path.poses[:, 2])
     with pytest.raises(InvalidParameterError, match="wheelbase"):
         plan_patrol(cov, wheelbase=-1.0)
+
+
+def test_plan_patrol_size_limit():
+    """More centres than ``max_centers`` is a clear error, raised before any graph is built;
+    the limit is overridable and validated."""
+    from coverage_opt.patrol import MAX_PATROL_CENTERS
+
+    cov = fake_cover(REGIONS["square"], 1.0)
+    n = len(cov.centers)
+    assert MAX_PATROL_CENTERS >= 1_000_000  # the scaling benchmark's 1e6 decade must run
+    msg = rf"has {n} disk centres.*max_centers = {n - 1}"
+    with pytest.raises(InvalidParameterError, match=msg):
+        plan_patrol(cov, max_centers=n - 1)
+    path = plan_patrol(cov, max_centers=n)  # exactly at the limit: fine
+    assert path.visited_fraction == 1.0 and check_patrol(path) == ()
+    for bad in (0, -5, 2.5, True, "10"):
+        with pytest.raises(InvalidParameterError, match="max_centers must be an integer"):
+            plan_patrol(cov, max_centers=bad)

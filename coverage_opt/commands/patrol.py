@@ -53,6 +53,10 @@ def register(subparsers: Any) -> None:
         metavar="L",
         help="refine headings for legs planned in rear-axle frames of this wheelbase [m]",
     )
+    parser.add_argument(
+        "--max-centers", default=None, metavar="N",
+        help="largest number of disk centres the patrol accepts (default 4e6)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(func=run)
 
@@ -100,9 +104,16 @@ def run(args: argparse.Namespace) -> int:
             start = Pose(*args.start)
         except InvalidParameterError as exc:
             raise InvalidParameterError(f"--start: {exc}") from None
+    limit: dict[str, int] = {}
+    if args.max_centers is not None:
+        from coverage_opt.commands.cover import _parse_count
+
+        limit["max_centers"] = _parse_count("--max-centers", args.max_centers)
     region = load_region(args.region)
     cover = cover_region(region, args.radius, mode=args.cover)
-    path = plan_patrol(cover, start, mode=args.mode, closed=args.closed, wheelbase=args.wheelbase)
+    path = plan_patrol(
+        cover, start, mode=args.mode, closed=args.closed, wheelbase=args.wheelbase, **limit
+    )
     doc = patrol_document(path)
     if args.json:
         print_json(doc)
