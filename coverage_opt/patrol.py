@@ -949,7 +949,7 @@ def spiral_walk(
         jump_graph = steps
     else:
         jump_graph = _Graph(sparse.csr_array(neighbours + bridges), pts)
-    boundary = _BoundaryDirection(polygon) if polygon is not None else None
+    boundary = _BoundaryDirection(polygon, pts) if polygon is not None else None
 
     # The loop below is the cost of the stage (one pass per centre): it reads the graph through
     # memoryviews (no Python lists of 10^6 objects), keeps the visited flags in one bytearray
@@ -996,7 +996,7 @@ def spiral_walk(
         if best_w >= 0 and tie:
             to_b = math.nan
             if boundary is not None:
-                to_b = boundary.direction(pts[u])
+                to_b = boundary.of_centre(u)
                 if to_b == to_b:
                     cross = math.sin(to_b - phi)
                     if abs(cross) > 1e-9:
@@ -1079,19 +1079,27 @@ def _segments(polygon: Any) -> FloatArray:
 
 
 class _BoundaryDirection:
-    """Direction [rad] from a point to its nearest point on the boundary of a polygon.
+    """Direction [rad] from a centre to its nearest point on the boundary of a polygon.
 
-    The segment data that do not depend on the point (start ``a``, vector ``ab`` and the
-    divisor ``|ab|^2``) are computed once; :meth:`direction` then does the per-point part with
-    the same numpy operations as before they were hoisted, so the results are the same.
+    Only the greedy walk's ties need it (about 2 % of the steps on the 10^6 benchmark), at
+    runs of centres with consecutive indices (a lattice column along a boundary edge). So the
+    per-centre part is computed for a block of :attr:`BLOCK` consecutive centres at the first
+    tie in the block, with numpy over (block, segments) arrays, and cached; every operation is
+    applied element by element as in the per-point formula (projection parameter clipped to
+    the segment, foot point, distance, first nearest segment), so the direction is the same as
+    computed point by point (``tests/test_patrol.py`` checks this bit for bit).
     """
 
-    def __init__(self, polygon: Any) -> None:
+    BLOCK = 256
+
+    def __init__(self, polygon: Any, pts: FloatArray) -> None:
         segments = _segments(polygon)
         self.a = segments[:, :2]
         self.ab = segments[:, 2:] - self.a
         den = np.einsum("ij,ij->i", self.ab, self.ab)
         self.den = np.where(den > 0, den, 1.0)
+        self.pts = pts
+        self.cache: dict[int, tuple[FloatArray, FloatArray, np.ndarray]] = {}
 
     def direction(self, point: FloatArray) -> float:
         """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
@@ -1103,6 +1111,28 @@ class _BoundaryDirection:
         if d[i] <= 0.0:
             return math.nan
         return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
+
+    def of_centre(self, index: int) -> float:
+        """:meth:`direction` of centre ``index`` of ``pts``, computed by blocks."""
+        block, k = divmod(index, self.BLOCK)
+        got = self.cache.get(block)
+        if got is None:
+            got = self._block(self.pts[block * self.BLOCK : (block + 1) * self.BLOCK])
+            self.cache[block] = got
+        dy, dx, on = got
+        if on[k]:
+            return math.nan
+        return math.atan2(dy[k], dx[k])
+
+    def _block(self, p: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+        a, ab = self.a, self.ab
+        t = np.clip(np.einsum("bij,ij->bi", p[:, None, :] - a, ab) / self.den, 0.0, 1.0)
+        fx = a[:, 0] + t * ab[:, 0]
+        fy = a[:, 1] + t * ab[:, 1]
+        d = np.hypot(fx - p[:, :1], fy - p[:, 1:])
+        i = np.argmin(d, axis=1)
+        r = np.arange(len(p))
+        return fy[r, i] - p[:, 1], fx[r, i] - p[:, 0], d[r, i] <= 0.0
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

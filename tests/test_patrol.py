@@ -30,6 +30,7 @@ from coverage_opt.patrol import (
     waypoint_headings,
 )
 from coverage_opt.types import Pose
+from tests.cover_strategies import regions
 from tests.hexpatch import FakeCover, FakeRegion, fake_cover, hex_patch
 
 S3 = math.sqrt(3.0)
@@ -528,3 +529,25 @@ def test_plan_patrol_size_limit():
     for bad in (0, -5, 2.5, True, "10"):
         with pytest.raises(InvalidParameterError, match="max_centers must be an integer"):
             plan_patrol(cov, max_centers=bad)
+
+
+@settings(max_examples=40, deadline=None)
+@given(regions(), st.integers(0, 2**32 - 1))
+def test_boundary_direction_by_blocks_is_bit_identical(region, seed):
+    """The walk's tie-break direction computed by blocks of centres equals the per-point
+    formula bit for bit (nan on the boundary included): random points, vertices, points on
+    the edges."""
+    from coverage_opt.patrol import _BoundaryDirection, _segments
+
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = region.bounds
+    segs = _segments(region.polygon)
+    on_edge = segs[:, :2] + rng.uniform(0, 1, (len(segs), 1)) * (segs[:, 2:] - segs[:, :2])
+    pts = np.vstack(
+        [rng.uniform([x0, y0], [x1, y1], (600, 2)), region.all_vertices, on_edge]
+    )
+    bdir = _BoundaryDirection(region.polygon, pts)
+    for i in rng.permutation(len(pts)):
+        want, got = bdir.direction(pts[i]), bdir.of_centre(int(i))
+        assert (math.isnan(want) and math.isnan(got)) or want == got
+    assert len(bdir.cache) == -(-len(pts) // _BoundaryDirection.BLOCK)
