@@ -405,6 +405,51 @@ def certify(
     )
 
 
+_FAST_CHUNK = 1 << 15  # centres per block of _interior_block: temporaries stay in cache
+
+
+def _interior_block(
+    centers: FloatArray, d: FloatArray, j: np.ndarray, lo: int
+) -> tuple[np.ndarray, float]:
+    """Interior flags and the largest interior circumradius ``rho`` of the centres
+    ``lo .. lo + len(d)`` (see :func:`_fast_subset`), from their 7-nearest-neighbour query.
+
+    Works on separate (b, 6) x and y arrays: the same floating-point operations, element by
+    element, as the original (n, 6, 2) formulation (``tests/test_certificate_fast.py`` checks the
+    sites and ``U`` bit for bit against it), in blocks so that 10^6 centres do not allocate
+    dozens of 50 MB temporaries. ``rho`` is ``-inf`` when the block has no interior centre.
+    """
+    b = len(d)
+    nb = j[:, 1:]
+    cx, cy = centers[:, 0], centers[:, 1]
+    own = slice(lo, lo + b)
+    qx = cx[nb] - cx[own, None]
+    qy = cy[nb] - cy[own, None]
+    ang = np.arctan2(qy, qx)
+    flat = np.argsort(ang, axis=1) + 6 * np.arange(b)[:, None]
+    qx, qy, ang = qx.ravel()[flat], qy.ravel()[flat], ang.ravel()[flat]
+    gaps = np.empty_like(ang)
+    gaps[:, :5] = ang[:, 1:] - ang[:, :5]
+    gaps[:, 5] = (ang[:, 0] + 2.0 * np.pi) - ang[:, 5]
+    nd = d[:, 1:]
+    s = nd.mean(axis=1)
+    interior = (
+        (nd[:, 0] > 0)
+        & np.all(np.abs(nd - s[:, None]) <= 1e-6 * s[:, None], axis=1)
+        & np.all(np.abs(gaps - np.pi / 3.0) <= 1e-6, axis=1)
+    )
+    if not np.any(interior):
+        return interior, -np.inf
+    bx, by = qx[interior], qy[interior]
+    nxt = [1, 2, 3, 4, 5, 0]  # the angularly next neighbour
+    ox, oy = bx[:, nxt], by[:, nxt]
+    den = 2.0 * (bx * oy - by * ox)
+    bb, cc = bx * bx + by * by, ox * ox + oy * oy
+    ux = (oy * bb - by * cc) / den
+    uy = (bx * cc - ox * bb) / den
+    return interior, float(np.max(np.hypot(ux, uy)))
+
+
 def _fast_subset(centers: FloatArray, tree: cKDTree) -> tuple[np.ndarray, float]:
     """Sites to triangulate on the fast path, and the bound U on the interior cells' radius.
 
@@ -423,36 +468,16 @@ def _fast_subset(centers: FloatArray, tree: cKDTree) -> tuple[np.ndarray, float]
     if n < 7:
         return every, float("inf")
     d, j = tree.query(centers, k=7)
-    # Coordinates kept as separate (n, 6) x and y arrays and sorted by flat indexing: the same
-    # floating-point operations as on (n, 6, 2) arrays with take_along_axis / roll / einsum,
-    # element by element (so the same U), at a fraction of the memory traffic.
-    nb = j[:, 1:]
-    cx, cy = centers[:, 0], centers[:, 1]
-    qx = cx[nb] - cx[:, None]
-    qy = cy[nb] - cy[:, None]
-    ang = np.arctan2(qy, qx)
-    flat = np.argsort(ang, axis=1) + 6 * np.arange(n)[:, None]
-    qx, qy, ang = qx.ravel()[flat], qy.ravel()[flat], ang.ravel()[flat]
-    gaps = np.empty_like(ang)
-    gaps[:, :5] = ang[:, 1:] - ang[:, :5]
-    gaps[:, 5] = (ang[:, 0] + 2.0 * np.pi) - ang[:, 5]
-    nd = d[:, 1:]
-    s = nd.mean(axis=1)
-    interior = (
-        (nd[:, 0] > 0)
-        & np.all(np.abs(nd - s[:, None]) <= 1e-6 * s[:, None], axis=1)
-        & np.all(np.abs(gaps - np.pi / 3.0) <= 1e-6, axis=1)
-    )
+    interior = np.empty(n, dtype=bool)
+    bound = -np.inf
+    for lo in range(0, n, _FAST_CHUNK):
+        hi = min(lo + _FAST_CHUNK, n)
+        inside, rho = _interior_block(centers, d[lo:hi], j[lo:hi], lo)
+        interior[lo:hi] = inside
+        bound = max(bound, rho)
     if not np.any(interior) or np.all(interior):
         return every, float("inf")
-    bx, by = qx[interior], qy[interior]
-    nxt = [1, 2, 3, 4, 5, 0]  # the angularly next neighbour
-    ox, oy = bx[:, nxt], by[:, nxt]
-    den = 2.0 * (bx * oy - by * ox)
-    bb, cc = bx * bx + by * by, ox * ox + oy * oy
-    ux = (oy * bb - by * cc) / den
-    uy = (bx * cc - ox * bb) / den
-    bound = float(np.max(np.hypot(ux, uy)))
+    bound = float(bound)
     ring = every[~interior]
     inner = every[interior]
     near, _ = cKDTree(centers[ring]).query(

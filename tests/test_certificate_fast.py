@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from unittest import mock
+
 import numpy as np
 import pytest
 from cover_strategies import regions
@@ -169,9 +171,10 @@ def _fast_subset_reference(centers: np.ndarray, tree: cKDTree) -> tuple[np.ndarr
     st.floats(0.2, 3.0),
     st.floats(-1e4, 1e4),
     st.sampled_from([0.0, 1e-9, 1e-3]),
+    st.sampled_from([5, 64, certificate._FAST_CHUNK]),
 )
 def test_fast_subset_and_unique_rows_are_bit_identical_to_the_reference(
-    seed: int, radius: float, offset: float, jitter: float
+    seed: int, radius: float, offset: float, jitter: float, chunk: int
 ) -> None:
     """The rewritten ``_fast_subset`` returns the same sites and the same bound U (to the bit)
     as the original, and ``_unique_rows`` the same array as ``np.unique(axis=0)``, on lattice
@@ -188,7 +191,8 @@ def test_fast_subset_and_unique_rows_are_bit_identical_to_the_reference(
     uniq = certificate._unique_rows(pts)
     np.testing.assert_array_equal(uniq, np.unique(pts, axis=0))
     tree = cKDTree(uniq)
-    got_sites, got_bound = certificate._fast_subset(uniq, tree)
+    with mock.patch.object(certificate, "_FAST_CHUNK", chunk):  # blocks of `chunk` centres
+        got_sites, got_bound = certificate._fast_subset(uniq, tree)
     ref_sites, ref_bound = _fast_subset_reference(uniq, tree)
     np.testing.assert_array_equal(got_sites, ref_sites)
     assert got_bound == ref_bound or (np.isinf(got_bound) and np.isinf(ref_bound))
