@@ -164,8 +164,10 @@ def _unique_rows(pts: FloatArray) -> FloatArray:
     """The distinct rows of a finite (N, 2) array, sorted by x then y.
 
     The same rows in the same order as ``np.unique(pts, axis=0)`` (which sorts a structured
-    view, about 8x slower at 10^6 rows), by a stable ``lexsort`` of the two columns. Rows equal
-    as numbers are merged (``0.0 == -0.0``: of such rows the first in input order is kept).
+    view, about 8x slower at 10^6 rows), by a stable ``lexsort`` of the two columns, skipped when
+    the rows are already in that order (``certify`` calls it again after subtracting the local
+    origin, which keeps the order). Rows equal as numbers are merged (``0.0 == -0.0``: of such
+    rows the first in input order is kept).
 
     Examples
     --------
@@ -174,7 +176,11 @@ def _unique_rows(pts: FloatArray) -> FloatArray:
     """
     if len(pts) == 0:
         return pts.reshape(0, 2)
-    srt = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    dx = np.diff(pts[:, 0])
+    if np.all(dx >= 0) and np.all(np.diff(pts[:, 1])[dx == 0] >= 0):
+        srt = pts  # already in order (the stable sort would not move a row): skip the sort
+    else:
+        srt = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
     keep = np.empty(len(srt), dtype=bool)
     keep[0] = True
     np.not_equal(srt[1:, 0], srt[:-1, 0], out=keep[1:])

@@ -961,6 +961,7 @@ def spiral_walk(
     scale = float(np.median(steps.length)) if steps.length.size else 1.0
     tol = 1e-9 * max(scale, float(np.max(np.abs(pts))))
     two_pi, pi = 2.0 * math.pi, math.pi
+    inf, max_turn, min_turn = math.inf, MAX_TURN, -MAX_TURN  # locals: faster in the loop
 
     seen = bytearray(n)
     visited = np.frombuffer(seen, dtype=np.bool_)  # the same memory as `seen`
@@ -976,7 +977,7 @@ def spiral_walk(
     while True:
         # ---- greedy step: unvisited neighbour nearest the boundary ----
         best_w = -1
-        best_d = math.inf
+        best_d = inf
         best_t = 0.0
         tie = False
         for e in range(s_ptr[u], s_ptr[u + 1]):
@@ -984,7 +985,7 @@ def spiral_walk(
             if seen[w]:
                 continue
             t = (s_ang[e] - phi + pi) % two_pi - pi
-            if constrained and (t > MAX_TURN or t < -MAX_TURN):
+            if constrained and (t > max_turn or t < min_turn):
                 continue
             d = bd[w]
             if d < best_d - tol:
@@ -1008,7 +1009,7 @@ def spiral_walk(
                 if seen[w] or bd[w] > best_d + tol:
                     continue
                 t = (s_ang[e] - phi + pi) % two_pi - pi
-                if constrained and (t > MAX_TURN or t < -MAX_TURN):
+                if constrained and (t > max_turn or t < min_turn):
                     continue
                 free = 0  # Warnsdorff: prefer the candidate with the fewest onward options
                 for f in range(s_ptr[w], s_ptr[w + 1]):

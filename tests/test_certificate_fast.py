@@ -190,6 +190,10 @@ def test_fast_subset_and_unique_rows_are_bit_identical_to_the_reference(
     pts = np.vstack([pts, extra, pts[rng.integers(0, len(pts), 3)]])
     uniq = certificate._unique_rows(pts)
     np.testing.assert_array_equal(uniq, np.unique(pts, axis=0))
+    moved = uniq - (uniq.mean(axis=0) + 0.1 * radius)  # sorted input: the sort is skipped
+    np.testing.assert_array_equal(certificate._unique_rows(moved), np.unique(moved, axis=0))
+    twice = np.repeat(uniq, 2, axis=0)  # sorted with adjacent duplicates
+    np.testing.assert_array_equal(certificate._unique_rows(twice), uniq)
     tree = cKDTree(uniq)
     with mock.patch.object(certificate, "_FAST_CHUNK", chunk):  # blocks of `chunk` centres
         got_sites, got_bound = certificate._fast_subset(uniq, tree)
