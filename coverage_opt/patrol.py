@@ -550,8 +550,8 @@ class _Graph:
         self.indices = g.indices.astype(np.int64)
         self.length = g.data.astype(float)
         rows = np.repeat(np.arange(n), np.diff(self.indptr))
-        delta = pts[self.indices] - pts[rows]
-        self.angle = np.arctan2(delta[:, 1], delta[:, 0])
+        x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+        self.angle = np.arctan2(y[self.indices] - y[rows], x[self.indices] - x[rows])
         self.min_length = float(self.length.min()) if self.length.size else 1.0
         # Scalar views for the Python loops: indexing a memoryview gives the same Python int or
         # float as the list from ``tolist`` would, without converting 10^6..10^7 entries into
