@@ -9,6 +9,7 @@ hull edge direction (rotating calipers). The scan is vectorised over hull edges.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,25 @@ from coverage_opt.errors import InvalidParameterError, InvalidRegionError
 from coverage_opt.types import FloatArray
 
 __all__ = ["OrientedRect", "min_area_rectangle", "convex_hull"]
+
+
+_BLOCK = 1 << 15  # rows per matrix product in _blocked
+
+
+def _blocked(pts: FloatArray, f: Callable[[FloatArray], FloatArray]) -> FloatArray:
+    """``f(pts)`` for a row-wise ``f`` (a (k, 2) @ (2, 2) product), applied to blocks of rows.
+
+    One product of 10^6 x 2 by 2 x 2 makes OpenBLAS start its threads, which took 0.5-0.6 s
+    on the shared 2-core benchmark machine against 0.02-0.05 s for the same rows in blocks of
+    32768 (single-threaded). Each output row depends on its input row only, and the blocks use
+    the same kernel, so the result is the same (checked bit for bit in tests/test_geometry.py).
+    """
+    if len(pts) <= _BLOCK:
+        return f(pts)
+    out = np.empty((len(pts), 2))
+    for lo in range(0, len(pts), _BLOCK):
+        out[lo : lo + _BLOCK] = f(pts[lo : lo + _BLOCK])
+    return out
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -88,14 +108,20 @@ class OrientedRect:
         return np.asarray(self.center) - self.rotation @ np.array([self.width, self.height]) / 2
 
     def to_world(self, points: ArrayLike) -> FloatArray:
-        """Map local-frame points (k, 2) [m] to world coordinates (k, 2) [m]."""
+        """Map local-frame points (k, 2) [m] to world coordinates (k, 2) [m].
+
+        Computed as ``points @ R.T + origin`` in blocks of :data:`_BLOCK` rows (see
+        :func:`_blocked`).
+        """
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        return pts @ self.rotation.T + self.origin
+        rot_t, origin = self.rotation.T, self.origin
+        return _blocked(pts, lambda blk: blk @ rot_t + origin)
 
     def to_local(self, points: ArrayLike) -> FloatArray:
-        """Map world points (k, 2) [m] to the local frame (k, 2) [m]."""
+        """Map world points (k, 2) [m] to the local frame (k, 2) [m] (in row blocks too)."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        return (pts - self.origin) @ self.rotation
+        rot, origin = self.rotation, self.origin
+        return _blocked(pts, lambda blk: (blk - origin) @ rot)
 
     def corners(self) -> FloatArray:
         """The four corners [m], counter-clockwise from the local origin, shape (4, 2)."""

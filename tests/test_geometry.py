@@ -99,3 +99,16 @@ def test_rectangle_of_random_regions_encloses_them(region: Region) -> None:
     rect = shapely.Polygon(r.corners()).buffer(1e-9 * (1 + max(map(abs, region.bounds))))
     assert rect.covers(region.polygon)
     assert r.area == pytest.approx(shapely.oriented_envelope(region.polygon).area, rel=1e-9)
+
+
+def test_frame_maps_in_blocks_are_bit_identical_to_one_product() -> None:
+    """to_world / to_local work in row blocks (one big product started OpenBLAS threads and was
+    25x slower on the benchmark machine); the result must be the one product's, bit for bit."""
+    from coverage_opt import geometry
+
+    rng = np.random.default_rng(11)
+    rect = OrientedRect((1234.5, -678.9), 300.0, 120.0, 0.7357)
+    pts = rng.uniform(-500.0, 500.0, (3 * geometry._BLOCK + 17, 2))
+    np.testing.assert_array_equal(rect.to_world(pts), pts @ rect.rotation.T + rect.origin)
+    np.testing.assert_array_equal(rect.to_local(pts), (pts - rect.origin) @ rect.rotation)
+    np.testing.assert_array_equal(rect.to_world(pts[:5]), pts[:5] @ rect.rotation.T + rect.origin)
