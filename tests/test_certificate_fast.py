@@ -9,7 +9,7 @@ import pytest
 from cover_strategies import regions
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, cKDTree
 
 import coverage_opt.certificate as certificate
 from coverage_opt.certificate import certify
@@ -180,10 +180,10 @@ def test_fast_subset_and_unique_rows_are_bit_identical_to_the_reference(
     as the original, and ``_unique_rows`` the same array as ``np.unique(axis=0)``, on lattice
     covers (some rotated, shifted, jittered, with duplicates and extra random centres)."""
     rng = np.random.default_rng(seed)
-    ang = rng.uniform(0.0, 2.0 * np.pi, 7)
-    rad = rng.uniform(6.0, 14.0, 7) * radius
-    region = Region.from_vertices(np.column_stack([rad * np.cos(np.sort(ang)),
-                                                   rad * np.sin(np.sort(ang))]))
+    ang = np.sort(rng.uniform(0.0, 2.0 * np.pi, 9))
+    rad = rng.uniform(6.0, 14.0, 9) * radius
+    ring = np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
+    region = Region.from_vertices(ring[ConvexHull(ring).vertices])  # always a valid polygon
     pts = np.asarray(cover_region(region, radius, "paper").centers) + offset
     pts = pts + jitter * radius * rng.normal(size=pts.shape) * (rng.random(len(pts)) < 0.1)[:, None]
     extra = rng.uniform(pts.min(axis=0), pts.max(axis=0), (rng.integers(0, 5), 2))
