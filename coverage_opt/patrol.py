@@ -72,6 +72,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "NEIGHBOUR_EPS",
+    "MAX_PATROL_CENTERS",
     "MAX_TURN",
     "PatrolMode",
     "Walk",
@@ -98,6 +99,17 @@ NEIGHBOUR_EPS = 0.05
 
 Any value below ``sqrt(3) - 1 = 0.73`` keeps the rule equal to Def. 1 on a perfect lattice
 (the next-nearest lattice points are ``3 R_c`` away).
+"""
+
+MAX_PATROL_CENTERS = 4_000_000
+"""Default largest number of disk centres :func:`plan_patrol` accepts (``max_centers``).
+
+Checked before any graph is built: a larger cover raises
+:class:`~coverage_opt.errors.InvalidParameterError` naming both numbers (CLI: exit 2) instead of
+running out of memory or for minutes. The patrol is linear in time and memory; measured for
+the scaling benchmark (docs/benchmarks.md) at 10^6 centres: about 5-7 s and 0.5 GiB of Python
+heap (1 GiB of resident memory with the neighbour graph and the cover), so the default means
+about half a minute and 4 GiB. Pass a larger ``max_centers`` if the machine has the memory.
 """
 
 MAX_TURN = math.pi - 1e-6
@@ -532,14 +544,22 @@ class _Graph:
         self.indices = g.indices.astype(np.int64)
         self.length = g.data.astype(float)
         rows = np.repeat(np.arange(n), np.diff(self.indptr))
-        delta = pts[self.indices] - pts[rows]
-        self.angle = np.arctan2(delta[:, 1], delta[:, 0])
+        x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+        self.angle = np.arctan2(y[self.indices] - y[rows], x[self.indices] - x[rows])
         self.min_length = float(self.length.min()) if self.length.size else 1.0
-        # Python lists for the scalar loops.
-        self.ptr_l = self.indptr.tolist()
-        self.idx_l = self.indices.tolist()
-        self.ang_l = self.angle.tolist()
-        self.len_l = self.length.tolist()
+        # Scalar views for the Python loops: indexing a memoryview gives the same Python int or
+        # float as the list from ``tolist`` would, without converting 10^6..10^7 entries into
+        # Python objects first (and with 8 bytes per entry instead of 32-36, which matters for
+        # the cache once the graph no longer fits in it).
+        self.ptr_l = memoryview(self.indptr)
+        self.idx_l = memoryview(self.indices)
+        self.ang_l = memoryview(self.angle)
+        self.len_l = memoryview(self.length)
+        # Scratch arrays of :func:`_node_search`, allocated once per graph and reset entry by
+        # entry after each search (a search touches a ball around the dead end, not all N).
+        self.scratch_seen = np.zeros(n, dtype=bool)
+        self.scratch_parent = np.full(n, -1, dtype=np.int64)
+        self.scratch_loc = np.full(n, -1, dtype=np.int64)
 
     def gather(self, nodes: IntArray) -> tuple[IntArray, IntArray]:
         """Source node and edge id of every out-edge of ``nodes``."""
@@ -590,18 +610,44 @@ def _node_search(
     Dijkstra then finds the shortest path inside it. Ties: smaller boundary distance, then index.
     Returns ``(legs, length)`` or ``None``.
     """
+    seen, parent, loc = graph.scratch_seen, graph.scratch_parent, graph.scratch_loc
+    reached = [np.array([u])]
+    try:
+        return _node_search_in(
+            graph, pts, u, phi, through, target, bd, banned, seen, parent, loc, reached
+        )
+    finally:  # leave the scratch arrays as found: False / -1 everywhere
+        ball = np.concatenate(reached)
+        seen[ball] = False
+        parent[ball] = -1
+        loc[ball] = -1
+
+
+def _node_search_in(
+    graph: _Graph,
+    pts: FloatArray,
+    u: int,
+    phi: float | None,
+    through: np.ndarray,
+    target: np.ndarray,
+    bd: FloatArray,
+    banned: IntArray | None,
+    seen: np.ndarray,
+    parent: IntArray,
+    loc: IntArray,
+    reached: list[IntArray],
+) -> tuple[Legs, float] | None:
+    """The body of :func:`_node_search` on its scratch arrays (``reached`` lists the touched
+    nodes, for the caller to reset)."""
     from scipy.sparse.csgraph import dijkstra
 
     n = graph.n
-    seen = np.zeros(n, dtype=bool)
     seen[u] = True
-    parent = np.full(n, -1, dtype=np.int64)
     src, eid = graph.gather(np.array([u]))
     if phi is not None:
         ok = np.abs(_wrap_arr(graph.angle[eid] - phi)) <= MAX_TURN
         src, eid = src[ok], eid[ok]
     first_edges = eid
-    reached = [np.array([u])]
     horizon = -1
     level = 0
     while src.size:
@@ -632,7 +678,6 @@ def _node_search(
     if horizon < 0:
         return None
     ball = np.concatenate(reached)
-    loc = np.full(n, -1, dtype=np.int64)
     loc[ball] = np.arange(ball.size)
     inner = ball[(through[ball] & ~target[ball]) & (ball != u)]
     src, eid = graph.gather(inner)
@@ -898,21 +943,25 @@ def spiral_walk(
         jump_graph = steps
     else:
         jump_graph = _Graph(sparse.csr_array(neighbours + bridges), pts)
-    segments = _segments(polygon) if polygon is not None else None
+    boundary = _BoundaryDirection(polygon, pts) if polygon is not None else None
 
+    # The loop below is the cost of the stage (one pass per centre): it reads the graph through
+    # memoryviews (no Python lists of 10^6 objects), keeps the visited flags in one bytearray
+    # that numpy sees as the boolean array `visited` (no per-step numpy write), and records
+    # gears and kinds only for jump and return legs (greedy steps are forward LEG_STEPs).
     s_ptr, s_idx, s_ang = steps.ptr_l, steps.idx_l, steps.ang_l
-    bd = bd_arr.tolist()
+    bd_arr = np.ascontiguousarray(bd_arr)
+    bd = memoryview(bd_arr)
     scale = float(np.median(steps.length)) if steps.length.size else 1.0
     tol = 1e-9 * max(scale, float(np.max(np.abs(pts))))
     two_pi, pi = 2.0 * math.pi, math.pi
+    inf, max_turn, min_turn = math.inf, MAX_TURN, -MAX_TURN  # locals: faster in the loop
 
-    visited = np.zeros(n, dtype=bool)
-    seen = bytearray(n)  # mirror of `visited` for the scalar loop
-    visited[start] = True
+    seen = bytearray(n)
+    visited = np.frombuffer(seen, dtype=np.bool_)  # the same memory as `seen`
     seen[start] = 1
     route = [start]
-    gears: list[int] = []
-    kinds: list[int] = []
+    special: list[tuple[int, int, list[int]]] = []  # (first leg, kind, gears) of jumps/returns
     order = [start]
     jumps = 0
     u = start
@@ -922,7 +971,7 @@ def spiral_walk(
     while True:
         # ---- greedy step: unvisited neighbour nearest the boundary ----
         best_w = -1
-        best_d = math.inf
+        best_d = inf
         best_t = 0.0
         tie = False
         for e in range(s_ptr[u], s_ptr[u + 1]):
@@ -930,7 +979,7 @@ def spiral_walk(
             if seen[w]:
                 continue
             t = (s_ang[e] - phi + pi) % two_pi - pi
-            if constrained and (t > MAX_TURN or t < -MAX_TURN):
+            if constrained and (t > max_turn or t < min_turn):
                 continue
             d = bd[w]
             if d < best_d - tol:
@@ -941,8 +990,8 @@ def spiral_walk(
                     best_d = d
         if best_w >= 0 and tie:
             to_b = math.nan
-            if segments is not None:
-                to_b = _boundary_direction(segments, pts[u])
+            if boundary is not None:
+                to_b = boundary.of_centre(u)
                 if to_b == to_b:
                     cross = math.sin(to_b - phi)
                     if abs(cross) > 1e-9:
@@ -954,7 +1003,7 @@ def spiral_walk(
                 if seen[w] or bd[w] > best_d + tol:
                     continue
                 t = (s_ang[e] - phi + pi) % two_pi - pi
-                if constrained and (t > MAX_TURN or t < -MAX_TURN):
+                if constrained and (t > max_turn or t < min_turn):
                     continue
                 free = 0  # Warnsdorff: prefer the candidate with the fewest onward options
                 for f in range(s_ptr[w], s_ptr[w + 1]):
@@ -964,11 +1013,8 @@ def spiral_walk(
                     best_key, best_w, best_t = key, w, t
         if best_w >= 0:
             route.append(best_w)
-            gears.append(1)
-            kinds.append(LEG_STEP)
             order.append(best_w)
             seen[best_w] = 1
-            visited[best_w] = True
             u, phi, constrained = best_w, (phi + best_t + pi) % two_pi - pi, True
             continue
         if mode == "paper" or len(order) == n:
@@ -978,11 +1024,10 @@ def spiral_walk(
         if legs is None:
             break  # the rest cannot be reached: reported as unvisited
         jumps += 1
+        special.append((len(route) - 1, LEG_JUMP, [g for _, g in legs]))
         prev = u
-        for w, g in legs:
+        for w, _g in legs:
             route.append(w)
-            gears.append(g)
-            kinds.append(LEG_JUMP)
             prev, u = u, w
         d = pts[u] - pts[prev]
         phi = math.atan2(d[1], d[0])  # heading direction on arrival (facing back if reversed)
@@ -991,25 +1036,28 @@ def spiral_walk(
         constrained = True
         order.append(u)
         seen[u] = 1
-        visited[u] = True
 
     if closed and len(route) > 1:
         d0 = pts[route[1]] - pts[route[0]]
         phi_first = math.atan2(d0[1], d0[0])
-        if gears[0] == -1:  # pragma: no cover - the first leg is a greedy step or a jump leg
+        first_gear = special[0][2][0] if special and special[0][0] == 0 else 1
+        if first_gear == -1:  # pragma: no cover - the first leg is a greedy step or a jump leg
             phi_first = _wrap(phi_first + math.pi)
         legs = _return(jump_graph, pts, u, phi, start, phi_first, bd_arr, visited)
         if legs is None:  # pragma: no cover - the walk's own legs always lead back
             raise RuntimeError("no way back to the start along the visited centres")
-        for w, g in legs:
-            route.append(w)
-            gears.append(g)
-            kinds.append(LEG_RETURN)
+        special.append((len(route) - 1, LEG_RETURN, [g for _, g in legs]))
+        route.extend(w for w, _ in legs)
 
+    gears = np.ones(len(route) - 1, dtype=np.int8)
+    kinds = np.full(len(route) - 1, LEG_STEP, dtype=np.int8)
+    for first, kind, leg_gears in special:
+        gears[first : first + len(leg_gears)] = leg_gears
+        kinds[first : first + len(leg_gears)] = kind
     return Walk(
         route=_frozen(np.asarray(route, dtype=np.int64)),
-        gears=_frozen(np.asarray(gears, dtype=np.int8)),
-        kinds=_frozen(np.asarray(kinds, dtype=np.int8)),
+        gears=_frozen(gears),
+        kinds=_frozen(kinds),
         order=_frozen(np.asarray(order, dtype=np.int64)),
         jumps=jumps,
     )
@@ -1025,18 +1073,61 @@ def _segments(polygon: Any) -> FloatArray:
     return np.vstack(parts)
 
 
-def _boundary_direction(segments: FloatArray, point: FloatArray) -> float:
-    """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
-    a, b = segments[:, :2], segments[:, 2:]
-    ab = b - a
-    den = np.einsum("ij,ij->i", ab, ab)
-    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(den > 0, den, 1.0), 0.0, 1.0)
-    foot = a + t[:, None] * ab
-    d = np.hypot(foot[:, 0] - point[0], foot[:, 1] - point[1])
-    i = int(np.argmin(d))
-    if d[i] <= 0.0:
-        return math.nan
-    return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
+class _BoundaryDirection:
+    """Direction [rad] from a centre to its nearest point on the boundary of a polygon.
+
+    Only the greedy walk's ties need it (about 2 % of the steps on the 10^6 benchmark), at
+    runs of centres with consecutive indices (a lattice column along a boundary edge). So the
+    per-centre part is computed for a block of :attr:`BLOCK` consecutive centres at the first
+    tie in the block, with numpy over (block, segments) arrays, and cached; every operation is
+    applied element by element as in the per-point formula (projection parameter clipped to
+    the segment, foot point, distance, first nearest segment), so the direction is the same as
+    computed point by point (``tests/test_patrol.py`` checks this bit for bit).
+    """
+
+    BLOCK = 256
+
+    def __init__(self, polygon: Any, pts: FloatArray) -> None:
+        segments = _segments(polygon)
+        self.a = segments[:, :2]
+        self.ab = segments[:, 2:] - self.a
+        den = np.einsum("ij,ij->i", self.ab, self.ab)
+        self.den = np.where(den > 0, den, 1.0)
+        self.pts = pts
+        self.cache: dict[int, tuple[FloatArray, FloatArray, np.ndarray]] = {}
+
+    def direction(self, point: FloatArray) -> float:
+        """Direction [rad] from ``point`` to its nearest boundary point (``nan`` if on it)."""
+        a, ab = self.a, self.ab
+        t = np.clip(np.einsum("ij,ij->i", point - a, ab) / self.den, 0.0, 1.0)
+        foot = a + t[:, None] * ab
+        d = np.hypot(foot[:, 0] - point[0], foot[:, 1] - point[1])
+        i = int(np.argmin(d))
+        if d[i] <= 0.0:
+            return math.nan
+        return math.atan2(foot[i, 1] - point[1], foot[i, 0] - point[0])
+
+    def of_centre(self, index: int) -> float:
+        """:meth:`direction` of centre ``index`` of ``pts``, computed by blocks."""
+        block, k = divmod(index, self.BLOCK)
+        got = self.cache.get(block)
+        if got is None:
+            got = self._block(self.pts[block * self.BLOCK : (block + 1) * self.BLOCK])
+            self.cache[block] = got
+        dy, dx, on = got
+        if on[k]:
+            return math.nan
+        return math.atan2(dy[k], dx[k])
+
+    def _block(self, p: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+        a, ab = self.a, self.ab
+        t = np.clip(np.einsum("bij,ij->bi", p[:, None, :] - a, ab) / self.den, 0.0, 1.0)
+        fx = a[:, 0] + t * ab[:, 0]
+        fy = a[:, 1] + t * ab[:, 1]
+        d = np.hypot(fx - p[:, :1], fy - p[:, 1:])
+        i = np.argmin(d, axis=1)
+        r = np.arange(len(p))
+        return fy[r, i] - p[:, 1], fx[r, i] - p[:, 0], d[r, i] <= 0.0
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -1407,6 +1498,7 @@ def plan_patrol(
     *,
     eps: float = NEIGHBOUR_EPS,
     wheelbase: float = 0.0,
+    max_centers: int = MAX_PATROL_CENTERS,
 ) -> PatrolPath:
     """Plan the patrol through the centres of a cover (Sec. III-B).
 
@@ -1429,6 +1521,8 @@ def plan_patrol(
         The robot's ``l`` [m]. When positive, the bisector headings are adjusted with
         :func:`refine_headings` so that every leg is also joinable in the frame of its
         rear-axle points (the frame the trajectory stage plans in). 0 (default): bisectors.
+    max_centers : int, optional
+        Largest number of centres accepted (:data:`MAX_PATROL_CENTERS`), checked first.
 
     Returns
     -------
@@ -1437,8 +1531,21 @@ def plan_patrol(
     Raises
     ------
     InvalidParameterError
-        On an unknown mode, a start pose that is not a :class:`Pose`, or an empty cover.
+        On an unknown mode, a start pose that is not a :class:`Pose`, an empty cover, a
+        ``max_centers`` that is not an integer >= 1, or a cover with more than ``max_centers``
+        centres.
     """
+    if isinstance(max_centers, bool) or not isinstance(max_centers, int | np.integer):
+        raise InvalidParameterError(f"max_centers must be an integer >= 1, got {max_centers!r}")
+    if max_centers < 1:
+        raise InvalidParameterError(f"max_centers must be an integer >= 1, got {max_centers!r}")
+    count = int(np.shape(cover.centers)[0]) if np.ndim(cover.centers) >= 1 else 0
+    if count > max_centers:
+        raise InvalidParameterError(
+            f"the cover has {count} disk centres: expected at most max_centers = {max_centers} "
+            "for a patrol (about 7 s and 1 GiB per 10^6 centres; use a larger R_c, a smaller "
+            "region or a larger max_centers)"
+        )
     if mode not in ("paper", "complete"):
         raise InvalidParameterError(f"patrol mode must be 'paper' or 'complete', got {mode!r}")
     if start is not None and not isinstance(start, Pose):

@@ -30,6 +30,7 @@ from coverage_opt.patrol import (
     waypoint_headings,
 )
 from coverage_opt.types import Pose
+from tests.cover_strategies import regions
 from tests.hexpatch import FakeCover, FakeRegion, fake_cover, hex_patch
 
 S3 = math.sqrt(3.0)
@@ -510,3 +511,43 @@ def test_refine_leaves_good_headings_alone():
     np.testing.assert_array_equal(th, path.poses[:, 2])
     with pytest.raises(InvalidParameterError, match="wheelbase"):
         plan_patrol(cov, wheelbase=-1.0)
+
+
+def test_plan_patrol_size_limit():
+    """More centres than ``max_centers`` is a clear error, raised before any graph is built;
+    the limit is overridable and validated."""
+    from coverage_opt.patrol import MAX_PATROL_CENTERS
+
+    cov = fake_cover(REGIONS["square"], 1.0)
+    n = len(cov.centers)
+    assert MAX_PATROL_CENTERS >= 1_000_000  # the scaling benchmark's 1e6 decade must run
+    msg = rf"has {n} disk centres.*max_centers = {n - 1}"
+    with pytest.raises(InvalidParameterError, match=msg):
+        plan_patrol(cov, max_centers=n - 1)
+    path = plan_patrol(cov, max_centers=n)  # exactly at the limit: fine
+    assert path.visited_fraction == 1.0 and check_patrol(path) == ()
+    for bad in (0, -5, 2.5, True, "10"):
+        with pytest.raises(InvalidParameterError, match="max_centers must be an integer"):
+            plan_patrol(cov, max_centers=bad)
+
+
+@settings(max_examples=40, deadline=None)
+@given(regions(), st.integers(0, 2**32 - 1))
+def test_boundary_direction_by_blocks_is_bit_identical(region, seed):
+    """The walk's tie-break direction computed by blocks of centres equals the per-point
+    formula bit for bit (nan on the boundary included): random points, vertices, points on
+    the edges."""
+    from coverage_opt.patrol import _BoundaryDirection, _segments
+
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = region.bounds
+    segs = _segments(region.polygon)
+    on_edge = segs[:, :2] + rng.uniform(0, 1, (len(segs), 1)) * (segs[:, 2:] - segs[:, :2])
+    pts = np.vstack(
+        [rng.uniform([x0, y0], [x1, y1], (600, 2)), region.all_vertices, on_edge]
+    )
+    bdir = _BoundaryDirection(region.polygon, pts)
+    for i in rng.permutation(len(pts)):
+        want, got = bdir.direction(pts[i]), bdir.of_centre(int(i))
+        assert (math.isnan(want) and math.isnan(got)) or want == got
+    assert len(bdir.cache) == -(-len(pts) // _BoundaryDirection.BLOCK)
