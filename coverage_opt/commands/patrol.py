@@ -106,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"--start: {exc}") from None
     limit: dict[str, int] = {}
     if args.max_centers is not None:
-        from coverage_opt.commands.cover import _parse_count
+        from coverage_opt.validate import integer_at_least
 
-        limit["max_centers"] = _parse_count("--max-centers", args.max_centers)
+        limit["max_centers"] = integer_at_least(args.max_centers, "--max-centers", 1, text=True)
     region = load_region(args.region)
     cover = cover_region(region, args.radius, mode=args.cover)
     path = plan_patrol(
