@@ -73,6 +73,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -211,7 +212,11 @@ class SocpSolver:
                 return SolverStatus.LIMIT, "time budget spent", 0
             kwargs["time_limit"] = remaining
         try:
-            prob.solve(solver=cp.CLARABEL, warm_start=False, **kwargs)
+            with warnings.catch_warnings():
+                # cvxpy warns on "optimal_inaccurate"; that status is returned (native) and
+                # mapped below, and an inaccurate answer is sample-checked before any use
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                prob.solve(solver=cp.CLARABEL, warm_start=False, **kwargs)
         except cp.error.SolverError as exc:
             return SolverStatus.ERROR, f"cvxpy SolverError: {exc}", 0
         native = str(prob.status)
