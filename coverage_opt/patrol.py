@@ -503,7 +503,7 @@ def start_centre(
     return i, heading, sense
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class Walk:
     """The driven sequence of a patrol, before poses are attached.
 
@@ -1367,7 +1367,7 @@ def _wrap_arr(a: ArrayLike) -> FloatArray:
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class PatrolPath:
     """A patrol through the centres of a disk cover.
 

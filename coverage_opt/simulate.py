@@ -242,7 +242,7 @@ def approach_poses(
 # the leg executor interface
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class LegRequest:
     """One leg to execute.
 
@@ -281,7 +281,7 @@ class LegRequest:
     mirrored: bool = False
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class LegRun:
     """An executed leg.
 
@@ -460,7 +460,7 @@ class LegRecord:
     sample_range: tuple[int, int]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class SimulationResult:
     """A finished closed-loop run (see :func:`run_patrol`). All arrays are read-only."""
 
@@ -708,7 +708,7 @@ class PatrolConfig:
     options: SimulationOptions = field(default_factory=SimulationOptions)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class PatrolRun:
     """A simulated patrol with its inputs, the executed run and its metrics.
 

@@ -190,7 +190,7 @@ class MeasuredObstacle:
         return np.asarray(self.center) + np.asarray(self.velocity) * tau
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class TrajectoryProblem:
     """Everything every ``a6`` solver needs, in the normalised variable ``alpha = a6 D^6``.
 

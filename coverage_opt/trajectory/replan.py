@@ -216,7 +216,7 @@ class StepRecord:
     z_executed_end: tuple[float, float, float, float]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
 class ReplanRun:
     """Outcome of :func:`run_replanning`.
 
