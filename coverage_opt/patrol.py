@@ -209,38 +209,17 @@ def lattice_neighbours(
         )
     n = pts.shape[0]
     spacing = math.sqrt(3.0) * r
-    rows: list[IntArray] = []
-    cols: list[IntArray] = []
-
+    # Six lattice neighbours per row at known key offsets, looked up in a key -> index table.
+    nbr = np.full((n, 6), -1, dtype=np.int64)
     idx_on = np.flatnonzero(on)
     if idx_on.size:
-        lk = lat[idx_on]
-        span = int(lk[:, 1].max()) + 3
-        keys = lk[:, 0] * span + lk[:, 1]
-        order = np.argsort(keys, kind="stable")
-        sorted_keys = keys[order]
-        if np.any(sorted_keys[1:] == sorted_keys[:-1]):
-            dup = sorted_keys[1:][sorted_keys[1:] == sorted_keys[:-1]][0]
-            raise InvalidParameterError(
-                f"lattice index (l={dup // span}, k={dup % span}) is used by two centres"
-            )
-        odd = (lk[:, 0] % 2) == 1
-        diag = np.where(odd, -1, 1)  # row offset of the second diagonal neighbour
-        l_, k_ = lk[:, 0], lk[:, 1]
-        # (l, k+1), (l+1, k), (l+1, k+diag): the other three follow by symmetry.
-        for dl, dk in ((0, 1), (1, 0), (1, diag)):
-            nk = l_ + dl
-            kk = k_ + dk
-            probe = nk * span + kk
-            pos = np.searchsorted(sorted_keys, probe)
-            pos_c = np.minimum(pos, sorted_keys.size - 1)
-            hit = (sorted_keys[pos_c] == probe) & (kk >= 1)
-            rows.append(idx_on[hit])
-            cols.append(idx_on[order[pos_c[hit]]])
-
-    # Lattice pairs come out unique: each from its lower (same column) or left centre.
-    lo_parts = [np.minimum(a, b) for a, b in zip(rows, cols, strict=True)]
-    hi_parts = [np.maximum(a, b) for a, b in zip(rows, cols, strict=True)]
+        nbr[idx_on] = _lattice_slots(lat[idx_on], idx_on)
+    # Each row sorted ascending (missing slots, -1, come first), then the rows compacted: the
+    # column indices of a row come out in the canonical CSR order (sorted), with no global sort.
+    nbr.sort(axis=1)
+    present = nbr >= 0
+    indices = nbr[present]
+    deg = np.count_nonzero(present, axis=1)
     idx_off = np.flatnonzero(off)
     if idx_off.size:
         tree = cKDTree(pts)
@@ -251,22 +230,111 @@ def lattice_neighbours(
         jj = np.fromiter((j for js in near for j in js), dtype=np.int64, count=int(counts.sum()))
         ii, jj = ii[ii != jj], jj[ii != jj]
         pair = np.unique(np.minimum(ii, jj) * n + np.maximum(ii, jj))
-        lo_parts.append(pair // n)
-        hi_parts.append(pair % n)
-    empty = np.zeros(0, dtype=np.int64)
-    lo = np.concatenate(lo_parts).astype(np.int64) if lo_parts else empty
-    hi = np.concatenate(hi_parts).astype(np.int64) if hi_parts else empty
-    dist = np.hypot(*(pts[hi] - pts[lo]).T)
-    both_on = on[lo] & on[hi]
-    bad = both_on & (np.abs(dist - spacing) > _LATTICE_TOL * spacing)
+        indices, deg = _merge_rows(indices, deg, pair // n, pair % n, n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(deg, out=indptr[1:])
+    rows = np.repeat(np.arange(n, dtype=np.int64), deg)
+    # Same value as |c_hi - c_lo| either way round: negation is exact and hypot symmetric.
+    # Gathers from contiguous x, y (gathering rows of ``pts`` costs about twice as much).
+    x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    dist = np.hypot(x[indices] - x[rows], y[indices] - y[rows])
+    bad = np.abs(dist - spacing) > _LATTICE_TOL * spacing
+    if idx_off.size:
+        bad &= on[rows] & on[indices]
     if np.any(bad):
         b = np.flatnonzero(bad)[0]
+        lo, hi = min(rows[b], indices[b]), max(rows[b], indices[b])
         raise InvalidParameterError(
-            f"lattice neighbours {lat[lo[b]].tolist()} and {lat[hi[b]].tolist()} are "
+            f"lattice neighbours {lat[lo].tolist()} and {lat[hi].tolist()} are "
             f"{dist[b]:.6g} m apart, expected sqrt(3) R_c = {spacing:.6g} m: lattice indices "
             "and centres disagree"
         )
-    return _symmetric(lo, hi, dist, n)
+    return _csr(indptr, indices, dist, n)
+
+
+def _lattice_slots(lk: IntArray, ids: IntArray) -> IntArray:
+    """Index of the six lattice neighbours of each on-lattice centre, ``-1`` where absent.
+
+    Offsets of Def. 1 (corrected): ``(l, k +- 1)``, ``(l +- 1, k)`` and ``(l +- 1, k + s)``
+    with ``s = -1`` in odd columns, ``+1`` in even ones. The key -> index table is dense over
+    the bounding key box (padded by one) when that box is at most a few times the centre
+    count, otherwise a sorted-key search.
+    """
+    l_, k_ = lk[:, 0], lk[:, 1]
+    l0, k0 = int(l_.min()) - 1, int(k_.min()) - 1
+    width = int(k_.max()) - k0 + 2
+    height = int(l_.max()) - l0 + 2
+    key = (l_ - l0) * width + (k_ - k0)
+    diag = np.where((l_ % 2) == 1, -1, 1)
+    offsets = ((0, -1), (0, 1), (-1, 0), (1, 0), (-1, diag), (1, diag))
+    out = np.empty((lk.shape[0], 6), dtype=np.int64)
+    box = width * height
+    if box <= 8 * lk.shape[0] + 1024:
+        seen = np.bincount(key, minlength=box)
+        if np.any(seen > 1):
+            dup = int(np.flatnonzero(seen > 1)[0])
+            raise InvalidParameterError(
+                f"lattice index (l={dup // width + l0}, k={dup % width + k0}) is used by two "
+                "centres"
+            )
+        table = np.full(box, -1, dtype=np.int64)
+        table[key] = ids
+        for s, (dl, dk) in enumerate(offsets):
+            out[:, s] = table[key + dl * width + dk]
+        return out
+    order = np.argsort(key, kind="stable")
+    sorted_keys = key[order]
+    same = sorted_keys[1:] == sorted_keys[:-1]
+    if np.any(same):
+        dup = int(sorted_keys[1:][same][0])
+        raise InvalidParameterError(
+            f"lattice index (l={dup // width + l0}, k={dup % width + k0}) is used by two centres"
+        )
+    for s, (dl, dk) in enumerate(offsets):
+        probe = key + dl * width + dk
+        pos = np.minimum(np.searchsorted(sorted_keys, probe), sorted_keys.size - 1)
+        out[:, s] = np.where(sorted_keys[pos] == probe, ids[order[pos]], -1)
+    return out
+
+
+def _merge_rows(
+    indices: IntArray, deg: IntArray, lo: IntArray, hi: IntArray, n: int
+) -> tuple[IntArray, IntArray]:
+    """Add the undirected pairs ``lo < hi`` to row-sorted CSR columns, keeping rows sorted.
+
+    The pairs must not already be present. Only the rows that receive a pair are re-sorted.
+    """
+    src = np.concatenate([lo, hi])
+    dst = np.concatenate([hi, lo])
+    extra = np.argsort(src * n + dst, kind="stable")
+    src, dst = src[extra], dst[extra]
+    add = np.bincount(src, minlength=n)
+    new_deg = deg + add
+    start = np.zeros(n, dtype=np.int64)
+    np.cumsum(new_deg[:-1], out=start[1:])
+    out = np.empty(int(new_deg.sum()), dtype=np.int64)
+    rows_old = np.repeat(np.arange(n, dtype=np.int64), deg)
+    old_start = np.zeros(n, dtype=np.int64)
+    np.cumsum(deg[:-1], out=old_start[1:])
+    out[start[rows_old] + np.arange(indices.size) - old_start[rows_old]] = indices
+    add_start = np.zeros(n, dtype=np.int64)
+    np.cumsum(add[:-1], out=add_start[1:])
+    out[start[src] + deg[src] + np.arange(src.size) - add_start[src]] = dst
+    # Rows with old and new entries: sort their blocks (row blocks stay in place, rows ascend).
+    mixed = np.flatnonzero((add > 0) & (deg > 0))
+    if mixed.size:
+        cnt = new_deg[mixed]
+        pos = np.repeat(start[mixed] - (np.cumsum(cnt) - cnt), cnt) + np.arange(int(cnt.sum()))
+        rws = np.repeat(mixed, cnt)
+        out[pos] = out[pos][np.argsort(rws * n + out[pos], kind="stable")]
+    return out, new_deg
+
+
+def _csr(indptr: IntArray, indices: IntArray, data: FloatArray, n: int) -> sparse.csr_array:
+    """CSR adjacency from row-sorted int64 arrays (the index dtype COO -> CSR gives here)."""
+    a = sparse.csr_array((data, indices, indptr), shape=(n, n), copy=False)
+    a.has_sorted_indices = True
+    return a
 
 
 def _symmetric(lo: IntArray, hi: IntArray, dist: FloatArray, n: int) -> sparse.csr_array:

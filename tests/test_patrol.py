@@ -124,6 +124,60 @@ def test_neighbours_match_brute_force(name, radius, seed, n_extra):
     assert np.all(adj[on][:, on].sum(axis=1) <= 6)
 
 
+def _canonical_csr(adj_bool, pts):
+    """Reference CSR via scipy's COO -> CSR with sorted indices (the former construction)."""
+    from scipy import sparse
+
+    lo, hi = np.nonzero(np.triu(adj_bool, k=1))
+    d = np.hypot(*(pts[hi] - pts[lo]).T)
+    n = len(pts)
+    a = sparse.coo_array(
+        (np.concatenate([d, d]), (np.concatenate([lo, hi]), np.concatenate([hi, lo]))),
+        shape=(n, n),
+    ).tocsr()
+    a.sort_indices()
+    return a
+
+
+def _assert_same_csr(a, b):
+    for f in ("indptr", "indices", "data"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.dtype == y.dtype, f
+        assert x.tobytes() == y.tobytes(), f  # bit-identical, order within rows included
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    name=st.sampled_from(sorted(REGIONS)),
+    seed=st.integers(0, 2**31 - 1),
+    n_extra=st.integers(0, 6),
+)
+def test_neighbour_csr_is_the_sorted_coo_construction(name, seed, n_extra):
+    # The direct O(N) CSR (6-slot rows, merged off-lattice rows) equals COO -> CSR + sort.
+    poly = REGIONS[name]
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = poly.bounds
+    extra = rng.uniform([x0, y0], [x1, y1], size=(n_extra, 2))
+    pts, lat = hex_patch(poly, 1.3, extra=extra, shuffle_seed=seed)
+    a = lattice_neighbours(lat, pts, 1.3)
+    _assert_same_csr(a, _canonical_csr(brute_neighbours(pts, lat, 1.3), pts))
+
+
+def test_neighbours_of_a_sparse_lattice_use_the_sorted_key_search():
+    # two 4 x 4 blocks 5000 columns apart: the key box is far larger than the centre count
+    cols = np.r_[1:5, 5001:5005]
+    lk = np.array([(col, k) for col in cols for k in range(1, 5)])
+    lk = lk[np.random.default_rng(3).permutation(len(lk))]
+    x = 0.5 + 1.5 * (lk[:, 0] - 1)
+    y = S3 * (lk[:, 1] - 1) + np.where(lk[:, 0] % 2 == 0, S3 / 2, 0.0)
+    pts = np.column_stack([x, y])
+    a = lattice_neighbours(lk, pts, 1.0)
+    _assert_same_csr(a, _canonical_csr(brute_neighbours(pts, lk, 1.0), pts))
+    assert a.nnz == 2 * 2 * (3 * 4 + 4 * 3 + 3 * 3)  # two blocks: vertical, horizontal, diagonal
+    with pytest.raises(InvalidParameterError, match=r"\(l=5001, k=2\) is used by two"):
+        lattice_neighbours(np.vstack([lk, [[5001, 2]]]), np.vstack([pts, [[99.0, 99.0]]]), 1.0)
+
+
 def test_neighbour_errors():
     pts, lat = hex_patch(shapely.box(0, 0, 4, 4), 1.0)
     with pytest.raises(InvalidParameterError, match="used by two centres"):
