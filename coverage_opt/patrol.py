@@ -608,9 +608,11 @@ class _Graph:
         g.sort_indices()
         n = pts.shape[0]
         self.n = n
-        self.indptr = g.indptr.astype(np.int64)
-        self.indices = g.indices.astype(np.int64)
-        self.length = g.data.astype(float)
+        # No copies when the arrays already have these dtypes (lattice_neighbours gives int64):
+        # the graph only reads them.
+        self.indptr = g.indptr.astype(np.int64, copy=False)
+        self.indices = g.indices.astype(np.int64, copy=False)
+        self.length = g.data.astype(float, copy=False)
         rows = np.repeat(np.arange(n), np.diff(self.indptr))
         x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
         self.angle = np.arctan2(y[self.indices] - y[rows], x[self.indices] - x[rows])
