@@ -30,6 +30,7 @@ table; the report (issue 7) and :mod:`coverage_opt.plotting.solvers` read record
 
 from __future__ import annotations
 
+import functools
 import math
 import platform
 import time
@@ -42,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from coverage_opt.errors import ScenarioError
+from coverage_opt.experiments.meta import git_commit, package_versions
 from coverage_opt.obstacles import Obstacle
 from coverage_opt.scenario import (
     PLANNER_SCHEMA,
@@ -375,16 +377,10 @@ def record_key(record: Mapping[str, Any]) -> tuple[str, str]:
     return str(record["scenario"]), str(record["solver"])
 
 
-def _versions() -> dict[str, str]:
-    import importlib.metadata as md
-
-    out = {"python": platform.python_version()}
-    for pkg in ("numpy", "scipy", "casadi", "cvxpy", "clarabel"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:  # pragma: no cover - core dependencies
-            out[pkg] = "missing"
-    return out
+@functools.cache
+def _commit() -> str | None:
+    """The checkout's commit, asked of git once per process (every record carries it)."""
+    return git_commit()
 
 
 def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str, Any]:
@@ -452,7 +448,8 @@ def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str
         "verifier_disagreements": run.verifier_disagreements,
         "wall_time_s": time.perf_counter() - started,
         "host": platform.node(),
-        "versions": _versions(),
+        "versions": package_versions(),
+        "commit": _commit(),
     }
 
 

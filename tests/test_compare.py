@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from coverage_opt.cli import main  # noqa: E402
@@ -117,6 +118,12 @@ def test_compare_writes_records_resumes_and_summarises(capsys, tmp_path: Path) -
     ]
     row = summary["solvers"][0]
     assert row["first_feasible_rate"] == 1.0 and row["collisions"] == 0
+    # the summary says what produced it
+    assert summary["suite_file"] == str(suite) and summary["solvers_run"] == ["interval", "socp"]
+    versions = summary["environment"]["versions"]
+    assert versions["numpy"] == np.__version__ and versions["cvxpy"]
+    assert records[0]["versions"]["numpy"] == np.__version__
+    assert "commit" in summary and records[0]["commit"] == summary["commit"]
     assert (out_dir / "summary.txt").read_text().startswith("solver")
     assert len(read_records(out_dir / "records.jsonl")) == 4
 

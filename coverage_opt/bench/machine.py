@@ -11,12 +11,12 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import platform
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 from coverage_opt.experiments.meta import PACKAGES as _RECORD_PACKAGES
+from coverage_opt.experiments.meta import git_commit
 from coverage_opt.experiments.meta import package_versions as _record_versions
 
 __all__ = ["describe_machine", "cpu_info", "memory_total_bytes", "package_versions"]
@@ -129,32 +129,6 @@ def _blas() -> dict[str, Any]:
         return {"error": f"{type(exc).__name__}: {exc}"}
 
 
-def _git_commit() -> str | None:
-    root = Path(__file__).resolve().parents[2]
-    try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    commit = out.stdout.strip()
-    try:
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        dirty = ""
-    return commit + ("-dirty" if dirty else "")
-
-
 def _load_average() -> list[float] | None:
     """1, 5 and 15 minute load averages: other work on the machine skews absolute times."""
     try:
@@ -189,6 +163,6 @@ def describe_machine() -> dict[str, Any]:
         "blas": _blas(),
         "thread_env": {name: os.environ.get(name) for name in THREAD_ENV},
         "load_average": _load_average(),
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
         "timestamp": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }

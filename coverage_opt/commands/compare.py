@@ -66,6 +66,7 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
     from coverage_opt.comparison import format_summary, iter_records, load_suite, summarize
+    from coverage_opt.experiments.meta import environment, git_commit
 
     suite = load_suite(args.suite)
     solvers = suite.solvers
@@ -106,6 +107,10 @@ def run(args: argparse.Namespace) -> int:
     records = [r for r in read_records(path) if r["scenario"] in names and r["solver"] in solvers]
     summary = summarize(records)
     summary["suite"] = suite.name
+    summary["suite_file"] = str(suite.source) if suite.source is not None else None
+    summary["solvers_run"] = list(solvers)
+    summary["commit"] = git_commit()
+    summary["environment"] = environment()
     (out / SUMMARY_JSON).write_text(
         json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
     )

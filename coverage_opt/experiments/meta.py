@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
 import sys
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
-__all__ = ["PACKAGES", "package_versions", "host_info", "environment"]
+__all__ = ["PACKAGES", "package_versions", "host_info", "environment", "git_commit"]
 
 PACKAGES: tuple[str, ...] = (
     "coverage-opt",
@@ -73,3 +75,33 @@ def host_info() -> dict[str, Any]:
 def environment() -> dict[str, Any]:
     """The full environment block: ``{"versions": ..., "host": ...}``."""
     return {"versions": package_versions(), "host": host_info()}
+
+
+def git_commit() -> str | None:
+    """Commit of the checkout this package runs from (``-dirty`` if tracked files changed).
+
+    ``None`` when the package is not in a git checkout (an installed wheel) or git is missing.
+    """
+    root = Path(__file__).resolve().parents[2]
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = out.stdout.strip()
+    try:
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        dirty = ""
+    return commit + ("-dirty" if dirty else "")
