@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import fields
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from coverage_opt.trajectory.problem import (
@@ -36,6 +36,7 @@ from coverage_opt.trajectory.solvers.interval import (
     obstacle_intervals,
     steering_intervals,
 )
+from coverage_opt.trajectory.verify import verify
 from coverage_opt.vehicle import Vehicle
 from tests import interval_reference as ref
 from tests.problem_reference import reference_build_problem
@@ -139,8 +140,34 @@ def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
     assert not np.any((got[out] >= h_lo) & (got[out] <= h_hi))
 
 
+def _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want) -> None:
+    """The kernel rejected the reference's answer ``want.alpha``: it must be justified.
+
+    Allowed only when (1) ``want.alpha`` lies strictly inside a kernel obstacle interval
+    ``(lo_i, hi_i)`` that the kernel refined wider than the reference's (which does not
+    contain it): the kernel's ends are true values of ``a-`` / ``a+`` between the samples
+    (``_same_interval_ends`` bounds them by the exact interval), so this is the refinement
+    catching a violation the reference's thrown-off stencil missed; and (2) the independent
+    verifier (:func:`coverage_opt.trajectory.verify.verify`, analytic closest approach of the
+    rear axle, no shared code) confirms that ``want.alpha`` violates the rear-axle margin,
+    the constraint both codes enforce on the window. Nothing else may differ.
+    """
+    a = want.alpha
+    widened = (lo < a) & (a < hi) & ~((ref_lo < a) & (a < ref_hi))
+    assert np.any(widened), (a, lo, hi, ref_lo, ref_hi)
+    check = verify(prob, a)
+    assert not check.margin_ok, (a, check)
+    i = int(np.flatnonzero(widened)[0])
+    assert check.margin_by_obstacle[i] < -1e-9, (i, check.margin_by_obstacle)
+
+
 @settings(max_examples=80, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
+# n_samples = 3: the reference's stencil from the middle sample ended at a+ = 46.716 (the
+# middle sample's root), the kernel's reached a+ = 163.17 (exact window sup ~1.6e5): the
+# reference's OPTIMAL alpha = 46.716 undercuts the rear-axle margin by 0.278 m; the kernel
+# (with the steering ray [53.17, inf)) is INFEASIBLE, as is the exact window problem
+@example(seed=3064914)
 def test_interval_kernel_equals_the_reference(seed) -> None:
     args, kwargs = _random_inputs(seed)
     prob = build_problem(*args, **kwargs)
@@ -158,16 +185,22 @@ def test_interval_kernel_equals_the_reference(seed) -> None:
     for prefer in ("low", "high"):
         res = IntervalSolver().solve(prob, options={"prefer": prefer})
         want = ref.ReferenceIntervalSolver().solve(prob, options={"prefer": prefer})
-        assert res.status is want.status
         if want.alpha is None:
-            assert res.alpha is None
+            assert res.status is want.status and res.alpha is None
             continue
+        if res.alpha is None:  # kernel INFEASIBLE, reference OPTIMAL: stricter, justified?
+            assert res.status is SolverStatus.INFEASIBLE
+            _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want)
+            continue
+        assert res.status is want.status
         scale = max(1.0, abs(want.alpha))
         if abs(res.alpha - want.alpha) <= 1e-11 * scale:
             assert res.details["side"] == want.details["side"]
         else:  # only where an obstacle end was refined wider than the reference's (above)
             changed = np.concatenate([lo[lo != ref_lo], hi[hi != ref_hi]])
             assert np.any(np.abs(changed - res.alpha) <= 1e-11 * scale)
+            # and the reference's answer, now forbidden, truly undercuts the margin
+            _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want)
 
 
 def _grid_sample_violation(prob: TrajectoryProblem, alphas: np.ndarray) -> np.ndarray:
@@ -234,3 +267,23 @@ def test_almost_no_relative_x_motion_is_sampled_in_time() -> None:
     for dv in (1e-15, 1e-12):
         for got, want in zip(out[dv], out[0.0], strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
+def test_kernel_infeasible_where_the_reference_undercut_the_margin() -> None:
+    # seed 3064914 (n_samples = 3): the reference's OPTIMAL alpha = 46.716 satisfies the three
+    # clearance samples but not the window between them; the exact window interval of
+    # obstacle 0 (dense search + Brent) reaches far past the heading range, so no alpha of
+    # the range clears it: the kernel's INFEASIBLE is the right answer
+    args, kwargs = _random_inputs(3064914)
+    prob = build_problem(*args, **kwargs)
+    h_lo, h_hi = heading_range(prob)
+    want = ref.ReferenceIntervalSolver().solve(prob)
+    assert want.status is SolverStatus.OPTIMAL and prob.is_sample_feasible(want.alpha + 1.0)
+    assert IntervalSolver().solve(prob).status is SolverStatus.INFEASIBLE
+    exact_lo, exact_hi = _reference_interval(prob, 0)
+    assert exact_lo < h_lo and exact_hi > h_hi
+    for alpha in (want.alpha, 50.0, 53.0):
+        check = verify(prob, alpha)
+        assert check.margin_by_obstacle[0] < -0.2  # the rear-axle margin, by 0.28 m
+    lo, hi = obstacle_intervals(prob)
+    assert lo[0] == -np.inf and 53.2 < hi[0] < exact_hi
