@@ -20,6 +20,7 @@ from dataclasses import fields
 import numpy as np
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
+from scipy.optimize import minimize_scalar
 
 from coverage_opt.trajectory.problem import (
     ANGULAR_MIN_SWEEP,
@@ -113,31 +114,79 @@ def test_build_problem_equals_the_reference_bit_for_bit(seed) -> None:
     np.testing.assert_array_equal(new.family.base, old.family.base)
 
 
+def _time_interval(prob, i):
+    """Dense time search + bounded Brent on ``lateral_terms`` (rows sampled in time; oracle)."""
+
+    def roots(tau):
+        dy0, d, w = prob.lateral_terms(np.full(np.shape(tau), i), tau)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (dy0 - w) / -d, (dy0 + w) / -d
+
+    t0, t1 = prob.window[i]
+    tau = np.linspace(t0, t1, 40001)[1:-1]
+    am, ap = roots(tau)
+    out = []
+    for vals, sign, k in ((am, 1.0, 0), (ap, -1.0, 1)):
+        j = int(np.argmin(sign * vals))
+        res = minimize_scalar(
+            lambda x, s=sign, k=k: s * float(roots(np.array([x]))[k][0]),
+            bounds=(tau[max(j - 1, 0)], tau[min(j + 1, tau.size - 1)]),
+            method="bounded",
+            options={"xatol": 1e-14},
+        )
+        out.append(sign * min(res.fun, sign * vals[j]))
+    return out
+
+
+def _exact_interval(prob, i):
+    """The oracle interval of obstacle ``i`` in its sampling variable (angle or time)."""
+    if np.isfinite(prob.angle_window[i, 0]):
+        return _reference_interval(prob, i)
+    return _time_interval(prob, i)
+
+
 def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
-    """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi)."""
+    """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi).
+
+    Equal to 1e-11 relative (both refine the same extreme; only the stencils' round-off
+    differs), or else judged against the exact interval (dense search + Brent on the exact
+    functions, in the chord angle or in time, ``_exact_interval``), whose ends are the sup /
+    inf over the open window:
+
+    * **wider** than the reference's and no wider than the exact end (1e-9 relative): the
+      kernel's local scan and safeguarded parabolic steps found the extreme (or came closer
+      to it) where the reference's stencil stopped short;
+    * **narrower** only where the reference's own end lies beyond the exact one: a value the
+      reference took at a window end that is a leg end (``s ~ 1e-16`` from the chord-angle
+      map instead of 0: round-off over ``|d| ~ 1e-48``), which the kernel leaves to the
+      samples there; the kernel's end must then be a true value (within the exact end) on the
+      reference's side of zero;
+    * ends far outside the heading range that are not fully converged in either code (windows
+      nearly touching a leg end, ``|alpha| ~ 1e10``) may differ otherwise, but must stay
+      outside the range on the same side.
+    """
     got, want = np.asarray(got), np.asarray(want)
     fin = np.isfinite(want)
     np.testing.assert_array_equal(got[~fin], want[~fin])
     assert np.all(np.isfinite(got[fin]))
-    inside = fin & (want >= h_lo) & (want <= h_hi)
-    for i in np.flatnonzero(inside):
-        # the answer can only be an end inside the heading range: there, equal to 1e-11
-        # relative (both refine the same extreme; only the round-off of the stencils differs)
+    for i in np.flatnonzero(fin):
         if abs(got[i] - want[i]) <= 1e-11 * max(1.0, abs(want[i])):
             continue
-        # ... or wider than the reference where its parabolic step was thrown off by a
-        # stencil point at a singular window end (the fused kernel stays put there), and then
-        # no wider than the exact interval (dense search + Brent on the exact functions)
-        wider = got[i] < want[i] if side == 0 else got[i] > want[i]
-        assert wider and np.isfinite(prob.angle_window[i, 0]), (i, got[i], want[i])
-        exact = _reference_interval(prob, i)[side]
+        exact = _exact_interval(prob, i)[side]
         tol = 1e-9 * max(1.0, abs(exact))
-        assert (got[i] >= exact - tol) if side == 0 else (got[i] <= exact + tol)
-    # ends far outside it (windows nearly touching a leg end, |alpha| ~ 1e10) are not fully
-    # converged in either code: they must stay outside the range, on the same side
-    out = fin & ~inside
-    assert np.all(np.sign(got[out]) == np.sign(want[out]))
-    assert not np.any((got[out] >= h_lo) & (got[out] <= h_hi))
+        within = (got[i] >= exact - tol) if side == 0 else (got[i] <= exact + tol)
+        wider = got[i] < want[i] if side == 0 else got[i] > want[i]
+        ref_beyond = (want[i] < exact - tol) if side == 0 else (want[i] > exact + tol)
+        if within and (wider or (ref_beyond and np.sign(got[i]) == np.sign(want[i]))):
+            continue
+        inside = h_lo <= want[i] <= h_hi
+        assert not inside, (i, got[i], want[i], exact)
+        assert np.sign(got[i]) == np.sign(want[i]) and not h_lo <= got[i] <= h_hi, (
+            i,
+            got[i],
+            want[i],
+            exact,
+        )
 
 
 def _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want) -> None:
@@ -149,16 +198,17 @@ def _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want) -> None:
     (``_same_interval_ends`` bounds them by the exact interval), so this is the refinement
     catching a violation the reference's thrown-off stencil missed; and (2) the independent
     verifier (:func:`coverage_opt.trajectory.verify.verify`, analytic closest approach of the
-    rear axle, no shared code) confirms that ``want.alpha`` violates the rear-axle margin,
-    the constraint both codes enforce on the window. Nothing else may differ.
+    rear axle, no shared code) confirms that ``want.alpha`` violates the rear-axle margin of
+    that obstacle, the constraint both codes enforce on the window. Nothing else may differ.
     """
     a = want.alpha
     widened = (lo < a) & (a < hi) & ~((ref_lo < a) & (a < ref_hi))
     assert np.any(widened), (a, lo, hi, ref_lo, ref_hi)
+    # the kernel's end is a value of a+- beyond the reference's by more than round-off,
+    # so the violation can be tiny (1e-13 m where both ends converge to the same extreme):
+    # the verifier's sign decides, not its 1e-9 m acceptance tolerance
     check = verify(prob, a)
-    assert not check.margin_ok, (a, check)
-    i = int(np.flatnonzero(widened)[0])
-    assert check.margin_by_obstacle[i] < -1e-9, (i, check.margin_by_obstacle)
+    assert any(check.margin_by_obstacle[i] < 0.0 for i in np.flatnonzero(widened)), (a, check)
 
 
 @settings(max_examples=80, deadline=None)

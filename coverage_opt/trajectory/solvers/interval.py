@@ -78,8 +78,13 @@ __all__ = [
 ]
 
 _PARABOLIC_STEPS = 3
+_SCAN = 17  # points of the local scan over the two grid cells around the best sample (odd)
+_SCAN_OFFSETS = np.linspace(-1.0, 1.0, _SCAN)[:, None]
 _STENCIL = np.array([[-1.0], [0.0], [1.0]])
 _SINGULAR = 1e6  # stencil value jump (relative to 1 + |f(b)|) taken as a singularity
+# s (1 - s) at or below this is a leg end (d = 0): the chord-angle map puts a window end that
+# is a leg end at s ~ 1e-16, not 0, where (round-off ~1e-16) / |d| ~ 1e-48 is noise (~1e32)
+_LEG_END = 1e-12
 _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _TIE_RTOL = 1e-9
@@ -182,7 +187,7 @@ def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
     # which carry the limits there (with GRAZE_TOL), and outside the horizon it is +inf
     dd = s * (1.0 - s)
     acc /= dd * dd * dd
-    return np.where(dd > 0.0, acc, np.inf)
+    return np.where(dd > _LEG_END, acc, np.inf)
 
 
 def _twice(x: np.ndarray) -> np.ndarray:
@@ -212,7 +217,7 @@ def _value_general(problem: TrajectoryProblem, u: FloatArray, angular: FloatArra
     w = np.where(angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)))
     dd = sc * (1.0 - sc)
     val = (sign * (base - cy - vy * tau) - w) / (dd * dd * dd)
-    return np.where((tau >= 0.0) & (tau <= problem.horizon) & (dd > 0.0), val, np.inf)
+    return np.where((tau >= 0.0) & (tau <= problem.horizon) & (dd > _LEG_END), val, np.inf)
 
 
 def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> FloatArray:
@@ -259,12 +264,14 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         def fun(u: FloatArray) -> FloatArray:
             return _value_general(problem, u, ang2)
 
-        fun1 = fun
+        fun1 = fun_scan = fun
     else:
         consts = _stencil_constants(problem)
         k3 = np.empty((9, 3, rows))
         k3[...] = consts[:, None, :]
-        rows3, rows1 = tuple(k3), tuple(consts)  # the row views, made once
+        ks = np.empty((9, _SCAN, rows))
+        ks[...] = consts[:, None, :]
+        rows3, rows1, rows_s = tuple(k3), tuple(consts), tuple(ks)  # the row views, made once
 
         def fun(u: FloatArray) -> FloatArray:
             return _value_angular(u, rows3)
@@ -272,9 +279,20 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         def fun1(u: FloatArray) -> FloatArray:
             return _value_angular(u, rows1)
 
-    out = best
-    b = start
-    spread = _STENCIL * h  # (3, rows): -h, 0, +h
+        def fun_scan(u: FloatArray) -> FloatArray:
+            return _value_angular(u, rows_s)
+
+    # local scan of the two grid cells around the best sample: the extreme between coarse
+    # samples can be a narrow dip next to a singular window end (|d| -> 0 at a leg end),
+    # which three parabolic steps from the sample do not reach
+    cols = np.arange(rows)
+    pts = np.minimum(np.maximum(start + _SCAN_OFFSETS * h, lo_u), hi_u)
+    f = fun_scan(pts)
+    f = np.where(np.isnan(f), np.inf, f)
+    pick = f.argmin(axis=0)
+    out = np.minimum(best, f[pick, cols])
+    b = pts[pick, cols]
+    spread = _STENCIL * (h / (0.5 * (_SCAN - 1)))  # (3, rows): one scan step either side
     for _ in range(_PARABOLIC_STEPS):
         # (b - h, b, b + h) clipped into the window (b itself lies inside it)
         stencil = np.minimum(np.maximum(b + spread, lo_u), hi_u)
@@ -287,10 +305,13 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         q = bc * (fb - fa)
         v = b - (ba * p - bc * q) / (2.0 * (p - q))
         # a stencil reaching the singular end of a window (|d| -> 0 at a leg end, values up to
-        # ~1e50) is no parabola: stay at b and shrink, as for an infinite value
+        # ~1e50) is no parabola, and the vertex of a concave one (p - q >= 0) is a maximum:
+        # move to the best stencil point instead (Brent's fallback) and shrink
         regular = np.fmax(fa, fc) - fb <= _SINGULAR * (1.0 + np.abs(fb))
-        regular &= np.isfinite(v)
-        b = np.minimum(np.maximum(np.where(regular, v, b), stencil[0]), stencil[2])
+        regular &= np.isfinite(v) & (p - q < 0.0)
+        fs = np.where(np.isnan(f), np.inf, f)
+        low = stencil[fs.argmin(axis=0), cols]
+        b = np.minimum(np.maximum(np.where(regular, v, low), stencil[0]), stencil[2])
         spread = spread * 0.1
     fb = fun1(b)
     out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
