@@ -20,7 +20,6 @@ from dataclasses import fields
 import numpy as np
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
-from scipy.optimize import minimize_scalar
 
 from coverage_opt.trajectory.problem import (
     ANGULAR_MIN_SWEEP,
@@ -41,7 +40,6 @@ from coverage_opt.trajectory.verify import verify
 from coverage_opt.vehicle import Vehicle
 from tests import interval_reference as ref
 from tests.problem_reference import reference_build_problem
-from tests.test_interval import _reference_interval
 
 SKIP_FIELDS = {"build_time_s", "family", "vehicle", "obstacles"}
 
@@ -114,56 +112,92 @@ def test_build_problem_equals_the_reference_bit_for_bit(seed) -> None:
     np.testing.assert_array_equal(new.family.base, old.family.base)
 
 
-def _time_interval(prob, i):
-    """Dense time search + bounded Brent on ``lateral_terms`` (rows sampled in time; oracle)."""
+def _oracle_points(a, b):
+    """Dense grid of ``(a, b)`` plus points geometrically close to both ends (open interval)."""
+    lo, hi = min(a, b), max(a, b)
+    span = hi - lo
+    near = np.logspace(-14, -5, 28) * span
+    return np.unique(np.concatenate([np.linspace(lo, hi, 40001)[1:-1], lo + near, hi - near]))
 
-    def roots(tau):
-        dy0, d, w = prob.lateral_terms(np.full(np.shape(tau), i), tau)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return (dy0 - w) / -d, (dy0 + w) / -d
 
-    t0, t1 = prob.window[i]
-    tau = np.linspace(t0, t1, 40001)[1:-1]
-    am, ap = roots(tau)
-    out = []
-    for vals, sign, k in ((am, 1.0, 0), (ap, -1.0, 1)):
-        j = int(np.argmin(sign * vals))
-        res = minimize_scalar(
-            lambda x, s=sign, k=k: s * float(roots(np.array([x]))[k][0]),
-            bounds=(tau[max(j - 1, 0)], tau[min(j + 1, tau.size - 1)]),
-            method="bounded",
-            options={"xatol": 1e-14},
-        )
-        out.append(sign * min(res.fun, sign * vals[j]))
-    return out
+def _oracle_roots(prob, i, u):
+    """``a-``, ``a+`` of obstacle ``i`` at the sampling variable ``u``, in ``longdouble``.
+
+    Chord angle ``psi`` (``tau = (rho cos psi - Dx0) / rel``, extended precision so that the
+    cancellation next to a leg end does not limit the oracle) or time for rows sampled in
+    time; independent of the kernel's anchored form.
+    """
+    ld = np.longdouble
+    rho = ld(prob.margin[i])
+    cx, cy = (ld(v) for v in prob.obstacle_center[i])
+    vx, vy = (ld(v) for v in prob.obstacle_velocity[i])
+    z0, v1, length = ld(float(prob.z_now[0])), ld(prob.v1), ld(prob.family.length)
+    b = [ld(c) for c in prob.family.base]
+    u = np.asarray(u, dtype=ld)
+    angular = np.isfinite(prob.angle_window[i, 0])
+    tau = (rho * np.cos(u) - (z0 - cx)) / (v1 - vx) if angular else u
+    sv = v1 * tau / length
+    base = ((((b[5] * sv + b[4]) * sv + b[3]) * sv + b[2]) * sv + b[1]) * sv + b[0]
+    dy0 = base - cy - vy * tau
+    if angular:
+        w = rho * np.abs(np.sin(u))
+    else:
+        dx = z0 + v1 * tau - cx - vx * tau
+        w = np.sqrt(np.maximum(rho * rho - dx * dx, ld(0)))
+    d = (sv * (ld(1) - sv)) ** 3
+    ok = (sv > 0) & (sv < 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(ok, (dy0 - w) / d, np.inf), np.where(ok, (dy0 + w) / d, -np.inf)
 
 
 def _exact_interval(prob, i):
-    """The oracle interval of obstacle ``i`` in its sampling variable (angle or time)."""
-    if np.isfinite(prob.angle_window[i, 0]):
-        return _reference_interval(prob, i)
-    return _time_interval(prob, i)
+    """Oracle ends of obstacle ``i`` and whether each runs off at a window end.
+
+    Dense search (plus points geometrically close to the window ends) and golden-section
+    refinement in extended precision. ``at_end[side]``: the extreme is at the point nearest a
+    window end (the function grows without bound towards a leg end, so the true end is
+    ``-+inf`` and any true value beyond the oracle's is right).
+    """
+    angular = np.isfinite(prob.angle_window[i, 0])
+    a, b = prob.angle_window[i] if angular else prob.window[i]
+    u = _oracle_points(a, b)
+    am, ap = _oracle_roots(prob, i, u)
+    out, at_end = [], []
+    for vals, sign in ((am, 1.0), (ap, -1.0)):
+        f = sign * vals
+        j = int(np.argmin(f))
+        at_end.append(j in (0, u.size - 1))
+        x, y = np.longdouble(u[max(j - 1, 0)]), np.longdouble(u[min(j + 1, u.size - 1)])
+        g = (np.sqrt(np.longdouble(5)) - 1) / 2
+        best = f[j]
+        for _ in range(90):
+            x1, x2 = y - g * (y - x), x + g * (y - x)
+            f1, f2 = (sign * _oracle_roots(prob, i, [x1, x2])[0 if sign > 0 else 1]).tolist()
+            best = min(best, f1, f2)
+            if f1 < f2:
+                y = x2
+            else:
+                x = x1
+        out.append(float(sign * best))
+    return out, at_end
 
 
 def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
     """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi).
 
-    Equal to 1e-11 relative (both refine the same extreme; only the stencils' round-off
-    differs), or else judged against the exact interval (dense search + Brent on the exact
-    functions, in the chord angle or in time, ``_exact_interval``), whose ends are the sup /
-    inf over the open window:
+    Equal to 1e-11 relative (both refine the same extreme; only round-off differs), or else
+    judged against the oracle interval (:func:`_exact_interval`, extended precision):
 
-    * **wider** than the reference's and no wider than the exact end (1e-9 relative): the
-      kernel's local scan and safeguarded parabolic steps found the extreme (or came closer
-      to it) where the reference's stencil stopped short;
-    * **narrower** only where the reference's own end lies beyond the exact one: a value the
-      reference took at a window end that is a leg end (``s ~ 1e-16`` from the chord-angle
-      map instead of 0: round-off over ``|d| ~ 1e-48``), which the kernel leaves to the
-      samples there; the kernel's end must then be a true value (within the exact end) on the
-      reference's side of zero;
-    * ends far outside the heading range that are not fully converged in either code (windows
-      nearly touching a leg end, ``|alpha| ~ 1e10``) may differ otherwise, but must stay
-      outside the range on the same side.
+    * the kernel's end is **at least as close** to the oracle's as the reference's (to 1e-11
+      relative) and **no wider** than it (1e-9 relative): the kernel's local scan and
+      safeguarded steps found the extreme where the reference's stencil stopped short, or the
+      reference's end was inflated by the cancellation of ``tau(psi)`` next to a leg end;
+    * where the oracle's extreme is at its point nearest a window end (the function runs off
+      to ``-+inf`` at a leg end, e.g. a grazing start moving inwards), the kernel's end must be
+      wider than the reference's (any true value there is right);
+    * ends far outside the heading range that are not fully converged in any code (windows
+      nearly touching a leg end) may differ otherwise, but must stay outside the range on the
+      reference's side of zero.
     """
     got, want = np.asarray(got), np.asarray(want)
     fin = np.isfinite(want)
@@ -172,21 +206,17 @@ def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
     for i in np.flatnonzero(fin):
         if abs(got[i] - want[i]) <= 1e-11 * max(1.0, abs(want[i])):
             continue
-        exact = _exact_interval(prob, i)[side]
-        tol = 1e-9 * max(1.0, abs(exact))
-        within = (got[i] >= exact - tol) if side == 0 else (got[i] <= exact + tol)
+        ends, at_end = _exact_interval(prob, i)
+        exact = ends[side]
+        scale = max(1.0, abs(exact))
+        within = (got[i] >= exact - 1e-9 * scale) if side == 0 else (got[i] <= exact + 1e-9 * scale)
+        closer = abs(got[i] - exact) <= abs(want[i] - exact) + 1e-11 * scale
         wider = got[i] < want[i] if side == 0 else got[i] > want[i]
-        ref_beyond = (want[i] < exact - tol) if side == 0 else (want[i] > exact + tol)
-        if within and (wider or (ref_beyond and np.sign(got[i]) == np.sign(want[i]))):
+        if (within and closer) or (at_end[side] and wider):
             continue
-        inside = h_lo <= want[i] <= h_hi
-        assert not inside, (i, got[i], want[i], exact)
-        assert np.sign(got[i]) == np.sign(want[i]) and not h_lo <= got[i] <= h_hi, (
-            i,
-            got[i],
-            want[i],
-            exact,
-        )
+        assert not h_lo <= want[i] <= h_hi, (i, got[i], want[i], exact)
+        assert np.sign(got[i]) == np.sign(want[i]), (i, got[i], want[i], exact)
+        assert not h_lo <= got[i] <= h_hi, (i, got[i], want[i], exact)
 
 
 def _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want) -> None:
@@ -330,7 +360,7 @@ def test_kernel_infeasible_where_the_reference_undercut_the_margin() -> None:
     want = ref.ReferenceIntervalSolver().solve(prob)
     assert want.status is SolverStatus.OPTIMAL and prob.is_sample_feasible(want.alpha + 1.0)
     assert IntervalSolver().solve(prob).status is SolverStatus.INFEASIBLE
-    exact_lo, exact_hi = _reference_interval(prob, 0)
+    (exact_lo, exact_hi), _ = _exact_interval(prob, 0)
     assert exact_lo < h_lo and exact_hi > h_hi
     for alpha in (want.alpha, 50.0, 53.0):
         check = verify(prob, alpha)

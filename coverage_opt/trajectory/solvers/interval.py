@@ -6,22 +6,26 @@
    ``(a_lo_i, a_hi_i)``, ``a_lo_i = min a-``, ``a_hi_i = max a+`` (method notes §4). Samples
    with ``d = 0`` (the leg's ends) contribute ``+-inf`` limits (obstacle overlapping the start
    or covering the goal) or the whole line (already inside the inflated disc).
-   **Refinement beyond the grid (stationary point):** starting at the best sample, three
-   parabolic steps on the exact functions ``a-(tau)``, ``a+(tau)`` (same formulas as
-   :meth:`TrajectoryProblem.lateral_terms`) with a stencil ``(b - h, b, b + h)`` that
-   shrinks ``h = dtau, dtau/10, dtau/100`` (a finite-difference Newton step on ``da/dtau = 0``,
-   the parabolic step of Brent's method without its golden-section fallback), plus the value
-   at the final vertex. Only true function values are kept (the most extreme one), so the
-   refinement can only widen the forbidden interval towards the exact one (safe); for smooth
-   ``a+-`` the remaining value error is ``O(h^4)``, below 1e-12 relative. Only the
-   neighbourhood of the best sample is refined: a second local extreme between other samples
-   that beats it by less than the sampling error would be missed. Stencil points exactly at a
-   leg end (``d = 0``) are left to the samples there (which carry the ``+-inf`` limits with
-   ``GRAZE_TOL``), and a stencil whose values jump by more than ``1e6 (1 + |f(b)|)`` (it
-   reaches the ``1/|d|`` singularity at a window end next to a leg end) takes no parabolic
-   step, only the shrink, like a stencil with an infinite value. Extremes at a window edge
-   that nearly touches a leg end (``|d| ~ s^3`` tiny there, ``|alpha| ~ 1e10``) are not fully
-   converged; they lie far outside the heading guard's range and cannot be the answer.
+   **Refinement beyond the grid (stationary point):** a local scan of the two grid cells
+   around the best sample (17 points over ``b +- h``, ``h = dtau``: the extreme between
+   coarse samples can be a narrow dip next to a singular window end), then, from the best
+   scan point, three parabolic steps on the exact functions ``a-(tau)``, ``a+(tau)`` (same
+   formulas as :meth:`TrajectoryProblem.lateral_terms`) with a stencil ``(b - h, b, b + h)``
+   that shrinks ``h = dtau/8, dtau/80, dtau/800`` (a finite-difference Newton step on
+   ``da/dtau = 0``, the parabolic step of Brent's method), plus the value at the final vertex.
+   Only true function values are kept (the most extreme one), so the refinement can only
+   widen the forbidden interval towards the exact one (safe); for smooth ``a+-`` the remaining
+   value error is ``O(h^4)``, below 1e-12 relative. Only the neighbourhood of the best sample
+   is refined: a second local extreme between other samples that beats it by less than the
+   sampling error would be missed. Points within ``s (1 - s) <= 1e-12`` of a leg end
+   (``d = 0``; the chord-angle map puts such a window end at ``s ~ 1e-16``, where round-off
+   over ``|d| ~ 1e-48`` is noise) are left to the samples there (which carry the ``+-inf``
+   limits with ``GRAZE_TOL``). A stencil whose values jump by more than
+   ``1e6 (1 + |f(b)|)`` (it reaches the ``1/|d|`` singularity at a window end next to a leg
+   end) or that is concave (its vertex is a maximum) takes no parabolic step: it moves to its
+   best point (Brent's fallback) and shrinks. Extremes at a window edge that nearly touches a
+   leg end (``|d| ~ s^3`` tiny there, ``|alpha| ~ 1e10``) are not fully converged; they
+   normally lie far outside the heading guard's range.
 2. **Heading guard.** ``|F'| <= heading_bound`` at the steering samples is linear in ``alpha``:
    it allows one closed range ``[h_lo, h_hi]`` (two forbidden rays).
 3. **Steering.** At each steering sample the forbidden set of
@@ -82,9 +86,6 @@ _SCAN = 17  # points of the local scan over the two grid cells around the best s
 _SCAN_OFFSETS = np.linspace(-1.0, 1.0, _SCAN)[:, None]
 _STENCIL = np.array([[-1.0], [0.0], [1.0]])
 _SINGULAR = 1e6  # stencil value jump (relative to 1 + |f(b)|) taken as a singularity
-# s (1 - s) at or below this is a leg end (d = 0): the chord-angle map puts a window end that
-# is a leg end at s ~ 1e-16, not 0, where (round-off ~1e-16) / |d| ~ 1e-48 is noise (~1e32)
-_LEG_END = 1e-12
 _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _TIE_RTOL = 1e-9
@@ -134,7 +135,7 @@ def _root_values(problem: TrajectoryProblem) -> FloatArray:
 
 
 def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
-    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (9, 2n).
+    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (13, 2n).
 
     With ``c = cos psi``: ``tau = (rho c - Dx(0)) / (v1 - vx)`` and ``s = tau v1 / D``
     are affine in ``c``, ``s = S0 + S1 c``; the lateral offset
@@ -145,7 +146,13 @@ def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
         ``C_j = sigma b_j`` (``j >= 2``), ``C_1 = sigma (b_1 - vy D / v1)``,
         ``C_0 = sigma (b_0 - cy)``,
 
-    and the value is that over ``|d| = (s (1 - s))^3``. Rows: ``S0, S1, C5..C0, rho``.
+    and the value is that over ``|d| = (s (1 - s))^3``. Next to a leg end ``s`` (or ``1 - s``)
+    is a tiny difference of ``O(1)`` terms, so :func:`_value_angular` anchors them at the
+    window ends ``psi_0`` (time ``tau_0``) and ``psi_1`` (``tau_1``):
+    ``s = s(tau_0) - 2 S1 sin((psi + psi_0)/2) sin((psi - psi_0)/2)`` and
+    ``1 - s = (1 - s(tau_1)) + 2 S1 sin((psi + psi_1)/2) sin((psi - psi_1)/2)``, exact zeros
+    at a window end that is a leg end. Rows: ``S0, S1, C5..C0, rho, psi_0, s(tau_0), psi_1,
+    1 - s(tau_1)``.
     """
     n = problem.n_obstacles
     cx, cy = problem.obstacle_center.T
@@ -154,7 +161,7 @@ def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
     ks = problem.v1 / problem.family.length  # ds / dtau
     scale = ks / (problem.v1 - problem.obstacle_velocity[:, 0])
     base = problem.family.base
-    out = np.empty((9, 2, n))
+    out = np.empty((13, 2, n))
     out[0] = (cx - float(problem.z_now[0])) * scale
     out[1] = rho * scale
     out[2:6] = _SIGN2 * base[5:1:-1, None, None]
@@ -165,13 +172,25 @@ def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
     out[7, 0] = c0
     out[7, 1] = -c0
     out[8] = rho
-    return out.reshape(9, 2 * n)
+    out[9] = problem.angle_window[:, 0]
+    out[10] = problem.window[:, 0] * ks
+    out[11] = problem.angle_window[:, 1]
+    out[12] = (problem.horizon - problem.window[:, 1]) * ks
+    return out.reshape(13, 2 * n)
 
 
 def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
     """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` the rows of
     :func:`_stencil_constants`, each broadcast to ``u``'s shape. ``+inf`` off the leg."""
-    s = k[0] + k[1] * np.cos(u)
+    # s and 1 - s anchored at the window ends (no cancellation next to a leg end)
+    s = np.sin(0.5 * (u + k[9]))
+    s *= np.sin(0.5 * (u - k[9]))
+    s *= -2.0 * k[1]
+    s += k[10]
+    r = np.sin(0.5 * (u + k[11]))
+    r *= np.sin(0.5 * (u - k[11]))
+    r *= 2.0 * k[1]
+    r += k[12]
     acc = k[2] * s
     acc += k[3]
     acc *= s
@@ -185,9 +204,9 @@ def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
     acc -= k[8] * np.sin(u)  # u in [0, pi]: sin >= 0
     # |d|^(1/3): > 0 inside the leg; at its ends (d = 0) the value is left to the samples,
     # which carry the limits there (with GRAZE_TOL), and outside the horizon it is +inf
-    dd = s * (1.0 - s)
+    dd = s * r
     acc /= dd * dd * dd
-    return np.where(dd > _LEG_END, acc, np.inf)
+    return np.where((s > 0.0) & (r > 0.0), acc, np.inf)
 
 
 def _twice(x: np.ndarray) -> np.ndarray:
@@ -206,29 +225,44 @@ def _value_general(problem: TrajectoryProblem, u: FloatArray, angular: FloatArra
     rho = _twice(problem.margin)
     sign = np.repeat([1.0, -1.0], n)
     fam = problem.family
-    z0, v1 = float(problem.z_now[0]), problem.v1
-    tau = np.where(angular, (rho * np.cos(u) - (z0 - cx)) / (v1 - vx), u)
+    z0, v1, horizon = float(problem.z_now[0]), problem.v1, problem.horizon
+    # time since the window start and time to the horizon, anchored at the window ends for
+    # chord-angle rows (tau - tau_0 = rho (cos u - cos psi_0) / rel, no cancellation next to
+    # a leg end; see _stencil_constants)
+    p0, p1 = _twice(problem.angle_window[:, 0]), _twice(problem.angle_window[:, 1])
+    t0, t1 = _twice(problem.window[:, 0]), _twice(problem.window[:, 1])
+    scale = 2.0 * rho / (v1 - vx)
+    since = t0 - scale * np.sin(0.5 * (u + p0)) * np.sin(0.5 * (u - p0))
+    left = (horizon - t1) + scale * np.sin(0.5 * (u + p1)) * np.sin(0.5 * (u - p1))
+    since = np.where(angular, since, u)
+    left = np.where(angular, left, horizon - u)
+    tau = since
     z1 = z0 + v1 * tau
-    s = (z1 - fam.x0) / fam.length
-    sc = np.minimum(np.maximum(s, 0.0), 1.0)
+    ks = v1 / fam.length  # ds / dtau
+    s = since * ks
+    r = left * ks  # 1 - s
     b = fam.base
-    base = ((((b[5] * sc + b[4]) * sc + b[3]) * sc + b[2]) * sc + b[1]) * sc + b[0]
+    base = ((((b[5] * s + b[4]) * s + b[3]) * s + b[2]) * s + b[1]) * s + b[0]
     dx = z1 - cx - vx * tau
     w = np.where(angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)))
-    dd = sc * (1.0 - sc)
+    dd = s * r
     val = (sign * (base - cy - vy * tau) - w) / (dd * dd * dd)
-    return np.where((tau >= 0.0) & (tau <= problem.horizon) & (dd > _LEG_END), val, np.inf)
+    # d = 0 (leg ends) and beyond: left to the samples / not part of the problem
+    return np.where((s > 0.0) & (r > 0.0), val, np.inf)
 
 
 def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> FloatArray:
-    """Shrinking-stencil parabolic refinement of every finite row minimum (all rows at once).
+    """Local scan + shrinking-stencil parabolic refinement of every finite row minimum.
 
-    Step ``k`` fits the parabola through ``(b - h_k, b, b + h_k)`` (clipped into the window
-    ``[lo, hi]`` of the sampling variable), moves ``b`` to its vertex (clipped into the
-    stencil) and shrinks ``h_{k+1} = h_k / 10``: a finite-difference Newton step on ``f'``, so
-    the vertex error falls like ``h_k^2`` and the value error like ``h_k^4``. Every evaluated
-    value is a true value of ``f``, so the returned minimum (the smallest value seen, never
-    larger than ``best``) can only approach the true minimum from above. Rows whose sampled
+    A scan of ``_SCAN`` points over ``b +- h`` (the two grid cells around the best sample,
+    clipped into the window ``[lo, hi]`` of the sampling variable) picks the start; step ``k``
+    fits the parabola through ``(b - h_k, b, b + h_k)`` (``h_0`` the scan spacing, clipped into
+    the window), moves ``b`` to its vertex (clipped into the stencil; the best stencil point
+    when the stencil is singular or concave) and shrinks ``h_{k+1} = h_k / 10``: a
+    finite-difference Newton step on ``f'``, so the vertex error falls like ``h_k^2`` and the
+    value error like ``h_k^4``. Every evaluated value is a true value of ``f``, so the returned
+    minimum (the smallest value seen, never larger than ``best``) can only approach the true
+    minimum from above. Rows whose sampled
     minimum is not finite are returned unchanged.
     """
     n, m = problem.n_obstacles, problem.n_samples
@@ -267,9 +301,9 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         fun1 = fun_scan = fun
     else:
         consts = _stencil_constants(problem)
-        k3 = np.empty((9, 3, rows))
+        k3 = np.empty((13, 3, rows))
         k3[...] = consts[:, None, :]
-        ks = np.empty((9, _SCAN, rows))
+        ks = np.empty((13, _SCAN, rows))
         ks[...] = consts[:, None, :]
         rows3, rows1, rows_s = tuple(k3), tuple(consts), tuple(ks)  # the row views, made once
 
