@@ -17,10 +17,12 @@
    widen the forbidden interval towards the exact one (safe); for smooth ``a+-`` the remaining
    value error is ``O(h^4)``, below 1e-12 relative. Only the neighbourhood of the best sample
    is refined: a second local extreme between other samples that beats it by less than the
-   sampling error would be missed. Points within ``s (1 - s) <= 1e-12`` of a leg end
-   (``d = 0``; the chord-angle map puts such a window end at ``s ~ 1e-16``, where round-off
-   over ``|d| ~ 1e-48`` is noise) are left to the samples there (which carry the ``+-inf``
-   limits with ``GRAZE_TOL``). A stencil whose values jump by more than
+   sampling error would be missed. ``s`` and ``1 - s`` are computed anchored at the window
+   ends (``s = s(tau_0) - 2 S1 sin((psi + psi_0)/2) sin((psi - psi_0)/2)``), not as
+   ``S0 + S1 cos psi``, which cancels next to a leg end (a window end there came out at
+   ``s ~ 1e-16``, round-off over ``|d| ~ 1e-48`` gave values ~1e32); points at a leg end
+   (``d = 0``) are left to the samples there (which carry the ``+-inf`` limits with
+   ``GRAZE_TOL``). A stencil whose values jump by more than
    ``1e6 (1 + |f(b)|)`` (it reaches the ``1/|d|`` singularity at a window end next to a leg
    end) or that is concave (its vertex is a maximum) takes no parabolic step: it moves to its
    best point (Brent's fallback) and shrinks. Extremes at a window edge that nearly touches a
@@ -345,8 +347,11 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         regular &= np.isfinite(v) & (p - q < 0.0)
         fs = np.where(np.isnan(f), np.inf, f)
         low = stencil[fs.argmin(axis=0), cols]
-        b = np.minimum(np.maximum(np.where(regular, v, low), stencil[0]), stencil[2])
-        spread = spread * 0.1
+        b_new = np.minimum(np.maximum(np.where(regular, v, low), stencil[0]), stencil[2])
+        # shrink by 10, but not below the step just taken: a vertex far from b (or clipped
+        # to the stencil) means the parabola was not yet a good model there
+        spread = spread * np.fmax(0.1, np.abs(b_new - b) / spread[2])
+        b = b_new
     fb = fun1(b)
     out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
     return np.where(finite, out, best)
