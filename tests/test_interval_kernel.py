@@ -261,7 +261,13 @@ def test_interval_kernel_equals_the_reference(seed) -> None:
         for got, want in zip(
             steering_intervals(prob, within), ref.steering_intervals(prob, within), strict=True
         ):
-            np.testing.assert_array_equal(got, want)
+            # same Newton iteration; the kernel freezes each end once its step is below the
+            # stopping criterion 1e-12 (1 + |x|) (so that an end does not depend on which
+            # other rows are refined with it), the reference keeps stepping every row until
+            # all have converged: they agree to that criterion (in practice to an ulp or two)
+            fin = np.isfinite(want)
+            np.testing.assert_array_equal(got[~fin], want[~fin])
+            assert np.all(np.abs(got[fin] - want[fin]) <= 1e-12 * (1.0 + np.abs(want[fin])))
     for prefer in ("low", "high"):
         res = IntervalSolver().solve(prob, options={"prefer": prefer})
         want = ref.ReferenceIntervalSolver().solve(prob, options={"prefer": prefer})

@@ -458,14 +458,19 @@ class _Steering:
         # Newton from the minorant's roots (outside phi's roots): monotone, never crosses them
         x = np.array((np.minimum(self.left[rows], x_min), np.maximum(self.right[rows], x_min)))
         c3 = 3.0 * kk * d1
+        # a converged end is frozen: each row's result then does not depend on which other
+        # rows are refined with it (the lazy solver refines a subset; the answer must be
+        # the all-exact computation's to the bit)
+        done = np.zeros(x.shape, dtype=bool)
         for _it in range(_NEWTON_STEPS):
             u = b1 + d1 * x
             r = 1.0 + u * u
             sr = np.sqrt(r)
             step = (kk * r * sr - b2 - d2 * x) / (c3 * u * sr - d2)
-            step[~np.isfinite(step)] = 0.0
+            step[~np.isfinite(step) | done] = 0.0
             x -= step
-            if np.all(np.abs(step) <= 1e-12 * (1.0 + np.abs(x))):
+            done |= np.abs(step) <= 1e-12 * (1.0 + np.abs(x))
+            if done.all():
                 break
         self.left[rows] = np.where(exists, x[0], np.inf)
         self.right[rows] = np.where(exists, x[1], -np.inf)
