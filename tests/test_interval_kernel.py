@@ -282,6 +282,12 @@ def test_interval_kernel_equals_the_reference(seed) -> None:
         scale = max(1.0, abs(want.alpha))
         if abs(res.alpha - want.alpha) <= 1e-11 * scale:
             assert res.details["side"] == want.details["side"]
+        elif np.any((ref_lo < res.alpha) & (res.alpha < ref_hi)):
+            # the reference forbade the kernel's answer: only where its end was inflated
+            # (a leg-end round-off value, judged above against the oracle); the kernel's
+            # answer must then be truly clear (independent verifier, margin included)
+            check = verify(prob, res.alpha)
+            assert check.ok and check.margin_ok, (res.alpha, check)
         else:  # only where an obstacle end was refined wider than the reference's (above)
             changed = np.concatenate([lo[lo != ref_lo], hi[hi != ref_hi]])
             assert np.any(np.abs(changed - res.alpha) <= 1e-11 * scale)

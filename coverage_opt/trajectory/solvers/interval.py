@@ -83,7 +83,7 @@ __all__ = [
     "nearest_feasible",
 ]
 
-_PARABOLIC_STEPS = 3
+_PARABOLIC_STEPS = 4
 _SCAN = 17  # points of the local scan over the two grid cells around the best sample (odd)
 _SCAN_OFFSETS = np.linspace(-1.0, 1.0, _SCAN)[:, None]
 _STENCIL = np.array([[-1.0], [0.0], [1.0]])
