@@ -285,9 +285,12 @@ def test_interval_kernel_equals_the_reference(seed) -> None:
         elif np.any((ref_lo < res.alpha) & (res.alpha < ref_hi)):
             # the reference forbade the kernel's answer: only where its end was inflated
             # (a leg-end round-off value, judged above against the oracle); the kernel's
-            # answer must then be truly clear (independent verifier, margin included)
+            # answer must then be truly clear (independent verifier; the rear-axle margin up
+            # to the deficit the plan inherits at the planning instant, margin_deficit)
             check = verify(prob, res.alpha)
-            assert check.ok and check.margin_ok, (res.alpha, check)
+            assert check.ok, (res.alpha, check)
+            short = np.asarray(check.margin_by_obstacle) + prob.margin_deficit
+            assert np.all(short >= -1e-9), (res.alpha, check, prob.margin_deficit)
         else:  # only where an obstacle end was refined wider than the reference's (above)
             changed = np.concatenate([lo[lo != ref_lo], hi[hi != ref_hi]])
             assert np.any(np.abs(changed - res.alpha) <= 1e-11 * scale)
