@@ -194,7 +194,9 @@ def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
       reference's end was inflated by the cancellation of ``tau(psi)`` next to a leg end;
     * where the oracle's extreme is at its point nearest a window end (the function runs off
       to ``-+inf`` at a leg end, e.g. a grazing start moving inwards), the kernel's end must be
-      wider than the reference's (any true value there is right);
+      wider than the reference's or reach past the oracle's value (the true end is infinite:
+      any true value there is right, and the larger ones of the reference come from points
+      within round-off of the leg end);
     * ends far outside the heading range that are not fully converged in any code (windows
       nearly touching a leg end) may differ otherwise, but must stay outside the range on the
       reference's side of zero.
@@ -212,7 +214,8 @@ def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
         within = (got[i] >= exact - 1e-9 * scale) if side == 0 else (got[i] <= exact + 1e-9 * scale)
         closer = abs(got[i] - exact) <= abs(want[i] - exact) + 1e-11 * scale
         wider = got[i] < want[i] if side == 0 else got[i] > want[i]
-        if (within and closer) or (at_end[side] and wider):
+        past = (got[i] <= exact) if side == 0 else (got[i] >= exact)
+        if (within and closer) or (at_end[side] and (wider or past)):
             continue
         assert not h_lo <= want[i] <= h_hi, (i, got[i], want[i], exact)
         assert np.sign(got[i]) == np.sign(want[i]), (i, got[i], want[i], exact)
