@@ -9,9 +9,10 @@
    **Refinement beyond the grid (stationary point):** a local scan of the two grid cells
    around the best sample (17 points over ``b +- h``, ``h = dtau``: the extreme between
    coarse samples can be a narrow dip next to a singular window end), then, from the best
-   scan point, three parabolic steps on the exact functions ``a-(tau)``, ``a+(tau)`` (same
+   scan point, four parabolic steps on the exact functions ``a-(tau)``, ``a+(tau)`` (same
    formulas as :meth:`TrajectoryProblem.lateral_terms`) with a stencil ``(b - h, b, b + h)``
-   that shrinks ``h = dtau/8, dtau/80, dtau/800`` (a finite-difference Newton step on
+   that shrinks from ``h = dtau/8`` by 10 per step, but not below the step just taken (a
+   finite-difference Newton step on
    ``da/dtau = 0``, the parabolic step of Brent's method), plus the value at the final vertex.
    Only true function values are kept (the most extreme one), so the refinement can only
    widen the forbidden interval towards the exact one (safe); for smooth ``a+-`` the remaining
@@ -320,7 +321,7 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
 
     # local scan of the two grid cells around the best sample: the extreme between coarse
     # samples can be a narrow dip next to a singular window end (|d| -> 0 at a leg end),
-    # which three parabolic steps from the sample do not reach
+    # which the parabolic steps from the sample alone do not reach
     cols = np.arange(rows)
     pts = np.minimum(np.maximum(start + _SCAN_OFFSETS * h, lo_u), hi_u)
     f = fun_scan(pts)
