@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import fields
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from coverage_opt.trajectory.problem import (
@@ -36,10 +36,10 @@ from coverage_opt.trajectory.solvers.interval import (
     obstacle_intervals,
     steering_intervals,
 )
+from coverage_opt.trajectory.verify import verify
 from coverage_opt.vehicle import Vehicle
 from tests import interval_reference as ref
 from tests.problem_reference import reference_build_problem
-from tests.test_interval import _reference_interval
 
 SKIP_FIELDS = {"build_time_s", "family", "vehicle", "obstacles"}
 
@@ -112,35 +112,145 @@ def test_build_problem_equals_the_reference_bit_for_bit(seed) -> None:
     np.testing.assert_array_equal(new.family.base, old.family.base)
 
 
+def _oracle_points(a, b):
+    """Dense grid of ``(a, b)`` plus points geometrically close to both ends (open interval)."""
+    lo, hi = min(a, b), max(a, b)
+    span = hi - lo
+    near = np.logspace(-14, -5, 28) * span
+    return np.unique(np.concatenate([np.linspace(lo, hi, 40001)[1:-1], lo + near, hi - near]))
+
+
+def _oracle_roots(prob, i, u):
+    """``a-``, ``a+`` of obstacle ``i`` at the sampling variable ``u``, in ``longdouble``.
+
+    Chord angle ``psi`` (``tau = (rho cos psi - Dx0) / rel``, extended precision so that the
+    cancellation next to a leg end does not limit the oracle) or time for rows sampled in
+    time; independent of the kernel's anchored form.
+    """
+    ld = np.longdouble
+    rho = ld(prob.margin[i])
+    cx, cy = (ld(v) for v in prob.obstacle_center[i])
+    vx, vy = (ld(v) for v in prob.obstacle_velocity[i])
+    z0, v1, length = ld(float(prob.z_now[0])), ld(prob.v1), ld(prob.family.length)
+    b = [ld(c) for c in prob.family.base]
+    u = np.asarray(u, dtype=ld)
+    angular = np.isfinite(prob.angle_window[i, 0])
+    tau = (rho * np.cos(u) - (z0 - cx)) / (v1 - vx) if angular else u
+    sv = v1 * tau / length
+    base = ((((b[5] * sv + b[4]) * sv + b[3]) * sv + b[2]) * sv + b[1]) * sv + b[0]
+    dy0 = base - cy - vy * tau
+    if angular:
+        w = rho * np.abs(np.sin(u))
+    else:
+        dx = z0 + v1 * tau - cx - vx * tau
+        w = np.sqrt(np.maximum(rho * rho - dx * dx, ld(0)))
+    d = (sv * (ld(1) - sv)) ** 3
+    ok = (sv > 0) & (sv < 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(ok, (dy0 - w) / d, np.inf), np.where(ok, (dy0 + w) / d, -np.inf)
+
+
+def _exact_interval(prob, i):
+    """Oracle ends of obstacle ``i`` and whether each runs off at a window end.
+
+    Dense search (plus points geometrically close to the window ends) and golden-section
+    refinement in extended precision. ``at_end[side]``: the extreme is at the point nearest a
+    window end (the function grows without bound towards a leg end, so the true end is
+    ``-+inf`` and any true value beyond the oracle's is right).
+    """
+    angular = np.isfinite(prob.angle_window[i, 0])
+    a, b = prob.angle_window[i] if angular else prob.window[i]
+    u = _oracle_points(a, b)
+    am, ap = _oracle_roots(prob, i, u)
+    out, at_end = [], []
+    for vals, sign in ((am, 1.0), (ap, -1.0)):
+        f = sign * vals
+        j = int(np.argmin(f))
+        at_end.append(j in (0, u.size - 1))
+        x, y = np.longdouble(u[max(j - 1, 0)]), np.longdouble(u[min(j + 1, u.size - 1)])
+        g = (np.sqrt(np.longdouble(5)) - 1) / 2
+        best = f[j]
+        for _ in range(90):
+            x1, x2 = y - g * (y - x), x + g * (y - x)
+            f1, f2 = (sign * _oracle_roots(prob, i, [x1, x2])[0 if sign > 0 else 1]).tolist()
+            best = min(best, f1, f2)
+            if f1 < f2:
+                y = x2
+            else:
+                x = x1
+        out.append(float(sign * best))
+    return out, at_end
+
+
 def _same_interval_ends(prob, got, want, h_lo, h_hi, side) -> None:
-    """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi)."""
+    """``got`` (fused kernel) against ``want`` (reference) for the ``side`` ends (0: lo, 1: hi).
+
+    Equal to 1e-11 relative (both refine the same extreme; only round-off differs), or else
+    judged against the oracle interval (:func:`_exact_interval`, extended precision):
+
+    * the kernel's end is **at least as close** to the oracle's as the reference's (to 1e-11
+      relative) and **no wider** than it (1e-9 relative): the kernel's local scan and
+      safeguarded steps found the extreme where the reference's stencil stopped short, or the
+      reference's end was inflated by the cancellation of ``tau(psi)`` next to a leg end;
+    * where the oracle's extreme is at its point nearest a window end (the function runs off
+      to ``-+inf`` at a leg end, e.g. a grazing start moving inwards), the kernel's end must be
+      wider than the reference's or reach past the oracle's value (the true end is infinite:
+      any true value there is right, and the larger ones of the reference come from points
+      within round-off of the leg end);
+    * ends far outside the heading range that are not fully converged in any code (windows
+      nearly touching a leg end) may differ otherwise, but must stay outside the range on the
+      reference's side of zero.
+    """
     got, want = np.asarray(got), np.asarray(want)
     fin = np.isfinite(want)
     np.testing.assert_array_equal(got[~fin], want[~fin])
     assert np.all(np.isfinite(got[fin]))
-    inside = fin & (want >= h_lo) & (want <= h_hi)
-    for i in np.flatnonzero(inside):
-        # the answer can only be an end inside the heading range: there, equal to 1e-11
-        # relative (both refine the same extreme; only the round-off of the stencils differs)
+    for i in np.flatnonzero(fin):
         if abs(got[i] - want[i]) <= 1e-11 * max(1.0, abs(want[i])):
             continue
-        # ... or wider than the reference where its parabolic step was thrown off by a
-        # stencil point at a singular window end (the fused kernel stays put there), and then
-        # no wider than the exact interval (dense search + Brent on the exact functions)
+        ends, at_end = _exact_interval(prob, i)
+        exact = ends[side]
+        scale = max(1.0, abs(exact))
+        within = (got[i] >= exact - 1e-9 * scale) if side == 0 else (got[i] <= exact + 1e-9 * scale)
+        closer = abs(got[i] - exact) <= abs(want[i] - exact) + 1e-11 * scale
         wider = got[i] < want[i] if side == 0 else got[i] > want[i]
-        assert wider and np.isfinite(prob.angle_window[i, 0]), (i, got[i], want[i])
-        exact = _reference_interval(prob, i)[side]
-        tol = 1e-9 * max(1.0, abs(exact))
-        assert (got[i] >= exact - tol) if side == 0 else (got[i] <= exact + tol)
-    # ends far outside it (windows nearly touching a leg end, |alpha| ~ 1e10) are not fully
-    # converged in either code: they must stay outside the range, on the same side
-    out = fin & ~inside
-    assert np.all(np.sign(got[out]) == np.sign(want[out]))
-    assert not np.any((got[out] >= h_lo) & (got[out] <= h_hi))
+        past = (got[i] <= exact) if side == 0 else (got[i] >= exact)
+        if (within and closer) or (at_end[side] and (wider or past)):
+            continue
+        assert not h_lo <= want[i] <= h_hi, (i, got[i], want[i], exact)
+        assert np.sign(got[i]) == np.sign(want[i]), (i, got[i], want[i], exact)
+        assert not h_lo <= got[i] <= h_hi, (i, got[i], want[i], exact)
+
+
+def _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want) -> None:
+    """The kernel rejected the reference's answer ``want.alpha``: it must be justified.
+
+    Allowed only when (1) ``want.alpha`` lies strictly inside a kernel obstacle interval
+    ``(lo_i, hi_i)`` that the kernel refined wider than the reference's (which does not
+    contain it): the kernel's ends are true values of ``a-`` / ``a+`` between the samples
+    (``_same_interval_ends`` bounds them by the exact interval), so this is the refinement
+    catching a violation the reference's thrown-off stencil missed; and (2) the independent
+    verifier (:func:`coverage_opt.trajectory.verify.verify`, analytic closest approach of the
+    rear axle, no shared code) confirms that ``want.alpha`` violates the rear-axle margin of
+    that obstacle, the constraint both codes enforce on the window. Nothing else may differ.
+    """
+    a = want.alpha
+    widened = (lo < a) & (a < hi) & ~((ref_lo < a) & (a < ref_hi))
+    assert np.any(widened), (a, lo, hi, ref_lo, ref_hi)
+    # the kernel's end is a value of a+- beyond the reference's by more than round-off,
+    # so the violation can be tiny (1e-13 m where both ends converge to the same extreme):
+    # the verifier's sign decides, not its 1e-9 m acceptance tolerance
+    check = verify(prob, a)
+    assert any(check.margin_by_obstacle[i] < 0.0 for i in np.flatnonzero(widened)), (a, check)
 
 
 @settings(max_examples=80, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
+# n_samples = 3: the reference's stencil from the middle sample ended at a+ = 46.716 (the
+# middle sample's root), the kernel's reached a+ = 163.17 (exact window sup ~1.6e5): the
+# reference's OPTIMAL alpha = 46.716 undercuts the rear-axle margin by 0.278 m; the kernel
+# (with the steering ray [53.17, inf)) is INFEASIBLE, as is the exact window problem
+@example(seed=3064914)
 def test_interval_kernel_equals_the_reference(seed) -> None:
     args, kwargs = _random_inputs(seed)
     prob = build_problem(*args, **kwargs)
@@ -154,20 +264,50 @@ def test_interval_kernel_equals_the_reference(seed) -> None:
         for got, want in zip(
             steering_intervals(prob, within), ref.steering_intervals(prob, within), strict=True
         ):
-            np.testing.assert_array_equal(got, want)
+            # same Newton iteration; the kernel freezes each end once its step is below the
+            # stopping criterion 1e-12 (1 + |x|) (so that an end does not depend on which
+            # other rows are refined with it), the reference keeps stepping every row until
+            # all have converged: they agree to that criterion (in practice to an ulp or two)
+            fin = np.isfinite(want)
+            np.testing.assert_array_equal(got[~fin], want[~fin])
+            assert np.all(np.abs(got[fin] - want[fin]) <= 1e-12 * (1.0 + np.abs(want[fin])))
     for prefer in ("low", "high"):
         res = IntervalSolver().solve(prob, options={"prefer": prefer})
         want = ref.ReferenceIntervalSolver().solve(prob, options={"prefer": prefer})
-        assert res.status is want.status
         if want.alpha is None:
-            assert res.alpha is None
+            assert res.status is want.status and res.alpha is None
             continue
+        if res.alpha is None:  # kernel INFEASIBLE, reference OPTIMAL: stricter, justified?
+            assert res.status is SolverStatus.INFEASIBLE
+            _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want)
+            continue
+        assert res.status is want.status
         scale = max(1.0, abs(want.alpha))
         if abs(res.alpha - want.alpha) <= 1e-11 * scale:
             assert res.details["side"] == want.details["side"]
+        elif np.any((ref_lo < res.alpha) & (res.alpha < ref_hi)):
+            # the reference forbade the kernel's answer: only where its end was inflated
+            # (a leg-end round-off value, judged above against the oracle); the kernel's
+            # answer must then be truly clear (independent verifier; the rear-axle margin up
+            # to the deficit the plan inherits at the planning instant, margin_deficit)
+            check = verify(prob, res.alpha)
+            assert check.ok, (res.alpha, check)
+            short = np.min(np.asarray(check.margin_by_obstacle) + prob.margin_deficit)
+            if short < -1e-9:
+                # known shared gap (both codes): a window starting at a grazing leg end (an
+                # inherited deficit, |Dy0| = w at d = 0, taken as clear with GRAZE_TOL) whose
+                # obstacle moves inwards forbids every alpha (a+- -> +-inf as s -> 0), which
+                # neither the d = 0 limits nor the local refinement see; then the kernel's
+                # answer must be no worse than the reference's (which the reference kept only
+                # through round-off values at the leg end)
+                other = verify(prob, want.alpha)
+                ref_short = np.min(np.asarray(other.margin_by_obstacle) + prob.margin_deficit)
+                assert short >= ref_short - 1e-9, (res.alpha, short, want.alpha, ref_short)
         else:  # only where an obstacle end was refined wider than the reference's (above)
             changed = np.concatenate([lo[lo != ref_lo], hi[hi != ref_hi]])
             assert np.any(np.abs(changed - res.alpha) <= 1e-11 * scale)
+            # and the reference's answer, now forbidden, truly undercuts the margin
+            _stricter_than_the_reference(prob, lo, hi, ref_lo, ref_hi, want)
 
 
 def _grid_sample_violation(prob: TrajectoryProblem, alphas: np.ndarray) -> np.ndarray:
@@ -234,3 +374,23 @@ def test_almost_no_relative_x_motion_is_sampled_in_time() -> None:
     for dv in (1e-15, 1e-12):
         for got, want in zip(out[dv], out[0.0], strict=True):
             np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
+def test_kernel_infeasible_where_the_reference_undercut_the_margin() -> None:
+    # seed 3064914 (n_samples = 3): the reference's OPTIMAL alpha = 46.716 satisfies the three
+    # clearance samples but not the window between them; the exact window interval of
+    # obstacle 0 (dense search + Brent) reaches far past the heading range, so no alpha of
+    # the range clears it: the kernel's INFEASIBLE is the right answer
+    args, kwargs = _random_inputs(3064914)
+    prob = build_problem(*args, **kwargs)
+    h_lo, h_hi = heading_range(prob)
+    want = ref.ReferenceIntervalSolver().solve(prob)
+    assert want.status is SolverStatus.OPTIMAL and prob.is_sample_feasible(want.alpha + 1.0)
+    assert IntervalSolver().solve(prob).status is SolverStatus.INFEASIBLE
+    (exact_lo, exact_hi), _ = _exact_interval(prob, 0)
+    assert exact_lo < h_lo and exact_hi > h_hi
+    for alpha in (want.alpha, 50.0, 53.0):
+        check = verify(prob, alpha)
+        assert check.margin_by_obstacle[0] < -0.2  # the rear-axle margin, by 0.28 m
+    lo, hi = obstacle_intervals(prob)
+    assert lo[0] == -np.inf and 53.2 < hi[0] < exact_hi
