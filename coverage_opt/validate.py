@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from typing import Any
 
 import numpy as np
@@ -190,12 +191,14 @@ def integer_at_least(
     return out
 
 
+_INTEGER_TEXT = re.compile(r"\s*[+-]?\d+(?:_\d+)*\s*")
+"""Base-10 integer text as :func:`int` reads it (sign, digits, underscores between digits)."""
+
+
 def _parse_integer(text: str, msg: str) -> int:
     """A whole number from command-line text: ``"12"`` exactly, ``"1e7"`` through float."""
-    try:
-        return int(text)
-    except ValueError:
-        pass
+    if _INTEGER_TEXT.fullmatch(text):
+        return int(text)  # exact, also beyond float precision
     try:
         v = float(text)
     except ValueError as exc:

@@ -104,3 +104,10 @@ def test_errors_are_library_errors_and_value_errors() -> None:
         positive(-1, "a")
     with pytest.raises(ValueError):
         integer_at_least(0, "a", 1)
+
+
+def test_integer_text_is_exact_beyond_float_precision() -> None:
+    # digits are read by int(), not through float (2**53 + 1 would round)
+    assert integer_at_least("9007199254740993", "n", 0, text=True) == 2**53 + 1
+    assert integer_at_least(" 1_000 ", "n", 0, text=True) == 1000
+    assert integer_at_least("1e7", "n", 0, text=True) == 10**7
