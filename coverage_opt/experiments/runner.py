@@ -545,16 +545,15 @@ def _lock(path: Path) -> Iterator[None]:
     lock_path = path.with_name(path.name + ".lock")
     fh = open(lock_path, "a+")
     try:
-        try:
+        if os.name == "posix":  # elsewhere no advisory lock: nothing stops a second runner
             import fcntl
 
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except ImportError:  # pragma: no cover - not POSIX: no protection against two runners
-            pass
-        except BlockingIOError as exc:
-            raise InvalidParameterError(
-                f"another runner is writing {path} (lock {lock_path} is held)"
-            ) from exc
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError as exc:
+                raise InvalidParameterError(
+                    f"another runner is writing {path} (lock {lock_path} is held)"
+                ) from exc
         yield
     finally:
         fh.close()
