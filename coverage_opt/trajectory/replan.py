@@ -508,6 +508,36 @@ def run_replanning(
     fallbacks: list[FallbackRecord] = []
     pieces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     steps: list[StepRecord] = []
+
+    def executed(
+        kind: str,
+        t0: float,
+        t1: float,
+        tt: FloatArray,
+        qs: FloatArray,
+        us: FloatArray,
+        *,
+        z_start: Z4 | None = None,
+        z_planned_end: Z4 | None = None,
+    ) -> FloatArray:
+        """Record one executed step (its piece and :class:`StepRecord`); return its end state.
+
+        ``z_start`` defaults to the chained state of ``qs[0]``, ``z_planned_end`` to the executed
+        end (steps without a plan: hold, straighten).
+        """
+        pieces.append((tt, qs, us))
+        z_end = _chained_local(qs[-1], frame, vehicle)
+        steps.append(
+            StepRecord(
+                t0,
+                t1,
+                kind,
+                _chained_local(qs[0], frame, vehicle) if z_start is None else z_start,
+                z_end if z_planned_end is None else z_planned_end,
+                z_end,
+            )
+        )
+        return qs[-1]
     max_dev = 0.0
     arrived = True
     escaped = False  # an escape was driven since the last verified plan
@@ -602,18 +632,10 @@ def run_replanning(
             )
             q_plan = plan_c.states(tt, alpha)
             max_dev = max(max_dev, float(np.max(np.hypot(*(q_int[:, :2] - q_plan[:, :2]).T))))
-            pieces.append((tt, q_int, plan_c.inputs(tt, alpha)))
-            steps.append(
-                StepRecord(
-                    t,
-                    step_end,
-                    "plan",
-                    tuple(float(v) for v in plan_c.z_start),  # type: ignore[arg-type]
-                    tuple(float(v) for v in plan_c.chained(step_end, alpha)),  # type: ignore[arg-type]
-                    _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
-                )
+            q = executed(
+                "plan", t, step_end, tt, q_int, plan_c.inputs(tt, alpha),
+                z_start=_z4(plan_c.z_start), z_planned_end=_z4(plan_c.chained(step_end, alpha)),
             )
-            q = q_int[-1]
             t = step_end
             continue
         # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
@@ -658,28 +680,17 @@ def run_replanning(
                     f"{rate:.3g} rad/s",
                 )
             )
-            pieces.append((tt, qs, us))
-            steps.append(
-                StepRecord(
-                    t,
-                    t + span,
-                    "straighten",
-                    _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
-                    _chained_local(qs[-1], frame, vehicle),  # type: ignore[arg-type]
-                    _chained_local(qs[-1], frame, vehicle),  # type: ignore[arg-type]
-                )
+            q = executed(
+                "straighten", t, t + span, tt, qs, us, z_start=_chained_local(q, frame, vehicle)
             )
             t_end += span
-            q = qs[-1]
             t = t + span
             continue
         if hold_c >= 0.0:
             fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
             t_end += span
             tt = _times(t, t + span, dt)
-            pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
-            zq = _chained_local(q, frame, vehicle)
-            steps.append(StepRecord(t, t + span, "hold", zq, zq, zq))  # type: ignore[arg-type]
+            q = executed("hold", t, t + span, tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2)))
             t = t + span
             continue
         prev_c = -math.inf
@@ -722,18 +733,11 @@ def run_replanning(
                 q_int, u_int = drive_primitive(
                     vehicle, q, tt, best.primitive, dec.steer_rate, max_step=sample_period
                 )
-                pieces.append((tt, q_int, u_int))
-                steps.append(
-                    StepRecord(
-                        t,
-                        t + span,
-                        "escape",
-                        _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
-                        _chained_local(np.asarray(best.end_state), frame, vehicle),  # type: ignore[arg-type]
-                        _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
-                    )
+                q = executed(
+                    "escape", t, t + span, tt, q_int, u_int,
+                    z_start=_chained_local(q, frame, vehicle),
+                    z_planned_end=_chained_local(np.asarray(best.end_state), frame, vehicle),
                 )
-                q = q_int[-1]
                 t = t + span
                 escaped = True
                 continue
@@ -753,18 +757,11 @@ def run_replanning(
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_p.input_function(alpha), max_step=sample_period
             )
-            pieces.append((tt, q_int, plan_p.inputs(tt, alpha)))
-            steps.append(
-                StepRecord(
-                    t,
-                    step_end,
-                    "previous_plan",
-                    _chained_local(q, frame, vehicle),  # type: ignore[arg-type]
-                    tuple(float(v) for v in plan_p.chained(step_end, alpha)),  # type: ignore[arg-type]
-                    _chained_local(q_int[-1], frame, vehicle),  # type: ignore[arg-type]
-                )
+            q = executed(
+                "previous_plan", t, step_end, tt, q_int, plan_p.inputs(tt, alpha),
+                z_start=_chained_local(q, frame, vehicle),
+                z_planned_end=_z4(plan_p.chained(step_end, alpha)),
             )
-            q = q_int[-1]
             t = step_end
             continue
         detail = f"no verified plan; predicted clearance {hold_c:.3g} m holding" + (
@@ -773,9 +770,9 @@ def run_replanning(
         fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end + span, True, detail))
         t_end += span
         tt = _times(t, t + span, dt)
-        pieces.append((tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))))
-        zq = _chained_local(q, frame, vehicle)
-        steps.append(StepRecord(t, t + span, "hold_unsafe", zq, zq, zq))  # type: ignore[arg-type]
+        q = executed(
+            "hold_unsafe", t, t + span, tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))
+        )
         t = t + span
 
     traj = _concat(pieces, q, t)
@@ -806,13 +803,22 @@ def run_replanning(
     )
 
 
-def _chained_local(q: FloatArray, frame: LegFrame, vehicle: Vehicle) -> tuple[float, ...]:
+Z4 = tuple[float, float, float, float]
+
+
+def _z4(values: ArrayLike) -> Z4:
+    """Four floats of a chained state as a plain tuple (for the records)."""
+    a, b, c, d = (float(v) for v in np.asarray(values, dtype=float))
+    return a, b, c, d
+
+
+def _chained_local(q: FloatArray, frame: LegFrame, vehicle: Vehicle) -> Z4:
     """Chained state in the frame; NaN outside its chart (possible after an escape)."""
     try:
         z = state_to_chained(frame.states_to_local(q), vehicle.wheelbase)
     except SingularityError:
         return (math.nan,) * 4
-    return tuple(float(v) for v in z)
+    return _z4(z)
 
 
 def _record(
