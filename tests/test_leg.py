@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from coverage_opt.errors import InvalidParameterError, SingularityError
@@ -55,6 +55,7 @@ def legs(draw: st.DrawFn) -> tuple[Pose, Pose]:
 # ====================================================================== frame
 @settings(max_examples=100, deadline=None)
 @given(coord, coord, heading, st.floats(0.1, 100.0), coord, coord, heading, st.floats(-1.5, 1.5))
+@example(0.0, 0.0, 2.0, 1.0, 7.372414945039227e-157, 0.0, 0.0, 0.0)  # norm's squares underflowed
 def test_frame_round_trips(
     ox: float, oy: float, psi: float, length: float, x: float, y: float, th: float, ph: float
 ) -> None:
@@ -62,9 +63,10 @@ def test_frame_round_trips(
     p = np.array([[x, y], [y, x]])
     np.testing.assert_allclose(fr.points_to_world(fr.points_to_local(p)), p, atol=1e-9)
     np.testing.assert_allclose(fr.vectors_to_world(fr.vectors_to_local(p)), p, atol=1e-9)
-    # rotations preserve lengths; points are translated by the origin
+    # rotations preserve lengths; points are translated by the origin (lengths by hypot: the
+    # squares in np.linalg.norm underflow for components near 1e-157, hypot's do not)
     np.testing.assert_allclose(
-        np.linalg.norm(fr.vectors_to_local(p), axis=-1), np.linalg.norm(p, axis=-1), rtol=1e-12
+        np.hypot(*fr.vectors_to_local(p).T), np.hypot(*p.T), rtol=1e-12
     )
     np.testing.assert_allclose(fr.points_to_local([ox, oy]), [0.0, 0.0], atol=1e-9)
     q = np.array([x, y, th, ph])
