@@ -26,7 +26,7 @@ import numpy as np
 
 from coverage_opt.errors import InvalidParameterError, ScenarioError, UnknownSolverError
 from coverage_opt.leg import LegPlan, LegVerification, plan_leg, verify_leg
-from coverage_opt.scenario import Scenario
+from coverage_opt.scenario import Scenario, SegmentSpec
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import positive
 
@@ -46,6 +46,15 @@ MAX_TRAJECTORY_SAMPLES = 1_000_000
 """Largest number of output samples :func:`sample_times` produces."""
 
 
+def _segment_of(scenario: Scenario) -> SegmentSpec:
+    """The scenario's ``[segment]`` table; a :class:`ScenarioError` if it has none."""
+    if scenario.segment is None:
+        raise ScenarioError(
+            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
+        )
+    return scenario.segment
+
+
 def plan_segment(scenario: Scenario) -> LegPlan:
     """The :class:`~coverage_opt.leg.LegPlan` of the scenario's ``[segment]`` (from ``t = 0``).
 
@@ -54,11 +63,7 @@ def plan_segment(scenario: Scenario) -> LegPlan:
     ScenarioError
         If the scenario has no ``[segment]`` table.
     """
-    seg = scenario.segment
-    if seg is None:
-        raise ScenarioError(
-            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
-        )
+    seg = _segment_of(scenario)
     return plan_leg(
         seg.start,
         seg.goal,
@@ -274,11 +279,7 @@ def replan_segment(scenario: Scenario, solver: str, *, dt: float) -> Any:
     """
     from coverage_opt.trajectory.replan import run_replanning
 
-    seg = scenario.segment
-    if seg is None:
-        raise ScenarioError(
-            f"scenario {scenario.name!r} has no [segment] table; the segment command needs one"
-        )
+    seg = _segment_of(scenario)
     planner = scenario.planner
     return run_replanning(
         seg.start,
