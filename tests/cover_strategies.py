@@ -7,7 +7,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
-from coverage_opt.region import Region
+from coverage_opt.cover.region import Region
 
 
 def _convex(rng: np.random.Generator, n: int, scale: float, aspect: float) -> np.ndarray:

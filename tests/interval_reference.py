@@ -1,7 +1,7 @@
 """Reference copy of the ``interval`` solver before its fused kernel (commit 311ea51).
 
 Kept verbatim (per-step numpy code, one call per quantity) as the oracle of the property test in
-``tests/test_interval_kernel.py``: the fused kernel of
+``tests/trajectory/test_interval_kernel.py``: the fused kernel of
 :mod:`coverage_opt.trajectory.solvers.interval` must give the same intervals and the same answer
 up to round-off. Not used by the package.
 """

@@ -1,6 +1,7 @@
 """Reference copy of ``build_problem`` before its fused rewrite (commit 311ea51).
 
-The straightforward formulation, kept as the oracle of ``tests/test_interval_kernel.py``: the
+The straightforward formulation, kept as the oracle of
+``tests/trajectory/test_interval_kernel.py``: the
 package's :func:`coverage_opt.trajectory.problem.build_problem` must produce the same arrays.
 Not used by the package.
 """
@@ -15,8 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.chained import INDEX_ORDER, Index, PolynomialFamily
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.chained import INDEX_ORDER, Index, PolynomialFamily
+from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.trajectory.problem import (
     DEFAULT_MAX_HEADING,
     GRAZE_TOL,
@@ -26,7 +28,6 @@ from coverage_opt.trajectory.problem import (
     TrajectoryProblem,
 )
 from coverage_opt.types import FloatArray
-from coverage_opt.vehicle import Vehicle
 
 
 def _frozen(arr: ArrayLike) -> FloatArray:

@@ -11,7 +11,7 @@ Like with like
 --------------
 The Dubins model is the **rear-axle midpoint** of a car-like robot: it moves along its heading
 and turns with radius ``l / tan(phi)``, so with the steering limit ``phi_max`` its minimum turning
-radius is ``r = l / tan(phi_max)`` (:attr:`coverage_opt.vehicle.Vehicle.min_turning_radius`).
+radius is ``r = l / tan(phi_max)`` (:attr:`coverage_opt.motion.vehicle.Vehicle.min_turning_radius`).
 The guide point midway between the axles does *not* obey that model (it slips sideways by
 ``(l/2) thetadot`` and turns on the larger radius ``sqrt(r^2 + (l/2)^2)``). So a leg's executed
 length must be measured on the rear-axle curve and compared with the Dubins distance between the

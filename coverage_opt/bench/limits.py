@@ -52,10 +52,10 @@ __all__ = [
 ]
 
 REQUIRES: tuple[str, ...] = (
-    "coverage_opt.region",
-    "coverage_opt.cover",
-    "coverage_opt.patrol",
-    "coverage_opt.leg",
+    "coverage_opt.cover.region",
+    "coverage_opt.cover.paper",
+    "coverage_opt.patrol.path",
+    "coverage_opt.motion.leg",
 )
 
 KERSHNER = 2.0 * math.pi * math.sqrt(3.0) / 9.0
@@ -117,21 +117,21 @@ def _polygon_area(p: np.ndarray) -> float:
 
 def unit_region(name: str, area: float) -> Any:
     """Region ``name`` of :data:`REGIONS` scaled to ``area`` [m^2]."""
-    from coverage_opt.region import Region
+    from coverage_opt.cover.region import Region
 
     shape = REGIONS[name]
     return Region.from_vertices(shape * math.sqrt(area / _polygon_area(shape)))
 
 
 def _available_modes() -> set[str]:
-    from coverage_opt import cover
+    from coverage_opt.cover import paper as cover
 
     return set(getattr(cover, "MODES", ("paper",)))
 
 
 def kershner_rows(profile: str, radius: float = 1.0, say: Callable[[str], None] = print) -> list:
     """One row per (mode, region, size): N, area, density ratio, completeness, time."""
-    from coverage_opt.cover import cover_region
+    from coverage_opt.cover.paper import cover_region
 
     modes = _available_modes()
     rows = []
@@ -167,8 +167,8 @@ def kershner_rows(profile: str, radius: float = 1.0, say: Callable[[str], None] 
 
 def patrol_rows(profile: str, radius: float = 1.0) -> list[dict[str, Any]]:
     """Complete-patrol length against (N - 1) sqrt(3) R_c, and the paper walk's visited fraction."""
-    from coverage_opt.cover import cover_region
-    from coverage_opt.patrol import plan_patrol
+    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.patrol.path import plan_patrol
 
     rows = []
     for name in REGIONS:
@@ -262,11 +262,11 @@ def _choose_alpha(plan: Any, vehicle: Any) -> tuple[float, str]:
 
 def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[str, Any]:
     """Every forward leg of a complete patrol of the octagon: executed length vs Dubins."""
-    from coverage_opt.cover import cover_region
-    from coverage_opt.leg import integrate_inputs, plan_leg
-    from coverage_opt.patrol import plan_patrol
+    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.motion.leg import integrate_inputs, plan_leg
+    from coverage_opt.motion.vehicle import Vehicle
+    from coverage_opt.patrol.path import plan_patrol
     from coverage_opt.types import Pose
-    from coverage_opt.vehicle import Vehicle
 
     vehicle = Vehicle()
     r_min = vehicle.min_turning_radius

@@ -6,15 +6,16 @@ and Step 4 of the paper mode drops centres), scaled so that ``area / (3 sqrt(3)/
 area of one hexagonal cell) equals the target -- and measures, **in a fresh child process**
 (:func:`coverage_opt.bench.timing.run_isolated`, so one decade's memory cannot inflate the next):
 
-* ``rectangle``: :func:`coverage_opt.geometry.min_area_rectangle`;
-* ``cover``: :func:`coverage_opt.cover.cover_region` in ``paper`` mode -- rectangle, hexagonal
+* ``rectangle``: :func:`coverage_opt.cover.geometry.min_area_rectangle`;
+* ``cover``: :func:`coverage_opt.cover.paper.cover_region` in ``paper`` mode -- rectangle, hexagonal
   pattern, Step 4, **and** the exact certificate, which ``cover_region`` always computes;
-* ``certificate``: :func:`coverage_opt.certificate.certify` alone on the same centres (the part
+* ``certificate``: :func:`coverage_opt.cover.certificate.certify` alone on the same centres (the
+  part
   of ``cover`` spent proving coverage);
 * ``delaunay``: the Qhull Delaunay triangulation (:class:`scipy.spatial.Delaunay`) of the
   certificate's sites alone -- the part of ``certificate`` that cProfile cannot see (it runs
   inside a compiled constructor and is booked as the Python caller's own time);
-* ``patrol``: :func:`coverage_opt.patrol.plan_patrol` in ``complete`` mode.
+* ``patrol``: :func:`coverage_opt.patrol.path.plan_patrol` in ``complete`` mode.
 
 Times are medians of ``repeats`` runs (:func:`~coverage_opt.bench.timing.time_call`; the
 growth ratios stored for the regression check use the fastest repeat instead, the least
@@ -46,11 +47,11 @@ from coverage_opt.bench.timing import rss_high_water, run_isolated, time_call, t
 __all__ = ["REQUIRES", "run", "bench_region", "measure_decade", "growth_per_decade"]
 
 REQUIRES: tuple[str, ...] = (
-    "coverage_opt.region",
-    "coverage_opt.geometry",
-    "coverage_opt.cover",
-    "coverage_opt.certificate",
-    "coverage_opt.patrol",
+    "coverage_opt.cover.region",
+    "coverage_opt.cover.geometry",
+    "coverage_opt.cover.paper",
+    "coverage_opt.cover.certificate",
+    "coverage_opt.patrol.path",
 )
 
 RADIUS = 1.0
@@ -84,9 +85,9 @@ def bench_region(target_disks: float, radius: float = RADIUS) -> Any:
 
     Returns
     -------
-    coverage_opt.region.Region
+    coverage_opt.cover.region.Region
     """
-    from coverage_opt.region import Region
+    from coverage_opt.cover.region import Region
 
     unit = np.column_stack([_RADII * np.cos(_ANGLES), _RADII * np.sin(_ANGLES)])
     x, y = unit[:, 0], unit[:, 1]
@@ -126,7 +127,7 @@ def _load() -> float | None:
 def _certificate_sites(region: Any, centers: np.ndarray) -> np.ndarray:
     """The sites the certificate triangulates: unique centres plus four far dummies.
 
-    Mirrors :func:`coverage_opt.certificate.certify`'s construction so that the Qhull
+    Mirrors :func:`coverage_opt.cover.certificate.certify`'s construction so that the Qhull
     triangulation -- invisible to cProfile, which sees only the Python caller -- can be timed
     on its own.
     """
@@ -155,10 +156,10 @@ def measure_decade(
     """
     from scipy.spatial import Delaunay
 
-    from coverage_opt.certificate import certify
-    from coverage_opt.cover import cover_region
-    from coverage_opt.geometry import min_area_rectangle
-    from coverage_opt.patrol import plan_patrol
+    from coverage_opt.cover.certificate import certify
+    from coverage_opt.cover.geometry import min_area_rectangle
+    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.patrol.path import plan_patrol
 
     small = bench_region(200)  # warm-up: imports, first-call caches
     plan_patrol(cover_region(small, RADIUS, "paper"), mode="complete")

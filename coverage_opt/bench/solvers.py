@@ -30,7 +30,7 @@ problem), which the per-re-plan times exclude. The issue's targets are
 x 200 samples.
 
 The suite also measures the **whole-patrol planning time against its simulated duration** when
-:mod:`coverage_opt.simulate` is present (see :func:`patrol_planning`).
+:mod:`coverage_opt.sim.simulate` is present (see :func:`patrol_planning`).
 """
 
 from __future__ import annotations
@@ -97,9 +97,9 @@ def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[
     seed : int
         Seed of the :class:`numpy.random.Generator` drawing headings and obstacles.
     """
-    from coverage_opt.chained import PolynomialFamily
+    from coverage_opt.motion.chained import PolynomialFamily
+    from coverage_opt.motion.vehicle import Vehicle
     from coverage_opt.trajectory import MeasuredObstacle, build_problem
-    from coverage_opt.vehicle import Vehicle
 
     vehicle = Vehicle()
     rng = np.random.default_rng(seed)
@@ -296,7 +296,7 @@ def _scenario_path() -> Any:
 def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | None:
     """Total planning time of a whole simulated patrol against its simulated duration.
 
-    Runs :func:`coverage_opt.simulate.simulate` on :data:`PATROL_SCENARIO` once per solver
+    Runs :func:`coverage_opt.sim.simulate.simulate` on :data:`PATROL_SCENARIO` once per solver
     (same seed, so the same movers). ``None`` when the simulation stage or the scenario is
     missing.
 
@@ -309,8 +309,8 @@ def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | N
         coverage, wall time; and the executed legs for the Dubins comparison (``legs``).
     """
     try:
-        from coverage_opt.scenario import load_scenario
-        from coverage_opt.simulate import patrol_config, simulate
+        from coverage_opt.scenario.spec import load_scenario
+        from coverage_opt.sim.simulate import patrol_config, simulate
     except ImportError:
         return None
     path = _scenario_path()
@@ -386,7 +386,9 @@ def add_patrol(
                     "max_steer_ratio": summarize([g["max_steer_ratio"] for g in legs]),
                 }
     elif "solvers.realtime_factor" not in skipped:
-        skipped["solvers.realtime_factor"] = "coverage_opt.simulate or its scenario not available"
+        skipped["solvers.realtime_factor"] = (
+            "coverage_opt.sim.simulate or its scenario not available"
+        )
 
 
 def run(

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     from matplotlib.animation import PillowWriter
 
-    from coverage_opt.animate import animate_run
+    from coverage_opt.sim.animate import animate_run
     from coverage_opt.validate import integer_at_least
 
     fps = integer_at_least(args.fps, "--fps", 1)

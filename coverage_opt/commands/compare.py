@@ -65,7 +65,12 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
-    from coverage_opt.comparison import format_summary, iter_records, load_suite, summarize
+    from coverage_opt.experiments.comparison import (
+        format_summary,
+        iter_records,
+        load_suite,
+        summarize,
+    )
     from coverage_opt.experiments.meta import environment, git_commit
 
     suite = load_suite(args.suite)

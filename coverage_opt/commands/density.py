@@ -36,7 +36,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``coverage-opt density``."""
-    from coverage_opt.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
+    from coverage_opt.cover.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
 
     radius = positive(args.radius, "--radius", text=True)
     sizes = [positive(s, "--sizes", text=True) for s in args.sizes or ()] or DEFAULT_SIZES

@@ -13,7 +13,7 @@ from coverage_opt.types import Pose
 def register(subparsers: Any) -> None:
     """Add the ``patrol`` parser."""
     from coverage_opt.commands.cover import modes_text
-    from coverage_opt.cover import MODES
+    from coverage_opt.cover.paper import MODES
 
     parser = subparsers.add_parser(
         "patrol",
@@ -62,15 +62,15 @@ def register(subparsers: Any) -> None:
 
 
 def patrol_document(path: Any) -> dict[str, Any]:
-    """The JSON object of a :class:`~coverage_opt.patrol.PatrolPath`.
+    """The JSON object of a :class:`~coverage_opt.patrol.path.PatrolPath`.
 
     Keys: ``waypoints`` (``[x, y, theta]`` per waypoint, in driving order, re-visits included),
     ``route`` (the centre index of each waypoint), ``order`` (centres in the order of their first
     visit), ``centers``, ``length``, ``visited_fraction``, ``jumps``, ``jump_length``, ``gears``,
     ``kinds``, ``closed``, ``mode``, ``radius``, ``cover_mode``, ``metrics`` and ``check`` (the
-    problems :func:`~coverage_opt.patrol.check_patrol` found; empty when the path is valid).
+    problems :func:`~coverage_opt.patrol.path.check_patrol` found; empty when the path is valid).
     """
-    from coverage_opt.patrol import check_patrol
+    from coverage_opt.patrol.path import check_patrol
 
     return {
         "waypoints": path.poses,
@@ -94,9 +94,9 @@ def patrol_document(path: Any) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
-    from coverage_opt.cover import cover_region
-    from coverage_opt.patrol import plan_patrol
-    from coverage_opt.region import load_region
+    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.region import load_region
+    from coverage_opt.patrol.path import plan_patrol
 
     start = None
     if args.start is not None:

@@ -6,8 +6,8 @@ import argparse
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.scenario import load_scenario
-from coverage_opt.segment import run_segment
+from coverage_opt.scenario.spec import load_scenario
+from coverage_opt.trajectory.segment import run_segment
 from coverage_opt.trajectory.solvers import SOLVER_NAMES
 
 

@@ -43,9 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._util import print_json, to_jsonable
     from coverage_opt.experiments.runner import resolve_path
-    from coverage_opt.export import run_geojson, run_to_dict, trajectory_csv
-    from coverage_opt.scenario import load_scenario
-    from coverage_opt.simulate import patrol_config, simulate
+    from coverage_opt.scenario.spec import load_scenario
+    from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
+    from coverage_opt.sim.simulate import patrol_config, simulate
 
     path = resolve_path(args.scenario, None)
     config = patrol_config(load_scenario(path))

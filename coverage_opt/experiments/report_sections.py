@@ -537,7 +537,7 @@ def section_solvers(ctx: Any) -> list[Any] | None:
     recs = [r["result"] for r in ctx.kind("compare") if r.get("status") == "ok"]
     if not recs:
         return None
-    from coverage_opt.comparison import summarize
+    from coverage_opt.experiments.comparison import summarize
 
     summary = summarize(recs)
     solvers = [row["solver"] for row in summary["solvers"]]

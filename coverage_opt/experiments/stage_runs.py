@@ -44,7 +44,7 @@ def run_density(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     ``params``: ``sizes`` (heights in units of R_c), ``aspects`` (x_w / y_w), ``radius`` [m],
     ``check_limit`` (certify patterns up to this many disks).
     """
-    from coverage_opt.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
+    from coverage_opt.cover.density import DEFAULT_ASPECTS, DEFAULT_SIZES, density_table
 
     p = _params(
         params,
@@ -70,8 +70,8 @@ def load_named_regions(names: list[str] | None = None, source: str = "builtin:re
 
     import shapely
 
+    from coverage_opt.cover.region import Region
     from coverage_opt.experiments.runner import resolve_path
-    from coverage_opt.region import Region
 
     with open(resolve_path(source, None), "rb") as fh:
         doc = tomllib.load(fh)
@@ -98,8 +98,8 @@ def run_cover_modes(scenario, *, solver=None, seed=None, params) -> dict[str, An
     ``radius`` [m], ``min_options`` (options of the ``min`` mode), ``figure_region`` (the region
     whose four covers are drawn; default the first).
     """
-    from coverage_opt.cover import cover_region
-    from coverage_opt.cover_modes import cover_comparison
+    from coverage_opt.cover.modes import cover_comparison
+    from coverage_opt.cover.paper import cover_region
 
     p = _params(
         params,
@@ -138,7 +138,7 @@ def run_cover_modes(scenario, *, solver=None, seed=None, params) -> dict[str, An
 
 def run_square_cover(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """Unit square, n = 1..12: disks each cover mode needs at the best-known radius r(n)."""
-    from coverage_opt.cover_modes import square_table
+    from coverage_opt.cover.modes import square_table
 
     p = _params(params, {"ns": list(range(1, 13)), "min_options": {}}, "square_cover")
     t0 = time.perf_counter()
@@ -152,8 +152,8 @@ def run_patrol(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     ``params``: ``regions`` (names; default all), ``radius`` [m], ``cover`` (cover mode),
     ``closed``.
     """
-    from coverage_opt.cover import cover_region
-    from coverage_opt.patrol import plan_patrol
+    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.patrol.path import plan_patrol
 
     p = _params(
         params,
@@ -201,15 +201,15 @@ def run_patrol(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
 def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """One leg of a segment scenario, planned with a solver (issues 5 and 6).
 
-    The result is what :func:`coverage_opt.segment.run_segment` returns (the executed
+    The result is what :func:`coverage_opt.trajectory.segment.run_segment` returns (the executed
     trajectory goes to the artifact, the rest into the record), plus the scenario's obstacles
     with their true motion sampled over the leg for the report's figure. ``params``: ``dt``
     [s] (output sample period).
     """
     import numpy as np
 
-    from coverage_opt.scenario import scenario_from_dict
-    from coverage_opt.segment import run_segment as segment_run
+    from coverage_opt.scenario.spec import scenario_from_dict
+    from coverage_opt.trajectory.segment import run_segment as segment_run
 
     p = _params(params, {"dt": 0.02}, "segment")
     sc = scenario_from_dict(scenario or {}, default_name="segment")
@@ -241,15 +241,15 @@ def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
 
 
 def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
-    """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.simulate.simulate`).
+    """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.sim.simulate.simulate`).
 
     The record gets the metrics; the artifact is the full replayable run document
-    (:func:`coverage_opt.export.run_to_dict`, the same JSON ``coverage-opt simulate --json``
+    (:func:`coverage_opt.sim.export.run_to_dict`, the same JSON ``coverage-opt simulate --json``
     writes and ``coverage-opt animate`` reads). ``params`` may override ``[simulation]`` keys.
     """
-    from coverage_opt.export import run_to_dict
-    from coverage_opt.scenario import scenario_from_dict
-    from coverage_opt.simulate import patrol_config, simulate
+    from coverage_opt.scenario.spec import scenario_from_dict
+    from coverage_opt.sim.export import run_to_dict
+    from coverage_opt.sim.simulate import patrol_config, simulate
 
     doc = dict(scenario or {})
     if params:
@@ -264,10 +264,11 @@ def run_compare(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
 
     ``params``: ``suite`` (suite TOML, default the built-in copy of
     ``experiments/solver_comparison.toml``), ``case`` (index into the suite's cases: generated
-    first, then named), ``dt`` [s]. The result is :func:`coverage_opt.comparison.run_case`'s
+    first, then named), ``dt`` [s]. The result is
+    :func:`coverage_opt.experiments.comparison.run_case`'s
     record plus ``case_index`` and ``suite``.
     """
-    from coverage_opt.comparison import load_suite, run_case
+    from coverage_opt.experiments.comparison import load_suite, run_case
     from coverage_opt.experiments.runner import resolve_path
 
     p = _params(

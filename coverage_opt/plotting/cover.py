@@ -14,8 +14,8 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-    from coverage_opt.cover import DiskCover
-    from coverage_opt.region import Region
+    from coverage_opt.cover.paper import DiskCover
+    from coverage_opt.cover.region import Region
 
 __all__ = ["draw_region", "draw_cover", "draw_density"]
 
@@ -113,13 +113,13 @@ def draw_density(ax: Axes, rows: Sequence[dict[str, Any]]) -> list[Any]:
     Parameters
     ----------
     rows : sequence of dict
-        Rows of :func:`coverage_opt.density.density_table`.
+        Rows of :func:`coverage_opt.cover.density.density_table`.
 
     Returns
     -------
     list of Artist
     """
-    from coverage_opt.cover import DENSITY_LIMIT
+    from coverage_opt.cover.paper import DENSITY_LIMIT
 
     artists: list[Any] = []
     aspects = sorted({r["x_w"] / r["y_w"] for r in rows})

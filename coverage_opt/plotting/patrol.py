@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from coverage_opt.patrol import PatrolPath
+    from coverage_opt.patrol.path import PatrolPath
 
 __all__ = ["draw_patrol"]
 
@@ -55,7 +55,7 @@ def draw_patrol(
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
 
-    from coverage_opt.patrol import LEG_JUMP, LEG_RETURN
+    from coverage_opt.patrol.path import LEG_JUMP, LEG_RETURN
 
     artists: list[Any] = []
     cover = path.cover

@@ -65,7 +65,7 @@ def _region_polygon(doc: dict[str, Any]):
 
 def _obstacle_positions(doc: dict[str, Any], t: float) -> np.ndarray:
     """Exact true centres at ``t`` from the exported schedules."""
-    from coverage_opt.obstacles import Obstacle
+    from coverage_opt.trajectory.obstacles import Obstacle
 
     out = []
     for ob in doc["obstacles"]:

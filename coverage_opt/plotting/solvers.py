@@ -9,7 +9,7 @@
 * :func:`draw_min_clearance` - minimum clearance of the executed runs per solver.
 
 Each takes an Axes, returns the artists and never shows or saves. The record-based ones read
-comparison records only (:mod:`coverage_opt.comparison`).
+comparison records only (:mod:`coverage_opt.experiments.comparison`).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.leg import LegPlan
+from coverage_opt.motion.leg import LegPlan
 
 __all__ = ["draw_leg", "draw_leg_signals"]
 
@@ -52,7 +52,8 @@ def draw_leg(
     leg_frame : bool
         Draw the leg frame's x axis (start rear axle to goal rear axle, dotted).
     integrated : array_like (n, 4), optional
-        Integrated states (e.g. from :func:`coverage_opt.leg.integrate_inputs`) drawn as dots.
+        Integrated states (e.g. from :func:`coverage_opt.motion.leg.integrate_inputs`) drawn as
+        dots.
     color, label : str, optional
         Line colour and legend label of the guide-point path.
 

@@ -4,7 +4,7 @@ A plan (first plan of a leg or a re-plan at time ``t_now``) is described in the 
 (origin at the leg start's rear axle, x axis towards the goal's rear axle) by
 
 * the chained state now ``z_now = (z1, z2, z3, z4)`` and at the goal ``z_goal``, joined by the
-  family ``F(z1; alpha) = F0(z1) + alpha * d(z1)`` of :mod:`coverage_opt.chained`, where
+  family ``F(z1; alpha) = F0(z1) + alpha * d(z1)`` of :mod:`coverage_opt.motion.chained`, where
   ``alpha = a6 D^6`` is the **normalised free coefficient** (``D = z1_goal - z1_now``) and
   ``d(z1) = s^3 (s - 1)^3 < 0`` for ``s = (z1 - z1_now) / D`` in ``(0, 1)``;
 * ``z1`` moving linearly in time, ``z1(tau) = z1_now + v1 tau``, ``v1 = D / (t_arrival - t_now)``,
@@ -15,10 +15,10 @@ A plan (first plan of a leg or a re-plan at time ``t_now``) is described in the 
 Everything the solvers need is precomputed here, in the variable ``alpha``:
 
 **Index.** ``J(alpha) = q2 alpha^2 + q1 alpha + q0`` (exact, from
-:meth:`~coverage_opt.chained.PolynomialFamily.index_quadratic`), minimiser ``alpha_star``.
+:meth:`~coverage_opt.motion.chained.PolynomialFamily.index_quadratic`), minimiser ``alpha_star``.
 
 **Clearance (sufficient, on the rear axle p = (z1, z4)).** With margin
-``rho_i = r_i + r0 + l/2`` (:meth:`~coverage_opt.vehicle.Vehicle.clearance_margin`; ERRATA: a
+``rho_i = r_i + r0 + l/2`` (:meth:`~coverage_opt.motion.vehicle.Vehicle.clearance_margin`; ERRATA: a
 sufficient condition for the true constraint (2) on the guide point), obstacle ``i`` can only be
 hit while the x-separation ``Dx(tau) = (z1_now - x_i) + (v1 - vx_i) tau`` satisfies
 ``|Dx| <= rho_i`` (**time criterion first**, method notes §4): that closed window, intersected
@@ -88,10 +88,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.chained import INDEX_ORDER, Index, PolynomialFamily
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.chained import INDEX_ORDER, Index, PolynomialFamily
+from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.types import FloatArray
-from coverage_opt.vehicle import Vehicle
 
 __all__ = [
     "MeasuredObstacle",

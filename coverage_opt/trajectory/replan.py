@@ -6,14 +6,15 @@ A leg from ``start`` to ``goal`` is executed in steps of ``Ts``:
    the velocity of the current schedule piece) and predicts it at constant velocity; velocity
    changes of the true schedule are not known in advance;
 2. it re-plans from the robot's current (integrated) state with the same goal and arrival time
-   (:func:`coverage_opt.leg.plan_leg` in the first plan's leg frame), builds the
+   (:func:`coverage_opt.motion.leg.plan_leg` in the first plan's leg frame), builds the
    :class:`~coverage_opt.trajectory.problem.TrajectoryProblem` and asks the chosen solver for
    ``a6`` (warm start: the previous ``a6``, which is invariant under re-planning in the same
    frame; tie-break: the previous side);
 3. every answer goes through the independent verifier (:func:`~.verify.verify`) against the
    prediction; only a verified answer is driven;
 4. the robot executes the plan's inputs ``(u1, u2)`` for ``Ts`` through the integrated model (12)
-   (:func:`coverage_opt.leg.integrate_inputs`, open loop); the end state starts the next step,
+   (:func:`coverage_opt.motion.leg.integrate_inputs`, open loop); the end state starts the next
+   step,
    so position, heading and steering angle are continuous and each new plan starts on the
    executed state (the path stays C2).
 
@@ -47,7 +48,7 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
 
 When the robot has left the leg frame's chart (an escape turned it more than ``pi/2`` off the
 leg direction, or backed it out), the leg is re-planned in a new frame from the current pose to
-the same goal (``"reframe"``, like the start legs of :mod:`coverage_opt.simulate`); when even
+the same goal (``"reframe"``, like the start legs of :mod:`coverage_opt.sim.simulate`); when even
 that is impossible (the goal more than ``pi/2`` off the heading) the run stops (``"abort"``,
 ``arrived = False``) unless an obstacle is predicted to hit the held robot, in which case it
 escapes first.
@@ -69,17 +70,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.chained import Index
 from coverage_opt.errors import CoverageOptError, InvalidParameterError, SingularityError
-from coverage_opt.leg import LegFrame, LegPlan, integrate_inputs, plan_leg, wrap_angle
-from coverage_opt.obstacles import Obstacle
+from coverage_opt.motion.chained import Index
+from coverage_opt.motion.leg import LegFrame, LegPlan, integrate_inputs, plan_leg, wrap_angle
+from coverage_opt.motion.vehicle import Vehicle, state_to_chained
 from coverage_opt.trajectory.escape import PredictedObstacle, choose_escape, drive_primitive
+from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
 from coverage_opt.trajectory.verify import Verification, verify
 from coverage_opt.types import FloatArray, Pose
-from coverage_opt.vehicle import Vehicle, state_to_chained
 
 __all__ = [
     "ReplanRecord",
@@ -400,7 +401,7 @@ def run_replanning(
         Planned arrival ``T`` [s] (absolute); default: ``t_start`` + rear-axle distance / speed.
     sense : callable, optional
         ``sense(t, state) -> measurements`` with ``center``, ``velocity`` (world), ``radius``
-        and optionally ``index`` (e.g. :class:`coverage_opt.world.Measurement`): what the
+        and optionally ``index`` (e.g. :class:`coverage_opt.sim.world.Measurement`): what the
         planner knows at ``t`` (range-limited, noisy sensors). Default: every obstacle of
         ``obstacles`` measured exactly (:meth:`Obstacle.measure`).
     measure : callable, optional
@@ -431,7 +432,7 @@ def run_replanning(
         ``Omega``: escape primitives leaving it are ranked last.
     mirrored : bool
         The states are those of the mirrored car of a reverse leg
-        (:func:`coverage_opt.simulate.mirror_states`): the fallbacks' own clearance predictions
+        (:func:`coverage_opt.sim.simulate.mirror_states`): the fallbacks' own clearance predictions
         (hold, escape) put the body disk on the real robot's guide point.
 
     Returns
@@ -441,7 +442,7 @@ def run_replanning(
     Raises
     ------
     InvalidParameterError, SingularityError
-        Bad input (as :func:`coverage_opt.leg.plan_leg`), unknown solver options.
+        Bad input (as :func:`coverage_opt.motion.leg.plan_leg`), unknown solver options.
     UnknownSolverError
         Unknown ``solver``.
     """
@@ -911,7 +912,7 @@ def execute_leg(
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
     ``escape``, ``escape_horizon``, ``region``, ``mirrored``) for
-    executors such as :func:`coverage_opt.simulate.replan_executor`.
+    executors such as :func:`coverage_opt.sim.simulate.replan_executor`.
 
     Returns
     -------

@@ -8,7 +8,8 @@ the whole remaining horizon:
 
 * the **true constraint (2)** on the guide point, ``|O(tau) - O_i(tau)| >= r0 + r_i``, with
   ``O`` obtained from the polynomial path through the chained-to-state map
-  (:func:`coverage_opt.vehicle.chained_to_state`) and ``O_i`` the constant-velocity prediction;
+  (:func:`coverage_opt.motion.vehicle.chained_to_state`) and ``O_i`` the constant-velocity
+  prediction;
   every local minimum of the sampled distance is refined by a bounded Brent search
   (:func:`scipy.optimize.minimize_scalar`);
 * the **sufficient rear-axle margin** the solvers use, ``|p(tau) - O_i(tau)| >= r_i + r0 + l/2``
@@ -32,12 +33,12 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from scipy.optimize import minimize_scalar
 
-from coverage_opt.chained import PolynomialFamily
+from coverage_opt.motion.chained import PolynomialFamily
+from coverage_opt.motion.vehicle import chained_to_state
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import finite, integer_at_least
-from coverage_opt.vehicle import chained_to_state
 
 __all__ = ["Verification", "verify", "verify_result"]
 

@@ -1,0 +1,799 @@
+"""One leg of the patrol: leg frame, time-parametrised chained-form plan, and its verification.
+
+A leg joins two guide-point poses A and B (seed Sec. III-C). It is planned in a **leg frame**
+(:class:`LegFrame`) whose origin is A's rear-axle point and whose x axis points at B's rear-axle
+point, so ``z1`` increases along the leg from ``0`` to ``D`` (the rear-axle distance) and the
+polynomial coefficients stay O(1) (ERRATA: raw powers of world coordinates are ill-conditioned).
+
+:func:`plan_leg` builds a :class:`LegPlan`: the one-parameter family
+``z4 = F(z1; alpha) = F0(z1) + a6 h(z1)`` of :class:`~coverage_opt.motion.chained.PolynomialFamily`
+(``alpha = a6 D^6``) together with the time law of method notes §3,
+
+    z1(t) = z1^k + v1 (t - t^k),   v1 = (z1^f - z1^k) / (T - t^k),
+    z2 = F'', z3 = F', z4 = F,     v2(t) = F'''(z1(t)) v1,
+
+mapped back to the guide-point state ``q = (x, y, theta, phi)`` and the wheel inputs
+``(u1, u2)`` with the corrected maps (14)/(15) of :mod:`coverage_opt.motion.vehicle`. The same
+function
+re-plans from an intermediate state ``z^k`` at time ``t^k`` with the same goal and arrival time
+(:func:`replan`), which is what the re-planning loop calls every ``Ts``.
+
+A plan stores the family, not a chosen coefficient: every evaluation method takes the normalised
+coefficient ``alpha``. ``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant
+under re-planning in the same frame; ``alpha`` is not (it scales with the remaining ``D^6``).
+
+:func:`integrate_inputs` and :func:`verify_leg` are the independent check: they integrate the true
+kinematic model (12) (:func:`coverage_opt.motion.vehicle.kinematics`, world coordinates) under the
+planned inputs as functions of time (open loop) and compare with the plan.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+from numpy.typing import ArrayLike
+
+from coverage_opt.errors import InvalidParameterError, SingularityError
+from coverage_opt.motion.chained import Index, PolynomialFamily
+from coverage_opt.motion.vehicle import (
+    Vehicle,
+    chained_to_inputs,
+    chained_to_state,
+    guide_to_rear,
+    kinematics,
+    state_to_chained,
+)
+from coverage_opt.types import FloatArray, Pose
+from coverage_opt.validate import finite, finite_array, integer_at_least, positive
+
+__all__ = [
+    "LegFrame",
+    "LegPlan",
+    "LegVerification",
+    "plan_leg",
+    "replan",
+    "integrate_inputs",
+    "verify_leg",
+    "wrap_angle",
+]
+
+_HALF_PI = 0.5 * math.pi
+Coords = Literal["world", "local", "chained"]
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Wrap angles to ``[-pi, pi]`` [rad].
+
+    Examples
+    --------
+    >>> float(wrap_angle(3 * math.pi / 2))
+    -1.5707963267948966
+    """
+    a = np.asarray(angle, dtype=float)
+    return np.asarray(np.remainder(a + math.pi, 2.0 * math.pi) - math.pi, dtype=float)
+
+
+def _require_chart(rel: float, which: str, what: str, reference: str) -> None:
+    """Raise unless the relative heading ``rel`` lies in ``(-pi/2, pi/2)``."""
+    if abs(rel) >= _HALF_PI:
+        excess = abs(rel) - _HALF_PI
+        raise SingularityError(
+            f"{which} pose {what} {rel:+.6g} rad ({math.degrees(rel):+.4g} deg) from {reference};"
+            f" it must lie within (-pi/2, pi/2) of it, and exceeds that by {excess:.4g} rad "
+            f"({math.degrees(excess):.4g} deg)"
+        )
+
+
+# ====================================================================== leg frame
+@dataclass(frozen=True, slots=True)
+class LegFrame:
+    """Local frame of one leg: origin at A's rear axle, x axis towards B's rear axle.
+
+    Build it with :meth:`from_poses`. World and local coordinates are related by
+    ``world = origin + R(angle) local``.
+
+    Attributes
+    ----------
+    origin : (float, float)
+        World position of the start pose's rear-axle point [m].
+    angle : float
+        Leg direction ``psi`` in the world frame, in ``[-pi, pi]`` [rad].
+    length : float
+        Distance ``D`` between the rear-axle points of the two poses [m], ``> 0``; the goal's
+        ``z1`` in this frame.
+
+    Examples
+    --------
+    >>> fr = LegFrame.from_poses(Pose(0.5, 0.0, 0.0), Pose(4.5, 3.0, 0.0), wheelbase=1.0)
+    >>> fr.origin, round(fr.angle, 6), round(fr.length, 12)
+    ((0.0, 0.0), 0.643501, 5.0)
+    >>> fr.points_to_local([4.5, 3.0]).round(12).tolist()  # the goal's guide point
+    [5.4, -0.3]
+    """
+
+    origin: tuple[float, float]
+    angle: float
+    length: float
+
+    def __post_init__(self) -> None:
+        ox, oy = (finite(v, "LegFrame.origin", unit="m") for v in self.origin)
+        object.__setattr__(self, "origin", (ox, oy))
+        object.__setattr__(self, "angle", finite(self.angle, "LegFrame.angle", unit="rad"))
+        object.__setattr__(self, "length", positive(self.length, "LegFrame.length", unit="m"))
+
+    @classmethod
+    def from_poses(cls, start: Pose, goal: Pose, wheelbase: float) -> LegFrame:
+        """Frame of the leg from ``start`` to ``goal`` (guide-point poses).
+
+        Parameters
+        ----------
+        start, goal : Pose
+            World guide-point poses A and B.
+        wheelbase : float
+            ``l`` [m]; the rear axle is ``l/2`` behind the guide point.
+
+        Raises
+        ------
+        InvalidParameterError
+            If the rear-axle points coincide (zero-length leg).
+        SingularityError
+            If a pose's heading is not within ``(-pi/2, pi/2)`` of the leg direction: the chained
+            form (``z3 = tan theta``) cannot represent it. The message names the pose.
+        """
+        ax, ay = guide_to_rear(start.x, start.y, start.theta, wheelbase)
+        bx, by = guide_to_rear(goal.x, goal.y, goal.theta, wheelbase)
+        dx, dy = float(bx - ax), float(by - ay)
+        length = math.hypot(dx, dy)
+        scale = max(1.0, abs(float(ax)), abs(float(ay)), abs(float(bx)), abs(float(by)))
+        if length <= 1e-9 * scale:
+            raise InvalidParameterError(
+                "zero-length leg: the rear-axle points of the start pose "
+                f"({start.x:g}, {start.y:g}, {start.theta:g}) and the goal pose "
+                f"({goal.x:g}, {goal.y:g}, {goal.theta:g}) coincide "
+                f"(distance {length:.3g} m); a leg needs z1 to change"
+            )
+        frame = cls(origin=(float(ax), float(ay)), angle=math.atan2(dy, dx), length=length)
+        frame.check_heading(start.theta, "start")
+        frame.check_heading(goal.theta, "goal")
+        return frame
+
+    # ------------------------------------------------------------------ headings
+    def heading_to_local(self, theta: ArrayLike) -> FloatArray:
+        """World heading to the local heading, wrapped to ``[-pi, pi]`` [rad]."""
+        return wrap_angle(np.asarray(theta, dtype=float) - self.angle)
+
+    def heading_to_world(self, theta: ArrayLike) -> FloatArray:
+        """Local heading to the world heading ``theta + psi`` (not wrapped, so continuous) [rad]."""
+        return np.asarray(theta, dtype=float) + self.angle
+
+    def check_heading(self, theta: float, which: str) -> float:
+        """Return the local heading of a world heading, or raise if it is outside the chart.
+
+        Parameters
+        ----------
+        theta : float
+            World heading [rad].
+        which : str
+            Name of the pose for the message (``"start"``, ``"goal"``, ``"current"``).
+
+        Raises
+        ------
+        SingularityError
+            If ``|theta - psi|`` (wrapped) is not below ``pi/2``.
+        """
+        rel = float(self.heading_to_local(theta))
+        _require_chart(
+            rel,
+            which,
+            f"heading {float(theta):.6g} rad is",
+            f"the leg direction {self.angle:.6g} rad",
+        )
+        return rel
+
+    # ------------------------------------------------------------------ points, vectors
+    def _rot(self) -> tuple[float, float]:
+        return math.cos(self.angle), math.sin(self.angle)
+
+    def vectors_to_local(self, v: ArrayLike) -> FloatArray:
+        """Rotate world vectors (velocities) ``(..., 2)`` into the leg frame."""
+        v = finite_array(v, "vectors", last=2)
+        c, s = self._rot()
+        return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+    def vectors_to_world(self, v: ArrayLike) -> FloatArray:
+        """Rotate leg-frame vectors (velocities) ``(..., 2)`` into the world frame."""
+        v = finite_array(v, "vectors", last=2)
+        c, s = self._rot()
+        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+    def points_to_local(self, p: ArrayLike) -> FloatArray:
+        """World points ``(..., 2)`` [m] to leg-frame points [m]."""
+        p = finite_array(p, "points", last=2)
+        return self.vectors_to_local(p - np.asarray(self.origin))
+
+    def points_to_world(self, p: ArrayLike) -> FloatArray:
+        """Leg-frame points ``(..., 2)`` [m] to world points [m]."""
+        return self.vectors_to_world(p) + np.asarray(self.origin)
+
+    # ------------------------------------------------------------------ poses, states
+    def pose_to_local(self, pose: Pose) -> Pose:
+        """World pose to leg-frame pose (heading wrapped to ``[-pi, pi]``)."""
+        x, y = self.points_to_local([pose.x, pose.y])
+        return Pose(float(x), float(y), float(self.heading_to_local(pose.theta)))
+
+    def pose_to_world(self, pose: Pose) -> Pose:
+        """Leg-frame pose to world pose (heading ``theta + psi``, not wrapped)."""
+        x, y = self.points_to_world([pose.x, pose.y])
+        return Pose(float(x), float(y), float(self.heading_to_world(pose.theta)))
+
+    def states_to_local(self, q: ArrayLike) -> FloatArray:
+        """World states ``(..., 4) = (x, y, theta, phi)`` to leg-frame states (phi unchanged)."""
+        q = finite_array(q, "states", last=4)
+        xy = self.points_to_local(q[..., :2])
+        return np.concatenate(
+            [xy, self.heading_to_local(q[..., 2])[..., None], q[..., 3:4]], axis=-1
+        )
+
+    def states_to_world(self, q: ArrayLike) -> FloatArray:
+        """Leg-frame states ``(..., 4)`` to world states (heading not wrapped, phi unchanged)."""
+        q = finite_array(q, "states", last=4)
+        xy = self.points_to_world(q[..., :2])
+        return np.concatenate(
+            [xy, self.heading_to_world(q[..., 2])[..., None], q[..., 3:4]], axis=-1
+        )
+
+
+# ====================================================================== plan
+@dataclass(frozen=True, slots=True)
+class LegPlan:
+    """A leg's one-parameter family with its time law; evaluate it for a coefficient ``alpha``.
+
+    Build it with :func:`plan_leg` (or :func:`replan`). All ``t`` arguments are absolute times
+    in ``[t_start, t_arrival]`` [s]; every method taking ``alpha`` evaluates the member
+    ``F = F0 + alpha s^3 (s-1)^3`` (``alpha = a6 D^6``, see :meth:`alpha_from_a6`).
+    Plans are equal (and hash alike) when all their fields are; the family compares its
+    coefficients exactly (:meth:`PolynomialFamily.__eq__`).
+
+    Attributes
+    ----------
+    frame : LegFrame
+        The leg frame (kept fixed when re-planning).
+    family : PolynomialFamily
+        ``F(z1; alpha)`` in the leg frame, from ``z_start`` to ``z_goal``.
+    vehicle : Vehicle
+    z_start, z_goal : tuple of 4 floats
+        Chained states ``(z1, z2, z3, z4)`` at ``t_start`` and at the goal (leg frame).
+    t_start, t_arrival : float
+        Planning instant ``t^k`` and arrival time ``T`` [s].
+    goal : Pose
+        World goal pose of the guide point.
+    goal_steer : float
+        Steering angle required at the goal [rad].
+    """
+
+    frame: LegFrame
+    family: PolynomialFamily
+    vehicle: Vehicle
+    z_start: tuple[float, float, float, float]
+    z_goal: tuple[float, float, float, float]
+    t_start: float
+    t_arrival: float
+    goal: Pose
+    goal_steer: float = 0.0
+
+    # ------------------------------------------------------------------ scalars
+    @property
+    def duration(self) -> float:
+        """Remaining time ``T - t^k`` [s]."""
+        return self.t_arrival - self.t_start
+
+    @property
+    def v1(self) -> float:
+        """Constant chained input ``v1 = (z1^f - z1^k) / (T - t^k)`` [m/s]."""
+        return (self.z_goal[0] - self.z_start[0]) / self.duration
+
+    @property
+    def start_state(self) -> FloatArray:
+        """World guide-point state ``(x, y, theta, phi)`` at ``t_start``."""
+        return self.frame.states_to_world(chained_to_state(self.z_start, self.vehicle.wheelbase))
+
+    @property
+    def goal_state(self) -> FloatArray:
+        """World guide-point state ``(x, y, theta, phi)`` at the goal."""
+        return self.frame.states_to_world(chained_to_state(self.z_goal, self.vehicle.wheelbase))
+
+    def alpha_from_a6(self, a6: float) -> float:
+        """Normalised coefficient ``alpha = a6 D^6`` of this plan (``D`` = remaining z1) [m]."""
+        return self.family.alpha_from_a6(a6)
+
+    def a6_from_alpha(self, alpha: float) -> float:
+        """Leading coefficient ``a6 = alpha / D^6`` of ``F`` in the leg frame [1/m^5]."""
+        return self.family.a6_from_alpha(alpha)
+
+    def optimal_alpha(self, index: Index = "length") -> float:
+        """Unconstrained minimiser of the performance index (method notes §5)."""
+        return self.family.optimal_alpha(index)
+
+    def objective(self, alpha: float, index: Index = "length") -> float:
+        """Performance index ``J(alpha)`` over the remaining leg."""
+        return self.family.index_value(alpha, index)
+
+    # ------------------------------------------------------------------ time law
+    def time_grid(self, samples: int = 201) -> FloatArray:
+        """``samples`` equally spaced times from ``t_start`` to ``t_arrival`` [s]."""
+        n = integer_at_least(samples, "samples", 2)
+        return np.linspace(self.t_start, self.t_arrival, n)
+
+    def _times(self, t: ArrayLike) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        tol = 1e-9 * max(1.0, abs(self.t_start), abs(self.t_arrival))
+        if t.size and (
+            not np.all(np.isfinite(t))
+            or float(np.min(t)) < self.t_start - tol
+            or float(np.max(t)) > self.t_arrival + tol
+        ):
+            raise InvalidParameterError(
+                f"times must lie in the plan's interval [{self.t_start:g}, {self.t_arrival:g}] s,"
+                f" got values in [{float(np.min(t)):g}, {float(np.max(t)):g}]"
+            )
+        return t
+
+    def z1(self, t: ArrayLike) -> FloatArray:
+        """``z1(t) = z1^k + v1 (t - t^k)`` [m] (leg frame)."""
+        t = self._times(t)
+        return self.z_start[0] + self.v1 * (t - self.t_start)
+
+    def chained(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """Chained states ``(z1, z2, z3, z4)(t)``, shape ``t.shape + (4,)`` (leg frame)."""
+        return self.family.chained_state(self.z1(t), alpha)
+
+    def v2(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """``v2(t) = F'''(z1(t)) v1`` [1/(m^2 s)] (ERRATA eq. 20)."""
+        return self.family.evaluate(self.z1(t), alpha, 3) * self.v1
+
+    def chained_inputs(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """Chained inputs ``(v1, v2)(t)``, shape ``t.shape + (2,)``."""
+        v2 = self.v2(t, alpha)
+        return np.stack([np.full_like(v2, self.v1), v2], axis=-1)
+
+    def states(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+        """Guide-point states ``(x, y, theta, phi)(t)``, shape ``t.shape + (4,)``.
+
+        World coordinates by default (heading ``psi + theta_local``, continuous); leg frame if
+        ``world=False``.
+        """
+        local = chained_to_state(self.chained(t, alpha), self.vehicle.wheelbase)
+        return self.frame.states_to_world(local) if world else local
+
+    def inputs(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """Wheel inputs ``(u1, u2)(t)`` [rad/s] via the corrected map (15); frame-independent."""
+        local = self.states(t, alpha, world=False)
+        return chained_to_inputs(local, self.chained_inputs(t, alpha), self.vehicle)
+
+    def input_function(self, alpha: float) -> Callable[[float], tuple[float, float]]:
+        """Scalar ``t -> (u1, u2)`` for ODE right-hand sides: :meth:`inputs` without numpy.
+
+        Same formulas as :meth:`inputs` (map (15) written with ``cos theta = 1/sqrt(1+z3^2)``,
+        ``tan phi = l z2 cos^3 theta``), evaluated by Horner's rule in pure Python because an
+        integrator calls it thousands of times; the tests hold it equal to :meth:`inputs`.
+        """
+        fam = self.family
+        d = fam.length
+        coeffs = fam.coefficients(finite(alpha, "alpha"))
+        # s-derivatives scaled to z1-derivatives, highest power first for Horner.
+        deriv = [[float(c) for c in P.polyder(coeffs, k)[::-1] / d**k] for k in (1, 2, 3)]
+        x0, z1_start, t_start, v1 = fam.x0, self.z_start[0], self.t_start, self.v1
+        wheelbase, rho = self.vehicle.wheelbase, self.vehicle.wheel_radius
+
+        def horner(c: list[float], s: float) -> float:
+            acc = 0.0
+            for a in c:
+                acc = acc * s + a
+            return acc
+
+        def u_of_t(t: float) -> tuple[float, float]:
+            s = (z1_start + v1 * (t - t_start) - x0) / d
+            f1, f2, f3 = (horner(c, s) for c in deriv)
+            cos_th = 1.0 / math.sqrt(1.0 + f1 * f1)
+            sin_th = f1 * cos_th
+            tan_phi = wheelbase * f2 * cos_th**3
+            cos2_phi = 1.0 / (1.0 + tan_phi * tan_phi)
+            sin2_phi = tan_phi * tan_phi * cos2_phi
+            u1 = v1 / (rho * cos_th)
+            u2 = -(3.0 * sin_th * sin2_phi) / (wheelbase * cos_th**2) * v1 + (
+                wheelbase * cos_th**3 * cos2_phi * f3 * v1
+            )
+            return u1, u2
+
+        return u_of_t
+
+    def guide_points(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+        """Guide-point positions ``(x, y)(t)`` [m], shape ``t.shape + (2,)``."""
+        return self.states(t, alpha, world=world)[..., :2]
+
+    def rear_points(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+        """Rear-axle positions ``(z1, z4)(t)`` (leg frame) or their world image [m]."""
+        z = self.chained(t, alpha)
+        local = np.stack([z[..., 0], z[..., 3]], axis=-1)
+        return self.frame.points_to_world(local) if world else local
+
+    def speed(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """Forward speed of the rear axle ``rho u1 = v1 / cos(theta)`` [m/s]."""
+        z = self.chained(t, alpha)
+        return self.v1 * np.sqrt(1.0 + z[..., 2] ** 2)
+
+    def curvature(self, t: ArrayLike, alpha: float) -> FloatArray:
+        """Signed curvature of the rear-axle path ``z2 cos^3(theta) = tan(phi) / l`` [1/m]."""
+        z = self.chained(t, alpha)
+        return z[..., 1] / (1.0 + z[..., 2] ** 2) ** 1.5
+
+
+def _start_local_state(
+    start: Pose | ArrayLike,
+    coords: Coords,
+    frame: LegFrame,
+    start_steer: float,
+    wheelbase: float,
+    which: str,
+) -> FloatArray:
+    """Leg-frame chained state of the plan's start, with chart checks."""
+    if coords == "chained":
+        z = finite_array(start, "chained start state z", last=4)
+        if z.shape != (4,):
+            raise InvalidParameterError(f"chained start state must have shape (4,), got {z.shape}")
+        return z.astype(float)
+    if isinstance(start, Pose):
+        q = np.array([start.x, start.y, start.theta, start_steer], dtype=float)
+    else:
+        q = finite_array(start, "start state (x, y, theta, phi)", last=4)
+        if q.shape != (4,):
+            raise InvalidParameterError(f"start state must have shape (4,), got {q.shape}")
+    if coords == "world":
+        frame.check_heading(float(q[2]), which)
+        q = frame.states_to_local(q)
+    elif coords == "local":
+        q = q.copy()
+        q[2] = float(wrap_angle(q[2]))
+        _require_chart(float(q[2]), which, "local heading is", "the leg frame's x axis")
+    else:
+        raise InvalidParameterError(f"coords must be 'world', 'local' or 'chained', got {coords!r}")
+    if abs(float(q[3])) >= _HALF_PI:
+        raise SingularityError(
+            f"{which} steering angle must satisfy |phi| < pi/2, got {float(q[3]):.6g} rad"
+        )
+    return state_to_chained(q, wheelbase)
+
+
+def plan_leg(
+    start: Pose | ArrayLike,
+    goal: Pose,
+    vehicle: Vehicle,
+    *,
+    t_start: float = 0.0,
+    t_arrival: float | None = None,
+    start_steer: float = 0.0,
+    goal_steer: float = 0.0,
+    frame: LegFrame | None = None,
+    coords: Coords = "world",
+    start_name: str = "start",
+) -> LegPlan:
+    """Plan a leg to ``goal`` arriving at ``t_arrival``: first plan or re-plan.
+
+    Parameters
+    ----------
+    start : Pose or array_like (4,)
+        Where the leg starts at ``t_start``: a guide-point :class:`Pose` (steering angle
+        ``start_steer``) or a state ``(x, y, theta, phi)``, both in world coordinates
+        (``coords="world"``) or in ``frame`` (``coords="local"``); or a chained state
+        ``(z1, z2, z3, z4)`` in ``frame`` (``coords="chained"``, the re-planning case).
+    goal : Pose
+        World guide-point goal pose.
+    vehicle : Vehicle
+    t_start : float
+        Planning instant ``t^k`` [s].
+    t_arrival : float, optional
+        Arrival time ``T`` [s], ``> t_start``. Default: ``t_start + (z1^f - z1^k) / speed``,
+        i.e. the rear-axle distance travelled at the nominal speed (``v1 = speed``).
+    start_steer : float
+        Steering angle at the start when ``start`` is a :class:`Pose` [rad].
+    goal_steer : float
+        Steering angle required at the goal [rad] (default 0: straight wheels at waypoints).
+    frame : LegFrame, optional
+        Leg frame. Default: :meth:`LegFrame.from_poses` of ``start`` and ``goal`` (needs
+        ``coords="world"``). Pass the first plan's frame when re-planning.
+    coords : {"world", "local", "chained"}
+    start_name : str
+        Name of the start pose in error messages (:func:`replan` says ``"current"``).
+
+    Returns
+    -------
+    LegPlan
+
+    Raises
+    ------
+    InvalidParameterError
+        Zero-length leg, non-finite input, ``t_arrival <= t_start``, or a start whose ``z1`` is
+        not before the goal's (``v1`` must be > 0: the robot drives forwards).
+    SingularityError
+        A heading (start, goal) not within ``(-pi/2, pi/2)`` of the leg direction, or a
+        steering angle with ``|phi| >= pi/2``.
+
+    Examples
+    --------
+    >>> veh = Vehicle(wheelbase=1.0, speed=1.0)
+    >>> plan = plan_leg(Pose(0.0, 0.0, 0.0), Pose(10.0, 0.0, 0.0), veh)
+    >>> plan.t_arrival, plan.v1, abs(plan.optimal_alpha())
+    (10.0, 1.0, 0.0)
+    >>> plan.states(5.0, 0.0).round(12).tolist()
+    [5.0, 0.0, 0.0, 0.0]
+    """
+    if not isinstance(goal, Pose):
+        raise InvalidParameterError(f"goal must be a Pose, got {type(goal).__name__}")
+    if not isinstance(vehicle, Vehicle):
+        raise InvalidParameterError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
+    t_start = finite(t_start, "t_start", unit="s")
+    start_steer = finite(start_steer, "start_steer", unit="rad")
+    goal_steer = finite(goal_steer, "goal_steer", unit="rad")
+    if abs(goal_steer) >= _HALF_PI:
+        raise SingularityError(f"goal steering angle must satisfy |phi| < pi/2, got {goal_steer}")
+    wheelbase = vehicle.wheelbase
+    if frame is None:
+        if coords != "world":
+            raise InvalidParameterError(
+                f"coords={coords!r} needs the leg frame: pass frame=... (e.g. the first plan's)"
+            )
+        if isinstance(start, Pose):
+            start_pose = start
+        else:
+            q = finite_array(start, "start state (x, y, theta, phi)", last=4)
+            start_pose = Pose(float(q[0]), float(q[1]), float(q[2]))
+        frame = LegFrame.from_poses(start_pose, goal, wheelbase)  # checks both headings
+    z_start = _start_local_state(start, coords, frame, start_steer, wheelbase, start_name)
+    goal_local = frame.pose_to_local(goal)
+    frame.check_heading(goal.theta, "goal")
+    z_goal = state_to_chained([goal_local.x, goal_local.y, goal_local.theta, goal_steer], wheelbase)
+    remaining = float(z_goal[0] - z_start[0])
+    if not remaining > 1e-9 * max(1.0, frame.length):
+        raise InvalidParameterError(
+            f"the {start_name} z1 = {float(z_start[0]):.6g} m must be before the goal's "
+            f"z1 = {float(z_goal[0]):.6g} m in the leg frame (remaining {remaining:.3g} m): "
+            "the leg is driven forwards"
+        )
+    if t_arrival is None:
+        t_arrival = t_start + remaining / vehicle.speed
+    t_arrival = finite(t_arrival, "t_arrival", unit="s")
+    if not t_arrival > t_start:
+        raise InvalidParameterError(
+            f"t_arrival must be later than t_start = {t_start:g} s, got {t_arrival:g} s"
+        )
+    family = PolynomialFamily.from_boundary(z_start, z_goal)
+    return LegPlan(
+        frame=frame,
+        family=family,
+        vehicle=vehicle,
+        z_start=tuple(float(v) for v in z_start),  # type: ignore[arg-type]
+        z_goal=tuple(float(v) for v in z_goal),  # type: ignore[arg-type]
+        t_start=t_start,
+        t_arrival=t_arrival,
+        goal=goal,
+        goal_steer=goal_steer,
+    )
+
+
+def replan(
+    plan: LegPlan,
+    t_now: float,
+    *,
+    z: ArrayLike | None = None,
+    state: ArrayLike | None = None,
+) -> LegPlan:
+    """Re-plan ``plan`` from the current state at ``t_now``: same frame, goal and arrival time.
+
+    Give exactly one of ``z`` (chained state ``z^k`` in the leg frame) or ``state`` (world
+    guide-point state ``(x, y, theta, phi)``, e.g. measured).
+    """
+    if (z is None) == (state is None):
+        raise InvalidParameterError("replan needs exactly one of z= (chained) or state= (world)")
+    if z is not None:
+        start, coords = z, "chained"
+    else:
+        start, coords = state, "world"
+    return plan_leg(
+        start,  # type: ignore[arg-type]
+        plan.goal,
+        plan.vehicle,
+        t_start=t_now,
+        t_arrival=plan.t_arrival,
+        goal_steer=plan.goal_steer,
+        frame=plan.frame,
+        coords=coords,  # type: ignore[arg-type]
+        start_name="current",
+    )
+
+
+# ====================================================================== verification
+def integrate_inputs(
+    vehicle: Vehicle,
+    q0: ArrayLike,
+    t_grid: ArrayLike,
+    u_of_t: Callable[[float], ArrayLike],
+    *,
+    method: str = "DOP853",
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_step: float | None = None,
+) -> FloatArray:
+    """Integrate the kinematic model (12) under open-loop inputs ``u(t)``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    q0 : array_like (4,)
+        State ``(x, y, theta, phi)`` at ``t_grid[0]`` (guide point, world) .
+    t_grid : array_like (n,)
+        Increasing output times [s], ``n >= 2``.
+    u_of_t : callable
+        ``u_of_t(t) -> (u1, u2)`` [rad/s].
+    method, rtol, atol : passed to :func:`scipy.integrate.solve_ivp`.
+    max_step : float, optional
+        Largest step [s]; default ``(t_end - t_0) / 200``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, 4)
+        States at ``t_grid``.
+    """
+    from scipy.integrate import solve_ivp
+
+    q0 = finite_array(q0, "q0", last=4)
+    t = finite_array(t_grid, "t_grid").ravel()
+    if t.size < 2 or np.any(np.diff(t) <= 0.0):
+        raise InvalidParameterError("t_grid must hold >= 2 strictly increasing times")
+    span = float(t[-1] - t[0])
+    step = span / 200.0 if max_step is None else float(max_step)
+
+    def rhs(time: float, q: FloatArray) -> FloatArray:
+        return kinematics(q, np.asarray(u_of_t(time), dtype=float), vehicle)
+
+    sol = solve_ivp(
+        rhs,
+        (float(t[0]), float(t[-1])),
+        q0,
+        method=method,
+        t_eval=t,
+        rtol=rtol,
+        atol=atol,
+        max_step=step,
+    )
+    if not sol.success:  # pragma: no cover - smooth inputs never fail
+        raise RuntimeError(f"integration of model (12) failed: {sol.message}")
+    return np.asarray(sol.y.T, dtype=float)
+
+
+@dataclass(frozen=True, slots=True)
+class LegVerification:
+    """What integrating model (12) under a plan's inputs gives (see :func:`verify_leg`).
+
+    Attributes
+    ----------
+    max_deviation : float
+        Largest distance between the integrated and the planned guide point at equal times [m]
+        (an upper bound of the distance to the planned path).
+    max_heading_deviation : float
+        Largest ``|theta_int - theta_plan|`` [rad].
+    max_abs_phi : float
+        Largest ``|phi|`` along the integrated trajectory [rad].
+    max_steer : float
+        The vehicle's ``phi_max`` [rad].
+    max_abs_u2 : float
+        Largest steering rate ``|u2|`` of the inputs [rad/s].
+    max_steer_rate : float or None
+        The vehicle's steering-rate limit [rad/s], if set.
+    end_error : float
+        Distance between the integrated end guide point and the goal [m].
+    end_heading_error : float
+        ``|theta_end - theta_goal|`` (wrapped) [rad].
+    end_steer_error : float
+        ``|phi_end - phi_goal|`` [rad].
+    samples : int
+        Number of comparison times.
+    """
+
+    max_deviation: float
+    max_heading_deviation: float
+    max_abs_phi: float
+    max_steer: float
+    max_abs_u2: float
+    max_steer_rate: float | None
+    end_error: float
+    end_heading_error: float
+    end_steer_error: float
+    samples: int
+
+    @property
+    def steer_ok(self) -> bool:
+        """``max_abs_phi <= max_steer``."""
+        return self.max_abs_phi <= self.max_steer
+
+    @property
+    def steer_rate_ok(self) -> bool:
+        """``max_abs_u2 <= max_steer_rate`` (True when there is no rate limit)."""
+        return self.max_steer_rate is None or self.max_abs_u2 <= self.max_steer_rate
+
+    @property
+    def limits_ok(self) -> bool:
+        """Both the steering and the steering-rate limits hold."""
+        return self.steer_ok and self.steer_rate_ok
+
+    def as_dict(self) -> dict[str, float | int | bool | None]:
+        """Plain dict of all fields and the three limit flags (for JSON)."""
+        out: dict[str, float | int | bool | None] = {
+            name: getattr(self, name)
+            for name in self.__slots__  # type: ignore[attr-defined]
+        }
+        out.update(
+            steer_ok=self.steer_ok, steer_rate_ok=self.steer_rate_ok, limits_ok=self.limits_ok
+        )
+        return out
+
+
+def verify_leg(
+    plan: LegPlan,
+    alpha: float,
+    vehicle: Vehicle | None = None,
+    *,
+    samples: int = 2001,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+) -> LegVerification:
+    """Integrate model (12) under the plan's inputs and compare with the plan.
+
+    The inputs ``u(t)`` are taken from the plan as functions of time (open loop) and fed to
+    :func:`coverage_opt.motion.vehicle.kinematics` in world coordinates from the plan's start state;
+    nothing of the polynomial is re-used for the integrated states.
+
+    Parameters
+    ----------
+    plan : LegPlan
+    alpha : float
+        Normalised coefficient of the member to verify.
+    vehicle : Vehicle, optional
+        The vehicle to integrate (default ``plan.vehicle``); its limits are reported.
+    samples : int
+        Comparison times, equally spaced over ``[t_start, t_arrival]``.
+    rtol, atol : float
+        Integrator tolerances.
+
+    Returns
+    -------
+    LegVerification
+    """
+    veh = plan.vehicle if vehicle is None else vehicle
+    alpha = finite(alpha, "alpha")
+    t = plan.time_grid(samples)
+
+    q_int = integrate_inputs(
+        veh, plan.start_state, t, plan.input_function(alpha), rtol=rtol, atol=atol
+    )
+    q_plan = plan.states(t, alpha)
+    u = plan.inputs(t, alpha)
+    dev = np.hypot(q_int[:, 0] - q_plan[:, 0], q_int[:, 1] - q_plan[:, 1])
+    end = q_int[-1]
+    goal = plan.goal
+    return LegVerification(
+        max_deviation=float(np.max(dev)),
+        max_heading_deviation=float(np.max(np.abs(wrap_angle(q_int[:, 2] - q_plan[:, 2])))),
+        max_abs_phi=float(np.max(np.abs(q_int[:, 3]))),
+        max_steer=veh.max_steer,
+        max_abs_u2=float(np.max(np.abs(u[:, 1]))),
+        max_steer_rate=veh.max_steer_rate,
+        end_error=float(math.hypot(end[0] - goal.x, end[1] - goal.y)),
+        end_heading_error=float(abs(wrap_angle(end[2] - goal.theta))),
+        end_steer_error=float(abs(end[3] - plan.goal_steer)),
+        samples=int(t.size),
+    )

@@ -1,0 +1,833 @@
+"""Scenario files (TOML): strict parsing into a :class:`Scenario`.
+
+A scenario names the robot, optionally one segment (leg) to plan, planner settings and moving
+obstacles::
+
+    name = "straight-10m"
+    [robot]
+    wheelbase = 1.0        # l [m]
+    wheel_radius = 0.15    # rho [m]
+    radius = 0.6           # r0 [m], disk around the guide point
+    max_steer = 0.7        # phi_max [rad]
+    max_steer_rate = 1.0   # optional |u2| limit [rad/s]
+    speed = 1.0            # nominal [m/s]
+    [segment]
+    start = [0.0, 0.0, 0.0]      # guide point x, y [m], theta [rad]
+    goal = [10.0, 2.0, 0.3]
+    duration = 12.0              # T [s]; default: rear-axle distance / speed
+    start_steer = 0.0            # phi at the start [rad] (default 0)
+    goal_steer = 0.0             # phi at the goal [rad] (default 0)
+    [planner]
+    index = "length"             # or "curvature"
+    sample_period = 0.5          # Ts [s], used by re-planning
+    samples = 200                # constraint samples per plan
+    solver = "interval"          # a6 solver name (the solvers issue's registry)
+    [[obstacles]]
+    center = [5.0, 1.0]
+    radius = 0.5
+    velocity = [0.0, 0.0]        # [m/s]
+    schedule = [[4.0, -0.3, 0.1]]  # from t = 4 s the velocity is (-0.3, 0.1)
+
+The file is read with :mod:`tomllib` (no eval, no pickle) and validated against a declarative
+schema: every table is a mapping from key to a field description (:class:`Number`,
+:class:`Integer`, :class:`String`, :class:`Boolean`, :class:`Vector`, :class:`Rows`,
+:class:`Table`, :class:`Tables`) with its type, bounds and default; :func:`validate_table`
+checks a table against it. Unknown keys, wrong types, missing required keys and out-of-range
+values are :class:`~coverage_opt.errors.ScenarioError`\\ s naming the key, e.g.
+``robot.max_steer: expected a number, got 'abc'``.
+
+Extending the format (new sections, new keys): add the keys to a schema (or a new schema), add
+an entry ``name -> Section(field, build)`` to :data:`SECTIONS` whose ``build`` turns the
+validated values into keyword arguments of :class:`Scenario`, and add those (optional) fields to
+:class:`Scenario`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from coverage_opt.errors import CoverageOptError, ScenarioError
+from coverage_opt.motion.chained import INDEX_ORDER
+from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.trajectory.obstacles import Obstacle
+from coverage_opt.types import Pose
+
+__all__ = [
+    "REQUIRED",
+    "Number",
+    "Integer",
+    "String",
+    "Boolean",
+    "Vector",
+    "Rows",
+    "Table",
+    "Tables",
+    "validate_table",
+    "Section",
+    "SECTIONS",
+    "ROBOT_SCHEMA",
+    "SCENARIO_ROBOT_SCHEMA",
+    "SEGMENT_SCHEMA",
+    "PLANNER_SCHEMA",
+    "OBSTACLE_SCHEMA",
+    "REGION_SCHEMA",
+    "COVERAGE_SCHEMA",
+    "PATROL_SCHEMA",
+    "SIMULATION_SCHEMA",
+    "RANDOM_OBSTACLES_SCHEMA",
+    "RegionSpec",
+    "CoverageSpec",
+    "PatrolSpec",
+    "PlannerSettings",
+    "SegmentSpec",
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_from_dict",
+]
+
+
+class _Required:
+    """Sentinel type of :data:`REQUIRED`."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
+"""Default of a field that must be present."""
+
+
+def _got(value: Any) -> str:
+    """How a wrong value is shown in a message."""
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return f"an array of {len(value)} element{'s' if len(value) != 1 else ''}"
+    return repr(value)
+
+
+# ====================================================================== field kinds
+@dataclass(frozen=True, slots=True)
+class Number:
+    """A finite real number (TOML integer or float, not a boolean), returned as ``float``.
+
+    ``gt``/``ge``/``lt``/``le`` are optional bounds; ``unit`` is shown in messages.
+    """
+
+    default: Any = REQUIRED
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    unit: str = ""
+
+    @property
+    def expected(self) -> str:
+        parts = []
+        if self.gt is not None:
+            parts.append(f"> {self.gt:g}")
+        if self.ge is not None:
+            parts.append(f">= {self.ge:g}")
+        if self.lt is not None:
+            parts.append(f"< {self.lt:g}")
+        if self.le is not None:
+            parts.append(f"<= {self.le:g}")
+        bounds = (" " + " and ".join(parts)) if parts else ""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"a number{bounds}{unit}"
+
+    def parse(self, value: Any, path: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        try:
+            out = float(value)
+        except OverflowError:  # a TOML integer beyond the float range (tomllib allows it)
+            raise ScenarioError(
+                f"{path}: expected {self.expected}, got an integer of {len(str(abs(value)))} "
+                "digits, too large for a float"
+            ) from None
+        ok = math.isfinite(out)
+        ok = ok and (self.gt is None or out > self.gt) and (self.ge is None or out >= self.ge)
+        ok = ok and (self.lt is None or out < self.lt) and (self.le is None or out <= self.le)
+        if not ok:
+            raise ScenarioError(f"{path}: expected {self.expected}, got {value!r}")
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Integer:
+    """A TOML integer (not a float, not a boolean) with optional bounds ``ge``/``le``."""
+
+    default: Any = REQUIRED
+    ge: int | None = None
+    le: int | None = None
+
+    @property
+    def expected(self) -> str:
+        parts = [f">= {self.ge}"] if self.ge is not None else []
+        parts += [f"<= {self.le}"] if self.le is not None else []
+        return "an integer" + ((" " + " and ".join(parts)) if parts else "")
+
+    def parse(self, value: Any, path: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        if (self.ge is not None and value < self.ge) or (self.le is not None and value > self.le):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {value!r}")
+        return int(value)
+
+
+@dataclass(frozen=True, slots=True)
+class String:
+    """A TOML string, optionally one of ``choices``; must not be empty."""
+
+    default: Any = REQUIRED
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def expected(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        return "a non-empty string"
+
+    def parse(self, value: Any, path: str) -> str:
+        if not isinstance(value, str) or not value.strip():
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        if self.choices is not None and value not in self.choices:
+            raise ScenarioError(f"{path}: expected {self.expected}, got {value!r}")
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class Boolean:
+    """A TOML boolean."""
+
+    default: Any = REQUIRED
+
+    @property
+    def expected(self) -> str:
+        return "true or false"
+
+    def parse(self, value: Any, path: str) -> bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        return value
+
+
+@dataclass(frozen=True, slots=True)
+class Vector:
+    """An array of ``length`` finite numbers, returned as a tuple of floats.
+
+    ``names`` label the components in messages (e.g. ``("x [m]", "y [m]", "theta [rad]")``).
+    """
+
+    length: int
+    default: Any = REQUIRED
+    names: tuple[str, ...] = ()
+
+    @property
+    def expected(self) -> str:
+        label = f" [{', '.join(self.names)}]" if self.names else ""
+        return f"an array of {self.length} numbers{label}"
+
+    def parse(self, value: Any, path: str) -> tuple[float, ...]:
+        if not isinstance(value, list) or len(value) != self.length:
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        return tuple(Number().parse(v, f"{path}[{i}]") for i, v in enumerate(value))
+
+
+@dataclass(frozen=True, slots=True)
+class Rows:
+    """An array of arrays of ``length`` numbers each (a table of rows), as a tuple of tuples."""
+
+    length: int
+    default: Any = REQUIRED
+    names: tuple[str, ...] = ()
+
+    @property
+    def expected(self) -> str:
+        return f"an array of rows, each {Vector(self.length, names=self.names).expected}"
+
+    def parse(self, value: Any, path: str) -> tuple[tuple[float, ...], ...]:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        row = Vector(self.length, names=self.names)
+        return tuple(row.parse(v, f"{path}[{i}]") for i, v in enumerate(value))
+
+
+@dataclass(frozen=True, slots=True)
+class Table:
+    """A TOML table validated against ``schema``; returns the dict of validated values."""
+
+    schema: Mapping[str, Any]
+    default: Any = REQUIRED
+
+    @property
+    def expected(self) -> str:
+        return "a table"
+
+    def parse(self, value: Any, path: str) -> dict[str, Any]:
+        return validate_table(value, self.schema, path)
+
+
+@dataclass(frozen=True, slots=True)
+class Tables:
+    """An array of TOML tables (``[[name]]``), each validated against ``schema``."""
+
+    schema: Mapping[str, Any]
+    default: Any = REQUIRED
+
+    @property
+    def expected(self) -> str:
+        return "an array of tables"
+
+    def parse(self, value: Any, path: str) -> tuple[dict[str, Any], ...]:
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        return tuple(validate_table(v, self.schema, f"{path}[{i}]") for i, v in enumerate(value))
+
+
+def validate_table(table: Any, schema: Mapping[str, Any], path: str = "") -> dict[str, Any]:
+    """Validate one TOML table against a schema ``{key: field}``.
+
+    Parameters
+    ----------
+    table : Any
+        The parsed TOML value (must be a ``dict``).
+    schema : mapping of str to field
+        Field descriptions (:class:`Number`, :class:`Vector`, ...). A field whose ``default`` is
+        :data:`REQUIRED` must be present; otherwise a missing key takes its default.
+    path : str
+        Dotted location of the table, used as the prefix of every message (``""`` = top level).
+
+    Returns
+    -------
+    dict
+        Every schema key mapped to its validated value (or default).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key: not a table, unknown key (with the expected keys and a close match),
+        missing required key, wrong type or out-of-range value.
+
+    Examples
+    --------
+    >>> validate_table({"speed": 2}, {"speed": Number(gt=0.0), "name": String(default="x")})
+    {'speed': 2.0, 'name': 'x'}
+    >>> validate_table({"sped": 2}, {"speed": Number(gt=0.0)}, "robot")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.ScenarioError: robot.sped: unknown key (...; did you mean 'speed'?)
+    """
+    where = path or "scenario"
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where}: expected a table, got {_got(table)}")
+    prefix = f"{path}." if path else ""
+    for key in table:
+        if key not in schema:
+            close = difflib.get_close_matches(str(key), list(schema), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ScenarioError(
+                f"{prefix}{key}: unknown key (expected one of: {', '.join(sorted(schema))}{hint})"
+            )
+    out: dict[str, Any] = {}
+    for key, spec in schema.items():
+        if key in table:
+            out[key] = spec.parse(table[key], f"{prefix}{key}")
+        elif spec.default is REQUIRED:
+            raise ScenarioError(f"{prefix}{key}: missing required key (expected {spec.expected})")
+        else:
+            default = spec.default
+            if isinstance(spec, Table) and isinstance(default, dict):
+                default = spec.parse(default, f"{prefix}{key}")  # absent table: its defaults
+            out[key] = default
+    return out
+
+
+# ====================================================================== schemas
+_POSE = ("x [m]", "y [m]", "theta [rad]")
+_HALF_PI = 0.5 * math.pi
+_DEFAULT_VEHICLE = Vehicle()
+
+ROBOT_SCHEMA: dict[str, Any] = {
+    "wheelbase": Number(_DEFAULT_VEHICLE.wheelbase, gt=0.0, unit="[m]"),
+    "wheel_radius": Number(_DEFAULT_VEHICLE.wheel_radius, gt=0.0, unit="[m]"),
+    "radius": Number(_DEFAULT_VEHICLE.radius, ge=0.0, unit="[m]"),
+    "max_steer": Number(_DEFAULT_VEHICLE.max_steer, gt=0.0, lt=_HALF_PI, unit="[rad]"),
+    "max_steer_rate": Number(None, gt=0.0, unit="[rad/s]"),
+    "speed": Number(_DEFAULT_VEHICLE.speed, gt=0.0, unit="[m/s]"),
+}
+"""``[robot]``: the :class:`~coverage_opt.motion.vehicle.Vehicle` (all keys optional)."""
+
+SCENARIO_ROBOT_SCHEMA: dict[str, Any] = {
+    **ROBOT_SCHEMA,
+    # patrol scenarios (issue 7): not part of the Vehicle
+    "sensing_radius": Number(None, gt=0.0, unit="[m]"),
+    "start": Vector(3, None, names=_POSE),
+}
+"""``[robot]`` of a scenario file: :data:`ROBOT_SCHEMA` plus the patrol keys
+``sensing_radius`` (``R_m`` [m]) and ``start`` (start pose)."""
+
+SEGMENT_SCHEMA: dict[str, Any] = {
+    "start": Vector(3, names=_POSE),
+    "goal": Vector(3, names=_POSE),
+    "duration": Number(None, gt=0.0, unit="[s]"),
+    "start_steer": Number(0.0, gt=-_HALF_PI, lt=_HALF_PI, unit="[rad]"),
+    "goal_steer": Number(0.0, gt=-_HALF_PI, lt=_HALF_PI, unit="[rad]"),
+}
+"""``[segment]``: one leg between two guide-point poses."""
+
+PLANNER_SCHEMA: dict[str, Any] = {
+    "index": String("length", choices=tuple(INDEX_ORDER)),
+    "sample_period": Number(0.5, gt=0.0, unit="[s]"),
+    "samples": Integer(200, ge=2),
+    "solver": String("interval"),
+}
+"""``[planner]``: performance index, re-planning period ``Ts``, constraint samples, solver."""
+
+OBSTACLE_SCHEMA: dict[str, Any] = {
+    "center": Vector(2, names=("x [m]", "y [m]")),
+    "radius": Number(ge=0.0, unit="[m]"),
+    "velocity": Vector(2, (0.0, 0.0), names=("vx [m/s]", "vy [m/s]")),
+    "schedule": Rows(3, (), names=("t [s]", "vx [m/s]", "vy [m/s]")),
+}
+"""One ``[[obstacles]]`` entry: a disk with piecewise-constant velocity."""
+
+
+# ====================================================================== values
+@dataclass(frozen=True, slots=True)
+class PlannerSettings:
+    """Planner settings of a scenario.
+
+    Attributes
+    ----------
+    index : {"length", "curvature"}
+        Performance index of the free coefficient (method notes §5).
+    sample_period : float
+        Re-planning period ``Ts`` [s].
+    samples : int
+        Constraint samples per plan.
+    solver : str
+        Name of the a6 solver (validated by the solver registry, not here).
+    """
+
+    index: str = "length"
+    sample_period: float = 0.5
+    samples: int = 200
+    solver: str = "interval"
+
+
+@dataclass(frozen=True, slots=True)
+class SegmentSpec:
+    """One leg of a scenario: start and goal guide-point poses, optional duration and steering.
+
+    Attributes
+    ----------
+    start, goal : Pose
+        World guide-point poses.
+    duration : float or None
+        ``T`` [s]; ``None`` = rear-axle distance / nominal speed.
+    start_steer, goal_steer : float
+        Steering angles at both ends [rad].
+    """
+
+    start: Pose
+    goal: Pose
+    duration: float | None = None
+    start_steer: float = 0.0
+    goal_steer: float = 0.0
+
+
+# ---------------------------------------------------------------- patrol scenarios (issue 7)
+@dataclass(frozen=True, slots=True)
+class RegionSpec:
+    """The validated ``[region]`` table: a polygon (with holes) or a GeoJSON file.
+
+    The :class:`~coverage_opt.cover.region.Region` itself is built by
+    :func:`coverage_opt.sim.simulate.patrol_config` (validation of the geometry happens there).
+
+    Attributes
+    ----------
+    polygon : tuple of (x, y) or None
+        Exterior vertices [m].
+    holes : tuple of rings
+        Interior rings [m].
+    geojson : str or None
+        Path of a GeoJSON file with one Polygon feature (relative to the scenario file).
+    """
+
+    polygon: tuple[tuple[float, ...], ...] | None = None
+    holes: tuple[tuple[tuple[float, ...], ...], ...] = ()
+    geojson: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class CoverageSpec:
+    """The ``[coverage]`` table: disk radius ``R_c`` [m] and cover mode."""
+
+    radius: float
+    mode: str = "certified"
+
+
+@dataclass(frozen=True, slots=True)
+class PatrolSpec:
+    """The ``[patrol]`` table: patrol mode and whether the route closes."""
+
+    mode: str = "complete"
+    closed: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class _Rings:
+    """An array of rings, each an array of ``[x, y]`` rows (``[region].holes``)."""
+
+    default: Any = ()
+
+    @property
+    def expected(self) -> str:
+        return "an array of rings, each an array of [x, y] rows"
+
+    def parse(self, value: Any, path: str) -> tuple[tuple[tuple[float, ...], ...], ...]:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        rows = Rows(2, names=("x [m]", "y [m]"))
+        return tuple(rows.parse(ring, f"{path}[{i}]") for i, ring in enumerate(value))
+
+
+REGION_SCHEMA: dict[str, Any] = {
+    "polygon": Rows(2, None, names=("x [m]", "y [m]")),
+    "holes": _Rings(),
+    "geojson": String(None),
+}
+"""``[region]``: exactly one of ``polygon`` (with optional ``holes``) or ``geojson``."""
+
+COVERAGE_SCHEMA: dict[str, Any] = {
+    "radius": Number(gt=0.0, unit="[m]"),
+    "mode": String("certified", choices=("paper", "certified", "min")),
+}
+"""``[coverage]``: disk radius ``R_c`` and cover mode."""
+
+PATROL_SCHEMA: dict[str, Any] = {
+    "mode": String("complete", choices=("complete", "paper")),
+    "closed": Boolean(False),
+}
+"""``[patrol]``: patrol mode and whether the route returns to its start."""
+
+SIMULATION_SCHEMA: dict[str, Any] = {
+    "dt": Number(0.05, gt=0.0, unit="[s]"),
+    "max_time": Number(3600.0, gt=0.0, unit="[s]"),
+    "max_revisits": Integer(3, ge=0),
+    "position_noise": Number(0.0, ge=0.0, unit="[m]"),
+    "velocity_noise": Number(0.0, ge=0.0, unit="[m/s]"),
+    "max_start_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
+    "max_goal_offset": Number(1.2, gt=0.0, lt=_HALF_PI, unit="[rad]"),
+    "turn_radius_factor": Number(3.0, gt=0.0),
+    "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
+    "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
+}
+"""``[simulation]``: options of :class:`coverage_opt.sim.simulate.SimulationOptions`."""
+
+RANDOM_OBSTACLES_SCHEMA: dict[str, Any] = {
+    "count": Integer(ge=0),
+    "radius": Vector(2, (0.3, 0.8), names=("min [m]", "max [m]")),
+    "speed": Vector(2, (0.0, 0.5), names=("min [m/s]", "max [m/s]")),
+    "mean_change": Number(10.0, gt=0.0, unit="[s]"),
+    "margin": Number(5.0, ge=0.0, unit="[m]"),
+    "clear_start": Number(2.0, ge=0.0, unit="[m]"),
+    "seed": Integer(0),
+}
+"""``[obstacles.random]``: seeded random movers
+(:class:`coverage_opt.sim.world.RandomObstacleSpec`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class _ObstacleTables:
+    """``[[obstacles]]`` entries and an optional ``[obstacles.random]`` table.
+
+    TOML attaches ``[obstacles.random]`` written after ``[[obstacles]]`` entries to the last
+    entry; written alone it makes ``obstacles`` a table. Both forms are accepted; the value is
+    ``(explicit entries, random table or None)``.
+    """
+
+    default: Any = ((), None)
+
+    @property
+    def expected(self) -> str:
+        return "[[obstacles]] tables and/or an [obstacles.random] table"
+
+    def parse(self, value: Any, path: str) -> tuple[tuple[dict[str, Any], ...], Any]:
+        random = None
+        if isinstance(value, dict):
+            extra = set(value) - {"random"}
+            if extra:
+                raise ScenarioError(
+                    f"{path}: expected an array of tables, got a table (only [obstacles.random] "
+                    f"may be a table; found key {sorted(extra)[0]!r})"
+                )
+            entries: list[Any] = []
+            random = value.get("random")
+        elif isinstance(value, list):
+            entries = list(value)
+            if entries and isinstance(entries[-1], dict) and "random" in entries[-1]:
+                last = dict(entries[-1])
+                random = last.pop("random")
+                entries[-1] = last
+        else:
+            raise ScenarioError(f"{path}: expected {self.expected}, got {_got(value)}")
+        explicit = Tables(OBSTACLE_SCHEMA).parse(entries, path)
+        spec = None
+        if random is not None:
+            spec = validate_table(random, RANDOM_OBSTACLES_SCHEMA, f"{path}.random")
+            lo, hi = spec["radius"]
+            if not (0.0 <= lo <= hi):
+                raise ScenarioError(
+                    f"{path}.random.radius: expected 0 <= min <= max, got {list(spec['radius'])}"
+                )
+            lo, hi = spec["speed"]
+            if not (0.0 <= lo <= hi):
+                raise ScenarioError(
+                    f"{path}.random.speed: expected 0 <= min <= max, got {list(spec['speed'])}"
+                )
+        return explicit, spec
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """A parsed, validated scenario.
+
+    Attributes
+    ----------
+    name : str
+    vehicle : Vehicle
+    planner : PlannerSettings
+    segment : SegmentSpec or None
+        The ``[segment]`` table, if present.
+    obstacles : tuple of Obstacle
+    source : str or None
+        Path of the file it was read from.
+    region : RegionSpec or None
+        Patrol scenarios: the ``[region]`` table.
+    coverage : CoverageSpec or None
+        Patrol scenarios: ``[coverage]``.
+    patrol : PatrolSpec
+        Patrol scenarios: ``[patrol]``.
+    simulation : dict
+        Patrol scenarios: the validated ``[simulation]`` table (options of
+        :class:`coverage_opt.sim.simulate.SimulationOptions`).
+    random_obstacles : dict or None
+        Patrol scenarios: the validated ``[obstacles.random]`` table.
+    sensing_radius : float
+        ``robot.sensing_radius`` ``R_m`` [m] (``inf`` when absent).
+    start : Pose or None
+        ``robot.start``.
+    """
+
+    name: str
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    segment: SegmentSpec | None = None
+    obstacles: tuple[Obstacle, ...] = ()
+    source: str | None = None
+    region: RegionSpec | None = None
+    coverage: CoverageSpec | None = None
+    patrol: PatrolSpec = field(default_factory=lambda: PatrolSpec())
+    simulation: dict[str, Any] = field(default_factory=dict)
+    random_obstacles: dict[str, Any] | None = None
+    sensing_radius: float = math.inf
+    start: Pose | None = None
+
+    @property
+    def is_patrol(self) -> bool:
+        """True for a patrol scenario (a ``[region]`` table)."""
+        return self.region is not None
+
+
+# ====================================================================== sections
+@dataclass(frozen=True, slots=True)
+class Section:
+    """One top-level key of a scenario: its field and a builder of :class:`Scenario` kwargs.
+
+    ``build(value, path)`` receives the validated value (``None`` when an optional section is
+    absent and its default is ``None``) and returns keyword arguments for :class:`Scenario`.
+    """
+
+    field: Any
+    build: Callable[[Any, str], dict[str, Any]]
+
+
+def _wrap(path: str, make: Callable[[], Any]) -> Any:
+    """Run a constructor; re-raise its parameter errors as ScenarioErrors naming ``path``."""
+    try:
+        return make()
+    except ScenarioError:
+        raise
+    except CoverageOptError as exc:
+        raise ScenarioError(f"{path}: {exc}") from exc
+
+
+def _build_name(value: Any, path: str) -> dict[str, Any]:
+    return {} if value is None else {"name": value}
+
+
+def _build_robot(value: dict[str, Any], path: str) -> dict[str, Any]:
+    value = dict(value)
+    sensing = value.pop("sensing_radius")
+    start = value.pop("start")
+    out: dict[str, Any] = {"vehicle": _wrap(path, lambda: Vehicle(**value))}
+    out["sensing_radius"] = math.inf if sensing is None else sensing
+    out["start"] = None if start is None else _wrap(f"{path}.start", lambda: Pose(*start))
+    return out
+
+
+def _build_segment(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
+    if value is None:
+        return {}
+    spec = _wrap(
+        path,
+        lambda: SegmentSpec(
+            start=Pose(*value["start"]),
+            goal=Pose(*value["goal"]),
+            duration=value["duration"],
+            start_steer=value["start_steer"],
+            goal_steer=value["goal_steer"],
+        ),
+    )
+    return {"segment": spec}
+
+
+def _build_planner(value: dict[str, Any], path: str) -> dict[str, Any]:
+    return {"planner": PlannerSettings(**value)}
+
+
+def _build_obstacles(value: tuple[Any, Any], path: str) -> dict[str, Any]:
+    entries, random = value
+    obstacles = tuple(
+        _wrap(
+            f"{path}[{i}]",
+            lambda o=o: Obstacle(o["center"], o["radius"], o["velocity"], o["schedule"]),
+        )
+        for i, o in enumerate(entries)
+    )
+    return {"obstacles": obstacles, "random_obstacles": random}
+
+
+def _build_region(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if (value["polygon"] is None) == (value["geojson"] is None):
+        raise ScenarioError(f"{path}: expected exactly one of 'polygon' or 'geojson'")
+    if value["geojson"] is not None and value["holes"]:
+        raise ScenarioError(f"{path}.holes: only with 'polygon' (a GeoJSON polygon has its own)")
+    if value["polygon"] is not None and len(value["polygon"]) < 3:
+        raise ScenarioError(
+            f"{path}.polygon: expected at least 3 vertices, got {len(value['polygon'])}"
+        )
+    return {"region": RegionSpec(value["polygon"], value["holes"], value["geojson"])}
+
+
+def _build_coverage(value: dict[str, Any] | None, path: str) -> dict[str, Any]:
+    return {} if value is None else {"coverage": CoverageSpec(**value)}
+
+
+def _build_patrol(value: dict[str, Any], path: str) -> dict[str, Any]:
+    return {"patrol": PatrolSpec(**value)}
+
+
+def _build_simulation(value: dict[str, Any], path: str) -> dict[str, Any]:
+    return {"simulation": dict(value)}
+
+
+SECTIONS: dict[str, Section] = {
+    "name": Section(String(None), _build_name),
+    "robot": Section(Table(SCENARIO_ROBOT_SCHEMA, {}), _build_robot),
+    "segment": Section(Table(SEGMENT_SCHEMA, None), _build_segment),
+    "planner": Section(Table(PLANNER_SCHEMA, {}), _build_planner),
+    "obstacles": Section(_ObstacleTables(), _build_obstacles),
+    # patrol scenarios (issue 7)
+    "region": Section(Table(REGION_SCHEMA, None), _build_region),
+    "coverage": Section(Table(COVERAGE_SCHEMA, None), _build_coverage),
+    "patrol": Section(Table(PATROL_SCHEMA, {}), _build_patrol),
+    "simulation": Section(Table(SIMULATION_SCHEMA, {}), _build_simulation),
+}
+"""Top-level keys of a scenario file, in the order they are built."""
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any], *, default_name: str = "scenario", source: str | None = None
+) -> Scenario:
+    """Validate a parsed TOML document and build the :class:`Scenario`.
+
+    Parameters
+    ----------
+    data : mapping
+        The document as returned by :func:`tomllib.loads`.
+    default_name : str
+        Name used when the document has no ``name`` (e.g. the file stem).
+    source : str, optional
+        Where the document came from (kept in :attr:`Scenario.source`).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending key.
+    """
+    top = {key: section.field for key, section in SECTIONS.items()}
+    values = validate_table(dict(data), top, "")
+    kwargs: dict[str, Any] = {"name": default_name, "source": source}
+    for key, section in SECTIONS.items():
+        kwargs.update(section.build(values[key], key))
+    if kwargs.get("region") is not None:
+        if kwargs.get("segment") is not None:
+            raise ScenarioError("a patrol scenario ([region]) cannot also have a [segment] table")
+        if kwargs.get("coverage") is None:
+            raise ScenarioError("coverage: a patrol scenario ([region]) needs a [coverage] table")
+    return Scenario(**kwargs)
+
+
+def parse_scenario(
+    text: str, *, default_name: str = "scenario", source: str | None = None
+) -> Scenario:
+    """Parse scenario TOML text (see :func:`scenario_from_dict`).
+
+    Raises
+    ------
+    ScenarioError
+        On invalid TOML or an invalid scenario.
+    """
+    where = source or "<string>"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where}: invalid TOML: {exc}") from exc
+    return scenario_from_dict(data, default_name=default_name, source=source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; the name defaults to the file stem.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not valid TOML, or is not a valid scenario.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {str(p)!r}: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"scenario file {str(p)!r} is not UTF-8 text") from exc
+    try:
+        return parse_scenario(text, default_name=p.stem, source=str(p))
+    except ScenarioError as exc:
+        message = str(exc)
+        if not message.startswith(str(p)):
+            message = f"{p}: {message}"
+        raise ScenarioError(message) from exc

@@ -1,0 +1,352 @@
+"""Metrics of an executed run, computed independently of the planners.
+
+* :func:`clearance_check` -- the true constraint (2) on the guide point,
+  ``|O(t) - O_i(t)| >= r0 + r_i``, densely: at every executed sample and, between two samples,
+  at the closest approach of the two linearly interpolated motions (closed form). It uses the
+  obstacles' *true* schedules (:meth:`~coverage_opt.trajectory.obstacles.Obstacle.position`), never
+  what the
+  planner predicted, and shares no code with the constraint builders or the solver verifier.
+* :func:`coverage_timeline` -- eq. (1) corrected: a point q of the region is covered at time t
+  once ``min_{s <= t} |q - O(s)| <= R_c``. The covered set at t is the region intersected with the
+  ``R_c``-buffer of the executed guide-point polyline up to t (shapely; each circle approximated
+  by a regular polygon with ``4 * quad_segs`` sides *inscribed* in it, so the fraction is a slight
+  under-estimate).
+* :func:`coverage_complete_time` -- the exact test: the region is covered by the samples up to t
+  iff the exact coverage radius of the region with respect to those samples (the issue-2
+  certificate) is at most ``R_c``; the first such sample is found by bisection (coverage only
+  grows). Path samples are a subset of the path, so this test is conservative.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.trajectory.obstacles import Obstacle
+from coverage_opt.types import FloatArray
+from coverage_opt.validate import nonnegative, positive
+
+__all__ = [
+    "ClearanceReport",
+    "clearance_check",
+    "coverage_timeline",
+    "coverage_complete_time",
+    "path_length",
+]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ClearanceReport:
+    """Result of :func:`clearance_check`; reports compare by identity (they hold arrays).
+
+    Attributes
+    ----------
+    clearance : numpy.ndarray, shape (K,)
+        At each sample, the least ``|O - O_i| - (r0 + r_i)`` over the obstacles [m]
+        (``+inf`` without obstacles).
+    min_clearance : float
+        Least clearance over the whole run, including between samples [m].
+    min_time : float
+        When it occurs [s].
+    min_obstacle : int
+        Index of the obstacle concerned (``-1`` without obstacles).
+    per_obstacle : numpy.ndarray, shape (M,)
+        Least clearance to each obstacle [m].
+    collisions : int
+        Number of maximal time intervals during which some clearance is negative.
+    collision_time : float
+        Total time spent with negative clearance [s].
+    collision_intervals : tuple of (float, float)
+        Those intervals [s] (exact for motions linear between samples).
+    """
+
+    clearance: FloatArray
+    min_clearance: float
+    min_time: float
+    min_obstacle: int
+    per_obstacle: FloatArray
+    collisions: int
+    collision_time: float
+    collision_intervals: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def collision(self) -> bool:
+        """True iff constraint (2) is violated anywhere (``min_clearance < 0``)."""
+        return self.min_clearance < 0.0
+
+
+def _check_samples(t: ArrayLike, xy: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    t = np.asarray(t, dtype=float)
+    xy = np.asarray(xy, dtype=float)
+    if t.ndim != 1 or xy.shape != (t.size, 2) or t.size < 1:
+        raise InvalidParameterError(
+            f"need times of shape (K,) and points of shape (K, 2), got {t.shape} and {xy.shape}"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(xy))):
+        raise InvalidParameterError("times and points must be finite")
+    if np.any(np.diff(t) < 0.0):
+        raise InvalidParameterError("times must be non-decreasing")
+    return t, xy
+
+
+def clearance_check(
+    t: ArrayLike,
+    xy: ArrayLike,
+    obstacles: Sequence[Obstacle],
+    robot_radius: float,
+) -> ClearanceReport:
+    """Check constraint (2) on an executed guide-point path against the obstacles' true motion.
+
+    Parameters
+    ----------
+    t : array_like, shape (K,)
+        Sample times [s], non-decreasing.
+    xy : array_like, shape (K, 2)
+        Guide-point positions at those times [m].
+    obstacles : sequence of Obstacle
+        With their true schedules.
+    robot_radius : float
+        ``r0`` [m].
+
+    Returns
+    -------
+    ClearanceReport
+
+    Notes
+    -----
+    Between two samples both motions are taken as linear (the robot's chord and the obstacle's
+    straight move; an obstacle velocity change inside the interval, or the path's curvature,
+    make this an approximation of order ``dt^2``), and the closest approach of the two segments
+    is computed in closed form.
+
+    Examples
+    --------
+    >>> ob = Obstacle((5.0, 1.0), 0.2)
+    >>> rep = clearance_check([0.0, 10.0], [[0.0, 0.0], [10.0, 0.0]], [ob], 0.5)
+    >>> round(rep.min_clearance, 12), rep.min_time, rep.collision  # 1 - 0.7, at x = 5
+    (0.3, 5.0, False)
+    """
+    t, xy = _check_samples(t, xy)
+    r0 = nonnegative(robot_radius, "robot_radius", unit="m")
+    m = len(obstacles)
+    if m == 0:
+        return ClearanceReport(
+            clearance=np.full(t.size, np.inf),
+            min_clearance=math.inf,
+            min_time=math.nan,
+            min_obstacle=-1,
+            per_obstacle=np.empty(0),
+            collisions=0,
+            collision_time=0.0,
+        )
+    pos = np.stack([ob.position(t) for ob in obstacles], axis=1)  # (K, M, 2)
+    radii = np.array([ob.radius for ob in obstacles]) + r0
+    rel = xy[:, None, :] - pos  # (K, M, 2)
+    dist = np.linalg.norm(rel, axis=2)
+    clr = dist - radii  # (K, M)
+    best = clr.copy()
+    best_t = np.broadcast_to(t[:, None], clr.shape).copy()
+    if t.size > 1:
+        d0, d1 = rel[:-1], rel[1:]
+        delta = d1 - d0
+        dd = np.einsum("kmi,kmi->km", delta, delta)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s = np.where(dd > 0.0, -np.einsum("kmi,kmi->km", d0, delta) / dd, 0.0)
+        s = np.clip(s, 0.0, 1.0)
+        closest = np.linalg.norm(d0 + s[..., None] * delta, axis=2) - radii
+        ts = t[:-1, None] + s * (t[1:] - t[:-1])[:, None]
+        better = closest < best[:-1]
+        best[:-1] = np.where(better, closest, best[:-1])
+        best_t[:-1] = np.where(better, ts, best_t[:-1])
+    flat = int(np.argmin(best))
+    k, j = divmod(flat, m)
+    per_sample = clr.min(axis=1)
+    intervals = _collision_intervals(t, rel, radii, best)
+    return ClearanceReport(
+        clearance=per_sample,
+        min_clearance=float(best[k, j]),
+        min_time=float(best_t[k, j]),
+        min_obstacle=int(j),
+        per_obstacle=best.min(axis=0),
+        collisions=len(intervals),
+        collision_time=float(sum(b - a for a, b in intervals)),
+        collision_intervals=tuple(intervals),
+    )
+
+
+def _collision_intervals(
+    t: FloatArray, rel: FloatArray, radii: FloatArray, best: FloatArray
+) -> list[tuple[float, float]]:
+    """Maximal time intervals with negative clearance (linear motion between samples)."""
+    pieces: list[tuple[float, float]] = []
+    if t.size == 1:
+        if np.any(best[0] < 0.0):
+            pieces.append((float(t[0]), float(t[0])))
+        return pieces
+    for k, jj in zip(*np.nonzero(best[:-1] < 0.0), strict=True):
+        d0, delta = rel[k, jj], rel[k + 1, jj] - rel[k, jj]
+        a2 = float(delta @ delta)
+        a1 = 2.0 * float(d0 @ delta)
+        a0 = float(d0 @ d0) - float(radii[jj]) ** 2
+        if a2 == 0.0:
+            lo, hi = (0.0, 1.0) if a0 < 0.0 else (1.0, 0.0)
+        else:
+            disc = a1 * a1 - 4.0 * a2 * a0
+            if disc <= 0.0:
+                continue
+            root = math.sqrt(disc)
+            lo, hi = max((-a1 - root) / (2 * a2), 0.0), min((-a1 + root) / (2 * a2), 1.0)
+        if hi > lo:
+            span = float(t[k + 1] - t[k])
+            pieces.append((float(t[k]) + lo * span, float(t[k]) + hi * span))
+    pieces.sort()
+    merged: list[tuple[float, float]] = []
+    for a, b in pieces:
+        if merged and a <= merged[-1][1] + 1e-12:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((a, b))
+    return merged
+
+
+def path_length(xy: ArrayLike) -> float:
+    """Length of a polyline [m].
+
+    Examples
+    --------
+    >>> path_length([[0, 0], [3, 4], [3, 5]])
+    6.0
+    """
+    xy = np.asarray(xy, dtype=float)
+    if xy.shape[0] < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+
+
+def _piece(xy: FloatArray, radius: float, quad_segs: int):
+    import shapely
+
+    if xy.shape[0] == 1 or np.allclose(xy, xy[0]):
+        return shapely.Point(xy[0]).buffer(radius, quad_segs=quad_segs)
+    return shapely.LineString(xy).buffer(radius, quad_segs=quad_segs)
+
+
+def coverage_timeline(
+    region,
+    t: ArrayLike,
+    xy: ArrayLike,
+    radius: float,
+    eval_times: ArrayLike | None = None,
+    *,
+    n_eval: int = 200,
+    quad_segs: int = 32,
+) -> tuple[FloatArray, FloatArray]:
+    """Covered fraction of the region against time, eq. (1) corrected.
+
+    Parameters
+    ----------
+    region : shapely Polygon (or MultiPolygon)
+        The region ``Omega``.
+    t, xy : array_like
+        Executed samples: times [s] (non-decreasing) and guide-point positions [m].
+    radius : float
+        Coverage radius ``R_c`` [m].
+    eval_times : array_like, optional
+        Times at which to report the fraction; default ``n_eval`` equally spaced instants over
+        ``[t[0], t[-1]]``.
+    quad_segs : int
+        Buffer resolution: circles become inscribed ``4 * quad_segs``-gons.
+
+    Returns
+    -------
+    times, fraction : numpy.ndarray
+        ``fraction[i]`` = area(region covered by the path up to ``times[i]``) / area(region).
+
+    Examples
+    --------
+    >>> import shapely
+    >>> sq = shapely.box(0.0, 0.0, 4.0, 1.0)
+    >>> tt, f = coverage_timeline(sq, [0.0, 4.0], [[0.0, 0.5], [4.0, 0.5]], 1.0, [0.0, 4.0])
+    >>> bool(f[0] < 0.25), bool(abs(f[1] - 1.0) < 1e-12)
+    (True, True)
+    """
+
+    t, xy = _check_samples(t, xy)
+    radius = positive(radius, "radius", unit="m")
+    area = float(region.area)
+    if not area > 0.0:
+        raise InvalidParameterError("region must have positive area")
+    if eval_times is None:
+        eval_times = np.linspace(t[0], t[-1], max(int(n_eval), 2))
+    eval_times = np.asarray(eval_times, dtype=float)
+    if np.any(np.diff(eval_times) < 0.0):
+        raise InvalidParameterError("eval_times must be non-decreasing")
+    # index of the last sample at or before each evaluation time
+    last = np.searchsorted(t, eval_times, side="right") - 1
+    covered = None
+    fractions = np.zeros(eval_times.size)
+    done = -1  # samples [0, done] are in `covered`
+    for i, k in enumerate(last):
+        if k < 0:
+            fractions[i] = 0.0
+            continue
+        if k > done:
+            lo = max(done, 0)
+            piece = _piece(xy[lo : k + 1], radius, quad_segs).intersection(region)
+            covered = piece if covered is None else covered.union(piece)
+            done = int(k)
+        fractions[i] = 0.0 if covered is None else min(covered.area / area, 1.0)
+    return eval_times, fractions
+
+
+def coverage_complete_time(
+    t: ArrayLike,
+    xy: ArrayLike,
+    radius: float,
+    coverage_radius: Callable[[FloatArray], float],
+    *,
+    rtol: float = 1e-9,
+) -> tuple[float | None, float]:
+    """First sample time at which the samples so far cover the region exactly.
+
+    Parameters
+    ----------
+    t, xy : array_like
+        Executed samples.
+    radius : float
+        ``R_c`` [m].
+    coverage_radius : callable
+        ``points (n, 2) -> float``: the exact coverage radius of the region with respect to the
+        given points (the issue-2 certificate), i.e. the largest distance from a point of the
+        region to its nearest given point [m].
+    rtol : float
+        Relative tolerance on ``R_c`` (the samples reach the waypoints up to the integration
+        error).
+
+    Returns
+    -------
+    time, final_radius : (float or None, float)
+        The time (``None`` if the whole run does not cover the region) and the coverage radius
+        of all samples [m].
+    """
+    t, xy = _check_samples(t, xy)
+    limit = float(radius) * (1.0 + rtol)
+    final = float(coverage_radius(xy))
+    if final > limit:
+        return None, final
+    lo, hi = 0, t.size - 1  # invariant: samples[:hi+1] cover; samples[:lo] may not
+    if float(coverage_radius(xy[:1])) <= limit:
+        return float(t[0]), final
+    lo = 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if float(coverage_radius(xy[: mid + 1])) <= limit:
+            hi = mid
+        else:
+            lo = mid + 1
+    return float(t[hi]), final

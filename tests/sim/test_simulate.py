@@ -1,0 +1,298 @@
+"""Closed-loop patrol simulation: loop, policy, metrics, export, animation.
+
+The end-to-end tests with the real re-planning loop are in ``test_simulate_e2e.py``; here the
+leg executor is the free-space helper of ``tests/sim_helpers.py`` (a6*, no avoidance), so the
+patrol-level loop, the export and the animation are tested on their own.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import shapely
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from coverage_opt.cli import main
+from coverage_opt.commands._util import to_jsonable
+from coverage_opt.cover.region import Region
+from coverage_opt.motion.vehicle import Vehicle, kinematics
+from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
+from coverage_opt.sim.simulate import (
+    LegRun,
+    PatrolConfig,
+    SimulationOptions,
+    run_patrol,
+    simulate,
+)
+from coverage_opt.sim.world import RandomObstacleSpec, Sensor
+from coverage_opt.trajectory.obstacles import Obstacle
+from tests.sim_helpers import free_space_executor
+
+VEH = Vehicle(wheelbase=0.6, wheel_radius=0.15, radius=0.4, max_steer=0.7)
+
+
+def small_config(**kw) -> PatrolConfig:
+    region = Region(shapely.Polygon([[0, 0], [14, 0], [14, 9], [0, 9]]))
+    base = PatrolConfig(
+        name="tiny",
+        region=region,
+        coverage_radius=4.0,
+        vehicle=VEH,
+        cover_mode="paper",
+        index="curvature",
+        sensing_radius=6.0,
+        obstacles=(Obstacle((7.0, 20.0), 0.4, (0.0, -0.3)),),
+        random_obstacles=RandomObstacleSpec(count=2, speed=(0.1, 0.3), margin=3.0),
+        seed=3,
+        options=SimulationOptions(dt=0.01, max_time=200.0),
+    )
+    return replace(base, **kw)
+
+
+@pytest.fixture(scope="module")
+def tiny_run():
+    cfg = small_config()
+    run = simulate(cfg, executor=free_space_executor(VEH, cfg.sample_period, 0.01, cfg.index))
+    return run, to_jsonable(run_to_dict(run))
+
+
+def test_run_visits_every_waypoint_in_order(tiny_run):
+    run, doc = tiny_run
+    res = run.result
+    assert res.stopped == "route complete" and res.skipped == ()
+    assert [v for v, _ in res.visits] == list(range(len(res.waypoints)))
+    times = [t for _, t in res.visits]
+    assert times == sorted(times)
+    for i, t in res.visits:  # the guide point is at the waypoint when it is visited
+        k = int(np.searchsorted(res.t, t, side="right") - 1)
+        assert math.hypot(*(res.states[k, :2] - res.waypoints[i, :2])) <= 1e-4
+    assert run.metrics["visited"] == len(res.waypoints) and run.metrics["skipped"] == 0
+
+
+def test_metrics_are_consistent(tiny_run):
+    run, doc = tiny_run
+    m = run.metrics
+    assert m["obstacles"] == 3 and len(doc["obstacles"]) == 3
+    assert m["duration_s"] == pytest.approx(run.result.t[-1])
+    assert m["path_length"] >= m["patrol_length"] - 1e-6  # the path passes every waypoint
+    assert 0.0 < m["final_coverage"] <= 1.0
+    assert np.all(np.diff(run.coverage_fraction) >= -1e-12)
+    # the exact certificate of the path agrees with the buffer fraction
+    if m["coverage_complete"]:
+        assert m["final_coverage"] >= 0.999 and m["final_coverage_radius"] <= 4.0 * (1 + 1e-9)
+    else:
+        assert m["final_coverage_radius"] > 4.0
+    assert m["replans"] == len(run.result.replans) > 0
+
+
+def _integrate_step(t, u, q0):
+    spline = CubicSpline(t, u, axis=0)
+    sol = solve_ivp(
+        lambda tt, qq: kinematics(qq, spline(tt), VEH),
+        (t[0], t[-1]),
+        q0,
+        t_eval=t,
+        rtol=1e-11,
+        atol=1e-12,
+        method="DOP853",
+    )
+    return sol.y.T
+
+
+def test_export_reintegrates_step_by_step(tiny_run):
+    """Feeding the exported inputs to model (12) reproduces the exported states.
+
+    Each re-planning step (rows ``steps[k]:steps[k+1]``, both end instants included) is
+    integrated from its exported first state under a cubic spline of its exported inputs, and
+    the whole run step after step from the first state only. The residual is the error of
+    interpolating inputs sampled every 10 ms (largest in the last steps of a leg, where u2
+    varies fastest): about 1e-6 m per step.
+    """
+    _, doc = tiny_run
+    per_step, chained = reintegrate(doc)
+    assert per_step <= 1e-5, per_step
+    assert chained <= 1e-3, chained
+
+
+def reintegrate(doc):
+    """Largest position error re-integrating each step from its first state, and chaining."""
+    tr = doc["trajectory"]
+    t = np.asarray(tr["t"])
+    q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
+    u = np.column_stack([tr["u1"], tr["u2"]])
+    steps = list(tr["steps"])
+    assert steps[0] == 0 and steps[-1] == t.size
+    per_step = chained = 0.0
+    state = q[0]
+    for a, b in zip(steps[:-1], steps[1:], strict=True):
+        if b - a < 2:
+            continue
+        if a > 0:  # consecutive steps share their boundary instant and state
+            assert t[a] == t[a - 1]
+            dq = q[a] - q[a - 1]
+            dq[2] = (dq[2] + np.pi) % (2 * np.pi) - np.pi  # headings modulo 2 pi
+            assert np.allclose(dq, 0.0, rtol=0.0, atol=1e-9)
+        own = _integrate_step(t[a:b], u[a:b], q[a])
+        per_step = max(per_step, float(np.abs(own[:, :2] - q[a:b, :2]).max()))
+        whole = _integrate_step(t[a:b], u[a:b], state)
+        chained = max(chained, float(np.abs(whole[:, :2] - q[a:b, :2]).max()))
+        state = whole[-1]
+    return per_step, chained
+
+
+def test_export_documents(tiny_run, tmp_path):
+    _, doc = tiny_run
+    csv = trajectory_csv(doc).splitlines()
+    assert csv[0] == "t,x,y,theta,phi,u1,u2" and len(csv) == len(doc["trajectory"]["t"]) + 1
+    geo = run_geojson(doc)
+    kinds = [f["properties"]["kind"] for f in geo["features"]]
+    assert kinds == ["region", "centers", "waypoints", "path"]
+    ring = geo["features"][0]["geometry"]["coordinates"][0]
+    assert ring[0] == ring[-1] and shapely.Polygon(ring).area == pytest.approx(14 * 9)
+    json.dumps(doc, allow_nan=False)  # strict JSON
+    for ob in doc["obstacles"]:
+        o = Obstacle(
+            tuple(ob["center"]),
+            ob["radius"],
+            tuple(ob["velocity"]),
+            tuple(tuple(s) for s in ob["schedule"]),
+        )
+        assert np.allclose(o.position(np.asarray(ob["t"])), np.column_stack([ob["x"], ob["y"]]))
+
+
+def test_same_seed_same_run_other_seed_other_world():
+    cfg = small_config(options=SimulationOptions(dt=0.1, max_time=3.0))
+    ex = free_space_executor(VEH, 2.0, 0.1, cfg.index)
+    a, b, c = (
+        simulate(cfg, executor=ex),
+        simulate(cfg, executor=ex),
+        simulate(cfg, seed=4, executor=ex),
+    )
+    assert a.obstacles == b.obstacles and a.obstacles != c.obstacles
+    assert np.array_equal(a.result.states, b.result.states)
+    # the time limit is checked between legs: the leg in progress is finished
+    assert a.result.stopped == "time limit" and 3.0 <= a.result.t[-1] <= 3.0 + 10.0
+
+
+def test_skip_and_revisit_policy():
+    """A leg that cannot reach its waypoint is skipped and retried after the route."""
+    wps = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0], [9.0, 0.0, 0.0]])
+    base = free_space_executor(VEH, 1.5, 0.1, "curvature")
+    attempts = {"n": 0}
+
+    def blocked_once(req):
+        run = base(req)
+        if abs(req.goal.x - 6.0) < 1e-9 and attempts["n"] == 0:
+            attempts["n"] += 1
+            half = run.t.size // 2  # stop half-way: waypoint not reached
+            cut = int(np.searchsorted(run.steps, half))
+            end = int(run.steps[cut])
+            return LegRun(
+                t=run.t[:end],
+                states=run.states[:end],
+                inputs=run.inputs[:end],
+                steps=run.steps[: cut + 1],
+                reached=False,
+                status="blocked",
+                replans=run.replans[:cut],
+                fallbacks=[{"t": float(run.t[end - 1]), "kind": "blocked"}],
+            )
+        return run
+
+    res = run_patrol(
+        wps,
+        [1, 1, 1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        blocked_once,
+        SimulationOptions(dt=0.1, max_revisits=1),
+    )
+    assert [v for v, _ in res.visits] == [0, 1, 3, 2]  # 2 skipped, revisited after 3
+    assert res.skipped == () and len(res.fallbacks) == 1
+    attempts["n"] = 0
+    never = run_patrol(
+        wps,
+        [1, 1, 1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        blocked_once,
+        SimulationOptions(dt=0.1, max_revisits=0),
+    )
+    assert never.skipped == (2,) and 2 not in {v for v, _ in never.visits}
+
+
+def test_reverse_leg_drives_backwards():
+    wps = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    res = run_patrol(
+        wps,
+        [1, -1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        free_space_executor(VEH, 0.5, 0.1, "curvature"),
+        SimulationOptions(dt=0.1),
+    )
+    back = res.legs[-1]
+    a, b = back.sample_range
+    assert back.reverse and back.reached
+    assert np.all(res.inputs[a:b, 0] < 0)  # wheels turning backwards
+    assert np.allclose(np.cos(res.states[a:b, 2]), 1.0, atol=1e-6)  # still facing +x
+    assert res.states[b - 1, 0] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_animate_command(tiny_run, tmp_path):
+    _, doc = tiny_run
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(doc))
+    gif = tmp_path / "run.gif"
+    assert main(["animate", str(path), "--out", str(gif), "--frames", "6", "--dpi", "40"]) == 0
+    data = gif.read_bytes()
+    assert data[:6] in (b"GIF87a", b"GIF89a")
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == 6
+
+
+def test_animate_rejects_other_json(tmp_path, capsys):
+    bad = tmp_path / "x.json"
+    bad.write_text(json.dumps({"rows": []}))
+    assert main(["animate", str(bad), "--out", str(tmp_path / "x.gif")]) == 2
+    assert "not a run document" in capsys.readouterr().err
+
+
+def test_planning_error_is_a_failed_leg_not_a_crash():
+    from coverage_opt.errors import SingularityError
+
+    wps = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0]])
+    base = free_space_executor(VEH, 1.5, 0.1, "curvature")
+
+    def refuses_three(req):
+        if abs(req.goal.x - 3.0) < 1e-9:
+            raise SingularityError("heading outside the chart (test)")
+        return base(req)
+
+    res = run_patrol(
+        wps,
+        [1, 1],
+        np.array([0.0, 0.0, 0.0, 0.0]),
+        VEH,
+        [],
+        Sensor(5.0),
+        refuses_three,
+        SimulationOptions(dt=0.1, max_revisits=1),
+    )
+    assert res.skipped == (1,) and [v for v, _ in res.visits] == [0, 2]
+    errs = [f for f in res.fallbacks if f["kind"] == "planning_error"]
+    assert len(errs) == 2 and "outside the chart" in errs[0]["detail"]
+    assert any(leg.status.startswith("planning error") for leg in res.legs)
