@@ -451,7 +451,7 @@ def section_bench(ctx: Any) -> list[Any] | None:
     ``<base_dir>/../bench`` (the records' folder, e.g. ``reports/<experiment>/``, and its
     parent: ``coverage-opt bench`` writes ``reports/bench/`` by default); returns ``None`` when
     there is none (the section is then omitted). Register it in
-    ``coverage_opt.experiments.report_sections.STAGE_SECTIONS`` as
+    ``coverage_opt.experiments.sections.STAGE_SECTIONS`` as
     ``("bench", "Benchmarks: scaling, solver ratios, limits", section_bench)``.
     """
     base = Path(getattr(ctx, "base_dir", "."))

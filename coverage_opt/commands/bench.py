@@ -102,7 +102,7 @@ def _summary(doc: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.bench import baseline as bl
     from coverage_opt.bench.run import SUITES, run_suites
-    from coverage_opt.commands._util import to_jsonable
+    from coverage_opt.jsonable import to_jsonable
 
     if args.results is not None:
         from coverage_opt.bench.run import merge_documents

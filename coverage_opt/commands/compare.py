@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from coverage_opt.commands._util import print_json, to_jsonable
+from coverage_opt.commands._util import print_json
 from coverage_opt.errors import InvalidParameterError, ScenarioError
+from coverage_opt.jsonable import to_jsonable
 from coverage_opt.validate import integer_at_least
 
 __all__ = ["register", "run", "read_records"]

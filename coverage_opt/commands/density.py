@@ -7,7 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from coverage_opt.commands._util import print_json, to_jsonable
+from coverage_opt.commands._util import print_json
+from coverage_opt.jsonable import to_jsonable
 from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run"]

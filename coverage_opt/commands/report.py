@@ -47,13 +47,10 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from coverage_opt.commands._util import print_json
+    from coverage_opt.experiments.records import records_path
     from coverage_opt.experiments.report import build_report
-    from coverage_opt.experiments.runner import (
-        load_experiment,
-        records_path,
-        run_experiment,
-        summary_line,
-    )
+    from coverage_opt.experiments.runner import run_experiment, summary_line
+    from coverage_opt.experiments.spec import load_experiment
 
     t0 = time.perf_counter()
     spec = args.experiment or (DEFAULT_QUICK if args.quick else DEFAULT_FULL)

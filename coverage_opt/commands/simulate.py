@@ -41,8 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from coverage_opt.commands._util import print_json, to_jsonable
-    from coverage_opt.experiments.runner import resolve_path
+    from coverage_opt.commands._util import print_json
+    from coverage_opt.experiments.paths import resolve_path
+    from coverage_opt.jsonable import to_jsonable
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
     from coverage_opt.sim.simulate import patrol_config, simulate

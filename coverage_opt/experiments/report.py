@@ -215,9 +215,9 @@ def _section_environment(ctx: ReportContext) -> list[Any]:
 
 
 def _stage_sections() -> list[tuple[str, str, SectionBuilder]]:
-    from coverage_opt.experiments import report_sections as rs
+    from coverage_opt.experiments.sections import STAGE_SECTIONS
 
-    return rs.STAGE_SECTIONS
+    return STAGE_SECTIONS
 
 
 def sections() -> list[tuple[str, str, SectionBuilder]]:
@@ -292,7 +292,7 @@ def build_report(
     from matplotlib.backends.backend_pdf import PdfPages
 
     from coverage_opt.errors import InvalidParameterError
-    from coverage_opt.experiments.runner import read_records
+    from coverage_opt.experiments.records import read_records
 
     t0 = time.perf_counter()
     records_file = Path(records_file)

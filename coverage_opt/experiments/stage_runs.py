@@ -71,7 +71,7 @@ def load_named_regions(names: list[str] | None = None, source: str = "builtin:re
     import shapely
 
     from coverage_opt.cover.region import Region
-    from coverage_opt.experiments.runner import resolve_path
+    from coverage_opt.experiments.paths import resolve_path
 
     with open(resolve_path(source, None), "rb") as fh:
         doc = tomllib.load(fh)
@@ -269,7 +269,7 @@ def run_compare(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     record plus ``case_index`` and ``suite``.
     """
     from coverage_opt.experiments.comparison import load_suite, run_case
-    from coverage_opt.experiments.runner import resolve_path
+    from coverage_opt.experiments.paths import resolve_path
 
     p = _params(
         params, {"suite": "builtin:solver_comparison.toml", "case": 0, "dt": 0.05}, "compare"

@@ -11,7 +11,7 @@ import pytest
 
 from coverage_opt.cli import main
 from coverage_opt.experiments.report import build_report, load_corrections
-from coverage_opt.experiments.runner import load_experiment
+from coverage_opt.experiments.spec import load_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 ERRATA = ROOT.parent / "shared" / "seed" / "ERRATA.md"
@@ -173,7 +173,7 @@ def test_builtin_suite_copy_matches_the_experiments_suite():
     from dataclasses import replace
 
     from coverage_opt.experiments import comparison
-    from coverage_opt.experiments.runner import resolve_path
+    from coverage_opt.experiments.paths import resolve_path
 
     ours = comparison.load_suite(resolve_path("builtin:solver_comparison.toml", None))
     theirs = comparison.load_suite(ROOT / "experiments" / "solver_comparison.toml")

@@ -13,12 +13,9 @@ from pathlib import Path
 import pytest
 
 from coverage_opt.errors import ScenarioError
-from coverage_opt.experiments.runner import (
-    load_experiment,
-    read_records,
-    records_path,
-    run_experiment,
-)
+from coverage_opt.experiments.records import read_records, records_path
+from coverage_opt.experiments.runner import run_experiment
+from coverage_opt.experiments.spec import load_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 

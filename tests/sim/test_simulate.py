@@ -18,8 +18,8 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
 from coverage_opt.cli import main
-from coverage_opt.commands._util import to_jsonable
 from coverage_opt.cover.region import Region
+from coverage_opt.jsonable import to_jsonable
 from coverage_opt.motion.vehicle import Vehicle, kinematics
 from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
 from coverage_opt.sim.simulate import (
