@@ -45,16 +45,15 @@ import numpy as np
 from coverage_opt.errors import ScenarioError
 from coverage_opt.experiments.meta import git_commit, package_versions
 from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.scenario.schema import Integer, validate_table
 from coverage_opt.scenario.spec import (
     PLANNER_SCHEMA,
     ROBOT_SCHEMA,
-    Integer,
     PlannerSettings,
     Scenario,
     SegmentSpec,
     load_scenario,
     scenario_from_dict,
-    validate_table,
 )
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import Pose

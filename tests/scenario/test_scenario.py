@@ -9,20 +9,17 @@ import pytest
 
 from coverage_opt.errors import CoverageOptError, ScenarioError
 from coverage_opt.motion.vehicle import Vehicle
-from coverage_opt.scenario.spec import (
-    SECTIONS,
+from coverage_opt.scenario.schema import (
     Integer,
     Number,
     Rows,
-    Scenario,
     String,
     Table,
     Tables,
     Vector,
-    load_scenario,
-    parse_scenario,
     validate_table,
 )
+from coverage_opt.scenario.spec import SECTIONS, Scenario, load_scenario, parse_scenario
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import Pose
 
