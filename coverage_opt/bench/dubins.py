@@ -16,6 +16,7 @@ The guide point midway between the axles does *not* obey that model (it slips si
 ``(l/2) thetadot`` and turns on the larger radius ``sqrt(r^2 + (l/2)^2)``). So a leg's executed
 length must be measured on the rear-axle curve and compared with the Dubins distance between the
 leg's rear-axle poses: convert guide-point poses with :func:`rear_axle_pose` first.
+:func:`leg_ratios` does both for one executed leg (the limits and solvers suites use it).
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ __all__ = [
     "reeds_shepp_distance",
     "car_distances",
     "rear_axle_pose",
+    "path_length",
+    "leg_ratios",
 ]
 
 Kind = Literal["dubins", "reeds_shepp"]
@@ -202,3 +205,46 @@ def rear_axle_pose(pose: ArrayLike | Pose, wheelbase: float) -> FloatArray:
     out[..., 0] -= half * np.cos(arr[..., 2])
     out[..., 1] -= half * np.sin(arr[..., 2])
     return out
+
+
+def path_length(points: np.ndarray) -> float:
+    """Length of a polyline through ``points`` (n, 2) [m].
+
+    Examples
+    --------
+    >>> path_length(np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 5.0]]))
+    6.0
+    """
+    d = np.diff(np.asarray(points, dtype=float), axis=0)
+    return float(np.sum(np.hypot(d[:, 0], d[:, 1])))
+
+
+def leg_ratios(states: np.ndarray, wheelbase: float, turning_radius: float) -> dict[str, float]:
+    """Executed rear-axle length of one leg against the Dubins and Reeds--Shepp distances.
+
+    Parameters
+    ----------
+    states : (n, 4) or (n, 3) ndarray
+        Executed guide-point states ``(x, y, theta[, phi])`` densely sampled in time.
+    wheelbase : float
+        ``l`` [m].
+    turning_radius : float
+        Minimum turning radius of the rear axle [m].
+
+    Returns
+    -------
+    dict
+        ``length`` (rear axle) [m], ``dubins`` [m], ``reeds_shepp`` [m] and the two ratios.
+    """
+    rear = rear_axle_pose(np.asarray(states, dtype=float)[:, :3], wheelbase)
+    length = path_length(rear[:, :2])
+    ends_a, ends_b = rear[:1], rear[-1:]
+    dub = float(car_distances(ends_a, ends_b, turning_radius, "dubins")[0])
+    rs = float(car_distances(ends_a, ends_b, turning_radius, "reeds_shepp")[0])
+    return {
+        "length": length,
+        "dubins": dub,
+        "reeds_shepp": rs,
+        "ratio_dubins": length / dub if dub > 0 else float("nan"),
+        "ratio_reeds_shepp": length / rs if rs > 0 else float("nan"),
+    }

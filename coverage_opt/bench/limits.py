@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from coverage_opt.bench.dubins import leg_ratios
 from coverage_opt.bench.timing import summarize
 
 __all__ = [
@@ -47,8 +48,6 @@ __all__ = [
     "unit_region",
     "kershner_rows",
     "patrol_rows",
-    "leg_ratios",
-    "path_length",
 ]
 
 REQUIRES: tuple[str, ...] = (
@@ -196,51 +195,6 @@ def patrol_rows(profile: str, radius: float = 1.0) -> list[dict[str, Any]]:
                 }
             )
     return rows
-
-
-def path_length(points: np.ndarray) -> float:
-    """Length of a polyline through ``points`` (n, 2) [m].
-
-    Examples
-    --------
-    >>> path_length(np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 5.0]]))
-    6.0
-    """
-    d = np.diff(np.asarray(points, dtype=float), axis=0)
-    return float(np.sum(np.hypot(d[:, 0], d[:, 1])))
-
-
-def leg_ratios(states: np.ndarray, wheelbase: float, turning_radius: float) -> dict[str, float]:
-    """Executed rear-axle length of one leg against the Dubins and Reeds--Shepp distances.
-
-    Parameters
-    ----------
-    states : (n, 4) or (n, 3) ndarray
-        Executed guide-point states ``(x, y, theta[, phi])`` densely sampled in time.
-    wheelbase : float
-        ``l`` [m].
-    turning_radius : float
-        Minimum turning radius of the rear axle [m].
-
-    Returns
-    -------
-    dict
-        ``length`` (rear axle) [m], ``dubins`` [m], ``reeds_shepp`` [m] and the two ratios.
-    """
-    from coverage_opt.bench.dubins import car_distances, rear_axle_pose
-
-    rear = rear_axle_pose(np.asarray(states, dtype=float)[:, :3], wheelbase)
-    length = path_length(rear[:, :2])
-    ends_a, ends_b = rear[:1], rear[-1:]
-    dub = float(car_distances(ends_a, ends_b, turning_radius, "dubins")[0])
-    rs = float(car_distances(ends_a, ends_b, turning_radius, "reeds_shepp")[0])
-    return {
-        "length": length,
-        "dubins": dub,
-        "reeds_shepp": rs,
-        "ratio_dubins": length / dub if dub > 0 else float("nan"),
-        "ratio_reeds_shepp": length / rs if rs > 0 else float("nan"),
-    }
 
 
 def _choose_alpha(plan: Any, vehicle: Any) -> tuple[float, str]:

@@ -29,7 +29,6 @@ __all__ = [
     "SCHEMA",
     "run_suites",
     "suite_available",
-    "target",
     "merge_documents",
 ]
 
@@ -122,20 +121,6 @@ def run_suites(
             doc["skipped"][sub] = why
         say(f"bench {name}: done in {elapsed:.1f} s")
     return doc
-
-
-def target(name: str, value: float | None, op: str, bound: float, unit: str = "") -> dict:
-    """A target record: ``value op bound`` (op ``"<="`` or ``">="``) and whether it is met.
-
-    Examples
-    --------
-    >>> target("cover+patrol at 1e5 disks", 1.4, "<=", 2.0, "s")["met"]
-    True
-    """
-    if op not in ("<=", ">="):
-        raise InvalidParameterError(f"target op must be '<=' or '>=', got {op!r}")
-    met = None if value is None else (value <= bound if op == "<=" else value >= bound)
-    return {"name": name, "value": value, "op": op, "bound": bound, "unit": unit, "met": met}
 
 
 def merge_documents(docs: list[dict[str, Any]]) -> dict[str, Any]:

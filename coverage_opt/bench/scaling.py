@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.bench.run import target
+from coverage_opt.bench.targets import target
 from coverage_opt.bench.timing import rss_high_water, run_isolated, time_call, traced_peak
 
 __all__ = ["REQUIRES", "run", "bench_region", "measure_decade", "growth_per_decade"]

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.bench.run import target
+from coverage_opt.bench.targets import target
 from coverage_opt.bench.timing import summarize
 
 __all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
@@ -345,8 +345,7 @@ def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | N
 
 def _executed_legs(run: Any) -> list[dict[str, Any]]:
     """Rear-axle length of each executed forward leg against Dubins / Reeds--Shepp."""
-    from coverage_opt.bench.dubins import ompl_available
-    from coverage_opt.bench.limits import leg_ratios
+    from coverage_opt.bench.dubins import leg_ratios, ompl_available
 
     if not ompl_available():
         return []

@@ -14,7 +14,8 @@ import pytest
 
 from coverage_opt.bench import baseline as bl
 from coverage_opt.bench import machine, timing
-from coverage_opt.bench.run import SCHEMA, SUITES, run_suites, suite_available, target
+from coverage_opt.bench.run import SCHEMA, SUITES, run_suites, suite_available
+from coverage_opt.bench.targets import target
 from coverage_opt.cli import main
 from coverage_opt.errors import InvalidParameterError, ScenarioError
 

@@ -50,7 +50,7 @@ def test_unit_regions_have_the_target_area() -> None:
 def test_path_length_of_a_dense_arc() -> None:
     t = np.linspace(0.0, math.pi / 2, 2001)
     pts = np.column_stack([np.cos(t), np.sin(t)]) * 3.0
-    assert limits.path_length(pts) == pytest.approx(1.5 * math.pi, rel=1e-6)
+    assert dub.path_length(pts) == pytest.approx(1.5 * math.pi, rel=1e-6)
 
 
 @needs_ompl
@@ -62,18 +62,18 @@ def test_leg_ratios_of_minimum_radius_arc_and_straight() -> None:
     guide = rear.copy()
     guide[:, 0] += 0.5 * wb * np.cos(t)
     guide[:, 1] += 0.5 * wb * np.sin(t)
-    out = limits.leg_ratios(guide, wb, r)
+    out = dub.leg_ratios(guide, wb, r)
     assert out["dubins"] == pytest.approx(math.pi * r / 2)
     assert out["ratio_dubins"] == pytest.approx(1.0, abs=1e-6)
     # The same arc on a larger radius 2r (curvature allowed): longer than the Dubins path.
-    out2 = limits.leg_ratios(
+    out2 = dub.leg_ratios(
         np.column_stack([2 * r * np.sin(t), 2 * r * (1 - np.cos(t)), t]), 0.0, r
     )
     assert out2["ratio_dubins"] > 1.0
     assert out2["ratio_reeds_shepp"] >= out2["ratio_dubins"] - 1e-12
     x = np.linspace(0.0, 7.0, 50)
     straight = np.column_stack([x, np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)])
-    assert limits.leg_ratios(straight, wb, r)["ratio_dubins"] == pytest.approx(1.0)
+    assert dub.leg_ratios(straight, wb, r)["ratio_dubins"] == pytest.approx(1.0)
 
 
 def _timing(median: float) -> dict:
