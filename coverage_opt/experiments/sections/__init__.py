@@ -3,8 +3,8 @@
 Each builder takes a :class:`~coverage_opt.experiments.report.ReportContext` and returns the
 section's pages (matplotlib figures), or ``None`` when the records it needs are absent. Builders
 read recorded results only; drawing reuses the stages' ``coverage_opt.plotting`` functions.
-:data:`STAGE_SECTIONS` lists them in report order; :func:`coverage_opt.experiments.report.
-sections` adds the always-present ones.
+:data:`STAGE_SECTIONS` lists them in report order;
+:func:`coverage_opt.experiments.report.sections` adds the always-present ones.
 
 * :mod:`.cover` -- Theorem 1 density, cover modes, patrol path (kinds ``density``,
   ``cover_modes``, ``square_cover``, ``patrol``).
