@@ -1,7 +1,7 @@
 """Small value types and array aliases shared by several stages.
 
 Stage-specific value types live beside the stage that produces them (``Region`` in
-:mod:`coverage_opt.cover.region`, ``DiskCover`` in :mod:`coverage_opt.cover.paper`, ...); this
+:mod:`coverage_opt.cover.region`, ``DiskCover`` in :mod:`coverage_opt.cover.disk_cover`, ...); this
 module only
 holds what more than one stage needs.
 """

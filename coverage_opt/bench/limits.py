@@ -53,7 +53,7 @@ __all__ = [
 
 REQUIRES: tuple[str, ...] = (
     "coverage_opt.cover.region",
-    "coverage_opt.cover.paper",
+    "coverage_opt.cover.modes",
     "coverage_opt.patrol.path",
     "coverage_opt.motion.leg",
 )
@@ -124,14 +124,14 @@ def unit_region(name: str, area: float) -> Any:
 
 
 def _available_modes() -> set[str]:
-    from coverage_opt.cover import paper as cover
+    from coverage_opt.cover import modes as cover
 
     return set(getattr(cover, "MODES", ("paper",)))
 
 
 def kershner_rows(profile: str, radius: float = 1.0, say: Callable[[str], None] = print) -> list:
     """One row per (mode, region, size): N, area, density ratio, completeness, time."""
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
 
     modes = _available_modes()
     rows = []
@@ -167,7 +167,7 @@ def kershner_rows(profile: str, radius: float = 1.0, say: Callable[[str], None] 
 
 def patrol_rows(profile: str, radius: float = 1.0) -> list[dict[str, Any]]:
     """Complete-patrol length against (N - 1) sqrt(3) R_c, and the paper walk's visited fraction."""
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
 
     rows = []
@@ -262,7 +262,7 @@ def _choose_alpha(plan: Any, vehicle: Any) -> tuple[float, str]:
 
 def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[str, Any]:
     """Every forward leg of a complete patrol of the octagon: executed length vs Dubins."""
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.motion.leg import integrate_inputs, plan_leg
     from coverage_opt.motion.vehicle import Vehicle
     from coverage_opt.patrol.path import plan_patrol

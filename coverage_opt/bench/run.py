@@ -2,7 +2,7 @@
 
 A suite is a module of :mod:`coverage_opt.bench` with
 
-* ``REQUIRES``: tuple of module names the suite measures (``coverage_opt.cover.paper``, ...);
+* ``REQUIRES``: tuple of module names the suite measures (``coverage_opt.cover.modes``, ...);
 * ``run(profile: str, **options) -> dict`` returning ``{"results": ..., "ratios": {name: float},
   "targets": [ {name, value, target, unit, met}, ... ]}``.
 

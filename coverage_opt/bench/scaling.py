@@ -7,7 +7,7 @@ area of one hexagonal cell) equals the target -- and measures, **in a fresh chil
 (:func:`coverage_opt.bench.timing.run_isolated`, so one decade's memory cannot inflate the next):
 
 * ``rectangle``: :func:`coverage_opt.cover.geometry.min_area_rectangle`;
-* ``cover``: :func:`coverage_opt.cover.paper.cover_region` in ``paper`` mode -- rectangle, hexagonal
+* ``cover``: :func:`coverage_opt.cover.modes.cover_region` in ``paper`` mode -- rectangle, hexagonal
   pattern, Step 4, **and** the exact certificate, which ``cover_region`` always computes;
 * ``certificate``: :func:`coverage_opt.cover.certificate.certify` alone on the same centres (the
   part
@@ -49,7 +49,7 @@ __all__ = ["REQUIRES", "run", "bench_region", "measure_decade", "growth_per_deca
 REQUIRES: tuple[str, ...] = (
     "coverage_opt.cover.region",
     "coverage_opt.cover.geometry",
-    "coverage_opt.cover.paper",
+    "coverage_opt.cover.modes",
     "coverage_opt.cover.certificate",
     "coverage_opt.patrol.path",
 )
@@ -158,7 +158,7 @@ def measure_decade(
 
     from coverage_opt.cover.certificate import certify
     from coverage_opt.cover.geometry import min_area_rectangle
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
 
     small = bench_region(200)  # warm-up: imports, first-call caches

@@ -18,8 +18,8 @@ def _only(opts: dict[str, Any], *keys: str) -> dict[str, Any]:
 
 def modes_text() -> str:
     """``"paper (...), certified (...), min (...)"`` from
-    :data:`~coverage_opt.cover.paper.MODES`."""
-    from coverage_opt.cover.paper import MODE_SUMMARY, MODES
+    :data:`~coverage_opt.cover.modes.MODES`."""
+    from coverage_opt.cover.modes import MODE_SUMMARY, MODES
 
     return ", ".join(f"{m} ({MODE_SUMMARY[m]})" for m in MODES)
 
@@ -40,7 +40,7 @@ def register(subparsers: Any) -> None:
     src.add_argument("--rect", nargs=2, metavar=("XW", "YW"), help="rectangle sides [m]")
     src.add_argument("--region", metavar="FILE", help="region file (.geojson/.json, .wkt, .toml)")
     p.add_argument("--radius", required=True, metavar="RC", help="disk radius R_c [m]")
-    from coverage_opt.cover.paper import MODES
+    from coverage_opt.cover.modes import MODES
 
     p.add_argument("--mode", default="paper", choices=MODES)
     p.add_argument(
@@ -86,7 +86,8 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Run ``coverage-opt cover``."""
     from coverage_opt.cover.geometry import OrientedRect
-    from coverage_opt.cover.paper import cover_rectangle, cover_region
+    from coverage_opt.cover.modes import cover_region
+    from coverage_opt.cover.paper import cover_rectangle
     from coverage_opt.cover.region import Region, load_regions
 
     radius = positive(args.radius, "--radius", text=True)

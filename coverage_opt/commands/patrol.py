@@ -13,7 +13,7 @@ from coverage_opt.types import Pose
 def register(subparsers: Any) -> None:
     """Add the ``patrol`` parser."""
     from coverage_opt.commands.cover import modes_text
-    from coverage_opt.cover.paper import MODES
+    from coverage_opt.cover.modes import MODES
 
     parser = subparsers.add_parser(
         "patrol",
@@ -94,7 +94,7 @@ def patrol_document(path: Any) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.cover.region import load_region
     from coverage_opt.patrol.path import plan_patrol
 

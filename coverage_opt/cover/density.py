@@ -16,14 +16,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from coverage_opt.cover.certificate import certify
-from coverage_opt.cover.paper import (
-    DENSITY_LIMIT,
-    MAX_LATTICE_POINTS,
-    SQRT3,
-    paper_counts,
-    paper_pattern,
-    trimmed_pattern,
-)
+from coverage_opt.cover.lattice import DENSITY_LIMIT, MAX_LATTICE_POINTS, SQRT3
+from coverage_opt.cover.paper import paper_counts, paper_pattern, trimmed_pattern
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.validate import integer_at_least, positive
 
@@ -56,7 +50,7 @@ def density_row(
         Certify that the ``n m`` disks cover W (exact coverage radius).
     max_points : int
         Largest ``n m`` that may be certified
-        (:data:`~coverage_opt.cover.paper.MAX_LATTICE_POINTS`);
+        (:data:`~coverage_opt.cover.lattice.MAX_LATTICE_POINTS`);
         a larger check raises :class:`~coverage_opt.errors.InvalidParameterError`. The counts
         themselves need no allocation.
 

@@ -7,15 +7,13 @@ is at ``x = 0.5 R_c + (l - 1) 1.5 R_c`` (the printed ``0.5`` is ``0.5 R_c``), od
 ``n`` from eq. (4) and ``m`` from eq. (5) *exactly as printed* (the same ``n`` in every column).
 Equivalently ``n = ceil(y_w / (sqrt(3) R_c) + 1/2)`` and ``m = ceil(x_w / (1.5 R_c) + 1/3)``.
 
-Modes of :func:`cover_region` (each returns a :class:`DiskCover` with a checked
-:class:`~coverage_opt.cover.certificate.CoverageCertificate`):
-
-``paper``
-    Steps 1-4 of Sec. III-A.3: rectangle, pattern, drop the centres outside Ω (switchable with
-    ``drop_outside``), optional vertex augmentation (``augment_vertices``). Not always complete:
-    the seed says so; the certificate tells.
-``certified``, ``min``
-    Complete by construction and by certificate (issue 3): see :func:`cover_region`.
+The ``paper`` mode of :func:`~coverage_opt.cover.modes.cover_region` (:func:`cover_paper`, a
+:class:`~coverage_opt.cover.disk_cover.DiskCover` with a checked
+:class:`~coverage_opt.cover.certificate.CoverageCertificate`): Steps 1-4 of Sec. III-A.3:
+rectangle, pattern, drop the centres outside Ω (switchable with ``drop_outside``), optional vertex
+augmentation (:func:`augment_with_vertices`). Not always complete: the seed says so; the
+certificate tells. The ``certified`` and ``min`` modes build on :func:`paper_pattern` and
+:func:`paper_lattice`.
 
 Covering the rectangle W itself (Theorem 1, :func:`cover_rectangle`) keeps all ``n m`` disks.
 """
@@ -23,183 +21,40 @@ Covering the rectangle W itself (Theorem 1, :func:`cover_rectangle`) keeps all `
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 from shapely.geometry import box
 
-from coverage_opt.cover.certificate import CoverageCertificate, certify
-from coverage_opt.cover.geometry import OrientedRect, min_area_rectangle
+from coverage_opt.cover.certificate import certify
+from coverage_opt.cover.disk_cover import DiskCover
+from coverage_opt.cover.geometry import OrientedRect
+from coverage_opt.cover.lattice import (
+    MAX_LATTICE_POINTS,
+    NOT_ON_LATTICE,
+    SQRT3,
+    HexLattice,
+    check_point_count,
+    count_text,
+)
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray, IntArray
 from coverage_opt.validate import integer_at_least, positive
 
 __all__ = [
-    "SQRT3",
-    "DENSITY_LIMIT",
-    "MAX_LATTICE_POINTS",
     "COUNT_SLACK_CAP",
-    "check_point_count",
-    "MODES",
-    "HexLattice",
     "Pattern",
-    "DiskCover",
     "paper_counts",
     "paper_pattern",
     "trimmed_pattern",
+    "paper_lattice",
     "cover_rectangle",
-    "cover_region",
-    "lattice_neighbors",
+    "cover_paper",
+    "augment_with_vertices",
 ]
-
-SQRT3 = math.sqrt(3.0)
-DENSITY_LIMIT = 2.0 * math.pi * SQRT3 / 9.0
-"""Kershner's thinnest covering density 2 pi sqrt(3) / 9 = 1.2092 (eq. (8))."""
-
-MODES: tuple[str, ...] = ("paper", "certified", "min")
-"""The cover modes of :func:`cover_region` (the CLI's ``cover --mode`` and ``patrol --cover``)."""
-MODE_SUMMARY: dict[str, str] = {
-    "paper": "the seed's pattern, Steps 1-4; may be incomplete",
-    "certified": "complete, centres moved into the region, pruned",
-    "min": "complete, fewest disks we can prove over its candidates",
-}
-"""One-line description of each mode in :data:`MODES` (CLI help)."""
-Mode = Literal["paper", "certified", "min"]
-MAX_LATTICE_POINTS = 10_000_000
-"""Default maximum number of points a cover may allocate (``max_points`` keyword).
-
-Counted before any array is allocated: the ``n m`` lattice points of the paper's pattern (paper
-and certified modes, the density check), the lattice points of each orientation/offset tried by
-``min`` and its witness grids. Larger requests raise
-:class:`~coverage_opt.errors.InvalidParameterError` naming both sizes (CLI: exit 2) instead of
-dying with a MemoryError, a numpy size error or an hours-long run. Measured on the development
-machine: certifying 1.54e6 disks takes 64 s and 2.0 GB peak memory, so 1e7 points mean about
-7 minutes and 13 GB; pass a larger ``max_points`` if the machine has the memory.
-"""
-NOT_ON_LATTICE = -1
-"""Lattice index of a centre that is not a lattice point (vertex augmentation, moved centre)."""
-
-
-def check_point_count(count: int, max_points: int, what: str) -> None:
-    """Raise if ``count`` points (of ``what``) exceed ``max_points``, before allocating them.
-
-    Examples
-    --------
-    >>> check_point_count(10, 100, "the pattern")
-    >>> check_point_count(10**12, 100, "the pattern")
-    Traceback (most recent call last):
-    ...
-    coverage_opt.errors.InvalidParameterError: the pattern needs 1000000000000 points: expected \
-at most max_points = 100 (use a larger R_c, a smaller region or a larger max_points)
-    """
-    if count > max_points:
-        raise InvalidParameterError(
-            f"{what} needs {_count_text(count)} points: expected at most max_points = "
-            f"{max_points} (use a larger R_c, a smaller region or a larger max_points)"
-        )
-
-
-def _count_text(count: int) -> str:
-    """An integer in full, or in scientific notation beyond 15 digits."""
-    return str(count) if count < 10**15 else f"{float(count):.3e}"
-
-
-# ---------------------------------------------------------------------- the lattice
-@dataclass(frozen=True, slots=True)
-class HexLattice:
-    """The hexagonal lattice of disk centres, with the paper's 1-based (column, row) indices.
-
-    Lattice point ``(l, k)`` is at ``origin + Rot(angle) (1.5 R_c (l - 1),
-    sqrt(3) R_c (k - 1) + [l even] sqrt(3)/2 R_c)``: columns run along the direction ``angle``,
-    even columns are shifted by ``sqrt(3)/2 R_c`` along the column axis.
-
-    Parameters
-    ----------
-    origin : (float, float)
-        World position of lattice point ``(1, 1)`` [m].
-    angle : float
-        Direction of increasing column index ``l`` [rad].
-    radius : float
-        Disk radius R_c [m].
-
-    Examples
-    --------
-    >>> lat = HexLattice((0.5, 0.0), 0.0, 1.0)
-    >>> lat.point([[1, 1], [2, 1], [1, 2]]).round(6).tolist()
-    [[0.5, 0.0], [2.0, 0.866025], [0.5, 1.732051]]
-    """
-
-    origin: tuple[float, float]
-    angle: float
-    radius: float
-
-    def _rot(self) -> FloatArray:
-        c, s = math.cos(self.angle), math.sin(self.angle)
-        return np.array([[c, -s], [s, c]])
-
-    def point(self, lk: ArrayLike) -> FloatArray:
-        """World positions [m] of lattice indices ``(l, k)``, shape (N, 2)."""
-        lk = np.atleast_2d(np.asarray(lk, dtype=np.int64))
-        local = self.local_point(lk)
-        return local @ self._rot().T + np.asarray(self.origin)
-
-    def local_point(self, lk: ArrayLike) -> FloatArray:
-        """Positions of ``(l, k)`` in the lattice frame (origin at ``(1, 1)``) [m], (N, 2)."""
-        lk = np.atleast_2d(np.asarray(lk, dtype=np.int64))
-        r = self.radius
-        x = 1.5 * r * (lk[:, 0] - 1)
-        y = SQRT3 * r * (lk[:, 1] - 1) + np.where(lk[:, 0] % 2 == 0, SQRT3 / 2 * r, 0.0)
-        return np.stack([x, y], axis=1)
-
-    def to_local(self, points: ArrayLike) -> FloatArray:
-        """World points [m] in the lattice frame [m], shape (N, 2)."""
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
-        return (pts - np.asarray(self.origin)) @ self._rot()
-
-    def nearest_index(self, points: ArrayLike) -> IntArray:
-        """The lattice index ``(l, k)`` of the lattice point nearest each point, shape (N, 2)."""
-        loc = self.to_local(points)
-        r = self.radius
-        l0 = np.floor(loc[:, 0] / (1.5 * r)).astype(np.int64) + 1
-        best = None
-        best_d = None
-        for dl in (-1, 0, 1, 2):
-            ll = l0 + dl
-            shift = np.where(ll % 2 == 0, SQRT3 / 2 * r, 0.0)
-            kk = np.rint((loc[:, 1] - shift) / (SQRT3 * r)).astype(np.int64) + 1
-            cand = np.stack([ll, kk], axis=1)
-            d = np.hypot(*(self.local_point(cand) - loc).T)
-            if best is None:
-                best, best_d = cand, d
-            else:
-                better = d < best_d
-                best[better], best_d[better] = cand[better], d[better]
-        assert best is not None
-        return best
-
-
-def lattice_neighbors(col: int, row: int) -> list[tuple[int, int]]:
-    """The six lattice neighbours of ``(l, k) = (col, row)`` (Definition 1, corrected per ERRATA).
-
-    Odd columns: ``(l, k +- 1)``, ``(l +- 1, k)``, ``(l +- 1, k - 1)``; even columns (shifted up
-    by ``sqrt(3)/2 R_c``): ``(l, k +- 1)``, ``(l +- 1, k)``, ``(l +- 1, k + 1)``.
-
-    Examples
-    --------
-    >>> lattice_neighbors(1, 2)
-    [(1, 3), (1, 1), (2, 2), (0, 2), (2, 1), (0, 1)]
-    >>> lattice_neighbors(2, 2)
-    [(2, 3), (2, 1), (3, 2), (1, 2), (3, 3), (1, 3)]
-    """
-    c, r = col, row
-    dr = -1 if c % 2 == 1 else 1
-    return [(c, r + 1), (c, r - 1), (c + 1, r), (c - 1, r), (c + 1, r + dr), (c - 1, r + dr)]
 
 
 # ---------------------------------------------------------------------- the paper's pattern
@@ -290,7 +145,8 @@ def paper_pattern(
     radius : float
         Disk radius R_c [m].
     max_points : int
-        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`); checked before allocating.
+        Largest ``n m`` allowed (:data:`~coverage_opt.cover.lattice.MAX_LATTICE_POINTS`);
+        checked before allocating.
 
     Returns
     -------
@@ -310,7 +166,7 @@ def paper_pattern(
     _check_pattern(n, m, x_w, y_w, radius, max_points)
     ll, kk = np.meshgrid(np.arange(1, m + 1), np.arange(1, n + 1), indexing="ij")
     lattice = np.stack([ll.ravel(), kk.ravel()], axis=1).astype(np.int64)
-    centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
+    centers = paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
 
 
@@ -333,7 +189,7 @@ def trimmed_pattern(
     n_even = max(1, math.ceil(y_w / (SQRT3 * radius)))
     lk = [(c, k) for c in range(1, m + 1) for k in range(1, (n if c % 2 else n_even) + 1)]
     lattice = np.asarray(lk, dtype=np.int64).reshape(-1, 2)
-    centers = _paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
+    centers = paper_lattice(radius).local_point(lattice) + np.array([0.5 * radius, 0.0])
     return Pattern(n, m, centers, lattice)
 
 
@@ -343,110 +199,16 @@ def _check_pattern(
     check_point_count(
         n * m, integer_at_least(max_points, "max_points", 1),
         f"the pattern of the {x_w:g} x {y_w:g} rectangle at R_c = {radius:g} "
-        f"(n m = {_count_text(n)} x {_count_text(m)})",
+        f"(n m = {count_text(n)} x {count_text(m)})",
     )
 
 
-def _paper_lattice(radius: float, rect: OrientedRect | None = None) -> HexLattice:
+def paper_lattice(radius: float, rect: OrientedRect | None = None) -> HexLattice:
     """The lattice of eq. (3) in the rectangle frame, or in the world if ``rect`` is given."""
     if rect is None:
         return HexLattice((0.5 * radius, 0.0), 0.0, radius)
     origin = rect.to_world([[0.5 * radius, 0.0]])[0]
     return HexLattice((float(origin[0]), float(origin[1])), rect.angle, radius)
-
-
-# ---------------------------------------------------------------------- the cover type
-@dataclass(frozen=True, slots=True, eq=False)
-class DiskCover:
-    """A disk cover of a region, with its certificate.
-
-    Attributes
-    ----------
-    region : Region
-        The covered region Ω.
-    radius : float
-        Disk radius R_c [m].
-    centers : (N, 2) ndarray
-        Disk centres [m] in the region's coordinates.
-    lattice : (N, 2) int ndarray
-        1-based lattice index ``(l, k)`` (column, row) of each centre on :attr:`hex_lattice`
-        (eq. (3)); ``(-1, -1)`` for a centre that is not a lattice point (an added vertex or a
-        moved centre).
-    rect : OrientedRect
-        The minimum-area rectangle (or the given rectangle W) the pattern was laid in.
-    mode : str
-        ``"paper"``, ``"certified"`` or ``"min"``.
-    certificate : CoverageCertificate
-        The exact coverage check of ``centers`` against Ω (always computed, never assumed).
-    n, m : int
-        Disks per column (eq. (4)) and columns (eq. (5)) of the pattern's rectangle, in the
-        orientation actually used.
-    hex_lattice : HexLattice
-        The lattice the indices refer to (origin = point ``(1, 1)``, column direction, R_c);
-        :func:`lattice_neighbors` gives the six neighbours of an index.
-    info : dict
-        Mode details (options, counts before pruning, solver status, timings [s]).
-    """
-
-    region: Region
-    radius: float
-    centers: FloatArray
-    lattice: IntArray
-    rect: OrientedRect
-    mode: str
-    certificate: CoverageCertificate
-    n: int
-    m: int
-    hex_lattice: HexLattice
-    info: Mapping[str, Any] = field(default_factory=dict)
-
-    @property
-    def count(self) -> int:
-        """Number of disks N."""
-        return int(len(self.centers))
-
-    @property
-    def complete(self) -> bool:
-        """Whether the certificate proves the disks cover Ω."""
-        return self.certificate.complete
-
-    @property
-    def on_lattice(self) -> np.ndarray:
-        """Boolean mask of the centres that are lattice points, shape (N,)."""
-        return self.lattice[:, 0] != NOT_ON_LATTICE
-
-    def index_of(self) -> dict[tuple[int, int], int]:
-        """Map lattice index ``(l, k)`` -> row of :attr:`centers`, for lattice points only."""
-        return {
-            (int(c), int(k)): i
-            for i, (c, k) in enumerate(self.lattice)
-            if c != NOT_ON_LATTICE
-        }
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (the ``coverage-opt cover --json`` object)."""
-        cert = self.certificate
-        return {
-            "mode": self.mode,
-            "radius": self.radius,
-            "n": self.n,
-            "m": self.m,
-            "count": self.count,
-            "centers": self.centers.tolist(),
-            "lattice": self.lattice.tolist(),
-            "coverage_radius": cert.coverage_radius,
-            "witness": cert.witness.tolist(),
-            "uncovered_area": cert.uncovered_area,
-            "complete": cert.complete,
-            "rectangle": self.rect.to_dict(),
-            "lattice_frame": {
-                "origin": list(self.hex_lattice.origin),
-                "angle": self.hex_lattice.angle,
-            },
-            "region_area": self.region.area,
-            "convex": self.region.is_convex,
-            "info": dict(self.info),
-        }
 
 
 # ---------------------------------------------------------------------- rectangle (Theorem 1)
@@ -465,7 +227,7 @@ def cover_rectangle(
     radius : float
         Disk radius R_c [m].
     max_points : int
-        Largest ``n m`` allowed (:data:`MAX_LATTICE_POINTS`).
+        Largest ``n m`` allowed (:data:`~coverage_opt.cover.lattice.MAX_LATTICE_POINTS`).
 
     Examples
     --------
@@ -481,89 +243,13 @@ def cover_rectangle(
     cert = certify(region, pattern.centers, radius)
     return DiskCover(
         region, radius, pattern.centers, pattern.lattice, rect, "paper", cert,
-        pattern.n, pattern.m, _paper_lattice(radius, rect),
+        pattern.n, pattern.m, paper_lattice(radius, rect),
         {"drop_outside": False, "augment_vertices": False, "lattice_count": pattern.n * pattern.m},
     )
 
 
-# ---------------------------------------------------------------------- regions
-def cover_region(
-    region: Region,
-    radius: float,
-    mode: Mode = "paper",
-    *,
-    drop_outside: bool = True,
-    augment_vertices: bool = False,
-    rect: OrientedRect | None = None,
-    max_points: int = MAX_LATTICE_POINTS,
-    **options: Any,
-) -> DiskCover:
-    """Cover a region with disks of radius R_c.
-
-    Parameters
-    ----------
-    region : Region
-        The region Ω (convex or not, holes allowed).
-    radius : float
-        Disk radius R_c [m].
-    mode : {"paper", "certified", "min"}
-        ``"paper"``: Sec. III-A.3 Steps 1-4 (see ``drop_outside``, ``augment_vertices``); may be
-        incomplete. ``"certified"`` and ``"min"``: complete covers, see
-        :func:`coverage_opt.cover.modes.cover_certified` and
-        :func:`coverage_opt.cover.modes.cover_min` for their options.
-    drop_outside : bool
-        ``paper`` mode, Step 4: drop the centres outside Ω (closed set). ``False`` keeps all
-        ``n m`` disks of the rectangle.
-    augment_vertices : bool
-        ``paper`` mode, the optional step after Step 4: visit the vertices of Ω (exterior, then
-        holes) in order and add each vertex farther than R_c from every centre kept so far.
-    rect : OrientedRect, optional
-        Use this rectangle instead of the minimum-area one (it must enclose Ω).
-    max_points : int
-        Largest number of lattice (and, for ``min``, witness) points any mode may allocate
-        (:data:`MAX_LATTICE_POINTS`); checked before allocating, larger requests raise
-        :class:`~coverage_opt.errors.InvalidParameterError`.
-    **options
-        Options of the ``certified`` and ``min`` modes.
-
-    Returns
-    -------
-    DiskCover
-
-    Examples
-    --------
-    >>> sq = Region.from_vertices([[0, 0], [4, 0], [4, 4], [0, 4]])
-    >>> c = cover_region(sq, 1.0)
-    >>> c.count, c.n * c.m, c.complete  # Step 4 drops the centres outside the square
-    (8, 9, False)
-    >>> cover_region(sq, 1.0, drop_outside=False).complete
-    True
-    """
-    radius = positive(radius, "radius", unit="m")
-    max_points = integer_at_least(max_points, "max_points", 1)
-    if not isinstance(region, Region):
-        raise InvalidParameterError(f"region must be a Region, got {type(region).__name__}")
-    if mode not in MODES:
-        raise InvalidParameterError(f"unknown cover mode {mode!r}: expected one of {MODES}")
-    if rect is None:
-        rect = min_area_rectangle(region)
-    if mode == "paper":
-        if options:
-            raise InvalidParameterError(
-                f"unknown option(s) for mode 'paper': {sorted(options)}; expected drop_outside, "
-                "augment_vertices, rect, max_points"
-            )
-        return _cover_paper(region, radius, rect, drop_outside, augment_vertices, max_points)
-    from coverage_opt.cover import modes as cover_modes
-
-    if mode == "certified":
-        return cover_modes.cover_certified(
-            region, radius, rect=rect, max_points=max_points, **options
-        )
-    return cover_modes.cover_min(region, radius, rect=rect, max_points=max_points, **options)
-
-
-def _cover_paper(
+# ---------------------------------------------------------------------- regions: the paper mode
+def cover_paper(
     region: Region,
     radius: float,
     rect: OrientedRect,
@@ -571,6 +257,12 @@ def _cover_paper(
     augment: bool,
     max_points: int,
 ) -> DiskCover:
+    """The ``paper`` mode in the rectangle ``rect``: pattern, Step 4, vertex augmentation.
+
+    Called by :func:`~coverage_opt.cover.modes.cover_region`, which validates the arguments and
+    finds the rectangle (Step 1); see there for ``drop_outside`` and ``augment`` (its
+    ``augment_vertices``).
+    """
     pattern = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     centers = rect.to_world(pattern.centers)
     lattice = pattern.lattice
@@ -589,7 +281,7 @@ def _cover_paper(
     }
     return DiskCover(
         region, radius, centers, lattice, rect, "paper", cert, pattern.n, pattern.m,
-        _paper_lattice(radius, rect), info,
+        paper_lattice(radius, rect), info,
     )
 
 

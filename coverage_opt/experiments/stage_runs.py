@@ -98,8 +98,8 @@ def run_cover_modes(scenario, *, solver=None, seed=None, params) -> dict[str, An
     ``radius`` [m], ``min_options`` (options of the ``min`` mode), ``figure_region`` (the region
     whose four covers are drawn; default the first).
     """
-    from coverage_opt.cover.modes import cover_comparison
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
+    from coverage_opt.cover.tables import cover_comparison
 
     p = _params(
         params,
@@ -138,7 +138,7 @@ def run_cover_modes(scenario, *, solver=None, seed=None, params) -> dict[str, An
 
 def run_square_cover(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """Unit square, n = 1..12: disks each cover mode needs at the best-known radius r(n)."""
-    from coverage_opt.cover.modes import square_table
+    from coverage_opt.cover.tables import square_table
 
     p = _params(params, {"ns": list(range(1, 13)), "min_options": {}}, "square_cover")
     t0 = time.perf_counter()
@@ -152,7 +152,7 @@ def run_patrol(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     ``params``: ``regions`` (names; default all), ``radius`` [m], ``cover`` (cover mode),
     ``closed``.
     """
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
 
     p = _params(

@@ -68,7 +68,7 @@ from coverage_opt.types import FloatArray, IntArray, Pose
 from coverage_opt.validate import nonnegative, positive
 
 if TYPE_CHECKING:  # pragma: no cover
-    from coverage_opt.cover.paper import DiskCover
+    from coverage_opt.cover.disk_cover import DiskCover
 
 __all__ = [
     "NEIGHBOUR_EPS",

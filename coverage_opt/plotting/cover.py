@@ -14,7 +14,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-    from coverage_opt.cover.paper import DiskCover
+    from coverage_opt.cover.disk_cover import DiskCover
     from coverage_opt.cover.region import Region
 
 __all__ = ["draw_region", "draw_cover", "draw_density"]
@@ -119,7 +119,7 @@ def draw_density(ax: Axes, rows: Sequence[dict[str, Any]]) -> list[Any]:
     -------
     list of Artist
     """
-    from coverage_opt.cover.paper import DENSITY_LIMIT
+    from coverage_opt.cover.lattice import DENSITY_LIMIT
 
     artists: list[Any] = []
     aspects = sorted({r["x_w"] / r["y_w"] for r in rows})

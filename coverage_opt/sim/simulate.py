@@ -2,7 +2,7 @@
 
 The seed's patrolling control problem, put together from the stages:
 
-1. cover the region with disks of radius ``R_c`` (:func:`coverage_opt.cover.paper.cover_region`);
+1. cover the region with disks of radius ``R_c`` (:func:`coverage_opt.cover.modes.cover_region`);
 2. order the centres into a patrol (:func:`coverage_opt.patrol.path.plan_patrol`): the waypoints;
 3. drive one leg per consecutive pair of waypoints (from the robot's start pose to the first
    waypoint first). Each leg is executed by the issue-6 re-planning loop
@@ -790,7 +790,7 @@ def simulate(
         ``wall_s``.
     """
     from coverage_opt.cover.certificate import coverage_radius
-    from coverage_opt.cover.paper import cover_region
+    from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
     from coverage_opt.sim.metrics import clearance_check, coverage_complete_time, coverage_timeline
     from coverage_opt.sim.metrics import path_length as polyline_length

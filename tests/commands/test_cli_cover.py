@@ -150,7 +150,7 @@ def test_patrol_with_too_many_disks_exits_2(capsys, tmp_path) -> None:
 
 def test_cli_mode_lists_follow_modes(monkeypatch) -> None:
     # regression: patrol --cover had its own hard-coded list of cover modes
-    import coverage_opt.cover.paper as cover_mod
+    import coverage_opt.cover.modes as cover_mod
     from coverage_opt.cli import build_parser
 
     def choices(parser, command: str, flag: str) -> tuple[str, ...]:

@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 import coverage_opt.cover.certificate as certificate
 from coverage_opt.cover.certificate import certify
-from coverage_opt.cover.paper import cover_region
+from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.region import Region
 from tests.cover_strategies import regions
 

@@ -12,12 +12,10 @@ from shapely.geometry import box
 
 from coverage_opt.cover.certificate import certify
 from coverage_opt.cover.geometry import OrientedRect
+from coverage_opt.cover.lattice import SQRT3, HexLattice, lattice_neighbors
+from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.paper import (
-    SQRT3,
-    HexLattice,
     cover_rectangle,
-    cover_region,
-    lattice_neighbors,
     paper_counts,
     paper_pattern,
     trimmed_pattern,
@@ -208,7 +206,7 @@ def test_point_count_is_checked_before_allocating() -> None:
     # regression: R_c = 1e-5 on a 10 x 10 square died with a MemoryError (2.8 TiB), a 1e300 x 1
     # rectangle with "Maximum allowed size exceeded"
     from coverage_opt.cover.density import density_row
-    from coverage_opt.cover.paper import MAX_LATTICE_POINTS
+    from coverage_opt.cover.lattice import MAX_LATTICE_POINTS
 
     sq = Region.from_vertices([[0, 0], [10, 0], [10, 10], [0, 10]])
     for call in (

@@ -11,20 +11,13 @@ from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 
 from coverage_opt.cover.certificate import certify
+from coverage_opt.cover.certified import move_inside, prune
 from coverage_opt.cover.geometry import min_area_rectangle
-from coverage_opt.cover.modes import (
-    SQUARE_RADII,
-    _reduce,
-    cover_comparison,
-    cover_min,
-    example_regions,
-    lattice_search,
-    move_inside,
-    prune,
-    square_table,
-)
-from coverage_opt.cover.paper import cover_region, paper_pattern
+from coverage_opt.cover.minimal import _reduce, cover_min, lattice_search
+from coverage_opt.cover.modes import cover_region
+from coverage_opt.cover.paper import paper_pattern
 from coverage_opt.cover.region import Region
+from coverage_opt.cover.tables import SQUARE_RADII, cover_comparison, example_regions, square_table
 from coverage_opt.errors import InvalidParameterError
 from tests.cover_strategies import regions, sampled_radius
 

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from coverage_opt.cover.density import density_row, density_table
-from coverage_opt.cover.paper import DENSITY_LIMIT
+from coverage_opt.cover.lattice import DENSITY_LIMIT
 from coverage_opt.errors import InvalidParameterError
 
 

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 from coverage_opt.cli import main
-from coverage_opt.cover.paper import cover_region
+from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.patrol.path import (

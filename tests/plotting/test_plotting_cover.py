@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from coverage_opt.cover.density import density_table  # noqa: E402
-from coverage_opt.cover.paper import cover_region  # noqa: E402
+from coverage_opt.cover.modes import cover_region  # noqa: E402
 from coverage_opt.cover.region import Region  # noqa: E402
 from coverage_opt.plotting.cover import draw_cover, draw_density, draw_region  # noqa: E402
 
