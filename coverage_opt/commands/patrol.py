@@ -68,9 +68,9 @@ def patrol_document(path: Any) -> dict[str, Any]:
     ``route`` (the centre index of each waypoint), ``order`` (centres in the order of their first
     visit), ``centers``, ``length``, ``visited_fraction``, ``jumps``, ``jump_length``, ``gears``,
     ``kinds``, ``closed``, ``mode``, ``radius``, ``cover_mode``, ``metrics`` and ``check`` (the
-    problems :func:`~coverage_opt.patrol.path.check_patrol` found; empty when the path is valid).
+    problems :func:`~coverage_opt.patrol.check.check_patrol` found; empty when the path is valid).
     """
-    from coverage_opt.patrol.path import check_patrol
+    from coverage_opt.patrol.check import check_patrol
 
     return {
         "waypoints": path.poses,

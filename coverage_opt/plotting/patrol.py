@@ -55,7 +55,7 @@ def draw_patrol(
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
 
-    from coverage_opt.patrol.path import LEG_JUMP, LEG_RETURN
+    from coverage_opt.patrol.common import LEG_JUMP, LEG_RETURN
 
     artists: list[Any] = []
     cover = path.cover

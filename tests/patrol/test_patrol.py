@@ -1,4 +1,4 @@
-"""Tests of the patrol stage (coverage_opt.patrol.path) on hand-made hexagonal patches.
+"""Tests of the patrol stage (coverage_opt.patrol) on hand-made hexagonal patches.
 
 The patches come from ``tests/hexpatch.py``, an independent generator of the eq. (3) pattern
 (standing in for the cover stage); the end-to-end tests over ``cover_region`` are in
@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from scipy.spatial.distance import cdist
 
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.patrol.path import (
+from coverage_opt.patrol import (
     LEG_JUMP,
     LEG_RETURN,
     LEG_STEP,
@@ -520,7 +520,7 @@ def test_draw_patrol():
 
 def test_refined_headings_are_joinable_in_rear_axle_frames():
     from coverage_opt.motion.leg import LegFrame
-    from coverage_opt.patrol.path import leg_margins
+    from coverage_opt.patrol import leg_margins
 
     wheelbase = 1.0
     for name in sorted(REGIONS):
@@ -557,7 +557,7 @@ def dataclasses_replace(obj, **kw):
 
 
 def test_refine_leaves_good_headings_alone():
-    from coverage_opt.patrol.path import refine_headings
+    from coverage_opt.patrol import refine_headings
 
     cov = fake_cover(REGIONS["hexagon"], 3.0)
     path = plan_patrol(cov)
@@ -570,7 +570,7 @@ def test_refine_leaves_good_headings_alone():
 def test_plan_patrol_size_limit():
     """More centres than ``max_centers`` is a clear error, raised before any graph is built;
     the limit is overridable and validated."""
-    from coverage_opt.patrol.path import MAX_PATROL_CENTERS
+    from coverage_opt.patrol import MAX_PATROL_CENTERS
 
     cov = fake_cover(REGIONS["square"], 1.0)
     n = len(cov.centers)
@@ -591,7 +591,7 @@ def test_boundary_direction_by_blocks_is_bit_identical(region, seed):
     """The walk's tie-break direction computed by blocks of centres equals the per-point
     formula bit for bit (nan on the boundary included): random points, vertices, points on
     the edges."""
-    from coverage_opt.patrol.path import _BoundaryDirection, _segments
+    from coverage_opt.patrol.walk import _BoundaryDirection, _segments
 
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = region.bounds

@@ -16,7 +16,7 @@ from coverage_opt.cli import main
 from coverage_opt.cover.paper import cover_region
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.patrol.path import (
+from coverage_opt.patrol import (
     LEG_STEP,
     check_patrol,
     drop_edges_outside,
