@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from coverage_opt.motion.leg import integrate_inputs, plan_leg, replan
+from coverage_opt.motion.integrate import integrate_inputs
+from coverage_opt.motion.leg import plan_leg, replan
 from coverage_opt.sim.simulate import LegRequest, LegRun
 
 

@@ -56,6 +56,7 @@ REQUIRES: tuple[str, ...] = (
     "coverage_opt.cover.paper",
     "coverage_opt.patrol.path",
     "coverage_opt.motion.leg",
+    "coverage_opt.motion.integrate",
 )
 
 KERSHNER = 2.0 * math.pi * math.sqrt(3.0) / 9.0
@@ -263,7 +264,8 @@ def _choose_alpha(plan: Any, vehicle: Any) -> tuple[float, str]:
 def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[str, Any]:
     """Every forward leg of a complete patrol of the octagon: executed length vs Dubins."""
     from coverage_opt.cover.paper import cover_region
-    from coverage_opt.motion.leg import integrate_inputs, plan_leg
+    from coverage_opt.motion.integrate import integrate_inputs
+    from coverage_opt.motion.leg import plan_leg
     from coverage_opt.motion.vehicle import Vehicle
     from coverage_opt.patrol.path import plan_patrol
     from coverage_opt.types import Pose

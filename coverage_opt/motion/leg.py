@@ -1,9 +1,8 @@
-"""One leg of the patrol: leg frame, time-parametrised chained-form plan, and its verification.
+"""One leg of the patrol: the time-parametrised chained-form plan, first plan and re-plan.
 
-A leg joins two guide-point poses A and B (seed Sec. III-C). It is planned in a **leg frame**
-(:class:`LegFrame`) whose origin is A's rear-axle point and whose x axis points at B's rear-axle
-point, so ``z1`` increases along the leg from ``0`` to ``D`` (the rear-axle distance) and the
-polynomial coefficients stay O(1) (ERRATA: raw powers of world coordinates are ill-conditioned).
+A leg joins two guide-point poses A and B (seed Sec. III-C). It is planned in the leg frame
+(:class:`~coverage_opt.motion.frame.LegFrame`: origin at A's rear axle, x axis towards B's), so
+``z1`` increases along the leg from ``0`` to ``D`` (the rear-axle distance).
 
 :func:`plan_leg` builds a :class:`LegPlan`: the one-parameter family
 ``z4 = F(z1; alpha) = F0(z1) + a6 h(z1)`` of :class:`~coverage_opt.motion.chained.PolynomialFamily`
@@ -22,9 +21,8 @@ A plan stores the family, not a chosen coefficient: every evaluation method take
 coefficient ``alpha``. ``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant
 under re-planning in the same frame; ``alpha`` is not (it scales with the remaining ``D^6``).
 
-:func:`integrate_inputs` and :func:`verify_leg` are the independent check: they integrate the true
-kinematic model (12) (:func:`coverage_opt.motion.vehicle.kinematics`, world coordinates) under the
-planned inputs as functions of time (open loop) and compare with the plan.
+The independent check of a plan, integrating the true model (12) under its inputs, is in
+:mod:`coverage_opt.motion.integrate` (:func:`~coverage_opt.motion.integrate.verify_leg`).
 """
 
 from __future__ import annotations
@@ -40,212 +38,24 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError, SingularityError
 from coverage_opt.motion.chained import Index, PolynomialFamily
+from coverage_opt.motion.frame import LegFrame, require_chart, wrap_angle
 from coverage_opt.motion.vehicle import (
     Vehicle,
     chained_to_inputs,
     chained_to_state,
-    guide_to_rear,
-    kinematics,
     state_to_chained,
 )
 from coverage_opt.types import FloatArray, Pose
-from coverage_opt.validate import finite, finite_array, integer_at_least, positive
+from coverage_opt.validate import finite, finite_array, integer_at_least
 
 __all__ = [
-    "LegFrame",
     "LegPlan",
-    "LegVerification",
     "plan_leg",
     "replan",
-    "integrate_inputs",
-    "verify_leg",
-    "wrap_angle",
 ]
 
 _HALF_PI = 0.5 * math.pi
 Coords = Literal["world", "local", "chained"]
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Wrap angles to ``[-pi, pi]`` [rad].
-
-    Examples
-    --------
-    >>> float(wrap_angle(3 * math.pi / 2))
-    -1.5707963267948966
-    """
-    a = np.asarray(angle, dtype=float)
-    return np.asarray(np.remainder(a + math.pi, 2.0 * math.pi) - math.pi, dtype=float)
-
-
-def _require_chart(rel: float, which: str, what: str, reference: str) -> None:
-    """Raise unless the relative heading ``rel`` lies in ``(-pi/2, pi/2)``."""
-    if abs(rel) >= _HALF_PI:
-        excess = abs(rel) - _HALF_PI
-        raise SingularityError(
-            f"{which} pose {what} {rel:+.6g} rad ({math.degrees(rel):+.4g} deg) from {reference};"
-            f" it must lie within (-pi/2, pi/2) of it, and exceeds that by {excess:.4g} rad "
-            f"({math.degrees(excess):.4g} deg)"
-        )
-
-
-# ====================================================================== leg frame
-@dataclass(frozen=True, slots=True)
-class LegFrame:
-    """Local frame of one leg: origin at A's rear axle, x axis towards B's rear axle.
-
-    Build it with :meth:`from_poses`. World and local coordinates are related by
-    ``world = origin + R(angle) local``.
-
-    Attributes
-    ----------
-    origin : (float, float)
-        World position of the start pose's rear-axle point [m].
-    angle : float
-        Leg direction ``psi`` in the world frame, in ``[-pi, pi]`` [rad].
-    length : float
-        Distance ``D`` between the rear-axle points of the two poses [m], ``> 0``; the goal's
-        ``z1`` in this frame.
-
-    Examples
-    --------
-    >>> fr = LegFrame.from_poses(Pose(0.5, 0.0, 0.0), Pose(4.5, 3.0, 0.0), wheelbase=1.0)
-    >>> fr.origin, round(fr.angle, 6), round(fr.length, 12)
-    ((0.0, 0.0), 0.643501, 5.0)
-    >>> fr.points_to_local([4.5, 3.0]).round(12).tolist()  # the goal's guide point
-    [5.4, -0.3]
-    """
-
-    origin: tuple[float, float]
-    angle: float
-    length: float
-
-    def __post_init__(self) -> None:
-        ox, oy = (finite(v, "LegFrame.origin", unit="m") for v in self.origin)
-        object.__setattr__(self, "origin", (ox, oy))
-        object.__setattr__(self, "angle", finite(self.angle, "LegFrame.angle", unit="rad"))
-        object.__setattr__(self, "length", positive(self.length, "LegFrame.length", unit="m"))
-
-    @classmethod
-    def from_poses(cls, start: Pose, goal: Pose, wheelbase: float) -> LegFrame:
-        """Frame of the leg from ``start`` to ``goal`` (guide-point poses).
-
-        Parameters
-        ----------
-        start, goal : Pose
-            World guide-point poses A and B.
-        wheelbase : float
-            ``l`` [m]; the rear axle is ``l/2`` behind the guide point.
-
-        Raises
-        ------
-        InvalidParameterError
-            If the rear-axle points coincide (zero-length leg).
-        SingularityError
-            If a pose's heading is not within ``(-pi/2, pi/2)`` of the leg direction: the chained
-            form (``z3 = tan theta``) cannot represent it. The message names the pose.
-        """
-        ax, ay = guide_to_rear(start.x, start.y, start.theta, wheelbase)
-        bx, by = guide_to_rear(goal.x, goal.y, goal.theta, wheelbase)
-        dx, dy = float(bx - ax), float(by - ay)
-        length = math.hypot(dx, dy)
-        scale = max(1.0, abs(float(ax)), abs(float(ay)), abs(float(bx)), abs(float(by)))
-        if length <= 1e-9 * scale:
-            raise InvalidParameterError(
-                "zero-length leg: the rear-axle points of the start pose "
-                f"({start.x:g}, {start.y:g}, {start.theta:g}) and the goal pose "
-                f"({goal.x:g}, {goal.y:g}, {goal.theta:g}) coincide "
-                f"(distance {length:.3g} m); a leg needs z1 to change"
-            )
-        frame = cls(origin=(float(ax), float(ay)), angle=math.atan2(dy, dx), length=length)
-        frame.check_heading(start.theta, "start")
-        frame.check_heading(goal.theta, "goal")
-        return frame
-
-    # ------------------------------------------------------------------ headings
-    def heading_to_local(self, theta: ArrayLike) -> FloatArray:
-        """World heading to the local heading, wrapped to ``[-pi, pi]`` [rad]."""
-        return wrap_angle(np.asarray(theta, dtype=float) - self.angle)
-
-    def heading_to_world(self, theta: ArrayLike) -> FloatArray:
-        """Local heading to the world heading ``theta + psi`` (not wrapped, so continuous) [rad]."""
-        return np.asarray(theta, dtype=float) + self.angle
-
-    def check_heading(self, theta: float, which: str) -> float:
-        """Return the local heading of a world heading, or raise if it is outside the chart.
-
-        Parameters
-        ----------
-        theta : float
-            World heading [rad].
-        which : str
-            Name of the pose for the message (``"start"``, ``"goal"``, ``"current"``).
-
-        Raises
-        ------
-        SingularityError
-            If ``|theta - psi|`` (wrapped) is not below ``pi/2``.
-        """
-        rel = float(self.heading_to_local(theta))
-        _require_chart(
-            rel,
-            which,
-            f"heading {float(theta):.6g} rad is",
-            f"the leg direction {self.angle:.6g} rad",
-        )
-        return rel
-
-    # ------------------------------------------------------------------ points, vectors
-    def _rot(self) -> tuple[float, float]:
-        return math.cos(self.angle), math.sin(self.angle)
-
-    def vectors_to_local(self, v: ArrayLike) -> FloatArray:
-        """Rotate world vectors (velocities) ``(..., 2)`` into the leg frame."""
-        v = finite_array(v, "vectors", last=2)
-        c, s = self._rot()
-        return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
-
-    def vectors_to_world(self, v: ArrayLike) -> FloatArray:
-        """Rotate leg-frame vectors (velocities) ``(..., 2)`` into the world frame."""
-        v = finite_array(v, "vectors", last=2)
-        c, s = self._rot()
-        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
-
-    def points_to_local(self, p: ArrayLike) -> FloatArray:
-        """World points ``(..., 2)`` [m] to leg-frame points [m]."""
-        p = finite_array(p, "points", last=2)
-        return self.vectors_to_local(p - np.asarray(self.origin))
-
-    def points_to_world(self, p: ArrayLike) -> FloatArray:
-        """Leg-frame points ``(..., 2)`` [m] to world points [m]."""
-        return self.vectors_to_world(p) + np.asarray(self.origin)
-
-    # ------------------------------------------------------------------ poses, states
-    def pose_to_local(self, pose: Pose) -> Pose:
-        """World pose to leg-frame pose (heading wrapped to ``[-pi, pi]``)."""
-        x, y = self.points_to_local([pose.x, pose.y])
-        return Pose(float(x), float(y), float(self.heading_to_local(pose.theta)))
-
-    def pose_to_world(self, pose: Pose) -> Pose:
-        """Leg-frame pose to world pose (heading ``theta + psi``, not wrapped)."""
-        x, y = self.points_to_world([pose.x, pose.y])
-        return Pose(float(x), float(y), float(self.heading_to_world(pose.theta)))
-
-    def states_to_local(self, q: ArrayLike) -> FloatArray:
-        """World states ``(..., 4) = (x, y, theta, phi)`` to leg-frame states (phi unchanged)."""
-        q = finite_array(q, "states", last=4)
-        xy = self.points_to_local(q[..., :2])
-        return np.concatenate(
-            [xy, self.heading_to_local(q[..., 2])[..., None], q[..., 3:4]], axis=-1
-        )
-
-    def states_to_world(self, q: ArrayLike) -> FloatArray:
-        """Leg-frame states ``(..., 4)`` to world states (heading not wrapped, phi unchanged)."""
-        q = finite_array(q, "states", last=4)
-        xy = self.points_to_world(q[..., :2])
-        return np.concatenate(
-            [xy, self.heading_to_world(q[..., 2])[..., None], q[..., 3:4]], axis=-1
-        )
 
 
 # ====================================================================== plan
@@ -459,7 +269,7 @@ def _start_local_state(
     elif coords == "local":
         q = q.copy()
         q[2] = float(wrap_angle(q[2]))
-        _require_chart(float(q[2]), which, "local heading is", "the leg frame's x axis")
+        require_chart(float(q[2]), which, "local heading is", "the leg frame's x axis")
     else:
         raise InvalidParameterError(f"coords must be 'world', 'local' or 'chained', got {coords!r}")
     if abs(float(q[3])) >= _HALF_PI:
@@ -615,185 +425,3 @@ def replan(
         start_name="current",
     )
 
-
-# ====================================================================== verification
-def integrate_inputs(
-    vehicle: Vehicle,
-    q0: ArrayLike,
-    t_grid: ArrayLike,
-    u_of_t: Callable[[float], ArrayLike],
-    *,
-    method: str = "DOP853",
-    rtol: float = 1e-11,
-    atol: float = 1e-12,
-    max_step: float | None = None,
-) -> FloatArray:
-    """Integrate the kinematic model (12) under open-loop inputs ``u(t)``.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-    q0 : array_like (4,)
-        State ``(x, y, theta, phi)`` at ``t_grid[0]`` (guide point, world) .
-    t_grid : array_like (n,)
-        Increasing output times [s], ``n >= 2``.
-    u_of_t : callable
-        ``u_of_t(t) -> (u1, u2)`` [rad/s].
-    method, rtol, atol : passed to :func:`scipy.integrate.solve_ivp`.
-    max_step : float, optional
-        Largest step [s]; default ``(t_end - t_0) / 200``.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n, 4)
-        States at ``t_grid``.
-    """
-    from scipy.integrate import solve_ivp
-
-    q0 = finite_array(q0, "q0", last=4)
-    t = finite_array(t_grid, "t_grid").ravel()
-    if t.size < 2 or np.any(np.diff(t) <= 0.0):
-        raise InvalidParameterError("t_grid must hold >= 2 strictly increasing times")
-    span = float(t[-1] - t[0])
-    step = span / 200.0 if max_step is None else float(max_step)
-
-    def rhs(time: float, q: FloatArray) -> FloatArray:
-        return kinematics(q, np.asarray(u_of_t(time), dtype=float), vehicle)
-
-    sol = solve_ivp(
-        rhs,
-        (float(t[0]), float(t[-1])),
-        q0,
-        method=method,
-        t_eval=t,
-        rtol=rtol,
-        atol=atol,
-        max_step=step,
-    )
-    if not sol.success:  # pragma: no cover - smooth inputs never fail
-        raise RuntimeError(f"integration of model (12) failed: {sol.message}")
-    return np.asarray(sol.y.T, dtype=float)
-
-
-@dataclass(frozen=True, slots=True)
-class LegVerification:
-    """What integrating model (12) under a plan's inputs gives (see :func:`verify_leg`).
-
-    Attributes
-    ----------
-    max_deviation : float
-        Largest distance between the integrated and the planned guide point at equal times [m]
-        (an upper bound of the distance to the planned path).
-    max_heading_deviation : float
-        Largest ``|theta_int - theta_plan|`` [rad].
-    max_abs_phi : float
-        Largest ``|phi|`` along the integrated trajectory [rad].
-    max_steer : float
-        The vehicle's ``phi_max`` [rad].
-    max_abs_u2 : float
-        Largest steering rate ``|u2|`` of the inputs [rad/s].
-    max_steer_rate : float or None
-        The vehicle's steering-rate limit [rad/s], if set.
-    end_error : float
-        Distance between the integrated end guide point and the goal [m].
-    end_heading_error : float
-        ``|theta_end - theta_goal|`` (wrapped) [rad].
-    end_steer_error : float
-        ``|phi_end - phi_goal|`` [rad].
-    samples : int
-        Number of comparison times.
-    """
-
-    max_deviation: float
-    max_heading_deviation: float
-    max_abs_phi: float
-    max_steer: float
-    max_abs_u2: float
-    max_steer_rate: float | None
-    end_error: float
-    end_heading_error: float
-    end_steer_error: float
-    samples: int
-
-    @property
-    def steer_ok(self) -> bool:
-        """``max_abs_phi <= max_steer``."""
-        return self.max_abs_phi <= self.max_steer
-
-    @property
-    def steer_rate_ok(self) -> bool:
-        """``max_abs_u2 <= max_steer_rate`` (True when there is no rate limit)."""
-        return self.max_steer_rate is None or self.max_abs_u2 <= self.max_steer_rate
-
-    @property
-    def limits_ok(self) -> bool:
-        """Both the steering and the steering-rate limits hold."""
-        return self.steer_ok and self.steer_rate_ok
-
-    def as_dict(self) -> dict[str, float | int | bool | None]:
-        """Plain dict of all fields and the three limit flags (for JSON)."""
-        out: dict[str, float | int | bool | None] = {
-            name: getattr(self, name)
-            for name in self.__slots__  # type: ignore[attr-defined]
-        }
-        out.update(
-            steer_ok=self.steer_ok, steer_rate_ok=self.steer_rate_ok, limits_ok=self.limits_ok
-        )
-        return out
-
-
-def verify_leg(
-    plan: LegPlan,
-    alpha: float,
-    vehicle: Vehicle | None = None,
-    *,
-    samples: int = 2001,
-    rtol: float = 1e-11,
-    atol: float = 1e-12,
-) -> LegVerification:
-    """Integrate model (12) under the plan's inputs and compare with the plan.
-
-    The inputs ``u(t)`` are taken from the plan as functions of time (open loop) and fed to
-    :func:`coverage_opt.motion.vehicle.kinematics` in world coordinates from the plan's start state;
-    nothing of the polynomial is re-used for the integrated states.
-
-    Parameters
-    ----------
-    plan : LegPlan
-    alpha : float
-        Normalised coefficient of the member to verify.
-    vehicle : Vehicle, optional
-        The vehicle to integrate (default ``plan.vehicle``); its limits are reported.
-    samples : int
-        Comparison times, equally spaced over ``[t_start, t_arrival]``.
-    rtol, atol : float
-        Integrator tolerances.
-
-    Returns
-    -------
-    LegVerification
-    """
-    veh = plan.vehicle if vehicle is None else vehicle
-    alpha = finite(alpha, "alpha")
-    t = plan.time_grid(samples)
-
-    q_int = integrate_inputs(
-        veh, plan.start_state, t, plan.input_function(alpha), rtol=rtol, atol=atol
-    )
-    q_plan = plan.states(t, alpha)
-    u = plan.inputs(t, alpha)
-    dev = np.hypot(q_int[:, 0] - q_plan[:, 0], q_int[:, 1] - q_plan[:, 1])
-    end = q_int[-1]
-    goal = plan.goal
-    return LegVerification(
-        max_deviation=float(np.max(dev)),
-        max_heading_deviation=float(np.max(np.abs(wrap_angle(q_int[:, 2] - q_plan[:, 2])))),
-        max_abs_phi=float(np.max(np.abs(q_int[:, 3]))),
-        max_steer=veh.max_steer,
-        max_abs_u2=float(np.max(np.abs(u[:, 1]))),
-        max_steer_rate=veh.max_steer_rate,
-        end_error=float(math.hypot(end[0] - goal.x, end[1] - goal.y)),
-        end_heading_error=float(abs(wrap_angle(end[2] - goal.theta))),
-        end_steer_error=float(abs(end[3] - plan.goal_steer)),
-        samples=int(t.size),
-    )

@@ -1265,8 +1265,8 @@ def leg_margins(
     The offset is ``|theta - psi|`` (wrapped) at both ends, where ``psi`` is the leg direction
     in the frame the chained form is written in: the guide points' chord when
     ``wheelbase == 0``, otherwise the chord between the **rear-axle points** ``l/2`` behind
-    the guide points (the frame of :class:`coverage_opt.motion.leg.LegFrame`). A reverse leg counts
-    the heading turned by pi (the robot backs along it). A positive margin means the leg is
+    the guide points (the frame of :class:`coverage_opt.motion.frame.LegFrame`). A reverse leg
+    counts the heading turned by pi (the robot backs along it). A positive margin means the leg is
     joinable by the chained-form polynomial; the larger the margin, the gentler the leg.
 
     Parameters

@@ -52,8 +52,8 @@ def draw_leg(
     leg_frame : bool
         Draw the leg frame's x axis (start rear axle to goal rear axle, dotted).
     integrated : array_like (n, 4), optional
-        Integrated states (e.g. from :func:`coverage_opt.motion.leg.integrate_inputs`) drawn as
-        dots.
+        Integrated states (e.g. from :func:`coverage_opt.motion.integrate.integrate_inputs`) drawn
+        as dots.
     color, label : str, optional
         Line colour and legend label of the guide-point path.
 

@@ -15,8 +15,8 @@ then stays there: ``u2 = +-rate`` for ``|phi_target - phi_0| / rate`` seconds, t
 (12), ``|phi| <= phi_max``, ``|u2| <= rate``) and continuous in the state.
 
 **Scoring** (:func:`choose_escape`): each primitive is integrated through the true model (12)
-(:func:`coverage_opt.motion.leg.integrate_inputs`, the executor's integrator) over a horizon of
-``horizon_steps * Ts`` and scored by its **predicted clearance**: the minimum over the horizon
+(:func:`coverage_opt.motion.integrate.integrate_inputs`, the executor's integrator) over a horizon
+of ``horizon_steps * Ts`` and scored by its **predicted clearance**: the minimum over the horizon
 of ``|O(t) - O_i(t)| - (r0 + r_i)`` (the true constraint (2) on the body disk) against every
 sensed obstacle predicted at constant velocity (Assumption 3), closest approach exact on the
 piecewise-linear interpolation of the integrated samples. When a region ``Omega`` is given,
@@ -256,7 +256,7 @@ def drive_primitive(
     """Integrate model (12) under a primitive from ``q0`` at ``tt[0]``.
 
     The two input pieces (steering ramp, constant steering) are integrated separately with
-    :func:`coverage_opt.motion.leg.integrate_inputs` (no input jump inside an integration).
+    :func:`coverage_opt.motion.integrate.integrate_inputs` (no input jump inside an integration).
 
     Returns
     -------
@@ -264,7 +264,7 @@ def drive_primitive(
     inputs : numpy.ndarray, shape (n, 2)
         The inputs at the samples (right-continuous at the switch).
     """
-    from coverage_opt.motion.leg import integrate_inputs
+    from coverage_opt.motion.integrate import integrate_inputs
 
     q0 = np.asarray(q0, dtype=float)
     tt = np.asarray(tt, dtype=float)

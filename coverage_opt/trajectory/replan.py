@@ -13,8 +13,8 @@ A leg from ``start`` to ``goal`` is executed in steps of ``Ts``:
 3. every answer goes through the independent verifier (:func:`~.verify.verify`) against the
    prediction; only a verified answer is driven;
 4. the robot executes the plan's inputs ``(u1, u2)`` for ``Ts`` through the integrated model (12)
-   (:func:`coverage_opt.motion.leg.integrate_inputs`, open loop); the end state starts the next
-   step,
+   (:func:`coverage_opt.motion.integrate.integrate_inputs`, open loop); the end state starts the
+   next step,
    so position, heading and steering angle are continuous and each new plan starts on the
    executed state (the path stays C2).
 
@@ -58,13 +58,16 @@ The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
 
 Afterwards the executed guide-point trajectory is checked against every obstacle's **true**
 path: ``min_clearance = min_t |O(t) - O_i(t)| - (r0 + r_i)`` and ``collision`` (``< 0``).
+
+The records of a run (:class:`~.records.ReplanRecord`, :class:`~.records.FallbackRecord`,
+:class:`~.records.StepRecord`, :class:`~.records.ReplanRun`) are in :mod:`.records`; the
+measurements and clearance predictions the fallbacks use are in :mod:`.measure`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -72,22 +75,26 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import CoverageOptError, InvalidParameterError, SingularityError
 from coverage_opt.motion.chained import Index
-from coverage_opt.motion.leg import LegFrame, LegPlan, integrate_inputs, plan_leg, wrap_angle
+from coverage_opt.motion.frame import LegFrame, wrap_angle
+from coverage_opt.motion.integrate import integrate_inputs
+from coverage_opt.motion.leg import LegPlan, plan_leg
 from coverage_opt.motion.vehicle import Vehicle, state_to_chained
 from coverage_opt.trajectory.escape import PredictedObstacle, choose_escape, drive_primitive
+from coverage_opt.trajectory.measure import (
+    clearance,
+    hold_clearance,
+    measure_obstacles,
+    plan_clearance,
+)
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
+from coverage_opt.trajectory.records import FallbackRecord, ReplanRecord, ReplanRun, StepRecord
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
 from coverage_opt.trajectory.verify import Verification, verify
 from coverage_opt.types import FloatArray, Pose
 
 __all__ = [
-    "ReplanRecord",
-    "FallbackRecord",
-    "ReplanRun",
-    "StepRecord",
-    "measure_obstacles",
     "run_replanning",
     "execute_leg",
 ]
@@ -95,266 +102,9 @@ __all__ = [
 _EPS_T = 1e-9
 
 
-@dataclass(frozen=True, slots=True)
-class ReplanRecord:
-    """One planning call (a first plan, a re-plan or a stretch attempt).
-
-    Attributes
-    ----------
-    t : float
-        Planning instant [s].
-    t_arrival : float
-        Arrival time the plan was made for [s].
-    status : str
-        Solver status value.
-    a6, alpha, objective, lower_bound : float or None
-    solve_time_s, build_time_s : float
-        Solver wall times [s] (``build_time_s``: backend build, 0 when cached).
-    problem_time_s : float
-        :func:`build_problem` wall time [s].
-    verified : bool or None
-        Verifier verdict on the answer (``None`` when there was no answer).
-    verifier_disagrees : bool
-        The solver reported success but the verifier rejected the answer.
-    min_margin : float or None
-        Verifier's rear-axle margin of the answer [m].
-    side : str or None
-        Side the answer took (``"low"``/``"high"``/``"free"``) relative to ``alpha_star``.
-    driven : bool
-        Whether this plan was executed.
-    purpose : str
-        ``"plan"`` (regular) or ``"stretch"`` (fallback attempt).
-    message : str
-    sensed : tuple of int
-        Indices of the obstacles the planner knew of (all, without a sensing model).
-    """
-
-    t: float
-    t_arrival: float
-    status: str
-    a6: float | None
-    alpha: float | None
-    objective: float | None
-    lower_bound: float | None
-    solve_time_s: float
-    build_time_s: float
-    problem_time_s: float
-    verified: bool | None
-    verifier_disagrees: bool
-    min_margin: float | None
-    side: str | None
-    driven: bool
-    purpose: str
-    message: str
-    sensed: tuple[int, ...] = ()
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain dict for JSON."""
-        out = {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
-        out["sensed"] = list(self.sensed)
-        return out
-
-
-@dataclass(frozen=True, slots=True)
-class FallbackRecord:
-    """One fallback decision.
-
-    Attributes
-    ----------
-    t : float
-        When [s].
-    kind : str
-        ``"stretch"``, ``"hold"``, ``"straighten"``, ``"escape"``, ``"previous_plan"``,
-        ``"hold_unsafe"``, ``"reframe"`` or ``"abort"``.
-    t_arrival : float
-        Arrival time after the decision [s].
-    unsafe : bool
-        True when the robot moves (or stays) without a verified safe plan (an escape: when the
-        chosen primitive's predicted clearance is negative).
-    detail : str
-    data : dict or None
-        Machine-readable decision data (``"escape"``: :meth:`.escape.EscapeDecision.to_dict`,
-        every candidate primitive with its predicted clearance).
-    """
-
-    t: float
-    kind: str
-    t_arrival: float
-    unsafe: bool
-    detail: str
-    data: dict[str, Any] | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain dict for JSON."""
-        return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
-
-
-@dataclass(frozen=True, slots=True)
-class StepRecord:
-    """One executed step ``[t0, t1]``.
-
-    Attributes
-    ----------
-    t0, t1 : float
-        Step interval [s].
-    kind : str
-        ``"plan"`` (verified plan driven), ``"hold"``, ``"straighten"``, ``"escape"``,
-        ``"hold_unsafe"`` or ``"previous_plan"``.
-    z_start : tuple of 4 floats
-        Chained state (leg frame) of the executed state at ``t0``: the driven plan's boundary
-        data (NaN where the state is outside the frame's chart, e.g. after an escape).
-    z_planned_end : tuple of 4 floats
-        Chained state the driven plan predicts at ``t1``.
-    z_executed_end : tuple of 4 floats
-        Chained state of the integrated model (12) at ``t1``.
-    """
-
-    t0: float
-    t1: float
-    kind: str
-    z_start: tuple[float, float, float, float]
-    z_planned_end: tuple[float, float, float, float]
-    z_executed_end: tuple[float, float, float, float]
-
-
-@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
-class ReplanRun:
-    """Outcome of :func:`run_replanning`.
-
-    Attributes
-    ----------
-    solver : str
-    frame : LegFrame
-        The first plan's leg frame.
-    replans : tuple of ReplanRecord
-    fallbacks : tuple of FallbackRecord
-    trajectory : dict of numpy.ndarray
-        Executed guide-point trajectory (world): ``t, x, y, theta, phi, u1, u2``; ``u`` are the
-        inputs that produced it (held steps: zeros).
-    min_clearance : float
-        ``min |O(t) - O_i(t)| - (r0 + r_i)`` over the executed samples and the obstacles' true
-        paths [m] (``inf`` without obstacles).
-    clearance_by_obstacle : tuple of float
-    collision : bool
-        ``min_clearance < 0``.
-    arrived : bool
-        The run reached its (possibly delayed) arrival time.
-    t_arrival_planned, t_arrival : float
-        Original and final arrival times [s].
-    end_error, end_heading_error : float
-        Distance of the final guide point to the goal [m]; heading error [rad].
-    max_abs_phi : float
-        Largest executed ``|phi|`` [rad].
-    max_deviation : float
-        Largest distance between executed and planned guide point within driven steps [m].
-    max_abs_u2 : float
-        Largest executed steering rate ``|u2|`` [rad/s] (not constrained by the solvers).
-    verifier_disagreements : int
-        Number of plans the solver reported ``ok`` but the verifier rejected.
-    steps : tuple of StepRecord
-        The executed steps, in order (continuity checks).
-    pieces : tuple of (t, states, inputs)
-        The executed samples of every step, both step ends included.
-    extras : dict
-        ``final_frame`` (the leg frame at the end: differs from ``frame`` after a
-        ``"reframe"``), ``escapes`` (number of escape steps).
-    """
-
-    solver: str
-    frame: LegFrame
-    replans: tuple[ReplanRecord, ...]
-    fallbacks: tuple[FallbackRecord, ...]
-    trajectory: dict[str, FloatArray]
-    min_clearance: float
-    clearance_by_obstacle: tuple[float, ...]
-    collision: bool
-    arrived: bool
-    t_arrival_planned: float
-    t_arrival: float
-    end_error: float
-    end_heading_error: float
-    max_abs_phi: float
-    max_deviation: float
-    max_abs_u2: float
-    verifier_disagreements: int
-    steps: tuple[StepRecord, ...] = ()
-    pieces: tuple[tuple[FloatArray, FloatArray, FloatArray], ...] = ()
-    extras: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def n_replans(self) -> int:
-        """Planning calls of kind ``"plan"``."""
-        return sum(1 for r in self.replans if r.purpose == "plan")
-
-    def solve_times(self) -> FloatArray:
-        """Solver wall times of every planning call [s]."""
-        return np.array([r.solve_time_s for r in self.replans], dtype=float)
-
-    @property
-    def problem(self) -> str | None:
-        """The worst thing that happened, or ``None`` for a clean run.
-
-        In order: ``"collision"``, ``"aborted"`` (arrival time never reached),
-        ``"unsafe_fallback"`` (drove or held without a verified plan), ``"fallback"``.
-        """
-        if self.collision:
-            return "collision"
-        if not self.arrived:
-            return "aborted"
-        if any(f.unsafe for f in self.fallbacks):
-            return "unsafe_fallback"
-        if self.fallbacks:
-            return "fallback"
-        return None
-
-
-def measure_obstacles(
-    obstacles: Sequence[Obstacle], t: float, frame: LegFrame
-) -> list[MeasuredObstacle]:
-    """What the planner sees at ``t``: true centres and current velocities, in the leg frame."""
-    out = []
-    for ob in obstacles:
-        pos, vel = ob.measure(t)
-        out.append(
-            MeasuredObstacle(
-                tuple(frame.points_to_local(pos)), tuple(frame.vectors_to_local(vel)), ob.radius
-            )
-        )
-    return out
-
-
 def _times(t0: float, t1: float, dt: float) -> FloatArray:
     n = max(1, int(math.ceil((t1 - t0) / dt - 1e-9)))
     return np.linspace(t0, t1, n + 1)
-
-
-def _hold_clearance(
-    q: FloatArray, measured: Sequence[MeasuredObstacle], frame, vehicle, span, mirrored=False
-):
-    """Predicted clearance of the stationary robot disk over ``[0, span]`` (exact) [m]."""
-    centre = q[:2]
-    if mirrored:  # the real body disk: the guide point reflected through the rear axle
-        centre = centre - vehicle.wheelbase * np.array([math.cos(q[2]), math.sin(q[2])])
-    p = frame.points_to_local(centre)
-    worst = math.inf
-    for ob in measured:
-        c = np.asarray(ob.center) - p
-        v = np.asarray(ob.velocity)
-        vv = float(v @ v)
-        tau = 0.0 if vv == 0.0 else float(np.clip(-(c @ v) / vv, 0.0, span))
-        worst = min(worst, float(np.hypot(*(c + v * tau))) - (vehicle.radius + ob.radius))
-    return worst
-
-
-def _plan_clearance(plan: LegPlan, alpha: float, t0: float, t1: float, measured, vehicle):
-    """Predicted clearance of a plan's guide point over ``[t0, t1]`` (201 samples) [m]."""
-    tt = np.linspace(t0, t1, 201)
-    xy = plan.states(tt, alpha, world=False)[:, :2]
-    worst = math.inf
-    for ob in measured:
-        d = np.hypot(*(xy - ob.predict(tt - t0)).T) - (vehicle.radius + ob.radius)
-        worst = min(worst, float(np.min(d)))
-    return worst
 
 
 def run_replanning(
@@ -650,7 +400,7 @@ def run_replanning(
         # with the escape fallback, holding counts as safe only over the escape horizon: a
         # hold that is safe for one step but not for the next wastes the step an escape needs
         look = span * (escape_horizon if escape else 1)
-        hold_c = _hold_clearance(q, measured, frame, vehicle, look, mirrored)
+        hold_c = hold_clearance(q, measured, frame, vehicle, look, mirrored)
         if chart_error is not None and (hold_c >= 0.0 or not escape):
             fallbacks.append(
                 FallbackRecord(t, "abort", t_end, hold_c < 0.0, f"cannot re-plan: {chart_error}")
@@ -697,7 +447,7 @@ def run_replanning(
         prev_c = -math.inf
         if last is not None and last[0].t_arrival - t > _EPS_T:
             step_end = min(t + sample_period, last[0].t_arrival)
-            prev_c = _plan_clearance(last[0], last[1], t, step_end, measured, vehicle)
+            prev_c = plan_clearance(last[0], last[1], t, step_end, measured, vehicle)
         if escape:
             world_obs = [
                 PredictedObstacle(
@@ -777,7 +527,7 @@ def run_replanning(
         t = t + span
 
     traj = _concat(pieces, q, t)
-    clear = _clearance(traj, obstacles, vehicle)
+    clear = clearance(traj, obstacles, vehicle)
     min_clear = min(clear) if clear else math.inf
     end = np.array([traj["x"][-1], traj["y"][-1], traj["theta"][-1]])
     return ReplanRun(
@@ -884,16 +634,6 @@ def _concat(pieces, q_last: FloatArray, t_last: float) -> dict[str, FloatArray]:
         "u1": us[:, 0],
         "u2": us[:, 1],
     }
-
-
-def _clearance(traj, obstacles: Sequence[Obstacle], vehicle: Vehicle) -> list[float]:
-    t = traj["t"]
-    xy = np.stack([traj["x"], traj["y"]], axis=1)
-    out = []
-    for ob in obstacles:
-        d = np.hypot(*(xy - ob.position(t)).T)
-        out.append(float(np.min(d)) - (vehicle.radius + ob.radius))
-    return out
 
 
 def execute_leg(

@@ -3,7 +3,7 @@
 :func:`run_segment` turns a :class:`~coverage_opt.scenario.spec.Scenario` with a ``[segment]`` table
 into a plain result dict: the leg plan (:func:`coverage_opt.motion.leg.plan_leg`), the chosen free
 coefficient, the trajectory sampled every ``dt`` and the verification by integrating model (12)
-(:func:`coverage_opt.motion.leg.verify_leg`).
+(:func:`coverage_opt.motion.integrate.verify_leg`).
 
 Without a solver the coefficient is the unconstrained minimiser ``a6*`` of the scenario's
 performance index. Obstacles are then **not** considered: the result says so
@@ -20,15 +20,19 @@ integrated under the inputs that produced it).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from coverage_opt.errors import InvalidParameterError, ScenarioError, UnknownSolverError
-from coverage_opt.motion.leg import LegPlan, LegVerification, plan_leg, verify_leg
-from coverage_opt.scenario.spec import Scenario, SegmentSpec
+from coverage_opt.motion.integrate import LegVerification, verify_leg
+from coverage_opt.motion.leg import LegPlan, plan_leg
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import positive
+
+# annotations only: the trajectory stage does not import the scenario package at run time
+if TYPE_CHECKING:  # pragma: no cover
+    from coverage_opt.scenario.spec import Scenario, SegmentSpec
 
 __all__ = [
     "MAX_TRAJECTORY_SAMPLES",
@@ -250,7 +254,7 @@ def run_segment(
 
 
 def replan_run_to_dict(run: Any) -> dict[str, Any]:
-    """The issue-6 fields of a :class:`~coverage_opt.trajectory.replan.ReplanRun`."""
+    """The issue-6 fields of a :class:`~coverage_opt.trajectory.records.ReplanRun`."""
     return {
         "replans": [r.to_dict() for r in run.replans],
         "fallbacks": [f.to_dict() for f in run.fallbacks],
@@ -271,7 +275,7 @@ def replan_segment(scenario: Scenario, solver: str, *, dt: float) -> Any:
 
     Returns
     -------
-    coverage_opt.trajectory.replan.ReplanRun
+    coverage_opt.trajectory.records.ReplanRun
 
     Raises
     ------

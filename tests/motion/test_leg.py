@@ -10,15 +10,9 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from coverage_opt.errors import InvalidParameterError, SingularityError
-from coverage_opt.motion.leg import (
-    LegFrame,
-    LegPlan,
-    integrate_inputs,
-    plan_leg,
-    replan,
-    verify_leg,
-    wrap_angle,
-)
+from coverage_opt.motion.frame import LegFrame, wrap_angle
+from coverage_opt.motion.integrate import integrate_inputs, verify_leg
+from coverage_opt.motion.leg import LegPlan, plan_leg, replan
 from coverage_opt.motion.vehicle import Vehicle, inputs_to_chained, state_to_chained
 from coverage_opt.types import Pose
 

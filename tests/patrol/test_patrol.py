@@ -519,7 +519,7 @@ def test_draw_patrol():
 
 
 def test_refined_headings_are_joinable_in_rear_axle_frames():
-    from coverage_opt.motion.leg import LegFrame
+    from coverage_opt.motion.frame import LegFrame
     from coverage_opt.patrol.path import leg_margins
 
     wheelbase = 1.0

@@ -12,7 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from coverage_opt.motion.leg import integrate_inputs, plan_leg  # noqa: E402
+from coverage_opt.motion.integrate import integrate_inputs  # noqa: E402
+from coverage_opt.motion.leg import plan_leg  # noqa: E402
 from coverage_opt.motion.vehicle import Vehicle  # noqa: E402
 from coverage_opt.plotting.trajectory import draw_leg, draw_leg_signals  # noqa: E402
 from coverage_opt.types import Pose  # noqa: E402
