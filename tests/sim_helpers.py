@@ -1,7 +1,7 @@
 """Test helper: a free-space leg executor (a6*, re-planned every Ts, obstacles NOT avoided).
 
 Used only to test the patrol-level loop, metrics, export and animation independently of the
-solvers; the real executor is :func:`coverage_opt.sim.simulate.replan_executor`.
+solvers; the real executor is :func:`coverage_opt.sim.legs.replan_executor`.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from coverage_opt.motion.leg import integrate_inputs, plan_leg, replan
-from coverage_opt.sim.simulate import LegRequest, LegRun
+from coverage_opt.sim.legs import LegRequest, LegRun
 
 
 def free_space_executor(vehicle, sample_period=0.5, dt=0.05, index="length"):

@@ -532,7 +532,7 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
     "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
 }
-"""``[simulation]``: options of :class:`coverage_opt.sim.simulate.SimulationOptions`."""
+"""``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 
 RANDOM_OBSTACLES_SCHEMA: dict[str, Any] = {
     "count": Integer(ge=0),
@@ -620,7 +620,7 @@ class Scenario:
         Patrol scenarios: ``[patrol]``.
     simulation : dict
         Patrol scenarios: the validated ``[simulation]`` table (options of
-        :class:`coverage_opt.sim.simulate.SimulationOptions`).
+        :class:`coverage_opt.sim.config.SimulationOptions`).
     random_obstacles : dict or None
         Patrol scenarios: the validated ``[obstacles.random]`` table.
     sensing_radius : float

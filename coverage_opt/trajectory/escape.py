@@ -386,7 +386,7 @@ def choose_escape(
         Clearance treated as enough [m]; default ``l/2``.
     mirrored : bool
         ``state`` is the mirrored car of a reverse leg
-        (:func:`coverage_opt.sim.simulate.mirror_states`): the body disk is centred on the
+        (:func:`coverage_opt.sim.legs.mirror_states`): the body disk is centred on the
         reflection of its guide point through the rear axle.
     samples_per_step : int
         Integration output samples per ``Ts`` (the clearance is exact between them on the

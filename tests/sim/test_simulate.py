@@ -21,14 +21,11 @@ from coverage_opt.cli import main
 from coverage_opt.commands._util import to_jsonable
 from coverage_opt.cover.region import Region
 from coverage_opt.motion.vehicle import Vehicle, kinematics
+from coverage_opt.sim.config import PatrolConfig, SimulationOptions
 from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
-from coverage_opt.sim.simulate import (
-    LegRun,
-    PatrolConfig,
-    SimulationOptions,
-    run_patrol,
-    simulate,
-)
+from coverage_opt.sim.legs import LegRun
+from coverage_opt.sim.patrol_loop import run_patrol
+from coverage_opt.sim.simulate import simulate
 from coverage_opt.sim.world import RandomObstacleSpec, Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
 from tests.sim_helpers import free_space_executor

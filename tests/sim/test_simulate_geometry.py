@@ -9,12 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from coverage_opt.motion.vehicle import Vehicle, kinematics
-from coverage_opt.sim.simulate import (
-    SimulationOptions,
-    approach_poses,
-    mirror_inputs,
-    mirror_states,
-)
+from coverage_opt.sim.config import SimulationOptions
+from coverage_opt.sim.legs import approach_poses, mirror_inputs, mirror_states
 from coverage_opt.types import Pose
 
 VEH = Vehicle(wheelbase=1.2, wheel_radius=0.2, radius=0.5, max_steer=0.6)

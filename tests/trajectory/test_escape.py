@@ -301,7 +301,9 @@ def test_runs_without_threats_are_unchanged() -> None:
 def test_patrol_legs_pass_region_and_mirroring_to_the_loop(monkeypatch) -> None:
     import coverage_opt.trajectory.replan as replan_mod
     from coverage_opt.cover.region import Region
-    from coverage_opt.sim.simulate import PatrolConfig, _execute, replan_executor
+    from coverage_opt.sim.config import PatrolConfig
+    from coverage_opt.sim.legs import execute as _execute
+    from coverage_opt.sim.legs import replan_executor
     from coverage_opt.sim.world import Sensor
 
     seen = []

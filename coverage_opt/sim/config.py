@@ -1,0 +1,140 @@
+"""Configuration records of the closed-loop patrol simulation.
+
+:class:`SimulationOptions` holds the knobs of the closed loop (the ``[simulation]`` scenario
+table: output sample period, time limit, revisits, leg-geometry offsets and turning radius,
+reach tolerance, revisit delay, sensor noise); :class:`PatrolConfig` holds everything a run
+needs (region, cover, patrol, robot, planner, movers, seed, options), built from a patrol
+scenario by :func:`coverage_opt.sim.simulate.patrol_config`. Both are plain frozen records,
+below the leg executor (:mod:`coverage_opt.sim.legs`), the patrol loop
+(:mod:`coverage_opt.sim.patrol_loop`) and :func:`coverage_opt.sim.simulate.simulate`, which read
+them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.trajectory.obstacles import Obstacle
+from coverage_opt.types import Pose
+
+__all__ = ["SimulationOptions", "PatrolConfig"]
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationOptions:
+    """Knobs of the closed-loop simulation (the ``[simulation]`` scenario table).
+
+    Attributes
+    ----------
+    dt : float
+        Output sample period of the executed trajectory [s].
+    max_time : float
+        Stop the run at this simulated time [s].
+    max_revisits : int
+        Attempts to reach a skipped waypoint again after the route (0 = never revisit).
+    max_start_offset : float
+        Largest heading offset from the direction to the goal a leg may start with [rad];
+        larger offsets get turning arcs first.
+    max_goal_offset : float
+        Largest goal-heading offset from the leg direction [rad]; larger ones are replaced by
+        the leg direction.
+    turn_radius_factor : float
+        Radius of the turning arcs in units of the minimum turning radius.
+    reach_tolerance : float
+        A waypoint counts as reached when the guide point ends within this distance [m].
+    revisit_delay : float
+        On a revisit, how long the re-planning loop may hold (wait for the blocking obstacle
+        to move away) before giving up [s]; first attempts use the loop's default (the leg's
+        duration).
+    position_noise, velocity_noise : float
+        Standard deviations of the sensor's measurement noise [m], [m/s].
+    """
+
+    dt: float = 0.05
+    max_time: float = 3600.0
+    max_revisits: int = 3
+    max_start_offset: float = 1.2
+    max_goal_offset: float = 1.2
+    turn_radius_factor: float = 3.0
+    reach_tolerance: float = 0.05
+    revisit_delay: float = 30.0
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance", "revisit_delay"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0.0):
+                raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
+        for name in ("max_start_offset", "max_goal_offset"):
+            v = float(getattr(self, name))
+            if not (0.0 < v < 0.5 * math.pi):
+                raise InvalidParameterError(f"simulation.{name} must lie in (0, pi/2), got {v!r}")
+        if isinstance(self.max_revisits, bool) or int(self.max_revisits) != self.max_revisits:
+            raise InvalidParameterError(
+                f"simulation.max_revisits must be an integer >= 0, got {self.max_revisits!r}"
+            )
+        if self.max_revisits < 0:
+            raise InvalidParameterError(
+                f"simulation.max_revisits must be >= 0, got {self.max_revisits}"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class PatrolConfig:
+    """Everything a closed-loop patrol run needs (built from a patrol scenario).
+
+    Attributes
+    ----------
+    name : str
+    region : Region
+        The region ``Omega`` (:class:`coverage_opt.cover.region.Region`).
+    coverage_radius : float
+        ``R_c`` [m].
+    cover_mode : {"paper", "certified", "min"}
+    patrol_mode : {"complete", "paper"}
+    closed : bool
+        Return to the start at the end.
+    vehicle : Vehicle
+    start : Pose or None
+        Robot start pose (guide point); ``None`` = the patrol's first waypoint.
+    sensing_radius : float
+        ``R_m`` [m] (``inf`` = every obstacle known).
+    index : {"length", "curvature"}
+        Performance index of ``a6``.
+    sample_period : float
+        Re-planning period ``Ts`` [s].
+    samples : int
+        Constraint samples per plan.
+    solver : str
+        ``"interval"``, ``"ipopt"`` or ``"socp"``.
+    obstacles : tuple of Obstacle
+        Explicit obstacles.
+    random_obstacles : RandomObstacleSpec or None
+        Random movers, drawn from the run's seed.
+    seed : int
+        Seed of the random movers and of the measurement noise.
+    options : SimulationOptions
+    """
+
+    name: str
+    region: Any
+    coverage_radius: float
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    cover_mode: str = "certified"
+    patrol_mode: str = "complete"
+    closed: bool = False
+    start: Pose | None = None
+    sensing_radius: float = math.inf
+    index: str = "length"
+    sample_period: float = 0.5
+    samples: int = 200
+    solver: str = "interval"
+    obstacles: tuple[Obstacle, ...] = ()
+    random_obstacles: Any = None
+    seed: int = 0
+    options: SimulationOptions = field(default_factory=SimulationOptions)

@@ -1,0 +1,262 @@
+"""The patrol-level loop: drive the route leg by leg, with the skip and revisit policy.
+
+:func:`run_patrol` drives the patrol's waypoints in order, each leg through the leg executor
+interface of :mod:`coverage_opt.sim.legs` (turning legs of
+:func:`~coverage_opt.sim.legs.approach_poses` first when a start heading is too far off, reverse
+legs mirrored), with the robot's sensor as the planner's view of the obstacles, and returns a
+:class:`SimulationResult` (executed trajectory, re-plans, fallbacks, one :class:`LegRecord` per
+executed leg, visits and skipped waypoints).
+
+**Fallback and skip policy.** Inside a leg the re-planning loop applies its own documented
+fallback when no feasible ``a6`` exists (see :mod:`coverage_opt.trajectory.replan`), including
+the escape manoeuvre (:mod:`coverage_opt.trajectory.escape`) when an obstacle would hit the
+held robot; the escape stays inside the region ``Omega`` when it can. After an escape the leg
+is re-planned from the new state (in a new leg frame if the robot left the old one's chart);
+a leg that cannot be re-planned at all ends there, and the route continues from the current
+pose (turning legs of :func:`~coverage_opt.sim.legs.approach_poses` as for any start). A leg that
+ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
+where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
+the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
+next waypoint from where it is. On a revisit the loop may hold up to ``revisit_delay`` seconds
+(while holding is safe) for the blocking obstacle to move away. Skipped waypoints that are never
+reached are reported. The run also stops at ``max_time``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.sim.config import SimulationOptions
+from coverage_opt.sim.legs import LegExecutor, approach_poses, execute
+from coverage_opt.sim.world import Measurement, Sensor
+from coverage_opt.trajectory.obstacles import Obstacle
+from coverage_opt.types import FloatArray, Pose
+
+__all__ = ["LegRecord", "SimulationResult", "run_patrol"]
+
+
+@dataclass(frozen=True, slots=True)
+class LegRecord:
+    """Bookkeeping of one executed leg of the patrol.
+
+    Attributes
+    ----------
+    target : int
+        Index into the route (the waypoint aimed at); ``-1`` for a turning sub-goal.
+    goal : tuple (x, y, theta)
+    reverse : bool
+    t_start, t_end : float
+    reached : bool
+    status : str
+    replans, fallbacks : int
+    sample_range : (int, int)
+        Rows of the run's trajectory that belong to the leg.
+    """
+
+    target: int
+    goal: tuple[float, float, float]
+    reverse: bool
+    t_start: float
+    t_end: float
+    reached: bool
+    status: str
+    replans: int
+    fallbacks: int
+    sample_range: tuple[int, int]
+
+
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
+class SimulationResult:
+    """A finished closed-loop run (see :func:`run_patrol`). All arrays are read-only."""
+
+    t: FloatArray
+    states: FloatArray
+    inputs: FloatArray
+    steps: np.ndarray
+    waypoints: FloatArray
+    route: np.ndarray
+    legs: tuple[LegRecord, ...]
+    replans: tuple[dict[str, Any], ...]
+    fallbacks: tuple[dict[str, Any], ...]
+    visits: tuple[tuple[int, float], ...]
+    skipped: tuple[int, ...]
+    stopped: str
+    wall_s: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    @property
+    def planning_time(self) -> float:
+        """Total solver + problem-build time over every re-plan [s]."""
+        return float(
+            sum(r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in self.replans)
+        )
+
+
+def run_patrol(
+    waypoints: FloatArray,
+    gears: Sequence[int],
+    start: FloatArray,
+    vehicle: Vehicle,
+    obstacles: Sequence[Obstacle],
+    sensor: Sensor,
+    executor: LegExecutor,
+    options: SimulationOptions,
+    rng: np.random.Generator | None = None,
+    index: str = "length",
+) -> SimulationResult:
+    """Drive the patrol route with the given leg executor (the patrol-level loop).
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (M, 3)
+        The route's poses ``x, y, theta`` [m, m, rad] (the patrol's driven sequence).
+    gears : sequence of int, shape (M - 1,)
+        ``+1`` forward, ``-1`` reverse for each route leg.
+    start : array_like, shape (4,)
+        Initial state ``(x, y, theta, phi)``.
+    vehicle : Vehicle
+    obstacles : sequence of Obstacle
+        True obstacles.
+    sensor : Sensor
+    executor : callable
+        Executes one :class:`~coverage_opt.sim.legs.LegRequest` (the issue-6 re-planning loop,
+        see :func:`~coverage_opt.sim.legs.replan_executor`).
+    options : SimulationOptions
+    rng : numpy.random.Generator, optional
+        Measurement noise source (needed when the options ask for noise).
+    index : {"length", "curvature"}
+        Performance index (for the leg durations, :func:`~coverage_opt.sim.legs.leg_duration`).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    t0_wall = time.perf_counter()
+    wps = np.asarray(waypoints, dtype=float)
+    if wps.ndim != 2 or wps.shape[1] != 3 or wps.shape[0] < 1:
+        raise InvalidParameterError(f"waypoints must have shape (M, 3), got {wps.shape}")
+    gears = [int(g) for g in gears]
+    if len(gears) != wps.shape[0] - 1:
+        raise InvalidParameterError(
+            f"need one gear per route leg ({wps.shape[0] - 1}), got {len(gears)}"
+        )
+    q = np.asarray(start, dtype=float).copy()
+    now = 0.0
+    noisy_sensor = Sensor(sensor.radius, options.position_noise, options.velocity_noise)
+    if (options.position_noise or options.velocity_noise) and rng is None:
+        raise InvalidParameterError("measurement noise needs a numpy.random.Generator")
+
+    def sense(t: float, state: FloatArray) -> list[Measurement]:
+        return noisy_sensor.measure(t, (float(state[0]), float(state[1])), obstacles, rng)
+
+    ts: list[FloatArray] = []
+    qs: list[FloatArray] = []
+    us: list[FloatArray] = []
+    step_starts: list[int] = []
+    n_rows = 0
+    legs: list[LegRecord] = []
+    replans: list[dict[str, Any]] = []
+    fallbacks: list[dict[str, Any]] = []
+    visits: list[tuple[int, float]] = []
+    attempts: dict[int, int] = {}
+    skipped: list[int] = []
+    stopped = "route complete"
+    # (route index, reverse) in driving order; revisits are appended at the end
+    queue: deque[tuple[int, bool]] = deque(
+        (i, i > 0 and gears[i - 1] < 0) for i in range(wps.shape[0])
+    )
+    while queue:
+        if now >= options.max_time:
+            stopped = "time limit"
+            break
+        target, reverse = queue.popleft()
+        goal = Pose(*wps[target])
+        if math.hypot(goal.x - q[0], goal.y - q[1]) <= options.reach_tolerance:
+            visits.append((target, now))
+            continue
+        reached = True
+        for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
+            is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
+            delay = options.revisit_delay if attempts.get(target, 0) > 0 else None
+            run = execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index, delay)
+            first = n_rows
+            if run.t.size:
+                ts.append(run.t)
+                qs.append(run.states)
+                us.append(run.inputs)
+                step_starts.extend(int(s) + n_rows for s in run.steps[:-1])
+                n_rows += run.t.size
+                q = run.states[-1].copy()
+                now = float(run.t[-1])
+            tag = target if is_target else -1
+            replans.extend(dict(r, leg=len(legs), target=tag) for r in run.replans)
+            fallbacks.extend(dict(f, leg=len(legs), target=tag) for f in run.fallbacks)
+            ok = run.reached and (
+                math.hypot(sub_goal.x - q[0], sub_goal.y - q[1]) <= options.reach_tolerance
+            )
+            legs.append(
+                LegRecord(
+                    target=tag,
+                    goal=(sub_goal.x, sub_goal.y, sub_goal.theta),
+                    reverse=sub_reverse,
+                    t_start=float(run.t[0]) if run.t.size else now,
+                    t_end=now,
+                    reached=ok,
+                    status=run.status,
+                    replans=len(run.replans),
+                    fallbacks=len(run.fallbacks),
+                    sample_range=(first, n_rows),
+                )
+            )
+            if not ok:
+                reached = False
+                break
+            if now >= options.max_time:
+                break
+        if reached:
+            visits.append((target, now))
+        else:
+            attempts[target] = attempts.get(target, 0) + 1
+            if attempts[target] <= options.max_revisits:
+                queue.append((target, False))
+            else:
+                skipped.append(target)
+    if stopped == "time limit":
+        skipped.extend(tq for tq, _ in queue if tq not in {v for v, _ in visits})
+    visited_targets = {v for v, _ in visits}
+    skipped = [s for s in dict.fromkeys(skipped) if s not in visited_targets]
+    t_all = np.concatenate(ts) if ts else np.array([now])
+    q_all = np.concatenate(qs) if qs else q[None, :]
+    u_all = np.concatenate(us) if us else np.zeros((1, 2))
+    steps = np.array((step_starts or [0]) + [t_all.size], dtype=int)
+    for arr in (t_all, q_all, u_all, steps):
+        arr.flags.writeable = False
+    return SimulationResult(
+        t=t_all,
+        states=q_all,
+        inputs=u_all,
+        steps=steps,
+        waypoints=wps,
+        route=np.arange(wps.shape[0]),
+        legs=tuple(legs),
+        replans=tuple(replans),
+        fallbacks=tuple(fallbacks),
+        visits=tuple(visits),
+        skipped=tuple(skipped),
+        stopped=stopped,
+        wall_s=time.perf_counter() - t0_wall,
+    )
