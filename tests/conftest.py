@@ -1,10 +1,11 @@
 """Test configuration shared by the whole suite.
 
-Hypothesis: local runs draw fresh random examples every time (so property tests keep looking for
-new counter-examples); CI (``CI`` set in the environment, as `.ci/run` is run) uses the
-``ci`` profile, which derandomises the examples so that a landing does not depend on the luck
-of the draw. A counter-example found locally is a bug to fix or to record as a strict xfail
-regression test, never a reason to loosen a property.
+Hypothesis: the default profile (``ci``) derandomises the examples, so that the outcome of
+``python -m pytest`` does not depend on the luck of the draw on any machine (CI or a developer's
+fresh clone). A developer who wants property tests to keep looking for new counter-examples
+asks for it: ``HYPOTHESIS_PROFILE=explore python -m pytest``. A counter-example found that way
+is a bug to fix or to record as a strict xfail regression test, never a reason to loosen a
+property.
 """
 
 from __future__ import annotations
@@ -14,5 +15,5 @@ import os
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
-if os.environ.get("CI"):
-    settings.load_profile("ci")
+settings.register_profile("explore", derandomize=False, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -68,14 +68,15 @@ def _import_ompl_base() -> Any:
 
 
 def _poses(poses: ArrayLike | Sequence[Pose] | Pose, what: str) -> FloatArray:
+    arr: FloatArray
     if isinstance(poses, Pose):
         arr = poses.as_array()[None, :]
     else:
-        items = list(poses) if not isinstance(poses, np.ndarray) else poses
+        items: Any = poses if isinstance(poses, np.ndarray) else list(cast(Any, poses))
         if len(items) and isinstance(items[0], Pose):
-            arr = np.array([p.as_array() for p in items], dtype=float)
+            arr = np.array([p.as_array() for p in items], dtype=np.float64)
         else:
-            arr = np.asarray(items, dtype=float)
+            arr = np.asarray(items, dtype=np.float64)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -88,8 +89,8 @@ def _poses(poses: ArrayLike | Sequence[Pose] | Pose, what: str) -> FloatArray:
 
 
 def car_distances(
-    starts: ArrayLike | Sequence[Pose],
-    goals: ArrayLike | Sequence[Pose],
+    starts: ArrayLike | Sequence[Pose] | Pose,
+    goals: ArrayLike | Sequence[Pose] | Pose,
     turning_radius: float,
     kind: Kind = "dubins",
 ) -> FloatArray:

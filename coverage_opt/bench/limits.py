@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -84,7 +84,10 @@ SIZES: dict[str, tuple[float, ...]] = {
 }
 """Region areas in units of R_c^2."""
 
-MODES: tuple[tuple[str, str, dict[str, Any]], ...] = (
+if TYPE_CHECKING:
+    from coverage_opt.cover.modes import Mode
+
+MODES: tuple[tuple[str, Mode, dict[str, Any]], ...] = (
     ("paper", "paper", {}),
     ("paper+vertices", "paper", {"augment_vertices": True}),
     ("certified", "certified", {}),
@@ -248,7 +251,7 @@ def dubins_legs(profile: str, radius: float = 2.0, samples: int = 1001) -> dict[
         t = np.linspace(plan.t_start, plan.t_arrival, samples)
         q0 = plan.states(t[:1], alpha)[0]
         executed = integrate_inputs(vehicle, q0, t, plan.input_function(alpha))
-        rat = leg_ratios(executed, vehicle.wheelbase, r_min)
+        rat: dict[str, Any] = dict(leg_ratios(executed, vehicle.wheelbase, r_min))
         rat.update(
             {
                 "leg": i,

@@ -30,7 +30,7 @@ problem), which the per-re-plan times exclude. The issue's targets are
 x 200 samples.
 
 The suite also measures the **whole-patrol planning time against its simulated duration** when
-:mod:`coverage_opt.sim.simulate` is present (see :func:`patrol_planning`).
+:mod:`coverage_opt.sim.simulation` is present (see :func:`patrol_planning`).
 """
 
 from __future__ import annotations
@@ -296,7 +296,7 @@ def _scenario_path() -> Any:
 def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | None:
     """Total planning time of a whole simulated patrol against its simulated duration.
 
-    Runs :func:`coverage_opt.sim.simulate.simulate` on :data:`PATROL_SCENARIO` once per solver
+    Runs :func:`coverage_opt.sim.simulation.simulate` on :data:`PATROL_SCENARIO` once per solver
     (same seed, so the same movers). ``None`` when the simulation stage or the scenario is
     missing.
 
@@ -310,7 +310,7 @@ def patrol_planning(solvers: Sequence[str], seed: int = 0) -> dict[str, Any] | N
     """
     try:
         from coverage_opt.scenario.spec import load_scenario
-        from coverage_opt.sim.simulate import patrol_config, simulate
+        from coverage_opt.sim.simulation import patrol_config, simulate
     except ImportError:
         return None
     path = _scenario_path()
@@ -386,7 +386,7 @@ def add_patrol(
                 }
     elif "solvers.realtime_factor" not in skipped:
         skipped["solvers.realtime_factor"] = (
-            "coverage_opt.sim.simulate or its scenario not available"
+            "coverage_opt.sim.simulation or its scenario not available"
         )
 
 

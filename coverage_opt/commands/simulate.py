@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from coverage_opt.jsonable import to_jsonable
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
-    from coverage_opt.sim.simulate import patrol_config, simulate
+    from coverage_opt.sim.simulation import patrol_config, simulate
 
     path = resolve_path(args.scenario, None)
     config = patrol_config(load_scenario(path))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -181,7 +182,7 @@ def min_area_rectangle(points_or_region: object) -> OrientedRect:
     >>> round(r.area, 12), round(r.width, 12), round(r.height, 12)
     (4.0, 2.828427124746, 1.414213562373)
     """
-    verts = getattr(points_or_region, "vertices", points_or_region)
+    verts: Any = getattr(points_or_region, "vertices", points_or_region)
     hull = convex_hull(verts)
     edges = np.roll(hull, -1, axis=0) - hull
     lengths = np.hypot(edges[:, 0], edges[:, 1])

@@ -129,15 +129,15 @@ class HexLattice:
         loc = self.to_local(points)
         r = self.radius
         l0 = np.floor(loc[:, 0] / (1.5 * r)).astype(np.int64) + 1
-        best = None
-        best_d = None
+        best: IntArray | None = None
+        best_d: FloatArray | None = None
         for dl in (-1, 0, 1, 2):
             ll = l0 + dl
             shift = np.where(ll % 2 == 0, SQRT3 / 2 * r, 0.0)
             kk = np.rint((loc[:, 1] - shift) / (SQRT3 * r)).astype(np.int64) + 1
             cand = np.stack([ll, kk], axis=1)
             d = np.hypot(*(self.local_point(cand) - loc).T)
-            if best is None:
+            if best is None or best_d is None:
                 best, best_d = cand, d
             else:
                 better = d < best_d

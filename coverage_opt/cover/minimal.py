@@ -132,7 +132,7 @@ def lattice_search(
     check_point_count((n_p + 2) * (m_p + 2), max_points, "the paper's lattice of the min search")
     p = paper_pattern(rect.width, rect.height, radius, max_points=max_points)
     # the paper's lattice (extended one ring beyond the rectangle)
-    configs = [(rect.angle, None)]
+    configs: list[tuple[float, tuple[float, float] | None]] = [(rect.angle, None)]
     for angle in (rect.angle, rect.angle + math.pi / 2):
         for a in range(offsets):
             for b in range(offsets):
@@ -414,7 +414,9 @@ class _SetCover:
         initial = [_grid_inside(region, spacing * radius, max_points=max_points),
                    _boundary_samples(region, 0.5 * spacing * radius, max_points)]
         self.witnesses = _unique_rows(np.concatenate(initial), scale)
-        self.best: tuple[FloatArray, IntArray, str] = (np.empty((0, 2)), np.empty((0, 2)), "")
+        self.best: tuple[FloatArray, IntArray, str] = (
+            np.empty((0, 2)), np.empty((0, 2), dtype=np.int64), ""
+        )
         self.use_arrangement = True
         self.optimal = False
         self.lower_bound = 1

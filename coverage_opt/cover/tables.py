@@ -18,6 +18,7 @@ from coverage_opt.cover.disk_cover import DiskCover
 from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.types import FloatArray
 
 __all__ = ["example_regions", "cover_comparison", "SQUARE_RADII", "square_table"]
 
@@ -32,10 +33,11 @@ def example_regions() -> dict[str, Region]:
     t = np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False)
     ang = np.linspace(0.0, 2.0 * np.pi, 10, endpoint=False) + np.pi / 2
     rad = np.where(np.arange(10) % 2 == 0, 8.0, 4.0)
-    hexagon = 6.0 * np.c_[np.cos(np.arange(6) * np.pi / 3), np.sin(np.arange(6) * np.pi / 3)]
+    k6 = np.arange(6) * np.pi / 3
+    hexagon: FloatArray = 6.0 * np.c_[np.cos(k6), np.sin(k6)]
     return {
         "rectangle 10x6": Region.from_vertices([[0, 0], [10, 0], [10, 6], [0, 6]]),
-        "triangle": Region.from_vertices([[0, 0], [9, 0.5], [4, 3.7]]),
+        "triangle": Region.from_vertices([[0.0, 0.0], [9.0, 0.5], [4.0, 3.7]]),
         "hexagon": Region.from_vertices(hexagon),
         "ellipse (curve)": Region.from_curve(np.c_[7 * np.cos(t), 4 * np.sin(t)], 1e-3),
         "L-shape": Region.from_vertices([[0, 0], [10, 0], [10, 3], [3, 3], [3, 8], [0, 8]]),

@@ -57,7 +57,7 @@ def package_versions(packages: tuple[str, ...] = PACKAGES) -> dict[str, str | No
 def host_info() -> dict[str, Any]:
     """Host name, OS, machine, processor, CPU count and Python implementation."""
     try:
-        usable = len(os.sched_getaffinity(0))
+        usable: int | None = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         usable = os.cpu_count()
     return {

@@ -138,8 +138,8 @@ def table_pages(
     for n in notes:
         note_lines.extend(textwrap.wrap(n, 150) or [""])
 
-    figs = []
-    i, n = 0, len(wrapped)
+    figs: list[Any] = []
+    i, n_rows = 0, len(wrapped)
     sub_lines = len(textwrap.wrap(subtitle, 150)) if subtitle else 0
     y = top
     while True:
@@ -152,7 +152,7 @@ def table_pages(
         y -= line_h * (header_lines + 0.2)
         fig.add_artist(_hline(fig, y + line_h * 0.35))
         on_page = 0
-        while i < n:
+        while i < n_rows:
             height = max(len(cl) for cl in wrapped[i]) * line_h + line_h * 0.35
             if y - height < _BOTTOM and on_page > 0:
                 break
@@ -162,7 +162,7 @@ def table_pages(
             i += 1
             on_page += 1
         figs.append(fig)
-        if i >= n:
+        if i >= n_rows:
             break
     if note_lines:
         y -= line_h * 0.5

@@ -322,9 +322,8 @@ def expand_experiment(
                 spath = resolve_path(entry, base_dir)
                 if spath not in scenario_cache:
                     scenario_cache[spath] = _absolute_files(_read_toml(spath, "scenario"), spath)
-                sdoc = scenario_cache[spath]
-                sname = sdoc.get("name", spath.stem)
-                entries.append((str(sname), entry, sdoc))
+                cached = scenario_cache[spath]
+                entries.append((str(cached.get("name", spath.stem)), entry, cached))
         else:
             entries.append((None, None, None))
         for sname, spath_s, sdoc in entries:

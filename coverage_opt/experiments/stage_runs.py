@@ -214,6 +214,7 @@ def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     p = _params(params, {"dt": 0.02}, "segment")
     sc = scenario_from_dict(scenario or {}, default_name="segment")
     out = segment_run(sc, solver=solver, dt=p["dt"])
+    assert sc.segment is not None  # run_segment raised a ScenarioError otherwise
     trajectory = out.pop("trajectory")
     t = np.asarray(trajectory["t"], dtype=float)
     obstacles = [
@@ -241,7 +242,7 @@ def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
 
 
 def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
-    """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.sim.simulate.simulate`).
+    """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.sim.simulation.simulate`).
 
     The record gets the metrics; the artifact is the full replayable run document
     (:func:`coverage_opt.sim.export.run_to_dict`, the same JSON ``coverage-opt simulate --json``
@@ -249,7 +250,7 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """
     from coverage_opt.scenario.spec import scenario_from_dict
     from coverage_opt.sim.export import run_to_dict
-    from coverage_opt.sim.simulate import patrol_config, simulate
+    from coverage_opt.sim.simulation import patrol_config, simulate
 
     doc = dict(scenario or {})
     if params:

@@ -146,7 +146,7 @@ class LegVerification:
         """Plain dict of all fields and the three limit flags (for JSON)."""
         out: dict[str, float | int | bool | None] = {
             name: getattr(self, name)
-            for name in self.__slots__  # type: ignore[attr-defined]
+            for name in self.__slots__
         }
         out.update(
             steer_ok=self.steer_ok, steer_rate_ok=self.steer_rate_ok, limits_ok=self.limits_ok

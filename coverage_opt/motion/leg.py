@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 from numpy.polynomial import polynomial as P
@@ -253,7 +253,7 @@ def _start_local_state(
 ) -> FloatArray:
     """Leg-frame chained state of the plan's start, with chart checks."""
     if coords == "chained":
-        z = finite_array(start, "chained start state z", last=4)
+        z = finite_array(cast(ArrayLike, start), "chained start state z", last=4)
         if z.shape != (4,):
             raise InvalidParameterError(f"chained start state must have shape (4,), got {z.shape}")
         return z.astype(float)
@@ -409,19 +409,18 @@ def replan(
     """
     if (z is None) == (state is None):
         raise InvalidParameterError("replan needs exactly one of z= (chained) or state= (world)")
-    if z is not None:
-        start, coords = z, "chained"
-    else:
-        start, coords = state, "world"
+    start = z if z is not None else state
+    assert start is not None  # exactly one of z, state was checked above
+    coords: Coords = "chained" if z is not None else "world"
     return plan_leg(
-        start,  # type: ignore[arg-type]
+        start,
         plan.goal,
         plan.vehicle,
         t_start=t_now,
         t_arrival=plan.t_arrival,
         goal_steer=plan.goal_steer,
         frame=plan.frame,
-        coords=coords,  # type: ignore[arg-type]
+        coords=coords,
         start_name="current",
     )
 

@@ -174,7 +174,9 @@ def _lattice_slots(lk: IntArray, ids: IntArray) -> IntArray:
     height = int(l_.max()) - l0 + 2
     key = (l_ - l0) * width + (k_ - k0)
     diag = np.where((l_ % 2) == 1, -1, 1)
-    offsets = ((0, -1), (0, 1), (-1, 0), (1, 0), (-1, diag), (1, diag))
+    offsets: tuple[tuple[int | IntArray, int | IntArray], ...] = (
+        (0, -1), (0, 1), (-1, 0), (1, 0), (-1, diag), (1, diag)
+    )
     out = np.empty((lk.shape[0], 6), dtype=np.int64)
     box = width * height
     if box <= 8 * lk.shape[0] + 1024:

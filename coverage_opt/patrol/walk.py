@@ -242,7 +242,7 @@ def spiral_walk(
     # gears and kinds only for jump and return legs (greedy steps are forward LEG_STEPs).
     s_ptr, s_idx, s_ang = steps.ptr_l, steps.idx_l, steps.ang_l
     bd_arr = np.ascontiguousarray(bd_arr)
-    bd = memoryview(bd_arr)
+    bd = memoryview(bd_arr)  # type: ignore[arg-type]  # numpy stubs: no __buffer__ on 3.11
     scale = float(np.median(steps.length)) if steps.length.size else 1.0
     tol = 1e-9 * max(scale, float(np.max(np.abs(pts))))
     two_pi, pi = 2.0 * math.pi, math.pi

@@ -83,7 +83,7 @@ def snapshot_state(doc: dict[str, Any], t: float) -> SnapshotState:
     """The robot, obstacles and coverage at time ``t`` of an exported run."""
     tr = doc["trajectory"]
     times = np.asarray(tr["t"], dtype=float)
-    row = int(max(np.searchsorted(times, t, side="right") - 1, 0))
+    row = max(int(np.searchsorted(times, t, side="right")) - 1, 0)
     pose = (float(tr["x"][row]), float(tr["y"][row]), float(tr["theta"][row]))
     obs = _obstacle_positions(doc, t)
     rm = doc.get("sensing_radius")
@@ -93,7 +93,7 @@ def snapshot_state(doc: dict[str, Any], t: float) -> SnapshotState:
         sensed = np.hypot(obs[:, 0] - pose[0], obs[:, 1] - pose[1]) <= float(rm)
     ct = np.asarray(doc["coverage"]["t"], dtype=float)
     cf = np.asarray(doc["coverage"]["fraction"], dtype=float)
-    k = int(max(np.searchsorted(ct, t, side="right") - 1, 0))
+    k = max(int(np.searchsorted(ct, t, side="right")) - 1, 0)
     return SnapshotState(
         t=float(t),
         row=row,

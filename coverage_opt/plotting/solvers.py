@@ -179,7 +179,7 @@ def draw_min_clearance(ax: Any, records: Sequence[Mapping[str, Any]]) -> list[An
     for k, (name, recs) in enumerate(groups.items()):
         vals = [r["min_clearance"] for r in recs if r["min_clearance"] is not None]
         vals = [v for v in vals if np.isfinite(v)]
-        x = np.full(len(vals), k + 1.0) + np.linspace(-0.2, 0.2, len(vals)) if vals else []
+        x: Any = np.full(len(vals), k + 1.0) + np.linspace(-0.2, 0.2, len(vals)) if vals else []
         artists.append(ax.scatter(x, vals, s=10, color=_color(name)))
     ax.axhline(0.0, color="tab:red", lw=1)
     ax.set_xticks(range(1, len(groups) + 1), list(groups))

@@ -192,7 +192,7 @@ class RegionSpec:
     """The validated ``[region]`` table: a polygon (with holes) or a GeoJSON file.
 
     The :class:`~coverage_opt.cover.region.Region` itself is built by
-    :func:`coverage_opt.sim.simulate.patrol_config` (validation of the geometry happens there).
+    :func:`coverage_opt.sim.simulation.patrol_config` (validation of the geometry happens there).
 
     Attributes
     ----------
@@ -449,13 +449,10 @@ def _build_planner(value: dict[str, Any], path: str) -> dict[str, Any]:
 
 def _build_obstacles(value: tuple[Any, Any], path: str) -> dict[str, Any]:
     entries, random = value
-    obstacles = tuple(
-        _wrap(
-            f"{path}[{i}]",
-            lambda o=o: Obstacle(o["center"], o["radius"], o["velocity"], o["schedule"]),
-        )
-        for i, o in enumerate(entries)
-    )
+    def obstacle(o: dict[str, Any]) -> Callable[[], Obstacle]:
+        return lambda: Obstacle(o["center"], o["radius"], o["velocity"], o["schedule"])
+
+    obstacles = tuple(_wrap(f"{path}[{i}]", obstacle(o)) for i, o in enumerate(entries))
     return {"obstacles": obstacles, "random_obstacles": random}
 
 

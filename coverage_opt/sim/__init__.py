@@ -16,7 +16,7 @@ Modules, from the bottom up:
   :func:`replan_executor`, the executor backed by the trajectory stage's re-planning loop;
 - :mod:`.patrol_loop`: :func:`run_patrol`, the patrol-level loop with the skip and revisit
   policy -> :class:`SimulationResult`;
-- :mod:`.simulate`: :func:`patrol_config` (scenario -> config) and :func:`simulate` (cover ->
+- :mod:`.simulation`: :func:`patrol_config` (scenario -> config) and :func:`simulate` (cover ->
   patrol -> :func:`run_patrol` -> metrics);
 - :mod:`.metrics`: independent run metrics (constraint (2) checked densely, coverage over time,
   exact completeness);
@@ -25,8 +25,9 @@ Modules, from the bottom up:
 
 Importing this package imports neither casadi, cvxpy nor matplotlib.
 
-Note: the name ``coverage_opt.sim.simulate`` is the function :func:`simulate`; the module of
-the same name is still importable as ``from coverage_opt.sim.simulate import ...``.
+The module is named ``simulation`` (not ``simulate``) so that the re-exported function
+:func:`simulate` does not shadow it: ``mock.patch("coverage_opt.sim.simulation.X")`` reaches
+the module.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ from coverage_opt.sim.metrics import (
     path_length,
 )
 from coverage_opt.sim.patrol_loop import LegRecord, SimulationResult, run_patrol
-from coverage_opt.sim.simulate import PatrolRun, patrol_config, simulate
+from coverage_opt.sim.simulation import PatrolRun, patrol_config, simulate
 from coverage_opt.sim.world import Measurement, RandomObstacleSpec, Sensor, random_obstacles
 
 __all__ = [

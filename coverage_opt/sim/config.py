@@ -4,9 +4,9 @@
 table: output sample period, time limit, revisits, leg-geometry offsets and turning radius,
 reach tolerance, revisit delay, sensor noise); :class:`PatrolConfig` holds everything a run
 needs (region, cover, patrol, robot, planner, movers, seed, options), built from a patrol
-scenario by :func:`coverage_opt.sim.simulate.patrol_config`. Both are plain frozen records,
+scenario by :func:`coverage_opt.sim.simulation.patrol_config`. Both are plain frozen records,
 below the leg executor (:mod:`coverage_opt.sim.legs`), the patrol loop
-(:mod:`coverage_opt.sim.patrol_loop`) and :func:`coverage_opt.sim.simulate.simulate`, which read
+(:mod:`coverage_opt.sim.patrol_loop`) and :func:`coverage_opt.sim.simulation.simulate`, which read
 them.
 """
 
@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import Pose
+
+if TYPE_CHECKING:
+    from coverage_opt.cover.modes import Mode
+    from coverage_opt.patrol.common import PatrolMode
 
 __all__ = ["SimulationOptions", "PatrolConfig"]
 
@@ -125,8 +129,8 @@ class PatrolConfig:
     region: Any
     coverage_radius: float
     vehicle: Vehicle = field(default_factory=Vehicle)
-    cover_mode: str = "certified"
-    patrol_mode: str = "complete"
+    cover_mode: Mode = "certified"
+    patrol_mode: PatrolMode = "complete"
     closed: bool = False
     start: Pose | None = None
     sensing_radius: float = math.inf

@@ -66,7 +66,7 @@ def _config_dict(config: Any) -> dict[str, Any]:
 
 
 def run_to_dict(run: Any, *, obstacle_dt: float | None = None) -> dict[str, Any]:
-    """The replayable JSON document of a :class:`~coverage_opt.sim.simulate.PatrolRun`."""
+    """The replayable JSON document of a :class:`~coverage_opt.sim.simulation.PatrolRun`."""
     res = run.result
     region = run.config.region
     t = np.asarray(res.t)

@@ -244,6 +244,11 @@ def primitive_inputs(
     return u1, math.copysign(steer_rate, delta) if delta else 0.0, switch, 0.0
 
 
+
+def _constant(u: tuple[float, float]) -> Callable[[float], tuple[float, float]]:
+    """The input function ``t -> u`` of one constant piece."""
+    return lambda _t: u
+
 def drive_primitive(
     vehicle: Vehicle,
     q0: ArrayLike,
@@ -289,8 +294,8 @@ def drive_primitive(
         grid = np.concatenate([[lo], tt[mask]])
         if grid[-1] < hi - 1e-12:
             grid = np.append(grid, hi)
-        uu = (float(u[0]), float(u[1]))
-        qs = integrate_inputs(vehicle, q, grid, lambda _t, uu=uu: uu, max_step=max_step)
+        qs = integrate_inputs(vehicle, q, grid, _constant((float(u[0]), float(u[1]))),
+                              max_step=max_step)
         states[mask] = qs[1 : 1 + int(np.count_nonzero(mask))]
         q = qs[-1]
     return states, inputs

@@ -626,6 +626,7 @@ def build_problem(
             psi_hi[~angular] = np.nan
         # Only rows with a window are computed (about half of them in the benchmarks); the
         # others are the constant inactive rows, filled in afterwards.
+        take: slice | np.ndarray
         if all_active:
             take = slice(None)
         else:

@@ -80,7 +80,7 @@ class ReplanRecord:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict for JSON."""
-        out = {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+        out = {name: getattr(self, name) for name in self.__slots__}
         out["sensed"] = list(self.sensed)
         return out
 
@@ -116,7 +116,7 @@ class FallbackRecord:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict for JSON."""
-        return {name: getattr(self, name) for name in self.__slots__}  # type: ignore[attr-defined]
+        return {name: getattr(self, name) for name in self.__slots__}
 
 
 @dataclass(frozen=True, slots=True)

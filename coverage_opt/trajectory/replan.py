@@ -48,7 +48,7 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
 
 When the robot has left the leg frame's chart (an escape turned it more than ``pi/2`` off the
 leg direction, or backed it out), the leg is re-planned in a new frame from the current pose to
-the same goal (``"reframe"``, like the start legs of :mod:`coverage_opt.sim.simulate`); when even
+the same goal (``"reframe"``, like the start legs of :mod:`coverage_opt.sim.legs`); when even
 that is impossible (the goal more than ``pi/2`` off the heading) the run stops (``"abort"``,
 ``arrived = False``) unless an obstacle is predicted to hit the held robot, in which case it
 escapes first.
@@ -182,7 +182,7 @@ def run_replanning(
         ``Omega``: escape primitives leaving it are ranked last.
     mirrored : bool
         The states are those of the mirrored car of a reverse leg
-        (:func:`coverage_opt.sim.simulate.mirror_states`): the fallbacks' own clearance predictions
+        (:func:`coverage_opt.sim.legs.mirror_states`): the fallbacks' own clearance predictions
         (hold, escape) put the body disk on the real robot's guide point.
 
     Returns
@@ -207,7 +207,7 @@ def run_replanning(
         if key in extra:
             raise InvalidParameterError(f"option {key!r} is set by the re-planning loop")
     plan0 = plan_leg(
-        start,  # type: ignore[arg-type]
+        start,
         goal,
         vehicle,
         t_start=t_start,
@@ -244,8 +244,8 @@ def run_replanning(
         seen = list(sense(t_now, np.asarray(state, dtype=float)))
         local = [
             MeasuredObstacle(
-                tuple(frame.points_to_local(m.center)),  # type: ignore[arg-type]
-                tuple(frame.vectors_to_local(m.velocity)),  # type: ignore[arg-type]
+                tuple(frame.points_to_local(m.center)),
+                tuple(frame.vectors_to_local(m.velocity)),
                 m.radius,
             )
             for m in seen
@@ -321,7 +321,7 @@ def run_replanning(
         opts["warm_a6"] = prev_a6
         opts["prefer"] = prev_side
         res = backend.solve(problem, options=opts)
-        check = verify(problem, res.alpha) if res.ok else None
+        check = verify(problem, res.alpha) if res.ok and res.alpha is not None else None
         record = _record(t_now, arrival, res, problem, check, purpose, sensed)
         return plan, problem, res, check, record
 
@@ -652,7 +652,7 @@ def execute_leg(
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
     ``escape``, ``escape_horizon``, ``region``, ``mirrored``) for
-    executors such as :func:`coverage_opt.sim.simulate.replan_executor`.
+    executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 
     Returns
     -------
@@ -681,7 +681,8 @@ def execute_leg(
         inputs = np.concatenate([p[2] for p in run.pieces])
         steps = np.cumsum([0] + [p[0].size for p in run.pieces])
     else:  # pragma: no cover - a leg always has at least one step
-        t, states, inputs, steps = np.array([t_start]), np.zeros((1, 4)), np.zeros((1, 2)), [0, 1]
+        t, states, inputs = np.array([t_start]), np.zeros((1, 4)), np.zeros((1, 2))
+        steps = np.array([0, 1])
     status = run.problem or "reached"
     return {
         "t": t,

@@ -25,7 +25,7 @@ from coverage_opt.sim.config import PatrolConfig, SimulationOptions
 from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
 from coverage_opt.sim.legs import LegRun
 from coverage_opt.sim.patrol_loop import run_patrol
-from coverage_opt.sim.simulate import simulate
+from coverage_opt.sim.simulation import simulate
 from coverage_opt.sim.world import RandomObstacleSpec, Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
 from tests.sim_helpers import free_space_executor

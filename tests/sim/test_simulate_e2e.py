@@ -16,7 +16,7 @@ import pytest
 
 from coverage_opt.cli import main
 from coverage_opt.scenario.spec import parse_scenario
-from coverage_opt.sim.simulate import patrol_config, simulate
+from coverage_opt.sim.simulation import patrol_config, simulate
 from tests.sim.test_simulate import reintegrate
 
 SCENARIO = """

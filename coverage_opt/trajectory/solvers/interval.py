@@ -103,7 +103,7 @@ _TIE_RTOL = 1e-9
 # and per-row constants broadcast once to the stencil shape (broadcasting inside a ufunc costs
 # about twice a same-shape operation on small arrays).
 
-_IGNORE = {"divide": "ignore", "invalid": "ignore", "over": "ignore"}
+_IGNORE: dict[str, Any] = {"divide": "ignore", "invalid": "ignore", "over": "ignore"}
 
 
 def _root_values(problem: TrajectoryProblem) -> FloatArray:
@@ -411,6 +411,8 @@ class _Steering:
         b1, d1, b2, d2, kk = self.b1, self.d1, self.b2, self.d2, self.kk
         lin = d1 == 0.0
         any_lin = bool(lin.any())
+        left: FloatArray | None = None
+        right: FloatArray | None = None
         if any_lin:
             # d1 = 0: phi = c - d2 alpha is linear; forbidden where phi < 0 (a ray, all, none)
             c = kk * (1.0 + b1 * b1) ** 1.5 - b2
@@ -420,8 +422,6 @@ class _Steering:
             bad = lin & (d2 == 0.0) & (c < 0.0)
             left = np.where(up, root, np.where(dn | bad, -np.inf, np.inf))
             right = np.where(dn, root, np.where(up | bad, np.inf, -np.inf))
-        else:
-            left = right = None
         # Bernoulli minorant psi = A a^2 + B a + C <= phi ((1+x)^1.5 >= 1 + 1.5 x): the
         # forbidden set {phi < 0} lies inside {psi < 0}
         qa = 1.5 * kk * d1 * d1
@@ -437,7 +437,7 @@ class _Steering:
         lo_b, hi_b = np.minimum(r1, r2), np.maximum(r1, r2)
         # intervals that cannot meet the allowed range are irrelevant: left empty
         cand &= (hi_b >= within[0]) & (lo_b <= within[1])
-        if any_lin:
+        if left is not None and right is not None:  # the rows with d1 = 0 (any_lin)
             self.left = np.where(cand, lo_b, left).ravel()
             self.right = np.where(cand, hi_b, right).ravel()
         else:

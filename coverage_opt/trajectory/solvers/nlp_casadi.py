@@ -150,7 +150,7 @@ class IpoptSolver:
                 "mu_strategy": "adaptive",
             },
         }
-        return ca.nlpsol("a6_ipopt", "ipopt", nlp, opts)
+        return ca.nlpsol("a6_ipopt", "ipopt", nlp, opts)  # type: ignore[arg-type]  # casadi stubs
 
     # ------------------------------------------------------------------ translation
     @staticmethod

@@ -362,10 +362,11 @@ class SocpSolver:
         mu = np.maximum(np.asarray(mu, dtype=float).ravel(), 0.0)
         if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(mu))):
             return None
-        a = float(comp.kt.value) - float(lam @ comp.g2.value)
+        kt, c1 = float(np.asarray(comp.kt.value)), float(np.asarray(comp.c1.value))
+        a = kt - float(lam @ comp.g2.value)
         if not a > 0.0:
             return None
-        b = float(comp.c1.value) - float(lam @ comp.g1.value) + float(mu @ comp.ha.value)
+        b = c1 - float(lam @ comp.g1.value) + float(mu @ comp.ha.value)
         bound = -b * b / (4.0 * a) - float(lam @ comp.g0.value) - float(mu @ comp.hb.value)
         return bound if math.isfinite(bound) else None
 

@@ -172,7 +172,7 @@ def simulate(
         executor = replan_executor(config, obstacles)
     result = run_patrol(
         poses,
-        patrol.gears,
+        [int(g) for g in patrol.gears],
         start,
         config.vehicle,
         obstacles,
