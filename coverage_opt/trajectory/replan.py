@@ -29,8 +29,9 @@ re-plan instants, and the greedy re-optimisation tends to defer curvature toward
 * ``"stretch"``: re-plan with a later arrival ``T + k dT`` (``dT = max(Ts, 0.25 (T - t))``,
   ``k = 1..max_stretch``); the first verified plan is driven and its arrival time kept;
 * ``"hold"``: stop (``u1 = u2 = 0``) for ``Ts`` if the stationary robot disk stays clear of
-  every predicted obstacle over the step (the true constraint (2), closest approach exact); the
-  arrival time moves by the held time;
+  every predicted obstacle over the step (the true constraint (2), closest approach exact, with
+  at least ``HOLD_CLEARANCE`` to spare: predicted exact contact is not safe); the arrival time
+  moves by the held time;
 * ``"escape"`` (``escape=True``, the default): drive for ``Ts`` the motion primitive
   (forward/reverse at constant steering targets, or stop) of :mod:`.escape` that maximises the
   predicted body-disk clearance over ``escape_horizon`` steps (inside the region ``Omega`` when
@@ -97,9 +98,14 @@ from coverage_opt.types import FloatArray, Pose
 __all__ = [
     "run_replanning",
     "execute_leg",
+    "HOLD_CLEARANCE",
 ]
 
 _EPS_T = 1e-9
+
+HOLD_CLEARANCE = 1e-6
+"""Smallest predicted clearance [m] for which holding counts as safe: a hold predicted to end
+in exact contact (clearance 0 up to rounding, which differs between machines) is not safe."""
 
 
 def _times(t0: float, t1: float, dt: float) -> FloatArray:
@@ -401,13 +407,14 @@ def run_replanning(
         # hold that is safe for one step but not for the next wastes the step an escape needs
         look = span * (escape_horizon if escape else 1)
         hold_c = hold_clearance(q, measured, frame, vehicle, look, mirrored)
-        if chart_error is not None and (hold_c >= 0.0 or not escape):
+        hold_safe = hold_c >= HOLD_CLEARANCE
+        if chart_error is not None and (hold_safe or not escape):
             fallbacks.append(
-                FallbackRecord(t, "abort", t_end, hold_c < 0.0, f"cannot re-plan: {chart_error}")
+                FallbackRecord(t, "abort", t_end, not hold_safe, f"cannot re-plan: {chart_error}")
             )
             arrived = False
             break
-        if hold_c >= 0.0 and escaped and q[3] != 0.0:
+        if hold_safe and escaped and q[3] != 0.0:
             # after an escape the wheels may be at full lock, from where no chained-form plan
             # keeps |phi| <= phi_max: straighten them in place (x, y, theta held; phidot = u2)
             rate = (
@@ -437,7 +444,7 @@ def run_replanning(
             t_end += span
             t = t + span
             continue
-        if hold_c >= 0.0:
+        if hold_safe:
             fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
             t_end += span
             tt = _times(t, t + span, dt)
