@@ -156,7 +156,7 @@ class LegVerification:
 
 def verify_leg(
     plan: LegPlan,
-    alpha: float,
+    alpha: float | ArrayLike,
     vehicle: Vehicle | None = None,
     *,
     samples: int = 2001,
@@ -172,8 +172,9 @@ def verify_leg(
     Parameters
     ----------
     plan : LegPlan
-    alpha : float
-        Normalised coefficient of the member to verify.
+    alpha : float or array_like
+        Normalised coefficient of the member to verify (``p`` of them for a family with
+        ``p > 1`` free coefficients).
     vehicle : Vehicle, optional
         The vehicle to integrate (default ``plan.vehicle``); its limits are reported.
     samples : int
@@ -186,7 +187,10 @@ def verify_leg(
     LegVerification
     """
     veh = plan.vehicle if vehicle is None else vehicle
-    alpha = finite(alpha, "alpha")
+    if isinstance(alpha, int | float | np.floating | np.integer):
+        alpha = finite(alpha, "alpha")
+    else:
+        alpha = plan.family.alpha_vector(alpha)
     t = plan.time_grid(samples)
 
     q_int = integrate_inputs(

@@ -4,9 +4,10 @@ A leg joins two guide-point poses A and B (seed Sec. III-C). It is planned in th
 (:class:`~coverage_opt.motion.frame.LegFrame`: origin at A's rear axle, x axis towards B's), so
 ``z1`` increases along the leg from ``0`` to ``D`` (the rear-axle distance).
 
-:func:`plan_leg` builds a :class:`LegPlan`: the one-parameter family
-``z4 = F(z1; alpha) = F0(z1) + a6 h(z1)`` of :class:`~coverage_opt.motion.chained.PolynomialFamily`
-(``alpha = a6 D^6``) together with the time law of method notes §3,
+:func:`plan_leg` builds a :class:`LegPlan`: the family
+``z4 = F(z1; alpha) = F0(z1) + h(z1) / D^6 sum_{k<p} alpha_k s^k`` of
+:class:`~coverage_opt.motion.chained.PolynomialFamily` (``p = free_coefficients``, default 1: the
+paper's ``F0 + a6 h``, ``alpha = a6 D^6``) together with the time law of method notes §3,
 
     z1(t) = z1^k + v1 (t - t^k),   v1 = (z1^f - z1^k) / (T - t^k),
     z2 = F'', z3 = F', z4 = F,     v2(t) = F'''(z1(t)) v1,
@@ -18,7 +19,7 @@ re-plans from an intermediate state ``z^k`` at time ``t^k`` with the same goal a
 (:func:`replan`), which is what the re-planning loop calls every ``Ts``.
 
 A plan stores the family, not a chosen coefficient: every evaluation method takes the normalised
-coefficient ``alpha``. ``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant
+coefficient ``alpha`` (a number for ``p = 1``, the ``p`` coefficients otherwise). ``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant
 under re-planning in the same frame; ``alpha`` is not (it scales with the remaining ``D^6``).
 
 The independent check of a plan, integrating the true model (12) under its inputs, is in
@@ -117,19 +118,29 @@ class LegPlan:
         """World guide-point state ``(x, y, theta, phi)`` at the goal."""
         return self.frame.states_to_world(chained_to_state(self.z_goal, self.vehicle.wheelbase))
 
+    @property
+    def free_coefficients(self) -> int:
+        """``p``, the number of free coefficients of the family."""
+        return self.family.free_coefficients
+
     def alpha_from_a6(self, a6: float) -> float:
         """Normalised coefficient ``alpha = a6 D^6`` of this plan (``D`` = remaining z1) [m]."""
         return self.family.alpha_from_a6(a6)
 
-    def a6_from_alpha(self, alpha: float) -> float:
-        """Leading coefficient ``a6 = alpha / D^6`` of ``F`` in the leg frame [1/m^5]."""
+    def a6_from_alpha(self, alpha: float | ArrayLike) -> float:
+        """Leading coefficient ``a6 = alpha / D^6`` of ``F`` in the leg frame [1/m^5] (``p = 1``;
+        for ``p > 1`` the first coefficient ``alpha_0 / D^6``)."""
         return self.family.a6_from_alpha(alpha)
 
     def optimal_alpha(self, index: Index = "length") -> float:
-        """Unconstrained minimiser of the performance index (method notes §5)."""
+        """Unconstrained minimiser of the performance index (method notes §5; ``p = 1``)."""
         return self.family.optimal_alpha(index)
 
-    def objective(self, alpha: float, index: Index = "length") -> float:
+    def optimal_coefficients(self, index: Index = "length") -> FloatArray:
+        """Unconstrained minimiser of the performance index, shape ``(p,)``."""
+        return self.family.optimal_coefficients(index)
+
+    def objective(self, alpha: float | ArrayLike, index: Index = "length") -> float:
         """Performance index ``J(alpha)`` over the remaining leg."""
         return self.family.index_value(alpha, index)
 
@@ -158,20 +169,20 @@ class LegPlan:
         t = self._times(t)
         return self.z_start[0] + self.v1 * (t - self.t_start)
 
-    def chained(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def chained(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """Chained states ``(z1, z2, z3, z4)(t)``, shape ``t.shape + (4,)`` (leg frame)."""
         return self.family.chained_state(self.z1(t), alpha)
 
-    def v2(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def v2(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """``v2(t) = F'''(z1(t)) v1`` [1/(m^2 s)] (ERRATA eq. 20)."""
         return self.family.evaluate(self.z1(t), alpha, 3) * self.v1
 
-    def chained_inputs(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def chained_inputs(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """Chained inputs ``(v1, v2)(t)``, shape ``t.shape + (2,)``."""
         v2 = self.v2(t, alpha)
         return np.stack([np.full_like(v2, self.v1), v2], axis=-1)
 
-    def states(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+    def states(self, t: ArrayLike, alpha: float | ArrayLike, *, world: bool = True) -> FloatArray:
         """Guide-point states ``(x, y, theta, phi)(t)``, shape ``t.shape + (4,)``.
 
         World coordinates by default (heading ``psi + theta_local``, continuous); leg frame if
@@ -180,12 +191,12 @@ class LegPlan:
         local = chained_to_state(self.chained(t, alpha), self.vehicle.wheelbase)
         return self.frame.states_to_world(local) if world else local
 
-    def inputs(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def inputs(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """Wheel inputs ``(u1, u2)(t)`` [rad/s] via the corrected map (15); frame-independent."""
         local = self.states(t, alpha, world=False)
         return chained_to_inputs(local, self.chained_inputs(t, alpha), self.vehicle)
 
-    def input_function(self, alpha: float) -> Callable[[float], tuple[float, float]]:
+    def input_function(self, alpha: float | ArrayLike) -> Callable[[float], tuple[float, float]]:
         """Scalar ``t -> (u1, u2)`` for ODE right-hand sides: :meth:`inputs` without numpy.
 
         Same formulas as :meth:`inputs` (map (15) written with ``cos theta = 1/sqrt(1+z3^2)``,
@@ -194,7 +205,9 @@ class LegPlan:
         """
         fam = self.family
         d = fam.length
-        coeffs = fam.coefficients(finite(alpha, "alpha"))
+        if isinstance(alpha, int | float | np.floating | np.integer):
+            alpha = finite(alpha, "alpha")
+        coeffs = fam.coefficients(alpha)
         # s-derivatives scaled to z1-derivatives, highest power first for Horner.
         deriv = [[float(c) for c in P.polyder(coeffs, k)[::-1] / d**k] for k in (1, 2, 3)]
         x0, z1_start, t_start, v1 = fam.x0, self.z_start[0], self.t_start, self.v1
@@ -222,22 +235,24 @@ class LegPlan:
 
         return u_of_t
 
-    def guide_points(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+    def guide_points(self, t: ArrayLike, alpha: float | ArrayLike, *, world: bool = True) -> FloatArray:
         """Guide-point positions ``(x, y)(t)`` [m], shape ``t.shape + (2,)``."""
         return self.states(t, alpha, world=world)[..., :2]
 
-    def rear_points(self, t: ArrayLike, alpha: float, *, world: bool = True) -> FloatArray:
+    def rear_points(
+        self, t: ArrayLike, alpha: float | ArrayLike, *, world: bool = True
+    ) -> FloatArray:
         """Rear-axle positions ``(z1, z4)(t)`` (leg frame) or their world image [m]."""
         z = self.chained(t, alpha)
         local = np.stack([z[..., 0], z[..., 3]], axis=-1)
         return self.frame.points_to_world(local) if world else local
 
-    def speed(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def speed(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """Forward speed of the rear axle ``rho u1 = v1 / cos(theta)`` [m/s]."""
         z = self.chained(t, alpha)
         return self.v1 * np.sqrt(1.0 + z[..., 2] ** 2)
 
-    def curvature(self, t: ArrayLike, alpha: float) -> FloatArray:
+    def curvature(self, t: ArrayLike, alpha: float | ArrayLike) -> FloatArray:
         """Signed curvature of the rear-axle path ``z2 cos^3(theta) = tan(phi) / l`` [1/m]."""
         z = self.chained(t, alpha)
         return z[..., 1] / (1.0 + z[..., 2] ** 2) ** 1.5
@@ -291,6 +306,7 @@ def plan_leg(
     frame: LegFrame | None = None,
     coords: Coords = "world",
     start_name: str = "start",
+    free_coefficients: int = 1,
 ) -> LegPlan:
     """Plan a leg to ``goal`` arriving at ``t_arrival``: first plan or re-plan.
 
@@ -319,6 +335,8 @@ def plan_leg(
     coords : {"world", "local", "chained"}
     start_name : str
         Name of the start pose in error messages (:func:`replan` says ``"current"``).
+    free_coefficients : int
+        ``p``, the number of free coefficients of the family (default 1: the paper's ``a6``).
 
     Returns
     -------
@@ -381,7 +399,7 @@ def plan_leg(
         raise InvalidParameterError(
             f"t_arrival must be later than t_start = {t_start:g} s, got {t_arrival:g} s"
         )
-    family = PolynomialFamily.from_boundary(z_start, z_goal)
+    family = PolynomialFamily.from_boundary(z_start, z_goal, free_coefficients)
     return LegPlan(
         frame=frame,
         family=family,
@@ -422,5 +440,6 @@ def replan(
         frame=plan.frame,
         coords=coords,
         start_name="current",
+        free_coefficients=plan.free_coefficients,
     )
 

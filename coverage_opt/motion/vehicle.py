@@ -20,6 +20,15 @@ All formulas are the corrected forms of ``shared/seed/ERRATA.md``:
 
 The maps are valid for ``|theta| < pi/2`` and ``|phi| < pi/2``; outside that chart they raise
 :class:`~coverage_opt.errors.SingularityError`.
+
+Along a chained-form path ``z4 = F(z1)`` driven at ``z1dot = v1`` the steering rate is, in closed
+form (:func:`steer_rate`; ``F1, F2, F3`` the first three derivatives of ``F``),
+
+    u2 = l v1 [F3 (1 + F1^2) - 3 F1 F2^2] sqrt(1 + F1^2) / [(1 + F1^2)^3 + l^2 F2^2],
+
+the derivative of ``phi = atan(l F2 (1 + F1^2)^(-3/2))`` times ``v1``; it equals map (15) with
+``v2 = F3 v1`` (tested). The steering-rate limit ``|u2| <= max_steer_rate`` is a constraint of
+every planner (:data:`DEFAULT_MAX_STEER_RATE` unless a vehicle says otherwise).
 """
 
 from __future__ import annotations
@@ -35,7 +44,9 @@ from coverage_opt.types import FloatArray
 from coverage_opt.validate import finite, finite_array, nonnegative, positive
 
 __all__ = [
+    "DEFAULT_MAX_STEER_RATE",
     "Vehicle",
+    "steer_rate",
     "kinematics",
     "state_to_chained",
     "chained_to_state",
@@ -46,6 +57,15 @@ __all__ = [
 ]
 
 _HALF_PI = 0.5 * math.pi
+
+DEFAULT_MAX_STEER_RATE = 1.5
+"""Default steering-rate limit [rad/s]: a plausible steering servo for a small car-like robot.
+
+Hobby and robot steering servos are rated at 0.1--0.2 s per 60 deg unloaded (5--10 rad/s); under
+the load of a steering linkage and with a controller that must not saturate, 1--3 rad/s is what
+the wheels actually follow (road cars: 0.4--0.6 rad/s at the wheels). 1.5 rad/s moves the
+default ``max_steer = 0.7`` rad from lock to lock (1.4 rad) in about 0.93 s, i.e. about two
+re-planning periods of 0.5 s."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +83,9 @@ class Vehicle:
     max_steer : float
         Steering limit ``phi_max`` [rad], in (0, pi/2).
     max_steer_rate : float or None
-        Optional steering-rate limit ``|u2| <= max_steer_rate`` [rad/s].
+        Steering-rate limit ``|u2| <= max_steer_rate`` [rad/s], default
+        :data:`DEFAULT_MAX_STEER_RATE` (1.5 rad/s). ``None`` (or ``math.inf``, stored as
+        ``None``) means *no* rate limit and must be asked for explicitly.
     speed : float
         Nominal forward speed [m/s], used to choose leg durations.
 
@@ -78,13 +100,15 @@ class Vehicle:
     wheel_radius: float = 0.15
     radius: float = 0.6
     max_steer: float = 0.7
-    max_steer_rate: float | None = None
+    max_steer_rate: float | None = DEFAULT_MAX_STEER_RATE
     speed: float = 1.0
 
     def __post_init__(self) -> None:
         for name, unit in (("wheelbase", "m"), ("wheel_radius", "m"), ("speed", "m/s")):
             value = positive(getattr(self, name), f"Vehicle.{name}", unit=unit)
             object.__setattr__(self, name, value)
+        if isinstance(self.max_steer_rate, int | float) and self.max_steer_rate == math.inf:
+            object.__setattr__(self, "max_steer_rate", None)  # explicitly unlimited
         if self.max_steer_rate is not None:
             rate = positive(self.max_steer_rate, "Vehicle.max_steer_rate", unit="rad/s")
             object.__setattr__(self, "max_steer_rate", rate)
@@ -265,3 +289,27 @@ def _eq15_coefficients(
     a = -(3.0 * s * np.sin(phi) ** 2) / (l * c**2)
     b = l * c**3 * np.cos(phi) ** 2
     return vehicle.wheel_radius * c, a, b
+
+
+def steer_rate(
+    slope: ArrayLike, curv: ArrayLike, jerk: ArrayLike, v1: ArrayLike, wheelbase: float
+) -> FloatArray:
+    """Steering rate ``u2 = dphi/dt`` [rad/s] along a path ``z4 = F(z1)`` with ``z1dot = v1``.
+
+    ``u2 = l v1 [F3 (1 + F1^2) - 3 F1 F2^2] sqrt(1 + F1^2) / [(1 + F1^2)^3 + l^2 F2^2]``
+    with ``F1 = slope``, ``F2 = curv`` [1/m], ``F3 = jerk`` [1/m^2], ``v1`` [m/s]: the time
+    derivative of ``phi = atan(l F2 (1 + F1^2)^(-3/2))`` (chained map (14)). Equal to the
+    ``u2`` of map (15) with ``v2 = F3 v1`` (:func:`chained_to_inputs`), without trigonometry.
+
+    Examples
+    --------
+    >>> float(steer_rate(0.0, 0.0, 1.0, 2.0, 0.5))  # straight: u2 = l v1 F3
+    1.0
+    """
+    f1 = np.asarray(slope, dtype=float)
+    f2 = np.asarray(curv, dtype=float)
+    f3 = np.asarray(jerk, dtype=float)
+    s = 1.0 + f1 * f1
+    num = f3 * s - 3.0 * f1 * f2 * f2
+    den = s * s * s + wheelbase * wheelbase * f2 * f2
+    return wheelbase * np.asarray(v1, dtype=float) * num * np.sqrt(s) / den
