@@ -19,8 +19,12 @@ re-plans from an intermediate state ``z^k`` at time ``t^k`` with the same goal a
 (:func:`replan`), which is what the re-planning loop calls every ``Ts``.
 
 A plan stores the family, not a chosen coefficient: every evaluation method takes the normalised
-coefficient ``alpha`` (a number for ``p = 1``, the ``p`` coefficients otherwise). ``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant
-under re-planning in the same frame; ``alpha`` is not (it scales with the remaining ``D^6``).
+coefficient ``alpha`` (a number for ``p = 1``, the ``p`` coefficients otherwise). For ``p = 1``,
+``a6`` (the leading coefficient of ``F`` in the leg frame) is invariant under re-planning in
+the same frame; ``alpha`` is not (it scales with the remaining ``D^6``). For any ``p`` the
+previous plan's path is a member of a re-plan's family (re-planned from a state on it), found
+by :meth:`~coverage_opt.motion.chained.PolynomialFamily.optimal_coefficients` with it as the
+reference.
 
 The independent check of a plan, integrating the true model (12) under its inputs, is in
 :mod:`coverage_opt.motion.integrate` (:func:`~coverage_opt.motion.integrate.verify_leg`).
@@ -235,7 +239,9 @@ class LegPlan:
 
         return u_of_t
 
-    def guide_points(self, t: ArrayLike, alpha: float | ArrayLike, *, world: bool = True) -> FloatArray:
+    def guide_points(
+        self, t: ArrayLike, alpha: float | ArrayLike, *, world: bool = True
+    ) -> FloatArray:
         """Guide-point positions ``(x, y)(t)`` [m], shape ``t.shape + (2,)``."""
         return self.states(t, alpha, world=world)[..., :2]
 

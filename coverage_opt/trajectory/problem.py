@@ -1,4 +1,4 @@
-"""The one problem description every ``a6`` solver reads (method notes §3-§5, ERRATA eq. 16-17).
+"""The one problem description every ``a6`` solver reads (method notes §3-§5, §8b; ERRATA 16-17).
 
 A plan (first plan of a leg or a re-plan at time ``t_now``) is described in the **leg frame**
 (origin at the leg start's rear axle, x axis towards the goal's rear axle) by
@@ -14,8 +14,22 @@ A plan (first plan of a leg or a re-plan at time ``t_now``) is described in the 
 
 Everything the solvers need is precomputed here, in the variable ``alpha``:
 
+**Free coefficients.** With ``free_coefficients = p > 1`` the family is
+``F = F0 + d(z1) sum_{k<p} alpha_k s^k`` (method notes §8b): every piece below that is linear in
+``alpha`` gains a last axis of length ``p`` (``lateral1`` (n, m, p), ``slope_dir``/``curv_dir``
+(k, p), the rate pieces (k_r, p)); ``q2``, ``q1``, ``g2``, ``g1`` and ``alpha_star`` then
+describe the first coefficient only (the others held at 0) and every solver that takes
+``p > 1`` reads ``Q``, ``q``, ``coef_star`` and the linear pieces. ``p = 1`` builds exactly the
+arrays it always has.
+
 **Index.** ``J(alpha) = q2 alpha^2 + q1 alpha + q0`` (exact, from
-:meth:`~coverage_opt.motion.chained.PolynomialFamily.index_quadratic`), minimiser ``alpha_star``.
+:meth:`~coverage_opt.motion.chained.PolynomialFamily.index_quadratic`), minimiser ``alpha_star``;
+for any ``p``: ``J = alpha^T Q alpha + q^T alpha + q0`` (``index_form``), minimiser ``coef_star``.
+**Tracking.** With ``reference`` (the previous plan's path, :class:`ReferencePath`) the
+objective is ``integral ((F - F_prev)^(m))^2 dz1`` over the remaining leg: the same quadratic
+part, a new linear part. A re-plan from a state on the previous plan (same goal and arrival)
+contains that plan as a member, so its unconstrained minimiser *is* the previous plan
+(``tracking = True``; see :mod:`coverage_opt.trajectory.replan`).
 
 **Clearance (sufficient, on the rear axle p = (z1, z4)).** With margin
 ``rho_i = r_i + r0 + l/2`` (:meth:`~coverage_opt.motion.vehicle.Vehicle.clearance_margin`; ERRATA: a
@@ -75,26 +89,60 @@ Because the steering is only enforced at samples, the solvers use a slightly tig
 ``phi_lim(s) = phi_max - steer_margin * min(1, s / 0.05)`` (a guard against the excess between
 samples, tapered to zero at the start because the current steering angle is given); the
 verifier checks the untightened ``phi_max`` densely.
+
+**Steering rate.** When the vehicle has a rate limit ``r`` (``Vehicle.max_steer_rate``, finite
+by default), ``|u2| <= r`` at ``n_steer + 2`` abscissae including both leg ends (the third
+derivative ``F3`` at ``s = 0, 1`` depends on ``alpha``), with
+
+    u2 = l v1 [F3 S - 3 F' F''^2] sqrt(S) / [S^3 + l^2 F''^2],   S = 1 + F'^2
+
+(:func:`coverage_opt.motion.vehicle.steer_rate`): the problem keeps ``F', F'', F3`` as
+``base + dir @ alpha`` at these samples (``rate_*``) and the tightened limit
+``rate_limit = r (1 - rate_margin)`` (the excess between samples; the verifier checks the
+untightened ``r`` densely). ``interval`` takes the exact feasible set per sample (roots of
+``l^2 v1^2 P^2 S - r^2 R^2``, degree 12 in ``alpha``), ``ipopt`` the exact nonlinear rows,
+``socp`` a linearisation in a trust region, checked exactly. No rate rows without a limit.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.motion.chained import INDEX_ORDER, Index, PolynomialFamily
-from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.motion.chained import (
+    INDEX_ORDER,
+    MAX_FREE_COEFFICIENTS,
+    Index,
+    PolynomialFamily,
+)
+from coverage_opt.motion.vehicle import Vehicle, steer_rate
+from coverage_opt.trajectory.clearance import (
+    ANGULAR_MIN_SWEEP,
+    GRAZE_TOL,
+    INHERITED_DEFICIT,
+    _lateral,
+    clearance_rows,
+)
+from coverage_opt.trajectory.inputs import MeasuredObstacle, ReferencePath
+from coverage_opt.trajectory.steering import (
+    STEER_TAPER,
+    rate_grid,
+    steer_directions,
+    steer_grid,
+    steer_limits,
+)
 from coverage_opt.types import FloatArray
 
 __all__ = [
     "MeasuredObstacle",
+    "ReferencePath",
     "TrajectoryProblem",
     "build_problem",
     "STEER_TAPER",
@@ -102,22 +150,12 @@ __all__ = [
     "GRAZE_TOL",
     "ANGULAR_MIN_SWEEP",
     "INHERITED_DEFICIT",
+    "RATE_MARGIN",
 ]
 
-STEER_TAPER = 0.05
-"""Fraction of the remaining leg (in ``s``) over which the steering guard grows from 0."""
-
-INHERITED_DEFICIT = 1e-3
-"""Largest margin deficit [m] at the planning instant that a plan inherits (see module doc)."""
-
-GRAZE_TOL = 1e-9
-"""Distance deficit [m] below which an alpha-independent clearance row (``d = 0``) is taken as
-satisfied: a robot re-planning exactly on the inflated disc (grazing) is not "inside" it."""
-
-ANGULAR_MIN_SWEEP = 1e-6
-"""Windows are sampled in the chord angle when the obstacle's x-separation changes by at least
-this fraction of the margin over the window (``|v1 - vx| (tau_hi - tau_lo) > 1e-6 rho``),
-uniformly in time otherwise (no or almost no relative x motion, or a tangent window)."""
+RATE_MARGIN = 0.01
+"""Default relative steering-rate guard: the solvers keep ``|u2| <= r (1 - RATE_MARGIN)`` at
+the samples, the verifier checks ``|u2| <= r`` densely."""
 
 DEFAULT_MAX_HEADING = math.radians(80.0)
 """Default chart guard ``|theta| <= 80 deg`` relative to the leg axis [rad]."""
@@ -129,65 +167,7 @@ def _frozen(arr: ArrayLike) -> FloatArray:
     return out
 
 
-def _horner(coeffs: FloatArray, s: FloatArray) -> FloatArray:
-    """Evaluate ascending-power coefficients at ``s`` (Horner; faster than ``polyval``).
-
-    A zero leading coefficient (``base[6]`` of every family) is skipped: for finite ``s``
-    that gives the same bits (``0 s + c = c``) with two fewer array operations.
-    """
-    if coeffs.size > 1 and coeffs[-1] == 0.0:
-        coeffs = coeffs[:-1]
-    acc = np.full_like(s, coeffs[-1])
-    for c in coeffs[-2::-1]:
-        acc *= s
-        acc += c
-    return acc
-
-
-@dataclass(frozen=True, slots=True)
-class MeasuredObstacle:
-    """An obstacle as the planner sees it now, in the leg frame.
-
-    Parameters
-    ----------
-    center : (float, float)
-        Centre at the planning instant [m].
-    velocity : (float, float)
-        Velocity, held constant over the prediction [m/s].
-    radius : float
-        Radius ``r_i`` [m], ``>= 0``.
-
-    Examples
-    --------
-    >>> MeasuredObstacle((5.0, 0.0), (-1.0, 0.0), 0.5).predict([0.0, 2.0]).tolist()
-    [[5.0, 0.0], [3.0, 0.0]]
-    """
-
-    center: tuple[float, float]
-    velocity: tuple[float, float]
-    radius: float
-
-    def __post_init__(self) -> None:
-        for name in ("center", "velocity"):
-            value = getattr(self, name)
-            try:
-                x, y = (float(v) for v in np.asarray(value, dtype=float).reshape(-1))
-            except (TypeError, ValueError) as exc:
-                raise InvalidParameterError(
-                    f"MeasuredObstacle.{name} must be a pair [x, y], got {value!r}"
-                ) from exc
-            if not (math.isfinite(x) and math.isfinite(y)):
-                raise InvalidParameterError(f"MeasuredObstacle.{name} must be finite: {value!r}")
-            object.__setattr__(self, name, (x, y))
-        r = float(self.radius)
-        if not (math.isfinite(r) and r >= 0.0):
-            raise InvalidParameterError(f"MeasuredObstacle.radius must be >= 0 [m], got {r!r}")
-        object.__setattr__(self, "radius", r)
-
-    def predict(self, tau: ArrayLike) -> FloatArray:
-        """Constant-velocity prediction ``tau`` [s] after the measurement; shape (..., 2) [m]."""
-        tau = np.asarray(tau, dtype=float)[..., None]
-        return np.asarray(self.center) + np.asarray(self.velocity) * tau
+_EMPTY = _frozen(np.empty(0))
 
 
 @dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
@@ -257,6 +237,30 @@ class TrajectoryProblem:
         samples (linear in ``alpha``).
     build_time_s : float
         Time :func:`build_problem` took [s].
+    free_coefficients : int
+        ``p``. For ``p > 1``: ``lateral1`` has shape (n, m, p), ``slope_dir`` and ``curv_dir``
+        (k, p), the rate directions (k_r, p); ``q2``, ``q1``, ``g2``, ``g1`` and
+        ``alpha_star`` are those of the first coefficient alone (the others at 0).
+    q_matrix, q_vector : numpy.ndarray, shapes (p, p) and (p,)
+        ``J(alpha) = alpha^T Q alpha + q^T alpha + q0`` for any ``p`` (``[[q2]]``, ``[q1]``
+        for ``p = 1``).
+    coef_star : numpy.ndarray, shape (p,)
+        Unconstrained minimiser of ``J`` (``[alpha_star]`` for ``p = 1``).
+    tracking : bool
+        ``J`` is the tracking form (deviation from a reference path, the previous plan).
+    max_steer_rate : float or None
+        The vehicle's rate limit ``r`` [rad/s] (``None``: no rate rows).
+    rate_margin : float
+        Relative rate guard: ``rate_limit = r (1 - rate_margin)``.
+    rate_s : numpy.ndarray, shape (k_r,)
+        Steering-rate abscissae (normalised; both leg ends included; empty without a limit).
+    rate_slope_base, rate_curv_base, rate_jerk_base : numpy.ndarray, shape (k_r,)
+        First, second [1/m] and third [1/m^2] derivative of the ``alpha = 0`` member at
+        ``rate_s``.
+    rate_slope_dir, rate_curv_dir, rate_jerk_dir : numpy.ndarray, shape (k_r,) or (k_r, p)
+        Their directions.
+    rate_limit : numpy.ndarray, shape (k_r,)
+        Tightened limit on ``|u2|`` at the rate samples [rad/s].
     """
 
     family: PolynomialFamily
@@ -298,6 +302,30 @@ class TrajectoryProblem:
     steer_margin: float
     heading_bound: float
     build_time_s: float
+    free_coefficients: int = 1
+    q_matrix: FloatArray | None = None
+    q_vector: FloatArray | None = None
+    coef_star: FloatArray | None = None
+    tracking: bool = False
+    max_steer_rate: float | None = None
+    rate_margin: float = 0.0
+    rate_s: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_slope_base: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_slope_dir: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_curv_base: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_curv_dir: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_jerk_base: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_jerk_dir: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_limit: FloatArray = field(default_factory=lambda: _EMPTY)
+
+    def __post_init__(self) -> None:
+        # problems built without the general-p fields (p = 1): fill them from the scalars
+        if self.q_matrix is None:
+            object.__setattr__(self, "q_matrix", _frozen([[self.q2]]))
+        if self.q_vector is None:
+            object.__setattr__(self, "q_vector", _frozen([self.q1]))
+        if self.coef_star is None:
+            object.__setattr__(self, "coef_star", _frozen([self.alpha_star]))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -322,21 +350,67 @@ class TrajectoryProblem:
 
     @property
     def shape(self) -> tuple[int, int, int]:
-        """``(n_obstacles, n_samples, n_steer)``: the key compiled solvers are cached by."""
+        """``(n_obstacles, n_samples, n_steer)``: the key compiled solvers are cached by
+        (with :attr:`n_rate` and :attr:`free_coefficients`)."""
         return (self.n_obstacles, self.n_samples, self.n_steer)
 
+    @property
+    def n_rate(self) -> int:
+        """Number of steering-rate samples (0 without a rate limit)."""
+        return int(self.rate_s.shape[0])
+
+    # ------------------------------------------------------------------ general-p views
+    @property
+    def lateral_dirs(self) -> FloatArray:
+        """``lateral1`` with the coefficient axis last, shape (n, m, p) for every ``p``."""
+        return self.lateral1[..., None] if self.free_coefficients == 1 else self.lateral1
+
+    @property
+    def slope_dirs(self) -> FloatArray:
+        """``slope_dir`` with the coefficient axis last, shape (k, p)."""
+        return self.slope_dir[:, None] if self.free_coefficients == 1 else self.slope_dir
+
+    @property
+    def curv_dirs(self) -> FloatArray:
+        """``curv_dir`` with the coefficient axis last, shape (k, p)."""
+        return self.curv_dir[:, None] if self.free_coefficients == 1 else self.curv_dir
+
+    def rate_dirs(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The rate directions (first, second, third derivative) with the coefficient axis
+        last, shape (k_r, p) each."""
+        out = (self.rate_slope_dir, self.rate_curv_dir, self.rate_jerk_dir)
+        if self.free_coefficients == 1:
+            return (out[0].reshape(-1, 1), out[1].reshape(-1, 1), out[2].reshape(-1, 1))
+        return out
+
     # ------------------------------------------------------------------ conversions
-    def a6_from_alpha(self, alpha: float) -> float:
-        """Raw ``a6 = alpha / D^6`` [1/m^5]."""
+    def coefficient_vector(self, alpha: float | ArrayLike) -> FloatArray:
+        """``alpha`` as an array of shape ``(p,)`` (checked)."""
+        return self.family.alpha_vector(alpha)
+
+    def a6_from_alpha(self, alpha: float | ArrayLike) -> float:
+        """Raw ``a6 = alpha_0 / D^6`` [1/m^5] (the first coefficient)."""
         return self.family.a6_from_alpha(alpha)
 
     def alpha_from_a6(self, a6: float) -> float:
-        """Normalised ``alpha = a6 D^6`` [m]."""
+        """Normalised ``alpha_0 = a6 D^6`` [m]."""
         return self.family.alpha_from_a6(a6)
 
-    def objective(self, alpha: float) -> float:
+    def _scalar_or_vector(self, alpha: float | ArrayLike) -> Any:
+        """A float for ``p = 1`` (a number or a one-element sequence), else ``(p,)``."""
+        if self.free_coefficients == 1:
+            if isinstance(alpha, int | float | np.floating | np.integer):
+                return float(alpha)
+            return float(self.coefficient_vector(alpha)[0])
+        return self.coefficient_vector(alpha)
+
+    def objective(self, alpha: float | ArrayLike) -> float:
         """Index value ``J(alpha)``."""
-        return self.q2 * alpha * alpha + self.q1 * alpha + self.q0
+        a = self._scalar_or_vector(alpha)
+        if self.free_coefficients == 1:
+            return self.q2 * a * a + self.q1 * a + self.q0
+        assert self.q_matrix is not None and self.q_vector is not None
+        return float(a @ self.q_matrix @ a + self.q_vector @ a + self.q0)
 
     # ------------------------------------------------------------------ constraint terms
     def lateral_terms(
@@ -345,7 +419,8 @@ class TrajectoryProblem:
         """Clearance terms ``(Dy0, d, w)`` of obstacles ``obstacle`` at times ``tau``.
 
         The same formulas as the stored samples, at arbitrary times (the ``interval`` solver
-        refines its extremes between samples with it). ``w`` is ``sqrt(max(rho^2 - Dx^2, 0))``.
+        refines its extremes between samples with it). ``w`` is ``sqrt(max(rho^2 - Dx^2, 0))``;
+        ``d`` is the direction of the first coefficient.
 
         Parameters
         ----------
@@ -369,85 +444,81 @@ class TrajectoryProblem:
             tau,
         )
 
-    def clearance_values(self, alpha: float) -> FloatArray:
-        """``g2 alpha^2 + g1 alpha + g0`` at every sample, shape (n, m) (``>= 0``: clear) [m^2]."""
-        return (self.g2 * alpha + self.g1) * alpha + self.g0
+    def clearance_values(self, alpha: float | ArrayLike) -> FloatArray:
+        """``e^2 - w^2`` (``g2 alpha^2 + g1 alpha + g0`` for ``p = 1``) at every sample,
+        shape (n, m) (``>= 0``: clear) [m^2]."""
+        a = self._scalar_or_vector(alpha)
+        if self.free_coefficients == 1:
+            return (self.g2 * a + self.g1) * a + self.g0
+        e = self.lateral0 + self.lateral1 @ a
+        values = e * e - self.half_width * self.half_width
+        # rows that do not depend on alpha (leg ends, inactive rows): as built (graze rule)
+        return np.where(np.all(self.lateral1 == 0.0, axis=-1), self.g0, values)
 
-    def steering_values(self, alpha: float) -> FloatArray:
+    def _slope_curv(self, alpha: float | ArrayLike) -> tuple[FloatArray, FloatArray]:
+        a = self._scalar_or_vector(alpha)
+        if self.free_coefficients == 1:
+            return self.slope_base + a * self.slope_dir, self.curv_base + a * self.curv_dir
+        return self.slope_base + self.slope_dir @ a, self.curv_base + self.curv_dir @ a
+
+    def steering_values(self, alpha: float | ArrayLike) -> FloatArray:
         """``|F''| - k (1 + F'^2)^(3/2)`` at the steering samples (``<= 0``: allowed) [1/m]."""
-        slope = self.slope_base + alpha * self.slope_dir
-        curv = self.curv_base + alpha * self.curv_dir
+        slope, curv = self._slope_curv(alpha)
         return np.abs(curv) - self.steer_bound * (1.0 + slope * slope) ** 1.5
 
-    def heading_values(self, alpha: float) -> FloatArray:
+    def heading_values(self, alpha: float | ArrayLike) -> FloatArray:
         """``|F'| - heading_bound`` at the steering samples (``<= 0``: allowed)."""
-        return np.abs(self.slope_base + alpha * self.slope_dir) - self.heading_bound
+        return np.abs(self._slope_curv(alpha)[0]) - self.heading_bound
 
-    def is_sample_feasible(self, alpha: float, rtol: float = 1e-9) -> bool:
-        """Whether ``alpha`` satisfies every sampled constraint (relative tolerance ``rtol``)."""
+    def rate_derivatives(
+        self, alpha: float | ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """First, second and third derivative of the member at the rate samples
+        ([-], [1/m], [1/m^2])."""
+        a = self._scalar_or_vector(alpha)
+        if self.free_coefficients == 1:
+            return (
+                self.rate_slope_base + a * self.rate_slope_dir,
+                self.rate_curv_base + a * self.rate_curv_dir,
+                self.rate_jerk_base + a * self.rate_jerk_dir,
+            )
+        return (
+            self.rate_slope_base + self.rate_slope_dir @ a,
+            self.rate_curv_base + self.rate_curv_dir @ a,
+            self.rate_jerk_base + self.rate_jerk_dir @ a,
+        )
+
+    def steer_rates(self, alpha: float | ArrayLike) -> FloatArray:
+        """Planned steering rate ``u2`` at the rate samples [rad/s] (empty without a limit)."""
+        f1, f2, f3 = self.rate_derivatives(alpha)
+        return steer_rate(f1, f2, f3, self.v1, self.vehicle.wheelbase)
+
+    def rate_values(self, alpha: float | ArrayLike) -> FloatArray:
+        """``|u2| - rate_limit`` at the rate samples (``<= 0``: allowed) [rad/s]."""
+        return np.abs(self.steer_rates(alpha)) - self.rate_limit
+
+    def is_sample_feasible(
+        self, alpha: float | ArrayLike, rtol: float = 1e-9, *, rate: bool = True
+    ) -> bool:
+        """Whether ``alpha`` satisfies every sampled constraint (relative tolerance ``rtol``);
+        ``rate=False`` leaves out the steering-rate rows."""
         clear = self.clearance_values(alpha)
-        scale = np.maximum(1.0, np.abs(self.g0) + np.abs(self.g1 * alpha))
+        a = self._scalar_or_vector(alpha)
+        if self.free_coefficients == 1:
+            lin = np.abs(self.g1 * a)
+        else:
+            lin = np.abs(2.0 * self.lateral0 * (self.lateral1 @ a))
+        scale = np.maximum(1.0, np.abs(self.g0) + lin)
         steer = self.steering_values(alpha)
         head = self.heading_values(alpha)
-        return bool(
+        ok = bool(
             np.all(clear >= -rtol * scale)
             and np.all(steer <= rtol * self.steer_bound)
             and np.all(head <= rtol * self.heading_bound)
         )
-
-
-def _lateral(
-    family: PolynomialFamily,
-    z1_now: float,
-    v1: float,
-    cx: FloatArray,
-    cy: FloatArray,
-    vx: FloatArray,
-    vy: FloatArray,
-    rho: FloatArray,
-    tau: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    z1 = z1_now + v1 * tau
-    # clipped: at tau = H round-off may give s = 1 + eps, and d = (s (s-1))^3 must stay <= 0
-    s = np.clip((z1 - family.x0) / family.length, 0.0, 1.0)
-    base = _horner(family.base, s)
-    d = s * (s - 1.0)
-    d = d * d * d
-    dx = z1 - (cx + vx * tau)
-    dy0 = base - (cy + vy * tau)
-    w = np.sqrt(np.maximum(rho * rho - dx * dx, 0.0))
-    return dy0, d, w
-
-
-@functools.lru_cache(maxsize=32)
-def _unit_grid(n: int) -> FloatArray:
-    return _frozen(np.linspace(0.0, 1.0, n))
-
-
-@functools.lru_cache(maxsize=32)
-def _steer_grid(n_steer: int):
-    """Interior abscissae and the derivative-evaluation matrices for ``n_steer`` samples."""
-    s = np.linspace(0.0, 1.0, n_steer + 2)[1:-1]
-    powers = np.arange(7)
-    # d/ds s^j = j s^(j-1); d2/ds2 s^j = j (j-1) s^(j-2)
-    m1 = powers * s[:, None] ** np.maximum(powers - 1, 0)
-    m2 = powers * (powers - 1) * s[:, None] ** np.maximum(powers - 2, 0)
-    direction = np.array([0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0])  # s^3 (s - 1)^3
-    taper = np.minimum(1.0, s / STEER_TAPER)
-    return tuple(_frozen(a) for a in (s, m1, m2, m1 @ direction, m2 @ direction, taper))
-
-
-@functools.lru_cache(maxsize=32)
-def _steer_limits(
-    n_steer: int, max_steer: float, steer_margin: float, wheelbase: float
-) -> tuple[FloatArray, FloatArray]:
-    """Tightened limit ``phi_lim(s)`` [rad] and ``k = tan(phi_lim) / l`` [1/m] per sample.
-
-    A function of the shape and the vehicle only: cached (read-only arrays).
-    """
-    taper = _steer_grid(n_steer)[5]
-    phi_limit = max_steer - steer_margin * taper
-    return _frozen(phi_limit), _frozen(np.tan(phi_limit) / wheelbase)
+        if ok and rate and self.n_rate:
+            ok = bool(np.all(self.rate_values(alpha) <= rtol * self.rate_limit))
+        return ok
 
 
 def _check_state(name: str, z: ArrayLike) -> FloatArray:
@@ -473,6 +544,9 @@ def build_problem(
     steer_margin: float = 1e-3,
     max_heading: float = DEFAULT_MAX_HEADING,
     max_inherited_deficit: float = INHERITED_DEFICIT,
+    free_coefficients: int = 1,
+    reference: ReferencePath | None = None,
+    rate_margin: float = RATE_MARGIN,
 ) -> TrajectoryProblem:
     """Build the :class:`TrajectoryProblem` of one plan (first plan or re-plan).
 
@@ -503,6 +577,14 @@ def build_problem(
         When the rear axle is already closer to an obstacle than its margin ``rho_i`` by at
         most this much [m], the current distance is that obstacle's margin for this plan (see
         the module docstring; ``margin_deficit`` records it). ``0`` disables it.
+    free_coefficients : int
+        ``p``, the number of free coefficients (1 = the paper's ``a6``).
+    reference : ReferencePath, optional
+        Minimise the deviation from this path (the previous plan) instead of the plain index:
+        ``J = integral ((F - R)^(m))^2 dz1`` over the remaining leg (``tracking = True``).
+    rate_margin : float
+        Relative steering-rate guard in ``[0, 0.5)``: the solvers keep
+        ``|u2| <= max_steer_rate (1 - rate_margin)`` at the rate samples.
 
     Returns
     -------
@@ -560,146 +642,93 @@ def build_problem(
                 f"obstacles[{k}] must be a MeasuredObstacle, got {type(o).__name__}"
             )
 
-    family = PolynomialFamily.from_boundary(za, zb)
+    p = free_coefficients
+    if isinstance(p, bool) or not isinstance(p, int) or not 1 <= p <= MAX_FREE_COEFFICIENTS:
+        raise InvalidParameterError(
+            f"free_coefficients must be an integer in 1..{MAX_FREE_COEFFICIENTS}, got {p!r}"
+        )
+    if reference is not None and not isinstance(reference, ReferencePath):
+        raise InvalidParameterError(
+            f"reference must be a ReferencePath or None, got {type(reference).__name__}"
+        )
+    rate_margin = float(rate_margin)
+    if not (math.isfinite(rate_margin) and 0.0 <= rate_margin < 0.5):
+        raise InvalidParameterError(f"rate_margin must lie in [0, 0.5), got {rate_margin!r}")
+
+    family = PolynomialFamily.from_boundary(za, zb, p)
     horizon = t_arrival - t_now
     length = family.length
     v1 = length / horizon
-    q2, q1, q0 = family.index_quadratic(index)
-    alpha_star = -q1 / (2.0 * q2)
+    if p == 1 and reference is None:
+        q2, q1, q0 = family.index_quadratic(index)
+        alpha_star = -q1 / (2.0 * q2)
+        q_matrix, q_vector, coef_star = None, None, None
+    else:
+        q_mat, q_vec, q0 = family.index_form(
+            index, None if reference is None else reference.in_family(family)
+        )
+        q2, q1 = float(q_mat[0, 0]), float(q_vec[0])
+        star = np.linalg.solve(2.0 * q_mat, -q_vec) if p > 1 else np.array([-q1 / (2.0 * q2)])
+        alpha_star = float(star[0])
+        q_matrix, q_vector, coef_star = _frozen(q_mat), _frozen(q_vec), _frozen(star)
 
     # ---------------------------------------------------------------- clearance (method notes §4)
-    # Written as few whole-array numpy operations as possible (numpy's per-call overhead, not
-    # the arithmetic, dominates at these sizes); the values are those of the straightforward
-    # formulation (tests/problem_reference.py), operation for operation.
     n = len(obs)
     m = n_samples
-    centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
-    vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
-    radii = np.array([o.radius for o in obs], dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        full_margin = radii + (vehicle.radius + 0.5 * vehicle.wheelbase)  # clearance_margin
-        offset = za[0] - centers[:, 0]  # Dx at tau = 0
-        # inherited deficit: a rear axle already inside the sufficient margin (a sampled plan
-        # undercut it between samples, or the obstacle moved differently than predicted)
-        # cannot be undone by alpha (d ~ s^3 at the start); the margin is lowered to the
-        # current distance
-        now = np.hypot(offset, za[3] - centers[:, 1])
-        small = (now < full_margin) & (full_margin - now <= max_inherited_deficit)
-        rho = np.where(small, now, full_margin) if small.any() else full_margin
-        rel = v1 - vels[:, 0]  # d Dx / d tau
-        ta = (-rho - offset) / rel
-        tb = (rho - offset) / rel
-        lo = np.minimum(ta, tb)
-        hi = np.maximum(ta, tb)
-        still = rel == 0.0
-        any_still = bool(still.any())
-        if any_still:  # no relative x motion: whole horizon or never
-            near = np.abs(offset) <= rho
-            lo = np.where(still, np.where(near, 0.0, np.inf), lo)
-            hi = np.where(still, np.where(near, horizon, -np.inf), hi)
-        np.maximum(lo, 0.0, out=lo)
-        np.minimum(hi, horizon, out=hi)
-        window_active = lo <= hi
-        all_active = bool(window_active.all())
-        if not all_active:
-            inactive = ~window_active
-            lo[inactive] = 0.0
-            hi[inactive] = 0.0
-        window = np.array((lo, hi)).T.copy()
-        if not all_active:
-            window[inactive] = np.nan
-
-        # Samples uniform in the chord angle psi (Dx = rho cos psi, w = rho sin psi) where the
-        # obstacle moves relative to the robot in x: w(tau) has a square-root singularity at
-        # the window edges, w(psi) is smooth, and the samples crowd where w changes fastest.
-        frac = _unit_grid(m)
-        psi_lo = np.arccos(np.minimum(np.maximum((offset + rel * lo) / rho, -1.0), 1.0))
-        psi_hi = np.arccos(np.minimum(np.maximum((offset + rel * hi) / rho, -1.0), 1.0))
-        # chord-angle sampling needs the obstacle to sweep its window in x: with almost no
-        # relative x motion tau(psi) = (rho cos psi - Dx0) / rel cancels catastrophically
-        # (the samples collapse onto the window ends), so such rows are sampled in time
-        angular = window_active & (np.abs(rel) * (hi - lo) > ANGULAR_MIN_SWEEP * rho)
-        if any_still:
-            angular &= ~still
-        if not angular.all():
-            psi_lo[~angular] = np.nan
-            psi_hi[~angular] = np.nan
-        # Only rows with a window are computed (about half of them in the benchmarks); the
-        # others are the constant inactive rows, filled in afterwards.
-        take: slice | np.ndarray
-        if all_active:
-            take = slice(None)
-        else:
-            take = np.flatnonzero(window_active)
-        lo_a, hi_a, psi_lo_a, psi_hi_a = lo[take], hi[take], psi_lo[take], psi_hi[take]
-        rho_a, offset_a, rel_a, angular_a = rho[take], offset[take], rel[take], angular[take]
-        lo_c, hi_c = lo_a[:, None], hi_a[:, None]
-        if angular_a.any():
-            angle = psi_lo_a[:, None] + (psi_hi_a - psi_lo_a)[:, None] * frac
-            tau_a = (rho_a[:, None] * np.cos(angle) - offset_a[:, None]) / rel_a[:, None]
-            np.minimum(np.maximum(tau_a, lo_c, out=tau_a), hi_c, out=tau_a)
-            if not angular_a.all():  # rows sampled uniformly in time
-                uniform = lo_c + (hi_c - lo_c) * frac
-                tau_a = np.where(angular_a[:, None], tau_a, uniform)
-            tau_a[:, 0] = lo_a  # exact window ends
-            tau_a[:, -1] = hi_a
-        else:
-            tau_a = lo_c + (hi_c - lo_c) * frac
-        cen_a, vel_a = centers[take], vels[take]
-        dy0_a, d_a, w_a = _lateral(
-            family,
-            float(za[0]),
-            v1,
-            cen_a[:, 0:1],
-            cen_a[:, 1:2],
-            vel_a[:, 0:1],
-            vel_a[:, 1:2],
-            rho_a[:, None],
-            tau_a,
-        )
-        g2_a = d_a * d_a
-        g1_a = 2.0 * d_a
-        g1_a *= dy0_a
-        g0_a = dy0_a * dy0_a
-        g0_a -= w_a * w_a
-        # rows at the leg ends (d = 0) do not depend on alpha; at a grazing re-plan instant
-        # the distance deficit is round-off: up to GRAZE_TOL [m] it counts as satisfied
-        zero = np.nonzero(d_a == 0.0)
-        if zero[0].size:
-            graze = (g0_a[zero] < 0.0) & (np.abs(dy0_a[zero]) >= w_a[zero] - GRAZE_TOL)
-            if graze.any():
-                g0_a[zero[0][graze], zero[1][graze]] = 0.0
-        if all_active:
-            tau, dy0, d, w, g2, g1, g0 = tau_a, dy0_a, d_a, w_a, g2_a, g1_a, g0_a
-        else:  # inactive rows: tau = Dy0 = d = w = 0, (g2, g1, g0) = (0, 0, 1)
-            tau, dy0, d, w, g2, g1 = (np.zeros((n, m)) for _ in range(6))
-            g0 = np.ones((n, m))
-            for full, part in (
-                (tau, tau_a),
-                (dy0, dy0_a),
-                (d, d_a),
-                (w, w_a),
-                (g2, g2_a),
-                (g1, g1_a),
-                (g0, g0_a),
-            ):
-                full[take] = part
-        active = np.empty((n, m), dtype=bool)
-        active[...] = window_active[:, None]
+    rows = clearance_rows(
+        family, float(za[0]), float(za[3]), v1, horizon, vehicle, obs, m, max_inherited_deficit
+    )
+    centers, vels, rho = rows["centers"], rows["vels"], rows["rho"]
+    full_margin = rows["full_margin"]
+    window, window_active = rows["window"], rows["window_active"]
+    psi_lo, psi_hi, tau, active = rows["psi_lo"], rows["psi_hi"], rows["tau"], rows["active"]
+    dy0, d, w, g2, g1, g0 = (rows[k] for k in ("dy0", "d", "w", "g2", "g1", "g0"))
+    if p > 1:  # directions s^k d of the p coefficients at the samples: (n, m, p)
+        take, tau_a = rows["take"], rows["tau_active"]
+        d_a = d[take]
+        s_a = np.clip((float(za[0]) + v1 * tau_a - family.x0) / length, 0.0, 1.0)
+        lat_a = d_a[..., None] * s_a[..., None] ** np.arange(p)
+        d = np.zeros((n, m, p))
+        d[take] = lat_a
 
     # ---------------------------------------------------------------- steering (method notes §4)
-    s, m1, m2, dir1, dir2, taper = _steer_grid(n_steer)
+    s, m1, m2, dir1, dir2, taper = steer_grid(n_steer)
     base = family.base
     slope_base = m1 @ base / length
-    slope_dir = dir1 / length
     curv_base = m2 @ base / (length * length)
-    curv_dir = dir2 / (length * length)
+    if p == 1:
+        slope_dir = dir1 / length
+        curv_dir = dir2 / (length * length)
+    else:
+        dirs1, dirs2 = steer_directions(n_steer, p)
+        slope_dir = dirs1 / length
+        curv_dir = dirs2 / (length * length)
     # the guard never excludes the boundary headings themselves
     end_heading = max(abs(math.atan(za[2])), abs(math.atan(zb[2]))) + 0.05
     head_limit = min(max(max_heading, end_heading), 0.5 * math.pi - 1e-3)
-    phi_limit, steer_bound = _steer_limits(
+    phi_limit, steer_bound = steer_limits(
         n_steer, vehicle.max_steer, steer_margin, vehicle.wheelbase
     )
+
+    # ---------------------------------------------------------------- steering rate (§8b)
+    rate = vehicle.max_steer_rate
+    rate_fields: dict[str, Any] = {}
+    if rate is not None:
+        r_s, r_m1, r_m2, r_m3, r_d1, r_d2, r_d3 = rate_grid(n_steer + 2, p)
+        scales = (length, length * length, length * length * length)
+        pieces = {}
+        for name, mat, dmat, sc in (
+            ("slope", r_m1, r_d1, scales[0]),
+            ("curv", r_m2, r_d2, scales[1]),
+            ("jerk", r_m3, r_d3, scales[2]),
+        ):
+            pieces[f"rate_{name}_base"] = _ro(mat @ base / sc)
+            pieces[f"rate_{name}_dir"] = _ro((dmat[:, 0] if p == 1 else dmat) / sc)
+        rate_fields = dict(
+            rate_s=r_s,
+            rate_limit=_ro(np.full(r_s.size, rate * (1.0 - rate_margin))),
+            **pieces,
+        )
 
     return TrajectoryProblem(
         family=family,
@@ -741,6 +770,14 @@ def build_problem(
         steer_margin=steer_margin,
         heading_bound=math.tan(head_limit),
         build_time_s=time.perf_counter() - start,
+        free_coefficients=p,
+        q_matrix=q_matrix,
+        q_vector=q_vector,
+        coef_star=coef_star,
+        tracking=reference is not None,
+        max_steer_rate=rate,
+        rate_margin=rate_margin,
+        **rate_fields,
     )
 
 

@@ -42,6 +42,11 @@ from tests import interval_reference as ref
 from tests.problem_reference import reference_build_problem
 
 SKIP_FIELDS = {"build_time_s", "family", "vehicle", "obstacles"}
+# the steering-rate rows (issue 13) postdate the reference builder; they are checked against
+# the closed form in tests/trajectory/test_rate.py
+RATE_FIELDS = {f.name for f in fields(TrajectoryProblem) if f.name.startswith("rate_")} | {
+    "max_steer_rate"
+}
 
 
 def _random_inputs(seed: int) -> tuple[tuple, dict]:
@@ -99,7 +104,7 @@ def test_build_problem_equals_the_reference_bit_for_bit(seed) -> None:
         assume(False)
     assert not np.any(np.isnan(old.angle_window[:, 0]) & ~np.isnan(new.angle_window[:, 0]))
     for f in fields(TrajectoryProblem):
-        if f.name in SKIP_FIELDS:
+        if f.name in SKIP_FIELDS or f.name in RATE_FIELDS:
             continue
         a, b = getattr(new, f.name), getattr(old, f.name)
         if isinstance(b, np.ndarray):

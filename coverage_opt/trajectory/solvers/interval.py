@@ -70,7 +70,8 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.trajectory.problem import GRAZE_TOL, TrajectoryProblem, _unit_grid
+from coverage_opt.trajectory.clearance import GRAZE_TOL, _unit_grid
+from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import COMMON_OPTIONS, check_options, make_result
 from coverage_opt.types import FloatArray
