@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 __all__ = ["SolverStatus", "SolverResult"]
 
 
@@ -61,9 +63,10 @@ class SolverResult:
     solver : str
         Registry name (``"interval"``, ``"ipopt"``, ``"socp"``).
     alpha : float or None
-        Normalised coefficient ``alpha = a6 D^6`` [m]; ``None`` when there is no answer.
+        Normalised coefficient ``alpha = a6 D^6`` [m]; ``None`` when there is no answer. With
+        ``p > 1`` free coefficients: the first one (all of them in :attr:`coefficients`).
     a6 : float or None
-        Raw coefficient [1/m^5].
+        Raw (first) coefficient [1/m^5].
     objective : float or None
         Index ``J`` at ``alpha``.
     lower_bound : float or None
@@ -79,6 +82,9 @@ class SolverResult:
     message : str
     details : Mapping
         Backend extras (native status, gap, relaxation ``alpha``, multistart runs, ...).
+    coefficients : tuple of float or None
+        Every normalised coefficient of the answer when the problem has ``p > 1`` (``None``
+        for ``p = 1``, where :attr:`alpha` is the answer).
     """
 
     status: SolverStatus
@@ -92,6 +98,17 @@ class SolverResult:
     iterations: int | None = None
     message: str = ""
     details: Mapping[str, Any] = field(default_factory=dict)
+    coefficients: tuple[float, ...] | None = None
+
+    @property
+    def member(self) -> Any:
+        """The answer as the plan evaluation methods take it: :attr:`alpha` for ``p = 1``, the
+        coefficient array for ``p > 1`` (``None`` without an answer)."""
+        if self.alpha is None:
+            return None
+        if self.coefficients is None or len(self.coefficients) == 1:
+            return self.alpha
+        return np.array(self.coefficients)
 
     @property
     def ok(self) -> bool:
@@ -106,8 +123,9 @@ class SolverResult:
         return self.objective - self.lower_bound
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form for JSON records (status as its string value)."""
-        return {
+        """Plain-data form for JSON records (status as its string value; ``coefficients``
+        only for ``p > 1``)."""
+        out = {
             "status": self.status.value,
             "solver": self.solver,
             "alpha": self.alpha,
@@ -120,3 +138,6 @@ class SolverResult:
             "message": self.message,
             "details": dict(self.details),
         }
+        if self.coefficients is not None:
+            out["coefficients"] = list(self.coefficients)
+        return out

@@ -17,9 +17,13 @@ the whole remaining horizon:
   **analytically**: ``|p - O_i|^2`` is a degree-12 polynomial in ``tau`` whose minimum over the
   horizon is found from the real roots of its derivative;
 * the **steering limit** ``|phi| <= phi_max`` (untightened), ``phi = atan(l z2 cos^3 theta)``,
-  densely with the largest local maxima refined by Brent.
+  densely with the largest local maxima refined by Brent;
+* the **steering-rate limit** ``|u2| <= max_steer_rate`` (untightened; when the vehicle has
+  one), with ``u2`` from the input map (15) at the dense states and ``v2 = F3 v1`` (not the
+  closed form the problem rows use), the largest local maxima refined by Brent.
 
-``ok`` is the verdict the project uses: true clearance and steering hold (to ``tol``). The
+``ok`` is the verdict the project uses: true clearance, steering and steering rate hold (to
+``tol``). The
 rear-axle margin is reported separately (``margin_ok``, ``min_margin``): solvers that only
 sample it (``ipopt``, ``socp``) may undercut it slightly between samples while (2) still holds.
 """
@@ -31,10 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import Polynomial
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from coverage_opt.motion.chained import PolynomialFamily
-from coverage_opt.motion.vehicle import chained_to_state
+from coverage_opt.motion.vehicle import chained_to_inputs, chained_to_state
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.types import FloatArray
@@ -43,6 +48,7 @@ from coverage_opt.validate import finite, integer_at_least
 __all__ = ["Verification", "verify", "verify_result"]
 
 _MAX_REFINE = 12
+_MAX_REFINE_RATE = 4  # |u2| maxima refined (u2 is smooth; each refinement costs ~30 evaluations)
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,7 +58,7 @@ class Verification:
     Attributes
     ----------
     ok : bool
-        ``clearance_ok and steering_ok``.
+        ``clearance_ok and steering_ok and rate_ok``.
     clearance_ok : bool
         True constraint (2) on the guide point holds (``min_clearance >= -tol``).
     margin_ok : bool
@@ -74,9 +80,17 @@ class Verification:
     n_points : int
         Dense grid size.
     alpha : float
-        The checked coefficient [m].
+        The checked coefficient [m] (the first one when ``p > 1``).
     message : str
         Empty when ``ok``; otherwise what failed.
+    rate_ok : bool
+        ``max_abs_u2 <= max_steer_rate + tol`` (true without a rate limit).
+    max_abs_u2 : float
+        Largest ``|u2|`` along the plan [rad/s].
+    max_steer_rate : float or None
+        The vehicle's rate limit [rad/s].
+    coefficients : tuple of float
+        All checked coefficients (``(alpha,)`` for ``p = 1``).
     """
 
     ok: bool
@@ -93,6 +107,10 @@ class Verification:
     n_points: int
     alpha: float
     message: str
+    rate_ok: bool = True
+    max_abs_u2: float = 0.0
+    max_steer_rate: float | None = None
+    coefficients: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         """Plain-data form for JSON records."""
@@ -108,6 +126,10 @@ class Verification:
             "worst_time": self.worst_time,
             "n_points": self.n_points,
             "message": self.message,
+            "rate_ok": self.rate_ok,
+            "max_abs_u2": self.max_abs_u2,
+            "max_steer_rate": self.max_steer_rate,
+            "coefficients": list(self.coefficients),
         }
 
 
@@ -124,11 +146,13 @@ def _local_minima(values: FloatArray, limit: int) -> np.ndarray:
     return idx[np.argsort(v[idx])[:limit]]
 
 
-def _refined_min(fun, grid: FloatArray, values: FloatArray) -> tuple[float, float]:
+def _refined_min(
+    fun, grid: FloatArray, values: FloatArray, limit: int = 0
+) -> tuple[float, float]:
     """Minimum of ``fun`` near the best sampled local minima (bounded Brent); (value, arg)."""
     best_v = float(np.min(values))
     best_t = float(grid[int(np.argmin(values))])
-    for j in _local_minima(values, _MAX_REFINE):
+    for j in _local_minima(values, limit or _MAX_REFINE):
         a = grid[max(j - 1, 0)]
         b = grid[min(j + 1, grid.size - 1)]
         if b <= a:
@@ -140,20 +164,25 @@ def _refined_min(fun, grid: FloatArray, values: FloatArray) -> tuple[float, floa
 
 
 def verify(
-    problem: TrajectoryProblem, alpha: float, *, density: int = 10, tol: float = 1e-9
+    problem: TrajectoryProblem,
+    alpha: float | ArrayLike,
+    *,
+    density: int = 10,
+    tol: float = 1e-9,
 ) -> Verification:
-    """Check ``alpha`` against the true constraint (2), the rear-axle margin and ``phi_max``.
+    """Check ``alpha`` against the true constraint (2), the rear-axle margin, ``phi_max`` and
+    the steering-rate limit.
 
     Parameters
     ----------
     problem : TrajectoryProblem
         Only its raw inputs are used (see the module docstring).
-    alpha : float
-        Normalised coefficient ``a6 D^6`` [m].
+    alpha : float or array_like
+        Normalised coefficient ``a6 D^6`` [m] (``p`` coefficients for ``p > 1``).
     density : int
         Dense points per solver clearance sample (``>= 10``).
     tol : float
-        Absolute tolerance on distances [m] and on ``phi`` [rad].
+        Absolute tolerance on distances [m], on ``phi`` [rad] and on ``u2`` [rad/s].
 
     Returns
     -------
@@ -162,13 +191,20 @@ def verify(
     Raises
     ------
     InvalidParameterError
-        If ``alpha`` is not finite or ``density < 10``.
+        If ``alpha`` is not finite (or not ``p`` numbers) or ``density < 10``.
     """
-    alpha = finite(alpha, "alpha")
+    family = PolynomialFamily.from_boundary(
+        problem.z_now, problem.z_goal, problem.free_coefficients
+    )
+    if isinstance(alpha, int | float | np.floating | np.integer):
+        alpha = finite(alpha, "alpha")
+        avec = family.alpha_vector(alpha)
+    else:
+        avec = family.alpha_vector(alpha)
+        alpha = avec if avec.size > 1 else float(avec[0])
     density = integer_at_least(density, "density", 10)
     vehicle = problem.vehicle
     wheelbase = vehicle.wheelbase
-    family = PolynomialFamily.from_boundary(problem.z_now, problem.z_goal)
     z1_now = float(problem.z_now[0])
     horizon = problem.t_arrival - problem.t_now
     v1 = (float(problem.z_goal[0]) - z1_now) / horizon
@@ -191,6 +227,21 @@ def verify(
     neg_best, _ = _refined_min(neg_phi, tau, -phi)
     max_abs_phi = -neg_best
     steering_ok = max_abs_phi <= vehicle.max_steer + tol
+
+    # ---- steering rate: map (15) at the dense states with v2 = F3 v1, refine the maxima
+    def u2_at(t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        z1 = z1_now + v1 * t
+        v = np.stack([np.full(z1.shape, v1), family.evaluate(z1, alpha, 3) * v1], axis=-1)
+        return chained_to_inputs(guide(t), v, vehicle)[..., 1]
+
+    rate_limit = vehicle.max_steer_rate
+    u2_abs = np.abs(u2_at(tau))
+    neg_u2, _ = _refined_min(
+        lambda t: -abs(float(u2_at(np.array([t]))[0])), tau, -u2_abs, limit=_MAX_REFINE_RATE
+    )
+    max_abs_u2 = -neg_u2
+    rate_ok = rate_limit is None or max_abs_u2 <= rate_limit + tol
 
     # ---- obstacles
     clear_by: list[float] = []
@@ -233,12 +284,14 @@ def verify(
     min_margin = min(margin_by) if margin_by else math.inf
     clearance_ok = min_clearance >= -tol
     margin_ok = min_margin >= -tol
-    ok = clearance_ok and steering_ok
+    ok = clearance_ok and steering_ok and rate_ok
     problems = []
     if not clearance_ok:
         problems.append(f"guide-point clearance {min_clearance:.3g} m < 0")
     if not steering_ok:
         problems.append(f"|phi| = {max_abs_phi:.6g} rad > phi_max = {vehicle.max_steer:.6g}")
+    if not rate_ok:
+        problems.append(f"|u2| = {max_abs_u2:.6g} rad/s > max_steer_rate = {rate_limit:.6g}")
     if not margin_ok:
         problems.append(f"rear-axle margin {min_margin:.3g} m < 0 (sufficient condition)")
     return Verification(
@@ -254,15 +307,19 @@ def verify(
         margin_by_obstacle=tuple(margin_by),
         worst_time=worst_t,
         n_points=n_points,
-        alpha=alpha,
+        alpha=float(avec[0]),
         message="; ".join(problems),
+        rate_ok=rate_ok,
+        max_abs_u2=max_abs_u2,
+        max_steer_rate=rate_limit,
+        coefficients=tuple(float(c) for c in avec),
     )
 
 
 def verify_result(
     problem: TrajectoryProblem, result: SolverResult, **kwargs
 ) -> Verification | None:
-    """:func:`verify` the ``alpha`` of ``result``; ``None`` when it has no answer."""
+    """:func:`verify` the answer of ``result`` (all its coefficients); ``None`` without one."""
     if result.alpha is None or not math.isfinite(result.alpha):
         return None
-    return verify(problem, result.alpha, **kwargs)
+    return verify(problem, result.member, **kwargs)

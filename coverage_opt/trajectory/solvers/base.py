@@ -10,6 +10,10 @@ Common options (every solver accepts them; unknown keys are an error):
     ``a6`` of the previous plan of the same leg [1/m^5]. A re-plan's family contains the
     previous polynomial (same goal, boundary data taken on it), so this is the natural warm
     start (``ipopt``) and side hint. Default: none (first plan: start from ``alpha_star``).
+``warm_alpha`` : sequence of float or None
+    The previous plan as a member of *this* problem's family (its ``p`` normalised
+    coefficients; the re-planning loop's tracked member), the warm start when ``p > 1``
+    (``a6`` alone does not fix a member then). Default: none.
 ``prefer`` : {"low", "high"} or None
     Side taken at the previous re-plan, used to break exact ties between the two ends of a
     forbidden interval (``"low"`` = smaller ``alpha`` = pass on the +y/left side). Default
@@ -22,6 +26,8 @@ import importlib.util
 import math
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.trajectory.problem import TrajectoryProblem
@@ -36,7 +42,7 @@ __all__ = [
     "side_of",
 ]
 
-COMMON_OPTIONS: dict[str, Any] = {"warm_a6": None, "prefer": None}
+COMMON_OPTIONS: dict[str, Any] = {"warm_a6": None, "warm_alpha": None, "prefer": None}
 """Options every solver accepts, with their defaults."""
 
 
@@ -107,6 +113,16 @@ def check_options(
     warm = merged.get("warm_a6")
     if warm is not None and not (isinstance(warm, int | float) and math.isfinite(warm)):
         raise InvalidParameterError(f"option 'warm_a6' must be a finite number, got {warm!r}")
+    vec = merged.get("warm_alpha")
+    if vec is not None:
+        try:
+            arr = np.asarray(vec, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            arr = np.array([np.nan])
+        if arr.size == 0 or not np.all(np.isfinite(arr)):
+            raise InvalidParameterError(
+                f"option 'warm_alpha' must be a sequence of finite numbers, got {vec!r}"
+            )
     return merged
 
 
@@ -124,7 +140,7 @@ def make_result(
     problem: TrajectoryProblem,
     solver: str,
     status: SolverStatus,
-    alpha: float | None,
+    alpha: Any,
     *,
     lower_bound: float | None = None,
     solve_time_s: float = 0.0,
@@ -133,13 +149,25 @@ def make_result(
     message: str = "",
     details: Mapping[str, Any] | None = None,
 ) -> SolverResult:
-    """Build a :class:`SolverResult`, filling ``a6`` and ``objective`` from ``alpha``."""
-    if alpha is not None and not math.isfinite(alpha):
-        alpha = None
+    """Build a :class:`SolverResult`, filling ``a6`` and ``objective`` from ``alpha``.
+
+    ``alpha`` is a number (``p = 1``), the ``p`` coefficients, or ``None``; a non-finite
+    answer is no answer.
+    """
+    coefficients: tuple[float, ...] | None = None
+    if alpha is not None:
+        vec = np.asarray(alpha, dtype=float).reshape(-1)
+        if vec.size == 0 or not np.all(np.isfinite(vec)):
+            alpha = None
+        elif problem.free_coefficients > 1:
+            coefficients = tuple(float(v) for v in vec)
+            alpha = vec
+        else:
+            alpha = float(vec[0])
     return SolverResult(
         status=status,
         solver=solver,
-        alpha=None if alpha is None else float(alpha),
+        alpha=None if alpha is None else float(np.asarray(alpha).reshape(-1)[0]),
         a6=None if alpha is None else problem.a6_from_alpha(alpha),
         objective=None if alpha is None else float(problem.objective(alpha)),
         lower_bound=None if lower_bound is None else float(lower_bound),
@@ -148,4 +176,5 @@ def make_result(
         iterations=iterations,
         message=message,
         details=dict(details or {}),
+        coefficients=coefficients,
     )

@@ -70,10 +70,12 @@ from typing import Any
 
 import numpy as np
 
+from coverage_opt.errors import InvalidParameterError
 from coverage_opt.trajectory.clearance import GRAZE_TOL, _unit_grid
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import COMMON_OPTIONS, check_options, make_result
+from coverage_opt.trajectory.solvers.interval_rate import rate_interval_at, rate_intervals
 from coverage_opt.types import FloatArray
 
 __all__ = [
@@ -93,6 +95,8 @@ _SINGULAR = 1e6  # stencil value jump (relative to 1 + |f(b)|) taken as a singul
 _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _TIE_RTOL = 1e-9
+_RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violation
+_MAX_BRACKETS = 64
 
 
 # ---------------------------------------------------------------------------- obstacles
@@ -615,8 +619,21 @@ class IntervalSolver:
     ) -> SolverResult:
         """Feasible ``alpha`` nearest ``alpha_star``; ``INFEASIBLE`` when there is none."""
         opts = check_options(self.name, self.default_options, options)
+        if problem.free_coefficients != 1:
+            raise InvalidParameterError(
+                "solver 'interval' is the paper's one-parameter closed form and needs "
+                f"free_coefficients = 1, got free_coefficients = {problem.free_coefficients}; "
+                "use 'ipopt' or 'socp' for p > 1"
+            )
         start = time.perf_counter()
         target = problem.alpha_star
+        prefer = opts["prefer"] or "low"
+        n_rate = problem.n_rate
+        rate_done = np.zeros(n_rate, dtype=bool)  # rate samples with exact forbidden sets
+        rate_lo: list[FloatArray] = []
+        rate_hi: list[FloatArray] = []
+        n_bracketed = 0
+        unsettled = False  # the rate loop hit its step cap (never seen; a guard)
         with np.errstate(**_IGNORE):
             obs_lo, obs_hi = _obstacle_intervals(problem)
             h_lo, h_hi = _heading_range(problem)
@@ -626,17 +643,38 @@ class IntervalSolver:
             fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
             while True:
                 lo, hi = merge_intervals(
-                    np.concatenate((fixed_lo, st.left)), np.concatenate((fixed_hi, st.right))
+                    np.concatenate((fixed_lo, st.left, *rate_lo)),
+                    np.concatenate((fixed_hi, st.right, *rate_hi)),
                 )
                 k = int(np.searchsorted(lo, target, side="left")) - 1
-                if k < 0 or not target < hi[k]:
-                    break  # alpha_star is feasible
-                # outer steering intervals inside the component holding alpha_star: make exact
-                rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
-                if rows.size == 0:
-                    break  # the component is made of exact intervals only
-                st.refine(rows)
-        alpha, side = nearest_feasible(lo, hi, target, opts["prefer"] or "low")
+                if k >= 0 and target < hi[k]:
+                    # outer steering intervals inside the component holding alpha_star: exact
+                    rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
+                    if rows.size:
+                        st.refine(rows)
+                        continue
+                # the nearest point of the set without the rate samples not yet exact
+                alpha, side = nearest_feasible(lo, hi, target, prefer)
+                if alpha is None or n_rate == 0:
+                    break
+                # steering rate, lazily: exact sets of the samples violated at the answer
+                # (a superset's nearest point that meets every sample is the optimum)
+                viol = problem.rate_values(alpha) > _RATE_RTOL * problem.rate_limit
+                if not viol.any():
+                    break
+                new = viol & ~rate_done
+                if new.any():
+                    a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
+                    rate_done |= new
+                else:  # a computed set missed this point (rounding): bracket it
+                    if n_bracketed >= _MAX_BRACKETS:
+                        unsettled = True
+                        break
+                    j = int(np.flatnonzero(viol)[0])
+                    a, b = (np.array([v]) for v in rate_interval_at(problem, j, alpha))
+                    n_bracketed += 1
+                rate_lo.append(a)
+                rate_hi.append(b)
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
@@ -644,6 +682,19 @@ class IntervalSolver:
             "obstacle_intervals": _pairs(obs_lo, obs_hi),
             "forbidden": _pairs(lo, hi),
         }
+        if n_rate:
+            details["rate_samples_exact"] = int(rate_done.sum())
+            details["rate_bracketed"] = n_bracketed
+        if unsettled:
+            return make_result(
+                problem,
+                self.name,
+                SolverStatus.INACCURATE,
+                alpha,
+                solve_time_s=elapsed,
+                message="steering-rate sets did not settle (rounding); answer not trusted",
+                details=details,
+            )
         if alpha is None:
             return make_result(
                 problem,

@@ -10,7 +10,17 @@ of its own):
 * the **exact steering constraint** through the chained map,
   ``-k_j <= F''/(1 + F'^2)^(3/2) <= k_j`` (``tan phi = l z2 cos^3 theta``, ``z2 = F''``,
   ``tan theta = F'``), at the steering samples;
-* the chart guard ``|F'| <= heading_bound`` at the same samples.
+* the chart guard ``|F'| <= heading_bound`` at the same samples;
+* the **exact steering-rate constraint** ``-r_j <= u2 <= r_j`` at the rate samples (when the
+  vehicle has a rate limit), ``u2 = l v1 [F3 S - 3 F1 F2^2] sqrt(S) / (S^3 + l^2 F2^2)``,
+  ``S = 1 + F1^2``, ``F1..F3`` affine in ``alpha`` (the problem's ``rate_*`` pieces).
+
+**Free coefficients.** For ``p > 1`` the variable is ``x`` in ``R^p`` with
+``alpha = T x``, ``T = sigma L^{-T}`` (``Q = L L^T``, Cholesky; ``sigma`` the ``p = 1`` scale
+times ``sqrt(Q_00)``), so that the index is ``sigma^2 |x|^2`` plus a linear term, well
+conditioned whatever ``p``; every clearance sample is ``(e0 + E alpha)^2 - w^2 >= 0`` (rows
+divided by their size), the steering and heading rows take ``F' = b1 + D1 alpha``,
+``F'' = b2 + D2 alpha``. For ``p = 1`` without rate rows the NLP is exactly the one above.
 
 The ``nlpsol`` object is built **once per problem shape** ``(n_obstacles, n_samples, n_steer)``
 with all the data as parameters, cached on the solver instance and reused across re-plans
@@ -102,38 +112,90 @@ class IpoptSolver:
     }
 
     def __init__(self) -> None:
-        self._cache: dict[tuple[int, int, int], Any] = {}
+        self._cache: dict[tuple[Any, ...], Any] = {}
 
     def is_available(self) -> bool:
         """Whether casadi can be imported."""
         return modules_available(self.required_modules)
 
     # ------------------------------------------------------------------ backend
-    def _build(self, shape: tuple[int, int, int], max_iter: int, tol: float):
+    def _build(
+        self,
+        shape: tuple[int, int, int],
+        max_iter: int,
+        tol: float,
+        p: int = 1,
+        n_rate: int = 0,
+    ):
         import casadi as ca
 
         n_obs, n_samp, n_steer = shape
         rows = n_obs * n_samp
-        x = ca.SX.sym("x")
-        p = ca.SX.sym("p", 3 + 3 * rows + 4 * n_steer)
-        scale, q2, q1 = p[0], p[1], p[2]
-        g2 = p[3 : 3 + rows]
-        g1 = p[3 + rows : 3 + 2 * rows]
-        g0 = p[3 + 2 * rows : 3 + 3 * rows]
-        off = 3 + 3 * rows
-        b1 = p[off : off + n_steer]
-        d1 = p[off + n_steer : off + 2 * n_steer]
-        b2 = p[off + 2 * n_steer : off + 3 * n_steer]
-        d2 = p[off + 3 * n_steer : off + 4 * n_steer]
-        alpha = scale * x
-        slope = b1 + d1 * alpha
-        curv = b2 + d2 * alpha
-        g = ca.vertcat(
-            g2 * x**2 + g1 * x + g0,  # clearance (rows pre-scaled to x), >= 0
+        if p == 1:
+            x = ca.SX.sym("x")
+            n_head = 3 + 3 * rows
+        else:
+            x = ca.SX.sym("x", p)
+            n_head = 1 + p * p + p * p + p + (2 + p) * rows
+        n_par = n_head + (2 + 2 * p) * n_steer + (2 + (3 + 3 * p) * n_rate if n_rate else 0)
+        par = ca.SX.sym("p", n_par)
+        if p == 1:
+            scale, q2, q1 = par[0], par[1], par[2]
+            g2 = par[3 : 3 + rows]
+            g1 = par[3 + rows : 3 + 2 * rows]
+            g0 = par[3 + 2 * rows : 3 + 3 * rows]
+            alpha = scale * x
+            objective = q2 * alpha**2 + q1 * alpha
+            clearance = g2 * x**2 + g1 * x + g0  # rows pre-scaled to x, >= 0
+        else:
+            off = 1
+            t_mat = ca.reshape(par[off : off + p * p], p, p)
+            off += p * p
+            q_mat = ca.reshape(par[off : off + p * p], p, p)
+            off += p * p
+            q_vec = par[off : off + p]
+            off += p
+            e0 = par[off : off + rows]
+            off += rows
+            e_mat = ca.reshape(par[off : off + p * rows], rows, p)
+            off += p * rows
+            w2 = par[off : off + rows]
+            alpha = ca.mtimes(t_mat, x)
+            objective = ca.mtimes(alpha.T, ca.mtimes(q_mat, alpha)) + ca.dot(q_vec, alpha)
+            lat = e0 + ca.mtimes(e_mat, alpha)  # rows pre-scaled: (e / n)^2 - (w / n)^2
+            clearance = lat**2 - w2
+        off = n_head
+        b1 = par[off : off + n_steer]
+        d1 = ca.reshape(par[off + n_steer : off + n_steer + p * n_steer], n_steer, p)
+        off += n_steer + p * n_steer
+        b2 = par[off : off + n_steer]
+        d2 = ca.reshape(par[off + n_steer : off + n_steer + p * n_steer], n_steer, p)
+        off += n_steer + p * n_steer
+        if p == 1:
+            slope = b1 + d1 * alpha
+            curv = b2 + d2 * alpha
+        else:
+            slope = b1 + ca.mtimes(d1, alpha)
+            curv = b2 + ca.mtimes(d2, alpha)
+        parts = [
+            clearance,
             curv / (1.0 + slope**2) ** 1.5,  # tan(phi) / l, in [-k, k]
             slope,  # tan(theta), in [-heading_bound, heading_bound]
-        )
-        nlp = {"x": x, "p": p, "f": q2 * alpha**2 + q1 * alpha, "g": g}
+        ]
+        if n_rate:
+            lv1, l2 = par[off], par[off + 1]  # l v1 and l^2
+            off += 2
+            f = []
+            for _ in range(3):
+                base = par[off : off + n_rate]
+                dirs = ca.reshape(par[off + n_rate : off + n_rate + p * n_rate], n_rate, p)
+                off += n_rate + p * n_rate
+                f.append(base + (dirs * alpha if p == 1 else ca.mtimes(dirs, alpha)))
+            f1, f2, f3 = f
+            ss = 1.0 + f1**2
+            parts.append(lv1 * (f3 * ss - 3.0 * f1 * f2**2) * ca.sqrt(ss) / (ss**3 + l2 * f2**2))
+        g = ca.vertcat(*parts)
+        nlp = {"x": x, "p": par, "f": objective, "g": g}
         opts = {
             "print_time": False,
             "verbose": False,
@@ -154,47 +216,100 @@ class IpoptSolver:
 
     # ------------------------------------------------------------------ translation
     @staticmethod
-    def _data(problem: TrajectoryProblem, scale: float):
-        g2 = problem.g2.ravel() * scale * scale
-        g1 = problem.g1.ravel() * scale
-        g0 = problem.g0.ravel()
-        norm = np.maximum(np.maximum(np.abs(g2), np.abs(g1)), np.maximum(np.abs(g0), 1e-300))
-        params = np.concatenate(
-            [
-                [scale, problem.q2, problem.q1],
-                g2 / norm,
-                g1 / norm,
-                g0 / norm,
-                problem.slope_base,
-                problem.slope_dir,
-                problem.curv_base,
-                problem.curv_dir,
+    def _data(problem: TrajectoryProblem, scale: Any):
+        p = problem.free_coefficients
+        if p == 1:
+            g2 = problem.g2.ravel() * scale * scale
+            g1 = problem.g1.ravel() * scale
+            g0 = problem.g0.ravel()
+            norm = np.maximum(np.maximum(np.abs(g2), np.abs(g1)), np.maximum(np.abs(g0), 1e-300))
+            head = [[scale, problem.q2, problem.q1], g2 / norm, g1 / norm, g0 / norm]
+            n_clear = g0.size
+        else:
+            t_mat = scale  # alpha = T x
+            e0 = problem.lateral0.reshape(-1)
+            e_mat = problem.lateral1.reshape(-1, p)
+            w = problem.half_width.reshape(-1)
+            free = np.all(e_mat == 0.0, axis=1)  # alpha-independent rows: the stored g0
+            size = np.maximum(
+                np.maximum(np.abs(e0), w), np.max(np.abs(e_mat @ t_mat), axis=1)
+            )
+            size = np.where(free, 1.0, np.maximum(size, 1e-150))
+            # a free row's value is its g0 (graze rule): e0 = 0, w2 = -g0 (scaled)
+            g0n = problem.g0.reshape(-1)
+            gmax = np.maximum(np.abs(g0n), 1e-300)
+            e0s = np.where(free, 0.0, e0 / size)
+            w2s = np.where(free, -g0n / gmax, (w / size) ** 2)
+            e_s = np.where(free[:, None], 0.0, e_mat / size[:, None])
+            head = [
+                [1.0],
+                t_mat.T.ravel(),  # casadi reshapes column-major
+                np.asarray(problem.q_matrix).T.ravel(),
+                np.asarray(problem.q_vector),
+                e0s,
+                e_s.T.ravel(),
+                w2s,
             ]
-        )
+            n_clear = e0.size
+        steer = [
+            problem.slope_base,
+            problem.slope_dirs.T.ravel(),
+            problem.curv_base,
+            problem.curv_dirs.T.ravel(),
+        ]
+        rate: list[Any] = []
+        if problem.n_rate:
+            veh = problem.vehicle
+            rate = [[veh.wheelbase * problem.v1, veh.wheelbase**2]]
+            dirs = problem.rate_dirs()
+            for base, dirn in zip(
+                (problem.rate_slope_base, problem.rate_curv_base, problem.rate_jerk_base),
+                dirs,
+                strict=True,
+            ):
+                rate += [base, dirn.T.ravel()]
+        params = np.concatenate([np.asarray(v, dtype=float).ravel() for v in head + steer + rate])
         k = problem.steer_bound
         hb = np.full(problem.n_steer, problem.heading_bound)
-        lbg = np.concatenate([np.zeros(g0.size), -k, -hb])
-        ubg = np.concatenate([np.full(g0.size, np.inf), k, hb])
-        return params, lbg, ubg
+        lower = [np.zeros(n_clear), -k, -hb]
+        upper = [np.full(n_clear, np.inf), k, hb]
+        if problem.n_rate:
+            lower.append(-problem.rate_limit)
+            upper.append(problem.rate_limit)
+        return params, np.concatenate(lower), np.concatenate(upper)
 
     @staticmethod
-    def _scale(problem: TrajectoryProblem) -> float:
+    def _scale(problem: TrajectoryProblem) -> Any:
         # |d| <= 1/64: alpha of 64 m moves the middle of the path by 1 m
         rho = float(np.max(problem.margin)) if problem.n_obstacles else 1.0
-        return 64.0 * max(1.0, rho) + abs(problem.alpha_star)
+        scale = 64.0 * max(1.0, rho) + abs(problem.alpha_star)
+        if problem.free_coefficients == 1:
+            return scale
+        # alpha = T x with T = sigma L^-T (Q = L L^T): the index is sigma^2 |x|^2 + linear
+        q_mat = np.asarray(problem.q_matrix)
+        chol = np.linalg.cholesky(q_mat)
+        sigma = scale * math.sqrt(q_mat[0, 0])
+        return sigma * np.linalg.inv(chol).T
 
     def _run(self, solver, problem, params, lbg, ubg, scale, start_alpha, rtol):
+        vector = problem.free_coefficients > 1
+        x0 = np.linalg.solve(scale, start_alpha) if vector else start_alpha / scale
         try:
-            out = solver(x0=start_alpha / scale, p=params, lbg=lbg, ubg=ubg)
+            out = solver(x0=x0, p=params, lbg=lbg, ubg=ubg)
             stats = solver.stats()
         except RuntimeError as exc:  # CasADi evaluation / plugin failure
             return SolverStatus.ERROR, None, 0, f"casadi: {exc}", "RuntimeError"
         native = str(stats.get("return_status", "unknown"))
         status = _STATUS_MAP.get(native, SolverStatus.ERROR)
         iters = int(stats.get("iter_count", 0))
-        alpha = float(out["x"]) * scale
+        if vector:
+            alpha = scale @ np.asarray(out["x"], dtype=float).ravel()
+            finite_x = bool(np.all(np.isfinite(alpha)))
+        else:
+            alpha = float(out["x"]) * scale
+            finite_x = math.isfinite(alpha)
         message = native
-        if not math.isfinite(alpha):
+        if not finite_x:
             return SolverStatus.ERROR, None, iters, f"{native}: non-finite x", native
         if status.ok and not problem.is_sample_feasible(alpha, rtol=rtol):
             status = SolverStatus.INACCURATE
@@ -209,37 +324,59 @@ class IpoptSolver:
         """Solve the sampled NLP; never raises for infeasibility or IPOPT failure."""
         opts = check_options(self.name, self.default_options, options)
         t0 = time.perf_counter()
-        key = (problem.shape, int(opts["max_iter"]), float(opts["tol"]))
+        p, n_rate = problem.free_coefficients, problem.n_rate
+        key: tuple[Any, ...] = (problem.shape, int(opts["max_iter"]), float(opts["tol"]))
+        if p > 1 or n_rate:
+            key = (*key, p, n_rate)
         build_time = 0.0
-        solver = self._cache.get(key)  # type: ignore[arg-type]
+        solver = self._cache.get(key)
         if solver is None:
-            solver = self._build(problem.shape, opts["max_iter"], opts["tol"])
-            self._cache[key] = solver  # type: ignore[index]
+            solver = self._build(problem.shape, opts["max_iter"], opts["tol"], p, n_rate)
+            self._cache[key] = solver
             build_time = time.perf_counter() - t0
         t1 = time.perf_counter()
         scale = self._scale(problem)
         params, lbg, ubg = self._data(problem, scale)
         warm = opts["warm_a6"]
-        if warm is None:
-            # alpha_star nudged towards the preferred side: at a symmetric configuration
-            # (obstacle centred on the alpha_star path) every constraint gradient vanishes at
-            # alpha_star itself and IPOPT cannot leave it.
-            nudge = -1.0 if (opts["prefer"] or "low") == "low" else 1.0
-            first = problem.alpha_star + nudge * _NUDGE * scale
+        warm_vec = opts["warm_alpha"]
+        nudge = -1.0 if (opts["prefer"] or "low") == "low" else 1.0
+        starts: list[Any]
+        if p == 1:
+            if warm_vec is not None:
+                first = float(problem.coefficient_vector(warm_vec)[0])
+            elif warm is None:
+                # alpha_star nudged towards the preferred side: at a symmetric configuration
+                # (obstacle centred on the alpha_star path) every constraint gradient vanishes
+                # at alpha_star itself and IPOPT cannot leave it.
+                first = problem.alpha_star + nudge * _NUDGE * scale
+            else:
+                first = problem.alpha_from_a6(warm)
+            starts = [first]
+            if opts["multistart"]:
+                starts += _interval_starts(problem)
         else:
-            first = problem.alpha_from_a6(warm)
-        starts = [first]
-        if opts["multistart"]:
-            starts += _interval_starts(problem)
+            if warm_vec is not None:
+                first_v = problem.coefficient_vector(warm_vec)
+            else:  # coef_star, the first coefficient nudged (see p = 1)
+                first_v = np.array(problem.coef_star, dtype=float)
+                first_v[0] += nudge * _NUDGE * float(np.abs(scale[:, 0]).max())
+            starts = [first_v]
+            if opts["multistart"]:
+                for a0 in _interval_starts(problem):
+                    v = np.array(problem.coef_star, dtype=float)
+                    v[0] = a0
+                    starts.append(v)
         runs = []
         for a0 in starts:
             status, alpha, iters, message, native = self._run(
                 solver, problem, params, lbg, ubg, scale, a0, opts["feasibility_rtol"]
             )
             obj = None if alpha is None else problem.objective(alpha)
+            if alpha is not None and np.ndim(alpha):
+                alpha = alpha.tolist()
             runs.append(
                 {
-                    "start": a0,
+                    "start": a0 if np.ndim(a0) == 0 else [float(v) for v in a0],
                     "status": status.value,
                     "native": native,
                     "alpha": alpha,
@@ -276,15 +413,18 @@ class IpoptSolver:
             details={
                 "native_status": best["native"],
                 "start_alpha": best["start"],
-                "alpha_reported": best["alpha"],
+                "alpha_reported": best["alpha"]
+                if np.ndim(best["alpha"]) == 0
+                else [float(v) for v in best["alpha"]],
                 "runs": runs if opts["multistart"] else [],
             },
         )
 
 
 def _interval_starts(problem: TrajectoryProblem) -> list[float]:
-    """One start just outside each end of every obstacle's sampled forbidden interval."""
-    mag = -problem.lateral1
+    """One start just outside each end of every obstacle's sampled forbidden interval (of the
+    first coefficient)."""
+    mag = -problem.lateral_dirs[..., 0]
     ok = problem.active & (mag > 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         am = np.where(ok, (problem.lateral0 - problem.half_width) / mag, np.inf)

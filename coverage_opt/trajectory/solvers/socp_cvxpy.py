@@ -88,6 +88,7 @@ from coverage_opt.trajectory.solvers.base import (
     make_result,
     modules_available,
 )
+from coverage_opt.trajectory.solvers.rate_scp import sequential_rate
 from coverage_opt.types import FloatArray
 
 __all__ = ["SocpSolver"]
@@ -158,6 +159,27 @@ class _Compiled:
         self.restrict.get_problem_data(cp.CLARABEL)
 
 
+class _LinearQP:
+    """``min kt y^2 + c1 y`` subject to ``ra y <= rb`` with ``n_rows`` rows (DPP): the
+    restriction with the steering-rate and trust-region rows appended."""
+
+    def __init__(self, n_rows: int) -> None:
+        import cvxpy as cp
+
+        self.y = cp.Variable(name="y")
+        self.kt = cp.Parameter(nonneg=True, name="kt")
+        self.c1 = cp.Parameter(name="c1")
+        self.ra = cp.Parameter(n_rows, name="ra")
+        self.rb = cp.Parameter(n_rows, name="rb")
+        self.problem = cp.Problem(
+            cp.Minimize(self.kt * cp.square(self.y) + self.c1 * self.y),
+            [cp.multiply(self.ra, self.y) <= self.rb],
+        )
+        self.kt.value, self.c1.value = 1.0, 0.0
+        self.ra.value, self.rb.value = np.zeros(n_rows), np.ones(n_rows)
+        self.problem.get_problem_data(cp.CLARABEL)
+
+
 class SocpSolver:
     """cvxpy + Clarabel relaxation/restriction adapter (see the module docstring)."""
 
@@ -176,19 +198,24 @@ class SocpSolver:
 
     def __init__(self) -> None:
         self._cache: dict[tuple[int, int, int], _Compiled] = {}
+        self._qp_cache: dict[int, _LinearQP] = {}
 
     def is_available(self) -> bool:
         """Whether cvxpy and clarabel can be found."""
         return modules_available(self.required_modules)
 
-    def prepare(self, shape: tuple[int, int, int]) -> float:
+    def prepare(self, shape: tuple[int, int, int], *, rate: bool = True) -> float:
         """Import the backend and canonicalise the problems of ``shape`` now; time taken [s].
 
         A re-planning loop can call it before its clock starts, so that neither the cvxpy
         import nor the first canonicalisation of a shape lands inside a sampling period.
+        ``rate``: also the restriction with steering-rate rows (``n_steer + 2`` samples).
         """
         t0 = time.perf_counter()
         self._compiled(shape)
+        if rate:
+            n_obs, n_samp, n_steer = shape
+            self._rate_qp(n_obs * n_samp + 4 * n_steer + 2 * (n_steer + 2) + 2)
         return time.perf_counter() - t0
 
     def _compiled(self, shape: tuple[int, int, int]) -> _Compiled:
@@ -563,6 +590,26 @@ class SocpSolver:
                 break
             best_alpha, obj = alpha2, obj2
             label += " + re-linearised"
+        if problem.n_rate and not problem.is_sample_feasible(best_alpha, rtol=rtol):
+            # steering rate: linearised in a trust region around the answer, every answer
+            # checked exactly (rate_scp); the relaxation (no rate rows) stays a lower bound
+            found, trials = self._rate_phase(
+                problem, c, s, sd, best_alpha, settings, deadline, rtol, kappa, x_star
+            )
+            details["rate_trials"] = trials
+            iterations += sum(t.get("iterations", 0) for t in trials)
+            if found is None:
+                details["proven"] = False
+                details["sides"] = sd.tolist()
+                return finish(
+                    SolverStatus.INFEASIBLE,
+                    None,
+                    "no restriction answer meets the steering-rate limit (linearised in a "
+                    "trust region, checked exactly; not a proof)",
+                    lower,
+                )
+            best_alpha, obj = found, problem.objective(found)
+            label += " + steering rate (trust region)"
         details["sides"] = sd.tolist()
         details["restriction"] = label
         if lower is None:
@@ -581,6 +628,48 @@ class SocpSolver:
             f"restriction ({label}); gap {gap:.3g}",
             lower,
         )
+
+    def _rate_qp(self, n_rows: int) -> _LinearQP:
+        qp = self._qp_cache.get(n_rows)
+        if qp is None:
+            qp = _LinearQP(n_rows)
+            self._qp_cache[n_rows] = qp
+        return qp
+
+    def _rate_phase(self, problem, c, s, sides, start, settings, deadline, rtol, kappa, x_star):
+        """Steering rate by :func:`~.rate_scp.sequential_rate` on the restriction with the
+        given sides; returns ``(alpha or None, trials)``."""
+        a_c, b_c = self._side_rows(problem, c, s, sides)
+        a_h, b_h = self._heading_rows(problem, c, s)
+        n_extra = 2 * problem.n_rate + 2
+        qp = self._rate_qp(a_c.size + 2 * problem.n_steer + a_h.size + n_extra)
+        qp.kt.value = kappa
+        qp.c1.value = -2.0 * kappa * x_star
+        calls: list[dict[str, Any]] = []
+
+        def solve_with(a_rows, b_rows, a_lin):
+            if problem.n_steer:
+                a_s, b_s = self._steer_rows(problem, c, s, float(a_lin[0]))
+            else:
+                a_s, b_s = np.empty(0), np.empty(0)
+            # extra rows A alpha <= b with alpha = c + s x: (A s) x <= b - A c
+            a_x, b_x = _normalise(a_rows[:, 0] * s, b_rows - a_rows[:, 0] * c)
+            qp.ra.value = np.concatenate([a_c, a_s, a_h, a_x])
+            qp.rb.value = np.concatenate([b_c, b_s, b_h, b_x])
+            status, native, it = self._solve(qp.problem, settings, deadline)
+            calls.append({"status": native, "iterations": it})
+            y = qp.y.value
+            if status not in (SolverStatus.OPTIMAL, SolverStatus.INACCURATE) or y is None:
+                return None
+            alpha = c + s * float(y)
+            return np.array([alpha]) if math.isfinite(alpha) else None
+
+        found, trials = sequential_rate(
+            problem, solve_with, np.array([start]), np.array([0.25 * s]), rtol=rtol
+        )
+        for trial, call in zip(trials, calls, strict=False):
+            trial.update(call)
+        return (None if found is None else float(found[0])), trials
 
     def _restrict(self, comp, problem, c, s, sides, alpha_lin, settings, deadline, rtol):
         """One restriction solve; ``OPTIMAL`` only for an answer that passed the sample check.
@@ -602,7 +691,7 @@ class SocpSolver:
         alpha = None if y is None else c + s * float(y)
         if alpha is None or not math.isfinite(alpha):
             return SolverStatus.ERROR, native, None, it, f"{native} without a finite answer"
-        if not problem.is_sample_feasible(alpha, rtol=rtol):
+        if not problem.is_sample_feasible(alpha, rtol=rtol, rate=False):
             return (
                 SolverStatus.INACCURATE,
                 native,
