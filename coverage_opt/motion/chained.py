@@ -556,7 +556,7 @@ class PolynomialFamily:
         if self.free_coefficients == 1 and reference is None:
             return np.array([self.optimal_alpha(index)])
         q_mat, q, _ = self.index_form(index, reference)
-        return np.linalg.solve(2.0 * q_mat, -q)
+        return np.asarray(np.linalg.solve(2.0 * q_mat, -q), dtype=float)
 
     def optimal_a6(self, index: Index = "length") -> float:
         """Unconstrained minimiser ``a6* = alpha* / D^6`` [1/m^5] (``p = 1``)."""

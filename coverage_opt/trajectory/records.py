@@ -57,6 +57,9 @@ class ReplanRecord:
     message : str
     sensed : tuple of int
         Indices of the obstacles the planner knew of (all, without a sensing model).
+    coefficients : tuple of float or None
+        Every normalised coefficient of the answer with ``p > 1`` free coefficients (``a6``
+        and ``alpha`` are the first one); ``None`` for ``p = 1``.
     """
 
     t: float
@@ -77,11 +80,16 @@ class ReplanRecord:
     purpose: str
     message: str
     sensed: tuple[int, ...] = ()
+    coefficients: tuple[float, ...] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain dict for JSON."""
+        """Plain dict for JSON (``coefficients`` only when there are several)."""
         out = {name: getattr(self, name) for name in self.__slots__}
         out["sensed"] = list(self.sensed)
+        if self.coefficients is None:
+            del out["coefficients"]
+        else:
+            out["coefficients"] = list(self.coefficients)
         return out
 
 

@@ -18,11 +18,28 @@ A leg from ``start`` to ``goal`` is executed in steps of ``Ts``:
    so position, heading and steering angle are continuous and each new plan starts on the
    executed state (the path stays C2).
 
-Every re-plan re-optimises the index over the *remaining* leg (as the paper determines ``a6^k``
-recursively), so ``a6`` changes from plan to plan even in free space: the path stays C2 (the
-new plan starts on the executed position, heading and steering angle) but ``u2`` jumps at the
-re-plan instants, and the greedy re-optimisation tends to defer curvature towards the goal
-(large steering rates in the last steps; ``max_abs_u2`` reports it, the solvers do not limit it).
+**Objective of a re-plan** (``replan_objective``). The first plan of a leg minimises the plain
+index. With ``"track"`` (the default) every later plan minimises the deviation from the plan
+being driven, ``J_track = integral ((F - F_prev)^(m))^2 dz1`` over the remaining leg
+(:class:`~coverage_opt.trajectory.problem.ReferencePath`; same quadratic part as the index, a new
+linear part): re-planned from a state on ``F_prev`` with the same goal state and arrival time,
+``F_prev - F0_new`` has triple roots at both ends, so ``F_prev`` is a member of the new family
+(for any ``p``) and the unconstrained minimiser of ``J_track``. In free space every re-plan then
+returns the plan being driven and the executed leg *is* the first plan (its peak ``|phi|`` and
+``|u2|`` included); among obstacles the re-plan is the feasible member nearest to it in the
+``J_track`` metric (``interval``: the point of the feasible set nearest the new minimiser, as
+before). After an escape, a straighten step or a new frame (the robot left the plan) the next
+plan minimises the plain index again. With ``"index"`` every re-plan re-optimises the index
+over the *remaining* leg (the paper's recursive ``a6^k``): ``a6`` changes from plan to plan
+even in free space and the greedy re-optimisation defers curvature towards the goal (in the
+last steps ``|phi|`` approaches ``phi_max`` and, without a rate limit, ``u2`` reached
+~20 rad/s); kept to reproduce the paper.
+
+Every plan meets the steering-angle and the steering-rate limits at its samples (the problem's
+rows, checked densely by the verifier), so the driven ``u2`` stays within
+``Vehicle.max_steer_rate``; at the re-plan instants ``u2`` may jump (it is an input). With
+``free_coefficients = p > 1`` the family has ``p`` coefficients (``ipopt``, ``socp``; ``interval``
+is one-dimensional and refuses ``p > 1``).
 
 **Fallback policy** (when the solver has no verified answer), in this order, each recorded:
 
@@ -67,6 +84,7 @@ measurements and clearance predictions the fallbacks use are in :mod:`.measure`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -75,7 +93,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.errors import CoverageOptError, InvalidParameterError, SingularityError
-from coverage_opt.motion.chained import Index
+from coverage_opt.motion.chained import MAX_FREE_COEFFICIENTS, Index
 from coverage_opt.motion.frame import LegFrame, wrap_angle
 from coverage_opt.motion.integrate import integrate_inputs
 from coverage_opt.motion.leg import LegPlan, plan_leg
@@ -88,18 +106,28 @@ from coverage_opt.trajectory.measure import (
     plan_clearance,
 )
 from coverage_opt.trajectory.obstacles import Obstacle
-from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
+from coverage_opt.trajectory.problem import (
+    MeasuredObstacle,
+    ReferencePath,
+    TrajectoryProblem,
+    build_problem,
+)
 from coverage_opt.trajectory.records import FallbackRecord, ReplanRecord, ReplanRun, StepRecord
 from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
 from coverage_opt.trajectory.verify import Verification, verify
 from coverage_opt.types import FloatArray, Pose
+from coverage_opt.validate import integer_at_least
 
 __all__ = [
     "run_replanning",
     "execute_leg",
     "HOLD_CLEARANCE",
+    "REPLAN_OBJECTIVES",
 ]
+
+REPLAN_OBJECTIVES = ("track", "index")
+"""What a re-plan minimises: the deviation from the plan being driven, or the plain index."""
 
 _EPS_T = 1e-9
 
@@ -137,6 +165,8 @@ def run_replanning(
     escape_horizon: int = 4,
     region: Any = None,
     mirrored: bool = False,
+    free_coefficients: int = 1,
+    replan_objective: str = "track",
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -190,6 +220,11 @@ def run_replanning(
         The states are those of the mirrored car of a reverse leg
         (:func:`coverage_opt.sim.legs.mirror_states`): the fallbacks' own clearance predictions
         (hold, escape) put the body disk on the real robot's guide point.
+    free_coefficients : int
+        ``p``, free coefficients of every plan (1 = the paper's ``a6``; ``interval`` needs 1).
+    replan_objective : {"track", "index"}
+        What a re-plan minimises (see the module docstring): the deviation from the plan being
+        driven (default) or the plain index over the remaining leg (the paper).
 
     Returns
     -------
@@ -209,9 +244,24 @@ def run_replanning(
         raise InvalidParameterError(f"max_stretch must be an integer >= 0, got {max_stretch!r}")
     backend = get_solver(solver)
     extra = dict(options or {})
-    for key in ("warm_a6", "prefer"):
+    for key in ("warm_a6", "warm_alpha", "prefer"):
         if key in extra:
             raise InvalidParameterError(f"option {key!r} is set by the re-planning loop")
+    n_free = integer_at_least(free_coefficients, "free_coefficients", 1)
+    if n_free > MAX_FREE_COEFFICIENTS:
+        raise InvalidParameterError(
+            f"free_coefficients must be at most {MAX_FREE_COEFFICIENTS}, got {n_free}"
+        )
+    if n_free > 1 and solver == "interval":
+        raise InvalidParameterError(
+            "solver 'interval' is the paper's one-parameter closed form and needs "
+            f"free_coefficients = 1, got free_coefficients = {n_free}; use 'ipopt' or 'socp'"
+        )
+    if replan_objective not in REPLAN_OBJECTIVES:
+        raise InvalidParameterError(
+            f"replan_objective must be one of {list(REPLAN_OBJECTIVES)}, got {replan_objective!r}"
+        )
+    tracking = replan_objective == "track"
     plan0 = plan_leg(
         start,
         goal,
@@ -220,6 +270,7 @@ def run_replanning(
         t_arrival=t_arrival,
         start_steer=start_steer,
         goal_steer=goal_steer,
+        free_coefficients=n_free,
     )
     frame = plan0.frame
     frame0 = frame
@@ -260,7 +311,9 @@ def run_replanning(
 
     prev_a6: float | None = None
     prev_side: str | None = None
-    last: tuple[LegPlan, float] | None = None  # last verified plan and its alpha
+    last: tuple[LegPlan, Any] | None = None  # last verified plan and its coefficient(s)
+    # the path being driven (tracking objective); None after the robot left it
+    reference: ReferencePath | None = None
     replans: list[ReplanRecord] = []
     fallbacks: list[FallbackRecord] = []
     pieces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
@@ -311,6 +364,7 @@ def run_replanning(
             frame=frame,
             coords="world",
             start_name="current",
+            free_coefficients=n_free,
         )
         measured, sensed = measure_now(t_now, q)
         problem = build_problem(
@@ -322,12 +376,21 @@ def run_replanning(
             measured,
             index=index,
             n_samples=n_samples,
+            free_coefficients=n_free,
+            reference=reference if tracking else None,
         )
         opts = dict(extra)
         opts["warm_a6"] = prev_a6
         opts["prefer"] = prev_side
+        if n_free > 1 and reference is not None:
+            # the path being driven as a member of this family (the tracking minimiser)
+            opts["warm_alpha"] = (
+                np.asarray(problem.coef_star).tolist()
+                if tracking
+                else plan.family.optimal_coefficients(index, reference.in_family(plan.family))
+            )
         res = backend.solve(problem, options=opts)
-        check = verify(problem, res.alpha) if res.ok and res.alpha is not None else None
+        check = verify(problem, res.member) if res.ok and res.alpha is not None else None
         record = _record(t_now, arrival, res, problem, check, purpose, sensed)
         return plan, problem, res, check, record
 
@@ -349,12 +412,12 @@ def run_replanning(
                 fallbacks.append(
                     FallbackRecord(t, "reframe", t_end, False, f"new leg frame: {reason}")
                 )
-                prev_a6, prev_side, last = None, None, None
+                prev_a6, prev_side, last, reference = None, None, None, None
                 plan, problem, res, check, rec = attempt(t, t_end, "plan")
             except CoverageOptError as exc2:
                 chart_error = f"{reason}; no new frame: {' '.join(str(exc2).split())}"
         if chart_error is None and check is not None and check.ok:
-            chosen = (plan, float(res.alpha))
+            chosen = (plan, res.member)
             replans.append(rec)
         elif chart_error is None:
             replans.append(rec)
@@ -367,7 +430,7 @@ def run_replanning(
                 plan_s, problem_s, res_s, check_s, rec_s = attempt(t, arrival, "stretch")
                 replans.append(rec_s)
                 if check_s is not None and check_s.ok:
-                    chosen = (plan_s, float(res_s.alpha))
+                    chosen = (plan_s, res_s.member)
                     res = res_s
                     t_end = arrival
                     step_end = min(t + sample_period, t_end)
@@ -382,6 +445,7 @@ def run_replanning(
             side = replans[-1].side
             prev_side = side if side in ("low", "high") else prev_side
             last = chosen
+            reference = ReferencePath.from_member(plan_c.family, alpha)
             escaped = False
             tt = _times(t, step_end, dt)
             q_int = integrate_inputs(
@@ -441,6 +505,7 @@ def run_replanning(
             q = executed(
                 "straighten", t, t + span, tt, qs, us, z_start=_chained_local(q, frame, vehicle)
             )
+            reference = None  # the steering moved off the plan: the next plan starts afresh
             t_end += span
             t = t + span
             continue
@@ -498,6 +563,7 @@ def run_replanning(
                 )
                 t = t + span
                 escaped = True
+                reference = None  # off the plan being driven
                 continue
         if prev_c > hold_c:
             plan_p, alpha = last  # type: ignore[misc]
@@ -610,13 +676,12 @@ def _record(
         purpose=purpose,
         message=res.message,
         sensed=sensed,
+        coefficients=res.coefficients,
     )
 
 
 def _driven(rec: ReplanRecord) -> ReplanRecord:
-    d = rec.to_dict()
-    d["driven"] = True
-    return ReplanRecord(**d)
+    return dataclasses.replace(rec, driven=True)
 
 
 def _concat(pieces, q_last: FloatArray, t_last: float) -> dict[str, FloatArray]:
@@ -658,7 +723,8 @@ def execute_leg(
 
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
-    ``escape``, ``escape_horizon``, ``region``, ``mirrored``) for
+    ``escape``, ``escape_horizon``, ``region``, ``mirrored``, ``goal_steer``,
+    ``free_coefficients``, ``replan_objective``) for
     executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 
     Returns

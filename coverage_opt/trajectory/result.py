@@ -125,7 +125,7 @@ class SolverResult:
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for JSON records (status as its string value; ``coefficients``
         only for ``p > 1``)."""
-        out = {
+        out: dict[str, Any] = {
             "status": self.status.value,
             "solver": self.solver,
             "alpha": self.alpha,

@@ -121,14 +121,18 @@ def sequential_rate(
     for k in range(improve):
         ans = step(best, delta)
         if ans is None or not problem.is_sample_feasible(ans, rtol=rtol):
-            trials.append({"phase": "improve", "step": k, "delta": delta.tolist(), "checked": False})
+            trials.append(
+                {"phase": "improve", "step": k, "delta": delta.tolist(), "checked": False}
+            )
             delta = 0.5 * delta
             continue
         cand = np.asarray(ans, dtype=float).reshape(p)
         obj = problem.objective(cand if p > 1 else float(cand[0]))
         better = obj < best_obj - 1e-12 * max(1.0, abs(best_obj))
-        trials.append({"phase": "improve", "step": k, "delta": delta.tolist(), "checked": True,
-                       "improved": bool(better)})
+        trials.append(
+            {"phase": "improve", "step": k, "delta": delta.tolist(), "checked": True,
+             "improved": bool(better)}
+        )
         if not better:
             break
         best, best_obj = cand, obj

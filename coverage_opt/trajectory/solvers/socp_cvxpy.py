@@ -1,5 +1,11 @@
 """``socp``: a convex relaxation (lower bound) and a convex restriction (feasible answer).
 
+This module is the ``p = 1`` formulation; problems with ``p > 1`` free coefficients go to
+:mod:`.socp_multi` (the same two problems with the lifted PSD cone). The steering-rate rows
+(when the vehicle has a limit) enter only the restriction, linearised in a trust region and
+checked exactly (:mod:`.rate_scp`), after the answer without them is found: when that answer
+already meets the rate, nothing changes.
+
 Both are cvxpy problems solved by Clarabel, written with cvxpy ``Parameter`` objects so that
 they are DPP: each is canonicalised **once per problem shape** (the first solve of a shape) and
 re-solved with new parameter values at every re-plan (inactive obstacle rows keep the shape
@@ -73,7 +79,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -89,32 +94,22 @@ from coverage_opt.trajectory.solvers.base import (
     modules_available,
 )
 from coverage_opt.trajectory.solvers.rate_scp import sequential_rate
+from coverage_opt.trajectory.solvers.socp_common import (
+    CCP_STEPS,
+    GAP_RTOL,
+    STATUS_MAP,
+    clarabel_solve,
+    normalise,
+)
+from coverage_opt.trajectory.solvers.socp_multi import MultiCompiled, _VectorQP, solve_multi
 from coverage_opt.types import FloatArray
 
 __all__ = ["SocpSolver"]
 
-_STATUS_MAP: dict[str, SolverStatus] = {
-    "optimal": SolverStatus.OPTIMAL,
-    "optimal_inaccurate": SolverStatus.INACCURATE,
-    "infeasible": SolverStatus.INFEASIBLE,
-    "infeasible_inaccurate": SolverStatus.INACCURATE,
-    "unbounded": SolverStatus.ERROR,
-    "unbounded_inaccurate": SolverStatus.ERROR,
-    "user_limit": SolverStatus.LIMIT,
-    "infeasible_or_unbounded": SolverStatus.ERROR,
-}
-"""cvxpy ``problem.status`` -> :class:`SolverStatus` (unknown strings map to ``ERROR``).
-
-Only a native ``"infeasible"`` is a certificate; ``"infeasible_inaccurate"`` proves nothing
-and maps to ``INACCURATE``."""
-
-_GAP_RTOL = 1e-7
-_CCP_STEPS = 3
-
-
-def _normalise(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
-    norm = np.maximum(np.maximum(np.abs(a), np.abs(b)), 1e-300)
-    return a / norm, b / norm
+_STATUS_MAP = STATUS_MAP
+_GAP_RTOL = GAP_RTOL
+_CCP_STEPS = CCP_STEPS
+_normalise = normalise
 
 
 class _Compiled:
@@ -199,6 +194,15 @@ class SocpSolver:
     def __init__(self) -> None:
         self._cache: dict[tuple[int, int, int], _Compiled] = {}
         self._qp_cache: dict[int, _LinearQP] = {}
+        self._multi_cache: dict[tuple[Any, ...], MultiCompiled] = {}
+        self._vector_cache: dict[tuple[int, int], _VectorQP] = {}
+
+    def _vector_qp(self, n_rows: int, p: int) -> _VectorQP:
+        qp = self._vector_cache.get((n_rows, p))
+        if qp is None:
+            qp = _VectorQP(n_rows, p)
+            self._vector_cache[(n_rows, p)] = qp
+        return qp
 
     def is_available(self) -> bool:
         """Whether cvxpy and clarabel can be found."""
@@ -230,26 +234,7 @@ class SocpSolver:
     @staticmethod
     def _solve(prob, settings: Mapping[str, Any], deadline: float) -> tuple[SolverStatus, str, int]:
         """One Clarabel call on a **fresh** Clarabel solver (see the module docstring)."""
-        import cvxpy as cp
-
-        kwargs = dict(settings)
-        if math.isfinite(deadline):
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0.0:
-                return SolverStatus.LIMIT, "time budget spent", 0
-            kwargs["time_limit"] = remaining
-        try:
-            with warnings.catch_warnings():
-                # cvxpy warns on "optimal_inaccurate"; that status is returned (native) and
-                # mapped below, and an inaccurate answer is sample-checked before any use
-                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                prob.solve(solver=cp.CLARABEL, warm_start=False, **kwargs)
-        except cp.error.SolverError as exc:
-            return SolverStatus.ERROR, f"cvxpy SolverError: {exc}", 0
-        native = str(prob.status)
-        stats = prob.solver_stats
-        iters = int(stats.num_iters) if stats is not None and stats.num_iters is not None else 0
-        return _STATUS_MAP.get(native, SolverStatus.ERROR), native, iters
+        return clarabel_solve(prob, settings, deadline)
 
     # ------------------------------------------------------------------ translation
     @staticmethod
@@ -425,6 +410,8 @@ class SocpSolver:
         """Relaxation (lower bound) then restriction (feasible answer); never raises."""
         opts = check_options(self.name, self.default_options, options)
         self._check_options(opts)
+        if problem.free_coefficients > 1:
+            return solve_multi(self, problem, opts)
         prefer = opts["prefer"] or "low"
         settings = {"max_iter": int(opts["max_iter"])}
         rtol = float(opts["feasibility_rtol"])
