@@ -62,8 +62,14 @@ def run(args: argparse.Namespace) -> int:
         f"max |phi|     {check['max_abs_phi']:.6g} rad (limit {check['max_steer']:.6g})",
         f"max |u2|      {check['max_abs_u2']:.6g} rad/s (limit {check['max_steer_rate']})",
     ]
+    if "coefficients" in result:
+        lines.insert(5, f"coefficients  {_coefficients(result['coefficients'])} (normalised)")
     print("\n".join(lines))
     return 0
+
+
+def _coefficients(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
 
 
 def _print_solved(result: dict[str, Any], args: argparse.Namespace) -> int:
@@ -80,7 +86,9 @@ def _print_solved(result: dict[str, Any], args: argparse.Namespace) -> int:
         f"collision     {result['collision']}",
         f"end error     {check['end_error']:.3e} m, heading {check['end_heading_error']:.3e} rad",
         f"max |phi|     {check['max_abs_phi']:.6g} rad (limit {check['max_steer']:.6g})",
-        f"max |u2|      {check['max_abs_u2']:.6g} rad/s",
+        f"max |u2|      {check['max_abs_u2']:.6g} rad/s (limit {check['max_steer_rate']})",
     ]
+    if "coefficients" in result:
+        lines.insert(5, f"coefficients  {_coefficients(result['coefficients'])} (first plan)")
     print("\n".join(lines))
     return 0

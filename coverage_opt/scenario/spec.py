@@ -9,7 +9,7 @@ obstacles::
     wheel_radius = 0.15    # rho [m]
     radius = 0.6           # r0 [m], disk around the guide point
     max_steer = 0.7        # phi_max [rad]
-    max_steer_rate = 1.0   # optional |u2| limit [rad/s]
+    max_steer_rate = 1.5   # |u2| limit [rad/s] (default 1.5; inf = no limit)
     speed = 1.0            # nominal [m/s]
     [segment]
     start = [0.0, 0.0, 0.0]      # guide point x, y [m], theta [rad]
@@ -22,6 +22,8 @@ obstacles::
     sample_period = 0.5          # Ts [s], used by re-planning
     samples = 200                # constraint samples per plan
     solver = "interval"          # a6 solver name (the solvers issue's registry)
+    free_coefficients = 1        # p free coefficients of every leg (1 = the paper's a6)
+    replan_objective = "track"   # re-plans track the plan being driven ("index": the paper)
     [[obstacles]]
     center = [5.0, 1.0]
     radius = 0.5
@@ -50,7 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from coverage_opt.errors import CoverageOptError, ScenarioError
-from coverage_opt.motion.chained import INDEX_ORDER
+from coverage_opt.motion.chained import INDEX_ORDER, MAX_FREE_COEFFICIENTS
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.scenario.schema import (
     Boolean,
@@ -97,12 +99,34 @@ _POSE = ("x [m]", "y [m]", "theta [rad]")
 _HALF_PI = 0.5 * math.pi
 _DEFAULT_VEHICLE = Vehicle()
 
+@dataclass(frozen=True, slots=True)
+class RateLimit:
+    """A steering-rate limit [rad/s]: a finite number > 0, or ``inf`` for *no* limit (``None``).
+
+    The default is the vehicle's (:data:`coverage_opt.motion.vehicle.DEFAULT_MAX_STEER_RATE`);
+    a scenario without a limit must say ``max_steer_rate = inf``.
+    """
+
+    default: Any = _DEFAULT_VEHICLE.max_steer_rate
+    expected: str = "a number > 0 [rad/s], or inf for no limit"
+
+    def parse(self, value: Any, path: str) -> float | None:
+        if isinstance(value, float) and value == math.inf:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {got(value)}")
+        out = float(value)
+        if not (math.isfinite(out) and out > 0.0):
+            raise ScenarioError(f"{path}: expected {self.expected}, got {value!r}")
+        return out
+
+
 ROBOT_SCHEMA: dict[str, Any] = {
     "wheelbase": Number(_DEFAULT_VEHICLE.wheelbase, gt=0.0, unit="[m]"),
     "wheel_radius": Number(_DEFAULT_VEHICLE.wheel_radius, gt=0.0, unit="[m]"),
     "radius": Number(_DEFAULT_VEHICLE.radius, ge=0.0, unit="[m]"),
     "max_steer": Number(_DEFAULT_VEHICLE.max_steer, gt=0.0, lt=_HALF_PI, unit="[rad]"),
-    "max_steer_rate": Number(None, gt=0.0, unit="[rad/s]"),
+    "max_steer_rate": RateLimit(),
     "speed": Number(_DEFAULT_VEHICLE.speed, gt=0.0, unit="[m/s]"),
 }
 """``[robot]``: the :class:`~coverage_opt.motion.vehicle.Vehicle` (all keys optional)."""
@@ -130,8 +154,11 @@ PLANNER_SCHEMA: dict[str, Any] = {
     "sample_period": Number(0.5, gt=0.0, unit="[s]"),
     "samples": Integer(200, ge=2),
     "solver": String("interval"),
+    "free_coefficients": Integer(1, ge=1, le=MAX_FREE_COEFFICIENTS),
+    "replan_objective": String("track", choices=("track", "index")),
 }
-"""``[planner]``: performance index, re-planning period ``Ts``, constraint samples, solver."""
+"""``[planner]``: performance index, re-planning period ``Ts``, constraint samples, solver,
+free coefficients ``p`` of every leg, what a re-plan minimises."""
 
 OBSTACLE_SCHEMA: dict[str, Any] = {
     "center": Vector(2, names=("x [m]", "y [m]")),
@@ -157,12 +184,20 @@ class PlannerSettings:
         Constraint samples per plan.
     solver : str
         Name of the a6 solver (validated by the solver registry, not here).
+    free_coefficients : int
+        ``p`` free coefficients of every leg's family (1 = the paper's ``a6``; ``interval``
+        needs 1).
+    replan_objective : {"track", "index"}
+        What a re-plan minimises: the deviation from the plan being driven (default; no
+        deferral of curvature to the leg's end) or the plain index (the paper's recursion).
     """
 
     index: str = "length"
     sample_period: float = 0.5
     samples: int = 200
     solver: str = "interval"
+    free_coefficients: int = 1
+    replan_objective: str = "track"
 
 
 @dataclass(frozen=True, slots=True)

@@ -77,6 +77,7 @@ def plan_segment(scenario: Scenario) -> LegPlan:
         t_arrival=seg.duration,
         start_steer=seg.start_steer,
         goal_steer=seg.goal_steer,
+        free_coefficients=scenario.planner.free_coefficients,
     )
 
 
@@ -106,7 +107,7 @@ def sample_times(t_start: float, t_end: float, dt: float) -> FloatArray:
     return t
 
 
-def sample_trajectory(plan: LegPlan, alpha: float, dt: float) -> dict[str, FloatArray]:
+def sample_trajectory(plan: LegPlan, alpha: Any, dt: float) -> dict[str, FloatArray]:
     """Guide-point trajectory every ``dt``: ``t, x, y, theta, phi, u1, u2`` (world frame)."""
     t = sample_times(plan.t_start, plan.t_arrival, dt)
     q = plan.states(t, alpha)
@@ -155,8 +156,14 @@ def choose_coefficient(
             f"choose_coefficient gives the obstacle-free a6*; solver {solver!r} runs through "
             "run_segment(..., solver=...) (re-planning among obstacles)"
         )
-    alpha = plan.optimal_alpha(index) + 0.0  # type: ignore[arg-type]  # (+0.0: no "-0")
-    return {
+    coefficients = None
+    if plan.free_coefficients == 1:
+        alpha = plan.optimal_alpha(index) + 0.0  # type: ignore[arg-type]  # (+0.0: no "-0")
+    else:
+        best = plan.optimal_coefficients(index)  # type: ignore[arg-type]
+        coefficients = [float(v) + 0.0 for v in best]
+        alpha = coefficients[0]
+    out: dict[str, Any] = {
         "alpha": alpha,
         "a6": plan.a6_from_alpha(alpha),
         "solver": None,
@@ -164,6 +171,9 @@ def choose_coefficient(
         "solver_message": f"unconstrained minimiser of the {index!r} index (closed form)",
         "obstacles_ignored": len(scenario.obstacles),
     }
+    if coefficients is not None:
+        out["coefficients"] = coefficients
+    return out
 
 
 def _status(choice: dict[str, Any], check: LegVerification) -> tuple[str, str]:
@@ -228,9 +238,10 @@ def run_segment(
     index = scenario.planner.index
     choice = choose_coefficient(plan, scenario, solver)
     alpha = float(choice["alpha"])
-    check = verify_leg(plan, alpha, samples=verify_samples)
+    member = choice.get("coefficients", alpha)
+    check = verify_leg(plan, member, samples=verify_samples)
     status, message = _status(choice, check)
-    return {
+    out = {
         "status": status,
         "message": message,
         "scenario": scenario.name,
@@ -238,7 +249,7 @@ def run_segment(
         "index": index,
         "a6": choice["a6"],
         "alpha": alpha,
-        "objective": plan.objective(alpha, index),  # type: ignore[arg-type]
+        "objective": plan.objective(member, index),  # type: ignore[arg-type]
         "obstacles_ignored": choice["obstacles_ignored"],
         "frame": {
             "origin": list(plan.frame.origin),
@@ -248,9 +259,12 @@ def run_segment(
         "t_start": plan.t_start,
         "t_arrival": plan.t_arrival,
         "v1": plan.v1,
-        "trajectory": sample_trajectory(plan, alpha, dt),
+        "trajectory": sample_trajectory(plan, member, dt),
         "verification": check.as_dict(),
     }
+    if "coefficients" in choice:
+        out["coefficients"] = choice["coefficients"]
+    return out
 
 
 def replan_run_to_dict(run: Any) -> dict[str, Any]:
@@ -271,7 +285,8 @@ def replan_segment(scenario: Scenario, solver: str, *, dt: float) -> Any:
     """Run the scenario's ``[segment]`` leg through the re-planning loop with ``solver``.
 
     The leg, the vehicle, the obstacles and the ``[planner]`` settings (index, sample period,
-    samples) all come from the scenario; ``dt`` is the output sampling period [s].
+    samples, free coefficients, re-plan objective) all come from the scenario; ``dt`` is the
+    output sampling period [s].
 
     Returns
     -------
@@ -299,6 +314,8 @@ def replan_segment(scenario: Scenario, solver: str, *, dt: float) -> Any:
         start_steer=seg.start_steer,
         goal_steer=seg.goal_steer,
         dt=dt,
+        free_coefficients=planner.free_coefficients,
+        replan_objective=planner.replan_objective,
     )
 
 
@@ -357,5 +374,8 @@ def run_solved_segment(scenario: Scenario, solver: str, *, dt: float = 0.01) -> 
             "end_heading_error": run.end_heading_error,
         },
     }
+    if first.coefficients is not None:
+        out["coefficients"] = list(first.coefficients)
+        out["free_coefficients"] = len(first.coefficients)
     out.update(replan_run_to_dict(run))
     return out
