@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from coverage_opt.errors import CoverageOptError, ScenarioError
-from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.motion.vehicle import DEFAULT_MAX_STEER_RATE, Vehicle
 from coverage_opt.scenario.schema import (
     Integer,
     Number,
@@ -52,7 +52,7 @@ schedule = [[4.0, -0.3, 0.1]]  # optional: from t = 4 s the velocity is (-0.3, 0
 def test_issue_example_parses_into_objects() -> None:
     sc = parse_scenario(ISSUE_EXAMPLE)
     assert isinstance(sc, Scenario) and sc.name == "straight-10m"
-    assert sc.vehicle == Vehicle(1.0, 0.15, 0.6, 0.7, None, 1.0)
+    assert sc.vehicle == Vehicle(1.0, 0.15, 0.6, 0.7, DEFAULT_MAX_STEER_RATE, 1.0)
     assert sc.segment is not None
     assert sc.segment.start == Pose(0.0, 0.0, 0.0)
     assert sc.segment.goal == Pose(10.0, 2.0, 0.3)

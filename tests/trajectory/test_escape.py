@@ -7,6 +7,7 @@ the obstacles' *true* paths is recomputed on a dense time grid.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -348,7 +349,10 @@ def test_escape_out_of_the_chart_ends_the_leg_cleanly() -> None:
     # cannot be re-planned in its frame nor in a new one from the current pose, so the run
     # stops there (the patrol would continue with turning legs), without a collision
     mover = Obstacle((2.0, 0.0), 0.3, (-1.2, 0.0))
-    run = run_replanning(Pose(0, 0, 1.2), Pose(8, 0, 0), VEH, [mover], t_arrival=12.0)
+    # only steering faster than a 1.5 rad/s servo turns the robot out of the chart here: the
+    # escapes of an unlimited-rate vehicle move the wheels lock to lock in one step
+    fast = dataclasses.replace(VEH, max_steer_rate=None)
+    run = run_replanning(Pose(0, 0, 1.2), Pose(8, 0, 0), fast, [mover], t_arrival=12.0)
     kinds = _kinds(run)
     assert kinds.get("escape", 0) >= 1 and not run.arrived
     last = run.fallbacks[-1]
@@ -357,3 +361,9 @@ def test_escape_out_of_the_chart_ends_the_leg_cleanly() -> None:
     # the escape step that left the chart has no chained state at its end
     assert any(np.isnan(s.z_executed_end).all() for s in run.steps if s.kind == "escape")
     assert _replay_escapes(run) < 1e-6 and _true_clearance(run, [mover]) > 0.0
+    # with the default 1.5 rad/s servo the same escapes turn less: the leg is re-planned in
+    # its frame and arrives, without a collision, every escape step within the rate
+    slow = run_replanning(Pose(0, 0, 1.2), Pose(8, 0, 0), VEH, [mover], t_arrival=12.0)
+    assert _kinds(slow).get("escape", 0) >= 1 and slow.arrived
+    assert _true_clearance(slow, [mover]) > 0.0
+    assert slow.max_abs_u2 <= VEH.max_steer_rate + 1e-9

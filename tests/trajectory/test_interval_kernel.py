@@ -18,10 +18,11 @@ from __future__ import annotations
 from dataclasses import fields
 
 import numpy as np
+import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.motion.vehicle import Vehicle, steer_rate
 from coverage_opt.trajectory.problem import (
     ANGULAR_MIN_SWEEP,
     MeasuredObstacle,
@@ -37,6 +38,7 @@ from coverage_opt.trajectory.solvers.interval import (
     obstacle_intervals,
     steering_intervals,
 )
+from coverage_opt.trajectory.solvers.interval_rate import rate_intervals
 from coverage_opt.trajectory.verify import verify
 from tests import interval_reference as ref
 from tests.problem_reference import reference_build_problem
@@ -327,7 +329,14 @@ def _grid_sample_violation(prob: TrajectoryProblem, alphas: np.ndarray) -> np.nd
     steer = np.abs(curv) - prob.steer_bound * (1.0 + slope * slope) ** 1.5
     v_steer = np.max(steer / prob.steer_bound, axis=1)
     v_head = np.max((np.abs(slope) - prob.heading_bound) / prob.heading_bound, axis=1)
-    return np.maximum(np.maximum(v_clear, v_steer), v_head)
+    out = np.maximum(np.maximum(v_clear, v_steer), v_head)
+    if prob.n_rate:  # steering rate at its samples (closed form), relative to the limit
+        f1 = prob.rate_slope_base + b * prob.rate_slope_dir
+        f2 = prob.rate_curv_base + b * prob.rate_curv_dir
+        f3 = prob.rate_jerk_base + b * prob.rate_jerk_dir
+        u2 = steer_rate(f1, f2, f3, prob.v1, prob.vehicle.wheelbase)
+        out = np.maximum(out, np.max((np.abs(u2) - prob.rate_limit) / prob.rate_limit, axis=1))
+    return out
 
 
 @settings(max_examples=60, deadline=None)
@@ -338,9 +347,11 @@ def test_forbidden_set_agrees_with_a_dense_grid_of_the_sampled_constraints(seed)
     h_lo, h_hi = heading_range(prob)
     ob_lo, ob_hi = obstacle_intervals(prob)
     st_lo, st_hi = steering_intervals(prob)
+    # the exact steering-rate sets of every rate sample (the solver computes them lazily)
+    ra_lo, ra_hi = rate_intervals(prob, np.arange(prob.n_rate), (h_lo, h_hi))
     lo, hi = merge_intervals(
-        np.concatenate([ob_lo, st_lo, [-np.inf, h_hi]]),
-        np.concatenate([ob_hi, st_hi, [h_lo, np.inf]]),
+        np.concatenate([ob_lo, st_lo, ra_lo, [-np.inf, h_hi]]),
+        np.concatenate([ob_hi, st_hi, ra_hi, [h_lo, np.inf]]),
     )
     centre = prob.alpha_star
     width = 4.0 * max(1.0, abs(centre)) + 100.0
@@ -359,7 +370,9 @@ def test_forbidden_set_agrees_with_a_dense_grid_of_the_sampled_constraints(seed)
     if alpha is None:
         assert res.status is SolverStatus.INFEASIBLE
     else:
-        assert res.ok and res.alpha == alpha
+        # the lazy solver (exact rate sets only where the answer needs them) gives the
+        # all-exact answer, to round-off of the root at a rate end
+        assert res.ok and res.alpha == pytest.approx(alpha, rel=1e-12, abs=1e-12)
         assert _grid_sample_violation(prob, np.array([res.alpha]))[0] <= 1e-9
 
 

@@ -52,21 +52,38 @@ def test_free_space_reoptimises_and_arrives() -> None:
     _assert_continuous(run)
 
 
+@pytest.mark.parametrize("objective", ["index", "track"])
 @pytest.mark.parametrize("solver", list(REGISTRY))
-def test_velocity_change_mid_leg(solver) -> None:
+def test_velocity_change_mid_leg(solver, objective) -> None:
     ob = Obstacle((5.0, 1.0), 0.5, (0.0, 0.0), schedule=((4.0, -0.3, 0.1),))
-    run = run_replanning(Pose(0, 0, 0), Pose(10, 2, 0.3), VEH, [ob], t_arrival=12.0, solver=solver)
+    run = run_replanning(
+        Pose(0, 0, 0), Pose(10, 2, 0.3), VEH, [ob], t_arrival=12.0, solver=solver,
+        replan_objective=objective,
+    )
     assert not run.collision and run.min_clearance > 0.0
     assert run.verifier_disagreements == 0
     driven = [r for r in run.replans if r.driven]
     assert all(r.verified for r in driven)
     assert run.arrived and run.end_error < 1e-6
-    # the planner reacts to the unannounced velocity change at t = 4 s
     before = np.array([r.a6 for r in driven if r.t < 4.0])
     after = [r.a6 for r in driven if 4.0 <= r.t < 6.0]
     # before the change the prediction is right, the plan is kept (a6 invariant in the frame)
-    assert np.ptp(before) <= 1e-6 * abs(before[0])
-    assert abs(after[0] - before[-1]) > 1e-3 * abs(before[-1])
+    if objective == "track" and solver != "interval":
+        # the sampled solvers track a plan that sits on the obstacle's margin: each re-plan's
+        # new samples move it out by their sampling error (~1e-9 in a6), which adds up to a
+        # lateral shift of |da6| max|h| = |da6| D^6 / 64, well below a millimetre
+        assert np.ptp(before) * run.frame.length**6 / 64.0 <= 1e-3
+    else:
+        assert np.ptp(before) <= 1e-6 * abs(before[0])
+    if objective == "index":
+        # the plan sits on the obstacle's interval end: the unannounced velocity change at
+        # t = 4 s moves that end and the re-optimised plan with it
+        assert abs(after[0] - before[-1]) > 1e-3 * abs(before[-1])
+    else:
+        # tracking keeps the driven plan while it stays feasible: after the change it still
+        # clears the obstacle's new prediction, so every re-plan returns it (the verifier
+        # checked each against the new prediction)
+        assert abs(after[0] - before[-1]) <= 1e-6 * abs(before[-1])
     _assert_continuous(run)
 
 

@@ -31,7 +31,15 @@ def test_segment_json(capsys: pytest.CaptureFixture[str], name: str) -> None:
     assert code == 0, err
     doc = json.loads(out)
     assert {"status", "a6", "objective", "trajectory", "verification"} <= set(doc)
-    assert doc["status"] == "optimal" and doc["obstacles_ignored"] == 0
+    check = doc["verification"]
+    if name == "short-leg":
+        # the unconstrained a6* of the 1.9 m leg needs |u2| = 2.33 rad/s, more than the
+        # default 1.5 rad/s servo: reported, not hidden (a solver would choose another a6)
+        assert doc["status"] == "violates_limits" and not check["steer_rate_ok"]
+        assert check["max_abs_u2"] > check["max_steer_rate"] == 1.5
+    else:
+        assert doc["status"] == "optimal" and check["limits_ok"]
+    assert doc["obstacles_ignored"] == 0
     traj = doc["trajectory"]
     assert set(traj) == KEYS
     t = np.array(traj["t"])

@@ -159,7 +159,9 @@ def test_result_does_not_depend_on_solve_history() -> None:
 
 def test_short_leg_without_obstacles_is_optimal() -> None:
     """A last re-plan over 0.5 mm (q2 ~ 1e9): the old scaling ended in SolverError."""
-    veh = Vehicle(wheelbase=0.6, radius=0.4, max_steer=0.7)
+    # no rate limit: turning the wheels by 0.06 rad within 0.5 ms is beyond any servo (the
+    # test is about the scaling of the relaxation and the restriction)
+    veh = Vehicle(wheelbase=0.6, radius=0.4, max_steer=0.7, max_steer_rate=None)
     prob = build_problem(
         [0.0, 0.1, 0.05, 0.0], [5e-4, 0.0, 0.05, 2.5e-5], 0.0, 5e-4, veh, index="curvature"
     )

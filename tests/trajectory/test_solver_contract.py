@@ -61,8 +61,24 @@ def _problems():
         ),
     }
     obs = [MeasuredObstacle((3 + i, 0.3 * i), (-0.2, 0.1), 0.3) for i in range(5)]
+    # no rate limit: the sides these movers force need |u2| of ~2-3 rad/s (with the default
+    # 1.5 rad/s every solver finds the problem infeasible; the rate cases are below)
+    free_rate = Vehicle(max_steer=1.0, max_steer_rate=None)
     out["five-movers-steering"] = (
-        build_problem([0, 0, 0.2, 0], [10, 1, 0, 0], 0, 10, Vehicle(max_steer=1.0), obs),
+        build_problem([0, 0, 0.2, 0], [10, 1, 0, 0], 0, 10, free_rate, obs),
+        "oracle",
+    )
+    # steering rate: the unconstrained minimiser needs |u2| = 0.72 rad/s > 0.3 rad/s, members
+    # within the limit exist (so every solver must find one and move alpha to it); with the
+    # obstacle, its nearest end (alpha = 15.3, |u2| = 0.52 rad/s) breaks a 0.5 rad/s limit too
+    slow = Vehicle(wheelbase=1.0, max_steer=0.7, max_steer_rate=0.3)
+    curved = ([0.0, 0.05, math.tan(0.5), 0.0], [6.0, 0.0, 0.0, 1.0])
+    out["rate-limited"] = (build_problem(*curved, 0.0, 6.0, slow, n_samples=50), "oracle")
+    out["rate-limited-obstacle"] = (
+        build_problem(
+            *curved, 0.0, 6.0, Vehicle(wheelbase=1.0, max_steer=0.7, max_steer_rate=0.5),
+            [MeasuredObstacle((3.0, -0.8), (0.0, 0.1), 0.2)], n_samples=50,
+        ),
         "oracle",
     )
     cross = [
@@ -122,9 +138,12 @@ def test_contract(solver, name) -> None:
             assert res.status is SolverStatus.INFEASIBLE and res.details["proven"]
         return
     assert res.ok, f"{solver.name}: {res.status} {res.message}"
-    # every success passes the independent verifier (true constraint (2) and phi_max)
+    # every success passes the independent verifier (true constraint (2), phi_max, |u2|)
     check = verify(prob, res.alpha)
     assert check.ok, check.message
+    if prob.n_rate:
+        assert np.all(np.abs(prob.steer_rates(res.alpha)) <= prob.rate_limit * (1 + 1e-7))
+        assert check.max_abs_u2 <= prob.vehicle.max_steer_rate
     assert res.a6 == pytest.approx(prob.a6_from_alpha(res.alpha))
     assert res.objective == pytest.approx(prob.objective(res.alpha), rel=1e-12, abs=1e-15)
     if expected != "oracle":
