@@ -31,6 +31,15 @@ x 200 samples.
 
 The suite also measures the **whole-patrol planning time against its simulated duration** when
 :mod:`coverage_opt.sim.simulation` is present (see :func:`patrol_planning`).
+
+Issue 13 adds two comparisons on the reference cell's problems, each within one run
+(:func:`measure_factors`): **p = 3 against p = 1** for ``ipopt`` and ``socp`` (the same re-plan
+states and obstacles, families with 3 free coefficients; warm start: the previous answer as a
+member of the new family, as ``warm_a6`` for ``p = 1``), target ``p3 / p1 <= 3`` per re-plan;
+and the **closed form with the steering-rate rows against without** (the default vehicle's
+1.5 rad/s limit against ``max_steer_rate = None``, the problem of the code before the limit),
+target ``<= 1`` ("no slower than today"; the rate costs one vectorised check per re-plan when
+the answer meets it, exact root sets only where it does not).
 """
 
 from __future__ import annotations
@@ -86,7 +95,15 @@ def _new_solver(name: str) -> Any:
         return solver
 
 
-def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[list[Any]]:
+def problem_set(
+    n_obstacles: int,
+    n_samples: int,
+    legs: int,
+    seed: int,
+    *,
+    free_coefficients: int = 1,
+    vehicle: Any = None,
+) -> list[list[Any]]:
     """Re-plan sequences: ``legs`` lists of ``REPLANS`` :class:`TrajectoryProblem` each.
 
     Parameters
@@ -96,12 +113,16 @@ def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[
     legs : int
     seed : int
         Seed of the :class:`numpy.random.Generator` drawing headings and obstacles.
+    free_coefficients : int
+        ``p`` of the problems' families (the states are those of the ``p = 1`` plan).
+    vehicle : Vehicle, optional
+        Default: ``Vehicle()`` (with its steering-rate limit).
     """
     from coverage_opt.motion.chained import PolynomialFamily
     from coverage_opt.motion.vehicle import Vehicle
     from coverage_opt.trajectory import MeasuredObstacle, build_problem
 
-    vehicle = Vehicle()
+    vehicle = Vehicle() if vehicle is None else vehicle
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(legs):
@@ -121,7 +142,16 @@ def problem_set(n_obstacles: int, n_samples: int, legs: int, seed: int) -> list[
                 for i in range(n_obstacles)
             ]
             seq.append(
-                build_problem(z_now, z_goal, t, LEG_TIME, vehicle, obstacles, n_samples=n_samples)
+                build_problem(
+                    z_now,
+                    z_goal,
+                    t,
+                    LEG_TIME,
+                    vehicle,
+                    obstacles,
+                    n_samples=n_samples,
+                    free_coefficients=free_coefficients,
+                )
             )
         out.append(seq)
     return out
@@ -155,10 +185,16 @@ def _draw_obstacles(
     return centers, vel, radii
 
 
-def _solve(solver: Any, problem: Any, warm: float | None) -> tuple[Any, float]:
+def _solve(solver: Any, problem: Any, warm: Any) -> tuple[Any, float]:
     # As the re-planning loop does: every solver gets the previous a6 of the leg (ipopt starts
-    # there, socp linearises its restriction there, interval ignores it).
-    options = {"warm_a6": warm} if warm is not None else None
+    # there, socp linearises its restriction there, interval ignores it); for p > 1 the
+    # previous answer as a member of this problem's family (warm_alpha).
+    if warm is None:
+        options = None
+    elif isinstance(warm, float):
+        options = {"warm_a6": warm}
+    else:
+        options = {"warm_alpha": warm}
     start = time.perf_counter()
     result = solver.solve(problem, options=options)
     return result, time.perf_counter() - start
@@ -202,13 +238,18 @@ def measure_cell(
     for name, solver in solvers.items():
         spent = 0.0
         for j, seq in enumerate(sets[:done]):
-            warm = None
+            warm: Any = None
+            prev: Any = None  # (family, member) of the previous answer (p > 1)
             for problem in seq:
+                if problem.free_coefficients > 1 and prev is not None:
+                    warm = _project(prev, problem)
                 res, wall = _solve(solver, problem, warm)
                 spent += wall
                 timed[name].append((res, wall))
-                if res.a6 is not None:
+                if res.a6 is not None and problem.free_coefficients == 1:
                     warm = res.a6
+                elif res.alpha is not None:
+                    prev = (problem.family, res.member)
             if spent > budget_s and j + 1 < done:
                 done = j + 1
                 break
@@ -272,6 +313,99 @@ def measure_cell(
         "objective_gap_to_interval": gaps,
         "ratios": ratios,
         "per_replan_ratio_median": per_replan_ratio,
+    }
+
+
+def _project(prev: tuple[Any, Any], problem: Any) -> list[float]:
+    """The previous answer's path as a member of ``problem``'s family (least deviation)."""
+    from coverage_opt.trajectory.problem import ReferencePath
+
+    ref = ReferencePath.from_member(*prev).in_family(problem.family)
+    return [float(v) for v in problem.family.optimal_coefficients(problem.index, ref)]
+
+
+def measure_factors(
+    legs: int, seed: int, budget_s: float, available: dict[str, Any]
+) -> dict[str, Any]:
+    """p = 3 against p = 1 (ipopt, socp) and interval with against without the rate rows, on
+    the reference cell (see the module docstring); ratios of median per-re-plan times."""
+    from coverage_opt.motion.vehicle import Vehicle
+
+    k, s = REFERENCE_CELL
+    out: dict[str, Any] = {"cell": REFERENCE_CELL}
+    ratios: dict[str, float] = {}
+    multi = {n: available[n] for n in ("ipopt", "socp") if n in available}
+    if multi:
+        one = measure_cell(k, s, legs, seed, {n: _fresh(v) for n, v in multi.items()}, budget_s)
+        three = _measure_p(k, s, legs, seed, multi, budget_s, 3)
+        out["p1"], out["p3"] = one, three
+        for name in multi:
+            r1 = one["solvers"][name]["replan_s"]["median"]
+            r3 = three["solvers"][name]["replan_s"]["median"]
+            ratios[f"solvers.p3_over_p1.{name}.replan"] = r3 / r1
+    if "interval" in available:
+        free = Vehicle(max_steer_rate=None)
+        rate = _measure_vehicle(k, s, legs, seed, available["interval"], None, budget_s)
+        norate = _measure_vehicle(k, s, legs, seed, available["interval"], free, budget_s)
+        out["interval_rate"], out["interval_no_rate"] = rate, norate
+        ratios["solvers.interval_rate_over_no_rate.replan"] = (
+            rate["replan_s"]["median"] / norate["replan_s"]["median"]
+        )
+    out["ratios"] = ratios
+    return out
+
+
+def _fresh(solver: Any) -> Any:
+    try:
+        return type(solver)()
+    except TypeError:  # pragma: no cover - registry entries that need arguments are shared
+        return solver
+
+
+def _measure_p(k, s, legs, seed, solvers, budget_s, p):
+    """:func:`measure_cell` with families of ``p`` free coefficients (fresh solvers)."""
+    sets = problem_set(k, s, legs, seed, free_coefficients=p)
+    per: dict[str, Any] = {}
+    for name, solver in solvers.items():
+        fresh = _fresh(solver)
+        _solve(fresh, sets[0][0], None)  # cold call: builds the p = 3 NLP / DPP problems
+        walls, builds, statuses = [], [], {}
+        spent = 0.0
+        for seq in sets:
+            prev = None
+            for problem in seq:
+                warm = _project(prev, problem) if prev is not None else None
+                res, wall = _solve(fresh, problem, warm)
+                walls.append(wall)
+                builds.append(problem.build_time_s)
+                key = str(getattr(res.status, "value", res.status))
+                statuses[key] = statuses.get(key, 0) + 1
+                if res.alpha is not None:
+                    prev = (problem.family, res.member)
+                spent += wall
+            if spent > budget_s:
+                break
+        per[name] = {
+            "wall_s": summarize(walls),
+            "replan_s": summarize([w + b for w, b in zip(walls, builds, strict=True)]),
+            "statuses": statuses,
+        }
+    return {"obstacles": k, "samples": s, "free_coefficients": p, "solvers": per}
+
+
+def _measure_vehicle(k, s, legs, seed, solver, vehicle, budget_s):
+    """Per-re-plan time of the stateless ``solver`` on the cell built with ``vehicle``."""
+    sets = problem_set(k, s, legs, seed, vehicle=vehicle)
+    walls, builds = [], []
+    for seq in sets:
+        for problem in seq:
+            _, wall = _solve(solver, problem, None)
+            walls.append(wall)
+            builds.append(problem.build_time_s)
+    return {
+        "wall_s": summarize(walls),
+        "build_s": summarize(builds),
+        "replan_s": summarize([w + b for w, b in zip(walls, builds, strict=True)]),
     }
 
 
@@ -430,6 +564,21 @@ def run(
             if key in ref["ratios"]:
                 title = f"interval speed-up over {label} (5 x 200, per re-plan)"
                 targets.append(target(title, ref["ratios"][key], ">=", goal))
+    say("  solvers: p = 3 against p = 1, interval with against without the rate rows")
+    factors = measure_factors(LEGS[profile], seed + 7, BUDGET_S[profile], available)
+    ratios.update(factors["ratios"])
+    for name in ("ipopt", "socp"):
+        key = f"solvers.p3_over_p1.{name}.replan"
+        if key in factors["ratios"]:
+            targets.append(
+                target(f"{name} re-plan with p = 3 over p = 1 (5 x 200)", ratios[key], "<=", 3.0)
+            )
+    key = "solvers.interval_rate_over_no_rate.replan"
+    if key in factors["ratios"]:
+        targets.append(
+            target("interval re-plan with the rate rows over without (5 x 200)", ratios[key],
+                   "<=", 1.0)
+        )
     if ref is not None:
         # Without the closed-loop run: one re-plan per sampling period Ts, so the planning
         # time over simulated time is about (time per re-plan) / Ts.
@@ -445,6 +594,7 @@ def run(
         "replans_per_leg": REPLANS,
         "seed": seed,
         "cells": cells,
+        "factors": factors,
     }
     say("  solvers: whole patrol (simulate)")
     add_patrol(results, ratios, skipped, sorted(available))

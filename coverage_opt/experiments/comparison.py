@@ -5,6 +5,8 @@ robot and planner, a seeded **generator spec** and named hand-made cases::
 
     name = "solver_comparison"
     solvers = ["interval", "ipopt", "socp"]
+    free_coefficients = [1, 3]  # optional, default [1]: p = 1 with every solver, each p > 1
+                                # with the solvers that optimise p coefficients (not interval)
     [robot]                     # default robot of generated cases (scenario [robot] keys)
     [planner]                   # default planner (scenario [planner] keys; solver ignored)
     [generate]
@@ -26,6 +28,15 @@ ever).
 one plain-data **record** per (case, solver) as it finishes (the command writes JSON lines and
 skips records already present: resume). :func:`summarize` turns records into the per-solver
 table; the report (issue 7) and :mod:`coverage_opt.plotting.solvers` read records only.
+
+**Free coefficients as a factor** (issue 13). A *solver label* is a registry name (``p = 1``) or
+``NAME_pP`` (``"ipopt_p3"``: that solver with ``P`` free coefficients in every plan;
+:func:`parse_label`). The suite's ``free_coefficients`` list expands its solvers into labels
+(:attr:`ComparisonSuite.solvers`); ``interval`` is one-dimensional and gets ``p = 1`` only. A
+record's ``solver`` is its label; records with ``p > 1`` also carry ``free_coefficients``
+(``p = 1`` records are unchanged). Summary rows are per label, so ``p = 3`` sits beside
+``p = 1``, with ``first_beyond_interval``: cases whose first plan this label solved (verified)
+and ``interval`` did not.
 """
 
 from __future__ import annotations
@@ -60,6 +71,8 @@ from coverage_opt.types import Pose
 
 __all__ = [
     "KINDS",
+    "parse_label",
+    "solver_label",
     "ComparisonCase",
     "ComparisonSuite",
     "load_suite",
@@ -107,9 +120,49 @@ class ComparisonCase:
     scenario: Scenario
 
 
+def solver_label(solver: str, free_coefficients: int = 1) -> str:
+    """The label of ``solver`` with ``free_coefficients`` (``"ipopt_p3"``; the name for 1)."""
+    return solver if free_coefficients == 1 else f"{solver}_p{free_coefficients}"
+
+
+def parse_label(label: str) -> tuple[str, int]:
+    """``(solver, p)`` of a solver label (see the module docstring).
+
+    Raises
+    ------
+    ScenarioError
+        An unknown solver, a malformed ``_pP`` suffix, or ``interval`` with ``p > 1``.
+
+    Examples
+    --------
+    >>> parse_label("socp_p3"), parse_label("interval")
+    (('socp', 3), ('interval', 1))
+    """
+    from coverage_opt.motion.chained import MAX_FREE_COEFFICIENTS
+    from coverage_opt.trajectory.solvers import REGISTRY
+
+    name, sep, tail = str(label).partition("_p")
+    p = 1
+    if sep:
+        if not tail.isdigit() or not 1 <= int(tail) <= MAX_FREE_COEFFICIENTS:
+            raise ScenarioError(
+                f"solver label {label!r}: expected NAME or NAME_pP with P in "
+                f"1..{MAX_FREE_COEFFICIENTS}"
+            )
+        p = int(tail)
+    if name not in REGISTRY:
+        raise ScenarioError(f"solvers: unknown solver {name!r}; valid: {', '.join(REGISTRY)}")
+    if p > 1 and name == "interval":
+        raise ScenarioError(
+            f"solver label {label!r}: interval is the one-parameter closed form (p = 1 only)"
+        )
+    return name, p
+
+
 @dataclass(frozen=True, slots=True)
 class ComparisonSuite:
-    """A parsed suite: name, solver names and cases (generated first, then named)."""
+    """A parsed suite: name, solver labels (``p = 1`` names first, then ``NAME_pP``) and
+    cases (generated first, then named)."""
 
     name: str
     solvers: tuple[str, ...]
@@ -142,7 +195,7 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
     """
     from coverage_opt.trajectory.solvers import REGISTRY
 
-    allowed = {"name", "solvers", "robot", "planner", "generate", "cases"}
+    allowed = {"name", "solvers", "free_coefficients", "robot", "planner", "generate", "cases"}
     for key in data:
         if key not in allowed:
             raise ScenarioError(
@@ -155,8 +208,25 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
     if not isinstance(solvers, list) or not solvers:
         raise ScenarioError(f"solvers: expected a non-empty array of names, got {solvers!r}")
     for s in solvers:
-        if s not in REGISTRY:
-            raise ScenarioError(f"solvers: unknown solver {s!r}; valid: {', '.join(REGISTRY)}")
+        parse_label(s)
+    ps = data.get("free_coefficients", [1])
+    if (
+        not isinstance(ps, list)
+        or not ps
+        or not all(isinstance(v, int) and not isinstance(v, bool) for v in ps)
+    ):
+        raise ScenarioError(
+            f"free_coefficients: expected a non-empty array of integers, got {ps!r}"
+        )
+    labels = [s for s in solvers] if 1 in ps else []
+    for p_val in ps:
+        if p_val != 1:
+            labels += [
+                solver_label(s, p_val) for s in solvers if "_p" not in s and s != "interval"
+            ]
+    for lab in labels:
+        parse_label(lab)
+    solvers = list(dict.fromkeys(labels))
     robot = validate_table(data.get("robot", {}), ROBOT_SCHEMA, "robot")
     planner = validate_table(data.get("planner", {}), PLANNER_SCHEMA, "planner")
     vehicle_keys = set(Vehicle.__dataclass_fields__)  # the schema also has non-vehicle keys
@@ -372,7 +442,7 @@ def generate_cases(
 
 # ====================================================================== runner
 def record_key(record: Mapping[str, Any]) -> tuple[str, str]:
-    """``(scenario, solver)`` identifying a record (resume skips keys already written)."""
+    """``(scenario, solver label)`` identifying a record (resume skips keys already written)."""
     return str(record["scenario"]), str(record["solver"])
 
 
@@ -383,18 +453,23 @@ def _commit() -> str | None:
 
 
 def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str, Any]:
-    """Run one case with one solver through the re-planning loop; return its record.
+    """Run one case with one solver label through the re-planning loop; return its record.
 
     The record holds per planning call ``t``, ``purpose``, ``status``, ``a6``, ``objective``,
     ``lower_bound``, ``solve_time_s``, ``build_time_s``, ``verified``, ``verifier_disagrees``
     and ``min_margin``; per run ``min_clearance``, ``collision``, ``arrived``, fallbacks and the
-    first plan's figures (the same problem for every solver).
+    first plan's figures (the same problem for every solver). A label ``NAME_pP`` runs ``NAME``
+    with ``P`` free coefficients (the case's ``[planner] free_coefficients`` replaced); such a
+    record adds ``free_coefficients`` and the first plan's ``first_coefficients``.
     """
     from coverage_opt.trajectory.segment import replan_segment
 
+    name, p = parse_label(solver)
     sc = case.scenario
+    if p != sc.planner.free_coefficients:
+        sc = replace(sc, planner=replace(sc.planner, free_coefficients=p))
     started = time.perf_counter()
-    run = replan_segment(sc, solver, dt=dt)
+    run = replan_segment(sc, name, dt=dt)
     first = run.replans[0]
     calls = [
         {
@@ -417,6 +492,12 @@ def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str
         }
         for r in run.replans
     ]
+    extra: dict[str, Any] = {}
+    if p > 1:
+        extra = {
+            "free_coefficients": p,
+            "first_coefficients": None if first.coefficients is None else list(first.coefficients),
+        }
     return {
         "suite_version": 1,
         "scenario": case.name,
@@ -449,6 +530,7 @@ def run_case(case: ComparisonCase, solver: str, *, dt: float = 0.05) -> dict[str
         "host": platform.node(),
         "versions": package_versions(),
         "commit": _commit(),
+        **extra,
     }
 
 
@@ -475,6 +557,10 @@ def _quantile(values: Sequence[float], q: float) -> float | None:
     return float(np.quantile(vals, q)) if vals else None
 
 
+def _pkey(record: Mapping[str, Any]) -> tuple[str, int]:
+    return str(record["scenario"]), int(record.get("free_coefficients", 1))
+
+
 def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Per-solver summary of comparison records (plain data).
 
@@ -485,7 +571,10 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     ``socp_gap`` (relative gap ``(objective - lower_bound) / max(1, |objective|)`` of every
     call with both: median and max); ``replans`` and ``fallbacks`` (totals), ``unsafe``
     fallbacks, ``collisions``, ``arrived``; ``min_clearance`` (smallest over scenarios) and
-    ``solve_ms`` (median, p95 over all calls); ``verifier_disagreements`` (total).
+    ``solve_ms`` (median, p95 over all calls); ``verifier_disagreements`` (total);
+    ``free_coefficients`` (``p`` of the label); ``first_verified_all`` (first plans verified,
+    over all its scenarios) and ``first_beyond_interval`` (scenarios whose first plan it
+    solved and ``interval`` did not, when ``interval`` ran them).
     """
     by_scn: dict[str, dict[str, Mapping[str, Any]]] = {}
     for r in records:
@@ -494,15 +583,14 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     for r in records:
         if r["solver"] not in solvers:
             solvers.append(r["solver"])
-    best: dict[str, float] = {}
+    # the best first-plan index per scenario among the labels with the same p (a p = 3 plan
+    # may beat every p = 1 plan: it is compared with the other p = 3 plans)
+    best: dict[tuple[str, int], float] = {}
     for scn, per in by_scn.items():
-        vals = [
-            r["first_objective"]
-            for r in per.values()
-            if r["first_verified"] and r["first_objective"] is not None
-        ]
-        if vals:
-            best[scn] = min(vals)
+        for r in per.values():
+            if r["first_verified"] and r["first_objective"] is not None:
+                key = (scn, int(r.get("free_coefficients", 1)))
+                best[key] = min(best.get(key, math.inf), r["first_objective"])
     rows = []
     for s in solvers:
         recs = [r for r in records if r["solver"] == s]
@@ -516,11 +604,11 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         calls = [c for r in recs for c in r["calls"]]
         ok_calls = [c for c in calls if c["verified"]]
         rel = [
-            r["first_objective"] / best[r["scenario"]]
-            if best[r["scenario"]] > 0
-            else 1.0 + r["first_objective"] - best[r["scenario"]]
+            r["first_objective"] / best[_pkey(r)]
+            if best[_pkey(r)] > 0
+            else 1.0 + r["first_objective"] - best[_pkey(r)]
             for r in recs
-            if r["first_verified"] and r["scenario"] in best and r["first_objective"] is not None
+            if r["first_verified"] and _pkey(r) in best and r["first_objective"] is not None
         ]
         gaps = [
             (c["objective"] - c["lower_bound"]) / max(1.0, abs(c["objective"]))
@@ -528,10 +616,20 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             if c["objective"] is not None and c["lower_bound"] is not None and c["verified"]
         ]
         times = [c["solve_time_s"] * 1e3 for c in calls]
+        beyond = [
+            r
+            for r in recs
+            if r["first_verified"]
+            and "interval" in by_scn[r["scenario"]]
+            and not by_scn[r["scenario"]]["interval"]["first_verified"]
+        ]
         rows.append(
             {
                 "solver": s,
+                "free_coefficients": int(recs[0].get("free_coefficients", 1)) if recs else 1,
                 "scenarios": len(recs),
+                "first_verified_all": sum(1 for r in recs if r["first_verified"]),
+                "first_beyond_interval": len(beyond),
                 "first_feasible_rate": len(first_ok) / len(base) if base else None,
                 "first_feasible": len(first_ok),
                 "first_eligible": len(base),
@@ -568,14 +666,16 @@ def _fmt(value: Any, spec: str) -> str:
 def format_summary(summary: Mapping[str, Any]) -> str:
     """The summary as a fixed-width text table (one row per solver)."""
     head = (
-        f"{'solver':<9}{'scen':>5}{'1st ok':>8}{'calls ok':>9}{'cost/best':>10}{'max':>8}"
+        f"{'solver':<11}{'scen':>5}{'1st ok':>8}{'1st all':>8}{'>intv':>6}{'calls ok':>9}"
+        f"{'cost/best':>10}{'max':>8}"
         f"{'gap med':>10}{'gap max':>10}{'replans':>8}{'fallb':>6}{'unsafe':>7}{'coll':>5}"
         f"{'min clr':>8}{'ms med':>8}{'ms p95':>8}{'disagr':>7}"
     )
     lines = [head, "-" * len(head)]
     for r in summary["solvers"]:
         lines.append(
-            f"{r['solver']:<9}{r['scenarios']:>5}{_fmt(r['first_feasible_rate'], '8.3f')}"
+            f"{r['solver']:<11}{r['scenarios']:>5}{_fmt(r['first_feasible_rate'], '8.3f')}"
+            f"{r.get('first_verified_all', 0):>8}{r.get('first_beyond_interval', 0):>6}"
             f"{_fmt(r['call_feasible_rate'], '9.3f')}{_fmt(r['cost_rel_best_mean'], '10.5f')}"
             f"{_fmt(r['cost_rel_best_max'], '8.4f')}{_fmt(r['gap_median'], '10.2e')}"
             f"{_fmt(r['gap_max'], '10.2e')}{r['replans']:>8}{r['fallbacks']:>6}"
