@@ -202,9 +202,9 @@ class PolynomialFamily:
     >>> fam = PolynomialFamily.from_boundary([0.0, 0.0, 1.0, 0.0], [10.0, 0.0, 0.0, 0.0])
     >>> round(fam.optimal_a6("length"), 10)  # (11 / (12 D^5)) * 8 (tan th0 - tan thf)
     7.33333e-05
-    >>> fam3 = PolynomialFamily.from_boundary([0, 0, 1, 0], [10, 0, 0, 0], free_coefficients=3)
-    >>> fam3.coefficients([0.0, 0.0, 1.0])[-4:].tolist()  # + s^2 s^3 (s-1)^3
-    [-1.0, 3.0, -3.0, 1.0]
+    >>> fam3 = PolynomialFamily.from_boundary([0, 0, 0, 0], [10, 0, 0, 0], free_coefficients=3)
+    >>> fam3.coefficients([0.0, 0.0, 1.0]).tolist()  # F0 = 0, plus s^2 s^3 (s-1)^3
+    [0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 3.0, -3.0, 1.0]
     """
 
     x0: float

@@ -134,7 +134,8 @@ def test_suite_file_has_enough_cases_of_every_kind() -> None:
     named = [c for c in suite.cases if c.kind == "named"]
     assert len(gen) >= 60 and len(named) >= 5
     assert {c.kind for c in gen} == set(KINDS)
-    assert suite.solvers == tuple(REGISTRY)
+    # p = 1 with every solver, p = 3 with the solvers that optimise several coefficients
+    assert suite.solvers == (*REGISTRY, "ipopt_p3", "socp_p3")
     counts = [len(c.scenario.obstacles) for c in gen]
     assert min(counts) == 0 and max(counts) >= 5
     # reproducible: the same seed gives the same scenarios
@@ -181,3 +182,54 @@ def test_summary_and_figures_from_records(tmp_path: Path) -> None:
     assert draw_alpha_line(axes[1, 0], prob, results)
     assert draw_solver_paths(axes[1, 1], prob, results)
     plt.close(fig)
+
+
+# a curved leg whose steering-rate limit (0.15 rad/s) no member of the one-parameter family meets,
+# while three free coefficients can (the p = 1 set is empty: interval proves it)
+RATE_BOUND = """
+name = "p-factor"
+solvers = ["interval", "socp"]
+free_coefficients = [1, 3]
+[[cases]]
+name = "tight-rate"
+[cases.robot]
+wheelbase = 1.0
+max_steer = 0.7
+max_steer_rate = 0.15
+[cases.planner]
+samples = 50
+sample_period = 1.0
+[cases.segment]
+start = [0.43879, 0.23971, 0.5]
+goal = [6.5, 1.0, 0.0]
+duration = 6.0
+start_steer = 0.03378
+"""
+
+
+def test_free_coefficients_are_a_factor_of_the_comparison() -> None:
+    from coverage_opt.experiments.comparison import iter_records, parse_label, solver_label
+
+    suite = parse_suite(__import__("tomllib").loads(RATE_BOUND))
+    # interval has p = 1 only: the labels are the p = 1 names, then NAME_p3
+    assert suite.solvers == ("interval", "socp", "socp_p3")
+    assert parse_label("socp_p3") == ("socp", 3) and solver_label("ipopt", 2) == "ipopt_p2"
+    with pytest.raises(ScenarioError, match="p = 1 only"):
+        parse_label("interval_p3")
+    with pytest.raises(ScenarioError, match="NAME_pP"):
+        parse_label("socp_px")
+    with pytest.raises(ScenarioError, match="free_coefficients"):
+        parse_suite({"free_coefficients": "3"})
+    records = list(iter_records(suite, dt=0.1))
+    by = {r["solver"]: r for r in records}
+    assert "free_coefficients" not in by["interval"] and by["socp_p3"]["free_coefficients"] == 3
+    # the closed form (and socp with p = 1) cannot start this leg; socp with p = 3 can
+    assert by["interval"]["first_status"] == "infeasible" and not by["interval"]["first_verified"]
+    assert not by["socp"]["first_verified"]
+    assert by["socp_p3"]["first_verified"] and len(by["socp_p3"]["first_coefficients"]) == 3
+    assert by["socp_p3"]["arrived"] and by["socp_p3"]["max_abs_u2"] <= 0.15
+    rows = {r["solver"]: r for r in summarize(records)["solvers"]}
+    assert rows["socp_p3"]["first_beyond_interval"] == 1
+    assert rows["socp"]["first_beyond_interval"] == 0
+    assert rows["socp_p3"]["free_coefficients"] == 3
+    assert "socp_p3" in format_summary(summarize(records))

@@ -15,7 +15,6 @@ from coverage_opt.motion.chained import PolynomialFamily, shift_polynomial
 from coverage_opt.motion.leg import plan_leg
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.types import Pose
-
 from tests.motion.test_chained import boundaries
 
 

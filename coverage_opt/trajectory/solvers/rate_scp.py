@@ -10,10 +10,12 @@ inside the trust region ``|alpha_k - a0_k| <= delta_k``, and **checks every answ
 exact sampled constraints** (:meth:`TrajectoryProblem.is_sample_feasible`): the linearised set
 is only approximately inside the true one, so an answer that fails the check is never used.
 :func:`sequential_rate` runs the sequence: from the answer of the restriction without rate rows
-(which violates the rate somewhere, else there is nothing to do), re-linearise at the latest
-point and halve the trust region after every failed check (restoration); from the first checked
-point, up to ``improve`` further steps that are kept only when they pass the check and lower the
-objective. Every trial is recorded.
+(which violates the rate somewhere, else there is nothing to do), **restoration**: re-linearise
+at the latest point and ask every violated sample to shed three quarters of its excess (while it
+is above 2 % of the limit; then to end 0.2 % inside it), halving the trust region when a step
+has no answer, until an answer passes the exact check (at most ``restore`` steps); then up to
+``improve`` steps with the plain linearised limit, kept only when they pass the check and lower
+the objective. Every trial is recorded.
 """
 
 from __future__ import annotations
@@ -29,6 +31,9 @@ from coverage_opt.types import FloatArray
 __all__ = ["rate_linearisation", "sequential_rate"]
 
 _STEP = 1e-20  # complex step, relative to 1 + |alpha_k|
+_SHRINK = 0.25  # restoration: the linearised excess allowed after a step, relative to before
+_COARSE = 0.02  # excess (relative to the limit) above which a step only shrinks it
+_INNER = 2e-3  # then aim this far inside the (tightened) limit
 
 
 def _u2(problem: TrajectoryProblem, alpha: Any) -> Any:
@@ -43,10 +48,11 @@ def _u2(problem: TrajectoryProblem, alpha: Any) -> Any:
 
 
 def rate_linearisation(
-    problem: TrajectoryProblem, a0: FloatArray
+    problem: TrajectoryProblem, a0: FloatArray, target: FloatArray | None = None
 ) -> tuple[FloatArray, FloatArray]:
     """Rows ``A alpha <= b`` (shape (2 k_r, p), (2 k_r,)) of the linearised rate limit at
-    ``a0``: ``u2(a0) + G (alpha - a0) <= r`` and ``>= -r``, ``r`` the tightened limit."""
+    ``a0``: ``u2(a0) + G (alpha - a0) <= r`` and ``>= -r``, ``r`` the tightened limit, or the
+    per-sample ``target`` instead of ``r`` (restoration)."""
     a0 = np.asarray(a0, dtype=float).reshape(-1)
     u0 = np.real(_u2(problem, a0))
     grad = np.empty((problem.n_rate, a0.size))
@@ -55,9 +61,17 @@ def rate_linearisation(
         shifted = a0.astype(complex)
         shifted[k] += 1j * h
         grad[:, k] = np.imag(_u2(problem, shifted)) / h
-    r = problem.rate_limit
+    r = problem.rate_limit if target is None else target
     ga0 = grad @ a0
     return np.concatenate([grad, -grad]), np.concatenate([r - u0 + ga0, r + u0 - ga0])
+
+
+def _targets(problem: TrajectoryProblem, a0: FloatArray) -> FloatArray:
+    """Restoration targets: a violated sample must shed 3/4 of its excess (linearised) while
+    the excess is above 2 % of the limit, then aim 0.2 % inside the limit."""
+    r = problem.rate_limit
+    excess = np.abs(np.real(_u2(problem, a0))) - r
+    return np.where(excess > _COARSE * r, r + _SHRINK * excess, r * (1.0 - _INNER))
 
 
 def sequential_rate(
@@ -66,7 +80,7 @@ def sequential_rate(
     start: FloatArray,
     delta: FloatArray,
     *,
-    restore: int = 8,
+    restore: int = 12,
     improve: int = 3,
     rtol: float = 1e-7,
 ) -> tuple[FloatArray | None, list[dict[str, Any]]]:
@@ -98,28 +112,31 @@ def sequential_rate(
     trials: list[dict[str, Any]] = []
     eye = np.eye(p)
 
-    def step(a0: FloatArray, width: FloatArray) -> FloatArray | None:
-        a_r, b_r = rate_linearisation(problem, a0)
+    def step(a0: FloatArray, width: FloatArray, target: FloatArray | None) -> FloatArray | None:
+        a_r, b_r = rate_linearisation(problem, a0, target)
         a_t = np.concatenate([eye, -eye])
         b_t = np.concatenate([a0 + width, -(a0 - width)])
         return solve(np.concatenate([a_r, a_t]), np.concatenate([b_r, b_t]), a0)
 
     found: FloatArray | None = None
     for k in range(restore):
-        ans = step(a_lin, delta)
+        # restoration: the linearised excess of every violated sample shrinks by 3/4 per step
+        # (a step asking for all of it at once is often infeasible in the trust region)
+        ans = step(a_lin, delta, _targets(problem, a_lin))
         ok = ans is not None and problem.is_sample_feasible(ans, rtol=rtol)
         trials.append({"phase": "restore", "step": k, "delta": delta.tolist(), "checked": ok})
         if ok:
             found = np.asarray(ans, dtype=float).reshape(p)
             break
-        if ans is not None:
+        if ans is None:
+            delta = 0.5 * delta
+        else:
             a_lin = np.asarray(ans, dtype=float).reshape(p)
-        delta = 0.5 * delta
     if found is None:
         return None, trials
     best, best_obj = found, problem.objective(found if p > 1 else float(found[0]))
     for k in range(improve):
-        ans = step(best, delta)
+        ans = step(best, delta, None)
         if ans is None or not problem.is_sample_feasible(ans, rtol=rtol):
             trials.append(
                 {"phase": "improve", "step": k, "delta": delta.tolist(), "checked": False}
