@@ -230,3 +230,26 @@ def test_robot_limits_and_values() -> None:
     assert (sc.segment.start_steer, sc.segment.goal_steer) == (0.1, -0.2)
     with pytest.raises(ScenarioError, match="segment.goal_steer"):
         parse_scenario(f"[segment]\nstart = [0,0,0]\ngoal = [4,0,0]\ngoal_steer = {math.pi / 2}")
+
+
+def test_steering_rate_default_and_explicit_no_limit() -> None:
+    assert parse_scenario("").vehicle.max_steer_rate == DEFAULT_MAX_STEER_RATE == 1.5
+    assert parse_scenario("[robot]\nmax_steer_rate = inf\n").vehicle.max_steer_rate is None
+    assert parse_scenario("[robot]\nmax_steer_rate = 0.8\n").vehicle.max_steer_rate == 0.8
+    cases = (("-1", "-1"), ("0", "0"), ("nan", "nan"), ("-inf", "-inf"), ('"fast"', "'fast'"))
+    for bad, shown in cases:
+        with pytest.raises(ScenarioError, match=f"robot.max_steer_rate: expected a number > 0 "
+                           rf"\[rad/s\], or inf for no limit, got {shown}"):
+            parse_scenario(f"[robot]\nmax_steer_rate = {bad}\n")
+
+
+def test_planner_free_coefficients_and_replan_objective() -> None:
+    sc = parse_scenario('[planner]\nfree_coefficients = 3\nreplan_objective = "index"\n')
+    assert sc.planner.free_coefficients == 3 and sc.planner.replan_objective == "index"
+    default = parse_scenario("").planner
+    assert default.free_coefficients == 1 and default.replan_objective == "track"
+    with pytest.raises(ScenarioError, match=r"planner.free_coefficients: expected an integer >= 1 "
+                       r"and <= 6, got 0"):
+        parse_scenario("[planner]\nfree_coefficients = 0\n")
+    with pytest.raises(ScenarioError, match="planner.replan_objective"):
+        parse_scenario('[planner]\nreplan_objective = "greedy"\n')

@@ -178,3 +178,10 @@ def test_execute_leg_passes_free_coefficients_and_goal_steer() -> None:
     assert out["reached"] and all(len(r["coefficients"]) == 2 for r in out["replans"])
     assert out["states"][-1, 3] == pytest.approx(0.1, abs=1e-9)
     assert np.max(np.abs(out["inputs"][:, 1])) <= LIMITED.max_steer_rate
+
+
+def test_replan_objective_is_checked() -> None:
+    with pytest.raises(InvalidParameterError, match="replan_objective must be one of"):
+        run_replanning(START, GOAL, LIMITED, replan_objective="greedy")
+    with pytest.raises(InvalidParameterError, match="warm_alpha"):
+        run_replanning(START, GOAL, LIMITED, options={"warm_alpha": [1.0]})
