@@ -136,7 +136,7 @@ class IpoptSolver:
             n_head = 3 + 3 * rows
         else:
             x = ca.SX.sym("x", p)
-            n_head = 1 + p * p + p * p + p + (2 + p) * rows
+            n_head = 1 + p + (2 + p) * rows
         n_par = n_head + (2 + 2 * p) * n_steer + (2 + (3 + 3 * p) * n_rate if n_rate else 0)
         par = ca.SX.sym("p", n_par)
         if p == 1:
@@ -148,21 +148,19 @@ class IpoptSolver:
             objective = q2 * alpha**2 + q1 * alpha
             clearance = g2 * x**2 + g1 * x + g0  # rows pre-scaled to x, >= 0
         else:
-            off = 1
-            t_mat = ca.reshape(par[off : off + p * p], p, p)
-            off += p * p
-            q_mat = ca.reshape(par[off : off + p * p], p, p)
-            off += p * p
-            q_vec = par[off : off + p]
-            off += p
+            # every linear piece arrives pre-multiplied by T (alpha = T x, see _scale), so the
+            # graph works in x directly: the index is s2 |x|^2 + cq.x
+            s2 = par[0]
+            cq = par[1 : 1 + p]
+            off = 1 + p
             e0 = par[off : off + rows]
             off += rows
             e_mat = ca.reshape(par[off : off + p * rows], rows, p)
             off += p * rows
             w2 = par[off : off + rows]
-            alpha = ca.mtimes(t_mat, x)
-            objective = ca.mtimes(alpha.T, ca.mtimes(q_mat, alpha)) + ca.dot(q_vec, alpha)
-            lat = e0 + ca.mtimes(e_mat, alpha)  # rows pre-scaled: (e / n)^2 - (w / n)^2
+            alpha = x
+            objective = s2 * ca.dot(x, x) + ca.dot(cq, x)
+            lat = e0 + ca.mtimes(e_mat, x)  # rows pre-scaled: (e / n)^2 - (w / n)^2
             clearance = lat**2 - w2
         off = n_head
         b1 = par[off : off + n_steer]
@@ -226,36 +224,35 @@ class IpoptSolver:
             head = [[scale, problem.q2, problem.q1], g2 / norm, g1 / norm, g0 / norm]
             n_clear = g0.size
         else:
-            t_mat = scale  # alpha = T x
+            t_mat = scale  # alpha = T x: every direction is passed as (direction @ T)
             e0 = problem.lateral0.reshape(-1)
             e_mat = problem.lateral1.reshape(-1, p)
             w = problem.half_width.reshape(-1)
             free = np.all(e_mat == 0.0, axis=1)  # alpha-independent rows: the stored g0
-            size = np.maximum(
-                np.maximum(np.abs(e0), w), np.max(np.abs(e_mat @ t_mat), axis=1)
-            )
+            e_t = e_mat @ t_mat
+            size = np.maximum(np.maximum(np.abs(e0), w), np.max(np.abs(e_t), axis=1))
             size = np.where(free, 1.0, np.maximum(size, 1e-150))
             # a free row's value is its g0 (graze rule): e0 = 0, w2 = -g0 (scaled)
             g0n = problem.g0.reshape(-1)
             gmax = np.maximum(np.abs(g0n), 1e-300)
             e0s = np.where(free, 0.0, e0 / size)
             w2s = np.where(free, -g0n / gmax, (w / size) ** 2)
-            e_s = np.where(free[:, None], 0.0, e_mat / size[:, None])
+            e_s = np.where(free[:, None], 0.0, e_t / size[:, None])
+            q_mat = np.asarray(problem.q_matrix)
             head = [
-                [1.0],
-                t_mat.T.ravel(),  # casadi reshapes column-major
-                np.asarray(problem.q_matrix).T.ravel(),
-                np.asarray(problem.q_vector),
+                [float(t_mat[:, 0] @ q_mat @ t_mat[:, 0])],  # sigma^2 (T^T Q T = sigma^2 I)
+                t_mat.T @ np.asarray(problem.q_vector),
                 e0s,
-                e_s.T.ravel(),
+                e_s.T.ravel(),  # casadi reshapes column-major
                 w2s,
             ]
             n_clear = e0.size
+        t_dirs = (lambda d: d) if p == 1 else (lambda d: d @ scale)
         steer = [
             problem.slope_base,
-            problem.slope_dirs.T.ravel(),
+            t_dirs(problem.slope_dirs).T.ravel(),
             problem.curv_base,
-            problem.curv_dirs.T.ravel(),
+            t_dirs(problem.curv_dirs).T.ravel(),
         ]
         rate: list[Any] = []
         if problem.n_rate:
@@ -267,7 +264,7 @@ class IpoptSolver:
                 dirs,
                 strict=True,
             ):
-                rate += [base, dirn.T.ravel()]
+                rate += [base, t_dirs(dirn).T.ravel()]
         params = np.concatenate([np.asarray(v, dtype=float).ravel() for v in head + steer + rate])
         k = problem.steer_bound
         hb = np.full(problem.n_steer, problem.heading_bound)
