@@ -106,6 +106,7 @@ untightened ``r`` densely). ``interval`` takes the exact feasible set per sample
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -168,6 +169,7 @@ def _frozen(arr: ArrayLike) -> FloatArray:
 
 
 _EMPTY = _frozen(np.empty(0))
+_EMPTY3 = _frozen(np.empty((3, 0)))
 
 
 @dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
@@ -254,11 +256,11 @@ class TrajectoryProblem:
         Relative rate guard: ``rate_limit = r (1 - rate_margin)``.
     rate_s : numpy.ndarray, shape (k_r,)
         Steering-rate abscissae (normalised; both leg ends included; empty without a limit).
-    rate_slope_base, rate_curv_base, rate_jerk_base : numpy.ndarray, shape (k_r,)
+    rate_base : numpy.ndarray, shape (3, k_r)
         First, second [1/m] and third [1/m^2] derivative of the ``alpha = 0`` member at
-        ``rate_s``.
-    rate_slope_dir, rate_curv_dir, rate_jerk_dir : numpy.ndarray, shape (k_r,) or (k_r, p)
-        Their directions.
+        ``rate_s`` (views: ``rate_slope_base``, ``rate_curv_base``, ``rate_jerk_base``).
+    rate_dir : numpy.ndarray, shape (3, k_r) or (3, k_r, p)
+        Their directions (views: ``rate_slope_dir``, ``rate_curv_dir``, ``rate_jerk_dir``).
     rate_limit : numpy.ndarray, shape (k_r,)
         Tightened limit on ``|u2|`` at the rate samples [rad/s].
     """
@@ -310,12 +312,8 @@ class TrajectoryProblem:
     max_steer_rate: float | None = None
     rate_margin: float = 0.0
     rate_s: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_slope_base: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_slope_dir: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_curv_base: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_curv_dir: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_jerk_base: FloatArray = field(default_factory=lambda: _EMPTY)
-    rate_jerk_dir: FloatArray = field(default_factory=lambda: _EMPTY)
+    rate_base: FloatArray = field(default_factory=lambda: _EMPTY3)
+    rate_dir: FloatArray = field(default_factory=lambda: _EMPTY3)
     rate_limit: FloatArray = field(default_factory=lambda: _EMPTY)
 
     def __post_init__(self) -> None:
@@ -375,13 +373,41 @@ class TrajectoryProblem:
         """``curv_dir`` with the coefficient axis last, shape (k, p)."""
         return self.curv_dir[:, None] if self.free_coefficients == 1 else self.curv_dir
 
+    @property
+    def rate_slope_base(self) -> FloatArray:
+        """First derivative of the ``alpha = 0`` member at the rate samples."""
+        return self.rate_base[0]
+
+    @property
+    def rate_curv_base(self) -> FloatArray:
+        """Second derivative of the ``alpha = 0`` member at the rate samples [1/m]."""
+        return self.rate_base[1]
+
+    @property
+    def rate_jerk_base(self) -> FloatArray:
+        """Third derivative of the ``alpha = 0`` member at the rate samples [1/m^2]."""
+        return self.rate_base[2]
+
+    @property
+    def rate_slope_dir(self) -> FloatArray:
+        """Direction(s) of the first derivative at the rate samples, (k_r,) or (k_r, p)."""
+        return self.rate_dir[0]
+
+    @property
+    def rate_curv_dir(self) -> FloatArray:
+        """Direction(s) of the second derivative at the rate samples [1/m]."""
+        return self.rate_dir[1]
+
+    @property
+    def rate_jerk_dir(self) -> FloatArray:
+        """Direction(s) of the third derivative at the rate samples [1/m^2]."""
+        return self.rate_dir[2]
+
     def rate_dirs(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The rate directions (first, second, third derivative) with the coefficient axis
         last, shape (k_r, p) each."""
-        out = (self.rate_slope_dir, self.rate_curv_dir, self.rate_jerk_dir)
-        if self.free_coefficients == 1:
-            return (out[0].reshape(-1, 1), out[1].reshape(-1, 1), out[2].reshape(-1, 1))
-        return out
+        d = self.rate_dir if self.free_coefficients > 1 else self.rate_dir[..., None]
+        return d[0], d[1], d[2]
 
     # ------------------------------------------------------------------ conversions
     def coefficient_vector(self, alpha: float | ArrayLike) -> FloatArray:
@@ -477,16 +503,10 @@ class TrajectoryProblem:
         ([-], [1/m], [1/m^2])."""
         a = self._scalar_or_vector(alpha)
         if self.free_coefficients == 1:
-            return (
-                self.rate_slope_base + a * self.rate_slope_dir,
-                self.rate_curv_base + a * self.rate_curv_dir,
-                self.rate_jerk_base + a * self.rate_jerk_dir,
-            )
-        return (
-            self.rate_slope_base + self.rate_slope_dir @ a,
-            self.rate_curv_base + self.rate_curv_dir @ a,
-            self.rate_jerk_base + self.rate_jerk_dir @ a,
-        )
+            f = self.rate_base + a * self.rate_dir
+        else:
+            f = self.rate_base + self.rate_dir @ a
+        return f[0], f[1], f[2]
 
     def steer_rates(self, alpha: float | ArrayLike) -> FloatArray:
         """Planned steering rate ``u2`` at the rate samples [rad/s] (empty without a limit)."""
@@ -714,20 +734,15 @@ def build_problem(
     rate = vehicle.max_steer_rate
     rate_fields: dict[str, Any] = {}
     if rate is not None:
-        r_s, r_m1, r_m2, r_m3, r_d1, r_d2, r_d3 = rate_grid(n_steer + 2, p)
-        scales = (length, length * length, length * length * length)
-        pieces = {}
-        for name, mat, dmat, sc in (
-            ("slope", r_m1, r_d1, scales[0]),
-            ("curv", r_m2, r_d2, scales[1]),
-            ("jerk", r_m3, r_d3, scales[2]),
-        ):
-            pieces[f"rate_{name}_base"] = _ro(mat @ base / sc)
-            pieces[f"rate_{name}_dir"] = _ro((dmat[:, 0] if p == 1 else dmat) / sc)
+        r_s, r_mats, r_dirs, r_pow = rate_grid(n_steer + 2, p)
+        # F^(j) in z1 = (d^j/ds^j) / L^j: one scale per row of the (3, k_r) stack
+        scale = (1.0 / length) ** r_pow
+        r_dir = r_dirs * (scale if p == 1 else scale[..., None])
         rate_fields = dict(
             rate_s=r_s,
-            rate_limit=_ro(np.full(r_s.size, rate * (1.0 - rate_margin))),
-            **pieces,
+            rate_base=_ro(r_mats @ base * scale),
+            rate_dir=_ro(r_dir),
+            rate_limit=_rate_limit(r_s.size, rate, rate_margin),
         )
 
     return TrajectoryProblem(
@@ -779,6 +794,12 @@ def build_problem(
         rate_margin=rate_margin,
         **rate_fields,
     )
+
+
+@functools.lru_cache(maxsize=32)
+def _rate_limit(n_rate: int, rate: float, margin: float) -> FloatArray:
+    """The tightened limit per rate sample (read-only, cached)."""
+    return _frozen(np.full(n_rate, rate * (1.0 - margin)))
 
 
 def _ro(arr: np.ndarray) -> np.ndarray:

@@ -105,15 +105,19 @@ def steer_directions(n_steer: int, p: int) -> tuple[FloatArray, FloatArray]:
 @functools.lru_cache(maxsize=32)
 def rate_grid(n_rate: int, p: int) -> tuple[FloatArray, ...]:
     """Steering-rate abscissae ``s = linspace(0, 1, n_rate)`` (both leg ends included) and
-    the matrices of the first three s-derivatives.
+    the matrices of the first three s-derivatives, stacked.
 
-    Returns ``(s, m1, m2, m3, d1, d2, d3)``: ``m_j @ base`` (``m_j`` of shape
-    ``(n_rate, 7)``) is the ``j``-th s-derivative of a 7-coefficient base polynomial at ``s``,
-    ``d_j`` (shape ``(n_rate, p)``) those of the ``p`` directions.
+    Returns ``(s, mats, dirs, powers)``: ``mats @ base`` (``mats`` of shape ``(3, n_rate, 7)``)
+    are the first three s-derivatives of a 7-coefficient base polynomial at ``s``, ``dirs``
+    (shape ``(3, n_rate)`` for ``p = 1``, ``(3, n_rate, p)`` otherwise) those of the
+    directions, ``powers`` (shape ``(3, 1)``) the derivative orders (the z1-derivatives are the
+    s-derivatives over ``D^order``).
     """
     s = np.linspace(0.0, 1.0, n_rate)
     dirs = PolynomialFamily.from_boundary([0, 0, 0, 0], [1, 0, 0, 0], p).directions
     deg = dirs.shape[1] - 1
-    base_m = [_power_derivatives(s, 6, k) for k in (1, 2, 3)]
-    dir_m = [_power_derivatives(s, deg, k) @ dirs.T for k in (1, 2, 3)]
-    return tuple(_frozen(a) for a in (s, *base_m, *dir_m))
+    mats = np.stack([_power_derivatives(s, 6, k) for k in (1, 2, 3)])
+    dmat = np.stack([_power_derivatives(s, deg, k) @ dirs.T for k in (1, 2, 3)])
+    if p == 1:
+        dmat = dmat[..., 0]
+    return _frozen(s), _frozen(mats), _frozen(dmat), _frozen(np.array([[1.0], [2.0], [3.0]]))
