@@ -13,7 +13,10 @@ driven with re-planning every ``Ts``, every plan and fallback recorded) or, for 
 Modules:
 
 * :mod:`.obstacles` -- :class:`Obstacle`: piecewise-constant velocity schedules, measurement;
-* :mod:`.problem` -- :class:`MeasuredObstacle`, :class:`TrajectoryProblem`, :func:`build_problem`;
+* :mod:`.problem` -- :class:`TrajectoryProblem`, :func:`build_problem` (any number ``p`` of free
+  coefficients, the steering-rate rows, the tracking objective of a re-plan), with the rows
+  of :mod:`.clearance` and :mod:`.steering` and the inputs of :mod:`.inputs`
+  (:class:`MeasuredObstacle`, :class:`ReferencePath`);
 * :mod:`.result` -- :class:`SolverResult`, :class:`SolverStatus`;
 * :mod:`.solvers` -- the ``a6`` solvers and their registry (:func:`get_solver`);
 * :mod:`.verify` -- the independent verifier (:func:`verify`, :func:`verify_result`);
@@ -41,7 +44,12 @@ from coverage_opt.trajectory.escape import (
 )
 from coverage_opt.trajectory.measure import measure_obstacles
 from coverage_opt.trajectory.obstacles import Obstacle
-from coverage_opt.trajectory.problem import MeasuredObstacle, TrajectoryProblem, build_problem
+from coverage_opt.trajectory.problem import (
+    MeasuredObstacle,
+    ReferencePath,
+    TrajectoryProblem,
+    build_problem,
+)
 from coverage_opt.trajectory.records import FallbackRecord, ReplanRecord, ReplanRun, StepRecord
 from coverage_opt.trajectory.replan import execute_leg, run_replanning
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
@@ -52,6 +60,7 @@ from coverage_opt.trajectory.verify import Verification, verify, verify_result
 __all__ = [
     "Obstacle",
     "MeasuredObstacle",
+    "ReferencePath",
     "TrajectoryProblem",
     "build_problem",
     "SolverResult",
