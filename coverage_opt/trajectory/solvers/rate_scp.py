@@ -92,8 +92,10 @@ def sequential_rate(
     solve : callable
         ``solve(A, b, a_lin)`` -> the restriction's answer with the extra rows ``A alpha <= b``
         (the steering tangent taken at ``a_lin``), or ``None`` when it has none.
-    start : numpy.ndarray, shape (p,)
-        The first linearisation point (the restriction's answer without rate rows).
+    start : numpy.ndarray, shape (p,) or (n, p)
+        The first linearisation point (the restriction's answer without rate rows), or
+        several, tried in turn until one restores feasibility (e.g. also the minimiser of a
+        tracking objective: the plan being driven, which met the rate already).
     delta : numpy.ndarray, shape (p,)
         The first trust-region half widths.
     restore, improve : int
@@ -107,8 +109,8 @@ def sequential_rate(
         The checked point (``None`` if restoration failed) and one record per trial.
     """
     p = problem.free_coefficients
-    a_lin = np.asarray(start, dtype=float).reshape(p)
-    delta = np.asarray(delta, dtype=float).reshape(p).copy()
+    starts = np.asarray(start, dtype=float).reshape(-1, p)
+    delta0 = np.asarray(delta, dtype=float).reshape(p).copy()
     trials: list[dict[str, Any]] = []
     eye = np.eye(p)
 
@@ -119,7 +121,9 @@ def sequential_rate(
         return solve(np.concatenate([a_r, a_t]), np.concatenate([b_r, b_t]), a0)
 
     found: FloatArray | None = None
-    for k in range(restore):
+    for k in range(restore * len(starts)):
+        if k % restore == 0:  # (next) start
+            a_lin, delta = starts[k // restore].copy(), delta0.copy()
         # restoration: the linearised excess of every violated sample shrinks by 3/4 per step
         # (a step asking for all of it at once is often infeasible in the trust region)
         ans = step(a_lin, delta, _targets(problem, a_lin))

@@ -580,8 +580,9 @@ class SocpSolver:
         if problem.n_rate and not problem.is_sample_feasible(best_alpha, rtol=rtol):
             # steering rate: linearised in a trust region around the answer, every answer
             # checked exactly (rate_scp); the relaxation (no rate rows) stays a lower bound
+            warm = None if opts["warm_a6"] is None else problem.alpha_from_a6(opts["warm_a6"])
             found, trials = self._rate_phase(
-                problem, c, s, sd, best_alpha, settings, deadline, rtol, kappa, x_star
+                problem, c, s, sd, best_alpha, settings, deadline, rtol, kappa, x_star, warm
             )
             details["rate_trials"] = trials
             iterations += sum(t.get("iterations", 0) for t in trials)
@@ -623,9 +624,13 @@ class SocpSolver:
             self._qp_cache[n_rows] = qp
         return qp
 
-    def _rate_phase(self, problem, c, s, sides, start, settings, deadline, rtol, kappa, x_star):
+    def _rate_phase(
+        self, problem, c, s, sides, start, settings, deadline, rtol, kappa, x_star, warm=None
+    ):
         """Steering rate by :func:`~.rate_scp.sequential_rate` on the restriction with the
-        given sides; returns ``(alpha or None, trials)``."""
+        given sides, from ``start``, then ``alpha_star`` and the warm start (a tracking
+        objective's minimiser is the plan being driven, which met the rate); returns
+        ``(alpha or None, trials)``."""
         a_c, b_c = self._side_rows(problem, c, s, sides)
         a_h, b_h = self._heading_rows(problem, c, s)
         n_extra = 2 * problem.n_rate + 2
@@ -651,8 +656,9 @@ class SocpSolver:
             alpha = c + s * float(y)
             return np.array([alpha]) if math.isfinite(alpha) else None
 
+        starts = [start] + [a for a in (problem.alpha_star, warm) if a is not None and a != start]
         found, trials = sequential_rate(
-            problem, solve_with, np.array([start]), np.array([0.25 * s]), rtol=rtol
+            problem, solve_with, np.array(starts)[:, None], np.array([0.25 * s]), rtol=rtol
         )
         for trial, call in zip(trials, calls, strict=False):
             trial.update(call)

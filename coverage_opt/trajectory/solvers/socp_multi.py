@@ -412,7 +412,12 @@ def solve_multi(
             return alpha
 
         width = np.abs(t_mat) @ np.full(p, 0.25)
-        found, trials = sequential_rate(problem, with_rows, best_alpha, width, rtol=rtol)
+        # from the answer, then coef_star and the warm start (a tracking objective's
+        # minimiser is the plan being driven, which met the rate)
+        starts = [best_alpha, c]
+        if opts["warm_alpha"] is not None:
+            starts.append(problem.coefficient_vector(opts["warm_alpha"]))
+        found, trials = sequential_rate(problem, with_rows, np.array(starts), width, rtol=rtol)
         details["rate_trials"] = trials
         if found is None:
             details["proven"] = False
