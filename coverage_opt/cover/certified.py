@@ -6,7 +6,10 @@ Centres outside Ω are then, by default (``outside="project"``), *moved into Ω*
 waypoints stay reachable: each moved disk must still cover its own Voronoi piece
 ``cell_i ∩ Ω`` (checked exactly on the piece's vertices), so the cover stays complete; where no
 point of Ω can do that (non-convex Ω), the piece is split or a disk is added at the
-certificate's witness. ``outside="allow"`` keeps them where they are. Finally redundant disks
+certificate's witness. ``outside="allow"`` keeps them where they are. With ``inset=d > 0`` the centres are kept at
+least ``d`` inside Ω instead (moved into the eroded region ``Ω ⊖ D(d)``, see
+:class:`InsetTarget`), so that a car-like robot driving through them can stay inside Ω; the disks
+must still cover all of Ω, and the certificate proves it. Finally redundant disks
 are removed in rounds (see :func:`prune`) while an exact local certificate proves the remaining
 disks still cover Ω. The result is complete by construction and by the final certificate.
 
@@ -34,9 +37,11 @@ from coverage_opt.cover.paper import paper_lattice, paper_pattern
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray, IntArray
+from coverage_opt.validate import nonnegative
 
 __all__ = [
     "Outside",
+    "InsetTarget",
     "check_outside",
     "polygonal",
     "prune",
@@ -66,6 +71,60 @@ def polygonal(geom: Any) -> Any:
 
 def _vertices(geom: Any) -> FloatArray:
     return shapely.get_coordinates(shapely.get_rings(shapely.get_parts(geom)))
+
+
+class InsetTarget:
+    """Where moved centres may go: the points of Ω at least ``inset`` from its boundary.
+
+    The eroded region ``Ω ⊖ D(inset)`` is shapely's negative buffer of the polygon (round
+    joins, ``quad_segs = 16``: around reflex vertices the arcs are inscribed chords, so a point
+    there may be closer to ∂Ω than ``inset`` by at most ``inset (1 - cos(pi/64))``, 0.12 %). It
+    may be empty or have several parts (necks narrower than ``2 inset`` vanish). The methods
+    are the two :class:`~coverage_opt.cover.region.Region` queries the mover needs.
+
+    Parameters
+    ----------
+    region : Region
+    inset : float
+        Distance [m], ``> 0``.
+    """
+
+    def __init__(self, region: Region, inset: float) -> None:
+        self.region = region
+        self.inset = float(inset)
+        eroded = region.polygon.buffer(-self.inset, quad_segs=16)
+        self.polygon = polygonal(eroded)
+        if self.polygon is not None:
+            shapely.prepare(self.polygon)
+
+    @property
+    def is_empty(self) -> bool:
+        """Whether no point of Ω is ``inset`` away from its boundary."""
+        return self.polygon is None
+
+    def contains(self, points: Any) -> np.ndarray:
+        """Whether each point ``(k, 2)`` lies in the eroded region (closed)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if self.polygon is None:
+            return np.zeros(len(pts), dtype=bool)
+        return shapely.intersects_xy(self.polygon, pts[:, 0], pts[:, 1])
+
+    def nearest_points(self, points: Any) -> FloatArray:
+        """The nearest point of the eroded region to each point, shape ``(k, 2)`` [m].
+
+        Rounding may leave a projected point outside the eroded set by ~1e-15 m; it is then
+        still ``inset`` inside Ω up to that rounding. An empty eroded region gives the nearest
+        points of Ω itself.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if self.polygon is None:
+            return self.region.nearest_points(pts)
+        out = pts.copy()
+        outside = ~self.contains(pts)
+        if np.any(outside):
+            lines = shapely.shortest_line(self.polygon, shapely.points(pts[outside]))
+            out[outside] = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0, :]
+        return out
 
 
 # ---------------------------------------------------------------------- pruning
@@ -147,9 +206,17 @@ def _redundant(
 
 # ---------------------------------------------------------------------- moving centres into Ω
 def move_inside(
-    region: Region, centers: FloatArray, lattice: IntArray, radius: float
+    region: Region,
+    centers: FloatArray,
+    lattice: IntArray,
+    radius: float,
+    target: InsetTarget | None = None,
 ) -> tuple[FloatArray, IntArray, dict[str, int]]:
     """Move the centres outside Ω into Ω, keeping a complete cover complete.
+
+    With ``target`` (an :class:`InsetTarget`) every centre outside the *eroded* region is moved
+    into it instead, by the same rules with the eroded region in place of Ω (the pieces
+    ``S_i`` are still those of Ω: the disks must cover all of Ω).
 
     For a centre ``p_i`` outside Ω with Voronoi piece ``S_i = cell_i ∩ Ω`` (the points it is
     responsible for), the new centre ``c`` must lie in Ω and satisfy ``||c - v|| <= R_c`` for
@@ -170,7 +237,8 @@ def move_inside(
     """
     centers = np.asarray(centers, dtype=float)
     lattice = np.asarray(lattice, dtype=np.int64)
-    outside = ~region.contains(centers)
+    goal: Region | InsetTarget = region if target is None else target
+    outside = ~goal.contains(centers)
     stats = {"moved": 0, "split": 0, "dropped": 0, "unresolved": 0}
     if not np.any(outside):
         return centers, lattice, stats
@@ -187,10 +255,10 @@ def move_inside(
             stats["dropped"] += 1
             alive[i] = False
             continue
-        c = _covering_point(region, piece, centers[i], limit)
+        c = _covering_point(goal, piece, centers[i], limit)
         if c is None:
             # the nearest point of Ω, if it covers the piece together with the other disks
-            near = region.nearest_points(centers[i][None, :])[0]
+            near = goal.nearest_points(centers[i][None, :])[0]
             others = [j for j in tree.query_ball_point(centers[i], 3.0 * radius)
                       if j != i and alive[j]]
             pool = np.concatenate([near[None, :], current[others], *[e[None] for e in extra_c]])
@@ -204,10 +272,10 @@ def move_inside(
         stats["split"] += 1
         alive[i] = False
         for part in shapely.get_parts(piece):
-            c = _covering_point(region, part, centers[i], limit)
+            c = _covering_point(goal, part, centers[i], limit)
             if c is None:
                 # best effort (nearest point to the part's centroid); the caller repairs
-                c = region.nearest_points(np.asarray(part.centroid.coords))[0]
+                c = goal.nearest_points(np.asarray(part.centroid.coords))[0]
                 stats["unresolved"] += 1
             extra_c.append(c)
     out_c = np.concatenate([current[alive], np.asarray(extra_c).reshape(-1, 2)])
@@ -216,12 +284,17 @@ def move_inside(
     return out_c, out_l[idx], stats
 
 
-def _covering_point(region: Region, piece: Any, p: FloatArray, limit: float) -> FloatArray | None:
-    """A point of Ω within ``limit`` of every vertex of ``piece``, as near ``p`` as found."""
+def _covering_point(
+    region: Region | InsetTarget, piece: Any, p: FloatArray, limit: float
+) -> FloatArray | None:
+    """A point of Ω (or of the eroded region) within ``limit`` of every vertex of ``piece``,
+    as near ``p`` as found."""
     verts = _vertices(piece)
     c = region.nearest_points(p[None, :])[0]
     if np.max(np.hypot(*(verts - c).T)) <= limit:
         return c
+    if region.polygon is None:  # an empty eroded region
+        return None
     # Ω ∩ intersection of the vertex disks (inscribed polygons: a feasible point stays feasible)
     uniq = np.unique(verts, axis=0)
     disks = shapely.buffer(shapely.points(uniq), limit * math.cos(math.pi / 256), quad_segs=64)
@@ -238,9 +311,19 @@ def _covering_point(region: Region, piece: Any, p: FloatArray, limit: float) -> 
 
 
 def repair(
-    region: Region, centers: FloatArray, lattice: IntArray, radius: float, max_added: int
+    region: Region,
+    centers: FloatArray,
+    lattice: IntArray,
+    radius: float,
+    max_added: int,
+    target: InsetTarget | None = None,
 ) -> tuple[FloatArray, IntArray, int]:
-    """Add centres at the certificate's witness until the cover is complete (all in Ω)."""
+    """Add centres at the certificate's witness until the cover is complete (all in Ω).
+
+    With ``target`` the new centre is the witness's nearest point of the eroded region when
+    that covers the witness, otherwise the nearest point of Ω (a centre closer to ∂Ω than the
+    inset: the cover's ``info["inset_short"]`` counts them).
+    """
     added = 0
     while True:
         cert = certify(region, centers, radius, area=False)
@@ -249,6 +332,10 @@ def repair(
         if added >= max_added:
             return centers, lattice, added
         w = region.nearest_points(cert.witness[None, :])
+        if target is not None:
+            wi = target.nearest_points(cert.witness[None, :])
+            if float(np.hypot(*(wi[0] - cert.witness))) <= radius:
+                w = wi
         centers = np.concatenate([centers, w])
         lattice = np.concatenate([lattice, [[NOT_ON_LATTICE, NOT_ON_LATTICE]]])
         added += 1
@@ -263,6 +350,7 @@ def cover_certified(
     outside: Outside = "project",
     prune_disks: bool = True,
     max_points: int = MAX_LATTICE_POINTS,
+    inset: float = 0.0,
 ) -> DiskCover:
     """The ``certified`` mode: a complete cover from the paper's pattern, pruned.
 
@@ -279,12 +367,20 @@ def cover_certified(
         Remove redundant disks (:func:`prune`).
     max_points : int
         Largest ``n m`` of the pattern (:data:`~coverage_opt.cover.lattice.MAX_LATTICE_POINTS`).
+    inset : float
+        Keep the centres at least this far inside Ω [m] (``outside="project"`` only; default 0:
+        centres may lie on ∂Ω). Centres closer to ∂Ω are moved into the eroded region
+        (:class:`InsetTarget`); where it cannot cover a piece of Ω (necks narrower than
+        ``2 inset``), a centre nearer ∂Ω is used and counted in ``info["inset_short"]``. The
+        disks cover all of Ω either way (certificate).
 
     Returns
     -------
     DiskCover
         ``mode="certified"``; ``info`` holds ``lattice_count`` (n m), ``intersecting`` (disks
-        meeting Ω), ``moved``/``split``/``dropped``/``repaired`` and ``pruned``.
+        meeting Ω), ``moved``/``split``/``dropped``/``repaired``, ``pruned``, ``inset`` [m] and
+        ``inset_short`` (centres closer than ``inset`` to ∂Ω, boundary distance below
+        ``inset`` by more than 0.2 %).
 
     Examples
     --------
@@ -294,6 +390,13 @@ def cover_certified(
     (True, True, True)
     """
     check_outside(outside)
+    inset = nonnegative(inset, "inset", unit="m")
+    if inset > 0.0 and outside != "project":
+        raise InvalidParameterError(
+            f"inset = {inset:g} m needs outside='project' (centres moved inside), got "
+            f"outside={outside!r}"
+        )
+    target = InsetTarget(region, inset) if inset > 0.0 else None
     t0 = time.perf_counter()
     if rect is None:
         rect = min_area_rectangle(region)
@@ -308,9 +411,12 @@ def cover_certified(
         "intersecting": int(len(centers)),
     }
     centers, lattice, info["pruned"], stats, info["repaired"] = _complete_and_prune(
-        region, centers, lattice, radius, outside, prune_disks
+        region, centers, lattice, radius, outside, prune_disks, target
     )
     info.update(stats)
+    info["inset"] = inset
+    short = region.distance_to_boundary(centers) < inset * (1.0 - 2e-3) if inset > 0 else []
+    info["inset_short"] = int(np.count_nonzero(short))
     cert = certify(region, centers, radius)
     info["seconds"] = time.perf_counter() - t0
     return DiskCover(
@@ -326,16 +432,20 @@ def _complete_and_prune(
     radius: float,
     outside: str,
     prune_disks: bool,
+    target: InsetTarget | None = None,
 ) -> tuple[FloatArray, IntArray, int, dict[str, int], int]:
-    """Prune a complete cover, move outside centres into Ω (re-certified), prune again."""
+    """Prune a complete cover, move outside centres into Ω (or the eroded ``target``,
+    re-certified), prune again."""
     pruned = 0
     if prune_disks:
         centers, lattice, pruned = prune(region, centers, lattice, radius)
     stats = {"moved": 0, "split": 0, "dropped": 0, "unresolved": 0}
     repaired = 0
     if outside == "project":
-        centers, lattice, stats = move_inside(region, centers, lattice, radius)
-        centers, lattice, repaired = repair(region, centers, lattice, radius, len(centers) + 10)
+        centers, lattice, stats = move_inside(region, centers, lattice, radius, target)
+        centers, lattice, repaired = repair(
+            region, centers, lattice, radius, len(centers) + 10, target
+        )
         if prune_disks and (stats["moved"] or repaired):
             centers, lattice, more = prune(region, centers, lattice, radius)
             pruned += more
