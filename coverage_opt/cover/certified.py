@@ -6,8 +6,8 @@ Centres outside Ω are then, by default (``outside="project"``), *moved into Ω*
 waypoints stay reachable: each moved disk must still cover its own Voronoi piece
 ``cell_i ∩ Ω`` (checked exactly on the piece's vertices), so the cover stays complete; where no
 point of Ω can do that (non-convex Ω), the piece is split or a disk is added at the
-certificate's witness. ``outside="allow"`` keeps them where they are. With ``inset=d > 0`` the centres are kept at
-least ``d`` inside Ω instead (moved into the eroded region ``Ω ⊖ D(d)``, see
+certificate's witness. ``outside="allow"`` keeps them where they are. With ``inset=d > 0``
+the centres are kept at least ``d`` inside Ω instead (moved into the eroded region ``Ω ⊖ D(d)``, see
 :class:`InsetTarget`), so that a car-like robot driving through them can stay inside Ω; the disks
 must still cover all of Ω, and the certificate proves it. Finally redundant disks
 are removed in rounds (see :func:`prune`) while an exact local certificate proves the remaining

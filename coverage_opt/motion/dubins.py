@@ -18,7 +18,14 @@ from dataclasses import dataclass
 from coverage_opt.types import Pose
 from coverage_opt.validate import positive
 
-__all__ = ["DubinsPath", "dubins_path", "dubins_end", "dubins_waypoints"]
+__all__ = [
+    "DubinsPath",
+    "dubins_path",
+    "dubins_paths",
+    "dubins_end",
+    "dubins_waypoints",
+    "dubins_sample",
+]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -121,6 +128,54 @@ def _candidates(d: float, a: float, b: float) -> list[tuple[str, tuple[float, fl
         p = _mod(_TWO_PI - math.acos(tmp))
         t = _mod(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
         out.append(("LRL", (t, p, _mod(_mod(b) - a - t + p))))
+    return out
+
+
+def dubins_paths(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> list[DubinsPath]:
+    """Every Dubins word joining ``start`` to ``goal`` with radius ``radius``, shortest first.
+
+    The same candidates :func:`dubins_path` chooses from (each integrated and kept only if it
+    ends at ``goal`` within ``tol`` relative to ``radius``); callers with further constraints
+    (e.g. staying inside a region) pick among them.
+
+    Examples
+    --------
+    >>> ps = dubins_paths(Pose(0.0, 0.0, 0.0), Pose(10.0, 0.0, 0.0), 1.0)
+    >>> ps[0].word[1], len(ps) >= 2, ps[0].length <= ps[-1].length
+    ('S', True, True)
+    """
+    radius = positive(radius, "radius", unit="m")
+    dx, dy = goal.x - start.x, goal.y - start.y
+    d = math.hypot(dx, dy) / radius
+    if d <= 1e-9 and abs(math.remainder(goal.theta - start.theta, _TWO_PI)) <= 1e-9:
+        return [DubinsPath(start, radius, "LSL", (0.0, 0.0, 0.0))]
+    phi = math.atan2(dy, dx) if d > 0 else 0.0
+    a, b = _mod(start.theta - phi), _mod(goal.theta - phi)
+    out = []
+    for word, lengths in _candidates(d, a, b):
+        cand = DubinsPath(start, radius, word, lengths)
+        end = dubins_end(cand)
+        err = math.hypot(end.x - goal.x, end.y - goal.y) / radius
+        err += abs(math.remainder(end.theta - goal.theta, _TWO_PI))
+        if err <= tol:
+            out.append(cand)
+    out.sort(key=lambda p: p.length)
+    return out
+
+
+def dubins_sample(path: DubinsPath, step: float) -> list[Pose]:
+    """Poses along a Dubins path at most ``step`` [m] apart, both ends included."""
+    step = positive(step, "step", unit="m")
+    out = [path.start]
+    pose = (path.start.x, path.start.y, path.start.theta)
+    for kind, length in zip(path.word, path.lengths, strict=True):
+        if length <= 0.0:
+            continue
+        n = max(1, int(math.ceil(length * path.radius / step)))
+        for k in range(1, n + 1):
+            x, y, th = _step(pose, kind, length * k / n, path.radius)
+            out.append(Pose(x, y, th))
+        pose = _step(pose, kind, length, path.radius)
     return out
 
 

@@ -1,0 +1,811 @@
+"""Waypoint states chosen over the whole route: heading and steering angle at every waypoint.
+
+A patrol leg joins two full boundary states ``(x, y, theta, phi)``; the leg before a waypoint
+and the leg after it share that state, so the steering angle (the curvature ``tan(phi) / l`` of
+the rear-axle path) is continuous along the route. The seed fixes ``theta`` to the bisector of
+the two legs and ``phi = 0`` (``waypoint_states = "paper"``): the curvature must fall to zero and
+rise again at every waypoint, which roughly doubles the peak curvature and steering rate
+(method notes §8b). :func:`route_states` (``"smooth"``) chooses every ``(theta_i, phi_i)`` before
+driving, for the whole route at once:
+
+* **Legs** are evaluated by :func:`~coverage_opt.motion.route_eval.evaluate_legs` (the
+  ``alpha*`` member of the planner's index at the nominal-speed time law: steering, steering
+  rate, chart, guide point against ``Omega``).
+* **Cost.** Bending energy ``integral kappa^2 ds`` of each leg's rear-axle path [1/m], plus
+  ``PENALTY * (1 + violation)`` for a leg that breaks a limit (with the context's reserve), so
+  that a least-bad answer always exists and is reported as infeasible.
+* **Search.** Dynamic programming (Viterbi, :func:`viterbi`) over candidate ``(theta, phi)``
+  per waypoint: a 5 x 5 grid around a guess (the given headings, e.g. the paper's bisectors, and
+  the steering of the circle through the previous, current and next waypoint), then finer
+  grids around the previous optimum (iterative dynamic programming, :data:`SCHEDULE`). Every
+  candidate pair of a leg is evaluated in one vectorised call.
+* **Via poses.** A leg that is still infeasible (e.g. a 120 degree zig-zag of the spiral at
+  ``R_c`` near the turning radius) gets intermediate poses along a Dubins path between its end
+  states (radius ``k`` turning radii, ``k`` in :data:`VIA_RADII`, pieces of at most 60 degrees,
+  the shortest of the six words whose samples stay in ``Omega``), and the states of a window
+  around it are searched again. Via poses are sub-goals of the patrol (``waypoint == -1``),
+  not patrol waypoints.
+* **Check.** The chosen states are re-checked densely against the full limits and the exact
+  distance to ``Omega`` (:func:`~coverage_opt.motion.route_eval.check_legs`):
+  :attr:`RouteStates.legs`, :attr:`RouteStates.feasible`.
+
+:func:`connect` joins an arbitrary robot state (after a skip, from the start pose) to a
+waypoint state the same way: the direct leg if it is feasible, else via poses along Dubins
+paths of growing radius, states by the same search. The states do not depend on the ``a6``
+solver.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.dubins import dubins_paths, dubins_sample, dubins_waypoints
+from coverage_opt.motion.route_eval import (
+    LegChecks,
+    RouteContext,
+    as_route,
+    check_legs,
+    evaluate_legs,
+    wrap,
+)
+from coverage_opt.types import FloatArray, IntArray, Pose
+from coverage_opt.validate import finite_array
+
+__all__ = [
+    "WaypointStates",
+    "WAYPOINT_STATES",
+    "PENALTY",
+    "CUSP",
+    "FLIP",
+    "SCHEDULE",
+    "REPAIR_SCHEDULE",
+    "VIA_RADII",
+    "RouteStates",
+    "Connection",
+    "route_states",
+    "connect",
+    "viterbi",
+]
+
+WaypointStates = Literal["smooth", "paper"]
+WAYPOINT_STATES: tuple[str, ...] = ("smooth", "paper")
+"""``"smooth"``: states chosen by :func:`route_states`; ``"paper"``: the given (bisector)
+headings and zero steering, the seed's waypoints, for the reproduction."""
+
+PENALTY = 1.0e3
+"""Cost of a leg that breaks a limit, once plus per unit of normalised violation [1/m]."""
+
+CUSP = 5.0
+"""Cost of a gear change (a stop) at a waypoint chosen by the search [1/m]."""
+
+FLIP = 5.0
+"""Cost of driving a leg in the other gear than the patrol gives [1/m]."""
+
+SCHEDULE: tuple[tuple[int, float, int, float], ...] = (
+    (1, 0.30, 1, 0.35),
+    (1, 0.20, 1, 0.25),
+    (1, 0.12, 1, 0.15),
+    (1, 0.06, 1, 0.08),
+    (1, 0.03, 1, 0.04),
+    (1, 0.015, 1, 0.02),
+    (1, 0.008, 1, 0.01),
+)
+"""Passes of the search: (heading half-width in steps, heading step [rad], steering half-width,
+steering step [x max_steer]); a pass searches the grid ``(2 w_t + 1) x (2 w_p + 1)`` around
+the previous optimum (3 x 3 grids: measured on the built-in field's patrols, as good as 5 x 5
+grids in the bending energy and the infeasible legs left, at a third of the time)."""
+
+REPAIR_SCHEDULE: tuple[tuple[int, float, int, float], ...] = (
+    (4, math.pi / 4, 1, 0.35),
+) + SCHEDULE[1:]
+"""Passes of the search around an infeasible leg: every heading first (steps of 45 degrees)."""
+
+VIA_RADII: tuple[float, ...] = (1.25, 1.6, 2.0)
+"""Radii of the Dubins paths tried for via poses, in minimum turning radii, in this order."""
+
+_CHUNK = 150_000  # candidate pairs x samples evaluated per call
+_WINDOW = 2  # waypoints on each side of an infeasible leg searched again with its via poses
+_ROUNDS = 2  # rounds of repairs of infeasible legs
+_MAX_REPAIRS = 24  # legs repaired per round at most (bounds the time on hopeless routes)
+
+
+# ====================================================================== results
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
+class RouteStates:
+    """Waypoint states of a route (:func:`route_states`).
+
+    Attributes
+    ----------
+    mode : {"smooth", "paper"}
+    points : numpy.ndarray, shape (M', 2)
+        The driven points [m]: the route's waypoints and any via poses, in driving order.
+    gears : numpy.ndarray of int, shape (M' - 1,)
+        ``+1`` forward, ``-1`` reverse per leg.
+    waypoint : numpy.ndarray of int, shape (M',)
+        Index of each point in the input route, ``-1`` for a via pose.
+    theta, phi : numpy.ndarray, shape (M',)
+        Heading and steering angle of the (real) robot at every point [rad].
+    legs : LegChecks
+        The legs between them, checked densely against the full limits.
+    feasible : bool
+        Every leg feasible.
+    infeasible_legs : tuple of int
+        Indices (into ``points``) of the legs that break a limit.
+    cost : float
+        Sum of the legs' bending energies [1/m].
+    seconds : float
+        Wall time of search and check [s].
+    passes : int
+        Dynamic-programming passes over the whole route (0 for ``"paper"``).
+    """
+
+    mode: str
+    points: FloatArray
+    gears: IntArray
+    waypoint: IntArray
+    theta: FloatArray
+    phi: FloatArray
+    legs: LegChecks
+    feasible: bool
+    infeasible_legs: tuple[int, ...]
+    cost: float
+    seconds: float
+    passes: int
+
+    @property
+    def vias(self) -> int:
+        """Number of via poses inserted."""
+        return int(np.count_nonzero(self.waypoint < 0))
+
+    def summary(self) -> dict[str, Any]:
+        """Plain numbers: ``mode``, ``feasible``, ``infeasible_legs`` (count), ``vias``,
+        ``cost``, ``peak_steer`` [rad], ``peak_steer_rate`` [rad/s], ``max_outside`` [m],
+        ``duration_s``, ``length`` [m] (guide point, at nominal speed), ``seconds``, ``passes``."""
+        legs = self.legs
+        n = legs.cost.size
+        return {
+            "mode": self.mode,
+            "feasible": self.feasible,
+            "infeasible_legs": len(self.infeasible_legs),
+            "vias": self.vias,
+            "cost": self.cost,
+            "peak_steer": float(legs.peak_steer.max()) if n else 0.0,
+            "peak_steer_rate": float(legs.peak_steer_rate.max()) if n else 0.0,
+            "max_outside": float(legs.outside.max()) if n else 0.0,
+            "duration_s": float(legs.duration.sum()),
+            "length": float(legs.length.sum()),
+            "seconds": self.seconds,
+            "passes": self.passes,
+        }
+
+
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
+class Connection:
+    """Sub-goals joining a robot state to a goal state (:func:`connect`).
+
+    Attributes
+    ----------
+    states : numpy.ndarray, shape (n, 4)
+        ``(x, y, theta, phi)`` of every sub-goal, the goal last.
+    reverse : tuple of bool
+        Per sub-goal: whether the leg into it is driven in reverse.
+    feasible : bool
+        Every leg within the full limits (dense check).
+    legs : LegChecks
+    kind : str
+        ``"direct"`` or ``"via k"`` (via poses on a Dubins path of ``k`` turning radii).
+    """
+
+    states: FloatArray
+    reverse: tuple[bool, ...]
+    feasible: bool
+    legs: LegChecks
+    kind: str
+
+
+# ====================================================================== dynamic programming
+def viterbi(
+    costs: Sequence[FloatArray], first: FloatArray | None = None
+) -> tuple[np.ndarray, float]:
+    """Cheapest path through a chain of candidate sets (Viterbi / dynamic programming).
+
+    Parameters
+    ----------
+    costs : sequence of numpy.ndarray
+        ``costs[i][a, b]``: cost from candidate ``a`` of stage ``i`` to candidate ``b`` of stage
+        ``i + 1``, shapes ``(K_i, K_{i+1})``.
+    first : numpy.ndarray, optional
+        Cost of each candidate of stage 0 (default 0).
+
+    Returns
+    -------
+    choice, total : numpy.ndarray of int, float
+        The chosen candidate of every stage (``len(costs) + 1`` entries; ties go to the lowest
+        index) and the total cost.
+
+    Examples
+    --------
+    >>> c = [np.array([[1.0, 5.0], [2.0, 0.0]]), np.array([[3.0], [1.0]])]
+    >>> choice, total = viterbi(c)
+    >>> choice.tolist(), total
+    ([1, 1, 0], 1.0)
+    """
+    k0 = costs[0].shape[0] if costs else (1 if first is None else len(first))
+    value = np.zeros(k0) if first is None else np.asarray(first, dtype=float)
+    back: list[np.ndarray] = []
+    for c in costs:
+        total = value[:, None] + c
+        arg = np.argmin(total, axis=0)
+        back.append(arg)
+        value = total[arg, np.arange(c.shape[1])]
+    j = int(np.argmin(value))
+    best = float(value[j])
+    choice = [j]
+    for arg in reversed(back):
+        j = int(arg[j])
+        choice.append(j)
+    return np.array(choice[::-1]), best
+
+
+def _penalised(ev: dict[str, FloatArray]) -> FloatArray:
+    v = ev["violation"]
+    return ev["cost"] + np.where(v > 0.0, PENALTY * (1.0 + v), 0.0)
+
+
+def _leg_costs(
+    ctx: RouteContext,
+    p: FloatArray,
+    rev: FloatArray,
+    cand_t: FloatArray,
+    cand_p: FloatArray,
+    clear: FloatArray,
+) -> FloatArray:
+    """Penalised costs ``(M - 1, K, K)`` of every leg and candidate pair, in blocks of legs."""
+    m, k = cand_t.shape
+    block = max(1, _CHUNK // (k * k * ctx.samples))
+    out = np.empty((m - 1, k, k))
+    for i0 in range(0, m - 1, block):
+        i1 = min(m - 1, i0 + block)
+        a, b = slice(i0, i1), slice(i0 + 1, i1 + 1)
+        ev = evaluate_legs(
+            ctx,
+            p[a][:, None, None, :],
+            cand_t[a][:, :, None],
+            cand_p[a][:, :, None],
+            p[b][:, None, None, :],
+            cand_t[b][:, None, :],
+            cand_p[b][:, None, :],
+            rev[a][:, None, None],
+            clearance=clear[a][:, None, None],
+        )
+        out[i0:i1] = _penalised(ev)
+    return out
+
+
+def _gear_viterbi(
+    costs: FloatArray, flipped: FloatArray | None, free: np.ndarray, rev: FloatArray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Viterbi over ``(candidate, gear of the incoming leg)`` where some legs' gears are free.
+
+    ``costs[i]`` are the leg costs with the given gears, ``flipped[i]`` with the other gear
+    (only read where ``free``); changing gear at a waypoint (a cusp) costs :data:`CUSP`, and a
+    free leg driven in the other gear than given costs :data:`FLIP` once.
+    """
+    n, k, _ = costs.shape
+    if flipped is None or not np.any(free):
+        choice, _ = viterbi(list(costs))
+        return choice, rev.copy()
+    mats = []
+    for i in range(n):
+        g_opts = [rev[i], 1.0 - rev[i]] if free[i] else [rev[i]]
+        g_in = [0.0]
+        if i > 0:
+            g_in = [rev[i - 1], 1.0 - rev[i - 1]] if free[i - 1] else [rev[i - 1]]
+        blocks = []
+        for gi in g_in:
+            row = []
+            for j, g in enumerate(g_opts):
+                c = costs[i] if j == 0 else flipped[i] + FLIP
+                cusp = CUSP if (i > 0 and gi != g) else 0.0
+                row.append(c + cusp)
+            blocks.append(np.concatenate(row, axis=1))
+        mats.append(np.concatenate(blocks, axis=0))
+    choice, _ = viterbi(mats)
+    gears = rev.copy()
+    for i in range(n):
+        if free[i] and choice[i + 1] >= k:
+            gears[i] = 1.0 - rev[i]
+    return choice % k, gears
+
+
+def _guess_phi(p: FloatArray, rev: FloatArray, ctx: RouteContext) -> FloatArray:
+    """Steering of the circle through the previous, current and next point (0 at the ends and
+    at cusps; mirrored on reverse legs), within the search's steering limit."""
+    m = p.shape[0]
+    out = np.zeros(m)
+    if m < 3:
+        return out
+    a, b, c = p[:-2], p[1:-1], p[2:]
+    ab, bc, ac = b - a, c - b, c - a
+    cross = ab[:, 0] * bc[:, 1] - ab[:, 1] * bc[:, 0]
+    denom = np.hypot(*ab.T) * np.hypot(*bc.T) * np.hypot(*ac.T)
+    kappa = np.where(denom > 1e-12, 2.0 * cross / np.maximum(denom, 1e-300), 0.0)
+    kappa = np.where(rev[:-1] == rev[1:], np.where(rev[1:] > 0, -kappa, kappa), 0.0)
+    lim = ctx.steer_limit
+    out[1:-1] = np.clip(np.arctan(ctx.vehicle.wheelbase * kappa), -lim, lim)
+    return out
+
+
+def _search(
+    ctx: RouteContext,
+    p: FloatArray,
+    rev: FloatArray,
+    th: FloatArray,
+    ph: FloatArray,
+    fix_t: np.ndarray,
+    fix_p: np.ndarray,
+    free: np.ndarray | None = None,
+    schedule: tuple[tuple[int, float, int, float], ...] = SCHEDULE,
+) -> tuple[FloatArray, FloatArray, FloatArray, int]:
+    """Iterative dynamic programming over candidate ``(theta, phi)`` grids (:data:`SCHEDULE`).
+
+    ``free`` marks legs whose gear the search may flip (cusps then cost :data:`CUSP`).
+    Returns the headings, steering angles, reverse flags and the number of passes.
+    """
+    m = p.shape[0]
+    th, ph, rev = th.copy(), ph.copy(), rev.copy()
+    if m < 2:
+        return th, ph, rev, 0
+    if free is None:
+        free = np.zeros(m - 1, dtype=bool)
+    clear = ctx.segment_clearance(p[:-1], p[1:])
+    lim = ctx.steer_limit
+    scale = ctx.vehicle.max_steer
+    base = rev.copy()
+    passes = 0
+    for half_t, dth, half_p, dph in schedule:
+        offs_t = np.arange(-half_t, half_t + 1, dtype=float)
+        offs_p = np.arange(-half_p, half_p + 1, dtype=float)
+        ct = th[:, None, None] + dth * offs_t[None, :, None]
+        cp = ph[:, None, None] + (dph * scale) * offs_p[None, None, :]
+        ct, cp = (a.reshape(m, -1).copy() for a in np.broadcast_arrays(ct, cp))
+        np.clip(cp, -lim, lim, out=cp)
+        ct[fix_t] = th[fix_t, None]
+        cp[fix_p] = ph[fix_p, None]
+        costs = _leg_costs(ctx, p, base, ct, cp, clear)
+        flipped = None
+        if np.any(free):
+            flipped = np.zeros_like(costs)
+            idx = np.flatnonzero(free)
+            for i in idx:
+                flipped[i] = _leg_costs(
+                    ctx, p[i : i + 2], 1.0 - base[i : i + 1], ct[i : i + 2], cp[i : i + 2],
+                    clear[i : i + 1],
+                )[0]
+        choice, rev = _gear_viterbi(costs, flipped, free, base)
+        th = ct[np.arange(m), choice]
+        ph = cp[np.arange(m), choice]
+        passes += 1
+    return th, ph, rev, passes
+
+
+# ====================================================================== via poses
+def _mirror(x: float, y: float, th: float, l: float) -> tuple[float, float, float]:  # noqa: E741
+    """The mirrored car's pose (:func:`coverage_opt.sim.legs.mirror_states`), an involution."""
+    return x - l * math.cos(th), y - l * math.sin(th), float(wrap(th + math.pi))
+
+
+def _dubins_vias(
+    ctx: RouteContext,
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+    reverse: bool,
+    radius: float,
+) -> list[tuple[float, float, float]]:
+    """Intermediate poses (real guide point, heading) on a Dubins path from ``a`` to ``b``.
+
+    A reverse leg is planned for the mirrored car (forward) and mapped back. Among the Dubins
+    words the shortest whose guide-point samples stay in ``Omega`` (grid, ``margin``) is used,
+    else the least outside; arcs are cut into pieces of at most 60 degrees, and a piece shorter
+    than ``radius / 2`` is merged into the next.
+    """
+    l = ctx.vehicle.wheelbase  # noqa: E741 - the paper's symbol
+    pa, pb = (_mirror(*a, l), _mirror(*b, l)) if reverse else (a, b)
+    paths = dubins_paths(Pose(*pa), Pose(*pb), radius)
+    if not paths:  # pragma: no cover - some word always joins two poses
+        return []
+    best, best_out = paths[0], math.inf
+    if ctx.grid is not None:
+        for path in paths:
+            pts = dubins_sample(path, 0.25 * max(l, 0.1))
+            arr = np.array([(q.x, q.y, q.theta) for q in pts])
+            if reverse:  # the real guide point, reflected through the rear axle
+                arr[:, 0] += l * np.cos(arr[:, 2])
+                arr[:, 1] += l * np.sin(arr[:, 2])
+            out = float(np.max(ctx.outside(arr[:, 0], arr[:, 1])))
+            if out <= ctx.margin:
+                best, best_out = path, out
+                break
+            if out < best_out:
+                best, best_out = path, out
+    poses = dubins_waypoints(best)[:-1]
+    kept: list[tuple[float, float, float]] = []
+    prev = (pa[0], pa[1])
+    gap = 0.5 * radius
+    for q in poses:
+        near_prev = math.hypot(q.x - prev[0], q.y - prev[1]) < gap
+        if near_prev or math.hypot(q.x - pb[0], q.y - pb[1]) < gap:
+            continue
+        kept.append((q.x, q.y, q.theta))
+        prev = (q.x, q.y)
+    if reverse:
+        kept = [_mirror(*q, l) for q in kept]
+    return kept
+
+
+def _evaluate_chain(
+    ctx: RouteContext, p: FloatArray, rev: FloatArray, th: FloatArray, ph: FloatArray
+) -> dict[str, FloatArray]:
+    return evaluate_legs(
+        ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
+        clearance=ctx.segment_clearance(p[:-1], p[1:]),
+    )
+
+
+def _window_cost(
+    ctx: RouteContext, p: FloatArray, rev: FloatArray, th: FloatArray, ph: FloatArray
+) -> tuple[float, bool, float]:
+    """Penalised cost of a chain (with its cusps), whether every leg is feasible, and its
+    guide-point length [m]."""
+    ev = _evaluate_chain(ctx, p, rev, th, ph)
+    cusps = int(np.count_nonzero(np.diff(rev) != 0)) if rev.size > 1 else 0
+    cost = float(np.sum(_penalised(ev))) + CUSP * cusps
+    return cost, bool(np.all(ev["violation"] <= 0.0)), float(np.sum(ev["length"]))
+
+
+def _repair_leg(
+    ctx: RouteContext,
+    arrays: dict[str, np.ndarray],
+    i: int,
+) -> dict[str, np.ndarray] | None:
+    """Try to make leg ``i`` feasible; return the changed arrays, or None if nothing helped.
+
+    A window of :data:`_WINDOW` points on each side (its end states fixed unless they are the
+    route's) is searched again with the gears free (cusps allowed) and every heading
+    (:data:`REPAIR_SCHEDULE`), first as it is, then with via poses on leg ``i``: its midpoint,
+    then poses along Dubins paths of :data:`VIA_RADII` turning radii. The first variant whose
+    window is feasible is taken, else the cheapest one that improves on the current window;
+    variants with via poses only if they make the window feasible and lengthen it by at most
+    the leg's length plus one loop of the Dubins radius.
+    """
+    p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
+    fix_t, fix_p, origin = arrays["fix_t"], arrays["fix_p"], arrays["origin"]
+    m = p.shape[0]
+    a, b = max(0, i - _WINDOW), min(m - 1, i + 1 + _WINDOW)
+    current, _, length0 = _window_cost(ctx, p[a : b + 1], rev[a:b], th[a : b + 1], ph[a : b + 1])
+    chord = float(np.hypot(*(p[i + 1] - p[i])))
+    best: tuple[float, dict[str, np.ndarray]] | None = None
+    radius0 = ctx.vehicle.min_turning_radius
+    variants: list[list[tuple[float, float, float]] | None] = [[]]
+    mid = 0.5 * (p[i] + p[i + 1])
+    heading = math.atan2(float(p[i + 1, 1] - p[i, 1]), float(p[i + 1, 0] - p[i, 0]))
+    variants.append([(float(mid[0]), float(mid[1]), heading + math.pi * rev[i])])
+    variants.extend(None for _ in VIA_RADII)  # Dubins vias, computed when reached
+    for k, vias in enumerate(variants):
+        radius = VIA_RADII[max(k - 2, 0)] * radius0
+        detour = chord + 2.0 * math.pi * radius  # at most one loop
+        if vias is None:
+            vias = _dubins_vias(
+                ctx, (p[i, 0], p[i, 1], th[i]), (p[i + 1, 0], p[i + 1, 1], th[i + 1]),
+                bool(rev[i]), radius,
+            )
+            if not vias:
+                continue
+        n = len(vias)
+        v = np.array(vias).reshape(n, 3)
+        j = i - a  # the leg's index in the window
+        wp = np.concatenate([p[a : i + 1], v[:, :2], p[i + 1 : b + 1]])
+        wt = np.concatenate([th[a : i + 1], v[:, 2], th[i + 1 : b + 1]])
+        wf = np.concatenate([ph[a : i + 1], np.zeros(n), ph[i + 1 : b + 1]])
+        wr = np.concatenate([rev[a:i], np.full(n + 1, rev[i]), rev[i + 1 : b]])
+        ft = np.concatenate([fix_t[a : i + 1], np.zeros(n, bool), fix_t[i + 1 : b + 1]])
+        fp = np.concatenate([fix_p[a : i + 1], np.zeros(n, bool), fix_p[i + 1 : b + 1]])
+        if a > 0:
+            ft[0] = fp[0] = True
+        if b < m - 1:
+            ft[-1] = fp[-1] = True
+        if n:
+            guess = _guess_phi(wp, wr, ctx)
+            wf[j + 1 : j + 1 + n] = guess[j + 1 : j + 1 + n]
+        free = np.ones(wr.size, dtype=bool)
+        wt, wf, wr, _ = _search(ctx, wp, wr, wt, wf, ft, fp, free=free, schedule=REPAIR_SCHEDULE)
+        cost, ok, length = _window_cost(ctx, wp, wr, wt, wf)
+        if n and not (ok and length <= length0 + detour):
+            continue  # via poses only when they make the window feasible without a long detour
+        if cost < current and (best is None or cost < best[0]):
+            out = {
+                "p": np.concatenate([p[:a], wp, p[b + 1 :]]),
+                "th": np.concatenate([th[:a], wt, th[b + 1 :]]),
+                "ph": np.concatenate([ph[:a], wf, ph[b + 1 :]]),
+                "rev": np.concatenate([rev[:a], wr, rev[b:]]),
+                "origin": np.concatenate(
+                    [origin[: i + 1], np.full(n, -1, dtype=origin.dtype), origin[i + 1 :]]
+                ),
+                "fix_t": np.concatenate([fix_t[: i + 1], np.zeros(n, bool), fix_t[i + 1 :]]),
+                "fix_p": np.concatenate([fix_p[: i + 1], np.zeros(n, bool), fix_p[i + 1 :]]),
+            }
+            best = (cost, out)
+        if ok and best is not None and best[0] == cost:
+            break
+    return None if best is None else best[1]
+
+
+def _refine(
+    ctx: RouteContext,
+    p: FloatArray,
+    rev: FloatArray,
+    origin: IntArray,
+    th: FloatArray,
+    ph: FloatArray,
+    fix_t: np.ndarray,
+    fix_p: np.ndarray,
+) -> tuple[FloatArray, FloatArray, IntArray, FloatArray, FloatArray, np.ndarray, np.ndarray]:
+    """Repair the legs the search left infeasible (:func:`_repair_leg`), from the back."""
+    arrays = {"p": p, "rev": rev, "origin": origin, "th": th, "ph": ph, "fix_t": fix_t,
+              "fix_p": fix_p}
+    for _ in range(_ROUNDS):
+        ev = _evaluate_chain(ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"])
+        bad = np.flatnonzero(ev["violation"] > 0.0)
+        if bad.size == 0:
+            break
+        changed = False
+        for i in bad[::-1][:_MAX_REPAIRS].tolist():  # from the back: earlier indices stay valid
+            new = _repair_leg(ctx, arrays, i)
+            if new is not None:
+                arrays = new
+                changed = True
+        if not changed:
+            break
+    a = arrays
+    return a["p"], a["rev"], a["origin"], a["th"], a["ph"], a["fix_t"], a["fix_p"]
+
+
+# ====================================================================== public functions
+def _bisectors(p: FloatArray, rev: FloatArray) -> FloatArray:
+    """Bisector headings of the heading directions (as :mod:`coverage_opt.patrol.headings`)."""
+    m = p.shape[0]
+    if m == 1:
+        return np.zeros(1)
+    d = np.diff(p, axis=0)
+    di = np.arctan2(d[:, 1], d[:, 0]) + np.pi * rev
+    th = np.empty(m)
+    th[0], th[-1] = di[0], di[-1]
+    th[1:-1] = di[:-1] + 0.5 * wrap(di[1:] - di[:-1])
+    return wrap(th)
+
+
+def _fixed(value: Any, name: str) -> tuple[float | None, float | None]:
+    if value is None:
+        return None, None
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise InvalidParameterError(f"{name} must be (theta, phi) [rad], got {value!r}")
+    out = []
+    for v, what in zip(value, ("theta", "phi"), strict=True):
+        out.append(None if v is None else float(finite_array(v, f"{name} {what}")))
+    return out[0], out[1]
+
+
+def route_states(
+    points: ArrayLike,
+    gears: ArrayLike,
+    context: RouteContext,
+    *,
+    theta: ArrayLike | None = None,
+    mode: str = "smooth",
+    start: tuple[float | None, float | None] | None = None,
+    end: tuple[float | None, float | None] | None = None,
+    vias: bool = True,
+    check_samples: int = 101,
+) -> RouteStates:
+    """Heading and steering angle of every waypoint of a route (see the module docstring).
+
+    Parameters
+    ----------
+    points : array_like, shape (M, 2)
+        Waypoint guide points in driving order [m].
+    gears : array_like, shape (M - 1,)
+        ``+1`` forward, ``-1`` reverse per leg.
+    context : RouteContext
+        Vehicle and limits, index, ``Omega`` and ``margin``, reserve.
+    theta : array_like, shape (M,), optional
+        Headings [rad]: the states of ``"paper"`` (required there) and the first guess of
+        ``"smooth"`` (default: the bisectors of the legs' heading directions).
+    mode : {"smooth", "paper"}
+        ``"paper"`` returns ``theta`` as given and ``phi = 0``, checked, not searched.
+    start, end : (theta or None, phi or None), optional
+        Fixed heading and/or steering angle of the first / last waypoint [rad] (e.g. the
+        robot's start state); ``None`` entries are chosen like the others.
+    vias : bool
+        Insert via poses on legs the search leaves infeasible (``"smooth"`` only).
+    check_samples : int
+        Samples per leg of the final dense check.
+
+    Returns
+    -------
+    RouteStates
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes, an unknown mode, ``theta`` missing for ``"paper"``.
+
+    Examples
+    --------
+    A 60 degree left turn: the paper's zero steering at the middle waypoint needs more steering
+    than the smooth states.
+
+    >>> from coverage_opt.motion.vehicle import Vehicle
+    >>> ctx = RouteContext(Vehicle(wheelbase=0.6, max_steer=0.7, max_steer_rate=1.5))
+    >>> pts = [[0.0, 0.0], [3.0, 0.0], [4.5, 2.598]]
+    >>> paper = route_states(pts, [1, 1], ctx, theta=[0.0, 0.5236, 1.0472], mode="paper")
+    >>> smooth = route_states(pts, [1, 1], ctx)
+    >>> smooth.feasible, smooth.summary()["peak_steer"] < paper.summary()["peak_steer"]
+    (True, True)
+    """
+    t0 = time.perf_counter()
+    if mode not in WAYPOINT_STATES:
+        raise InvalidParameterError(
+            f"waypoint_states must be one of {WAYPOINT_STATES}, got {mode!r}"
+        )
+    if not isinstance(context, RouteContext):
+        raise InvalidParameterError(
+            f"context must be a RouteContext, got {type(context).__name__}"
+        )
+    ctx = context
+    p, rev = as_route(points, gears)
+    m = p.shape[0]
+    if theta is None:
+        if mode == "paper":
+            raise InvalidParameterError("waypoint_states 'paper' needs the headings theta")
+        th = _bisectors(p, rev)
+    else:
+        th = np.asarray(theta, dtype=float).reshape(-1).copy()
+        if th.size != m or not np.all(np.isfinite(th)):
+            raise InvalidParameterError(
+                f"theta needs one finite heading per waypoint ({m}), got {th.size} values"
+            )
+    fix_t = np.zeros(m, dtype=bool)
+    fix_p = np.zeros(m, dtype=bool)
+    ph = np.zeros(m) if mode == "paper" else _guess_phi(p, rev, ctx)
+    for k, value, name in ((0, start, "start"), (m - 1, end, "end")):
+        ft, fp = _fixed(value, name)
+        if ft is not None:
+            th[k], fix_t[k] = ft, True
+        if fp is not None:
+            ph[k], fix_p[k] = fp, True
+    origin = np.arange(m)
+    passes = 0
+    if mode == "smooth":
+        th, ph, rev, passes = _search(ctx, p, rev, th, ph, fix_t, fix_p)
+        if vias:
+            p, rev, origin, th, ph, fix_t, fix_p = _refine(
+                ctx, p, rev, origin, th, ph, fix_t, fix_p
+            )
+    gears_out = np.where(rev > 0, -1, 1).astype(np.int64)
+    legs = check_legs(ctx, p, gears_out, th, ph, samples=check_samples)
+    bad = tuple(int(i) for i in np.flatnonzero(~legs.feasible))
+    for arr in (p, gears_out, origin, th, ph):
+        arr.flags.writeable = False
+    return RouteStates(
+        mode=mode,
+        points=p,
+        gears=gears_out,
+        waypoint=origin.astype(np.int64),
+        theta=th,
+        phi=ph,
+        legs=legs,
+        feasible=not bad,
+        infeasible_legs=bad,
+        cost=float(legs.cost.sum()),
+        seconds=time.perf_counter() - t0,
+        passes=passes,
+    )
+
+
+def connect(
+    state: ArrayLike,
+    goal: ArrayLike,
+    context: RouteContext,
+    *,
+    reverse: bool = False,
+    check_samples: int = 101,
+) -> Connection:
+    """Sub-goals from a robot state to a goal state with continuous steering.
+
+    The direct leg if it meets the (reserved) limits; otherwise via poses along Dubins paths of
+    :data:`VIA_RADII` turning radii (forward; the mirrored car's for ``reverse``), whose states
+    are chosen by the route search with both ends fixed. The first feasible connection is
+    returned, else the least bad (``feasible`` False).
+
+    Parameters
+    ----------
+    state, goal : array_like, shape (4,)
+        ``(x, y, theta, phi)`` of the robot now and at the goal [m, m, rad, rad].
+    context : RouteContext
+    reverse : bool
+        Drive the connection in reverse.
+    check_samples : int
+        Samples per leg of the dense check.
+
+    Returns
+    -------
+    Connection
+    """
+    q = finite_array(state, "state", last=4).reshape(-1)
+    g = finite_array(goal, "goal", last=4).reshape(-1)
+    if q.size != 4 or g.size != 4:
+        raise InvalidParameterError(f"state and goal must have shape (4,), got {q.size}, {g.size}")
+    ctx = context
+    r = 1.0 if reverse else 0.0
+    options: list[tuple[str, FloatArray, FloatArray, FloatArray]] = []
+    p = np.array([q[:2], g[:2]])
+    th = np.array([q[2], g[2]])
+    ph = np.array([q[3], g[3]])
+    options.append(("direct", p, th, ph))
+    best: tuple[float, str, FloatArray, FloatArray, FloatArray] | None = None
+    for kind, pp, tt, ff in _candidates(ctx, q, g, reverse, options):
+        rev = np.full(pp.shape[0] - 1, r)
+        ev = _evaluate_chain(ctx, pp, rev, tt, ff)
+        total = float(np.sum(_penalised(ev)))
+        if best is None or total < best[0]:
+            best = (total, kind, pp, tt, ff)
+        if np.all(ev["violation"] <= 0.0):
+            break
+    assert best is not None
+    _, kind, pp, tt, ff = best
+    gears = np.full(pp.shape[0] - 1, -1 if reverse else 1)
+    legs = check_legs(ctx, pp, gears, tt, ff, samples=check_samples)
+    states = np.column_stack([pp[1:], tt[1:], ff[1:]])
+    states[-1] = g
+    return Connection(
+        states=states,
+        reverse=tuple(bool(reverse) for _ in range(states.shape[0])),
+        feasible=bool(np.all(legs.feasible)),
+        legs=legs,
+        kind=kind,
+    )
+
+
+def _candidates(
+    ctx: RouteContext,
+    q: FloatArray,
+    g: FloatArray,
+    reverse: bool,
+    first: list[tuple[str, FloatArray, FloatArray, FloatArray]],
+):
+    """The direct leg, then via-pose chains on Dubins paths of growing radius (lazily)."""
+    yield from first
+    r = 1.0 if reverse else 0.0
+    for k in VIA_RADII:
+        radius = k * ctx.vehicle.min_turning_radius
+        vias = _dubins_vias(ctx, (q[0], q[1], q[2]), (g[0], g[1], g[2]), reverse, radius)
+        if not vias:
+            continue
+        v = np.array(vias)
+        p = np.vstack([q[:2], v[:, :2], g[:2]])
+        th = np.concatenate([[q[2]], v[:, 2], [g[2]]])
+        rev = np.full(p.shape[0] - 1, r)
+        ph = _guess_phi(p, rev, ctx)
+        ph[0], ph[-1] = q[3], g[3]
+        fix = np.zeros(p.shape[0], dtype=bool)
+        fix[0] = fix[-1] = True
+        th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
+        yield f"via {k:g}", p, th, ph
