@@ -113,6 +113,10 @@ def cover_region(
                 "augment_vertices, rect, max_points"
             )
         return cover_paper(region, radius, rect, drop_outside, augment_vertices, max_points)
+    if mode == "min" and "inset" in options:
+        raise InvalidParameterError(
+            "inset is an option of the 'certified' cover mode only, got it with mode 'min'"
+        )
     if mode == "certified":
         return cover_certified(
             region, radius, rect=rect, max_points=max_points, **options

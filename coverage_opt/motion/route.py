@@ -68,6 +68,10 @@ __all__ = [
     "SCHEDULE",
     "REPAIR_SCHEDULE",
     "VIA_RADII",
+    "ARC_RADII",
+    "ARC_TURNS",
+    "CONNECT_RADII",
+    "CONNECT_BACKUP",
     "RouteStates",
     "Connection",
     "route_states",
@@ -110,6 +114,15 @@ REPAIR_SCHEDULE: tuple[tuple[int, float, int, float], ...] = (
 
 VIA_RADII: tuple[float, ...] = (1.25, 1.6, 2.0)
 """Radii of the Dubins paths tried for via poses, in minimum turning radii, in this order."""
+
+ARC_RADII: tuple[float, ...] = (1.5, 2.0)
+"""Radii [x the minimum turning radius] of the first arc of a one-cusp manoeuvre (an arc in
+one gear to a via pose, then the other gear into the leg's end)."""
+
+ARC_TURNS: tuple[float, ...] = tuple(
+    math.radians(a) for a in (90.0, -90.0, 60.0, -60.0, 120.0, -120.0, 30.0, -30.0)
+)
+"""Heading changes [rad] of that arc, in the order tried."""
 
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOW = 2  # waypoints on each side of an infeasible leg searched again with its via poses
@@ -494,28 +507,53 @@ def _repair_leg(
     chord = float(np.hypot(*(p[i + 1] - p[i])))
     best: tuple[float, dict[str, np.ndarray]] | None = None
     radius0 = ctx.vehicle.min_turning_radius
-    variants: list[list[tuple[float, float, float]] | None] = [[]]
+    variants: list[Any] = [[]]
     mid = 0.5 * (p[i] + p[i + 1])
     heading = math.atan2(float(p[i + 1, 1] - p[i, 1]), float(p[i + 1, 0] - p[i, 0]))
     variants.append([(float(mid[0]), float(mid[1]), heading + math.pi * rev[i])])
-    variants.extend(None for _ in VIA_RADII)  # Dubins vias, computed when reached
-    for k, vias in enumerate(variants):
-        radius = VIA_RADII[max(k - 2, 0)] * radius0
-        detour = chord + 2.0 * math.pi * radius  # at most one loop
-        if vias is None:
-            vias = _dubins_vias(
-                ctx, (p[i, 0], p[i, 1], th[i]), (p[i + 1, 0], p[i + 1, 1], th[i + 1]),
-                bool(rev[i]), radius,
-            )
+    start = (float(p[i, 0]), float(p[i, 1]), float(th[i]))
+    end = (float(p[i + 1, 0]), float(p[i + 1, 1]), float(th[i + 1]))
+    g0 = float(rev[i])
+    for kr in VIA_RADII:  # Dubins vias in the leg's gear
+        variants.append(("dubins", kr, 0.0, g0))
+    for kr in ARC_RADII:  # one cusp: an arc in either gear, then straight into the leg's end
+        for turn in ARC_TURNS:
+            for first in (1.0 - g0, g0):
+                variants.append(("arc", kr, turn, first))
+    for gear in (1.0 - g0, g0):  # Dubins vias in the other gear, a cusp and Dubins vias
+        if gear != g0:
+            for kr in VIA_RADII:
+                variants.append(("dubins", kr, 0.0, gear))
+        for turn in (0.0, math.pi / 4, -math.pi / 4):
+            variants.append(("cusp", VIA_RADII[0], turn, gear))
+    for variant in variants:
+        gear = g0
+        first_gear = gear
+        if isinstance(variant, tuple):
+            kind, kr, turn, gear = variant
+            first_gear = gear
+            radius = kr * radius0
+            if kind == "dubins":
+                vias = _dubins_vias(ctx, start, end, bool(gear), radius)
+            elif kind == "arc":
+                vias = [_arc_pose(start, bool(gear), radius, turn)]
+                first_gear, gear = gear, 1.0 - gear
+            else:
+                cusp = _cusp_pose(start, bool(gear), CONNECT_BACKUP * radius0, turn)
+                vias = [cusp, *_dubins_vias(ctx, cusp, end, bool(gear), radius)]
+                first_gear = 1.0 - gear
             if not vias:
                 continue
+        else:
+            vias, radius = variant, VIA_RADII[0] * radius0
+        detour = chord + 2.0 * math.pi * radius  # at most one loop
         n = len(vias)
         v = np.array(vias).reshape(n, 3)
         j = i - a  # the leg's index in the window
         wp = np.concatenate([p[a : i + 1], v[:, :2], p[i + 1 : b + 1]])
         wt = np.concatenate([th[a : i + 1], v[:, 2], th[i + 1 : b + 1]])
         wf = np.concatenate([ph[a : i + 1], np.zeros(n), ph[i + 1 : b + 1]])
-        wr = np.concatenate([rev[a:i], np.full(n + 1, rev[i]), rev[i + 1 : b]])
+        wr = np.concatenate([rev[a:i], [first_gear], np.full(n, gear), rev[i + 1 : b]])
         ft = np.concatenate([fix_t[a : i + 1], np.zeros(n, bool), fix_t[i + 1 : b + 1]])
         fp = np.concatenate([fix_p[a : i + 1], np.zeros(n, bool), fix_p[i + 1 : b + 1]])
         if a > 0:
@@ -730,10 +768,13 @@ def connect(
 ) -> Connection:
     """Sub-goals from a robot state to a goal state with continuous steering.
 
-    The direct leg if it meets the (reserved) limits; otherwise via poses along Dubins paths of
-    :data:`VIA_RADII` turning radii (forward; the mirrored car's for ``reverse``), whose states
-    are chosen by the route search with both ends fixed. The first feasible connection is
-    returned, else the least bad (``feasible`` False).
+    Candidates, in this order (the first that meets the reserved limits is taken, else the
+    least bad, ``feasible`` False): the direct leg; via poses along Dubins paths of
+    :data:`CONNECT_RADII` turning radii (forward; the mirrored car's for ``reverse``), whose
+    states are chosen by the route search with both ends fixed; the direct leg in the other
+    gear; a cusp first (backing up, or driving forward for ``reverse``, straight or on an arc of
+    45 degrees either way, :data:`CONNECT_BACKUP` turning radii long) and then Dubins via
+    poses from there (a three-point turn, e.g. out of a corner).
 
     Parameters
     ----------
@@ -741,7 +782,7 @@ def connect(
         ``(x, y, theta, phi)`` of the robot now and at the goal [m, m, rad, rad].
     context : RouteContext
     reverse : bool
-        Drive the connection in reverse.
+        Drive the connection in reverse (the gear of the leg into the goal).
     check_samples : int
         Samples per leg of the dense check.
 
@@ -754,58 +795,103 @@ def connect(
     if q.size != 4 or g.size != 4:
         raise InvalidParameterError(f"state and goal must have shape (4,), got {q.size}, {g.size}")
     ctx = context
-    r = 1.0 if reverse else 0.0
-    options: list[tuple[str, FloatArray, FloatArray, FloatArray]] = []
-    p = np.array([q[:2], g[:2]])
-    th = np.array([q[2], g[2]])
-    ph = np.array([q[3], g[3]])
-    options.append(("direct", p, th, ph))
-    best: tuple[float, str, FloatArray, FloatArray, FloatArray] | None = None
-    for kind, pp, tt, ff in _candidates(ctx, q, g, reverse, options):
-        rev = np.full(pp.shape[0] - 1, r)
+    best: tuple[float, str, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+    for kind, pp, tt, ff, rev in _connections(ctx, q, g, reverse):
         ev = _evaluate_chain(ctx, pp, rev, tt, ff)
-        total = float(np.sum(_penalised(ev)))
+        cusps = int(np.count_nonzero(np.diff(rev) != 0)) if rev.size > 1 else 0
+        total = float(np.sum(_penalised(ev))) + CUSP * cusps
         if best is None or total < best[0]:
-            best = (total, kind, pp, tt, ff)
+            best = (total, kind, pp, tt, ff, rev)
         if np.all(ev["violation"] <= 0.0):
+            best = (total, kind, pp, tt, ff, rev)
             break
     assert best is not None
-    _, kind, pp, tt, ff = best
-    gears = np.full(pp.shape[0] - 1, -1 if reverse else 1)
+    _, kind, pp, tt, ff, rev = best
+    gears = np.where(rev > 0, -1, 1)
     legs = check_legs(ctx, pp, gears, tt, ff, samples=check_samples)
     states = np.column_stack([pp[1:], tt[1:], ff[1:]])
     states[-1] = g
     return Connection(
         states=states,
-        reverse=tuple(bool(reverse) for _ in range(states.shape[0])),
+        reverse=tuple(bool(r > 0) for r in rev),
         feasible=bool(np.all(legs.feasible)),
         legs=legs,
         kind=kind,
     )
 
 
-def _candidates(
+CONNECT_RADII: tuple[float, ...] = (1.25, 1.6, 2.0, 3.0)
+"""Radii of the Dubins paths :func:`connect` tries, in minimum turning radii."""
+
+CONNECT_BACKUP = 1.5
+"""Length of the first leg of a three-point turn in :func:`connect`, in turning radii."""
+
+
+def _chain(
     ctx: RouteContext,
     q: FloatArray,
     g: FloatArray,
-    reverse: bool,
-    first: list[tuple[str, FloatArray, FloatArray, FloatArray]],
-):
-    """The direct leg, then via-pose chains on Dubins paths of growing radius (lazily)."""
-    yield from first
+    mid: list[tuple[float, float, float]],
+    rev: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """States of the chain ``q -> mid... -> g`` (ends fixed) chosen by the search."""
+    p = np.vstack([q[:2], np.array(mid).reshape(-1, 3)[:, :2], g[:2]])
+    th = np.concatenate([[q[2]], np.array(mid).reshape(-1, 3)[:, 2], [g[2]]])
+    ph = _guess_phi(p, rev, ctx)
+    ph[0], ph[-1] = q[3], g[3]
+    fix = np.zeros(p.shape[0], dtype=bool)
+    fix[0] = fix[-1] = True
+    th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
+    return p, th, ph, rev
+
+
+def _arc_pose(
+    start: tuple[float, float, float], reverse: bool, radius: float, turn: float
+) -> tuple[float, float, float]:
+    """The pose after driving (backwards for ``reverse``) on an arc of ``radius`` [m] that
+    turns the heading by ``turn`` [rad] (straight, ``radius`` long, for ``turn = 0``)."""
+    x, y, th = start
+    sign = -1.0 if reverse else 1.0
+    if turn == 0.0:
+        return x + sign * radius * math.cos(th), y + sign * radius * math.sin(th), th
+    chord = 2.0 * radius * math.sin(0.5 * abs(turn))
+    mid_dir = th + 0.5 * turn
+    return x + sign * chord * math.cos(mid_dir), y + sign * chord * math.sin(mid_dir), th + turn
+
+
+def _cusp_pose(
+    start: tuple[float, float, float], reverse: bool, length: float, turn: float
+) -> tuple[float, float, float]:
+    """Where a first leg against the gear ``reverse`` (backing up for a forward connection)
+    of ``length`` [m] ends: straight (``turn = 0``) or on an arc turning the heading by
+    ``turn`` [rad]."""
+    x, y, th = start
+    sign = 1.0 if reverse else -1.0  # its direction of travel along the heading
+    if turn == 0.0:
+        return x + sign * length * math.cos(th), y + sign * length * math.sin(th), th
+    rad = length / abs(turn)
+    chord = 2.0 * rad * math.sin(0.5 * abs(turn))
+    mid_dir = th + 0.5 * turn
+    return x + sign * chord * math.cos(mid_dir), y + sign * chord * math.sin(mid_dir), th + turn
+
+
+def _connections(ctx: RouteContext, q: FloatArray, g: FloatArray, reverse: bool):
+    """The candidates of :func:`connect`, lazily: (kind, points, theta, phi, reverse flags)."""
     r = 1.0 if reverse else 0.0
-    for k in VIA_RADII:
-        radius = k * ctx.vehicle.min_turning_radius
-        vias = _dubins_vias(ctx, (q[0], q[1], q[2]), (g[0], g[1], g[2]), reverse, radius)
-        if not vias:
-            continue
-        v = np.array(vias)
-        p = np.vstack([q[:2], v[:, :2], g[:2]])
-        th = np.concatenate([[q[2]], v[:, 2], [g[2]]])
-        rev = np.full(p.shape[0] - 1, r)
-        ph = _guess_phi(p, rev, ctx)
-        ph[0], ph[-1] = q[3], g[3]
-        fix = np.zeros(p.shape[0], dtype=bool)
-        fix[0] = fix[-1] = True
-        th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
-        yield f"via {k:g}", p, th, ph
+    yield ("direct", np.array([q[:2], g[:2]]), np.array([q[2], g[2]]), np.array([q[3], g[3]]),
+           np.array([r]))
+    r0 = ctx.vehicle.min_turning_radius
+    for k in CONNECT_RADII:
+        vias = _dubins_vias(ctx, (q[0], q[1], q[2]), (g[0], g[1], g[2]), reverse, k * r0)
+        if vias:
+            yield (f"via {k:g}", *_chain(ctx, q, g, vias, np.full(len(vias) + 1, r)))
+    yield ("direct other gear", np.array([q[:2], g[:2]]), np.array([q[2], g[2]]),
+           np.array([q[3], g[3]]), np.array([1.0 - r]))
+    back = CONNECT_BACKUP * r0
+    for turn in (0.0, math.pi / 4, -math.pi / 4):
+        cusp = _cusp_pose((float(q[0]), float(q[1]), float(q[2])), reverse, back, turn)
+        for k in CONNECT_RADII[:2]:
+            vias = _dubins_vias(ctx, cusp, (g[0], g[1], g[2]), reverse, k * r0)
+            rev = np.concatenate([[1.0 - r], np.full(len(vias) + 1, r)])
+            yield (f"cusp {math.degrees(turn):+.0f} via {k:g}",
+                   *_chain(ctx, q, g, [cusp, *vias], rev))

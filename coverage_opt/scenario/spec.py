@@ -211,18 +211,23 @@ class RegionSpec:
 
 @dataclass(frozen=True, slots=True)
 class CoverageSpec:
-    """The ``[coverage]`` table: disk radius ``R_c`` [m] and cover mode."""
+    """The ``[coverage]`` table: disk radius ``R_c`` [m], cover mode and the centres' inset [m]
+    (``None``: :func:`coverage_opt.sim.config.default_inset` for smooth waypoint states)."""
 
     radius: float
     mode: str = "certified"
+    inset: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class PatrolSpec:
-    """The ``[patrol]`` table: patrol mode and whether the route closes."""
+    """The ``[patrol]`` table: patrol mode, whether the route closes, the waypoint states
+    (``"smooth"`` or ``"paper"``) and how far [m] the guide point may leave the region."""
 
     mode: str = "complete"
     closed: bool = False
+    waypoint_states: str = "smooth"
+    margin: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -252,14 +257,22 @@ REGION_SCHEMA: dict[str, Any] = {
 COVERAGE_SCHEMA: dict[str, Any] = {
     "radius": Number(gt=0.0, unit="[m]"),
     "mode": String("certified", choices=("paper", "certified", "min")),
+    "inset": Number(None, ge=0.0, unit="[m]"),
 }
-"""``[coverage]``: disk radius ``R_c`` and cover mode."""
+"""``[coverage]``: disk radius ``R_c``, cover mode, and ``inset``: the disk centres (waypoints)
+stay at least this far inside the region (``certified`` mode; default: half the wheelbase plus
+half the turning radius, at most ``R_c / 2``, for smooth waypoint states, 0 for the paper's)."""
 
 PATROL_SCHEMA: dict[str, Any] = {
     "mode": String("complete", choices=("complete", "paper")),
     "closed": Boolean(False),
+    "waypoint_states": String("smooth", choices=("smooth", "paper")),
+    "margin": Number(0.0, ge=0.0, unit="[m]"),
 }
-"""``[patrol]``: patrol mode and whether the route returns to its start."""
+"""``[patrol]``: patrol mode, whether the route returns to its start, ``waypoint_states``
+(``"smooth"``: heading and steering of every waypoint chosen over the route; ``"paper"``: the
+seed's bisector headings and zero steering) and ``margin``: how far the guide point may leave
+the region [m] (default 0)."""
 
 SIMULATION_SCHEMA: dict[str, Any] = {
     "dt": Number(0.05, gt=0.0, unit="[s]"),

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from coverage_opt.cover.modes import Mode
     from coverage_opt.patrol.common import PatrolMode
 
-__all__ = ["SimulationOptions", "PatrolConfig"]
+__all__ = ["SimulationOptions", "PatrolConfig", "default_inset"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,6 +123,22 @@ class PatrolConfig:
     seed : int
         Seed of the random movers and of the measurement noise.
     options : SimulationOptions
+    waypoint_states : {"smooth", "paper"}
+        ``"smooth"`` (default): heading and steering of every waypoint chosen over the whole
+        route (:func:`coverage_opt.motion.route.route_states`), continuous-curvature approach
+        legs (:func:`coverage_opt.motion.route.connect`); ``"paper"``: the patrol's bisector
+        headings, zero steering at every waypoint and the Dubins approach arcs of
+        :func:`coverage_opt.sim.legs.approach_poses`, as the seed (the reproduction).
+    margin : float
+        How far the guide point may leave ``Omega`` [m] (default 0: never); the route's states
+        and approach legs are chosen inside ``Omega`` grown by it.
+    cover_inset : float or None
+        Keep the disk centres (waypoints) at least this far inside ``Omega`` [m]
+        (``certified`` cover mode); ``None`` (default): :func:`default_inset` for ``"smooth"``,
+        0 for ``"paper"``.
+    free_coefficients : int
+        Free coefficients ``p`` of the polynomial family per plan (``[planner]``, passed to the
+        re-planning loop when not 1).
     """
 
     name: str
@@ -142,3 +158,48 @@ class PatrolConfig:
     random_obstacles: Any = None
     seed: int = 0
     options: SimulationOptions = field(default_factory=SimulationOptions)
+    waypoint_states: str = "smooth"
+    margin: float = 0.0
+    cover_inset: float | None = None
+    free_coefficients: int = 1
+
+    def __post_init__(self) -> None:
+        from coverage_opt.motion.route import WAYPOINT_STATES
+        from coverage_opt.validate import integer_at_least, nonnegative
+
+        if self.waypoint_states not in WAYPOINT_STATES:
+            raise InvalidParameterError(
+                f"waypoint_states must be one of {WAYPOINT_STATES}, got {self.waypoint_states!r}"
+            )
+        object.__setattr__(self, "margin", nonnegative(self.margin, "patrol.margin", unit="m"))
+        if self.cover_inset is not None:
+            inset = nonnegative(self.cover_inset, "coverage.inset", unit="m")
+            object.__setattr__(self, "cover_inset", inset)
+        p = integer_at_least(self.free_coefficients, "planner.free_coefficients", 1)
+        object.__setattr__(self, "free_coefficients", p)
+
+    @property
+    def inset(self) -> float:
+        """The cover inset used [m]: ``cover_inset``, or :func:`default_inset` when ``None``."""
+        if self.cover_inset is not None:
+            return self.cover_inset
+        if self.waypoint_states == "paper" or self.cover_mode != "certified":
+            return 0.0
+        return default_inset(self.vehicle, self.coverage_radius)
+
+
+def default_inset(vehicle: Vehicle, coverage_radius: float) -> float:
+    """Default distance [m] of the waypoints from ``∂Omega`` for smooth waypoint states.
+
+    ``min(l / 2 + r_min / 2, R_c / 2)``: half the wheelbase (the guide point is ``l/2`` ahead
+    of the rear axle, which swings outwards in a turn) plus half the minimum turning radius
+    ``r_min`` (a turn through a waypoint bulges out by a fraction of the turning radius),
+    capped at half the disk radius so that the cover does not need many more disks.
+
+    Examples
+    --------
+    >>> round(default_inset(Vehicle(wheelbase=0.6, max_steer=0.7), 2.0), 3)
+    0.655
+    """
+    half = 0.5 * vehicle.wheelbase + 0.5 * vehicle.min_turning_radius
+    return float(min(half, 0.5 * float(coverage_radius)))

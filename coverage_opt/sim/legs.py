@@ -159,7 +159,7 @@ class LegRequest:
     t_start : float
         Current time [s].
     goal : Pose
-        Goal guide-point pose (world); the steering angle at the goal is 0.
+        Goal guide-point pose (world).
     reverse : bool
         Always ``False`` for an executor: :func:`~coverage_opt.sim.patrol_loop.run_patrol`
         mirrors reverse legs (:func:`mirror_states`) so that executors only drive forwards.
@@ -175,6 +175,9 @@ class LegRequest:
         (:func:`mirror_states`): the real body disk is centred on the reflection of the
         request's guide point through the rear axle (for the executor's own clearance
         predictions, e.g. the escape fallback).
+    goal_steer : float
+        Steering angle required at the goal [rad] (the waypoint state's; 0 with the paper's
+        waypoints); already mirrored (``-phi``) for a mirrored request.
     """
 
     state: FloatArray
@@ -185,6 +188,7 @@ class LegRequest:
     duration: float | None = None
     max_delay: float | None = None
     mirrored: bool = False
+    goal_steer: float = 0.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
@@ -234,10 +238,19 @@ def _mirror_pose(pose: Pose, wheelbase: float) -> Pose:
     return Pose(float(m[0]), float(m[1]), float(m[2]))
 
 
-def leg_duration(state: FloatArray, goal: Pose, vehicle: Vehicle, index: str = "length") -> float:
+def leg_duration(
+    state: FloatArray,
+    goal: Pose,
+    vehicle: Vehicle,
+    index: str = "length",
+    goal_steer: float = 0.0,
+) -> float:
     """Duration of a leg [s]: the length of its unconstrained (``a6*``) guide-point path at the
     nominal speed, so that curved legs are not driven faster than straight ones (the default of
     :func:`coverage_opt.motion.leg.plan_leg` divides the straight rear-axle distance by the speed).
+    The leg starts at ``state`` (its steering angle included) and ends with ``goal_steer``
+    [rad]; the route's waypoint states are chosen with the same time law
+    (:func:`coverage_opt.motion.route_eval.evaluate_legs`).
 
     Examples
     --------
@@ -246,7 +259,7 @@ def leg_duration(state: FloatArray, goal: Pose, vehicle: Vehicle, index: str = "
     """
     from coverage_opt.motion.leg import plan_leg
 
-    plan = plan_leg(np.asarray(state, dtype=float), goal, vehicle)
+    plan = plan_leg(np.asarray(state, dtype=float), goal, vehicle, goal_steer=goal_steer)
     alpha = plan.optimal_alpha(index)  # type: ignore[arg-type]
     t = np.linspace(plan.t_start, plan.t_arrival, 201)
     xy = plan.guide_points(t, alpha)
@@ -264,8 +277,12 @@ def execute(
     sense: Callable[[float, FloatArray], list[Measurement]],
     index: str = "length",
     max_delay: float | None = None,
+    goal_steer: float = 0.0,
 ) -> LegRun:
     """Run one leg; a reverse leg is driven forwards by the mirrored car and mapped back.
+
+    ``goal_steer`` is the real car's steering angle at the goal [rad] (the mirrored car's is
+    ``-goal_steer``).
 
     A leg the planner cannot even set up (a heading outside the chained-form chart, a goal
     behind the rear axle: :class:`~coverage_opt.errors.CoverageOptError` from the leg stage)
@@ -274,7 +291,9 @@ def execute(
     from coverage_opt.errors import CoverageOptError
 
     try:
-        return _execute_leg(executor, vehicle, q, now, goal, reverse, sense, index, max_delay)
+        return _execute_leg(
+            executor, vehicle, q, now, goal, reverse, sense, index, max_delay, goal_steer
+        )
     except CoverageOptError as exc:
         empty = np.empty((0,))
         return LegRun(
@@ -306,10 +325,15 @@ def _execute_leg(
     sense: Callable[[float, FloatArray], list[Measurement]],
     index: str,
     max_delay: float | None,
+    goal_steer: float = 0.0,
 ) -> LegRun:
     if not reverse:
-        duration = leg_duration(q, goal, vehicle, index)
-        return executor(LegRequest(q.copy(), now, goal, False, sense, duration, max_delay))
+        duration = leg_duration(q, goal, vehicle, index, goal_steer)
+        return executor(
+            LegRequest(
+                q.copy(), now, goal, False, sense, duration, max_delay, goal_steer=goal_steer
+            )
+        )
     l = vehicle.wheelbase  # noqa: E741 - the paper's symbol
     mq, mgoal = mirror_states(q, l), _mirror_pose(goal, l)
     run = executor(
@@ -319,9 +343,10 @@ def _execute_leg(
             mgoal,
             False,
             lambda t, state: sense(t, mirror_states(state, l)),
-            leg_duration(mq, mgoal, vehicle, index),
+            leg_duration(mq, mgoal, vehicle, index, -goal_steer),
             max_delay,
             mirrored=True,
+            goal_steer=-goal_steer,
         )
     )
     return LegRun(
@@ -351,6 +376,8 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
     are; the escape fallback keeps the robot inside the region ``Omega`` when it can
     (``region=config.region``) and knows whether the leg is mirrored (``req.mirrored``). The
     patrol loop counts a leg as reached when the loop arrived within the reach tolerance.
+    The request's goal steering angle is the loop's ``goal_steer`` (re-plans keep the leg's end
+    state); ``config.free_coefficients`` is passed as ``free_coefficients`` when it is not 1.
     """
     from coverage_opt.trajectory.replan import execute_leg
     from coverage_opt.trajectory.solvers import get_solver
@@ -362,6 +389,10 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
     prepare = getattr(get_solver(config.solver), "prepare", None)
     if prepare is not None:
         prepare((0, config.samples, config.samples))
+
+    extra: dict[str, Any] = {}
+    if config.free_coefficients != 1:
+        extra["free_coefficients"] = config.free_coefficients
 
     def run(req: LegRequest) -> LegRun:
         out = execute_leg(
@@ -380,6 +411,8 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             max_delay=req.max_delay,
             region=config.region,
             mirrored=req.mirrored,
+            goal_steer=float(req.goal_steer),
+            **extra,
         )
         return LegRun(
             t=np.asarray(out["t"], dtype=float),

@@ -15,6 +15,11 @@
   iff the exact coverage radius of the region with respect to those samples (the issue-2
   certificate) is at most ``R_c``; the first such sample is found by bisection (coverage only
   grows). Path samples are a subset of the path, so this test is conservative.
+* :func:`drive_metrics` -- drivability of the executed run (issue 13): executed / planned
+  length, peak ``|phi|`` and ``|u2|`` at the samples against the robot's limits, the share of
+  re-plans without a feasible answer, holds and the time stood still (measured on the executed
+  samples: no motion and zero inputs), the largest distance of the guide point outside ``Omega``
+  (exact, shapely), and the planned route's own numbers.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,7 +43,13 @@ __all__ = [
     "coverage_timeline",
     "coverage_complete_time",
     "path_length",
+    "hold_time",
+    "drive_metrics",
+    "HOLD_KINDS",
 ]
+
+HOLD_KINDS = ("hold", "hold_unsafe", "straighten")
+"""Fallback kinds during which the robot stands (counted in ``holds``)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -350,3 +362,109 @@ def coverage_complete_time(
         else:
             lo = mid + 1
     return float(t[hi]), final
+
+
+def hold_time(t: ArrayLike, states: ArrayLike, inputs: ArrayLike) -> float:
+    """Time [s] the robot stood still: intervals between samples with zero inputs at both ends
+    and the same state at both ends (a hold; a cusp passes zero speed in an instant).
+
+    Examples
+    --------
+    >>> t = [0.0, 1.0, 1.0, 3.0]
+    >>> q = [[0, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]]
+    >>> u = [[1, 0], [1, 0], [0, 0], [0, 0]]
+    >>> hold_time(t, q, u)
+    2.0
+    """
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(states, dtype=float)
+    u = np.asarray(inputs, dtype=float)
+    if t.size < 2:
+        return 0.0
+    still = np.all(u[:-1] == 0.0, axis=1) & np.all(u[1:] == 0.0, axis=1)
+    still &= np.all(q[:-1] == q[1:], axis=1)
+    return float(np.sum(np.diff(t)[still]))
+
+
+def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str, Any]:
+    """Drivability numbers of an executed patrol (issue 13), measured on the executed samples.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The executed run (:func:`coverage_opt.sim.patrol_loop.run_patrol`).
+    config : PatrolConfig
+    patrol : PatrolPath
+        The planned patrol (its ``length`` is the planned length).
+    route : RoutePlan
+        The planned waypoint states (:func:`coverage_opt.sim.approach.plan_route`).
+
+    Returns
+    -------
+    dict
+        ``waypoint_states``, ``margin`` [m], ``cover_inset`` [m]; ``path_ratio`` (executed
+        guide-point length / planned patrol length); ``peak_steer`` (largest ``|phi|``) and
+        ``max_steer`` [rad], ``steer_exceed_fraction`` (samples above ``max_steer``);
+        ``peak_steer_rate`` (largest ``|u2|``) and ``max_steer_rate`` [rad/s] (``None``: no
+        limit), ``rate_exceed_fraction``; ``infeasible_replans`` (status ``infeasible``) and
+        ``unsolved_replans`` (no verified answer, any reason) with their fractions of all
+        re-plans (``infeasible_replan_fraction``, ``unsolved_replan_fraction``); ``holds``
+        (fallbacks of :data:`HOLD_KINDS`), ``hold_time_s`` (:func:`hold_time`); ``max_outside``
+        (largest distance of the guide point outside ``Omega`` [m], exact) and
+        ``outside_fraction`` (samples more than ``margin`` outside); the route's planned
+        states: ``route_feasible``, ``route_infeasible_legs``, ``route_vias``, ``route_cusps``,
+        ``route_peak_steer``, ``route_peak_steer_rate``, ``route_max_outside``,
+        ``route_length`` [m], ``route_seconds`` (time to choose them).
+    """
+    q = np.asarray(result.states, dtype=float)
+    u = np.asarray(result.inputs, dtype=float)
+    t = np.asarray(result.t, dtype=float)
+    veh = config.vehicle
+    xy = q[:, :2]
+    keep = np.ones(xy.shape[0], dtype=bool)
+    keep[1:] = np.any(np.diff(xy, axis=0) != 0.0, axis=1)
+    executed = path_length(xy[keep])
+    planned = float(patrol.length)
+    n = max(q.shape[0], 1)
+    phi = np.abs(q[:, 3])
+    u2 = np.abs(u[:, 1])
+    rate = veh.max_steer_rate
+    replans = list(result.replans)
+    infeasible = sum(1 for r in replans if r.get("status") == "infeasible")
+    unsolved = sum(1 for r in replans if not r.get("verified"))
+    holds = sum(1 for f in result.fallbacks if f.get("kind") in HOLD_KINDS)
+    outside = np.asarray(config.region.distance(xy), dtype=float)
+    states = route.states
+    summary = states.summary()
+    gears = np.asarray(states.gears)
+    return {
+        "waypoint_states": config.waypoint_states,
+        "margin": config.margin,
+        "cover_inset": config.inset,
+        "path_ratio": executed / planned if planned > 0 else None,
+        "peak_steer": float(phi.max()) if phi.size else 0.0,
+        "max_steer": veh.max_steer,
+        "steer_exceed_fraction": float(np.count_nonzero(phi > veh.max_steer * (1 + 1e-9))) / n,
+        "peak_steer_rate": float(u2.max()) if u2.size else 0.0,
+        "max_steer_rate": rate,
+        "rate_exceed_fraction": None
+        if rate is None
+        else float(np.count_nonzero(u2 > rate * (1 + 1e-9))) / n,
+        "infeasible_replans": infeasible,
+        "infeasible_replan_fraction": infeasible / len(replans) if replans else 0.0,
+        "unsolved_replans": unsolved,
+        "unsolved_replan_fraction": unsolved / len(replans) if replans else 0.0,
+        "holds": holds,
+        "hold_time_s": hold_time(t, q, u),
+        "max_outside": float(outside.max()) if outside.size else 0.0,
+        "outside_fraction": float(np.count_nonzero(outside > config.margin + 1e-9)) / n,
+        "route_feasible": bool(summary["feasible"]),
+        "route_infeasible_legs": int(summary["infeasible_legs"]),
+        "route_vias": int(summary["vias"]),
+        "route_cusps": int(np.count_nonzero(np.diff(gears) != 0)) if gears.size > 1 else 0,
+        "route_peak_steer": float(summary["peak_steer"]),
+        "route_peak_steer_rate": float(summary["peak_steer_rate"]),
+        "route_max_outside": float(summary["max_outside"]),
+        "route_length": float(summary["length"]),
+        "route_seconds": float(summary["seconds"]),
+    }

@@ -1,9 +1,10 @@
 """The patrol-level loop: drive the route leg by leg, with the skip and revisit policy.
 
 :func:`run_patrol` drives the patrol's waypoints in order, each leg through the leg executor
-interface of :mod:`coverage_opt.sim.legs` (turning legs of
-:func:`~coverage_opt.sim.legs.approach_poses` first when a start heading is too far off, reverse
-legs mirrored), with the robot's sensor as the planner's view of the obstacles, and returns a
+interface of :mod:`coverage_opt.sim.legs` (the legs into each target come from an
+:data:`~coverage_opt.sim.approach.Approach`: the route's planned legs with their goal steering
+angles, via poses and cusps, or the paper's turning arcs; reverse legs mirrored), with the
+robot's sensor as the planner's view of the obstacles, and returns a
 :class:`SimulationResult` (executed trajectory, re-plans, fallbacks, one :class:`LegRecord` per
 executed leg, visits and skipped waypoints).
 
@@ -13,7 +14,7 @@ the escape manoeuvre (:mod:`coverage_opt.trajectory.escape`) when an obstacle wo
 held robot; the escape stays inside the region ``Omega`` when it can. After an escape the leg
 is re-planned from the new state (in a new leg frame if the robot left the old one's chart);
 a leg that cannot be re-planned at all ends there, and the route continues from the current
-pose (turning legs of :func:`~coverage_opt.sim.legs.approach_poses` as for any start). A leg that
+pose (the approach joins it to the next target, as for any start). A leg that
 ends without reaching its waypoint (blocked for longer than the loop allows) leaves the robot
 where it stopped; the waypoint is **skipped** and queued for a **revisit** after the rest of
 the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
@@ -35,8 +36,9 @@ import numpy as np
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.sim.approach import Approach, paper_approach
 from coverage_opt.sim.config import SimulationOptions
-from coverage_opt.sim.legs import LegExecutor, approach_poses, execute
+from coverage_opt.sim.legs import LegExecutor, execute
 from coverage_opt.sim.world import Measurement, Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import FloatArray, Pose
@@ -117,6 +119,7 @@ def run_patrol(
     options: SimulationOptions,
     rng: np.random.Generator | None = None,
     index: str = "length",
+    approach: Approach | None = None,
 ) -> SimulationResult:
     """Drive the patrol route with the given leg executor (the patrol-level loop).
 
@@ -140,6 +143,10 @@ def run_patrol(
         Measurement noise source (needed when the options ask for noise).
     index : {"length", "curvature"}
         Performance index (for the leg durations, :func:`~coverage_opt.sim.legs.leg_duration`).
+    approach : callable, optional
+        The legs into each target (:data:`~coverage_opt.sim.approach.Approach`): goal poses,
+        goal steering angles, gears. Default: :func:`~coverage_opt.sim.approach.paper_approach`
+        (zero steering at the waypoints, Dubins arcs when a heading is too far off).
 
     Returns
     -------
@@ -156,6 +163,8 @@ def run_patrol(
         )
     q = np.asarray(start, dtype=float).copy()
     now = 0.0
+    if approach is None:
+        approach = paper_approach(wps, vehicle, options)
     noisy_sensor = Sensor(sensor.radius, options.position_noise, options.velocity_noise)
     if (options.position_noise or options.velocity_noise) and rng is None:
         raise InvalidParameterError("measurement noise needs a numpy.random.Generator")
@@ -189,10 +198,13 @@ def run_patrol(
             visits.append((target, now))
             continue
         reached = True
-        for sub_goal, sub_reverse in approach_poses(q, goal, vehicle, options, reverse):
+        for sub in approach(q, target, reverse):
+            sub_goal, sub_reverse = sub.pose, sub.reverse
             is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
             delay = options.revisit_delay if attempts.get(target, 0) > 0 else None
-            run = execute(executor, vehicle, q, now, sub_goal, sub_reverse, sense, index, delay)
+            run = execute(
+                executor, vehicle, q, now, sub_goal, sub_reverse, sense, index, delay, sub.steer
+            )
             first = n_rows
             if run.t.size:
                 ts.append(run.t)

@@ -129,12 +129,21 @@ def simulate(
         simulated time: below 1 the planner keeps up), ``max_replan_over_ts``, ``fallbacks``
         (count and by kind), ``unsafe_fallbacks`` (the loop drove or held without a verified
         safe plan: its ``unsafe`` flag, aborts not counted), ``statuses`` (re-plan statuses),
-        ``wall_s``.
+        the drivability numbers of :func:`coverage_opt.sim.metrics.drive_metrics`
+        (``path_ratio``, ``peak_steer`` / ``max_steer``, ``peak_steer_rate`` /
+        ``max_steer_rate``, ``infeasible_replan_fraction``, ``holds``, ``hold_time_s``,
+        ``max_outside``, the route's planned states ``route_*``, ...) and ``wall_s``.
     """
     from coverage_opt.cover.certificate import coverage_radius
     from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
-    from coverage_opt.sim.metrics import clearance_check, coverage_complete_time, coverage_timeline
+    from coverage_opt.sim.approach import plan_route, smooth_approach
+    from coverage_opt.sim.metrics import (
+        clearance_check,
+        coverage_complete_time,
+        coverage_timeline,
+        drive_metrics,
+    )
     from coverage_opt.sim.metrics import path_length as polyline_length
     from coverage_opt.sim.world import random_obstacles
 
@@ -148,13 +157,17 @@ def simulate(
     )
     opts = config.options
     region = config.region
-    cover = cover_region(region, config.coverage_radius, config.cover_mode)
+    inset = config.inset
+    cover_options = {"inset": inset} if inset > 0.0 else {}
+    cover = cover_region(region, config.coverage_radius, config.cover_mode, **cover_options)
     patrol = plan_patrol(
         cover, config.start, config.patrol_mode, config.closed, wheelbase=config.vehicle.wheelbase
     )
-    poses = np.asarray(patrol.poses, dtype=float)
-    start_pose = config.start if config.start is not None else Pose(*poses[0])
-    start = np.array([start_pose.x, start_pose.y, start_pose.theta, 0.0])
+    route = plan_route(config, patrol, config.start)
+    smooth = config.waypoint_states == "smooth"
+    poses = np.asarray(route.waypoints if smooth else patrol.poses, dtype=float)
+    start = np.array(route.start, dtype=float)
+    start_pose = Pose(float(start[0]), float(start[1]), float(start[2]))
 
     world_rng, noise_rng = np.random.default_rng(config.seed).spawn(2)
     obstacles = tuple(config.obstacles)
@@ -181,6 +194,7 @@ def simulate(
         opts,
         rng=noise_rng,
         index=config.index,
+        approach=smooth_approach(route, opts) if smooth else None,
     )
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)
@@ -236,6 +250,7 @@ def simulate(
         "fallback_kinds": fb_kinds,
         "statuses": statuses,
         "stopped": result.stopped,
+        **drive_metrics(result, config, patrol, route),
         "wall_s": time.perf_counter() - t_wall,
     }
     return PatrolRun(
@@ -315,14 +330,15 @@ def patrol_config(scenario: Any) -> PatrolConfig:
     except CoverageOptError as exc:
         raise ScenarioError(f"simulation: {exc}") from exc
     planner = scenario.planner
+    patrol = scenario.patrol
     return PatrolConfig(
         name=scenario.name,
         region=region,
         coverage_radius=scenario.coverage.radius,
         vehicle=scenario.vehicle,
         cover_mode=scenario.coverage.mode,
-        patrol_mode=scenario.patrol.mode,
-        closed=scenario.patrol.closed,
+        patrol_mode=patrol.mode,
+        closed=patrol.closed,
         start=scenario.start,
         sensing_radius=scenario.sensing_radius,
         index=planner.index,
@@ -333,4 +349,8 @@ def patrol_config(scenario: Any) -> PatrolConfig:
         random_obstacles=random_spec,
         seed=seed,
         options=options,
+        waypoint_states=patrol.waypoint_states,
+        margin=patrol.margin,
+        cover_inset=scenario.coverage.inset,
+        free_coefficients=int(getattr(planner, "free_coefficients", 1)),
     )

@@ -1,0 +1,228 @@
+"""The sub-goals of every patrol target: the route's waypoint states and the approach policies.
+
+The patrol loop (:func:`coverage_opt.sim.patrol_loop.run_patrol`) asks an :data:`Approach` for
+the legs that take the robot from its current state to the next target; each :class:`SubGoal`
+is one leg (goal pose, goal steering angle, gear).
+
+* :func:`paper_approach` -- the seed's waypoints: zero steering at every waypoint, the direct
+  leg when the headings allow it, else the Dubins arcs of
+  :func:`coverage_opt.sim.legs.approach_poses` (``waypoint_states = "paper"``, exactly the
+  behaviour before issue 13).
+* :func:`plan_route` + :func:`smooth_approach` -- ``waypoint_states = "smooth"``: the whole
+  route's states (heading and steering at every waypoint, via poses and cusps where a leg needs
+  them) are chosen before driving by :func:`coverage_opt.motion.route.route_states`, from the
+  robot's start state (fixed, ``phi = 0``) through every waypoint. While the robot is on the
+  route (its state is the planned state where the next planned legs start), the planned legs
+  are driven; otherwise (after a skipped waypoint, on a revisit, after an escape) the robot is
+  joined to the target's planned state by :func:`coverage_opt.motion.route.connect`
+  (continuous steering, within the limits, inside ``Omega``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from coverage_opt.motion.route import RouteStates, connect, route_states
+from coverage_opt.motion.route_eval import RouteContext
+from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.sim.config import PatrolConfig, SimulationOptions
+from coverage_opt.sim.legs import approach_poses
+from coverage_opt.types import FloatArray, Pose
+
+__all__ = [
+    "SubGoal",
+    "Approach",
+    "paper_approach",
+    "RoutePlan",
+    "plan_route",
+    "smooth_approach",
+    "ON_ROUTE_HEADING",
+    "ON_ROUTE_STEER",
+]
+
+ON_ROUTE_HEADING = 0.05
+"""Largest heading error [rad] at which the robot counts as on its planned route."""
+ON_ROUTE_STEER = 0.05
+"""Largest steering-angle error [rad] at which the robot counts as on its planned route."""
+
+
+@dataclass(frozen=True, slots=True)
+class SubGoal:
+    """One leg towards a target: goal pose, steering angle at the goal [rad], gear."""
+
+    pose: Pose
+    steer: float
+    reverse: bool
+
+
+Approach = Callable[[FloatArray, int, bool], list[SubGoal]]
+"""``approach(state, target, reverse) -> sub-goals``: the legs from the robot's state
+``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the patrol's gear of the
+leg into it), the target's pose last."""
+
+
+def paper_approach(
+    waypoints: FloatArray, vehicle: Vehicle, options: SimulationOptions
+) -> Approach:
+    """The seed's legs: zero steering at the goals, Dubins arcs when the headings are off
+    (:func:`coverage_opt.sim.legs.approach_poses`)."""
+    wps = np.asarray(waypoints, dtype=float)
+
+    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+        goal = Pose(*(float(v) for v in wps[target]))
+        legs = approach_poses(state, goal, vehicle, options, reverse)
+        return [SubGoal(pose, 0.0, rev) for pose, rev in legs]
+
+    return approach
+
+
+@dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
+class RoutePlan:
+    """The route's planned states and the legs into every target.
+
+    Attributes
+    ----------
+    states : RouteStates
+        The chosen states of the patrol's route (via poses included; the legs from the start
+        pose to the first waypoint are in ``legs_to[0]``).
+    context : RouteContext
+        The limits, index and ``Omega`` the states were chosen with (reused by
+        :func:`~coverage_opt.motion.route.connect`).
+    waypoints : numpy.ndarray, shape (M, 3)
+        The patrol's waypoints with the planned headings ``(x, y, theta)``.
+    steer : numpy.ndarray, shape (M,)
+        The planned steering angle at every waypoint [rad].
+    legs_to : tuple of tuple of SubGoal
+        Per waypoint: the planned legs into it (via poses, then the waypoint); empty for a first
+        waypoint the robot starts on.
+    leg_from : numpy.ndarray, shape (M, 4)
+        Per waypoint: the planned state where its legs start (the previous point of the route).
+    start : numpy.ndarray, shape (4,)
+        The robot's initial state ``(x, y, theta, phi)``.
+    """
+
+    states: RouteStates
+    context: RouteContext
+    waypoints: FloatArray
+    steer: FloatArray
+    legs_to: tuple[tuple[SubGoal, ...], ...]
+    leg_from: FloatArray
+    start: FloatArray
+
+
+def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePlan:
+    """Choose the states of the patrol's route for ``config`` (smooth or paper).
+
+    Parameters
+    ----------
+    config : PatrolConfig
+        ``vehicle``, ``index``, ``region``, ``margin``, ``waypoint_states``.
+    patrol : PatrolPath
+        ``poses`` (the waypoints and their bisector headings) and ``gears``.
+    start : Pose or None
+        The robot's start pose (``phi = 0``); ``None``: the first waypoint, whose heading is
+        then chosen with the others (``"smooth"``). A start farther than the reach tolerance
+        from the first waypoint is the route's first point (its state fixed; the legs from it
+        are the first waypoint's planned legs); a start within it fixes the first waypoint's
+        state.
+
+    Returns
+    -------
+    RoutePlan
+    """
+    poses = np.asarray(patrol.poses, dtype=float)
+    gears = np.asarray(patrol.gears, dtype=np.int64)
+    ctx = RouteContext(
+        config.vehicle, region=config.region, margin=config.margin, index=config.index
+    )
+    mode = config.waypoint_states
+    tol = config.options.reach_tolerance
+    away = start is not None and math.hypot(start.x - poses[0, 0], start.y - poses[0, 1]) > tol
+    fixed_start: tuple[float | None, float | None] | None = None
+    pts, theta, gg, first = poses[:, :2], poses[:, 2], gears, 0
+    if mode == "smooth":
+        fixed_start = (None, 0.0) if start is None else (float(start.theta), 0.0)
+        if away:  # the start pose is the route's first point (a fixed state)
+            assert start is not None
+            pts = np.vstack([[start.x, start.y], pts])
+            theta = np.concatenate([[start.theta], theta])
+            gg = np.concatenate([[1], gears])
+            first = 1
+    states = route_states(pts, gg, ctx, theta=theta, mode=mode, start=fixed_start)
+    m = poses.shape[0]
+    at = np.full(m, -1)
+    for k, w in enumerate(np.asarray(states.waypoint).tolist()):
+        if w >= first and at[w - first] < 0:
+            at[w - first] = k
+    wp_theta = np.asarray(states.theta)[at]
+    wp_steer = np.asarray(states.phi)[at]
+    if start is None:
+        s0 = np.array([poses[0, 0], poses[0, 1], wp_theta[0], 0.0])
+    else:
+        s0 = np.array([start.x, start.y, start.theta, 0.0])
+    legs_to: list[tuple[SubGoal, ...]] = []
+    leg_from = np.zeros((m, 4))
+    for w in range(m):
+        if w == 0 and first == 0:
+            legs_to.append(())
+            leg_from[0] = s0
+            continue
+        k0, k1 = (int(at[w - 1]) if w > 0 else 0), int(at[w])
+        subs: list[SubGoal] = []
+        for k in range(k0 + 1, k1 + 1):
+            pose = Pose(float(states.points[k, 0]), float(states.points[k, 1]),
+                        float(states.theta[k]))
+            subs.append(SubGoal(pose, float(states.phi[k]), bool(states.gears[k - 1] < 0)))
+        legs_to.append(tuple(subs))
+        leg_from[w] = [states.points[k0, 0], states.points[k0, 1], states.theta[k0],
+                       states.phi[k0]]
+    for arr in (wp_steer, leg_from, s0):
+        arr.flags.writeable = False
+    wps = np.column_stack([poses[:, :2], wp_theta])
+    wps.flags.writeable = False
+    return RoutePlan(
+        states=states,
+        context=ctx,
+        waypoints=wps,
+        steer=wp_steer,
+        legs_to=tuple(legs_to),
+        leg_from=leg_from,
+        start=s0,
+    )
+
+
+def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
+    """Planned legs while the robot is on its route, :func:`connect` otherwise.
+
+    The robot is on its route for a target when its state is the planned state where the
+    target's legs start: within ``2 reach_tolerance`` [m], :data:`ON_ROUTE_HEADING` and
+    :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
+    target.
+    """
+    tol = 2.0 * options.reach_tolerance
+
+    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+        q = np.asarray(state, dtype=float)
+        planned = plan.legs_to[target]
+        origin = plan.leg_from[target]
+        on_route = (
+            math.hypot(q[0] - origin[0], q[1] - origin[1]) <= tol
+            and abs(math.remainder(q[2] - origin[2], 2.0 * math.pi)) <= ON_ROUTE_HEADING
+            and abs(q[3] - origin[3]) <= ON_ROUTE_STEER
+        )
+        if planned and on_route:
+            return list(planned)
+        goal = np.array([*plan.waypoints[target], plan.steer[target]])
+        gear = planned[-1].reverse if planned else reverse
+        conn = connect(q, goal, plan.context, reverse=gear)
+        return [
+            SubGoal(Pose(float(s[0]), float(s[1]), float(s[2])), float(s[3]), rev)
+            for s, rev in zip(conn.states, conn.reverse, strict=True)
+        ]
+
+    return approach
