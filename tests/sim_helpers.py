@@ -16,7 +16,10 @@ from coverage_opt.sim.legs import LegRequest, LegRun
 def free_space_executor(vehicle, sample_period=0.5, dt=0.05, index="length"):
     def run(req: LegRequest) -> LegRun:
         t_arr = None if req.duration is None else req.t_start + req.duration
-        plan = plan_leg(req.state, req.goal, vehicle, t_start=req.t_start, t_arrival=t_arr)
+        plan = plan_leg(
+            req.state, req.goal, vehicle, t_start=req.t_start, t_arrival=t_arr,
+            goal_steer=req.goal_steer,
+        )
         state = np.asarray(req.state, dtype=float)
         t_now, t_end = req.t_start, plan.t_arrival
         ts, qs, us, steps, replans = [], [], [], [0], []

@@ -106,9 +106,12 @@ def test_export_reintegrates_step_by_step(tiny_run):
 
     Each re-planning step (rows ``steps[k]:steps[k+1]``, both end instants included) is
     integrated from its exported first state under a cubic spline of its exported inputs, and
-    the whole run step after step from the first state only. The residual is the error of
+    each leg step after step from the leg's first state only. The residual is the error of
     interpolating inputs sampled every 10 ms (largest in the last steps of a leg, where u2
-    varies fastest): about 1e-6 m per step.
+    varies fastest): about 1e-6 m per step. (Chained over the whole run instead of a leg, the
+    steering error of the interpolation integrates twice, phi -> theta -> position, and the
+    residual grows with the time driven: that measures the car's open-loop sensitivity, not the
+    export.)
     """
     _, doc = tiny_run
     per_step, chained = reintegrate(doc)
@@ -116,14 +119,33 @@ def test_export_reintegrates_step_by_step(tiny_run):
     assert chained <= 1e-3, chained
 
 
+def _smooth_pieces(a: int, b: int, u: np.ndarray) -> list[tuple[int, int]]:
+    """Row ranges of step ``a:b`` within which the inputs are smooth.
+
+    A fallback primitive (escape: constant drive, steering ramp then constant steering; hold,
+    straighten) switches its steering command between two samples, which no spline through
+    the samples reproduces: such a step (constant ``u1``, at most two values of ``u2``) is split
+    there, and the interval holding the switch is left out (the next piece starts from its
+    exported state).
+    """
+    uu = u[a:b]
+    values = np.unique(uu[:, 1])
+    if not (np.all(uu[:, 0] == uu[0, 0]) and 1 < values.size <= 2):
+        return [(a, b)]
+    k = a + int(np.flatnonzero(np.diff(uu[:, 1]) != 0.0)[0]) + 1  # first row after the switch
+    return [(lo, hi) for lo, hi in ((a, k), (k, b)) if hi - lo >= 2]
+
+
 def reintegrate(doc):
-    """Largest position error re-integrating each step from its first state, and chaining."""
+    """Largest position error re-integrating each step from its first state, and chaining the
+    steps of each leg from the leg's first state."""
     tr = doc["trajectory"]
     t = np.asarray(tr["t"])
     q = np.column_stack([tr["x"], tr["y"], tr["theta"], tr["phi"]])
     u = np.column_stack([tr["u1"], tr["u2"]])
     steps = list(tr["steps"])
     assert steps[0] == 0 and steps[-1] == t.size
+    leg_starts = {int(leg["rows"][0]) for leg in doc["legs"]}
     per_step = chained = 0.0
     state = q[0]
     for a, b in zip(steps[:-1], steps[1:], strict=True):
@@ -134,11 +156,17 @@ def reintegrate(doc):
             dq = q[a] - q[a - 1]
             dq[2] = (dq[2] + np.pi) % (2 * np.pi) - np.pi  # headings modulo 2 pi
             assert np.allclose(dq, 0.0, rtol=0.0, atol=1e-9)
-        own = _integrate_step(t[a:b], u[a:b], q[a])
-        per_step = max(per_step, float(np.abs(own[:, :2] - q[a:b, :2]).max()))
-        whole = _integrate_step(t[a:b], u[a:b], state)
-        chained = max(chained, float(np.abs(whole[:, :2] - q[a:b, :2]).max()))
-        state = whole[-1]
+        if a in leg_starts:
+            state = q[a]
+        pieces = _smooth_pieces(a, b, u)
+        for lo, hi in pieces:
+            if lo != a:
+                state = q[lo]  # after a primitive's switch
+            own = _integrate_step(t[lo:hi], u[lo:hi], q[lo])
+            per_step = max(per_step, float(np.abs(own[:, :2] - q[lo:hi, :2]).max()))
+            whole = _integrate_step(t[lo:hi], u[lo:hi], state)
+            chained = max(chained, float(np.abs(whole[:, :2] - q[lo:hi, :2]).max()))
+            state = whole[-1]
     return per_step, chained
 
 
