@@ -23,7 +23,9 @@ def register(subparsers: Any) -> None:
             "centres into a patrol path (seed Sec. III-B): the paper's greedy spiral (--mode "
             "paper, stops at the first dead end) or the complete patrol (--mode complete, jumps "
             "from dead ends along the neighbour graph until every centre is visited). Each "
-            "waypoint gets a heading (bisector of the incoming and outgoing legs). Cover modes: "
+            "waypoint gets a heading (bisector of the incoming and outgoing legs) and, with "
+            "--waypoint-states smooth, a heading and steering angle chosen over the route for the "
+            "car of --wheelbase/--max-steer/--max-steer-rate/--speed. Cover modes: "
             f"{modes_text()}."
         ),
     )
@@ -47,6 +49,11 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--closed", action="store_true", help="return to the start at the end")
     parser.add_argument(
+        "--inset", type=float, default=None, metavar="D",
+        help="keep the disk centres at least D inside the region [m] (certified cover; default: "
+        "half the wheelbase plus half the turning radius, at most R_c/2, for smooth states)",
+    )
+    parser.add_argument(
         "--wheelbase",
         type=float,
         default=0.0,
@@ -57,21 +64,65 @@ def register(subparsers: Any) -> None:
         "--max-centers", default=None, metavar="N",
         help="largest number of disk centres the patrol accepts (default 4e6)",
     )
+    parser.add_argument(
+        "--waypoint-states",
+        choices=("smooth", "paper"),
+        default="smooth",
+        help="heading and steering of every waypoint: chosen over the route for a car with "
+        "the limits below (smooth, default) or the bisectors with zero steering (paper)",
+    )
+    parser.add_argument(
+        "--max-steer", type=float, default=None, metavar="RAD",
+        help="steering limit of the car for the smooth states [rad] (default 0.7)",
+    )
+    parser.add_argument(
+        "--max-steer-rate", type=float, default=None, metavar="RAD_S",
+        help="steering-rate limit at the nominal speed [rad/s] (default: the robot default)",
+    )
+    parser.add_argument(
+        "--speed", type=float, default=None, metavar="M_S",
+        help="nominal speed of the time law [m/s] (default 1)",
+    )
+    parser.add_argument(
+        "--index", choices=("length", "curvature"), default="curvature",
+        help="performance index whose optimal member each leg is (default curvature)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(func=run)
 
 
-def patrol_document(path: Any) -> dict[str, Any]:
+def patrol_document(path: Any, states: Any = None) -> dict[str, Any]:
     """The JSON object of a :class:`~coverage_opt.patrol.path.PatrolPath`.
 
-    Keys: ``waypoints`` (``[x, y, theta]`` per waypoint, in driving order, re-visits included),
-    ``route`` (the centre index of each waypoint), ``order`` (centres in the order of their first
-    visit), ``centers``, ``length``, ``visited_fraction``, ``jumps``, ``jump_length``, ``gears``,
-    ``kinds``, ``closed``, ``mode``, ``radius``, ``cover_mode``, ``metrics`` and ``check`` (the
-    problems :func:`~coverage_opt.patrol.check.check_patrol` found; empty when the path is valid).
+    Keys: ``waypoints`` (``[x, y, theta]`` per waypoint, in driving order, re-visits included;
+    ``theta`` is the patrol's bisector heading), ``route`` (the centre index of each waypoint),
+    ``order`` (centres in the order of their first visit), ``centers``, ``length``,
+    ``visited_fraction``, ``jumps``, ``jump_length``, ``gears``, ``kinds``, ``closed``, ``mode``,
+    ``radius``, ``cover_mode``, ``metrics`` and ``check`` (the problems
+    :func:`~coverage_opt.patrol.check.check_patrol` found; empty when the path is valid); with
+    ``states`` (:class:`~coverage_opt.motion.route.RouteStates`) also ``states``: the driven
+    ``points`` (via poses included), their ``theta``, ``phi``, ``gears``, ``waypoint`` (index
+    of each point among the waypoints, -1 for a via pose), the per-leg ``peak_steer``,
+    ``peak_steer_rate``, ``outside``, ``feasible`` and the ``summary``.
     """
     from coverage_opt.patrol.check import check_patrol
 
+    extra: dict[str, Any] = {}
+    if states is not None:
+        legs = states.legs
+        extra["states"] = {
+            "mode": states.mode,
+            "points": states.points,
+            "theta": states.theta,
+            "phi": states.phi,
+            "gears": states.gears,
+            "waypoint": states.waypoint,
+            "peak_steer": legs.peak_steer,
+            "peak_steer_rate": legs.peak_steer_rate,
+            "outside": legs.outside,
+            "feasible": legs.feasible,
+            "summary": states.summary(),
+        }
     return {
         "waypoints": path.poses,
         "route": path.route,
@@ -89,6 +140,7 @@ def patrol_document(path: Any) -> dict[str, Any]:
         "cover_mode": str(path.cover.mode),
         "metrics": path.metrics(),
         "check": list(check_patrol(path)),
+        **extra,
     }
 
 
@@ -110,11 +162,27 @@ def run(args: argparse.Namespace) -> int:
 
         limit["max_centers"] = integer_at_least(args.max_centers, "--max-centers", 1, text=True)
     region = load_region(args.region)
-    cover = cover_region(region, args.radius, mode=args.cover)
+    vehicle = _vehicle(args)
+    inset = args.inset
+    if inset is None:
+        from coverage_opt.sim.config import default_inset
+
+        smooth_certified = args.waypoint_states == "smooth" and args.cover == "certified"
+        inset = default_inset(vehicle, args.radius) if smooth_certified else 0.0
+    options: dict[str, Any] = {}
+    if inset:
+        from coverage_opt.validate import nonnegative
+
+        options["inset"] = nonnegative(inset, "--inset", unit="m")
+        if args.cover != "certified":
+            raise InvalidParameterError(
+                f"--inset needs --cover certified (centres moved inside), got --cover {args.cover}"
+            )
+    cover = cover_region(region, args.radius, mode=args.cover, **options)
     path = plan_patrol(
         cover, start, mode=args.mode, closed=args.closed, wheelbase=args.wheelbase, **limit
     )
-    doc = patrol_document(path)
+    doc = patrol_document(path, _states(args, path, region, vehicle))
     if args.json:
         print_json(doc)
         return 0
@@ -130,5 +198,44 @@ def run(args: argparse.Namespace) -> int:
         f"reverse legs  {m['reverse_legs']}",
         f"check         {'ok' if not doc['check'] else '; '.join(doc['check'])}",
     ]
+    st = doc["states"]["summary"]
+    lines.append(
+        f"states        {st['mode']}: {'feasible' if st['feasible'] else 'INFEASIBLE'} "
+        f"({st['infeasible_legs']} legs over a limit), peak |phi| {st['peak_steer']:.3f} rad, "
+        f"peak |u2| {st['peak_steer_rate']:.3f} rad/s, {st['vias']} via poses, "
+        f"outside {st['max_outside']:.3g} m"
+    )
     print("\n".join(lines))
     return 0
+
+
+def _vehicle(args: argparse.Namespace) -> Any:
+    """The car of the command-line limits (the defaults of ``Vehicle`` otherwise)."""
+    from dataclasses import replace
+
+    from coverage_opt.motion.vehicle import Vehicle
+    from coverage_opt.validate import positive
+
+    car: dict[str, Any] = {}
+    if args.wheelbase:
+        car["wheelbase"] = positive(args.wheelbase, "--wheelbase", unit="m")
+    for flag, key in (("max_steer", "max_steer"), ("max_steer_rate", "max_steer_rate"),
+                      ("speed", "speed")):
+        value = getattr(args, flag)
+        if value is not None:
+            car[key] = value
+    try:
+        return replace(Vehicle(), **car)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"robot limits: {exc}") from None
+
+
+def _states(args: argparse.Namespace, path: Any, region: Any, vehicle: Any) -> Any:
+    """The waypoint states of ``--waypoint-states`` for ``vehicle``."""
+    from coverage_opt.motion.route import route_states
+    from coverage_opt.motion.route_eval import RouteContext
+
+    ctx = RouteContext(vehicle, region=region, index=args.index)
+    return route_states(
+        path.poses[:, :2], path.gears, ctx, theta=path.poses[:, 2], mode=args.waypoint_states
+    )

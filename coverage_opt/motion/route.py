@@ -127,7 +127,7 @@ ARC_TURNS: tuple[float, ...] = tuple(
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOW = 2  # waypoints on each side of an infeasible leg searched again with its via poses
 _ROUNDS = 2  # rounds of repairs of infeasible legs
-_MAX_REPAIRS = 24  # legs repaired per round at most (bounds the time on hopeless routes)
+_MAX_REPAIRS = 16  # legs repaired per round at most (bounds the time on hopeless routes)
 
 
 # ====================================================================== results
@@ -493,11 +493,14 @@ def _repair_leg(
 
     A window of :data:`_WINDOW` points on each side (its end states fixed unless they are the
     route's) is searched again with the gears free (cusps allowed) and every heading
-    (:data:`REPAIR_SCHEDULE`), first as it is, then with via poses on leg ``i``: its midpoint,
-    then poses along Dubins paths of :data:`VIA_RADII` turning radii. The first variant whose
-    window is feasible is taken, else the cheapest one that improves on the current window;
-    variants with via poses only if they make the window feasible and lengthen it by at most
-    the leg's length plus one loop of the Dubins radius.
+    (:data:`REPAIR_SCHEDULE`), first as it is, then with via poses on leg ``i``: its midpoint;
+    poses along Dubins paths of :data:`VIA_RADII` turning radii; when the leg starts at the
+    robot's fixed start state, one-cusp manoeuvres (an arc of :data:`ARC_RADII` x
+    :data:`ARC_TURNS` in either gear, then the other gear into the leg's end); Dubins paths in
+    the other gear; a cusp first (:func:`_cusp_pose`) and Dubins poses from there. The first
+    variant whose window is feasible is taken, else the cheapest one that improves on the
+    current window; variants with via poses only if they make the window feasible and lengthen
+    it by at most the leg's length plus one loop of the Dubins radius.
     """
     p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
     fix_t, fix_p, origin = arrays["fix_t"], arrays["fix_p"], arrays["origin"]
@@ -516,10 +519,11 @@ def _repair_leg(
     g0 = float(rev[i])
     for kr in VIA_RADII:  # Dubins vias in the leg's gear
         variants.append(("dubins", kr, 0.0, g0))
-    for kr in ARC_RADII:  # one cusp: an arc in either gear, then straight into the leg's end
-        for turn in ARC_TURNS:
-            for first in (1.0 - g0, g0):
-                variants.append(("arc", kr, turn, first))
+    if fix_t[i] and fix_p[i]:  # the robot's own start state: one-cusp manoeuvres first
+        for kr in ARC_RADII:  # an arc in either gear, then straight into the leg's end
+            for turn in ARC_TURNS:
+                for first in (1.0 - g0, g0):
+                    variants.append(("arc", kr, turn, first))
     for gear in (1.0 - g0, g0):  # Dubins vias in the other gear, a cusp and Dubins vias
         if gear != g0:
             for kr in VIA_RADII:
@@ -604,6 +608,10 @@ def _refine(
         bad = np.flatnonzero(ev["violation"] > 0.0)
         if bad.size == 0:
             break
+        if ctx.grid is not None:  # a leg whose end lies outside (up to the grid) is hopeless
+            pts = arrays["p"]
+            out = ctx.outside(pts[:, 0], pts[:, 1]) > ctx.margin
+            bad = bad[~(out[bad] | out[bad + 1])]
         changed = False
         for i in bad[::-1][:_MAX_REPAIRS].tolist():  # from the back: earlier indices stay valid
             new = _repair_leg(ctx, arrays, i)
