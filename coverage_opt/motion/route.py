@@ -54,6 +54,8 @@ from coverage_opt.motion.route_eval import (
     as_route,
     check_legs,
     evaluate_legs,
+    leg_basis,
+    lobatto,
     wrap,
 )
 from coverage_opt.types import FloatArray, IntArray, Pose
@@ -71,6 +73,7 @@ __all__ = [
     "ARC_RADII",
     "ARC_TURNS",
     "CONNECT_RADII",
+    "LEAD_FACTOR",
     "CONNECT_BACKUP",
     "RouteStates",
     "Connection",
@@ -123,6 +126,10 @@ ARC_TURNS: tuple[float, ...] = tuple(
     math.radians(a) for a in (90.0, -90.0, 60.0, -60.0, 120.0, -120.0, 30.0, -30.0)
 )
 """Heading changes [rad] of that arc, in the order tried."""
+
+LEAD_FACTOR = 2.5
+"""Lead pieces of via-pose Dubins paths: this many times the distance in which the steering
+rate limit unwinds full lock at nominal speed (polynomial legs need that slack)."""
 
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOW = 2  # waypoints on each side of an infeasible leg searched again with its via poses
@@ -425,14 +432,24 @@ def _dubins_vias(
 ) -> list[tuple[float, float, float]]:
     """Intermediate poses (real guide point, heading) on a Dubins path from ``a`` to ``b``.
 
-    A reverse leg is planned for the mirrored car (forward) and mapped back. Among the Dubins
-    words the shortest whose guide-point samples stay in ``Omega`` (grid, ``margin``) is used,
-    else the least outside; arcs are cut into pieces of at most 60 degrees, and a piece shorter
-    than ``radius / 2`` is merged into the next.
+    A reverse leg is planned for the mirrored car (forward) and mapped back. The path leaves
+    ``a`` and reaches ``b`` on straight lead pieces, ``radius / 2`` long or the distance
+    :data:`LEAD_FACTOR` times that in which the steering rate limit at nominal speed unwinds full
+    lock, whichever is longer: a Dubins arc ending at the goal would leave the steering no room
+    to reach the goal's steering angle. Among the Dubins words between the lead poses, the
+    shortest whose guide-point samples stay in ``Omega`` (grid, ``margin``) is used, else the
+    least outside; arcs are cut into pieces of at most 60 degrees, and a piece shorter than
+    ``radius / 2`` is merged into the next.
     """
     l = ctx.vehicle.wheelbase  # noqa: E741 - the paper's symbol
     pa, pb = (_mirror(*a, l), _mirror(*b, l)) if reverse else (a, b)
-    paths = dubins_paths(Pose(*pa), Pose(*pb), radius)
+    veh = ctx.vehicle
+    lead = 0.5 * radius
+    if veh.max_steer_rate is not None:  # room to unwind full lock at the rate limit, with slack
+        lead = max(lead, LEAD_FACTOR * veh.max_steer * veh.speed / veh.max_steer_rate)
+    la = (pa[0] + lead * math.cos(pa[2]), pa[1] + lead * math.sin(pa[2]), pa[2])
+    lb = (pb[0] - lead * math.cos(pb[2]), pb[1] - lead * math.sin(pb[2]), pb[2])
+    paths = dubins_paths(Pose(*la), Pose(*lb), radius)
     if not paths:  # pragma: no cover - some word always joins two poses
         return []
     best, best_out = paths[0], math.inf
@@ -449,13 +466,15 @@ def _dubins_vias(
                 break
             if out < best_out:
                 best, best_out = path, out
-    poses = dubins_waypoints(best)[:-1]
+    poses = [Pose(*la), *dubins_waypoints(best)[:-1], Pose(*lb)]
     kept: list[tuple[float, float, float]] = []
     prev = (pa[0], pa[1])
     gap = 0.5 * radius
-    for q in poses:
-        near_prev = math.hypot(q.x - prev[0], q.y - prev[1]) < gap
-        if near_prev or math.hypot(q.x - pb[0], q.y - pb[1]) < gap:
+    for k, q in enumerate(poses):
+        lead_pose = k in (0, len(poses) - 1)
+        near_prev = math.hypot(q.x - prev[0], q.y - prev[1]) < gap * (0.99 if lead_pose else 1)
+        near_goal = math.hypot(q.x - pb[0], q.y - pb[1]) < gap * (0.99 if lead_pose else 1)
+        if near_prev or (near_goal and not lead_pose):
             continue
         kept.append((q.x, q.y, q.theta))
         prev = (q.x, q.y)
@@ -464,12 +483,18 @@ def _dubins_vias(
     return kept
 
 
+_DENSE = lobatto(33)
+_DENSE_BASIS = leg_basis(_DENSE)
+
+
 def _evaluate_chain(
     ctx: RouteContext, p: FloatArray, rev: FloatArray, th: FloatArray, ph: FloatArray
 ) -> dict[str, FloatArray]:
+    """The legs of a chain at 33 samples (the search's reserved limits): what decides whether
+    a leg needs a repair, a repair is taken, and a connection is feasible."""
     return evaluate_legs(
         ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
-        clearance=ctx.segment_clearance(p[:-1], p[1:]),
+        s=_DENSE, basis=_DENSE_BASIS, clearance=ctx.segment_clearance(p[:-1], p[1:]),
     )
 
 

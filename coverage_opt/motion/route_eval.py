@@ -44,6 +44,8 @@ __all__ = [
     "LegChecks",
     "evaluate_legs",
     "check_legs",
+    "lobatto",
+    "leg_basis",
 ]
 
 CHART_GUARD = math.radians(80.0)
@@ -76,7 +78,22 @@ def _alpha_weights(index: str) -> FloatArray:
     return w
 
 
-def _basis(s: FloatArray) -> FloatArray:
+def lobatto(n: int) -> FloatArray:
+    """``n`` Chebyshev-Lobatto abscissae in ``[0, 1]`` (ends included, denser near the ends,
+    where a leg's steering and steering rate peak).
+
+    Examples
+    --------
+    >>> lobatto(3).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    k = np.arange(n)
+    s = 0.5 * (1.0 - np.cos(np.pi * k / (n - 1)))
+    s[0], s[-1] = 0.0, 1.0
+    return s
+
+
+def leg_basis(s: FloatArray) -> FloatArray:
     """``V[i, k * n + j] = d^k/ds^k s^i`` at ``s_j`` for ``k = 0..3``: shape ``(7, 4 n)``."""
     n = s.size
     v = np.zeros((7, 4 * n))
@@ -164,7 +181,7 @@ class RouteContext:
         the closed loop adds (re-plans from integrated states, sampling), in ``[0, 1)``;
         :func:`check_legs` uses the full limits.
     samples : int
-        Samples per leg in the search.
+        Samples per leg in the search (Chebyshev-Lobatto abscissae, :func:`lobatto`).
     grid_step : float, optional
         Step of the signed-distance grid [m] (default ``l / 10``, at least 0.02 m; coarser
         for very large regions, see :class:`DistanceGrid`).
@@ -196,8 +213,8 @@ class RouteContext:
         self.index = index
         self.reserve = reserve
         self.samples = integer_at_least(samples, "samples", 3)
-        self.s = np.linspace(0.0, 1.0, self.samples)
-        self.basis = _basis(self.s)
+        self.s = lobatto(self.samples)
+        self.basis = leg_basis(self.s)
         self.weights = _alpha_weights(index)
         keep = 1.0 - reserve
         self.steer_limit = keep * vehicle.max_steer
@@ -260,7 +277,7 @@ def evaluate_legs(
     rev : numpy.ndarray
         1.0 for a reverse leg, 0.0 forward.
     s, basis : numpy.ndarray, optional
-        Sample abscissae in ``[0, 1]`` and their :func:`_basis`; default the context's.
+        Sample abscissae in ``[0, 1]`` and their :func:`leg_basis`; default the context's.
     outside : callable, optional
         ``outside(x, y)``: distance of world points outside ``Omega`` [m] (default: the
         context's grid, if it has a region; pass ``None`` with a region-less context).
@@ -490,7 +507,7 @@ def check_legs(
     rate = math.inf if veh.max_steer_rate is None else float(veh.max_steer_rate)
     ev = evaluate_legs(
         ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
-        s=s, basis=_basis(s), outside=exact if region is not None else None,
+        s=s, basis=leg_basis(s), outside=exact if region is not None else None,
         steer_limit=veh.max_steer, rate_limit=rate,
     )
     return LegChecks(
