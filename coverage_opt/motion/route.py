@@ -488,13 +488,27 @@ _DENSE_BASIS = leg_basis(_DENSE)
 
 
 def _evaluate_chain(
-    ctx: RouteContext, p: FloatArray, rev: FloatArray, th: FloatArray, ph: FloatArray
+    ctx: RouteContext,
+    p: FloatArray,
+    rev: FloatArray,
+    th: FloatArray,
+    ph: FloatArray,
+    full: bool = False,
 ) -> dict[str, FloatArray]:
-    """The legs of a chain at 33 samples (the search's reserved limits): what decides whether
-    a leg needs a repair, a repair is taken, and a connection is feasible."""
+    """The legs of a chain at 33 samples, against the search's reserved limits (or the full
+    ones, ``full``): what decides whether a leg needs a repair (full limits), a repair is
+    taken and a connection is feasible (reserved limits)."""
+    veh = ctx.vehicle
+    limits = {}
+    if full:
+        rate = veh.max_steer_rate
+        limits = {
+            "steer_limit": veh.max_steer,
+            "rate_limit": math.inf if rate is None else float(rate),
+        }
     return evaluate_legs(
         ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
-        s=_DENSE, basis=_DENSE_BASIS, clearance=ctx.segment_clearance(p[:-1], p[1:]),
+        s=_DENSE, basis=_DENSE_BASIS, clearance=ctx.segment_clearance(p[:-1], p[1:]), **limits,
     )
 
 
@@ -549,12 +563,10 @@ def _repair_leg(
             for turn in ARC_TURNS:
                 for first in (1.0 - g0, g0):
                     variants.append(("arc", kr, turn, first))
-    for gear in (1.0 - g0, g0):  # Dubins vias in the other gear, a cusp and Dubins vias
-        if gear != g0:
-            for kr in VIA_RADII:
-                variants.append(("dubins", kr, 0.0, gear))
-        for turn in (0.0, math.pi / 4, -math.pi / 4):
-            variants.append(("cusp", VIA_RADII[0], turn, gear))
+    for kr in VIA_RADII[:2]:  # Dubins vias in the other gear
+        variants.append(("dubins", kr, 0.0, 1.0 - g0))
+    for turn in (0.0, math.pi / 4, -math.pi / 4):  # a cusp first, then Dubins vias
+        variants.append(("cusp", VIA_RADII[0], turn, g0))
     for variant in variants:
         gear = g0
         first_gear = gear
@@ -625,11 +637,14 @@ def _refine(
     fix_t: np.ndarray,
     fix_p: np.ndarray,
 ) -> tuple[FloatArray, FloatArray, IntArray, FloatArray, FloatArray, np.ndarray, np.ndarray]:
-    """Repair the legs the search left infeasible (:func:`_repair_leg`), from the back."""
+    """Repair the legs the search left over the full limits (:func:`_repair_leg`, which aims at
+    the reserved ones), from the back."""
     arrays = {"p": p, "rev": rev, "origin": origin, "th": th, "ph": ph, "fix_t": fix_t,
               "fix_p": fix_p}
     for _ in range(_ROUNDS):
-        ev = _evaluate_chain(ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"])
+        ev = _evaluate_chain(
+            ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"], full=True
+        )
         bad = np.flatnonzero(ev["violation"] > 0.0)
         if bad.size == 0:
             break

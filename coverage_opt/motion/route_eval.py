@@ -195,7 +195,7 @@ class RouteContext:
         margin: float = 0.0,
         index: str = "curvature",
         reserve: float = 0.1,
-        samples: int = 9,
+        samples: int = 13,
         grid_step: float | None = None,
     ) -> None:
         if not isinstance(vehicle, Vehicle):
