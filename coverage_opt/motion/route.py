@@ -132,7 +132,7 @@ LEAD_FACTOR = 2.5
 rate limit unwinds full lock at nominal speed (polynomial legs need that slack)."""
 
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
-_WINDOW = 2  # waypoints on each side of an infeasible leg searched again with its via poses
+_WINDOWS = (2, 4)  # waypoints on each side of a leg to repair, per round
 _ROUNDS = 2  # rounds of repairs of infeasible legs
 _MAX_REPAIRS = 16  # legs repaired per round at most (bounds the time on hopeless routes)
 
@@ -527,10 +527,12 @@ def _repair_leg(
     ctx: RouteContext,
     arrays: dict[str, np.ndarray],
     i: int,
+    window: int = 2,
+    quick: bool = False,
 ) -> dict[str, np.ndarray] | None:
     """Try to make leg ``i`` feasible; return the changed arrays, or None if nothing helped.
 
-    A window of :data:`_WINDOW` points on each side (its end states fixed unless they are the
+    A window of ``window`` points on each side (its end states fixed unless they are the
     route's) is searched again with the gears free (cusps allowed) and every heading
     (:data:`REPAIR_SCHEDULE`), first as it is, then with via poses on leg ``i``: its midpoint;
     poses along Dubins paths of :data:`VIA_RADII` turning radii; when the leg starts at the
@@ -544,7 +546,7 @@ def _repair_leg(
     p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
     fix_t, fix_p, origin = arrays["fix_t"], arrays["fix_p"], arrays["origin"]
     m = p.shape[0]
-    a, b = max(0, i - _WINDOW), min(m - 1, i + 1 + _WINDOW)
+    a, b = max(0, i - window), min(m - 1, i + 1 + window)
     current, _, length0 = _window_cost(ctx, p[a : b + 1], rev[a:b], th[a : b + 1], ph[a : b + 1])
     chord = float(np.hypot(*(p[i + 1] - p[i])))
     best: tuple[float, dict[str, np.ndarray]] | None = None
@@ -563,10 +565,18 @@ def _repair_leg(
             for turn in ARC_TURNS:
                 for first in (1.0 - g0, g0):
                     variants.append(("arc", kr, turn, first))
-    for kr in VIA_RADII[:2]:  # Dubins vias in the other gear
+    if quick:  # the cheap variants only (the first round)
+        variants = variants[: 2 + len(VIA_RADII)]
+    for kr in VIA_RADII if not quick else ():  # Dubins vias in the other gear
         variants.append(("dubins", kr, 0.0, 1.0 - g0))
-    for turn in (0.0, math.pi / 4, -math.pi / 4):  # a cusp first, then Dubins vias
-        variants.append(("cusp", VIA_RADII[0], turn, g0))
+    for gear in (g0, 1.0 - g0) if not quick else ():  # a cusp first, then Dubins vias
+        for turn in (0.0, math.pi / 4, -math.pi / 4):
+            variants.append(("cusp", VIA_RADII[0], turn, gear))
+    for kr in ARC_RADII if not quick else ():  # one-cusp manoeuvres anywhere (last resort)
+        for turn in ARC_TURNS[:4]:
+            for first in (1.0 - g0, g0):
+                if not (fix_t[i] and fix_p[i]):
+                    variants.append(("arc", kr, turn, first))
     for variant in variants:
         gear = g0
         first_gear = gear
@@ -641,7 +651,7 @@ def _refine(
     the reserved ones), from the back."""
     arrays = {"p": p, "rev": rev, "origin": origin, "th": th, "ph": ph, "fix_t": fix_t,
               "fix_p": fix_p}
-    for _ in range(_ROUNDS):
+    for rnd in range(_ROUNDS):
         ev = _evaluate_chain(
             ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"], full=True
         )
@@ -654,7 +664,9 @@ def _refine(
             bad = bad[~(out[bad] | out[bad + 1])]
         changed = False
         for i in bad[::-1][:_MAX_REPAIRS].tolist():  # from the back: earlier indices stay valid
-            new = _repair_leg(ctx, arrays, i)
+            new = _repair_leg(
+                ctx, arrays, i, _WINDOWS[min(rnd, len(_WINDOWS) - 1)], quick=rnd == 0
+            )
             if new is not None:
                 arrays = new
                 changed = True
