@@ -241,12 +241,24 @@ def run_segment(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     }
 
 
+_SIMULATE_PARAMS = {
+    "waypoint_states": ("patrol", "waypoint_states"),
+    "margin": ("patrol", "margin"),
+    "coverage_radius": ("coverage", "radius"),
+    "inset": ("coverage", "inset"),
+}
+"""``simulate`` run parameters that go to other scenario tables than ``[simulation]``."""
+
+
 def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.sim.simulation.simulate`).
 
     The record gets the metrics; the artifact is the full replayable run document
     (:func:`coverage_opt.sim.export.run_to_dict`, the same JSON ``coverage-opt simulate --json``
-    writes and ``coverage-opt animate`` reads). ``params`` may override ``[simulation]`` keys.
+    writes and ``coverage-opt animate`` reads). ``params`` may override ``[simulation]`` keys,
+    the ``[patrol]`` keys ``waypoint_states`` and ``margin`` and the ``[coverage]`` keys
+    ``radius`` (as ``coverage_radius``) and ``inset`` (e.g. ``params = {waypoint_states =
+    "paper"}`` for the seed's waypoints).
     """
     from coverage_opt.scenario.spec import scenario_from_dict
     from coverage_opt.sim.export import run_to_dict
@@ -254,7 +266,16 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
 
     doc = dict(scenario or {})
     if params:
-        doc["simulation"] = {**doc.get("simulation", {}), **params}
+        rest = dict(params)
+        sections: dict[str, dict[str, Any]] = {"patrol": {}, "coverage": {}}
+        for key, (section, name) in _SIMULATE_PARAMS.items():
+            if key in rest:
+                sections[section][name] = rest.pop(key)
+        for section, values in sections.items():
+            if values:
+                doc[section] = {**doc.get(section, {}), **values}
+        if rest:
+            doc["simulation"] = {**doc.get("simulation", {}), **rest}
     config = patrol_config(scenario_from_dict(doc, default_name="patrol"))
     run = simulate(config, solver=solver, seed=seed)
     return {**run.metrics, "artifact": run_to_dict(run)}
