@@ -37,6 +37,7 @@ solver.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -537,8 +538,9 @@ def _repair_leg(
     (:data:`REPAIR_SCHEDULE`), first as it is, then with via poses on leg ``i``: its midpoint;
     poses along Dubins paths of :data:`VIA_RADII` turning radii; when the leg starts at the
     robot's fixed start state, one-cusp manoeuvres (an arc of :data:`ARC_RADII` x
-    :data:`ARC_TURNS` in either gear, then the other gear into the leg's end); Dubins paths in
-    the other gear; a cusp first (:func:`_cusp_pose`) and Dubins poses from there. The first
+    :data:`ARC_TURNS` in either gear, then the other gear into the leg's end) and two-cusp ones
+    (two such arcs); Dubins paths in the other gear; a cusp first (:func:`_cusp_pose`) and
+    Dubins poses from there; one-cusp manoeuvres anywhere (last). The first
     variant whose window is feasible is taken, else the cheapest one that improves on the
     current window; variants with via poses only if they make the window feasible and lengthen
     it by at most the leg's length plus one loop of the Dubins radius.
@@ -565,6 +567,8 @@ def _repair_leg(
             for turn in ARC_TURNS:
                 for first in (1.0 - g0, g0):
                     variants.append(("arc", kr, turn, first))
+        for t1, t2 in itertools.product(ARC_TURNS[:6], repeat=2):  # two cusps
+            variants.append(("arc2", ARC_RADII[-1], (t1, t2), g0))
     if quick:  # the cheap variants only (the first round)
         variants = variants[: 2 + len(VIA_RADII)]
     for kr in VIA_RADII if not quick else ():  # Dubins vias in the other gear
@@ -580,6 +584,7 @@ def _repair_leg(
     for variant in variants:
         gear = g0
         first_gear = gear
+        leg_gears: list[float] | None = None
         if isinstance(variant, tuple):
             kind, kr, turn, gear = variant
             first_gear = gear
@@ -589,6 +594,10 @@ def _repair_leg(
             elif kind == "arc":
                 vias = [_arc_pose(start, bool(gear), radius, turn)]
                 first_gear, gear = gear, 1.0 - gear
+            elif kind == "arc2":
+                p1 = _arc_pose(start, bool(gear), radius, turn[0])
+                vias = [p1, _arc_pose(p1, not bool(gear), radius, turn[1])]
+                leg_gears = [gear, 1.0 - gear, gear]
             else:
                 cusp = _cusp_pose(start, bool(gear), CONNECT_BACKUP * radius0, turn)
                 vias = [cusp, *_dubins_vias(ctx, cusp, end, bool(gear), radius)]
@@ -604,7 +613,9 @@ def _repair_leg(
         wp = np.concatenate([p[a : i + 1], v[:, :2], p[i + 1 : b + 1]])
         wt = np.concatenate([th[a : i + 1], v[:, 2], th[i + 1 : b + 1]])
         wf = np.concatenate([ph[a : i + 1], np.zeros(n), ph[i + 1 : b + 1]])
-        wr = np.concatenate([rev[a:i], [first_gear], np.full(n, gear), rev[i + 1 : b]])
+        if leg_gears is None:
+            leg_gears = [first_gear, *([gear] * n)]
+        wr = np.concatenate([rev[a:i], leg_gears, rev[i + 1 : b]])
         ft = np.concatenate([fix_t[a : i + 1], np.zeros(n, bool), fix_t[i + 1 : b + 1]])
         fp = np.concatenate([fix_p[a : i + 1], np.zeros(n, bool), fix_p[i + 1 : b + 1]])
         if a > 0:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -88,8 +88,9 @@ class RoutePlan:
     Attributes
     ----------
     states : RouteStates
-        The chosen states of the patrol's route (via poses included; the legs from the start
-        pose to the first waypoint are in ``legs_to[0]``).
+        The chosen states of the driven route: the start pose first when the robot does not
+        start on the first waypoint, via poses included; ``states.waypoint`` indexes the
+        patrol's waypoints (-1 for the start pose and via poses).
     context : RouteContext
         The limits, index and ``Omega`` the states were chosen with (reused by
         :func:`~coverage_opt.motion.route.connect`).
@@ -154,11 +155,16 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
             gg = np.concatenate([[1], gears])
             first = 1
     states = route_states(pts, gg, ctx, theta=theta, mode=mode, start=fixed_start)
+    if first:  # index the patrol's waypoints (the start pose is not one: -1 like a via pose)
+        w = np.asarray(states.waypoint)
+        shifted = np.where(w >= first, w - first, -1).astype(np.int64)
+        shifted.flags.writeable = False
+        states = replace(states, waypoint=shifted)
     m = poses.shape[0]
     at = np.full(m, -1)
     for k, w in enumerate(np.asarray(states.waypoint).tolist()):
-        if w >= first and at[w - first] < 0:
-            at[w - first] = k
+        if w >= 0 and at[w] < 0:
+            at[w] = k
     wp_theta = np.asarray(states.theta)[at]
     wp_steer = np.asarray(states.phi)[at]
     if start is None:
