@@ -15,7 +15,7 @@ Sections, in order (builders listed by :func:`sections`):
 ``solvers``      the three-solver comparison tables and plots                 -- kind ``compare``
 ``dynamic``      dynamic patrol runs: snapshots, coverage and clearance       -- kind ``simulate``
 ``corrections``  the corrections to the seed (package data, from ERRATA.md)   -- always
-``environment``  versions, host, seeds and timings of the recorded runs      -- always
+``environment``  appendix: versions, host, runs per kind, elapsed and worker time -- always
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ from typing import Any
 
 __all__ = [
     "BuiltSection",
+    "report_figures",
+    "run_time_summary",
     "ReportResult",
     "ReportContext",
     "sections",
@@ -147,8 +149,52 @@ def _section_corrections(ctx: ReportContext) -> list[Any]:
     )
 
 
+def _parse_time(stamp: Any) -> float | None:
+    """UTC ISO 8601 stamp of a record's timings -> POSIX seconds (``None`` if absent/bad)."""
+    import datetime as dt
+
+    if not isinstance(stamp, str) or not stamp:
+        return None
+    try:
+        return dt.datetime.fromisoformat(stamp).timestamp()
+    except ValueError:
+        return None
+
+
+def run_time_summary(records: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Elapsed and worker time of recorded runs [s].
+
+    ``elapsed_s`` is the length of the union of the runs' ``[started, finished]`` intervals
+    (the time during which at least one run was executing: the real duration of one
+    invocation, without the gaps between resumed ones); ``worker_s`` is the sum of the runs'
+    ``wall_s`` (more than ``elapsed_s`` when runs executed in parallel).
+    """
+    spans = []
+    worker = 0.0
+    for r in records:
+        t = r.get("timings") or {}
+        worker += float(t.get("wall_s") or 0.0)
+        a, b = _parse_time(t.get("started")), _parse_time(t.get("finished"))
+        if a is not None and b is not None and b >= a:
+            spans.append((a, b))
+    spans.sort()
+    elapsed = 0.0
+    cur_a = cur_b = None
+    for a, b in spans:
+        if cur_b is None or a > cur_b:
+            if cur_b is not None and cur_a is not None:
+                elapsed += cur_b - cur_a
+            cur_a, cur_b = a, b
+        else:
+            cur_b = max(cur_b, b)
+    if cur_a is not None and cur_b is not None:
+        elapsed += cur_b - cur_a
+    return {"elapsed_s": elapsed, "worker_s": worker}
+
+
 def _section_environment(ctx: ReportContext) -> list[Any]:
-    from coverage_opt.experiments.pages import Column, fmt, table_pages
+    """Appendix: versions and host (one column per distinct environment), runs per kind."""
+    from coverage_opt.experiments.pages import Column, Paragraph, Table, flow_pages, fmt
     from coverage_opt.experiments.progress import format_duration
 
     envs: dict[str, dict[str, Any]] = {}
@@ -156,58 +202,91 @@ def _section_environment(ctx: ReportContext) -> list[Any]:
         env = rec.get("env")
         if env:
             envs.setdefault(json.dumps(env, sort_keys=True), env)
-    pages: list[Any] = []
-    env_rows: list[tuple[str, str]] = []
-    for k, env in enumerate(envs.values()):
-        tag = f"[{k + 1}] " if len(envs) > 1 else ""
-        for pkg, ver in env.get("versions", {}).items():
-            env_rows.append((f"{tag}{pkg}", fmt(ver)))
-        for key, val in env.get("host", {}).items():
-            env_rows.append((f"{tag}host.{key}", fmt(val)))
-    wall = sum(float(r.get("timings", {}).get("wall_s", 0.0)) for r in ctx.records)
-    by_kind: dict[str, float] = defaultdict(float)
+    env_list = list(envs.values())
+    keys: list[tuple[str, str]] = []
+    for env in env_list:
+        for group in ("versions", "host"):
+            for k in env.get(group, {}):
+                if (group, k) not in keys:
+                    keys.append((group, k))
+    env_rows = [
+        [k if group == "versions" else f"host: {k}"]
+        + [fmt(env.get(group, {}).get(k)) for env in env_list]
+        for group, k in keys
+    ]
+    env_cols = [Column("item", key=True)] + [
+        Column(f"environment {i + 1}" if len(env_list) > 1 else "value", wrap=60)
+        for i in range(len(env_list))
+    ]
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in ctx.records:
-        by_kind[r.get("kind", "?")] += float(r.get("timings", {}).get("wall_s", 0.0))
-    notes = [
-        f"Experiment {ctx.experiment!r}: {len(ctx.records)} recorded runs, "
-        f"{format_duration(wall)} of run wall time in total ("
-        + ", ".join(f"{k}: {v:.1f} s" for k, v in sorted(by_kind.items()))
-        + ").",
-        "Every run record (JSON lines) holds its seed, parameters, scenario, versions, host and "
-        "timings; this report is built from those records only.",
-    ]
-    pages += table_pages(
-        "Environment",
-        [Column("item", 1.0, 40), Column("value", 3.0, 110)],
-        env_rows,
-        subtitle="Package versions and host of the recorded runs.",
-        notes=notes,
-    )
-    seed_rows = [
-        (
-            r["run_id"],
-            r.get("kind"),
-            fmt(r.get("solver")),
-            fmt(r.get("seed")),
-            fmt(r.get("timings", {}).get("wall_s")),
-            r.get("timings", {}).get("finished", "")[:19],
+        groups[(str(r.get("kind", "?")), fmt(r.get("solver")))].append(r)
+    run_rows = []
+    for (kind, solver), recs in sorted(groups.items()):
+        seeds = sorted({r.get("seed") for r in recs if r.get("seed") is not None})
+        times = run_time_summary(recs)
+        finished = [str((r.get("timings") or {}).get("finished", ""))[:19] for r in recs]
+        run_rows.append(
+            [
+                kind,
+                solver,
+                len(recs),
+                ", ".join(map(str, seeds)) if seeds else "–",
+                format_duration(times["worker_s"]),
+                max(finished).replace("T", " ") if finished else "–",
+            ]
         )
-        for r in ctx.records
-    ]
-    pages += table_pages(
-        "Runs, seeds and timings",
-        [
-            Column("run id", 4.6, 80),
-            Column("kind", 1.0),
-            Column("solver", 0.8),
-            Column("seed", 0.6, align="right"),
-            Column("wall [s]", 0.8, align="right"),
-            Column("finished (UTC)", 1.5),
-        ],
-        seed_rows,
-        fontsize=7.0,
+    total = run_time_summary(ctx.records)
+    summary = (
+        f"Experiment {ctx.experiment!r}: {len(ctx.records)} recorded runs. Elapsed time "
+        f"{format_duration(total['elapsed_s'])} (first start to last finish, gaps between "
+        f"invocations left out); worker time {format_duration(total['worker_s'])} (the runs' "
+        "wall times added up: more than the elapsed time when runs executed in parallel)."
     )
-    return pages
+    return flow_pages(
+        "Appendix: environment, runs and timings",
+        [
+            Paragraph(summary),
+            Table(
+                env_cols,
+                env_rows,
+                heading="Package versions and host of the recorded runs",
+            ),
+            Table(
+                [
+                    Column("kind", key=True),
+                    Column("solver"),
+                    Column("runs", align="right"),
+                    Column("seeds", wrap=40),
+                    Column("worker time", align="right"),
+                    Column("last finished (UTC)"),
+                ],
+                run_rows,
+                heading="Runs by kind and solver",
+                notes=[
+                    "Every run record (JSON lines) holds its id, seed, parameters, scenario, "
+                    "versions, host and timings; this report is built from those records only. "
+                    "The list of every run (id, kind, solver, seed, wall time) is in report.json "
+                    "beside this PDF."
+                ],
+            ),
+        ],
+    )
+
+
+def _run_list(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per run: id, kind, solver, seed, wall time and finish time (for report.json)."""
+    return [
+        {
+            "run_id": r.get("run_id"),
+            "kind": r.get("kind"),
+            "solver": r.get("solver"),
+            "seed": r.get("seed"),
+            "wall_s": (r.get("timings") or {}).get("wall_s"),
+            "finished": (r.get("timings") or {}).get("finished"),
+        }
+        for r in records
+    ]
 
 
 # --------------------------------------------------------------------------------------------
@@ -225,19 +304,25 @@ def sections() -> list[tuple[str, str, SectionBuilder]]:
     return [
         *_stage_sections(),
         ("corrections", "Corrections to the seed paper", _section_corrections),
-        ("environment", "Environment, seeds and timings", _section_environment),
+        ("environment", "Appendix: environment, runs and timings", _section_environment),
     ]
+
+
+_OMITTED_WHY = {
+    "density": "no density record",
+    "cover": "no cover_modes / square_cover record",
+    "patrol": "no patrol record",
+    "trajectory": "no segment record",
+    "solvers": "no compare record",
+    "dynamic": "no simulate record",
+    "bench": "no result of coverage-opt bench in OUT/bench/ (run it to add the section)",
+}
 
 
 def _title_page(ctx: ReportContext, built: Sequence[BuiltSection], omitted: Sequence[str]) -> Any:
     from coverage_opt import __version__
-    from coverage_opt.experiments.pages import new_page
+    from coverage_opt.experiments.pages import Paragraph, flow_pages
 
-    fig = new_page(
-        "coverage_opt: coverage patrol of a car-like robot among moving obstacles",
-        f"Report built {time.strftime('%Y-%m-%d %H:%M:%S %Z')} by coverage-opt {__version__} "
-        f"from the {len(ctx.records)} recorded runs of experiment {ctx.experiment!r}.",
-    )
     intro = (
         "Pipeline: region -> hexagonal disk cover with an exact certificate -> spiral patrol "
         "through the disk centres -> chained-form polynomial legs with one free coefficient a6, "
@@ -246,26 +331,64 @@ def _title_page(ctx: ReportContext, built: Sequence[BuiltSection], omitted: Sequ
         "number in this report comes from the recorded runs; the corrected forms of the seed "
         "paper's equations are used throughout (see 'Corrections')."
     )
-    import textwrap
-
-    y = 0.86
-    for line in textwrap.wrap(intro, 140):
-        fig.text(0.05, y, line, fontsize=10, va="top")
-        y -= 0.03
-    y -= 0.03
-    fig.text(0.05, y, "Contents", fontsize=13, fontweight="bold", va="top")
-    y -= 0.045
+    contents = [Paragraph(intro, fontsize=10), Paragraph("Contents", fontsize=13, bold=True)]
     for s in built:
-        fig.text(0.07, y, s.title, fontsize=11, va="top")
-        fig.text(
-            0.75,
-            y,
-            f"page {s.first_page}" + (f"-{s.first_page + s.pages - 1}" if s.pages > 1 else ""),
-            fontsize=11,
-            va="top",
+        pages = f"{s.first_page}" + (f"-{s.first_page + s.pages - 1}" if s.pages > 1 else "")
+        contents.append(Paragraph(f"p. {pages}   {s.title}", fontsize=11))
+    if omitted:
+        contents.append(
+            Paragraph(
+                "Not in this report: "
+                + "; ".join(f"{k} ({_OMITTED_WHY.get(k, 'no records')})" for k in omitted)
+                + ".",
+                fontsize=9,
+                color="0.3",
+            )
         )
-        y -= 0.035
-    return fig
+    figs = flow_pages(
+        "coverage_opt: coverage patrol of a car-like robot among moving obstacles",
+        contents,
+        subtitle=f"Report built {time.strftime('%Y-%m-%d %H:%M:%S %Z')} by coverage-opt "
+        f"{__version__} from the {len(ctx.records)} recorded runs of experiment "
+        f"{ctx.experiment!r}.",
+    )
+    return figs[0]
+
+
+def report_figures(
+    ctx: ReportContext,
+) -> tuple[list[BuiltSection], list[str], list[Any]]:
+    """Build every page of the report: ``(sections built, sections omitted, figures)``.
+
+    The figures are in page order, title page first, each with its page footer drawn.
+    """
+    from coverage_opt.experiments.pages import FOOTER_Y
+
+    built_pages: list[tuple[str, str, list[Any]]] = []
+    omitted: list[str] = []
+    for key, title, builder in sections():
+        figs = builder(ctx)
+        if figs:
+            built_pages.append((key, title, figs))
+        else:
+            omitted.append(key)
+    built: list[BuiltSection] = []
+    page = 2  # page 1: title and contents
+    for key, title, figs in built_pages:
+        built.append(BuiltSection(key=key, title=title, first_page=page, pages=len(figs)))
+        page += len(figs)
+    total = page - 1
+    all_figs = [_title_page(ctx, built, omitted)] + [f for _, _, figs in built_pages for f in figs]
+    for i, fig in enumerate(all_figs, start=1):
+        fig.text(
+            0.97,
+            FOOTER_Y,
+            f"coverage_opt report - page {i}/{total}",
+            fontsize=7,
+            ha="right",
+            color="0.4",
+        )
+    return built, omitted, all_figs
 
 
 def build_report(
@@ -281,7 +404,8 @@ def build_report(
     records_file : path
         JSON-lines records of one experiment.
     out_pdf : path
-        Where to write the PDF; ``report.json`` (the manifest of built sections) goes beside it.
+        Where to write the PDF; ``report.json`` (the manifest of built sections and the list of
+        runs) goes beside it.
     experiment : str, optional
         Name shown in the report (default: the records file's stem).
 
@@ -307,34 +431,12 @@ def build_report(
         base_dir=records_file.parent,
         experiment=experiment or records_file.stem,
     )
-    built_pages: list[tuple[str, str, list[Any]]] = []
-    omitted: list[str] = []
-    for key, title, builder in sections():
-        figs = builder(ctx)
-        if figs:
-            built_pages.append((key, title, figs))
-        else:
-            omitted.append(key)
-    built: list[BuiltSection] = []
-    page = 2  # page 1: title and contents
-    for key, title, figs in built_pages:
-        built.append(BuiltSection(key=key, title=title, first_page=page, pages=len(figs)))
-        page += len(figs)
-    total = page - 1
+    built, omitted, all_figs = report_figures(ctx)
     out_pdf = Path(out_pdf)
     out_pdf.parent.mkdir(parents=True, exist_ok=True)
     tmp = out_pdf.with_name(out_pdf.name + ".tmp")
-    all_figs = [_title_page(ctx, built, omitted)] + [f for _, _, figs in built_pages for f in figs]
     with PdfPages(tmp) as pdf:
-        for i, fig in enumerate(all_figs, start=1):
-            fig.text(
-                0.97,
-                0.02,
-                f"coverage_opt report - page {i}/{total}",
-                fontsize=7,
-                ha="right",
-                color="0.4",
-            )
+        for fig in all_figs:
             pdf.savefig(fig)
         info = pdf.infodict()
         info["Title"] = "coverage_opt report"
@@ -343,12 +445,18 @@ def build_report(
     result = ReportResult(
         pdf=out_pdf,
         manifest=out_pdf.with_suffix(".json"),
-        pages=total,
+        pages=len(all_figs),
         sections=tuple(built),
         omitted=tuple(omitted),
         build_s=time.perf_counter() - t0,
     )
     with open(result.manifest, "w") as fh:
-        json.dump(result.as_dict() | {"records": str(records_file)}, fh, indent=2)
+        json.dump(
+            result.as_dict()
+            | {"records": str(records_file), "runs": _run_list(records)}
+            | {"run_time": run_time_summary(records)},
+            fh,
+            indent=2,
+        )
         fh.write("\n")
     return result

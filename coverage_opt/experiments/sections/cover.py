@@ -13,24 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.experiments.pages import Column, fmt, new_page, table_pages
+from coverage_opt.experiments.pages import Column, Table, figure_page, flow_pages, fmt, table_pages
 
 __all__ = ["DENSITY_LIMIT", "section_density", "section_cover", "section_patrol"]
 
 DENSITY_LIMIT = 2.0 * math.pi * math.sqrt(3.0) / 9.0
-
-
-def _axes(fig: Any, rect: tuple[float, float, float, float]) -> Any:
-    return fig.add_axes(rect)
-
-
-def _notes(fig: Any, lines: list[str], y: float = 0.12, fontsize: float = 9.0) -> None:
-    import textwrap
-
-    for para in lines:
-        for ln in textwrap.wrap(para, 150):
-            fig.text(0.05, y, ln, fontsize=fontsize, va="top")
-            y -= 0.025
 
 
 # --------------------------------------------------------------------------------- density
@@ -40,13 +27,25 @@ def section_density(ctx: Any) -> list[Any] | None:
     if not recs:
         return None
     rows = recs[-1]["result"]["rows"]
-    fig = new_page(
+    biggest = max(rows, key=lambda r: r["x_w"] * r["y_w"])
+    smallest = min(rows, key=lambda r: r["x_w"] * r["y_w"])
+    checked = [r for r in rows if r.get("complete") is not None]
+    fig = figure_page(
         "Theorem 1: density of the paper's hexagonal cover",
+        f"The density falls towards the limit 1.2092 as the rectangle grows, and the gap to it "
+        f"shrinks roughly like 1/size: the largest rectangle ({fmt(biggest['x_w'])} x "
+        f"{fmt(biggest['y_w'])}, R_c = {fmt(biggest['radius'])}, N = {biggest['count']}) is "
+        f"{100 * (biggest['density'] / DENSITY_LIMIT - 1):.2f} % above it, the smallest "
+        f"({fmt(smallest['x_w'])} x {fmt(smallest['y_w'])}, N = {smallest['count']}) "
+        f"{smallest['density'] / DENSITY_LIMIT:.2f} x the limit; "
+        f"{sum(1 for r in checked if r['complete'])}/{len(checked)} patterns were certified "
+        "to cover W exactly (larger ones not checked).",
         "Density N pi R_c^2 / (x_w y_w) of the n x m pattern of eq. (3)-(5) on rectangles, "
-        "against the plane's thinnest-covering density 2 pi sqrt(3)/9 = 1.2092 (eq. (8)).",
+        "against the plane's thinnest-covering density 2 pi sqrt(3)/9 = 1.2092 (eq. (8)). "
+        "Theorem 1's 'minimum number of disks' holds only asymptotically (Kershner 1939); "
+        "eq. (6) drops the rounding of eq. (4)/(5).",
     )
-    ax1 = _axes(fig, (0.07, 0.22, 0.40, 0.62))
-    ax2 = _axes(fig, (0.56, 0.22, 0.40, 0.62))
+    ax1, ax2 = fig.subplots(1, 2)
     from coverage_opt.plotting.cover import draw_density
 
     draw_density(ax1, rows)
@@ -64,34 +63,16 @@ def section_density(ctx: Any) -> list[Any] | None:
             ms=3,
             label=f"x_w/y_w = {a:g}",
         )
-    ax2.set_xlabel("rectangle height y_w / R_c")
-    ax2.set_ylabel("density / 1.2092 - 1")
-    ax2.set_title("finite-size gap", fontsize=9)
+    ax2.set_xlabel("rectangle height y_w / R_c [-]")
+    ax2.set_ylabel("density / 1.2092 - 1 [-]")
+    ax2.set_title("finite-size gap to the limit", fontsize=9)
     ax2.legend(fontsize=8)
     ax2.grid(True, which="both", lw=0.3)
-    biggest = max(rows, key=lambda r: r["x_w"] * r["y_w"])
-    smallest = min(rows, key=lambda r: r["x_w"] * r["y_w"])
-    checked = [r for r in rows if r.get("complete") is not None]
-    _notes(
-        fig,
-        [
-            f"Largest rectangle {fmt(biggest['x_w'])} x {fmt(biggest['y_w'])} (R_c = "
-            f"{fmt(biggest['radius'])}): N = {biggest['count']}, density {biggest['density']:.4f}, "
-            f"{100 * (biggest['density'] / DENSITY_LIMIT - 1):.2f} % above the limit. Smallest "
-            f"{fmt(smallest['x_w'])} x {fmt(smallest['y_w'])}: N = {smallest['count']}, density "
-            f"{smallest['density']:.3f} ({smallest['density'] / DENSITY_LIMIT:.2f} x the limit).",
-            "Theorem 1's 'minimum number of disks' holds only asymptotically (Kershner 1939); "
-            "eq. (6) "
-            "drops the rounding of eq. (4)/(5). "
-            f"{sum(1 for r in checked if r['complete'])}/{len(checked)} patterns were certified to "
-            "cover W exactly (coverage radius <= R_c); larger ones were not checked.",
-        ],
-    )
     table = table_pages(
         "Theorem 1: density table",
         [
-            Column("x_w [m]", 1),
-            Column("y_w [m]", 1),
+            Column("x_w [m]", 1, key=True, align="right"),
+            Column("y_w [m]", 1, key=True, align="right"),
             Column("R_c [m]", 0.8),
             Column("n", 0.7),
             Column("m", 0.7),
@@ -120,21 +101,19 @@ def section_density(ctx: Any) -> list[Any] | None:
         ],
         notes=[
             "gap = density / 1.2092 - 1. 'N trimmed': even columns with their own count "
-            "(ERRATA eq. (4)/(5)). certified: exact coverage radius <= R_c ('-': not checked)."
+            "(ERRATA eq. (4)/(5)). certified: exact coverage radius <= R_c ('–': not checked)."
         ],
-        fontsize=7.0,
     )
     return [fig, *table]
 
 
 # --------------------------------------------------------------------------------- drawing
-_GRID4 = (
-    (0.05, 0.48, 0.42, 0.36),
-    (0.55, 0.48, 0.42, 0.36),
-    (0.05, 0.05, 0.42, 0.36),
-    (0.55, 0.05, 0.42, 0.36),
-)
-"""Axes rectangles of a 2 x 2 grid of drawings on a page."""
+def _map_axes(ax: Any) -> None:
+    """Equal-aspect map axes in metres."""
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
 
 
 def _draw_region_doc(ax: Any, region: dict[str, Any], **kwargs: Any) -> None:
@@ -189,29 +168,37 @@ def section_cover(ctx: Any) -> list[Any] | None:
     if not modes_recs and not square_recs:
         return None
     pages: list[Any] = []
+    tables: list[Any] = []
     if modes_recs:
         rec = modes_recs[-1]
         art = ctx.artifact(rec)
         if art is not None:
-            fig = new_page(
+            covs = art["covers"]
+            ratios = ", ".join(
+                f"{m} {covs[m]['coverage_radius'] / art['radius']:.3f}" for m in _MODES
+            )
+            fig = figure_page(
                 f"Cover modes on '{art['region_name']}' (R_c = {fmt(art['radius'])} m)",
+                f"Coverage radius over R_c: {ratios} (<= 1: complete; a red star marks the "
+                "farthest uncovered point of an incomplete cover); min needs "
+                f"{covs['min']['count']} disks, certified {covs['certified']['count']}.",
                 "paper: centres inside (Step 4); paper+vertices: with vertex augmentation; "
                 "certified: every lattice disk meeting the region, moved inside, pruned; min: "
-                "orientation/offset search + set-cover MILP. Red star: farthest uncovered point.",
+                "orientation/offset search + set-cover MILP. Disks of radius R_c in blue.",
             )
-            for i, mode in enumerate(_MODES):
+            for i, ax in enumerate(fig.subplots(2, 2).ravel()):
+                mode = _MODES[i]
                 c = art["covers"][mode]
-                ax = fig.add_axes(_GRID4[i])
                 _draw_region_doc(ax, art["region"])
                 _draw_disks(ax, c["centers"], art["radius"])
                 if not c["complete"] and c.get("witness") is not None:
                     ax.plot(*c["witness"], "*", color="tab:red", ms=9)
                 ax.set_title(
-                    f"{mode}: N = {c['count']}\ncoverage radius "
+                    f"{mode}: N = {c['count']}, coverage radius "
                     f"{c['coverage_radius'] / art['radius']:.3f} R_c",
-                    fontsize=8,
+                    fontsize=9,
                 )
-                ax.tick_params(labelsize=6)
+                _map_axes(ax)
             pages.append(fig)
         rows = []
         for row in rec["result"]["rows"]:
@@ -229,27 +216,29 @@ def section_cover(ctx: Any) -> list[Any] | None:
                 f"{'opt' if row.get('min_optimal') else 'heur'} {row.get('min_seconds', 0):.1f} s"
             )
             rows.append(cells)
-        pages += table_pages(
-            f"Cover modes comparison (R_c = {fmt(rec['result']['params']['radius'])} m)",
-            [
-                Column("region", 1.5),
-                Column("convex", 0.6),
-                Column("holes", 0.5),
-                Column("area [m2]", 0.8),
-                Column("n m", 0.5),
-            ]
-            + [Column(f"{m}\nN / r/R_c / uncov. [m2]", 1.7) for m in _MODES]
-            + [Column("min MILP", 0.9)],
-            rows,
-            subtitle="Each mode cell: disk count N / exact coverage radius over R_c (<= 1 means "
-            "complete) / uncovered area [m^2].",
-            notes=[
-                "certified and min are complete by the exact certificate on every region; the "
-                "paper mode (Step 4: centres inside only) leaves boundary slivers uncovered, as "
-                "the seed admits. 'opt': the last set-cover MILP was solved to optimality "
-                "(minimum over the candidate set, not a global optimum)."
-            ],
-            fontsize=7.0,
+        tables.append(
+            Table(
+                [
+                    Column("region", key=True),
+                    Column("convex"),
+                    Column("holes", align="right"),
+                    Column("area [m²]", align="right"),
+                    Column("n m", align="right"),
+                ]
+                + [Column(f"{m}\nN / r/R_c / uncov. [m²]") for m in _MODES]
+                + [Column("min MILP")],
+                rows,
+                heading=f"Cover modes on {len(rows)} regions (R_c = "
+                f"{fmt(rec['result']['params']['radius'])} m)",
+                notes=[
+                    "Each mode cell: disk count N / exact coverage radius over R_c (<= 1 means "
+                    "complete) / uncovered area [m²]. certified and min are complete by the "
+                    "exact certificate on every region; the paper mode (Step 4: centres inside "
+                    "only) leaves boundary slivers uncovered, as the seed admits. 'opt': the last "
+                    "set-cover MILP was solved to optimality (minimum over the candidate set, not "
+                    "a global optimum); 'heur': stopped at its time limit."
+                ],
+            )
         )
     if square_recs:
         rows = []
@@ -265,25 +254,28 @@ def section_cover(ctx: Any) -> list[Any] | None:
                     "yes" if row.get("min_optimal") else "no (time limit)",
                 ]
             )
-        pages += table_pages(
-            "Unit square: disks needed at the best-known radius r(n)",
-            [
-                Column("n", 0.4),
-                Column("r(n)", 0.9),
-                Column("source of r(n)", 2.2),
-                Column("n m", 0.5),
-            ]
-            + [Column(m, 1.1) for m in _MODES]
-            + [Column("min / n", 0.7), Column("min MILP optimal", 1.1)],
-            rows,
-            subtitle="The optimum covers the unit square with n disks of radius r(n) (method notes "
-            "section 8, sourced rows only); our modes need this many disks of that radius.",
-            notes=[
-                "This shows how far the hexagonal pattern is from optimal on small regions; no "
-                "optimality is claimed for our modes."
-            ],
-            fontsize=8.0,
+        tables.append(
+            Table(
+                [
+                    Column("n", key=True, align="right"),
+                    Column("r(n)", key=True),
+                    Column("source of r(n)", wrap=45),
+                    Column("n m", align="right"),
+                ]
+                + [Column(m, align="right") for m in _MODES]
+                + [Column("min / n", align="right"), Column("min MILP\noptimal")],
+                rows,
+                heading="Unit square: disks needed at the best-known radius r(n)",
+                notes=[
+                    "The optimum covers the unit square with n disks of radius r(n) (method notes "
+                    "section 8, sourced rows only); the columns give how many disks of that radius "
+                    "our modes need. This shows how far the hexagonal pattern is from optimal on "
+                    "small regions; no optimality is claimed for our modes."
+                ],
+            )
         )
+    if tables:
+        pages += flow_pages("Cover modes: counts, coverage radius, uncovered area", tables)
     return pages
 
 
@@ -298,14 +290,28 @@ def section_patrol(ctx: Any) -> list[Any] | None:
     pages: list[Any] = []
     if art is not None:
         names = list(art["paths"])[:4]
-        fig = new_page(
-            f"Patrol paths (R_c = {fmt(art['radius'])} m, complete mode)",
-            "Spiral through the disk centres (Def. 1 corrected neighbours, Def. 2 boundary "
-            "distance); dashed: jumps to the nearest unvisited centre; S = start, E = end.",
+        rows_by_name = {r["region"]: r for r in rec["result"]["rows"]}
+        jumps = sum(int(rows_by_name[n]["complete"]["jumps"]) for n in names if n in rows_by_name)
+        fracs = [float(rows_by_name[n]["complete"]["visited_fraction"]) for n in names]
+        visits = (
+            "visits every disk centre"
+            if all(f >= 1.0 for f in fracs)
+            else f"visits {100 * min(fracs):.0f}-{100 * max(fracs):.0f} % of the disk centres"
         )
-        for i, name in enumerate(names):
+        fig = figure_page(
+            f"Patrol paths (R_c = {fmt(art['radius'])} m, complete mode)",
+            f"Each path {visits} (grey disks: the cover) along the greedy spiral, "
+            f"with {jumps} jumps (dashed orange) out of dead ends over the {len(names)} regions "
+            "shown; S = start, E = end, arrows = waypoint headings.",
+            "Spiral through the disk centres (Def. 1 corrected neighbours, Def. 2 boundary "
+            "distance); dashed: jumps to the nearest unvisited centre through visited ones.",
+        )
+        for ax, name in zip(fig.subplots(2, 2).ravel(), names + [None] * (4 - len(names)),
+                            strict=True):
+            if name is None:
+                ax.set_visible(False)
+                continue
             pth = art["paths"][name]
-            ax = fig.add_axes(_GRID4[i])
             _draw_region_doc(ax, pth["region"])
             _draw_disks(ax, pth["centers"], art["radius"], color="0.6")
             poses = np.asarray(pth["complete"]["poses"], dtype=float)
@@ -332,13 +338,13 @@ def section_patrol(ctx: Any) -> list[Any] | None:
             )
             ax.annotate("S", poses[0, :2], fontsize=9, color="tab:green", fontweight="bold")
             ax.annotate("E", poses[-1, :2], fontsize=9, color="tab:red", fontweight="bold")
-            row = next(r for r in rec["result"]["rows"] if r["region"] == name)
+            row = rows_by_name[name]
             ax.set_title(
-                f"{name}\nN = {row['complete']['centers']}, length "
+                f"{name}: N = {row['complete']['centers']}, length "
                 f"{row['complete']['length']:.0f} m",
-                fontsize=8,
+                fontsize=9,
             )
-            ax.tick_params(labelsize=6)
+            _map_axes(ax)
         pages.append(fig)
     rows = []
     for row in rec["result"]["rows"]:
@@ -361,17 +367,17 @@ def section_patrol(ctx: Any) -> list[Any] | None:
     pages += table_pages(
         "Patrol metrics",
         [
-            Column("region", 1.6),
-            Column("convex", 0.6),
-            Column("holes", 0.5),
-            Column("N", 0.5),
-            Column("paper: visited", 1.0),
-            Column("complete: jumps", 1.0),
-            Column("jump length [m]", 1.0),
-            Column("reverse legs", 0.9),
-            Column("length [m]", 0.9),
-            Column("(N-1) sqrt3 R_c [m]", 1.2),
-            Column("length / bound", 1.0),
+            Column("region", key=True),
+            Column("convex"),
+            Column("holes", align="right"),
+            Column("N", align="right"),
+            Column("paper:\nvisited", align="right"),
+            Column("complete:\njumps", align="right"),
+            Column("jump\nlength [m]", align="right"),
+            Column("reverse\nlegs", align="right"),
+            Column("length\n[m]", align="right"),
+            Column("(N-1) sqrt3 R_c\n[m]", align="right"),
+            Column("length /\nbound", align="right"),
         ],
         rows,
         subtitle=f"Cover mode '{rec['result']['params']['cover']}', R_c = "
@@ -381,6 +387,5 @@ def section_patrol(ctx: Any) -> list[Any] | None:
             "complete: jumps to the nearest unvisited centre through visited ones until every "
             "centre is visited."
         ],
-        fontsize=8.0,
     )
     return pages
