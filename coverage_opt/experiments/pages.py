@@ -317,7 +317,10 @@ def _table_blocks(table: Table) -> list[_Block]:
         text_right = [xs[i] + (widths[k] - pad) / page_w for i, k in enumerate(group)]
         right_edges = [xs[i] + (widths[k] + gap) / page_w for i, k in enumerate(group)]
 
-        def draw_cell(fig: Any, i: int, k: int, y: float, text: str, bold: bool) -> None:
+        def draw_cell(
+            fig: Any, i: int, k: int, y: float, text: str, bold: bool,
+            xs: list[float] = xs, text_right: list[float] = text_right,
+        ) -> None:
             col = columns[k]
             right = col.align == "right"
             x_text = text_right[i] if right else xs[i]

@@ -17,6 +17,7 @@ __all__ = [
     "SnapshotState",
     "snapshot_state",
     "covered_geometry",
+    "snapshot_limits",
     "draw_snapshot",
     "draw_coverage_curve",
     "draw_clearance_curve",
@@ -137,13 +138,47 @@ def _fill_geometry(ax: Any, geom: Any, **kwargs: Any) -> list[Any]:
     return artists
 
 
+def snapshot_limits(
+    doc: dict[str, Any], times: Any, reach: float = 0.5
+) -> tuple[float, float, float, float]:
+    """View ``(x0, y0, x1, y1)`` [m] holding the region and the obstacles near it at ``times``.
+
+    Obstacles whose disk lies within ``reach`` x the region's larger extent of its bounding box
+    are kept whole in the view (none is cut at the axes edge); farther ones are left out.
+    """
+    minx, miny, maxx, maxy = _region_polygon(doc).bounds
+    size = max(maxx - minx, maxy - miny)
+    lo = np.array([minx, miny])
+    hi = np.array([maxx, maxy])
+    radii = np.asarray([float(o["radius"]) for o in doc["obstacles"]], dtype=float)
+    for t in times:
+        pts = _obstacle_positions(doc, float(t))
+        for p, r in zip(pts, radii, strict=True):
+            if np.all(p >= np.array([minx, miny]) - reach * size) and np.all(
+                p <= np.array([maxx, maxy]) + reach * size
+            ):
+                lo = np.minimum(lo, p - r)
+                hi = np.maximum(hi, p + r)
+    pad = 0.05 * size
+    return (float(lo[0] - pad), float(lo[1] - pad), float(hi[0] + pad), float(hi[1] + pad))
+
+
 def draw_snapshot(
-    ax: Any, doc: dict[str, Any], t: float, *, show_covered: bool = True, title: bool = True
+    ax: Any,
+    doc: dict[str, Any],
+    t: float,
+    *,
+    show_covered: bool = True,
+    title: bool = True,
+    limits: tuple[float, float, float, float] | None = None,
 ) -> list[Any]:
     """The run at time ``t``: region, covered area, path so far, robot, sensed obstacles.
 
-    Sensed obstacles (centre within ``R_m``) are filled red, unsensed ones are grey outlines;
-    the dashed circle is the sensing radius; the robot is its body disk with a heading tick.
+    Sensed obstacles (centre within ``R_m``) are filled red with a cross, unsensed ones grey
+    outlines with a small cross (markers of fixed size, so small obstacles stay visible); the
+    dashed circle is the sensing radius; the robot is its body disk with a heading tick.
+    ``limits`` ``(x0, y0, x1, y1)`` [m] fixes the view (default :func:`snapshot_limits` at
+    ``t``: the region and the obstacles near it, none cut at the edge).
     """
     from matplotlib.patches import Circle
 
@@ -178,17 +213,23 @@ def draw_snapshot(
             float(ob["radius"]),
             facecolor=SENSED if seen else "none",
             edgecolor=SENSED if seen else UNSENSED,
-            lw=1.0,
-            alpha=0.8,
+            lw=1.2,
+            alpha=0.9,
             zorder=4,
         )
         ax.add_patch(c)
         artists.append(c)
+        # a marker of fixed screen size, so that small obstacles stay visible on a large map
+        artists += ax.plot(
+            [ox], [oy], marker="X" if seen else "x", ms=6 if seen else 5, zorder=4,
+            color=SENSED if seen else UNSENSED, ls="none",
+        )
     ax.set_aspect("equal")
-    minx, miny, maxx, maxy = region.bounds
-    pad = 0.08 * max(maxx - minx, maxy - miny)
-    ax.set_xlim(minx - pad, maxx + pad)
-    ax.set_ylim(miny - pad, maxy + pad)
+    x0, y0, x1, y1 = snapshot_limits(doc, [t]) if limits is None else limits
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     if title:
         ax.set_title(
             f"t = {st.t:.1f} s, covered {100 * st.coverage:.1f} %\n"
@@ -198,24 +239,37 @@ def draw_snapshot(
     return artists
 
 
-def draw_coverage_curve(ax: Any, doc: dict[str, Any], label: str | None = None) -> list[Any]:
-    """Covered fraction of the region [%] against time, with the exact time to 100 %."""
+def draw_coverage_curve(
+    ax: Any, doc: dict[str, Any], label: str | None = None, **style: Any
+) -> list[Any]:
+    """Covered fraction of the region [%] against time, with the exact time to 100 %.
+
+    ``style`` (``color``, ``ls``, ``lw``, ...) goes to the curve's ``plot``.
+    """
     c = doc["coverage"]
-    artists = ax.plot(c["t"], 100.0 * np.asarray(c["fraction"], dtype=float), lw=1.2, label=label)
+    style = {"lw": 1.2} | style
+    artists = ax.plot(c["t"], 100.0 * np.asarray(c["fraction"], dtype=float), label=label, **style)
     full = doc.get("time_to_full_coverage")
     if full is not None:
         artists.append(ax.axvline(full, color=artists[0].get_color(), ls=":", lw=0.8))
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("covered [%]")
+    ax.set_ylabel("covered area [%]")
     ax.set_ylim(0, 101)
     ax.grid(True, lw=0.3)
     return artists
 
 
 def draw_clearance_curve(
-    ax: Any, doc: dict[str, Any], label: str | None = None, clip: float | None = None
+    ax: Any,
+    doc: dict[str, Any],
+    label: str | None = None,
+    clip: float | None = None,
+    **style: Any,
 ) -> list[Any]:
-    """Clearance ``min_i |O - O_i| - (r0 + r_i)`` [m] against time (zero line = contact)."""
+    """Clearance ``min_i |O - O_i| - (r0 + r_i)`` [m] against time (red zero line = contact).
+
+    Values above ``clip`` are drawn at ``clip``; ``style`` goes to the curve's ``plot``.
+    """
     tr = doc["trajectory"]
     clr = doc.get("clearance")
     if clr is None:
@@ -223,8 +277,9 @@ def draw_clearance_curve(
     values = np.asarray([np.inf if v is None else v for v in clr], dtype=float)
     if clip is not None:
         values = np.minimum(values, clip)
-    artists = ax.plot(tr["t"], values, lw=0.9, label=label)
-    artists.append(ax.axhline(0.0, color="k", lw=0.8))
+    style = {"lw": 0.9} | style
+    artists = ax.plot(tr["t"], values, label=label, **style)
+    artists.append(ax.axhline(0.0, color="tab:red", ls="--", lw=0.8))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("clearance [m]")
     ax.grid(True, lw=0.3)

@@ -12,7 +12,15 @@ from typing import Any
 
 import numpy as np
 
-from coverage_opt.experiments.pages import Column, fmt, new_page, table_pages
+from coverage_opt.experiments.pages import (
+    Column,
+    Table,
+    figure_page,
+    flow_pages,
+    fmt,
+    table_pages,
+    word,
+)
 
 __all__ = ["section_trajectory", "section_solvers"]
 
@@ -32,9 +40,58 @@ def _clearance_series(art: dict[str, Any]) -> np.ndarray | None:
     return np.min(np.asarray(c), axis=0)
 
 
+_STYLES = (
+    {"ls": "-", "lw": 2.4, "marker": None, "alpha": 0.55},
+    {"ls": "--", "lw": 1.3, "marker": "o", "alpha": 1.0},
+    {"ls": ":", "lw": 1.5, "marker": "s", "alpha": 1.0},
+    {"ls": "-.", "lw": 1.2, "marker": "^", "alpha": 1.0},
+)
+"""Line style per solver of one leg: each stays visible where the curves coincide (a wide pale
+solid line under dashed and dotted ones with sparse markers)."""
+
+
+def coincidence(paths: dict[str, np.ndarray]) -> list[tuple[str, str, float]]:
+    """Pairs of paths ``(n, 2)`` that coincide: ``(a, b, max distance [m])`` below 1 cm.
+
+    Paths are compared on their common prefix of samples (the runs share the time grid ``dt``).
+    """
+    names = list(paths)
+    out = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            pa, pb = paths[a], paths[b]
+            n = min(len(pa), len(pb))
+            if n == 0 or abs(len(pa) - len(pb)) > max(2, 0.01 * n):
+                continue
+            d = float(np.max(np.hypot(*(pa[:n] - pb[:n]).T)))
+            if d < 0.01:
+                out.append((a, b, d))
+    return out
+
+
+def _u2_note(arts: dict[str, dict[str, Any]], ts: float | None) -> str:
+    """Where the steering rate peaks, measured from the executed trajectories."""
+    parts = []
+    for name, art in arts.items():
+        tr = art["trajectory"]
+        t = np.asarray(tr["t"], dtype=float)
+        u2 = np.abs(np.asarray(tr["u2"], dtype=float))
+        if not u2.size:
+            continue
+        k = int(np.argmax(u2))
+        last = ts is not None and t[-1] - t[k] <= ts + 1e-9
+        parts.append(
+            f"{name} {u2[k]:.3g} rad/s at t = {t[k]:.2f} s"
+            + (" (last sampling period)" if last else "")
+        )
+    return "peak |u2|: " + "; ".join(parts) if parts else ""
+
+
 def section_trajectory(ctx: Any) -> list[Any] | None:
-    """Legs among obstacles: executed path, obstacle motion, steering and inputs."""
+    """Legs among obstacles: executed path, obstacle motion, clearance, steering and inputs."""
     from matplotlib.patches import Circle
+
+    from coverage_opt.plotting.solvers import SOLVER_COLORS
 
     recs = [r for r in ctx.kind("segment") if r.get("status") == "ok"]
     if not recs:
@@ -44,117 +101,160 @@ def section_trajectory(ctx: Any) -> list[Any] | None:
     for r in recs:
         by_scenario.setdefault(r.get("scenario_name") or "?", []).append(r)
     for name, group in by_scenario.items():
-        fig = new_page(
-            f"Trajectory among obstacles: {name}",
-            "Guide-point path executed through model (12) (body disk r0 drawn every 1.5 s) and the "
-            "obstacles' true motion (same instants, same colours); right: clearance "
-            "|O - O_i| - (r0 + r_i), steering angle and inputs against time.",
-        )
-        ax = fig.add_axes((0.05, 0.10, 0.55, 0.75))
-        sig = [fig.add_axes((0.67, 0.10 + 0.195 * k, 0.30, 0.15)) for k in range(4)]
-        colors = ["tab:blue", "tab:green", "tab:purple", "tab:brown"]
-        for j, rec in enumerate(group):
+        arts: dict[str, dict[str, Any]] = {}
+        statuses: dict[str, str] = {}
+        for rec in group:
             art = ctx.artifact(rec)
             if art is None:
                 continue
+            label = rec.get("solver") or rec["result"].get("solver") or "a6*"
+            arts[label] = art
+            statuses[label] = word(rec["result"].get("status"))
+        if not arts:
+            continue
+        robot = (group[0].get("scenario") or {}).get("robot") or {}
+        planner = (group[0].get("scenario") or {}).get("planner") or {}
+        max_steer = robot.get("max_steer", 0.7)
+        max_rate = robot.get("max_steer_rate")
+        ts = planner.get("sample_period", 0.5)
+        paths = {
+            k: np.column_stack([a["trajectory"]["x"], a["trajectory"]["y"]]).astype(float)
+            for k, a in arts.items()
+        }
+        same = coincidence(paths)
+        same_text = (
+            "; ".join(f"{a} and {b} coincide (max distance {d:.1g} m)" for a, b, d in same)
+            + ": drawn wide-solid / dashed / dotted so each stays visible. "
+            if same
+            else "The solvers' paths differ by more than 1 cm. "
+        )
+        rate_text = (
+            f"red dashed lines: +-max_steer = {fmt(max_steer)} rad and +-max_steer_rate = "
+            f"{fmt(max_rate)} rad/s"
+            if max_rate is not None
+            else f"red dashed lines: +-max_steer = {fmt(max_steer)} rad; this scenario sets no "
+            "steering-rate limit (robot.max_steer_rate), so u2 is not bounded and "
+            + _u2_note(arts, ts)
+            + ", where the re-planned leg must bring phi back to 0 at the goal"
+        )
+        fig = figure_page(
+            f"Trajectory among obstacles: {name}",
+            same_text + rate_text + ".",
+            "Guide-point path executed through model (12), body disk r0 every 1.5 s, and the "
+            "obstacles' true motion at the same instants (same shade); below: clearance "
+            "|O - O_i| - (r0 + r_i), steering angle phi and the inputs u1, u2 against time. "
+            "Solvers: " + ", ".join(f"{k} ({v})" for k, v in statuses.items()) + ".",
+        )
+        gs = fig.add_gridspec(2, 4, height_ratios=(1.35, 1.0))
+        ax = fig.add_subplot(gs[0, :])
+        sig = [fig.add_subplot(gs[1, k]) for k in range(4)]
+        cmap = __import__("matplotlib").colormaps["viridis"]
+        for j, (label, art) in enumerate(arts.items()):
             tr = art["trajectory"]
             t = np.asarray(tr["t"], dtype=float)
-            label = rec.get("solver") or rec["result"].get("solver") or "a6*"
-            col = colors[j % len(colors)]
-            ax.plot(
-                tr["x"],
-                tr["y"],
-                "-",
-                color=col,
-                lw=1.3,
-                label=f"{label}: {rec['result'].get('status')}",
-            )
-            stamps = np.arange(0.0, t[-1] + 1e-9, 1.5)
-            idx = np.clip(np.searchsorted(t, stamps), 0, t.size - 1)
-            cmap = __import__("matplotlib").colormaps["viridis"]
+            col = SOLVER_COLORS.get(label, f"C{j}")
+            st = _STYLES[j % len(_STYLES)]
+            every = max(len(t) // 12, 1)
+            kw = dict(color=col, ls=st["ls"], lw=st["lw"], alpha=st["alpha"],
+                      marker=st["marker"], ms=3.5, markevery=(j * every // 3, every))
+            ax.plot(tr["x"], tr["y"], label=f"{label}: {statuses[label]}", **kw)
             if j == 0:
+                stamps = np.arange(0.0, t[-1] + 1e-9, 1.5)
+                idx = np.clip(np.searchsorted(t, stamps), 0, t.size - 1)
                 for k, i in enumerate(idx):
                     shade = cmap(k / max(len(idx) - 1, 1))
                     for o in art["obstacles"]:
                         oxy = np.asarray(o["xy"], dtype=float)
                         ax.add_patch(
-                            Circle(
-                                tuple(oxy[i]), float(o["radius"]), fc=shade, ec="none", alpha=0.35
-                            )
+                            Circle(tuple(oxy[i]), float(o["radius"]), fc=shade, ec="none",
+                                   alpha=0.35)
                         )
                     ax.add_patch(
-                        Circle(
-                            (tr["x"][i], tr["y"][i]),
-                            float(art["robot_radius"]),
-                            fill=False,
-                            ec=shade,
-                            lw=0.8,
-                        )
+                        Circle((tr["x"][i], tr["y"][i]), float(art["robot_radius"]),
+                               fill=False, ec=shade, lw=0.8)
                     )
                 for o in art["obstacles"]:
                     oxy = np.asarray(o["xy"], dtype=float)
                     ax.plot(oxy[:, 0], oxy[:, 1], ":", color="0.4", lw=0.8)
             clr = _clearance_series(art)
             if clr is not None:
-                sig[3].plot(t, clr, color=col, lw=0.9)
-            sig[2].plot(t, tr["phi"], color=col, lw=0.9)
-            sig[1].plot(t, tr["u1"], color=col, lw=0.9)
-            sig[0].plot(t, tr["u2"], color=col, lw=0.9)
-        ax.set_aspect("equal")
-        ax.legend(fontsize=7, loc="best")
+                sig[0].plot(t, clr, **kw)
+            sig[1].plot(t, tr["phi"], **kw)
+            sig[2].plot(t, tr["u1"], **kw)
+            sig[3].plot(t, tr["u2"], **kw)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=8, loc="best")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        for a, lab in zip(
-            sig, ("u2 [rad/s]", "u1 [rad/s]", "phi [rad]", "clearance [m]"), strict=True
+        ax.set_title("executed guide-point paths and obstacle motion", fontsize=9)
+        for a, lab, title in zip(
+            sig,
+            ("clearance [m]", "phi [rad]", "u1 [rad/s]", "u2 [rad/s]"),
+            ("clearance to the nearest obstacle", "steering angle", "driving input",
+             "steering rate"),
+            strict=True,
         ):
-            a.set_ylabel(lab, fontsize=7)
-            a.tick_params(labelsize=6)
+            a.set_ylabel(lab, fontsize=8)
+            a.set_xlabel("t [s]", fontsize=8)
+            a.set_title(title, fontsize=8)
+            a.tick_params(labelsize=7)
             a.grid(True, lw=0.3)
-        sig[3].axhline(0.0, color="k", lw=0.7)
-        sig[0].set_xlabel("t [s]", fontsize=7)
+        sig[0].axhline(0.0, color="r", ls="--", lw=0.8)
+        for sign in (1.0, -1.0):
+            sig[1].axhline(sign * max_steer, color="r", ls="--", lw=0.8)
+            if max_rate is not None:
+                sig[3].axhline(sign * max_rate, color="r", ls="--", lw=0.8)
         pages.append(fig)
     rows = []
     for r in recs:
         res = r["result"]
         ver = res.get("verification") or {}
+        fbs = res.get("fallbacks")
+        kinds: dict[str, int] = {}
+        for f in fbs if isinstance(fbs, list) else []:
+            kinds[word(f.get("kind"))] = kinds.get(word(f.get("kind")), 0) + 1
         rows.append(
             [
                 r.get("scenario_name"),
-                r.get("solver") or "-",
-                res.get("status"),
+                r.get("solver") or "–",
+                word(res.get("status")),
                 fmt(res.get("a6")),
                 fmt(res.get("objective")),
-                fmt(res.get("min_clearance")),
+                fmt(res.get("min_clearance"), 3),
                 fmt(res.get("collision")),
                 len(res.get("replans") or [])
                 if isinstance(res.get("replans"), list)
                 else fmt(res.get("replans")),
-                len(res.get("fallbacks") or [])
-                if isinstance(res.get("fallbacks"), list)
-                else fmt(res.get("fallbacks")),
-                fmt(ver.get("max_deviation")),
-                fmt(ver.get("end_error")),
+                ", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "0",
+                fmt(ver.get("max_abs_phi"), 3),
+                fmt(ver.get("max_abs_u2"), 3),
+                fmt(ver.get("max_deviation"), 2),
+                fmt(ver.get("end_error"), 2),
             ]
         )
     pages += table_pages(
         "Trajectory legs: summary",
         [
-            Column("scenario", 1.4),
-            Column("solver", 0.8),
-            Column("status", 1.2),
-            Column("a6", 1.0),
-            Column("objective", 0.9),
-            Column("min clear.\n[m]", 0.9),
-            Column("collision", 0.7),
-            Column("re-plans", 0.7),
-            Column("fallbacks", 0.7),
-            Column("max deviation\n[m]", 1.0),
-            Column("end error\n[m]", 0.9),
+            Column("scenario", key=True),
+            Column("solver", key=True),
+            Column("status"),
+            Column("a6\n[1/m^5]", align="right"),
+            Column("objective", align="right"),
+            Column("min clear.\n[m]", align="right"),
+            Column("collision"),
+            Column("re-plans", align="right"),
+            Column("fallbacks", wrap=24),
+            Column("max |phi|\n[rad]", align="right"),
+            Column("max |u2|\n[rad/s]", align="right"),
+            Column("max deviation\n[m]", align="right"),
+            Column("end error\n[m]", align="right"),
         ],
         rows,
         notes=[
-            "max deviation / end error: integrating model (12) under the computed inputs "
-            "against the planned guide-point path (issue 5 verification)."
+            "status: the final plan's solver status (fallback: the re-planning loop used one of "
+            "its documented fallbacks, listed by kind). max deviation / end error: model (12) "
+            "integrated under the computed inputs against the planned guide-point path (the "
+            "independent check of the legs). max |phi|, max |u2|: over the executed trajectory."
         ],
     )
     return pages
@@ -198,10 +298,9 @@ def section_solvers(ctx: Any) -> list[Any] | None:
                 row["verifier_disagreements"],
             ]
         )
-    pages += table_pages(
-        f"Three solvers on one problem: summary ({summary['scenarios']} scenarios)",
+    summary_table = Table(
         [
-            Column("solver", 0.8),
+            Column("solver", 0.8, key=True),
             Column("scen.", 0.5),
             Column("1st plan\nfeasible", 1.2),
             Column("calls\nfeasible", 0.8),
@@ -220,10 +319,7 @@ def section_solvers(ctx: Any) -> list[Any] | None:
             Column("verifier\ndisagr.", 0.7),
         ],
         rows,
-        subtitle="Every case of the comparison suite driven through the re-planning loop with "
-        "each solver (interval: the paper's closed form; ipopt: CasADi NLP; socp: "
-        "cvxpy/Clarabel relaxation + restriction). Feasible = solver success confirmed "
-        "by the independent verifier.",
+        heading=f"Summary over {summary['scenarios']} scenarios",
         notes=[
             "1st plan feasible: over the scenarios whose first plan interval solved. cost / "
             "best: first-plan index over the best verified first plan of any solver on the "
@@ -232,7 +328,6 @@ def section_solvers(ctx: Any) -> list[Any] | None:
             "executed trajectories (negative = collision). verifier disagr.: solver "
             "reported success, verifier rejected (never driven)."
         ],
-        fontsize=6.8,
     )
     kinds = sorted({r["kind"] for r in recs})
     krows = []
@@ -246,31 +341,69 @@ def section_solvers(ctx: Any) -> list[Any] | None:
             fb = sum(r["n_fallbacks"] for r in sel)
             cells.append(f"{ok}/{len(sel)} | {arrived} | {coll} | {fb}")
         krows.append(cells)
-    pages += table_pages(
-        "Three solvers by scenario kind",
-        [Column("kind", 1.2), Column("scen.", 0.5)]
-        + [Column(f"{sv}: 1st ok | arrived | collisions | fallbacks", 2.2) for sv in solvers],
+    kind_table = Table(
+        [Column("kind", key=True), Column("scen.", align="right")]
+        + [Column(f"{sv}\n1st ok | arrived | coll. | fallb.") for sv in solvers],
         krows,
+        heading="By scenario kind",
         notes=[
-            "blocked: an obstacle parked on the goal (no feasible a6 until it leaves, or ever); "
-            "tight_steering: small max_steer with an obstacle on the leg."
+            "1st ok: first plan verified / runs; arrived: runs that reached the goal; coll.: "
+            "runs with a collision; fallb.: fallbacks used. blocked: an obstacle parked on the "
+            "goal (no feasible a6 until it leaves, or ever); tight_steering: small max_steer "
+            "with an obstacle on the leg."
         ],
-        fontsize=7.5,
     )
-    fig = new_page(
-        "Three solvers: solve times, cost and gap",
-        "Left: solve time of every planning call (build excluded); middle: first-plan "
-        "index relative to the best solver per scenario; right: SOCP relaxation gap.",
+    pages += flow_pages(
+        "Three solvers on one problem",
+        [summary_table, kind_table],
+        subtitle="Every case of the comparison suite driven through the re-planning loop with "
+        "each solver (interval: the paper's closed form; ipopt: CasADi NLP; socp: "
+        "cvxpy/Clarabel relaxation + restriction). Feasible = solver success confirmed "
+        "by the independent verifier.",
     )
-    ax_t = fig.add_axes((0.05, 0.12, 0.27, 0.70))
-    ax_c = fig.add_axes((0.38, 0.12, 0.27, 0.70))
-    ax_g = fig.add_axes((0.71, 0.12, 0.26, 0.70))
     best: dict[str, float] = {}
     for r in recs:
         if r["first_verified"] and r["first_objective"] is not None:
             best[r["scenario"]] = min(best.get(r["scenario"], math.inf), r["first_objective"])
+    scen = sorted(best)
+    floor = 1e-12
+    excess: dict[str, list[tuple[int, float]]] = {}
     for sv in solvers:
+        excess[sv] = [
+            (scen.index(r["scenario"]), r["first_objective"] / best[r["scenario"]] - 1.0)
+            for r in recs
+            if r["solver"] == sv
+            and r["first_verified"]
+            and r["scenario"] in best
+            and best[r["scenario"]] > 0
+        ]
+    worst = {sv: max((e for _, e in v), default=None) for sv, v in excess.items()}
+    medians = {}
+    for sv in solvers:
+        times = [
+            c["solve_time_s"] * 1e3
+            for r in recs
+            if r["solver"] == sv
+            for c in r["calls"]
+            if c["solve_time_s"] is not None
+        ]
+        medians[sv] = float(np.median(times)) if times else None
+    fig = figure_page(
+        "Three solvers: solve times, cost and gap",
+        "Median solve time per call: "
+        + ", ".join(f"{sv} {fmt(medians[sv], 3)} ms" for sv in solvers)
+        + "; the first plans' index is within "
+        + ", ".join(f"{fmt(worst[sv], 2)} ({sv})" for sv in solvers if worst[sv] is not None)
+        + " of the best solver's (relative excess; exact ties are drawn at 1e-12); only socp "
+        "reports a lower bound, so the gap is socp's alone.",
+        "Left: solve time of every planning call (build excluded); middle: first-plan index "
+        "relative to the best verified first plan of any solver, per scenario; right: SOCP "
+        "relaxation gap of every verified call.",
+    )
+    ax_t, ax_c, ax_g = fig.subplots(1, 3)
+    for j, sv in enumerate(solvers):
         col = _SOLVER_COLORS.get(sv)
+        st = _STYLES[j % len(_STYLES)]
         times = np.sort(
             [
                 c["solve_time_s"] * 1e3
@@ -281,19 +414,18 @@ def section_solvers(ctx: Any) -> list[Any] | None:
             ]
         )
         if times.size:
-            ax_t.plot(times, np.linspace(0, 1, times.size), color=col, label=sv)
-        rel = np.sort(
-            [
-                r["first_objective"] / best[r["scenario"]]
-                for r in recs
-                if r["solver"] == sv
-                and r["first_verified"]
-                and r["scenario"] in best
-                and best[r["scenario"]] > 0
-            ]
-        )
-        if rel.size:
-            ax_c.plot(rel, np.linspace(0, 1, rel.size), color=col, label=sv)
+            ax_t.plot(times, np.linspace(0, 1, times.size), color=col, ls=st["ls"], label=sv)
+        pts = excess[sv]
+        if pts:
+            ax_c.scatter(
+                [k + (j - 1) * 0.18 for k, _ in pts],
+                [max(e, floor) for _, e in pts],
+                s=22,
+                marker="osD^"[j % 4],
+                facecolors="none" if j else col,
+                edgecolors=col,
+                label=sv,
+            )
         gaps = np.sort(
             [
                 (c["objective"] - c["lower_bound"]) / max(1.0, abs(c["objective"]))
@@ -304,17 +436,23 @@ def section_solvers(ctx: Any) -> list[Any] | None:
             ]
         )
         if gaps.size and sv != "interval":
-            ax_g.plot(np.maximum(gaps, 1e-12), np.linspace(0, 1, gaps.size), color=col, label=sv)
+            ax_g.plot(np.maximum(gaps, floor), np.linspace(0, 1, gaps.size), color=col, label=sv)
     ax_t.set_xscale("log")
     ax_t.set_xlabel("solve time per call [ms]")
-    ax_t.set_ylabel("fraction of calls")
-    ax_c.set_xlabel("first-plan index / best")
-    ax_c.set_ylabel("fraction of scenarios")
+    ax_t.set_ylabel("fraction of calls [-]")
+    ax_t.set_title("solve time (CDF)", fontsize=9)
+    ax_c.set_yscale("log")
+    ax_c.set_xticks(range(len(scen)), [str(k + 1) for k in range(len(scen))], fontsize=7)
+    ax_c.set_xlabel("scenario (number) [-]")
+    ax_c.set_ylabel("first-plan index / best - 1 [-]")
+    ax_c.set_title("cost above the best solver", fontsize=9)
     ax_g.set_xscale("log")
-    ax_g.set_xlabel("relative gap (objective - lower bound)")
-    ax_g.set_ylabel("fraction of calls")
+    ax_g.set_xlabel("relative gap (objective - lower bound) [-]")
+    ax_g.set_ylabel("fraction of calls [-]")
+    ax_g.set_title("SOCP relaxation gap (CDF)", fontsize=9)
     for ax in (ax_t, ax_c, ax_g):
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=8)
+        ax.xaxis.set_minor_formatter(__import__("matplotlib").ticker.NullFormatter())
     pages.append(fig)
     return pages
