@@ -7,9 +7,11 @@ written by ``coverage-opt bench``; nothing here runs a benchmark.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from coverage_opt.experiments.pages import word
 
 __all__ = [
     "Table",
@@ -33,30 +35,95 @@ def load_results(path: str | Path) -> dict[str, Any]:
 
 
 def find_results(*dirs: str | Path) -> dict[str, Any] | None:
-    """The most complete bench result in ``dirs`` (default ``reports/bench``), or None.
+    """The newest bench result in ``dirs`` (default ``reports/bench``), or None.
 
-    Prefers ``bench-full.json`` over ``bench-quick.json``; otherwise the newest ``bench-*.json``
-    with the result schema. This is what a report section calls to include the benchmarks.
+    Every ``bench-*.json`` with the result schema is a candidate; the newest by its recorded
+    ``machine.timestamp`` (file modification time when absent) is returned, with
+    ``source_file`` set to its path and ``source_candidates`` to the number of candidates. After
+    ``coverage-opt bench`` has run on this machine its result is the newest, so the report shows
+    this machine's numbers instead of the committed reference run.
     """
     from coverage_opt.bench.run import SCHEMA
 
-    candidates: list[Path] = []
+    found: list[tuple[str, float, Path, dict[str, Any]]] = []
     for d in dirs or ("reports/bench",):
         d = Path(d)
         if not d.is_dir():
             continue
-        named = [d / "bench-full.json", d / "bench-quick.json"]
-        others = sorted(d.glob("bench-*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
-        candidates += [p for p in named if p.is_file()] + [p for p in others if p not in named]
-    for path in candidates:
-        try:
-            doc = load_results(path)
-        except (OSError, json.JSONDecodeError):
-            continue
-        if isinstance(doc, dict) and doc.get("schema") == SCHEMA:
-            doc.setdefault("source_file", str(path))
-            return doc
-    return None
+        for path in d.glob("bench-*.json"):
+            try:
+                doc = load_results(path)
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+                continue
+            if isinstance(doc, dict) and doc.get("schema") == SCHEMA:
+                stamp = str((doc.get("machine") or {}).get("timestamp") or "")
+                found.append((stamp, path.stat().st_mtime, path, doc))
+    if not found:
+        return None
+    found.sort(key=lambda f: (f[0], f[1]))
+    _, _, path, doc = found[-1]
+    doc.setdefault("source_file", str(path))
+    doc["source_candidates"] = len(found)
+    return doc
+
+
+def _committed(path: Path) -> bool | None:
+    """Whether ``path`` is tracked by git and unmodified (``None``: not in a git checkout)."""
+    import subprocess
+
+    try:
+        tracked = subprocess.run(
+            ["git", "-C", str(path.parent), "ls-files", "--error-unmatch", path.name],
+            capture_output=True, text=True, timeout=5,
+        )
+        if tracked.returncode != 0:
+            return False if "not a git repository" not in tracked.stderr else None
+        diff = subprocess.run(
+            ["git", "-C", str(path.parent), "diff", "--quiet", "HEAD", "--", path.name],
+            capture_output=True, timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return diff.returncode == 0
+
+
+def source_line(doc: Mapping[str, Any]) -> str:
+    """The bench section's first line: which machine and commit, and whether it is this one.
+
+    Compares the result's CPU model, logical core count and RAM with this machine's; names the
+    file and says whether it is the reference run committed with the repository.
+    """
+    from coverage_opt.bench.machine import cpu_info, memory_total_bytes
+
+    m = doc.get("machine", {})
+    cpu = m.get("cpu", {})
+    here = cpu_info()
+    ram = m.get("memory_total_bytes")
+    here_ram = memory_total_bytes()
+    same = (
+        cpu.get("model") == here.get("model")
+        and cpu.get("logical_cores") == here.get("logical_cores")
+        and (ram is None or here_ram is None or abs(ram - here_ram) <= 0.02 * max(ram, 1))
+    )
+    commit = str(m.get("git_commit") or "unknown")
+    src = doc.get("source_file")
+    committed = _committed(Path(src)) if src else None
+    what = (
+        "the reference run committed with the repository"
+        if committed
+        else "a result of coverage-opt bench"
+    )
+    where = (
+        "the same CPU model, core count and RAM as this machine"
+        if same
+        else "NOT this machine: run `coverage-opt bench` to measure this one"
+    )
+    return (
+        f"Measured on {cpu.get('model') or 'an unknown CPU'} ({cpu.get('logical_cores')} "
+        f"logical cores, {'-' if ram is None else f'{ram / 2**30:.0f} GiB'}) at commit "
+        f"{commit[:12]}, {m.get('timestamp')} ({doc.get('profile')} profile): {what} "
+        f"({src}, newest of {doc.get('source_candidates', 1)} result files), {where}."
+    )
 
 
 class Table:
@@ -262,7 +329,7 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
                 row.append(_fmt(c["ratios"].get(f"{name}_over_interval.replan"), ".3g"))
         for name in names:
             st = c["solvers"].get(name, {}).get("statuses", {})
-            row.append(" ".join(f"{k[:4]}{v}" for k, v in sorted(st.items())))
+            row.append(", ".join(f"{v} {word(k)}" for k, v in sorted(st.items())))
         rows.append(row)
     header = ["obst.", "samples", "build [ms]"]
     header += [f"{n} [ms]" for n in names]
@@ -459,68 +526,137 @@ def section_bench(ctx: Any) -> list[Any] | None:
     return None if doc is None else bench_pages(doc)
 
 
+def _numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _page_table(t: Table) -> Any:
+    """A :class:`Table` as a report table (first column repeated in column groups)."""
+    from coverage_opt.experiments.pages import Column
+    from coverage_opt.experiments.pages import Table as PageTable
+
+    columns = []
+    for k, h in enumerate(t.header):
+        cells = [str(r[k]) for r in t.rows]
+        numeric = bool(cells) and all(_numeric(c) or c == "-" for c in cells)
+        columns.append(
+            Column(
+                h.replace(" [", "\n[", 1) if len(h) > 12 else h,
+                key=k == 0,
+                align="right" if numeric and k > 0 else "left",
+                wrap=48,
+            )
+        )
+    return PageTable(columns, t.rows, heading=t.title, notes=[t.note] if t.note else ())
+
+
+def _figures_caption(suites: Mapping[str, Any]) -> str:
+    """What the figure page shows, from the numbers."""
+    parts = []
+    growth = [g.get("total") for g in suites.get("scaling", {}).get("results", {}).get(
+        "growth", []) if g.get("total") is not None]
+    if growth:
+        parts.append(
+            f"cover + patrol time grows by {min(growth):.3g}-{max(growth):.3g} x per decade of "
+            "disks (10 x = linear, dotted)"
+        )
+    cells = suites.get("solvers", {}).get("results", {}).get("cells", [])
+    for other in ("ipopt", "socp"):
+        vals = [c["ratios"].get(f"{other}_over_interval.replan") for c in cells]
+        vals = [v for v in vals if v is not None]
+        if vals:
+            parts.append(f"{other} takes {min(vals):.3g}-{max(vals):.3g} x interval's time "
+                         "per re-plan")
+    dub = suites.get("limits", {}).get("results", {}).get("dubins")
+    if dub:
+        med = (dub.get("summary", {}).get("dubins") or {}).get("median")
+        if med is not None:
+            parts.append(f"the median executed leg is {med:.3g} x its shortest Dubins path")
+    if not parts:
+        return "Benchmark figures."
+    text = "; ".join(parts) + "."
+    return text[0].upper() + text[1:]
+
+
+def _kershner_caption(rows: Sequence[Mapping[str, Any]]) -> str:
+    complete = [r["ratio_to_kershner"] for r in rows if r["complete"]]
+    incomplete = [r["ratio_to_kershner"] for r in rows if not r["complete"]]
+    text = (
+        f"Complete covers (filled markers, {len(complete)}) lie at "
+        f"{min(complete):.3f}-{max(complete):.3f} x Kershner's density (1, dotted)"
+        if complete
+        else "No complete cover"
+    )
+    if incomplete:
+        below = sum(1 for v in incomplete if v < 1.0)
+        text += (f"; {below} of the {len(incomplete)} incomplete covers (hollow) fall below it, "
+                 "which only an incomplete cover can")
+    return text + "."
+
+
 def bench_pages(doc: Mapping[str, Any]) -> list[Any]:
-    """Report pages (matplotlib Figures, A4 landscape) of a result document: text and figures.
+    """Report pages (matplotlib Figures, A4 landscape) of a result document: tables, figures.
 
-    For the PDF report (issue 7): ``for fig in bench_pages(load_results(path)): pdf.savefig(fig)``.
+    The first line (the subtitle) says which machine and commit the numbers come from
+    (:func:`source_line`). For the PDF report: ``for fig in bench_pages(load_results(path)):
+    pdf.savefig(fig)``.
     """
-    import matplotlib.pyplot as plt
+    import matplotlib.ticker as mticker
 
+    from coverage_opt.experiments.pages import Paragraph, figure_page, flow_pages
     from coverage_opt.plotting import bench as pb
 
-    pages = []
     suites = doc.get("suites", {})
-
-    def text_page(title: str, body: str) -> Any:
-        fig = plt.figure(figsize=(11.69, 8.27))
-        fig.text(0.04, 0.95, title, fontsize=13, weight="bold", va="top")
-        widest = max((len(line) for line in body.splitlines()), default=1)
-        # monospace glyphs are ~0.6 em wide; keep the widest line within 92 % of the page
-        size = min(6.2, 0.92 * 11.69 * 72 / (0.62 * max(widest, 1)))
-        fig.text(0.04, 0.90, body, fontsize=size, family="monospace", va="top")
-        return fig
-
-    import textwrap
-
-    head = "\n".join(textwrap.wrap("Machine: " + machine_text(doc.get("machine", {})), 170))
-    tables = bench_tables(doc)
-    chunk: list[str] = [head]
-    lines = head.count("\n") + 1
-    for t in tables:
-        text = t.to_text()
-        if t.note:
-            text = text[: -len(t.note)] + "\n".join(textwrap.wrap(t.note, 170))
-        n = text.count("\n") + 2
-        if lines + n > 88 and chunk:
-            pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
-            chunk, lines = [], 0
-        chunk.append(text)
-        lines += n
-    if chunk:
-        pages.append(text_page("Benchmarks", "\n\n".join(chunk)))
-    if "scaling" in suites or "solvers" in suites or "limits" in suites:
-        fig, axes = plt.subplots(2, 2, figsize=(11.69, 8.27))
-        fig.suptitle("Benchmarks", fontsize=13)
-        flat = axes.ravel()
-        if "scaling" in suites:
-            pb.draw_scaling(flat[0], suites["scaling"]["results"], "time")
-            pb.draw_scaling(flat[1], suites["scaling"]["results"], "memory")
-        if "solvers" in suites and suites["solvers"]["results"]["cells"]:
-            pb.draw_speedups(flat[2], suites["solvers"]["results"])
-        if "limits" in suites:
-            res = suites["limits"]["results"]
-            if res.get("dubins"):
-                pb.draw_dubins(flat[3], res)
-            else:
-                pb.draw_kershner(flat[3], res)
-        for ax in flat:
-            if not ax.has_data():
-                ax.set_axis_off()
-        fig.tight_layout()
+    first = source_line(doc)
+    items: list[Any] = [
+        Paragraph("Machine: " + machine_text(doc.get("machine", {})), fontsize=8, color="0.3")
+    ]
+    items += [_page_table(t) for t in bench_tables(doc)]
+    pages = flow_pages("Benchmarks: scaling, solver ratios, distance to the limits", items,
+                       subtitle=first)
+    panels: list[tuple[str, Any]] = []
+    if "scaling" in suites:
+        res = suites["scaling"]["results"]
+        panels.append(("time per stage against the number of disks",
+                       lambda ax, r=res: pb.draw_scaling(ax, r, "time")))
+        panels.append(("peak memory against the number of disks",
+                       lambda ax, r=res: pb.draw_scaling(ax, r, "memory")))
+    if "solvers" in suites and suites["solvers"]["results"].get("cells"):
+        res = suites["solvers"]["results"]
+        panels.append(("ipopt and socp time per re-plan over interval's",
+                       lambda ax, r=res: pb.draw_speedups(ax, r)))
+    if "limits" in suites:
+        res = suites["limits"]["results"]
+        if res.get("dubins"):
+            panels.append(("executed leg length over the shortest car path",
+                           lambda ax, r=res: pb.draw_dubins(ax, r)))
+    if panels:
+        fig = figure_page("Benchmarks: figures", _figures_caption(suites), first)
+        n = len(panels)
+        axes = fig.subplots(2 if n > 2 else 1, 2 if n > 1 else 1, squeeze=False).ravel()
+        for ax, (title, draw) in zip(axes, panels, strict=False):
+            draw(ax)
+            ax.set_title(title, fontsize=9)
+            for axis in (ax.xaxis, ax.yaxis):
+                if axis.get_scale() == "log":
+                    axis.set_minor_formatter(mticker.NullFormatter())
+        for ax in axes[len(panels):]:
+            ax.set_visible(False)
         pages.append(fig)
-        if "limits" in suites:
-            fig, ax = plt.subplots(figsize=(11.69, 8.27))
-            pb.draw_kershner(ax, suites["limits"]["results"])
-            ax.set_title("Disk count against Kershner's limit")
-            pages.append(fig)
+    if "limits" in suites and suites["limits"]["results"].get("kershner"):
+        fig = figure_page(
+            "Benchmarks: disk count against Kershner's limit",
+            _kershner_caption(suites["limits"]["results"]["kershner"]),
+            first,
+        )
+        ax = fig.subplots()
+        pb.draw_kershner(ax, suites["limits"]["results"])
+        ax.set_title("N pi R_c^2 / area / 1.2092 against region size, per mode and region",
+                     fontsize=9)
+        ax.xaxis.set_minor_formatter(mticker.NullFormatter())
+        pages.append(fig)
     return pages

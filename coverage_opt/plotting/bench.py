@@ -22,6 +22,12 @@ _STAGE_STYLE = {
 }
 
 
+def _null_formatter() -> Any:
+    from matplotlib.ticker import NullFormatter
+
+    return NullFormatter()
+
+
 def draw_scaling(ax: Any, results: Mapping[str, Any], what: str = "time") -> list[Any]:
     """Scaling suite: median time per stage (``what="time"``) or memory (``"memory"``) vs N.
 
@@ -101,8 +107,11 @@ def draw_speedups(ax: Any, results: Mapping[str, Any]) -> list[Any]:
                 color=f"C{i}",
                 label=f"{other}/interval, {k} obst.",
             )
-    ax.set_xlabel("samples per obstacle window")
-    ax.set_ylabel("time per re-plan / interval's")
+    samples = sorted({c["samples"] for c in results["cells"]})
+    ax.set_xticks(samples, [str(n) for n in samples])
+    ax.xaxis.set_minor_formatter(_null_formatter())
+    ax.set_xlabel("samples per obstacle window [-]")
+    ax.set_ylabel("time per re-plan / interval's [-]")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=6, ncol=2)
     return artists
