@@ -22,6 +22,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--frames", type=int, default=120, help="number of frames (default 120)")
     p.add_argument("--fps", type=int, default=12, help="frames per second (default 12)")
     p.add_argument("--dpi", type=int, default=80, help="resolution (default 80)")
+    p.add_argument(
+        "--no-progress", action="store_true", help="no progress on stderr (default: shown)"
+    )
     p.set_defaults(func=run)
 
 
@@ -50,14 +53,25 @@ def run(args: argparse.Namespace) -> int:
 
     from matplotlib.animation import PillowWriter
 
+    from coverage_opt.commands._progress import StepProgress
     from coverage_opt.sim.animate import animate_run
     from coverage_opt.validate import integer_at_least
 
     fps = integer_at_least(args.fps, "--fps", 1)
     doc = load_run_document(args.run_file)
     fig, anim = animate_run(doc, frames=args.frames, interval_ms=int(1000 / fps))
+    for ax in fig.axes:  # the map is in metres
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(out), writer=PillowWriter(fps=fps), dpi=args.dpi)
-    print(f"wrote {out} ({args.frames} frames)")
+    bar = StepProgress(args.frames, f"animate {out.name}", "frames", enabled=not args.no_progress)
+    anim.save(
+        str(out),
+        writer=PillowWriter(fps=fps),
+        dpi=args.dpi,
+        progress_callback=lambda i, n: bar.update(i + 1),
+    )
+    bar.close(args.frames)
+    print(f"wrote {out} ({args.frames} frames, {args.frames / fps:.1f} s at {fps} fps)")
     return 0

@@ -1,11 +1,17 @@
-"""``coverage-opt simulate --scenario FILE --json OUT``: one closed-loop patrol run, exported."""
+"""``coverage-opt simulate --scenario FILE [--json OUT]``: one closed-loop patrol run, exported.
+
+Without ``--json`` it prints the run's metrics, rounded and with units (:func:`summary_lines`);
+``--json -`` prints the whole run document (JSON) instead; ``--json OUT`` writes the document, the
+trajectory CSV and the GeoJSON and prints the metrics. Progress goes to stderr (a bar on a
+terminal, a line per quarter otherwise) unless ``--no-progress``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
+from typing import Any
 
 __all__ = ["register", "run"]
 
@@ -37,10 +43,61 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--csv", default=None, help="trajectory CSV (default: OUT with .csv)")
     p.add_argument("--geojson", default=None, help="GeoJSON (default: OUT with .geojson)")
+    p.add_argument(
+        "--no-progress", action="store_true", help="no progress on stderr (default: shown)"
+    )
     p.set_defaults(func=run)
 
 
+def _opt(v: Any, spec: str, unit: str = "") -> str:
+    return "n/a" if v is None else f"{format(float(v), spec)}{unit}"
+
+
+def _ms(seconds: Any) -> str:
+    return "n/a" if seconds is None else f"{1e3 * float(seconds):.2g} ms"
+
+
+def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
+    """The metrics of a run as rounded lines with units (what ``simulate`` prints)."""
+    from coverage_opt.experiments.pages import word
+
+    st = m.get("statuses") or {}
+    total = sum(int(v) for v in st.values())
+    bad = sum(int(v) for k, v in st.items() if word(k) not in ("optimal", "feasible"))
+    kinds = ", ".join(f"{v} {word(k)}" for k, v in sorted((m.get("fallback_kinds") or {}).items()))
+    full = m.get("time_to_full_coverage")
+    planned, executed = m.get("patrol_length"), m.get("path_length")
+    rows = [
+        ("coverage", f"{_opt(100 * float(m['final_coverage']), '.2f', ' %')} of the region, "
+         + (f"certified complete at t = {_opt(full, '.1f', ' s')}" if m.get("coverage_complete")
+            else "not certified complete")),
+        ("collisions", f"{m.get('collisions')} (min clearance "
+         f"{_opt(m.get('min_clearance'), '.3f', ' m')} at t = "
+         f"{_opt(m.get('min_clearance_time'), '.1f', ' s')})"),
+        ("duration", f"{_opt(m.get('duration_s'), '.1f', ' s')} simulated ({m.get('stopped')})"),
+        ("path", f"{_opt(executed, '.1f', ' m')} executed / {_opt(planned, '.1f', ' m')} planned"
+         + (f" (x {float(executed) / float(planned):.2f})" if executed and planned else "")),
+        ("waypoints", f"{m.get('visited')}/{m.get('waypoints')} visited, "
+         f"{m.get('skipped')} skipped"),
+        ("re-plans", f"{m.get('replans')}"
+         + (f" ({100 * bad / total:.1f} % without a verified plan)" if total else "")
+         + f", planning {_opt(m.get('planning_time_s'), '.2f', ' s')} in all, median "
+         f"{_ms(m.get('replan_time_median_s'))}, p95 {_ms(m.get('replan_time_p95_s'))}"),
+        ("real-time factor", f"{_opt(m.get('real_time_factor'), '.3g')} (planning time / "
+         "simulated time)"),
+        ("fallbacks", f"{m.get('fallbacks')} ({m.get('unsafe_fallbacks')} unsafe)"
+         + (f": {kinds}" if kinds else "")),
+        ("wall time", _opt(m.get("wall_s"), ".1f", " s")),
+    ]
+    head = (
+        f"{name} (solver {m.get('solver')}, seed {m.get('seed')}, "
+        f"{m.get('obstacles')} obstacles)"
+    )
+    return [head] + [f"  {k:<17}{v}" for k, v in rows]
+
+
 def run(args: argparse.Namespace) -> int:
+    from coverage_opt.commands._progress import StepProgress
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.paths import resolve_path
     from coverage_opt.jsonable import to_jsonable
@@ -50,13 +107,24 @@ def run(args: argparse.Namespace) -> int:
 
     path = resolve_path(args.scenario, None)
     config = patrol_config(load_scenario(path))
-    result = simulate(config, solver=args.solver, seed=args.seed)
+    bar = StepProgress(
+        0, f"simulate {config.name}", "waypoints", enabled=not args.no_progress
+    )
+
+    def progress(done: int, total: int, t_sim: float) -> None:
+        bar.total = max(total, 1)
+        bar.update(done, f"t = {t_sim:.0f} s simulated")
+
+    result = simulate(config, solver=args.solver, seed=args.seed, progress=progress)
+    m = result.metrics
+    bar.close(int(m.get("visited") or 0), f"t = {float(m['duration_s']):.0f} s simulated")
     doc = run_to_dict(result)
-    if args.json_out in (None, "-"):
-        if args.json_out == "-":
-            print_json(doc)
-        else:
-            print_json(result.metrics)
+    if args.json_out == "-":
+        print_json(doc)
+        return 0
+    lines = summary_lines(config.name, m)
+    if args.json_out is None:
+        print("\n".join(lines))
         return 0
     out = Path(args.json_out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -67,13 +135,5 @@ def run(args: argparse.Namespace) -> int:
     geo_path = Path(args.geojson) if args.geojson else out.with_suffix(".geojson")
     with open(geo_path, "w") as fh:
         json.dump(to_jsonable(run_geojson(doc)), fh)
-    m = result.metrics
-    print(
-        f"{config.name}: {m['collisions']} collisions, min clearance "
-        f"{m['min_clearance'] if m['min_clearance'] is not None else 'n/a'}, coverage "
-        f"{100 * m['final_coverage']:.2f} % (complete: {m['coverage_complete']}), "
-        f"{m['duration_s']:.1f} s simulated, real-time factor {m['real_time_factor']:.4f}; "
-        f"wrote {out}, {csv_path}, {geo_path}",
-        file=sys.stderr,
-    )
+    print("\n".join(lines + [f"wrote {out}, {csv_path}, {geo_path}"]))
     return 0

@@ -353,7 +353,7 @@ def _table_blocks(table: Table) -> list[_Block]:
             )
             blocks[-1].keep_with_next = True
         blocks.append(_Block(head_h, draw_header, keep_with_next=True))
-        for r, row in enumerate(cells):
+        for row in cells:
             n = max(len(row[k]) for k in group)
             height = n * line_h + line_h * 0.3
 

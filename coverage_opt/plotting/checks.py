@@ -18,7 +18,7 @@ def _visible_text(t: Any) -> bool:
 
 
 def text_artists(fig: Any) -> list[Any]:
-    """Every visible, non-empty text artist of ``fig`` (figure texts, titles, labels, ticks, ...)."""
+    """Every visible, non-empty text artist of ``fig`` (figure texts, titles, labels, ticks)."""
     from matplotlib.text import Text
 
     found: list[Any] = []

@@ -34,14 +34,14 @@ the fallback and skip policy (:mod:`coverage_opt.sim.patrol_loop`).
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
-from coverage_opt.sim.legs import LegExecutor, replan_executor
+from coverage_opt.sim.legs import LegExecutor, LegRequest, LegRun, replan_executor
 from coverage_opt.sim.patrol_loop import SimulationResult, run_patrol
 from coverage_opt.sim.world import Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
@@ -95,12 +95,31 @@ def _percentile(values: Sequence[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if len(values) else None
 
 
+def _reporting(
+    executor: LegExecutor, poses: np.ndarray, progress: Callable[[int, int, float], None]
+) -> LegExecutor:
+    """``executor`` that reports the waypoints driven to so far after every leg."""
+    done: set[int] = set()
+    xy = np.asarray(poses, dtype=float)[:, :2]
+
+    def run(req: LegRequest) -> LegRun:
+        out = executor(req)
+        hit = np.flatnonzero(np.hypot(xy[:, 0] - req.goal.x, xy[:, 1] - req.goal.y) < 1e-9)
+        done.update(int(k) for k in hit)
+        t_end = float(out.t[-1]) if out.t.size else float(req.t_start)
+        progress(len(done), len(xy), t_end)
+        return out
+
+    return run
+
+
 def simulate(
     config: PatrolConfig,
     *,
     solver: str | None = None,
     seed: int | None = None,
     executor: LegExecutor | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
 ) -> PatrolRun:
     """Run the closed-loop patrol of a configuration and measure it.
 
@@ -114,6 +133,9 @@ def simulate(
     executor : callable, optional
         Leg executor; default the issue-6 re-planning loop with the configured solver
         (:func:`~coverage_opt.sim.legs.replan_executor`).
+    progress : callable, optional
+        Called after every executed leg as ``progress(waypoints_driven_to, waypoints,
+        t_simulated)`` (for a command's progress bar; the library itself never prints).
 
     Returns
     -------
@@ -170,6 +192,8 @@ def simulate(
     sensor = Sensor(config.sensing_radius)
     if executor is None:
         executor = replan_executor(config, obstacles)
+    if progress is not None:
+        executor = _reporting(executor, poses, progress)
     result = run_patrol(
         poses,
         [int(g) for g in patrol.gears],

@@ -266,7 +266,7 @@ def _curves_page(ctx: Any, recs: list[dict[str, Any]], clip: float = 3.0) -> Any
     for (name, runs), (ax_c, ax_k) in zip(scenarios.items(), axes, strict=True):
         labels = [f"{r['result']['solver']} seed {r['result']['seed']}" for r, _ in runs]
         styles = run_styles(labels)
-        for (rec, doc), label in zip(runs, labels, strict=True):
+        for (_rec, doc), label in zip(runs, labels, strict=True):
             draw_coverage_curve(ax_c, doc, label=label, **styles[label])
             draw_clearance_curve(ax_k, doc, label=label, clip=clip, **styles[label])
         ax_c.set_title(f"{name}: covered area", fontsize=9)
