@@ -452,7 +452,8 @@ def section_solvers(ctx: Any) -> list[Any] | None:
     ax_g.set_title("SOCP relaxation gap (CDF)", fontsize=9)
     for ax in (ax_t, ax_c, ax_g):
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
         ax.xaxis.set_minor_formatter(__import__("matplotlib").ticker.NullFormatter())
     pages.append(fig)
     return pages
