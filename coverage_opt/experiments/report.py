@@ -223,7 +223,7 @@ def _section_environment(ctx: ReportContext) -> list[Any]:
         groups[(str(r.get("kind", "?")), fmt(r.get("solver")))].append(r)
     run_rows = []
     for (kind, solver), recs in sorted(groups.items()):
-        seeds = sorted({r.get("seed") for r in recs if r.get("seed") is not None})
+        seeds = sorted({int(r["seed"]) for r in recs if r.get("seed") is not None})
         times = run_time_summary(recs)
         finished = [str((r.get("timings") or {}).get("finished", ""))[:19] for r in recs]
         run_rows.append(

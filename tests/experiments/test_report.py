@@ -155,6 +155,7 @@ def test_rebuild_only_uses_the_records_without_running(small_report, tmp_path):
 def test_rebuild_only_without_records_is_a_clear_error(tmp_path, capsys):
     exp = tmp_path / "e.toml"
     exp.write_text(SMALL)
+    (tmp_path / "field.toml").write_text(FIELD)
     status = main(
         ["report", "--experiment", str(exp), "--out", str(tmp_path / "none"), "--rebuild-only"]
     )

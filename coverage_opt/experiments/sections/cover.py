@@ -103,6 +103,7 @@ def section_density(ctx: Any) -> list[Any] | None:
             "gap = density / 1.2092 - 1. 'N trimmed': even columns with their own count "
             "(ERRATA eq. (4)/(5)). certified: exact coverage radius <= R_c ('–': not checked)."
         ],
+        fontsize=8.5,
     )
     return [fig, *table]
 

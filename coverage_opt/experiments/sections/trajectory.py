@@ -379,23 +379,30 @@ def section_solvers(ctx: Any) -> list[Any] | None:
         ]
     worst = {sv: max((e for _, e in v), default=None) for sv, v in excess.items()}
     medians = {}
+    bounded = []
     for sv in solvers:
-        times = [
+        solve_ms = [
             c["solve_time_s"] * 1e3
             for r in recs
             if r["solver"] == sv
             for c in r["calls"]
             if c["solve_time_s"] is not None
         ]
-        medians[sv] = float(np.median(times)) if times else None
+        medians[sv] = float(np.median(solve_ms)) if solve_ms else None
+        if sv != "interval" and any(
+            c["lower_bound"] is not None for r in recs if r["solver"] == sv for c in r["calls"]
+        ):
+            bounded.append(sv)
     fig = figure_page(
         "Three solvers: solve times, cost and gap",
         "Median solve time per call: "
         + ", ".join(f"{sv} {fmt(medians[sv], 3)} ms" for sv in solvers)
         + "; the first plans' index is within "
         + ", ".join(f"{fmt(worst[sv], 2)} ({sv})" for sv in solvers if worst[sv] is not None)
-        + " of the best solver's (relative excess; exact ties are drawn at 1e-12); only socp "
-        "reports a lower bound, so the gap is socp's alone.",
+        + " of the best solver's (relative excess; exact ties are drawn at 1e-12); the gap is "
+        "drawn for "
+        + (", ".join(bounded) if bounded else "no solver")
+        + " (interval's bound is its exact objective, ipopt reports none).",
         "Left: solve time of every planning call (build excluded); middle: first-plan index "
         "relative to the best verified first plan of any solver, per scenario; right: SOCP "
         "relaxation gap of every verified call.",
@@ -404,7 +411,7 @@ def section_solvers(ctx: Any) -> list[Any] | None:
     for j, sv in enumerate(solvers):
         col = _SOLVER_COLORS.get(sv)
         st = _STYLES[j % len(_STYLES)]
-        times = np.sort(
+        cdf = np.sort(
             [
                 c["solve_time_s"] * 1e3
                 for r in recs
@@ -413,8 +420,8 @@ def section_solvers(ctx: Any) -> list[Any] | None:
                 if c["solve_time_s"] is not None
             ]
         )
-        if times.size:
-            ax_t.plot(times, np.linspace(0, 1, times.size), color=col, ls=st["ls"], label=sv)
+        if cdf.size:
+            ax_t.plot(cdf, np.linspace(0, 1, cdf.size), color=col, ls=st["ls"], label=sv)
         pts = excess[sv]
         if pts:
             ax_c.scatter(
