@@ -138,3 +138,27 @@ def test_quick_start_commands_are_self_contained_and_measured():
         assert used == {env}, ln
     # every duration was filled in from a measurement (no placeholder left)
     assert "@" not in text[start : text.index("## Pipeline")]
+
+
+def test_shipped_region_files_are_the_named_regions():
+    """experiments/regions/*.geojson are the report's named regions (same rings, same holes)."""
+    import tomllib
+
+    from coverage_opt.cover.region import load_region
+
+    named = {
+        r["name"]: r
+        for r in tomllib.loads((ROOT / "coverage_opt" / "data" / "regions.toml").read_text())[
+            "region"
+        ]
+    }
+    files = sorted((ROOT / "experiments" / "regions").glob("*.geojson"))
+    assert len(files) >= 4
+    for path in files:
+        region = load_region(path)
+        ref = named[path.stem]
+        from shapely.geometry import Polygon
+
+        expected = Polygon(ref["polygon"], ref.get("holes", []))
+        assert region.polygon.symmetric_difference(expected).area < 1e-9, path.name
+        assert len(region.holes) == len(ref.get("holes", []))
