@@ -27,7 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "list of sections built) from the records alone."
         ),
     )
-    p.add_argument("--quick", action="store_true", help="the small default experiment (about a minute on 2 cores)")
+    p.add_argument(
+        "--quick", action="store_true", help="the small default experiment (about a minute)"
+    )
     p.add_argument("--out", default="reports", help="output folder (default: reports/)")
     p.add_argument(
         "--rebuild-only", action="store_true", help="do not run anything: rebuild from the records"

@@ -225,6 +225,17 @@ def _text_width(text: str, fontsize: float, bold: bool) -> float:
     return float(w)
 
 
+@lru_cache(maxsize=64)
+def _ascent(fontsize: float) -> float:
+    """Height of a line's tallest letters above its baseline at ``fontsize`` [figure fraction]."""
+    from matplotlib.font_manager import FontProperties
+
+    _, h, d = _renderer().get_text_width_height_descent(
+        "lp", FontProperties(size=fontsize), ismath=False
+    )
+    return (h - d) / 72.0 / PAGE_SIZE[1]
+
+
 def _cell_lines(col: Column, value: Any) -> list[str]:
     text = value if isinstance(value, str) else fmt(value)
     out: list[str] = []
@@ -324,10 +335,16 @@ def _table_blocks(table: Table) -> list[_Block]:
             col = columns[k]
             right = col.align == "right"
             x_text = text_right[i] if right else xs[i]
-            fig.text(
-                x_text, y, text, fontsize=fontsize, va="top", ha="right" if right else "left",
-                fontweight="bold" if bold else "normal", linespacing=1.2,
-            )
+            # one text per line on a common baseline: va="top" would put words with and
+            # without descenders at different heights
+            base = y - _ascent(fontsize)
+            for n, line in enumerate(text.split("\n")):
+                if line:
+                    fig.text(
+                        x_text, base - n * line_h, line, fontsize=fontsize, va="baseline",
+                        ha="right" if right else "left",
+                        fontweight="bold" if bold else "normal",
+                    )
 
         n_head = max(len(columns[k].header.split("\n")) for k in group)
         head_h = line_h * (n_head + 0.35)
