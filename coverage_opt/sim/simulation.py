@@ -98,14 +98,15 @@ def _percentile(values: Sequence[float], q: float) -> float | None:
 def _reporting(
     executor: LegExecutor, poses: np.ndarray, progress: Callable[[int, int, float], None]
 ) -> LegExecutor:
-    """``executor`` that reports the waypoints driven to so far after every leg."""
+    """``executor`` that reports the waypoints reached so far after every leg."""
     done: set[int] = set()
     xy = np.asarray(poses, dtype=float)[:, :2]
 
     def run(req: LegRequest) -> LegRun:
         out = executor(req)
-        hit = np.flatnonzero(np.hypot(xy[:, 0] - req.goal.x, xy[:, 1] - req.goal.y) < 1e-9)
-        done.update(int(k) for k in hit)
+        if out.reached:
+            hit = np.flatnonzero(np.hypot(xy[:, 0] - req.goal.x, xy[:, 1] - req.goal.y) < 1e-9)
+            done.update(int(k) for k in hit)
         t_end = float(out.t[-1]) if out.t.size else float(req.t_start)
         progress(len(done), len(xy), t_end)
         return out
@@ -134,7 +135,7 @@ def simulate(
         Leg executor; default the issue-6 re-planning loop with the configured solver
         (:func:`~coverage_opt.sim.legs.replan_executor`).
     progress : callable, optional
-        Called after every executed leg as ``progress(waypoints_driven_to, waypoints,
+        Called after every executed leg as ``progress(waypoints_reached, waypoints,
         t_simulated)`` (for a command's progress bar; the library itself never prints).
 
     Returns
