@@ -26,6 +26,8 @@ def text_artists(fig: Any) -> list[Any]:
     for artist in fig.findobj(Text):
         if id(artist) in seen or not _visible_text(artist):
             continue
+        if artist.axes is not None and not artist.axes.get_visible():
+            continue  # the texts of a hidden Axes are not drawn
         seen.add(id(artist))
         found.append(artist)
     return found
@@ -49,6 +51,8 @@ def _drawn_ticklabels(fig: Any) -> set[int]:
     """ids of the tick labels matplotlib actually draws (ticks inside the view interval)."""
     drawn: set[int] = set()
     for ax in fig.get_axes():
+        if not ax.get_visible():
+            continue
         for axis in (ax.xaxis, ax.yaxis):
             for tick in axis._update_ticks():  # the ticks drawn at this view
                 for lab in (tick.label1, tick.label2):

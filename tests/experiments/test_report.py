@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from coverage_opt.cli import main
-from coverage_opt.experiments.report import build_report, load_corrections
+from coverage_opt.experiments.report import load_corrections
 from coverage_opt.experiments.spec import load_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -72,7 +72,7 @@ index = "curvature"
 samples = 60
 [simulation]
 dt = 0.05
-max_time = 120.0
+max_time = 60.0
 [[obstacles]]
 center = [6.0, -3.0]
 radius = 0.4
@@ -86,10 +86,12 @@ SECTIONS = [
     "trajectory",
     "solvers",
     "dynamic",
-    "bench",
     "corrections",
     "environment",
 ]
+"""Sections of the small report (no bench result beside its records: the bench section is tested
+on its own below, with the committed reference run)."""
+BENCH = ROOT / "reports" / "bench" / "bench-full.json"
 
 
 @pytest.fixture(scope="module")
@@ -98,8 +100,6 @@ def small_report(tmp_path_factory):
     exp = out / "small.toml"
     exp.write_text(SMALL)
     (out / "field.toml").write_text(FIELD)
-    (out / "bench").mkdir()  # the committed reference run, where `coverage-opt bench` writes
-    shutil.copy(ROOT / "reports" / "bench" / "bench-full.json", out / "bench")
     status = main(
         ["report", "--experiment", str(exp), "--out", str(out), "--no-progress", "--jobs", "1"]
     )
@@ -114,6 +114,7 @@ def test_report_has_the_sections_of_its_records(small_report):
     manifest = json.loads((out / "report.json").read_text())
     keys = [s["key"] for s in manifest["sections"]]
     assert keys == SECTIONS
+    assert manifest["omitted"] == ["bench"]
     # every run is listed in report.json (not in the PDF)
     assert len(manifest["runs"]) == len((out / "records" / "small.jsonl").read_text().splitlines())
     assert manifest["pages"] == 1 + sum(s["pages"] for s in manifest["sections"])
@@ -144,12 +145,8 @@ def test_rebuild_only_uses_the_records_without_running(small_report, tmp_path):
     )
     assert status == 0
     assert (out / "records" / "small.jsonl").read_text() == before
-    # rebuilding elsewhere from the same records gives the same sections
-    shutil.copytree(out / "records", tmp_path / "elsewhere" / "records")
-    res = build_report(tmp_path / "elsewhere" / "records" / "small.jsonl", tmp_path / "copy.pdf")
-    # elsewhere there is no bench result beside the records: the section is left out and said so
-    assert [s.key for s in res.sections] == [k for k in SECTIONS if k != "bench"]
-    assert res.omitted == ("bench",)
+    manifest = json.loads((out / "report.json").read_text())
+    assert [s["key"] for s in manifest["sections"]] == SECTIONS
 
 
 def test_rebuild_only_without_records_is_a_clear_error(tmp_path, capsys):
@@ -244,13 +241,18 @@ def _report_pages(out: Path) -> list:
     return report_figures(ctx)[2]
 
 
-def test_no_report_page_has_overlapping_text_or_unlabelled_axes(small_report):
-    """Every page drawn: no two texts intersect, every Axes has an x and a y label."""
+def test_no_report_page_has_overlapping_text_or_unlabelled_axes(small_report, tmp_path):
+    """Every page drawn: no two texts intersect, every Axes has an x and a y label.
+
+    The pages of every section of the small report, and the benchmark pages of the committed
+    reference run (the bench section's builder, as the report calls it).
+    """
     from coverage_opt.plotting.checks import layout_problems
 
     out, _ = small_report
     figs = _report_pages(out)
     assert len(figs) >= 15
+    figs += _bench_pages(tmp_path)
     problems = [f"page {i}: {p}" for i, fig in enumerate(figs, 1) for p in layout_problems(fig)]
     assert problems == []
 
@@ -312,10 +314,25 @@ def test_enums_print_as_words():
     assert word(str(SolverStatus.OPTIMAL)) == "optimal"
 
 
-def test_bench_section_says_where_its_numbers_come_from(small_report):
+def _bench_pages(out: Path) -> list:
+    """The bench section as the report builds it with a result in OUT/bench/."""
+    from types import SimpleNamespace
+
+    from coverage_opt.experiments.sections import section_bench
+
+    (out / "bench").mkdir()
+    shutil.copy(BENCH, out / "bench")
+    pages = section_bench(SimpleNamespace(base_dir=out / "records"))
+    assert pages, "the bench section was not built from OUT/bench/"
+    return pages
+
+
+def test_bench_section_says_where_its_numbers_come_from(tmp_path):
     from coverage_opt.bench.report import find_results, source_line
 
-    out, _ = small_report
+    out = tmp_path
+    (out / "bench").mkdir()
+    shutil.copy(BENCH, out / "bench")
     doc = find_results(out / "bench")
     line = source_line(doc)
     assert line.startswith("Measured on ") and "commit 429e9bb92b3d" in line
@@ -325,12 +342,9 @@ def test_bench_section_says_where_its_numbers_come_from(small_report):
     newer["machine"]["timestamp"] = "2099-01-01T00:00:00+00:00"
     newer["machine"]["git_commit"] = "f" * 40
     (out / "bench" / "bench-quick.json").write_text(json.dumps(newer))
-    try:
-        doc = find_results(out / "bench")
-        assert doc["source_file"].endswith("bench-quick.json")
-        assert "commit ffffffffffff" in source_line(doc) and "of 2 result files" in source_line(doc)
-    finally:
-        (out / "bench" / "bench-quick.json").unlink()
+    doc = find_results(out / "bench")
+    assert doc["source_file"].endswith("bench-quick.json")
+    assert "commit ffffffffffff" in source_line(doc) and "of 2 result files" in source_line(doc)
 
 
 def test_metric_columns_tolerate_missing_keys():
