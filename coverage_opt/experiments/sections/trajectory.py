@@ -425,7 +425,7 @@ def section_solvers(ctx: Any) -> list[Any] | None:
         pts = excess[sv]
         if pts:
             ax_c.scatter(
-                [k + (j - 1) * 0.18 for k, _ in pts],
+                [k + 1 + (j - 1) * 0.18 for k, _ in pts],
                 [max(e, floor) for _, e in pts],
                 s=22,
                 marker="osD^"[j % 4],
@@ -449,7 +449,9 @@ def section_solvers(ctx: Any) -> list[Any] | None:
     ax_t.set_ylabel("fraction of calls [-]")
     ax_t.set_title("solve time (CDF)", fontsize=9)
     ax_c.set_yscale("log")
-    ax_c.set_xticks(range(len(scen)), [str(k + 1) for k in range(len(scen))], fontsize=7)
+    from matplotlib.ticker import MaxNLocator
+
+    ax_c.xaxis.set_major_locator(MaxNLocator(nbins=10, integer=True))  # scenarios 1..N
     ax_c.set_xlabel("scenario (number) [-]")
     ax_c.set_ylabel("first-plan index / best - 1 [-]")
     ax_c.set_title("cost above the best solver", fontsize=9)
