@@ -372,7 +372,7 @@ def _table_blocks(table: Table) -> list[_Block]:
         blocks.append(_Block(head_h, draw_header, keep_with_next=True))
         for row in cells:
             n = max(len(row[k]) for k in group)
-            height = n * line_h + line_h * 0.3
+            height = n * line_h + line_h * 0.22
 
             def draw_row(fig: Any, y: float, row=row, group=group, draw_cell=draw_cell) -> None:
                 for i, k in enumerate(group):
@@ -381,6 +381,8 @@ def _table_blocks(table: Table) -> list[_Block]:
             blocks.append(_Block(height, draw_row, header=draw_header, header_height=head_h))
         if g_index < len(groups) - 1:
             blocks.append(_Block(line_h * 0.8, lambda fig, y: None))
+    if table.notes and blocks and blocks[-1].header is not None:
+        blocks[-1].keep_with_next = True  # a note never ends up alone on a page
     for note in table.notes:
         blocks += _paragraph_blocks(Paragraph(note, fontsize=max(fontsize - 0.5, 7.5),
                                               color="0.25"))

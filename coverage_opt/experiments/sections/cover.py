@@ -73,14 +73,14 @@ def section_density(ctx: Any) -> list[Any] | None:
         [
             Column("x_w [m]", 1, key=True, align="right"),
             Column("y_w [m]", 1, key=True, align="right"),
-            Column("R_c [m]", 0.8),
-            Column("n", 0.7),
-            Column("m", 0.7),
-            Column("N = n m", 1.0),
-            Column("N eq. (6)", 1.1),
-            Column("density", 1.0),
-            Column("gap [%]", 0.9),
-            Column("N trimmed", 1.0),
+            Column("R_c [m]", 0.8, align="right"),
+            Column("n", 0.7, align="right"),
+            Column("m", 0.7, align="right"),
+            Column("N = n m", 1.0, align="right"),
+            Column("N eq. (6)", 1.1, align="right"),
+            Column("density", 1.0, align="right"),
+            Column("gap [%]", 0.9, align="right"),
+            Column("N trimmed", 1.0, align="right"),
             Column("certified", 0.9),
         ],
         [
@@ -99,11 +99,9 @@ def section_density(ctx: Any) -> list[Any] | None:
             )
             for r in rows
         ],
-        notes=[
-            "gap = density / 1.2092 - 1. 'N trimmed': even columns with their own count "
-            "(ERRATA eq. (4)/(5)). certified: exact coverage radius <= R_c ('–': not checked)."
-        ],
-        fontsize=8.5,
+        subtitle="gap = density / 1.2092 - 1. 'N trimmed': even columns with their own count "
+        "(ERRATA eq. (4)/(5)). certified: exact coverage radius <= R_c ('–': not checked).",
+        fontsize=8.0,
     )
     return [fig, *table]
 
