@@ -129,10 +129,10 @@ def section_trajectory(ctx: Any) -> list[Any] | None:
             else "The solvers' paths differ by more than 1 cm. "
         )
         rate_text = (
-            f"red dashed lines: +-max_steer = {fmt(max_steer)} rad and +-max_steer_rate = "
+            f"Red dashed lines: +-max_steer = {fmt(max_steer)} rad and +-max_steer_rate = "
             f"{fmt(max_rate)} rad/s"
             if max_rate is not None
-            else f"red dashed lines: +-max_steer = {fmt(max_steer)} rad; this scenario sets no "
+            else f"Red dashed lines: +-max_steer = {fmt(max_steer)} rad; this scenario sets no "
             "steering-rate limit (robot.max_steer_rate), so u2 is not bounded and "
             + _u2_note(arts, ts)
             + ", where the re-planned leg must bring phi back to 0 at the goal"
