@@ -102,7 +102,7 @@ def _summary(doc: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.bench import baseline as bl
     from coverage_opt.bench.run import SUITES, run_suites
-    from coverage_opt.jsonable import to_jsonable
+    from coverage_opt.jsonable import dumps, print_json, to_jsonable
 
     if args.results is not None:
         from coverage_opt.bench.run import merge_documents
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         if len(args.results) > 1:
             args.out.mkdir(parents=True, exist_ok=True)
             path = args.out / f"bench-{doc['profile']}.json"
-            path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+            path.write_bytes(dumps(doc, indent=True) + b"\n")
             print(f"wrote {path} (merged {len(args.results)} files)", file=sys.stderr)
     else:
         options: dict[str, dict] = {}
@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
             options=options,
             progress=lambda msg: print(msg, file=sys.stderr, flush=True),
         )
-        doc = to_jsonable(doc)
+        doc = to_jsonable(doc)  # plain values in memory too (the summary and --check read it)
         args.out.mkdir(parents=True, exist_ok=True)
         name = (
             f"bench-{args.profile}.json"
@@ -133,12 +133,11 @@ def run(args: argparse.Namespace) -> int:
             else (f"bench-{args.profile}-{'-'.join(args.suite)}.json")
         )
         path = args.out / name
-        path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        path.write_bytes(dumps(doc, indent=True) + b"\n")
         print(f"wrote {path}", file=sys.stderr)
 
     if args.json:
-        json.dump(doc, sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
+        print_json(doc)
     elif args.markdown:
         from coverage_opt.bench.report import markdown_text
 

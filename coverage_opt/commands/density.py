@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps
 from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run"]
@@ -47,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     )
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
-        Path(args.output).write_text(json.dumps(to_jsonable(rows), indent=1) + "\n")
+        Path(args.output).write_bytes(dumps(rows, indent=True) + b"\n")
     if args.json:
         print_json(rows)
         return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -43,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.paths import resolve_path
-    from coverage_opt.jsonable import to_jsonable
+    from coverage_opt.jsonable import dumps
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
     from coverage_opt.sim.simulation import patrol_config, simulate
@@ -60,13 +59,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.json_out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w") as fh:
-        json.dump(to_jsonable(doc), fh, allow_nan=False)
+    out.write_bytes(dumps(doc))
     csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
     csv_path.write_text(trajectory_csv(doc))
     geo_path = Path(args.geojson) if args.geojson else out.with_suffix(".geojson")
-    with open(geo_path, "w") as fh:
-        json.dump(to_jsonable(run_geojson(doc)), fh)
+    geo_path.write_bytes(dumps(run_geojson(doc)))
     m = result.metrics
     print(
         f"{config.name}: {m['collisions']} collisions, min clearance "

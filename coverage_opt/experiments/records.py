@@ -18,7 +18,7 @@ from typing import Any, TextIO
 
 from coverage_opt.errors import CoverageOptError, InvalidParameterError
 from coverage_opt.experiments.spec import Experiment
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps_text
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -116,7 +116,7 @@ def repair(path: Path) -> list[dict[str, Any]]:
 
 def append_line(fh: TextIO, obj: Mapping[str, Any]) -> None:
     """Write ``obj`` as one JSON line and flush it to disk (flush + fsync)."""
-    fh.write(json.dumps(to_jsonable(obj), allow_nan=False, separators=(",", ":")) + "\n")
+    fh.write(dumps_text(obj) + "\n")
     fh.flush()
     os.fsync(fh.fileno())
 

@@ -13,8 +13,9 @@ first). Runs that raise are not recorded as results: their tracebacks go to
 
 from __future__ import annotations
 
-import json
+import contextlib
 import os
+import socket
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -37,7 +38,7 @@ from coverage_opt.experiments.spec import (
     artifact_name,
     load_experiment,
 )
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps
 from coverage_opt.validate import integer_at_least
 
 __all__ = [
@@ -90,6 +91,26 @@ def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
     trajectories) is written to ``out_dir/artifacts/<run_id>.json`` (atomically) and replaced in
     the record by its relative path. Exceptions propagate (the caller records them as failures).
     """
+    record, artifact = _compute(spec)
+    if artifact is not None and out_dir is not None:
+        record["artifact"] = artifact_name(spec.run_id)
+        write_artifact(Path(out_dir) / record["artifact"], dumps(artifact))
+    return record
+
+
+def write_artifact(target: Path, data: bytes) -> None:
+    """Write ``data`` to ``target`` atomically (temporary file, fsync, rename)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(target.name + f".tmp{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, target)
+
+
+def _compute(spec: RunSpec) -> tuple[dict[str, Any], Any]:
+    """Run one spec: (record with ``artifact`` None, the run's artifact or None)."""
     from coverage_opt.experiments.kinds import resolve_kind
 
     fn = resolve_kind(spec.kind)
@@ -106,26 +127,20 @@ def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
         raise TypeError(f"run kind {spec.kind!r} returned {type(result).__name__}, not a dict")
     result = dict(result)
     artifact = result.pop("artifact", None)
-    artifact_rel = None
-    if artifact is not None and out_dir is not None:
-        artifact_rel = artifact_name(spec.run_id)
-        target = Path(out_dir) / artifact_rel
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
-        with open(tmp, "w") as fh:
-            json.dump(to_jsonable(artifact), fh, allow_nan=False, separators=(",", ":"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
     record = {"schema": SCHEMA_VERSION, **spec.describe()}
     record.update(
         status="ok",
         result=result,
-        artifact=artifact_rel,
+        artifact=None,
         timings={"started": started, "finished": _now(), "wall_s": wall, "cpu_s": cpu},
-        worker={"pid": os.getpid()},
+        worker={"pid": os.getpid(), "host": socket.gethostname()},
     )
-    return record
+    return record, artifact
+
+
+def _failure(spec: RunSpec, error: str, trace: str) -> dict[str, Any]:
+    return {"run_id": spec.run_id, "kind": spec.kind, "time": _now(), "error": error,
+            "traceback": trace}
 
 
 def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str, Any]]:
@@ -133,13 +148,24 @@ def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str,
     try:
         return True, execute(spec, out_dir)
     except Exception as exc:  # recorded in the errors file and retried on the next invocation
-        return False, {
-            "run_id": spec.run_id,
-            "kind": spec.kind,
-            "time": _now(),
-            "error": f"{type(exc).__name__}: {exc}",
-            "traceback": traceback.format_exc(),
-        }
+        return False, _failure(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+
+def _execute_detached(spec: RunSpec) -> tuple[bool, dict[str, Any], bytes | None]:
+    """Worker entry point of remote executors: the artifact comes back as JSON bytes.
+
+    (True, record, artifact bytes or None) or (False, failure description, None); the driver
+    writes the artifact (:func:`write_artifact`) before the record that points at it.
+    """
+    try:
+        record, artifact = _compute(spec)
+        data = None
+        if artifact is not None:
+            data = dumps(artifact)
+            record["artifact"] = artifact_name(spec.run_id)
+        return True, record, data
+    except Exception as exc:  # recorded in the errors file and retried on the next invocation
+        return False, _failure(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc()), None
 
 
 def run_experiment(
@@ -150,6 +176,8 @@ def run_experiment(
     *,
     max_runs: int | None = None,
     on_record: Callable[[dict[str, Any]], None] | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
 ) -> RunSummary:
     """Run every not-yet-recorded run of an experiment, appending a record as each finishes.
 
@@ -161,22 +189,31 @@ def run_experiment(
         Output folder: ``<name>.jsonl`` (records), ``<name>.errors.jsonl`` (failures),
         ``artifacts/`` (bulky per-run data).
     jobs : int
-        Worker processes (``concurrent.futures.ProcessPoolExecutor``); ``1`` runs in this
-        process; ``0`` uses every usable CPU.
+        Worker processes (``concurrent.futures.ProcessPoolExecutor``, or the workers of the
+        embedded Dask ``LocalCluster``); ``1`` runs in this process (``local``); ``0`` uses
+        every usable CPU.
     progress : bool or text stream
         Draw a progress bar on stderr (or on the given stream).
     max_runs : int, optional
         Stop after this many new runs finished (the rest stays for the next invocation).
     on_record : callable, optional
         Called with each record after it is written (e.g. for tests).
+    executor : {"local", "dask"}
+        Where the runs are computed (:mod:`coverage_opt.experiments.executors`): this machine's
+        process pool, or Dask -- an embedded ``LocalCluster``, or the cluster at ``scheduler``.
+        With ``dask`` the artifacts come back to this process, which writes them.
+    scheduler : str, optional
+        Address (``tcp://HOST:8786``) or scheduler file of an existing Dask cluster.
 
     Returns
     -------
     RunSummary
     """
+    from coverage_opt.experiments.executors import check_executor
     from coverage_opt.experiments.meta import environment
     from coverage_opt.experiments.progress import ProgressBar
 
+    check_executor(executor, scheduler)
     jobs = integer_at_least(jobs, "jobs", 0)
     if jobs == 0:
         try:
@@ -224,7 +261,9 @@ def run_experiment(
                 if bar is not None:
                     bar.update(done=resumed + completed, failed=len(failures))
 
-            if jobs == 1 or len(todo) <= 1:
+            if executor != "local":
+                _run_detached(todo, out, executor, scheduler, jobs, handle)
+            elif jobs == 1 or len(todo) <= 1:
                 for spec in todo:
                     handle(*_execute_safely(spec, str(out)))
             else:
@@ -240,6 +279,31 @@ def run_experiment(
         wall_s=time.perf_counter() - t_start,
         failures=tuple(failures),
     )
+
+
+def _run_detached(
+    todo: Sequence[RunSpec],
+    out: Path,
+    executor: str,
+    scheduler: str | None,
+    jobs: int,
+    handle: Callable[[bool, dict[str, Any]], None],
+) -> None:
+    """Run on a remote executor; artifacts come back as bytes and are written here."""
+    from coverage_opt.experiments.executors import map_unordered
+
+    outcomes = map_unordered(
+        _execute_detached, todo, executor=executor, scheduler=scheduler, jobs=jobs
+    )
+    with contextlib.closing(outcomes):
+        for outcome in outcomes:
+            if outcome.lost is not None:  # its workers kept dying: a failure, retried next time
+                handle(False, _failure(outcome.item, outcome.lost, ""))
+                continue
+            ok, payload, data = outcome.value
+            if ok and data is not None:
+                write_artifact(out / payload["artifact"], data)
+            handle(ok, payload)
 
 
 def _run_pool(
