@@ -29,3 +29,26 @@ def flaky(scenario, *, solver, seed, params):
     if seed % 2 == 1 and not os.path.exists(params["marker"]):
         raise RuntimeError(f"seed {seed} fails")
     return {"seed_echo": seed}
+
+
+def die_once(scenario, *, solver, seed, params):
+    """Kills its own process on the first attempt (marker file absent), succeeds on the retry.
+
+    For the Dask tests only: a worker that dies must lose only this run, which the scheduler
+    runs again on a (restarted or other) worker.
+    """
+    import os
+
+    marker = params["marker"]
+    if not os.path.exists(marker):
+        with open(marker, "w") as fh:
+            fh.write(str(os.getpid()))
+        os._exit(17)
+    return {"seed_echo": seed, "first_attempt_pid": int(open(marker).read())}
+
+
+def die_always(scenario, *, solver, seed, params):
+    """Kills every worker that runs it (Dask tests: the run comes back as lost)."""
+    import os
+
+    os._exit(17)

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
 from typing import Any
 
-from coverage_opt.commands._util import print_json
+from coverage_opt.commands._util import add_executor_arguments, executor_options, print_json
 from coverage_opt.errors import InvalidParameterError, ScenarioError
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps
 from coverage_opt.validate import integer_at_least
 
 __all__ = ["register", "run", "read_records"]
@@ -28,7 +29,8 @@ def register(subparsers: Any) -> None:
         description=(
             "Run each case of the suite through the re-planning loop with each solver. One "
             f"JSON record per (case, solver) is appended to OUT/{RECORDS} as it finishes; cases "
-            "already recorded there are skipped (resume). Then OUT/summary.json and "
+            "already recorded there are skipped (resume); --jobs / --executor / --scheduler "
+            "run them in parallel (records in completion order). Then OUT/summary.json and "
             "OUT/summary.txt hold the per-solver table: verified-feasible rate, cost relative "
             "to the best, SOCP gap, re-plans, fallbacks, minimum clearance, solve time."
         ),
@@ -42,7 +44,21 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--dt", type=float, default=0.05, help="executed-trajectory sample period [s]")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument(
+        "--jobs", type=int, default=1,
+        help="worker processes, local or of the embedded Dask cluster (default 1: in this "
+        "process, in suite order; 0 = all usable CPUs; not used with --scheduler)",
+    )
+    add_executor_arguments(p)
     p.set_defaults(func=run)
+
+
+def _run_task(item: tuple[Any, str, float]) -> dict[str, Any]:
+    """Worker entry point: one (case, solver, dt) through the re-planning loop."""
+    from coverage_opt.experiments.comparison import run_case
+
+    case, solver, dt = item
+    return run_case(case, solver, dt=dt)
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:
@@ -66,13 +82,10 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
-    from coverage_opt.experiments.comparison import (
-        format_summary,
-        iter_records,
-        load_suite,
-        summarize,
-    )
+    from coverage_opt.experiments.comparison import format_summary, load_suite, summarize
+    from coverage_opt.experiments.executors import map_unordered
     from coverage_opt.experiments.meta import environment, git_commit
+    from coverage_opt.experiments.records import append_line
 
     suite = load_suite(args.suite)
     solvers = suite.solvers
@@ -83,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameterError(
                 f"--solvers: {bad} not in the suite's solvers {list(suite.solvers)}"
             )
+    executor = executor_options(args)
+    jobs = integer_at_least(args.jobs, "--jobs", 0)
     if args.limit is not None:
         limit = integer_at_least(args.limit, "--limit", 0)
         suite = type(suite)(suite.name, suite.solvers, suite.cases[:limit], suite.source)
@@ -96,10 +111,23 @@ def run(args: argparse.Namespace) -> int:
     done = {(r["scenario"], r["solver"]) for r in existing}
     total = len(suite.cases) * len(solvers)
     count = len([k for k in done if k[1] in solvers and k[0] in {c.name for c in suite.cases}])
-    with path.open("a", encoding="utf-8") as fh:
-        for rec in iter_records(suite, solvers=solvers, done=done, dt=args.dt):
-            fh.write(json.dumps(to_jsonable(rec), allow_nan=False) + "\n")
-            fh.flush()
+    todo = [
+        (case, solver, args.dt)
+        for case in suite.cases
+        for solver in solvers
+        if (case.name, solver) not in done
+    ]
+    lost = 0
+    outcomes = map_unordered(_run_task, todo, jobs=jobs, **executor)
+    with path.open("a", encoding="utf-8") as fh, contextlib.closing(outcomes):
+        for outcome in outcomes:
+            if outcome.lost is not None:  # not recorded: run again by the next invocation
+                lost += 1
+                case, solver, _ = outcome.item
+                print(f"lost: {case.name} {solver}: {outcome.lost}", file=sys.stderr, flush=True)
+                continue
+            rec = outcome.value
+            append_line(fh, rec)  # this process is the only writer (flush + fsync)
             count += 1
             if not args.quiet:
                 print(
@@ -117,13 +145,11 @@ def run(args: argparse.Namespace) -> int:
     summary["solvers_run"] = list(solvers)
     summary["commit"] = git_commit()
     summary["environment"] = environment()
-    (out / SUMMARY_JSON).write_text(
-        json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
-    )
+    (out / SUMMARY_JSON).write_bytes(dumps(summary, indent=True) + b"\n")
     table = format_summary(summary)
     (out / SUMMARY_TXT).write_text(table + "\n", encoding="utf-8")
     if args.json:
         print_json(summary)
     else:
         print(table)
-    return 0
+    return 0 if lost == 0 else 1

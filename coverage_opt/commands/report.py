@@ -11,6 +11,8 @@ import argparse
 import sys
 import time
 
+from coverage_opt.commands._util import add_executor_arguments
+
 __all__ = ["register", "run", "DEFAULT_FULL", "DEFAULT_QUICK"]
 
 DEFAULT_QUICK = "builtin:report_quick.toml"
@@ -40,13 +42,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the report manifest as JSON")
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from coverage_opt.commands._util import print_json
+    from coverage_opt.commands._util import executor_options, print_json
     from coverage_opt.experiments.records import records_path
     from coverage_opt.experiments.report import build_report
     from coverage_opt.experiments.runner import run_experiment, summary_line
@@ -58,8 +61,11 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     rec_dir = out / "records"
     status = 0
+    executor = executor_options(args)
     if not args.rebuild_only:
-        summary = run_experiment(experiment, rec_dir, jobs=args.jobs, progress=not args.no_progress)
+        summary = run_experiment(
+            experiment, rec_dir, jobs=args.jobs, progress=not args.no_progress, **executor
+        )
         print(summary_line(summary), file=sys.stderr)
         for run_id, error in summary.failures:
             print(f"failed: {run_id}: {error}", file=sys.stderr)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from coverage_opt.commands._util import add_executor_arguments
+
 __all__ = ["register", "run"]
 
 
@@ -21,16 +23,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file", help="experiment or scenario TOML file (or builtin:NAME)")
     p.add_argument("--out", default="reports/runs", help="output folder (default: reports/runs)")
     p.add_argument(
-        "--jobs", type=int, default=1, help="worker processes (default 1; 0 = all usable CPUs)"
+        "--jobs", type=int, default=1,
+        help="worker processes, local or of the embedded Dask cluster (default 1; 0 = all "
+        "usable CPUs; not used with --scheduler)",
     )
     p.add_argument("--max-runs", type=int, default=None, help="stop after N new runs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the run summary as JSON")
+    add_executor_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from coverage_opt.commands._util import print_json
+    from coverage_opt.commands._util import executor_options, print_json
     from coverage_opt.experiments.runner import run_experiment, summary_line
 
     summary = run_experiment(
@@ -39,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         progress=not args.no_progress,
         max_runs=args.max_runs,
+        **executor_options(args),
     )
     if args.json:
         print_json(

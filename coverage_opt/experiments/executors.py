@@ -213,7 +213,7 @@ def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
                 n_workers=jobs,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address="127.0.0.1:0",  # no fixed port 8787 to collide on
                 silence_logs=logging.ERROR,
             ) as cluster,
             Client(cluster) as client,
