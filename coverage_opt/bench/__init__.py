@@ -23,6 +23,9 @@ run
     Runs the suites (found by name, imported when run) and assembles one result document.
 scaling, solvers, limits
     The three suites of issue 8.
+throughput
+    Issue 18: a sweep on Dask's ``LocalCluster`` against the local pool; ``patrol --json``
+    against the library call.
 report
     Tables and figures for the PDF report, built from a result JSON only.
 

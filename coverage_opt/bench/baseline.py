@@ -28,6 +28,10 @@ Tolerances (see :data:`RULES`, chosen by name prefix):
   algorithmic change to be looked at (and, if intended, accepted with ``--update-baseline``).
 * the Dubins/Reeds--Shepp length ratios (``limits.dubins.*``, ``limits.reeds_shepp.*``):
   ``0.02`` -- deterministic too, but they go through numerical integration of every leg.
+* the throughput ratios (``throughput.executor.*``: Dask over the local pool;
+  ``throughput.json.*``: ``patrol --json`` over the library call, the reference JSON encoder
+  over orjson): ``1.0``, timing ratios like the solvers'; what they catch (runs shipped to Dask
+  one at a time, a return to the recursive JSON conversion) costs well over a factor 2.
 
 Improvements beyond the tolerance are reported (status ``improved``) but do not fail the check;
 a ratio in the baseline that the current run lacks is ``missing`` and fails it unless its suite
@@ -69,6 +73,9 @@ RULES: tuple[tuple[str, Better, float], ...] = (
     ("limits.patrol.", "lower", 0.01),
     ("limits.dubins.", "lower", 0.02),
     ("limits.reeds_shepp.", "lower", 0.02),
+    ("throughput.executor.", "higher", 1.0),
+    ("throughput.json.command_over_library", "lower", 1.0),
+    ("throughput.json.speedup", "higher", 1.0),
 )
 """(name prefix, better direction, relative tolerance); the first matching prefix applies."""
 

@@ -436,11 +436,49 @@ def limits_tables(results: Mapping[str, Any]) -> list[Table]:
     return tables
 
 
+def throughput_tables(results: Mapping[str, Any]) -> list[Table]:
+    """``patrol --json`` against the library call; the Dask sweep against the local pool."""
+    tables = []
+    js = results.get("json")
+    if js:
+        tables.append(
+            Table(
+                f"patrol --json on {js['disks']} disks ({js['waypoints']} waypoints, "
+                f"{js['bytes'] / 1e6:.1f} MB): medians [s]",
+                ["cover+patrol", "command", "command/library", "script process",
+                 "command process", "process ratio", "json reference", "orjson", "speedup"],
+                [[_fmt(js["library_s"]), _fmt(js["command_s"]),
+                  _fmt(js["command_over_library"]), _fmt(js["script_process_s"]),
+                  _fmt(js["command_process_s"]), _fmt(js["process_over_script"]),
+                  _fmt(js["reference_s"]), _fmt(js["orjson_s"]), _fmt(js["speedup"])]],
+                note="command: main() inside its process after the imports (load, cover, "
+                "patrol, check_patrol, document, JSON to a file); process: interpreter, imports "
+                "and all, timed from outside; reference: json.dumps(to_jsonable(doc)).",
+            )
+        )
+    ex = results.get("executor")
+    if ex:
+        tables.append(
+            Table(
+                f"Sweep of {ex['runs']} patrol runs, {ex['jobs']} workers: wall [s]",
+                ["local pool", "Dask LocalCluster", "throughput dask/local", "same records",
+                 "same artifacts", "failed"],
+                [[_fmt(ex["local_s"]), _fmt(ex["dask_s"]),
+                  _fmt(ex["dask_over_local_throughput"]), _fmt(ex["same_records"]),
+                  _fmt(ex["same_artifacts"]), str(ex["failed"])]],
+                note="Dask's time includes starting the LocalCluster; records compared "
+                "without timings, worker and env.",
+            )
+        )
+    return tables
+
+
 _BUILDERS: list[tuple[str, Any]] = [
     ("scaling", scaling_tables),
     ("scaling", hotspot_table),
     ("solvers", solver_tables),
     ("limits", limits_tables),
+    ("throughput", throughput_tables),
 ]
 
 

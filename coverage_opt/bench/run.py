@@ -32,7 +32,7 @@ __all__ = [
     "merge_documents",
 ]
 
-SUITES: tuple[str, ...] = ("scaling", "solvers", "limits")
+SUITES: tuple[str, ...] = ("scaling", "solvers", "limits", "throughput")
 """Suite names, in run order (each is ``coverage_opt.bench.<name>``)."""
 
 PROFILES: tuple[str, ...] = ("quick", "full")
@@ -153,7 +153,7 @@ def merge_documents(docs: list[dict[str, Any]]) -> dict[str, Any]:
     for doc in docs:
         for name, suite in doc.get("suites", {}).items():
             out["suites"][name] = dict(suite, machine=suite.get("machine", doc.get("machine")))
-            prefix = {"scaling": "scaling.", "solvers": "solvers.", "limits": "limits."}[name]
+            prefix = f"{name}."
             out["ratios"] = {k: v for k, v in out["ratios"].items() if not k.startswith(prefix)}
             out["targets"] = [t for t in out["targets"] if t.get("suite") != name]
             out["skipped"] = {k: v for k, v in out["skipped"].items() if not k.startswith(name)}

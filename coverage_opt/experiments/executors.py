@@ -196,6 +196,18 @@ def _pool(
             raise
 
 
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    # the embedded cluster's housekeeping, made cheaper: on 2 cores every CPU-second the
+    # scheduler, nannies and workers spend on it is taken from the runs
+    "distributed.worker.profile.enabled": False,  # statistical profiler: a sample every 10 ms
+    "distributed.admin.tick.interval": "1s",  # event-loop blocking monitor (default 20 ms)
+    "distributed.admin.system-monitor.interval": "2s",  # CPU/memory/network sampling (500 ms)
+    "distributed.worker.memory.monitor-interval": "1s",  # nanny's memory check (100 ms)
+    "distributed.scheduler.work-stealing": False,  # the window keeps every worker fed
+}
+"""Dask settings of the embedded ``LocalCluster`` (an external cluster keeps its own)."""
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
     """A ``distributed.Client`` on ``scheduler`` or on a new ``LocalCluster`` of ``jobs`` workers.
@@ -205,10 +217,12 @@ def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
     """
     import logging
 
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is None:
         with (
+            dask.config.set(LOCAL_CLUSTER_CONFIG),
             LocalCluster(
                 n_workers=jobs,
                 threads_per_worker=1,
