@@ -14,9 +14,9 @@ allow_nan=False)``): the same JSON values, written compactly (or indented by 2 s
   inside arrays alike -- what :func:`to_jsonable` always did (JSON has no inf/nan; a caller that
   must keep an infinity encodes it explicitly, e.g. as a string).
 * numpy arrays become nested lists, numpy scalars numbers/booleans, tuples lists, dataclasses
-  objects. Arrays orjson cannot read in place (not C-contiguous, 0-d, foreign byte order, object
-  dtype) are converted by the ``default`` hook first; anything else unsupported raises
-  ``TypeError`` as before.
+  objects. Arrays orjson cannot read in place (not C-contiguous, 0-d, object dtype) are
+  converted by the ``default`` hook first; anything else unsupported raises ``TypeError`` as
+  before.
 * **ASCII only**, as ``json.dumps`` with its default ``ensure_ascii``: non-ASCII characters in
   strings are written as ``\\uXXXX`` escapes, so a file reads the same under any locale.
 * Floats are written in their shortest round-trip form (``1e-05`` may come out as
@@ -24,10 +24,10 @@ allow_nan=False)``): the same JSON values, written compactly (or indented by 2 s
   is written in float32's shortest form (``0.1``) where the reference wrote its float64 widening
   (``0.10000000149011612``); the package writes no float32 data.
 * **Fallback to the reference encoder** only for what orjson refuses but the standard library
-  accepts: Python integers beyond 64 bits (e.g. a ``SeedSequence`` entropy) and dict keys that
-  are not strings (the reference writes ``str(key)``). Such a document is encoded by
-  ``json.dumps(to_jsonable(obj))`` -- today's output, at today's speed. The package's own
-  documents never take it (checked in ``tests/test_jsonable.py``).
+  accepts: Python integers beyond 64 bits (e.g. a ``SeedSequence`` entropy), dict keys that
+  are not strings (the reference writes ``str(key)``) and arrays in foreign byte order. Such a
+  document is encoded by ``json.dumps(to_jsonable(obj))`` -- today's output, at today's
+  speed. The package's own documents never take it (checked in ``tests/test_jsonable.py``).
 """
 
 from __future__ import annotations
@@ -75,8 +75,7 @@ def _default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         if obj.ndim == 0 or obj.dtype.kind not in "biuf":
             return obj.tolist()
-        # non-contiguous or foreign byte order: a native C-contiguous copy
-        return np.ascontiguousarray(obj, dtype=obj.dtype.newbyteorder("="))
+        return np.ascontiguousarray(obj)  # not C-contiguous: a C-contiguous copy
     if isinstance(obj, np.generic):  # numpy scalars orjson does not take (e.g. float128)
         return to_jsonable(obj.item())
     if isinstance(obj, tuple):  # NamedTuple and other tuple subclasses
