@@ -138,17 +138,18 @@ def _compute(spec: RunSpec) -> tuple[dict[str, Any], Any]:
     return record, artifact
 
 
-def _failure(spec: RunSpec, error: str, trace: str) -> dict[str, Any]:
-    return {"run_id": spec.run_id, "kind": spec.kind, "time": _now(), "error": error,
-            "traceback": trace}
-
-
 def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str, Any]]:
     """Worker entry point: (True, record) or (False, failure description)."""
     try:
         return True, execute(spec, out_dir)
     except Exception as exc:  # recorded in the errors file and retried on the next invocation
-        return False, _failure(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+        return False, {
+            "run_id": spec.run_id,
+            "kind": spec.kind,
+            "time": _now(),
+            "error": f"{type(exc).__name__}: {exc}",
+            "traceback": traceback.format_exc(),
+        }
 
 
 def _execute_detached(spec: RunSpec) -> tuple[bool, dict[str, Any], bytes | None]:
@@ -166,6 +167,12 @@ def _execute_detached(spec: RunSpec) -> tuple[bool, dict[str, Any], bytes | None
         return True, record, data
     except Exception as exc:  # recorded in the errors file and retried on the next invocation
         return False, _failure(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc()), None
+
+
+def _failure(spec: RunSpec, error: str, trace: str) -> dict[str, Any]:
+    """A failure description (the errors file's line) for a detached run."""
+    return {"run_id": spec.run_id, "kind": spec.kind, "time": _now(), "error": error,
+            "traceback": trace}
 
 
 def run_experiment(
@@ -261,7 +268,7 @@ def run_experiment(
                 if bar is not None:
                     bar.update(done=resumed + completed, failed=len(failures))
 
-            if executor != "local":
+            if executor != "local" and todo:  # (nothing to run: no cluster started)
                 _run_detached(todo, out, executor, scheduler, jobs, handle)
             elif jobs == 1 or len(todo) <= 1:
                 for spec in todo:

@@ -89,7 +89,7 @@ def test_local_pool_yields_every_item_once() -> None:
 
 
 # ------------------------------------------------------------------ embedded LocalCluster
-def test_local_cluster_records_equal_the_pool_records(tmp_path) -> None:
+def test_local_cluster_records_equal_the_pool_records(tmp_path, monkeypatch) -> None:
     exp = sweep(tmp_path, "sq", SQUARES.format(n=4, delay=0.0))
     local = run_experiment(exp, tmp_path / "local", jobs=2)
     dask = run_experiment(exp, tmp_path / "dask", jobs=2, executor="dask")
@@ -101,6 +101,15 @@ def test_local_cluster_records_equal_the_pool_records(tmp_path) -> None:
     assert artifacts(tmp_path / "local") == artifacts(tmp_path / "dask")
     # the runs ran in the cluster's worker processes, not in the driver
     assert os.getpid() not in {r["worker"]["pid"] for r in b.values()}
+    # everything recorded: the next invocation resumes all without starting a cluster
+    from coverage_opt.experiments import executors
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started with nothing to run")
+
+    monkeypatch.setattr(executors, "map_unordered", no_cluster)
+    again = run_experiment(exp, tmp_path / "dask", jobs=2, executor="dask")
+    assert again.resumed == 8 and again.completed == 0
 
 
 # ------------------------------------------------------------------ scheduler + 2 workers
