@@ -445,15 +445,19 @@ def throughput_tables(results: Mapping[str, Any]) -> list[Table]:
             Table(
                 f"patrol --json on {js['disks']} disks ({js['waypoints']} waypoints, "
                 f"{js['bytes'] / 1e6:.1f} MB): medians [s]",
-                ["cover+patrol", "command", "command/library", "script process",
-                 "command process", "process ratio", "json reference", "orjson", "speedup"],
-                [[_fmt(js["library_s"]), _fmt(js["command_s"]),
-                  _fmt(js["command_over_library"]), _fmt(js["script_process_s"]),
+                ["cover+patrol in the command", "command", "command/library",
+                 "cover+patrol script", "script process", "command process", "process ratio",
+                 "json reference", "orjson", "speedup"],
+                [[_fmt(js["inside_s"]), _fmt(js["command_s"]),
+                  _fmt(js["command_over_library"]), _fmt(js["library_s"]),
+                  _fmt(js["script_process_s"]),
                   _fmt(js["command_process_s"]), _fmt(js["process_over_script"]),
                   _fmt(js["reference_s"]), _fmt(js["orjson_s"]), _fmt(js["speedup"])]],
-                note="command: main() inside its process after the imports (load, cover, "
-                "patrol, check_patrol, document, JSON to a file); process: interpreter, imports "
-                "and all, timed from outside; reference: json.dumps(to_jsonable(doc)).",
+                note="command: main() inside its process after the stage imports (parser, "
+                "load, cover, patrol, check_patrol, document, JSON to a file), over its own time "
+                "in cover_region + plan_patrol; script: the library call alone in a Python "
+                "script; process: interpreter, imports and all, timed from outside; reference: "
+                "json.dumps(to_jsonable(doc)).",
             )
         )
     ex = results.get("executor")

@@ -20,7 +20,6 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-from coverage_opt.bench.machine import describe_machine
 from coverage_opt.errors import InvalidParameterError
 
 __all__ = [
@@ -93,6 +92,9 @@ def run_suites(
         raise InvalidParameterError(f"unknown bench suite(s) {unknown}; expected some of {SUITES}")
     if profile not in PROFILES:
         raise InvalidParameterError(f"profile must be one of {PROFILES}, got {profile!r}")
+    from coverage_opt.bench.machine import describe_machine  # (not at import: the CLI parser
+    # imports this module for SUITES, and describe_machine pulls in the experiments package)
+
     say = progress or (lambda _msg: None)
     doc: dict[str, Any] = {
         "schema": SCHEMA,

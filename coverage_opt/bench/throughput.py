@@ -19,9 +19,10 @@ Two measurements, each a ratio of timings taken in one run on one machine:
   a fresh interpreter (median of :data:`JSON_REPEATS`):
 
   - ``command_over_library``: the command's own time (``main([...])`` timed inside the
-    process, after its imports: region loading, cover, patrol, the independent
-    ``check_patrol``, the document and the JSON written to a file) over the library call's
-    time (target <= 1.5);
+    process after the stage imports: parser, region loading, cover, patrol, the independent
+    ``check_patrol``, the document and the JSON written to a file) over the time the same call
+    spent inside ``cover_region`` + ``plan_patrol`` (timed by wrapping the two functions), so
+    both come from one run at one load (target <= 1.5);
   - ``process_over_script``: the whole ``coverage-opt`` process (interpreter start, imports,
     the command) over a Python script doing the library call (interpreter, imports, cover,
     patrol), both timed from outside;
@@ -178,8 +179,20 @@ print(json.dumps({"library_s": t1 - t0, "disks": int(cover.centers.shape[0]),
 
 _COMMAND = """
 import json, sys, time
+import coverage_opt.cover.modes as modes
+import coverage_opt.patrol.path as path
 from coverage_opt.cli import main
-import coverage_opt.cover.modes, coverage_opt.patrol.path, coverage_opt.patrol.check
+spent = []
+def timed(fn):
+    def call(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            spent.append(time.perf_counter() - t)
+    return call
+modes.cover_region = timed(modes.cover_region)  # the command imports them at call time
+path.plan_patrol = timed(path.plan_patrol)
 args = ["patrol", "--region", sys.argv[1], "--radius", "1", "--json"]
 real = sys.stdout
 with open(sys.argv[2], "w") as sys.stdout:
@@ -187,19 +200,23 @@ with open(sys.argv[2], "w") as sys.stdout:
     code = main(args)
     t1 = time.perf_counter()
 sys.stdout = real
+assert len(spent) == 2, spent
+inside = sum(spent)
 from coverage_opt.commands.patrol import patrol_document
 from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.region import load_region
 from coverage_opt.jsonable import dumps, to_jsonable
 from coverage_opt.patrol.path import plan_patrol
-doc = patrol_document(plan_patrol(cover_region(load_region(sys.argv[1]), 1.0), None))
+doc = patrol_document(plan_patrol(cover_region(load_region(sys.argv[1]), 1.0, mode="paper"),
+                                  None, mode="complete"))
 t2 = time.perf_counter()
 reference = json.dumps(to_jsonable(doc), allow_nan=False, separators=(",", ":"))
 t3 = time.perf_counter()
 fast = dumps(doc)
 t4 = time.perf_counter()
 same = json.loads(reference) == json.loads(fast)
-print(json.dumps({"code": code, "command_s": t1 - t0, "reference_s": t3 - t2,
+print(json.dumps({"code": code, "command_s": t1 - t0, "inside_s": inside,
+                  "reference_s": t3 - t2,
                   "orjson_s": t4 - t3, "same_values": same, "bytes": len(fast)}))
 """
 
@@ -243,16 +260,18 @@ def measure_json(disks: int, repeats: int) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``disks``, ``waypoints``, ``bytes``; medians [s] of ``library_s``, ``command_s``,
-        ``script_process_s``, ``command_process_s``, ``reference_s``, ``orjson_s``; the
-        ratios ``command_over_library``, ``process_over_script``, ``speedup``;
+        ``disks``, ``waypoints``, ``bytes``; medians [s] of ``library_s`` (the library call in
+        its own script), ``command_s`` (``main()``), ``inside_s`` (the time ``main()`` spent in
+        ``cover_region`` + ``plan_patrol``), ``script_process_s``, ``command_process_s``,
+        ``reference_s``, ``orjson_s``; the median ratios ``command_over_library``
+        (``command_s / inside_s`` of each repeat), ``process_over_script``, ``speedup``;
         ``same_values`` (the reference and the fast encoder give equal documents) and
         ``samples`` (every repeat).
     """
     samples: dict[str, list[float]] = {
         k: []
-        for k in ("library_s", "command_s", "script_process_s", "command_process_s",
-                  "reference_s", "orjson_s")
+        for k in ("library_s", "command_s", "inside_s", "command_over_library",
+                  "script_process_s", "command_process_s", "reference_s", "orjson_s")
     }
     meta: dict[str, Any] = {}
     same = True
@@ -271,15 +290,16 @@ def measure_json(disks: int, repeats: int) -> dict[str, Any]:
             _, cmd = _child(_COMMAND, str(region), str(out))
             if cmd["code"] != 0:
                 raise RuntimeError(f"coverage-opt patrol exited with {cmd['code']}")
-            for key in ("command_s", "reference_s", "orjson_s"):
+            for key in ("command_s", "inside_s", "reference_s", "orjson_s"):
                 samples[key].append(cmd[key])
+            samples["command_over_library"].append(cmd["command_s"] / cmd["inside_s"])
             same = same and bool(cmd["same_values"])
             meta["bytes"] = cmd["bytes"]
     med = {k: statistics.median(v) for k, v in samples.items()}
     return {
         **meta,
         **med,
-        "command_over_library": med["command_s"] / med["library_s"],
+        "command_over_library": med["command_over_library"],
         "process_over_script": med["command_process_s"] / med["script_process_s"],
         "speedup": med["reference_s"] / med["orjson_s"],
         "same_values": same,

@@ -6,9 +6,11 @@ import argparse
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.scenario.spec import load_scenario
-from coverage_opt.trajectory.segment import run_segment
-from coverage_opt.trajectory.solvers import SOLVER_NAMES
+
+SOLVERS: tuple[str, ...] = ("interval", "ipopt", "socp")
+"""``--solver`` choices: ``coverage_opt.trajectory.solvers.SOLVER_NAMES``, written out so that
+building the parser does not import the trajectory stage (every command would pay for it;
+tests/commands/test_cli_startup.py checks the two agree)."""
 
 
 def register(subparsers: Any) -> None:
@@ -27,7 +29,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument(
         "--solver",
-        choices=list(SOLVER_NAMES),
+        choices=list(SOLVERS),
         default=None,
         help="choose a6 with this solver and re-plan every planner.sample_period among the "
         "obstacles (default: no solver, unconstrained a6*, obstacles ignored)",
@@ -40,6 +42,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; return the exit status."""
+    from coverage_opt.scenario.spec import load_scenario
+    from coverage_opt.trajectory.segment import run_segment
+
     result = run_segment(load_scenario(args.scenario), solver=args.solver, dt=args.dt)
     if args.json:
         print_json(result)

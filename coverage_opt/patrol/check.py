@@ -66,7 +66,14 @@ def check_patrol(path: PatrolPath, *, tol: float = 1e-9) -> tuple[str, ...]:
     off = np.hypot(*(poses[:, :2] - c[route]).T)
     if np.any(off > eps_len):
         problems.append(f"{int(np.sum(off > eps_len))} waypoints are not on their centres")
-    outside = shapely.distance(poly, shapely.points(poses[:, :2]))
+    # distance to the region, computed only where a waypoint is not strictly inside (0 there):
+    # contains_xy tests the coordinates without building 10^5 point geometries
+    shapely.prepare(poly)
+    outside = np.zeros(route.size)
+    strictly_inside = shapely.contains_xy(poly, poses[:, 0], poses[:, 1])
+    if not np.all(strictly_inside):
+        rest = ~strictly_inside
+        outside[rest] = shapely.distance(poly, shapely.points(poses[rest, :2]))
     if np.any(outside > eps_len):
         problems.append(f"{int(np.sum(outside > eps_len))} waypoints lie outside the region")
     if route.size > 1:
