@@ -11,6 +11,8 @@ JSON line per finished run in ``OUT/<name>.jsonl`` (bulky data in ``OUT/artifact
 * :mod:`.records` -- the JSON-lines records file: read, repair a torn last line, append, lock.
 * :mod:`.runner` -- :func:`~.runner.run_experiment` runs the specs over processes and appends
   one JSON line per finished run, resuming where a killed run stopped.
+* :mod:`.executors` -- where the runs are computed: the local process pool or a Dask cluster
+  (:func:`~.executors.map_unordered`; ``--executor`` / ``--scheduler``).
 * :mod:`.kinds` -- the registry of run kinds (what one run computes).
 * :mod:`.stage_runs` -- the built-in run kinds: thin adapters from a run spec to the stages.
 * :mod:`.comparison` -- the solver comparison suite (issue 6): cases, records, summary.
@@ -26,6 +28,7 @@ This package is library code: the experiment *definitions* are TOML data files (
 
 from __future__ import annotations
 
+from coverage_opt.experiments.executors import EXECUTORS, TaskOutcome, map_unordered
 from coverage_opt.experiments.kinds import KINDS, check_kind, resolve_kind
 from coverage_opt.experiments.paths import BUILTIN_PREFIX, resolve_path
 from coverage_opt.experiments.records import (
@@ -47,6 +50,7 @@ from coverage_opt.experiments.spec import (
 
 __all__ = [
     "BUILTIN_PREFIX",
+    "EXECUTORS",
     "KINDS",
     "SCHEMA_VERSION",
     "Experiment",
@@ -54,12 +58,14 @@ __all__ = [
     "ReportResult",
     "RunSpec",
     "RunSummary",
+    "TaskOutcome",
     "build_report",
     "check_kind",
     "execute",
     "expand_experiment",
     "load_experiment",
     "make_run_id",
+    "map_unordered",
     "read_records",
     "recorded_ids",
     "records_path",
