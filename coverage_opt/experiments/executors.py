@@ -105,10 +105,14 @@ def check_executor(executor: str, scheduler: str | None = None) -> str:
                 f"a scheduler address needs executor 'dask', got executor {executor!r} "
                 f"with scheduler {scheduler!r}"
             )
-        if not isinstance(scheduler, str) or not scheduler.strip():
+        if (
+            not isinstance(scheduler, str)
+            or not scheduler.strip()
+            or (":" not in scheduler and not os.path.isfile(scheduler))
+        ):
             raise InvalidParameterError(
-                f"scheduler must be an address like 'tcp://HOST:8786' or a scheduler file, "
-                f"got {scheduler!r}"
+                f"scheduler must be an address like 'tcp://HOST:8786' or an existing scheduler "
+                f"file, got {scheduler!r}"
             )
     if executor == "dask":
         try:
@@ -234,11 +238,16 @@ def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
         ):
             yield client
         return
-    if os.path.isfile(scheduler):
-        with Client(scheduler_file=scheduler) as client:
-            yield client
-        return
-    with Client(scheduler) as client:
+    try:  # the connect timeout is Dask's distributed.comm.timeouts.connect (30 s)
+        if os.path.isfile(scheduler):
+            client = Client(scheduler_file=scheduler)
+        else:
+            client = Client(scheduler)
+    except (OSError, ValueError) as exc:
+        raise InvalidParameterError(
+            f"cannot connect to the Dask scheduler {scheduler!r}: {exc}"
+        ) from None
+    with client:
         yield client
 
 

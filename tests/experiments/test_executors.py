@@ -66,6 +66,21 @@ def test_executor_names_and_scheduler_are_checked() -> None:
         check_executor("local", "tcp://127.0.0.1:8786")
     with pytest.raises(InvalidParameterError, match="scheduler must be an address"):
         check_executor("dask", " ")
+    with pytest.raises(InvalidParameterError, match="or an existing scheduler file, got 'no.json'"):
+        check_executor("dask", "no.json")
+
+
+def test_unreachable_scheduler_is_a_one_line_error(tmp_path) -> None:
+    import dask
+
+    exp = sweep(tmp_path, "sq", SQUARES.format(n=1, delay=0.0))
+    with (
+        dask.config.set({"distributed.comm.timeouts.connect": "1s"}),
+        pytest.raises(InvalidParameterError, match="cannot connect to the Dask scheduler "
+                      "'tcp://127.0.0.1:1': Timed out"),
+    ):
+        run_experiment(exp, tmp_path / "o", executor="dask", scheduler="tcp://127.0.0.1:1")
+    assert read_records(records_path(tmp_path / "o", "sq")) == []
 
 
 def test_cli_scheduler_with_local_executor_is_a_one_line_error(tmp_path, capsys) -> None:
