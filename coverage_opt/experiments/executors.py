@@ -18,9 +18,14 @@ Executors (:data:`EXECUTORS`):
     --scheduler-file``) the items go to that cluster, whose workers need coverage-opt (and the
     modules of any custom run kind) installed.
 
-Both keep at most ``window_factor x`` (worker threads) items submitted at once, so a killed
-driver leaves little work in flight and workers that join a Dask cluster later are used as
-they come. A Dask worker that dies (killed, out of memory, machine lost) loses only the items
+The local pool keeps at most ``window_factor x jobs`` items submitted, so a killed driver
+leaves little work in flight. Dask gets the items in batches of :data:`DASK_BATCH`: its
+scheduler holds them and hands each worker about one per thread at a time (its task queuing,
+``distributed.scheduler.worker-saturation``), so there too only the runs being computed are
+lost with the driver (the scheduler forgets the tasks of a client that went away), and
+workers that join later get work at once. The results of the runs that finished since the
+last look are gathered together (``as_completed(...).batches()``: one round trip per batch,
+not per run). A Dask worker that dies (killed, out of memory, machine lost) loses only the items
 it was running: the scheduler runs them again on another worker, up to its
 ``distributed.scheduler.allowed-failures`` (3 by default); an item that killed that many
 workers comes back with :attr:`TaskOutcome.lost` set instead of a value.
@@ -32,8 +37,8 @@ runner imports this module, never the reverse).
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
-import time
 import uuid
 from collections.abc import Callable, Generator, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -55,6 +60,9 @@ EXECUTORS: tuple[str, ...] = ("local", "dask")
 """Executor names accepted by :func:`map_unordered` (and ``--executor``)."""
 
 DASK_INSTALL = "pip install 'coverage-opt[dask]'"
+
+DASK_BATCH = 1000
+"""Items submitted to a Dask scheduler at once (the next batch when half are done)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,7 +158,7 @@ def map_unordered(
         Worker processes of the local pool or of the embedded ``LocalCluster``; ``0`` = every
         usable CPU. Ignored with ``scheduler`` (the cluster has the workers it has).
     window_factor : int
-        Items submitted ahead, per worker thread.
+        Local pool: items submitted ahead, per worker process.
 
     Yields
     ------
@@ -168,7 +176,7 @@ def map_unordered(
     if jobs == 0:
         jobs = usable_cpus()
     if executor == "dask":
-        return _dask(fn, items, scheduler, jobs, window_factor)
+        return _dask(fn, items, scheduler, jobs)
     if jobs == 1:
         return (TaskOutcome(item, fn(item)) for item in items)
     return _pool(fn, items, jobs, window_factor)
@@ -256,9 +264,9 @@ def _dask(
     items: Iterable[Any],
     scheduler: str | None,
     jobs: int,
-    window_factor: int,
+    batch: int = DASK_BATCH,
 ) -> Generator[TaskOutcome, None, None]:
-    """Submit to a Dask cluster through ``as_completed``, the window following the cluster."""
+    """Submit to a Dask cluster in batches; results gathered in the background as they finish."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -267,43 +275,36 @@ def _dask(
     count = 0
     with dask_client(scheduler, jobs) as client:
         pending: dict[str, tuple[Any, Any]] = {}  # key -> (future, item)
-        threads, checked = 0, -float("inf")
 
-        def window() -> int:
-            nonlocal threads, checked
-            now = time.monotonic()
-            if now - checked > 1.0:  # workers may join or leave an external cluster
-                threads = sum(client.nthreads().values())
-                checked = now
-            return window_factor * max(threads, 1)
-
-        def submit(ac: Any | None) -> list[Any]:
+        def submit() -> list[Any]:
             nonlocal count
-            new = []
-            for item in queue:
-                count += 1
-                fut = client.submit(fn, item, key=f"coverage-opt-{tag}-{count}", pure=False)
+            chunk = list(itertools.islice(queue, batch))
+            keys = [f"coverage-opt-{tag}-{count + k}" for k in range(len(chunk))]
+            count += len(chunk)
+            futures = client.map(fn, chunk, key=keys, pure=False) if chunk else []
+            for fut, item in zip(futures, chunk, strict=True):
                 pending[fut.key] = (fut, item)
-                new.append(fut)
-                if ac is not None:
-                    ac.add(fut)
-                if len(pending) >= window():
-                    break
-            return new
+            return futures
 
-        ac = as_completed(submit(None))
+        ac = as_completed(submit())
         try:
-            for fut in ac:
-                _, item = pending.pop(fut.key)
-                try:
-                    value = fut.result()
-                except KilledWorker as exc:
-                    yield TaskOutcome(item, None, lost=f"KilledWorker: {exc}")
-                else:
-                    yield TaskOutcome(item, value)
-                finally:
-                    fut.release()
-                submit(ac)
+            for done in ac.batches():  # whatever finished since the last batch
+                finished = [f for f in done if f.status == "finished"]
+                values = client.gather(finished) if finished else []  # one round trip
+                for fut, value in zip(finished, values, strict=True):
+                    yield TaskOutcome(pending.pop(fut.key)[1], value)
+                for fut in done:
+                    if fut.status == "finished":
+                        continue
+                    _, item = pending.pop(fut.key)
+                    error = fut.exception() if fut.status == "error" else None
+                    if isinstance(error, BaseException) and not isinstance(error, KilledWorker):
+                        raise error  # fn raised: not caught here (see TaskOutcome)
+                    reason = f"KilledWorker: {error}" if error is not None else fut.status
+                    yield TaskOutcome(item, None, lost=reason)
+                del done, finished, values
+                if len(pending) <= batch // 2:
+                    ac.update(submit())
         finally:
             ac.clear()  # forget what is still queued (the driver closing early) ...
             if pending:  # ... and cancel it on the cluster
