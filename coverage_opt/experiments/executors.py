@@ -215,7 +215,7 @@ LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
     "distributed.admin.tick.interval": "1s",  # event-loop blocking monitor (default 20 ms)
     "distributed.admin.system-monitor.interval": "2s",  # CPU/memory/network sampling (500 ms)
     "distributed.worker.memory.monitor-interval": "1s",  # nanny's memory check (100 ms)
-    "distributed.scheduler.work-stealing": False,  # the window keeps every worker fed
+    "distributed.scheduler.work-stealing": False,  # queued on the scheduler: nothing to steal
 }
 """Dask settings of the embedded ``LocalCluster`` (an external cluster keeps its own)."""
 
@@ -225,7 +225,8 @@ def dask_client(scheduler: str | None, jobs: int) -> Iterator[Any]:
     """A ``distributed.Client`` on ``scheduler`` or on a new ``LocalCluster`` of ``jobs`` workers.
 
     The embedded cluster has ``jobs`` worker processes of one thread each (numpy-bound runs:
-    threads would share one GIL), no dashboard, and is closed on exit.
+    threads would share one GIL), listens on 127.0.0.1 only (its dashboard on a random port),
+    runs with :data:`LOCAL_CLUSTER_CONFIG`, and is closed on exit.
     """
     import logging
 
