@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import sys
+from collections.abc import Generator
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +52,11 @@ def register(subparsers: Any) -> None:
     )
     add_executor_arguments(p)
     p.set_defaults(func=run)
+
+
+def _iter_none() -> Generator[Any, None, None]:
+    """An empty generator (closable like :func:`map_unordered`'s)."""
+    yield from ()
 
 
 def _run_task(item: tuple[Any, str, float]) -> dict[str, Any]:
@@ -118,7 +124,8 @@ def run(args: argparse.Namespace) -> int:
         if (case.name, solver) not in done
     ]
     lost = 0
-    outcomes = map_unordered(_run_task, todo, jobs=jobs, **executor)
+    # (nothing left to run: no pool or cluster started)
+    outcomes = map_unordered(_run_task, todo, jobs=jobs, **executor) if todo else _iter_none()
     with path.open("a", encoding="utf-8") as fh, contextlib.closing(outcomes):
         for outcome in outcomes:
             if outcome.lost is not None:  # not recorded: run again by the next invocation
