@@ -198,14 +198,14 @@ def test_scheduler_and_two_workers_as_separate_processes(tmp_path, capsys) -> No
     marker = tmp_path / "died-once"
     exp = sweep(
         tmp_path, "sq",
-        SQUARES.format(n=6, delay=0.3)
+        SQUARES.format(n=6, delay=0.4)
         + f'\n[[sweep]]\nkind = "tests.runner_kinds:die_once"\nseeds = [7]\n'
         f'params = {{marker = "{marker}"}}\n',
     )
     out = tmp_path / "remote"
     rec = records_path(out, "sq")
     reference = run_experiment(
-        sweep(tmp_path, "ref", SQUARES.format(n=6, delay=0.3)), tmp_path / "ref", jobs=2
+        sweep(tmp_path, "ref", SQUARES.format(n=6, delay=0.4)), tmp_path / "ref", jobs=2
     )
     with cluster(tmp_path) as (address, worker_procs):
         # 1. the driver is killed (SIGKILL) mid-sweep, after a few records
