@@ -9,7 +9,6 @@ terminal, a line per quarter otherwise) unless ``--no-progress``.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
@@ -100,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._progress import StepProgress
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.paths import resolve_path
-    from coverage_opt.jsonable import to_jsonable
+    from coverage_opt.jsonable import dumps
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
     from coverage_opt.sim.simulation import patrol_config, simulate
@@ -128,12 +127,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.json_out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w") as fh:
-        json.dump(to_jsonable(doc), fh, allow_nan=False)
+    out.write_bytes(dumps(doc))
     csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
     csv_path.write_text(trajectory_csv(doc))
     geo_path = Path(args.geojson) if args.geojson else out.with_suffix(".geojson")
-    with open(geo_path, "w") as fh:
-        json.dump(to_jsonable(run_geojson(doc)), fh)
+    geo_path.write_bytes(dumps(run_geojson(doc)))
     print("\n".join(lines + [f"wrote {out}, {csv_path}, {geo_path}"]))
     return 0
