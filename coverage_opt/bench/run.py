@@ -20,7 +20,6 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-from coverage_opt.bench.machine import describe_machine
 from coverage_opt.errors import InvalidParameterError
 
 __all__ = [
@@ -32,7 +31,7 @@ __all__ = [
     "merge_documents",
 ]
 
-SUITES: tuple[str, ...] = ("scaling", "solvers", "limits")
+SUITES: tuple[str, ...] = ("scaling", "solvers", "limits", "throughput")
 """Suite names, in run order (each is ``coverage_opt.bench.<name>``)."""
 
 PROFILES: tuple[str, ...] = ("quick", "full")
@@ -93,6 +92,9 @@ def run_suites(
         raise InvalidParameterError(f"unknown bench suite(s) {unknown}; expected some of {SUITES}")
     if profile not in PROFILES:
         raise InvalidParameterError(f"profile must be one of {PROFILES}, got {profile!r}")
+    from coverage_opt.bench.machine import describe_machine  # (not at import: the CLI parser
+    # imports this module for SUITES, and describe_machine pulls in the experiments package)
+
     say = progress or (lambda _msg: None)
     doc: dict[str, Any] = {
         "schema": SCHEMA,
@@ -153,7 +155,7 @@ def merge_documents(docs: list[dict[str, Any]]) -> dict[str, Any]:
     for doc in docs:
         for name, suite in doc.get("suites", {}).items():
             out["suites"][name] = dict(suite, machine=suite.get("machine", doc.get("machine")))
-            prefix = {"scaling": "scaling.", "solvers": "solvers.", "limits": "limits."}[name]
+            prefix = f"{name}."
             out["ratios"] = {k: v for k, v in out["ratios"].items() if not k.startswith(prefix)}
             out["targets"] = [t for t in out["targets"] if t.get("suite") != name]
             out["skipped"] = {k: v for k, v in out["skipped"].items() if not k.startswith(name)}
