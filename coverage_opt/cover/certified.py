@@ -415,8 +415,11 @@ def cover_certified(
     )
     info.update(stats)
     info["inset"] = inset
-    short = region.distance_to_boundary(centers) < inset * (1.0 - 2e-3) if inset > 0 else []
-    info["inset_short"] = int(np.count_nonzero(short))
+    if inset > 0:
+        short = int(np.count_nonzero(region.distance_to_boundary(centers) < inset * (1.0 - 2e-3)))
+    else:
+        short = 0
+    info["inset_short"] = short
     cert = certify(region, centers, radius)
     info["seconds"] = time.perf_counter() - t0
     return DiskCover(

@@ -500,16 +500,16 @@ def _evaluate_chain(
     ones, ``full``): what decides whether a leg needs a repair (full limits), a repair is
     taken and a connection is feasible (reserved limits)."""
     veh = ctx.vehicle
-    limits = {}
+    steer_limit: float | None = None
+    rate_limit: float | None = None
     if full:
         rate = veh.max_steer_rate
-        limits = {
-            "steer_limit": veh.max_steer,
-            "rate_limit": math.inf if rate is None else float(rate),
-        }
+        steer_limit = veh.max_steer
+        rate_limit = math.inf if rate is None else float(rate)
     return evaluate_legs(
         ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
-        s=_DENSE, basis=_DENSE_BASIS, clearance=ctx.segment_clearance(p[:-1], p[1:]), **limits,
+        s=_DENSE, basis=_DENSE_BASIS, clearance=ctx.segment_clearance(p[:-1], p[1:]),
+        steer_limit=steer_limit, rate_limit=rate_limit,
     )
 
 

@@ -156,8 +156,8 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
             first = 1
     states = route_states(pts, gg, ctx, theta=theta, mode=mode, start=fixed_start)
     if first:  # index the patrol's waypoints (the start pose is not one: -1 like a via pose)
-        w = np.asarray(states.waypoint)
-        shifted = np.where(w >= first, w - first, -1).astype(np.int64)
+        route_wp = np.asarray(states.waypoint)
+        shifted = np.where(route_wp >= first, route_wp - first, -1).astype(np.int64)
         shifted.flags.writeable = False
         states = replace(states, waypoint=shifted)
     m = poses.shape[0]

@@ -181,8 +181,10 @@ def simulate(
     opts = config.options
     region = config.region
     inset = config.inset
-    cover_options = {"inset": inset} if inset > 0.0 else {}
-    cover = cover_region(region, config.coverage_radius, config.cover_mode, **cover_options)
+    if inset > 0.0:
+        cover = cover_region(region, config.coverage_radius, config.cover_mode, inset=inset)
+    else:
+        cover = cover_region(region, config.coverage_radius, config.cover_mode)
     patrol = plan_patrol(
         cover, config.start, config.patrol_mode, config.closed, wheelbase=config.vehicle.wheelbase
     )
