@@ -86,25 +86,28 @@ def dubins_end(path: DubinsPath) -> Pose:
 def _candidates(d: float, a: float, b: float) -> list[tuple[str, tuple[float, float, float]]]:
     sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
     cab = math.cos(a - b)
+    # 2 - 2 cos(a - b) written as 4 sin^2((a - b) / 2): no cancellation when a ~ b, so that the
+    # straight word of a short leg keeps its length (2 + d^2 - 2 cab is 0 for d < 1e-8)
+    h2 = 4.0 * math.sin(0.5 * (a - b)) ** 2
     out: list[tuple[str, tuple[float, float, float]]] = []
     # LSL
-    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)
+    p2 = d * d + h2 + 2.0 * d * (sa - sb)
     if p2 >= 0.0:
         tmp = math.atan2(cb - ca, d + sa - sb)
         out.append(("LSL", (_mod(-a + tmp), math.sqrt(p2), _mod(b - tmp))))
     # RSR
-    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
+    p2 = d * d + h2 + 2.0 * d * (sb - sa)
     if p2 >= 0.0:
         tmp = math.atan2(ca - cb, d - sa + sb)
         out.append(("RSR", (_mod(a - tmp), math.sqrt(p2), _mod(-b + tmp))))
     # LSR
-    p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
+    p2 = d * d - h2 + 2.0 * d * (sa + sb)
     if p2 >= 0.0:
         p = math.sqrt(p2)
         tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
         out.append(("LSR", (_mod(-a + tmp), p, _mod(-_mod(b) + tmp))))
     # RSL
-    p2 = d * d - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)
+    p2 = d * d - h2 - 2.0 * d * (sa + sb)
     if p2 >= 0.0:
         p = math.sqrt(p2)
         tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
@@ -151,6 +154,10 @@ def dubins_path(start: Pose, goal: Pose, radius: float, tol: float = 1e-6) -> Du
     best: DubinsPath | None = None
     for word, lengths in _candidates(d, a, b):
         cand = DubinsPath(start, radius, word, lengths)
+        if sum(lengths) < d * (1.0 - 1e-9):
+            # shorter than the straight line: a degenerate candidate (e.g. all lengths 0 for a
+            # goal closer than tol R) that passes the end check only through the tolerance
+            continue
         end = dubins_end(cand)
         err = math.hypot(end.x - goal.x, end.y - goal.y) / radius
         err += abs(math.remainder(end.theta - goal.theta, _TWO_PI))

@@ -24,7 +24,11 @@ def test_path_ends_at_the_goal_and_pieces_join(sx, sy, sth, gx, gy, gth, r):
     end = dubins_end(p)
     assert math.hypot(end.x - gx, end.y - gy) <= 1e-6 * r
     assert abs(math.remainder(end.theta - gth, 2 * math.pi)) <= 1e-6
-    assert p.length >= math.hypot(gx - sx, gy - sy) - 1e-9
+    distance = math.hypot(gx - sx, gy - sy)
+    if p.length == 0.0:  # documented: poses closer than 1e-9 R (and 1e-9 rad) coincide
+        assert distance <= 1e-9 * r
+    else:
+        assert p.length >= distance - 1e-9
     assert p.word[1] in "SLR" and all(seg >= 0 for seg in p.lengths)
     w = dubins_waypoints(p)
     if not w:  # start == goal: nothing to drive
@@ -39,6 +43,28 @@ def test_path_ends_at_the_goal_and_pieces_join(sx, sy, sth, gx, gy, gth, r):
         chord = math.atan2(q.y - prev.y, q.x - prev.x)
         assert abs(math.remainder(chord - prev.theta, 2 * math.pi)) <= math.pi / 6 + 1e-6
         prev = q
+
+
+@pytest.mark.parametrize(
+    ("sth", "goal", "r"),
+    [
+        (0.0, (5.960464477539063e-08, 0.0, 0.0), 3.0),  # the issue-16 example: was length 0
+        (0.0, (5.960464477539063e-08, 0.0, 1e-9), 3.0),
+        (math.pi / 2, (0.0, 5.960464477539063e-08, math.pi / 2), 3.0),
+        (math.pi, (-5.960464477539063e-08, 0.0, -math.pi), 3.0),
+        (0.0, (1e-7, 0.0, 0.0), 0.2),
+    ],
+)
+def test_a_goal_closer_than_the_tolerance_but_not_coincident_is_driven(sth, goal, r):
+    # the candidates' end check accepts 1e-6 R: an all-zero word used to pass it and win over
+    # the straight one, whose length 2 + d^2 - 2 cos(a - b) lost to cancellation
+    start = Pose(0.0, 0.0, sth)
+    p = dubins_path(start, Pose(*goal), r)
+    distance = math.hypot(goal[0], goal[1])
+    assert p.length >= distance * (1 - 1e-9)
+    assert p.length == pytest.approx(distance, rel=1e-6)
+    end = dubins_end(p)
+    assert math.hypot(end.x - goal[0], end.y - goal[1]) <= 1e-12
 
 
 def test_known_paths():
