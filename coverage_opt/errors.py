@@ -18,6 +18,8 @@ __all__ = [
     "SingularityError",
     "UnknownSolverError",
     "SolverUnavailableError",
+    "FileAccessError",
+    "LimitError",
 ]
 
 
@@ -47,3 +49,13 @@ class UnknownSolverError(CoverageOptError, ValueError):
 
 class SolverUnavailableError(CoverageOptError, ImportError):
     """A solver's backend package cannot be imported."""
+
+
+class FileAccessError(CoverageOptError, OSError):
+    """A file cannot be read or written (missing, a directory, permission, name too long, no
+    space, not UTF-8), or an output would overwrite an input; the message names the file."""
+
+
+class LimitError(InvalidParameterError):
+    """An input asks for more than a named limit allows (points, samples, runs, frames, ...),
+    found before anything is allocated; the message names the limit and how to raise it."""

@@ -21,10 +21,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.errors import InvalidParameterError, LimitError
 from coverage_opt.types import FloatArray
 
-__all__ = ["finite", "positive", "nonnegative", "integer_at_least", "finite_array"]
+__all__ = [
+    "finite",
+    "positive",
+    "nonnegative",
+    "integer_at_least",
+    "finite_array",
+    "seed",
+    "at_most",
+    "path_name",
+    "MAX_NAME_LENGTH",
+]
 
 
 def _suffix(unit: str, note: str) -> str:
@@ -232,3 +242,79 @@ of shape (3,)
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(f"{name} must be finite, got {arr!r}")
     return arr
+
+
+def seed(value: Any, name: str, *, text: bool = False) -> int:
+    """A random seed: an integer ``>= 0`` (what :func:`numpy.random.default_rng` accepts).
+
+    Examples
+    --------
+    >>> seed(3, "--seed")
+    3
+    >>> seed("-1", "--seed", text=True)
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.InvalidParameterError: --seed must be an integer >= 0, got '-1'
+    """
+    return integer_at_least(value, name, 0, text=text)
+
+
+def at_most(count: int | float, limit: int | float, what: str, *, limit_name: str,
+            hint: str = "") -> None:
+    """Raise :class:`~coverage_opt.errors.LimitError` if ``count`` exceeds ``limit``.
+
+    Called *before* allocating or looping over ``count`` items; the message names the limit and
+    how to raise it (``hint``: ``"--max-frames N"``).
+
+    Examples
+    --------
+    >>> at_most(10, 100, "frames", limit_name="MAX_FRAMES")
+    >>> at_most(1e8, 1e5, "--frames 100000000", limit_name="MAX_FRAMES = 100000",
+    ...         hint="pass --max-frames N to allow more")
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.LimitError: --frames 100000000 exceeds the limit MAX_FRAMES = 100000 \
+(pass --max-frames N to allow more)
+    """
+    if not count <= limit:  # also catches nan
+        raise LimitError(
+            f"{what} exceeds the limit {limit_name}" + (f" ({hint})" if hint else "")
+        )
+
+
+MAX_NAME_LENGTH = 120
+"""Longest name that becomes part of a file name (experiment and single-scenario names); the
+file names built from it (``<name>.errors.jsonl``) stay below the usual 255-byte limit."""
+
+_PATH_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]*")
+
+
+def path_name(value: Any, name: str) -> str:
+    """A name that is used inside a file name: letters, digits, ``.``, ``_``, ``-``.
+
+    No path separators, no NUL, no leading ``.`` (so neither ``..`` nor hidden files), at most
+    :data:`MAX_NAME_LENGTH` characters: a name can never make a path leave its folder.
+
+    Examples
+    --------
+    >>> path_name("patrol-sweep", "experiment.name")
+    'patrol-sweep'
+    >>> path_name("../../x", "experiment.name")
+    Traceback (most recent call last):
+    ...
+    coverage_opt.errors.InvalidParameterError: experiment.name must be a non-empty string of \
+letters, digits, '.', '_', '-' not starting with '.' (at most 120 characters; it is part of a \
+file name), got '../../x'
+    """
+    if (
+        not isinstance(value, str)
+        or len(value) > MAX_NAME_LENGTH
+        or not _PATH_NAME.fullmatch(value)
+    ):
+        shown = value if not isinstance(value, str) or len(value) <= 80 else value[:77] + "..."
+        raise InvalidParameterError(
+            f"{name} must be a non-empty string of letters, digits, '.', '_', '-' not starting "
+            f"with '.' (at most {MAX_NAME_LENGTH} characters; it is part of a file name), "
+            f"got {shown!r}"
+        )
+    return value

@@ -9,43 +9,75 @@ as it finishes (flush + fsync), so a killed sweep loses at most the runs in flig
 the ids already recorded are skipped (a truncated last line, from a kill mid-write, is cut off
 first). Runs that raise are not recorded as results: their tracebacks go to
 ``OUT/<name>.errors.jsonl`` and they are tried again on the next invocation.
+
+**Faults.** The records file is locked by the runner process itself (an OS lock on the file,
+:class:`~.records.RecordsWriter`); worker processes are *spawned* (not forked), so they never
+inherit the lock, and each one watches its parent: a worker whose runner died (killed alone, by
+``kill -9 PID``) removes its temporary artifact and exits within a fraction of a second, so a
+resumed run is never blocked by orphans. Ctrl-C / SIGTERM stop the workers (SIGTERM, then
+SIGKILL after :data:`STOP_GRACE_S`). Artifacts are written to ``artifacts/<id>.json.tmp<pid>``
+and renamed into place; the temporary file is removed on every exit path (an exception such as
+a full disk, SIGTERM, a dead parent), and a run that starts removes the ones of dead processes
+for its own run ids (left by SIGKILL).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import multiprocessing
 import os
+import re
+import signal
+import threading
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from types import FrameType
 from typing import Any, TextIO
 
+from coverage_opt.errors import CoverageOptError
 from coverage_opt.experiments.records import (
+    ERROR_RECORDS,
+    RUN_RECORDS,
     SCHEMA_VERSION,
-    append_line,
-    lock,
+    RecordsWriter,
     records_path,
-    repair,
 )
 from coverage_opt.experiments.spec import (
+    MAX_RUNS,
     Experiment,
     RunSpec,
     artifact_name,
     load_experiment,
 )
+from coverage_opt.fileio import check_outputs, prepare_dir
 from coverage_opt.jsonable import to_jsonable
 from coverage_opt.validate import integer_at_least
 
 __all__ = [
     "RunSummary",
+    "RunnerError",
+    "STOP_GRACE_S",
     "execute",
     "run_experiment",
     "summary_line",
 ]
+
+STOP_GRACE_S = 5.0
+"""Seconds a worker gets after SIGTERM before it is killed (Ctrl-C or an error in the runner)."""
+
+_WATCH_PERIOD_S = 0.2
+"""How often a worker checks that its runner is still alive [s]."""
+
+
+class RunnerError(CoverageOptError, RuntimeError):
+    """The runner cannot go on (a worker process died); what is recorded stays recorded."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,13 +115,60 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
+_CURRENT_TMP: Path | None = None
+"""The temporary artifact this process is writing (removed by the worker's exit paths)."""
+
+
+def _drop_tmp() -> None:
+    tmp = _CURRENT_TMP
+    if tmp is not None:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
+def _tmp_path(target: Path) -> Path:
+    return target.with_name(f"{target.name}.tmp{os.getpid()}")
+
+
+_TMP_NAME = re.compile(r"(?P<name>.+\.json)\.tmp(?P<pid>\d+)")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def _remove_stale_tmp(out_dir: Path, run_ids: Iterable[str]) -> int:
+    """Remove ``artifacts/<id>.json.tmp<pid>`` of the given runs whose process is gone."""
+    folder = out_dir / "artifacts"
+    if not folder.is_dir():
+        return 0
+    names = {Path(artifact_name(r)).name for r in run_ids}
+    removed = 0
+    for entry in folder.iterdir():
+        m = _TMP_NAME.fullmatch(entry.name)
+        if m is None or m["name"] not in names or _alive(int(m["pid"])):
+            continue
+        with contextlib.suppress(FileNotFoundError):
+            entry.unlink()
+            removed += 1
+    return removed
+
+
 def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
     """Run one spec in this process and return its record (without the environment block).
 
     The run kind returns a JSON-able dict; an optional ``"artifact"`` entry (bulky data such as
-    trajectories) is written to ``out_dir/artifacts/<run_id>.json`` (atomically) and replaced in
-    the record by its relative path. Exceptions propagate (the caller records them as failures).
+    trajectories) is written to ``out_dir/artifacts/<run_id>.json`` (atomically: a temporary
+    file renamed into place, removed if anything fails) and replaced in the record by its
+    relative path. Exceptions propagate (the caller records them as failures).
     """
+    global _CURRENT_TMP
     from coverage_opt.experiments.kinds import resolve_kind
 
     fn = resolve_kind(spec.kind)
@@ -111,12 +190,17 @@ def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
         artifact_rel = artifact_name(spec.run_id)
         target = Path(out_dir) / artifact_rel
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(target.name + f".tmp{os.getpid()}")
-        with open(tmp, "w") as fh:
-            json.dump(to_jsonable(artifact), fh, allow_nan=False, separators=(",", ":"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
+        tmp = _tmp_path(target)
+        _CURRENT_TMP = tmp
+        try:
+            with open(tmp, "w") as fh:
+                json.dump(to_jsonable(artifact), fh, allow_nan=False, separators=(",", ":"))
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, target)
+        finally:
+            _drop_tmp()
+            _CURRENT_TMP = None
     record = {"schema": SCHEMA_VERSION, **spec.describe()}
     record.update(
         status="ok",
@@ -137,9 +221,32 @@ def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str,
             "run_id": spec.run_id,
             "kind": spec.kind,
             "time": _now(),
-            "error": f"{type(exc).__name__}: {exc}",
+            "error": f"{type(exc).__name__}: {' '.join(str(exc).split())}",
             "traceback": traceback.format_exc(),
         }
+
+
+def _worker_exit(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM in a worker: remove the temporary artifact and exit at once."""
+    _drop_tmp()
+    os._exit(128 + signum)
+
+
+def _watch_parent(parent: int) -> None:
+    """Exit this worker (removing its temporary artifact) once its runner process is gone."""
+    while True:
+        time.sleep(_WATCH_PERIOD_S)
+        if os.getppid() != parent:
+            _drop_tmp()
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Initializer of every pool worker: Ctrl-C is the runner's to handle, SIGTERM exits
+    cleanly, and a watcher thread ends the worker when the runner dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _worker_exit)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 
 def run_experiment(
@@ -150,6 +257,7 @@ def run_experiment(
     *,
     max_runs: int | None = None,
     on_record: Callable[[dict[str, Any]], None] | None = None,
+    max_total: int = MAX_RUNS,
 ) -> RunSummary:
     """Run every not-yet-recorded run of an experiment, appending a record as each finishes.
 
@@ -169,6 +277,10 @@ def run_experiment(
         Stop after this many new runs finished (the rest stays for the next invocation).
     on_record : callable, optional
         Called with each record after it is written (e.g. for tests).
+    max_total : int
+        Largest number of runs the experiment may define
+        (:data:`~coverage_opt.experiments.spec.MAX_RUNS`), checked before any list of runs is
+        built.
 
     Returns
     -------
@@ -185,20 +297,25 @@ def run_experiment(
             jobs = os.cpu_count() or 1
     if max_runs is not None:
         max_runs = integer_at_least(max_runs, "max_runs", 0)
-    experiment = spec_path if isinstance(spec_path, Experiment) else load_experiment(spec_path)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    experiment = (
+        spec_path
+        if isinstance(spec_path, Experiment)
+        else load_experiment(spec_path, max_total=max_total)
+    )
+    out = prepare_dir(out_dir, "the output folder")
     rec_path = records_path(out, experiment)
     err_path = out / f"{experiment.name}.errors.jsonl"
+    check_outputs({"records file": rec_path, "errors file": err_path}, experiment.sources)
     t_start = time.perf_counter()
     env = environment()
     failures: list[tuple[str, str]] = []
     completed = 0
 
-    with lock(rec_path):
-        done_ids = {rec["run_id"] for rec in repair(rec_path)}
+    with RecordsWriter.open(rec_path, RUN_RECORDS) as writer, contextlib.ExitStack() as stack:
+        done_ids = {rec["run_id"] for rec in writer.records}
         todo = [spec for spec in experiment.runs if spec.run_id not in done_ids]
         resumed = len(experiment.runs) - len(todo)
+        _remove_stale_tmp(out, (spec.run_id for spec in todo))
         if max_runs is not None:
             todo = todo[:max_runs]
         bar = None
@@ -206,29 +323,34 @@ def run_experiment(
             stream = progress if not isinstance(progress, bool) else None
             bar = ProgressBar(len(experiment.runs), resumed, stream=stream, label=experiment.name)
             bar.start()
+        errors: list[RecordsWriter] = []
 
-        with open(rec_path, "a") as fh:
-
-            def handle(ok: bool, payload: dict[str, Any]) -> None:
-                nonlocal completed
-                if ok:
-                    payload["env"] = env
-                    append_line(fh, payload)
-                    completed += 1
-                    if on_record is not None:
-                        on_record(payload)
-                else:
-                    failures.append((payload["run_id"], payload["error"]))
-                    with open(err_path, "a") as efh:
-                        append_line(efh, payload)
-                if bar is not None:
-                    bar.update(done=resumed + completed, failed=len(failures))
-
-            if jobs == 1 or len(todo) <= 1:
-                for spec in todo:
-                    handle(*_execute_safely(spec, str(out)))
+        def handle(ok: bool, payload: dict[str, Any]) -> None:
+            nonlocal completed
+            if ok:
+                payload["env"] = env
+                writer.append(payload)
+                completed += 1
+                if on_record is not None:
+                    on_record(payload)
             else:
+                failures.append((payload["run_id"], payload["error"]))
+                if not errors:  # opened (and checked) at the first failure
+                    errors.append(
+                        stack.enter_context(RecordsWriter.open(err_path, ERROR_RECORDS, lock=False))
+                    )
+                errors[0].append(payload)
+            if bar is not None:
+                bar.update(done=resumed + completed, failed=len(failures))
+
+        if jobs == 1 or len(todo) <= 1:
+            for spec in todo:
+                handle(*_execute_safely(spec, str(out)))
+        else:
+            try:
                 _run_pool(todo, str(out), jobs, handle)
+            finally:
+                _remove_stale_tmp(out, (spec.run_id for spec in todo))
 
     return RunSummary(
         experiment=experiment.name,
@@ -248,29 +370,64 @@ def _run_pool(
     jobs: int,
     handle: Callable[[bool, dict[str, Any]], None],
 ) -> None:
-    """Keep at most ``2 * jobs`` runs queued so a kill leaves little work in flight."""
+    """Keep at most ``2 * jobs`` runs queued so a kill leaves little work in flight.
+
+    The workers are spawned (a fresh interpreter each: no inherited lock, no inherited state),
+    ignore Ctrl-C and watch their parent (:func:`_worker_init`). Any exception here -- Ctrl-C,
+    SIGTERM, a records error -- stops them (:func:`_stop_workers`) before it propagates.
+    """
     pending: set[Future[tuple[bool, dict[str, Any]]]] = set()
     queue = iter(todo)
     window = 2 * jobs
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        try:
+    pool = ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )
+    try:
+        for spec in queue:
+            pending.add(pool.submit(_execute_safely, spec, out_dir))
+            if len(pending) >= window:
+                break
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                try:
+                    outcome = fut.result()
+                except BrokenProcessPool as exc:
+                    raise RunnerError(
+                        "a worker process died while running (killed by a signal, or out of "
+                        "memory); the finished runs are recorded: run the same command again to "
+                        "resume"
+                    ) from exc
+                handle(*outcome)
             for spec in queue:
                 pending.add(pool.submit(_execute_safely, spec, out_dir))
                 if len(pending) >= window:
                     break
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    handle(*fut.result())
-                for spec in queue:
-                    pending.add(pool.submit(_execute_safely, spec, out_dir))
-                    if len(pending) >= window:
-                        break
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+    except BaseException:
+        _stop_workers(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel queued runs and end the workers: SIGTERM, then SIGKILL after the grace time."""
+    # ProcessPoolExecutor has no public way to end running workers before Python 3.14
+    # (terminate_workers); its process table is the documented-by-use ``_processes``
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    deadline = time.monotonic() + STOP_GRACE_S
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
 
 
 def summary_line(summary: RunSummary) -> str:

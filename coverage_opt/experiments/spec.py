@@ -28,18 +28,19 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from coverage_opt.errors import ScenarioError
+from coverage_opt.errors import CoverageOptError, LimitError, ScenarioError
 from coverage_opt.experiments.paths import resolve_path
 
 __all__ = [
+    "MAX_RUNS",
     "RunSpec",
     "Experiment",
     "make_run_id",
@@ -61,6 +62,14 @@ def _table(value: Any, where: str, allowed: set[str]) -> dict[str, Any]:
         raise ScenarioError(f"unknown key(s) {sorted(bad)} in {where}; allowed: {sorted(allowed)}")
     return value
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+MAX_RUNS = 100_000
+"""Default largest number of runs one experiment may define (``max_total``; ``coverage-opt run
+--max-total N``). Checked from the sweeps' sizes before any list of runs is built: a sweep of
+``seeds = {count = 100000000}`` is refused at once instead of filling the memory."""
+
+_SOLVER_KINDS = {"simulate", "segment", "compare"}
+"""Built-in kinds whose ``solvers`` are names of the a6 solver registry."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,22 +122,39 @@ class RunSpec:
 
 @dataclass(frozen=True, slots=True)
 class Experiment:
-    """An expanded experiment: its name and its runs in file order."""
+    """An expanded experiment: its name, its runs in file order, and the files it was read from
+    (``sources``: the experiment and scenario files, which the runner never writes over)."""
 
     name: str
     description: str
     path: str | None
     runs: tuple[RunSpec, ...]
+    sources: tuple[str, ...] = ()
 
 
 def _read_toml(path: Path, what: str) -> dict[str, Any]:
+    from coverage_opt.fileio import read_toml
+
+    return read_toml(path, f"{what} file", error=ScenarioError)
+
+
+def _name(value: Any, where: str) -> str:
+    """A name used in file names (records, errors), checked by
+    :func:`coverage_opt.validate.path_name`; a :class:`ScenarioError` otherwise."""
+    from coverage_opt.validate import path_name
+
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ScenarioError(f"{what} file not found: {path}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{what} file {path} is not valid TOML: {exc}") from exc
+        return path_name(value, where)
+    except CoverageOptError as exc:
+        raise ScenarioError(str(exc)) from exc
+
+
+def _limit(count: int, limit: int, what: str) -> None:
+    if count > limit:
+        raise LimitError(
+            f"{what} gives {count} runs, more than the limit of {limit} runs per experiment "
+            "(MAX_RUNS; pass --max-total N to coverage-opt run / report to allow more)"
+        )
 
 
 def _absolute_files(doc: dict[str, Any], path: Path) -> dict[str, Any]:
@@ -182,7 +208,14 @@ def make_run_id(
     return "-".join(_SAFE.sub("_", p) for p in parts)
 
 
-def _seeds(value: Any, where: str) -> list[int | None]:
+def _seed_count(value: Any, where: str) -> int:
+    """Number of seeds a ``seeds`` value names (checked before the list is built)."""
+    if isinstance(value, dict) and isinstance(value.get("count"), int):
+        return max(0, int(value["count"]))
+    return len(value) if isinstance(value, list) else 1
+
+
+def _seeds(value: Any, where: str, limit: int = MAX_RUNS) -> list[int | None]:
     if value is None:
         return [None]
     if isinstance(value, list):
@@ -190,6 +223,8 @@ def _seeds(value: Any, where: str) -> list[int | None]:
             raise ScenarioError(
                 f"{where}.seeds must be a non-empty list of integers, got {value!r}"
             )
+        if any(v < 0 for v in value):
+            raise ScenarioError(f"{where}.seeds must be integers >= 0, got {value!r}")
         if len(set(value)) != len(value):
             raise ScenarioError(f"{where}.seeds has repeated values: {value!r}")
         return list(value)
@@ -205,13 +240,16 @@ def _seeds(value: Any, where: str) -> list[int | None]:
                 raise ScenarioError(f"{where}.seeds.{key} must be an integer, got {v!r}")
         if count < 1:
             raise ScenarioError(f"{where}.seeds.count must be >= 1, got {count}")
+        if start < 0:
+            raise ScenarioError(f"{where}.seeds.start must be >= 0, got {start}")
+        _limit(count, limit, f"{where}.seeds.count = {count}")
         return list(range(start, start + count))
     raise ScenarioError(
         f"{where}.seeds must be a list of integers or {{start, count}}, got {value!r}"
     )
 
 
-def _grid(value: Any, where: str) -> list[dict[str, Any]]:
+def _grid(value: Any, where: str, limit: int = MAX_RUNS) -> list[dict[str, Any]]:
     """Points of a sweep's ``grid`` table: the product of its keys' value lists."""
     import itertools
 
@@ -222,12 +260,13 @@ def _grid(value: Any, where: str) -> list[dict[str, Any]]:
     axes: list[list[Any]] = []
     for key, vals in value.items():
         if isinstance(vals, dict):
-            vals = _seeds(vals, f"{where}.grid.{key}")
+            vals = _seeds(vals, f"{where}.grid.{key}", limit)
         if not isinstance(vals, list) or not vals:
             raise ScenarioError(
                 f"{where}.grid.{key} must be a non-empty list (or {{start, count}}), got {vals!r}"
             )
         axes.append(vals)
+        _limit(math.prod(len(a) for a in axes), limit, f"{where}.grid")
     return [dict(zip(value, combo, strict=True)) for combo in itertools.product(*axes)]
 
 
@@ -249,14 +288,23 @@ def _single_scenario_kind(doc: Mapping[str, Any], path: Path) -> str:
 
 
 def expand_experiment(
-    doc: Mapping[str, Any], base_dir: Path | None, default_name: str, path: str | None = None
+    doc: Mapping[str, Any],
+    base_dir: Path | None,
+    default_name: str,
+    path: str | None = None,
+    *,
+    max_total: int = MAX_RUNS,
 ) -> Experiment:
     """Expand a parsed experiment document into its runs (see the module docstring).
 
     Raises
     ------
     ScenarioError
-        Unknown keys, wrong types, missing scenario files, or two runs with the same id.
+        Unknown keys, wrong types, missing scenario files, a name that cannot be part of a file
+        name (:func:`coverage_opt.validate.path_name`), solver names outside the registry (for
+        the built-in kinds that use solvers), or two runs with the same id.
+    LimitError
+        More than ``max_total`` runs (:data:`MAX_RUNS`), found before the runs are listed.
     """
     from coverage_opt.experiments.kinds import check_kind
 
@@ -265,7 +313,11 @@ def expand_experiment(
             doc = _absolute_files(dict(doc), base_dir / f"{default_name}.toml")
         kind = _single_scenario_kind(doc, Path(path or default_name))
         check_kind(kind)
-        name = str(doc.get("name", default_name))
+        if "name" in doc:
+            name = _name(doc["name"], "the scenario's name (the records file is <name>.jsonl)")
+        else:  # the file stem, made safe: it names the records file
+            name = _SAFE.sub("_", default_name).lstrip(".") or "scenario"
+            name = _name(name[:120], "the scenario file's name")
         spec = RunSpec(
             run_id=make_run_id(kind, name, doc, None, None, {}),
             kind=kind,
@@ -285,13 +337,8 @@ def expand_experiment(
             "expected [experiment] and [[sweep]]"
         )
     head = _table(doc.get("experiment", {}), "[experiment]", _EXPERIMENT_KEYS)
-    name = head.get("name", default_name)
+    name = _name(head.get("name", default_name), "experiment.name")
     description = head.get("description", "")
-    if not isinstance(name, str) or not name or _SAFE.sub("", name) != name:
-        raise ScenarioError(
-            "experiment.name must be a non-empty string of letters, digits, '.', '_', '-'; "
-            f"got {name!r}"
-        )
     if not isinstance(description, str):
         raise ScenarioError(f"experiment.description must be a string, got {description!r}")
     sweeps = doc.get("sweep")
@@ -301,6 +348,7 @@ def expand_experiment(
     runs: list[RunSpec] = []
     seen: dict[str, str] = {}
     scenario_cache: dict[Path, dict[str, Any]] = {}
+    sources: list[str] = []
     for i, sweep in enumerate(sweeps):
         where = f"sweep[{i}]"
         _table(sweep, where, _SWEEP_KEYS)
@@ -314,14 +362,27 @@ def expand_experiment(
         solvers: list[str | None] = (
             list(_strings(sweep["solvers"], f"{where}.solvers")) if "solvers" in sweep else [None]
         )
-        seeds = _seeds(sweep.get("seeds"), where)
-        grid = _grid(sweep.get("grid"), where)
+        if kind in _SOLVER_KINDS:
+            from coverage_opt.trajectory.solvers import SOLVER_NAMES
+
+            bad = [s for s in solvers if s is not None and s not in SOLVER_NAMES]
+            if bad:
+                raise ScenarioError(
+                    f"{where}.solvers: unknown solver(s) {bad}; valid: {', '.join(SOLVER_NAMES)}"
+                )
+        n_scen = len(sweep["scenarios"]) if isinstance(sweep.get("scenarios"), list) else 1
+        per_point = n_scen * len(solvers) * _seed_count(sweep.get("seeds"), where)
+        _limit(len(runs) + per_point, max_total, f"{where} (with the sweeps before it)")
+        seeds = _seeds(sweep.get("seeds"), where, max_total)
+        grid = _grid(sweep.get("grid"), where, max(1, max_total // max(1, per_point)))
+        _limit(len(runs) + per_point * len(grid), max_total, f"{where} (with the sweeps before it)")
         entries: list[tuple[str | None, str | None, dict[str, Any] | None]] = []
         if "scenarios" in sweep:
             for entry in _strings(sweep["scenarios"], f"{where}.scenarios"):
                 spath = resolve_path(entry, base_dir)
                 if spath not in scenario_cache:
                     scenario_cache[spath] = _absolute_files(_read_toml(spath, "scenario"), spath)
+                    sources.append(str(spath))
                 cached = scenario_cache[spath]
                 entries.append((str(cached.get("name", spath.stem)), entry, cached))
         else:
@@ -353,15 +414,22 @@ def expand_experiment(
                                 params=run_params,
                             )
                         )
-    return Experiment(name=name, description=description, path=path, runs=tuple(runs))
+    return Experiment(
+        name=name, description=description, path=path, runs=tuple(runs), sources=tuple(sources)
+    )
 
 
-def load_experiment(spec_path: str | os.PathLike[str]) -> Experiment:
-    """Read and expand an experiment (or single-scenario) TOML file; ``builtin:NAME`` allowed."""
+def load_experiment(spec_path: str | os.PathLike[str], *, max_total: int = MAX_RUNS) -> Experiment:
+    """Read and expand an experiment (or single-scenario) TOML file; ``builtin:NAME`` allowed.
+
+    ``max_total`` is the largest number of runs the experiment may define (:data:`MAX_RUNS`).
+    """
     entry = os.fspath(spec_path)
     path = resolve_path(entry, None)
     doc = _read_toml(path, "experiment")
-    return expand_experiment(doc, path.parent, path.stem, path=entry)
+    exp = expand_experiment(doc, path.parent, path.stem, path=entry, max_total=max_total)
+    files = [str(path)] + [f for f in exp.sources if f != str(path)]
+    return Experiment(exp.name, exp.description, exp.path, exp.runs, tuple(files))
 
 
 def artifact_name(run_id: str) -> str:

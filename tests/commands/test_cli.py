@@ -12,9 +12,7 @@ from coverage_opt.cli import COMMANDS, build_parser, main
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(["--version"])
-    assert exc.value.code == 0
+    assert main(["--version"]) == 0
     assert __version__ in capsys.readouterr().out
 
 
@@ -24,10 +22,10 @@ def test_every_command_is_registered() -> None:
     assert sorted(sub.choices) == sorted(COMMANDS)
 
 
-def test_missing_command_is_a_usage_error() -> None:
-    with pytest.raises(SystemExit) as exc:
-        main([])
-    assert exc.value.code == 2
+def test_missing_command_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("coverage-opt: error: ")
 
 
 def test_import_stays_light() -> None:

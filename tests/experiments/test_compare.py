@@ -88,8 +88,8 @@ def test_segment_solver_text_and_bad_solver(capsys) -> None:
     path = ROOT / "experiments" / "scenarios" / "straight-10m.toml"
     code, out, _ = run_cli(capsys, "segment", "--scenario", str(path), "--solver", "socp")
     assert code == 0 and "min clearance" in out and "socp" in out
-    with pytest.raises(SystemExit):
-        main(["segment", "--scenario", str(path), "--solver", "gurobi"])
+    assert main(["segment", "--scenario", str(path), "--solver", "gurobi"]) == 2
+    assert "invalid choice: 'gurobi'" in capsys.readouterr().err
 
 
 def test_compare_writes_records_resumes_and_summarises(capsys, tmp_path: Path) -> None:
