@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import print_json
+from coverage_opt.fileio import prepare_output, write_text
 from coverage_opt.jsonable import to_jsonable
 from coverage_opt.validate import integer_at_least, positive
 
@@ -45,9 +45,12 @@ def run(args: argparse.Namespace) -> int:
     check_limit = integer_at_least(
         args.check_limit, "--check-limit", 0, text=True, note="0: never certify"
     )
+    if args.output:
+        prepare_output(args.output, "--output")
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
-        Path(args.output).write_text(json.dumps(to_jsonable(rows), indent=1) + "\n")
+        text = json.dumps(to_jsonable(rows), indent=1, allow_nan=False) + "\n"
+        write_text(args.output, text, "--output")
     if args.json:
         print_json(rows)
         return 0

@@ -30,6 +30,19 @@ DEFAULT_ASPECTS: tuple[float, ...] = (1, 2, 4)
 """Aspect ratios x_w / y_w."""
 
 
+def _check_rectangle(x_w: float, y_w: float, radius: float) -> None:
+    """Raise unless the rectangle's area in units of R_c^2 is a finite float > 0."""
+    x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
+    radius = positive(radius, "radius", unit="m")
+    area = (x_w / radius) * (y_w / radius)
+    if not (math.isfinite(area) and area > 0.0):
+        raise InvalidParameterError(
+            f"the rectangle {x_w!r} x {y_w!r} m has an area of {area!r} R_c^2 for R_c = "
+            f"{radius!r} m: expected a finite area > 0 in units of R_c^2 (a size or aspect too "
+            "large or too small for floating point)"
+        )
+
+
 def density_row(
     x_w: float,
     y_w: float,
@@ -69,12 +82,15 @@ def density_row(
     >>> row["n"], row["m"], row["count"], round(row["density"], 4), row["excess"] < 0.005
     (578, 667, 385526, 1.2112, True)
     """
+    _check_rectangle(x_w, y_w, radius)
     n, m = paper_counts(x_w, y_w, radius)
     count = n * m
-    area = x_w * y_w
-    disk = math.pi * radius * radius
+    # in units of R_c (every factor finite and > 0 by _check_rectangle), so that neither the
+    # area nor the count (an exact int, possibly beyond a float) has to be a float itself
+    a, b = x_w / radius, y_w / radius
     n_even = max(1, math.ceil(y_w / (SQRT3 * radius)))
     count_trimmed = (m + 1) // 2 * n + m // 2 * n_even
+    density = (n / b) * (m / a) * math.pi
     row: dict[str, Any] = {
         "x_w": x_w,
         "y_w": y_w,
@@ -82,12 +98,12 @@ def density_row(
         "n": n,
         "m": m,
         "count": count,
-        "count_eq6": 2.0 * SQRT3 / 9.0 * area / radius**2,
-        "density": count * disk / area,
+        "count_eq6": 2.0 * SQRT3 / 9.0 * a * b,
+        "density": density,
         "density_limit": DENSITY_LIMIT,
-        "excess": count * disk / area / DENSITY_LIMIT - 1.0,
+        "excess": density / DENSITY_LIMIT - 1.0,
         "count_trimmed": count_trimmed,
-        "density_trimmed": count_trimmed * disk / area,
+        "density_trimmed": ((m + 1) // 2 * n / b + m // 2 * n_even / b) / a * math.pi,
         "coverage_radius": None,
         "complete": None,
     }
@@ -139,6 +155,9 @@ def density_table(
     for name, seq in (("sizes", sizes), ("aspects", aspects)):
         if not seq or any(not (math.isfinite(float(v)) and float(v) > 0) for v in seq):
             raise InvalidParameterError(f"{name} must be non-empty and > 0, got {list(seq)}")
+    for aspect in aspects:
+        for size in sizes:
+            _check_rectangle(float(aspect) * float(size) * radius, float(size) * radius, radius)
     rows = []
     for aspect in aspects:
         for size in sorted(sizes):

@@ -3,7 +3,8 @@
 :func:`min_area_rectangle` is Step 1 of the seed paper's Sec. III-A.3 (the rectangle of
 Sec. III-A.2, reference [7]): the minimum-area rectangle enclosing a point set has one side
 collinear with an edge of the convex hull (Freeman & Shapira 1975), so it suffices to try every
-hull edge direction (rotating calipers). The scan is vectorised over hull edges.
+hull edge direction (rotating calipers). The scan is vectorised over hull edges, with memory
+linear in the number of hull vertices.
 """
 
 from __future__ import annotations
@@ -159,11 +160,38 @@ def convex_hull(points: ArrayLike) -> FloatArray:
     return pts[hull.vertices]  # scipy returns 2-D hull vertices counter-clockwise
 
 
+def _extreme(hull: FloatArray, dirs: FloatArray, sign: float) -> FloatArray:
+    """``max_k sign * <hull[k], dirs[i]>`` for every direction ``i``, in O((h + e) log h).
+
+    The vertex of a convex polygon that is extreme in direction ``d`` is the one whose normal
+    cone holds ``d``: with the outward edge normals of the CCW hull at increasing angles
+    ``phi_0 < phi_1 < ...`` (unwrapped), it is vertex ``k`` for ``phi_{k-1} < angle(d) <=
+    phi_k``, found by binary search (rotating calipers without the h x e projection matrix,
+    whose memory grew as the square of the vertex count: 3.6 GB for a 15,000-vertex circle).
+    The two neighbours of the found vertex are compared too, so rounding in the angles cannot
+    pick a vertex that is not extreme.
+    """
+    h = len(hull)
+    e = np.roll(hull, -1, axis=0) - hull
+    phi = np.unwrap(np.arctan2(e[:, 1], e[:, 0]) - np.pi / 2)  # outward normal of edge k
+    d = sign * dirs
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    ang = phi[0] + np.mod(ang - phi[0], 2 * np.pi)  # into [phi_0, phi_0 + 2 pi)
+    k = np.searchsorted(phi, ang) % h
+    best = np.full(len(d), -np.inf)
+    for shift in (-1, 0, 1):
+        idx = (k + shift) % h
+        best = np.maximum(best, np.einsum("ij,ij->i", hull[idx], d))
+    return best
+
+
 def min_area_rectangle(points_or_region: object) -> OrientedRect:
     """Minimum-area rectangle enclosing a point set or a region, by rotating calipers.
 
     One side of the optimum is collinear with a convex-hull edge, so every hull edge direction is
-    tried at once (vectorised). The result is normalised so that ``width >= height`` (the local
+    tried (vectorised); the extreme vertices along each direction are found by binary search
+    over the hull's edge normals (:func:`_extreme`), so time is O(h log h) and memory O(h) for
+    ``h`` hull vertices. The result is normalised so that ``width >= height`` (the local
     x axis runs along the longer side) and ``angle`` lies in ``(-pi/2, pi/2]``.
 
     Parameters
@@ -188,11 +216,13 @@ def min_area_rectangle(points_or_region: object) -> OrientedRect:
     lengths = np.hypot(edges[:, 0], edges[:, 1])
     ok = lengths > 0
     u = edges[ok] / lengths[ok, None]  # (e, 2) unit edge directions
-    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    pu = hull @ u.T  # (h, e) projections onto each edge direction
-    pv = hull @ v.T
-    umin, umax = pu.min(axis=0), pu.max(axis=0)
-    vmin, vmax = pv.min(axis=0), pv.max(axis=0)
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)  # inward normals (the hull is CCW)
+    starts = hull[ok]
+    umax, umin, vmax = (
+        _extreme(hull, d, sign) for d, sign in ((u, 1.0), (u, -1.0), (v, 1.0))
+    )
+    umin = -umin
+    vmin = np.einsum("ij,ij->i", starts, v)  # the edge itself is the lowest line along v
     areas = (umax - umin) * (vmax - vmin)
     best = int(np.argmin(areas))
     ub, vb = u[best], v[best]

@@ -112,7 +112,11 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
         h = k - Fraction(1, 2) + sig_t
         return h > 0 and y2 <= r2 * h * h
 
-    n = max(1, math.ceil(t + 0.5))
+    # start from the exact floor of t = sqrt(y2 / r2) (integer square root): the loops below
+    # then take at most two steps, for any size (a float start is off by up to ulp(t), which
+    # for t = 1e30 is 1e14 steps)
+    q = y2 / r2
+    n = max(1, math.isqrt(q.numerator * q.denominator) // q.denominator + 1)
     while n > 1 and covers(n - 1):
         n -= 1
     while not covers(n):

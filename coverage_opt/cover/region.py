@@ -15,7 +15,6 @@ rejected unless the caller asks for each part with ``parts="each"``.
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from collections.abc import Sequence
@@ -495,16 +494,12 @@ def _points(points: ArrayLike) -> FloatArray:
 
 # ---------------------------------------------------------------------- GeoJSON / files
 def _read_text(path: Path) -> str:
-    """The text of a region file, decoded as UTF-8 (RFC 7946, TOML 1.0; WKT is ASCII)."""
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InvalidRegionError(f"region file not found: {path}") from exc
-    except UnicodeDecodeError as exc:
-        raise InvalidRegionError(
-            f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}: "
-            f"{exc.reason}); expected a UTF-8 encoded region file"
-        ) from exc
+    """The text of a region file, decoded as UTF-8 (RFC 7946, TOML 1.0; WKT is ASCII); a
+    missing file, a directory, no permission or bytes that are not UTF-8 are
+    InvalidRegionError errors naming the file."""
+    from coverage_opt.fileio import read_text
+
+    return read_text(path, "region file", error=InvalidRegionError)
 
 
 def _polygon_from_geojson_coords(coords: Any, where: str) -> Polygon:
@@ -552,19 +547,14 @@ def _geometries(obj: Any) -> list[dict[str, Any]]:
 
 
 def _regions_from_geojson(obj: Any, parts: Parts) -> list[Region]:
+    from coverage_opt.fileio import loads_json
+
     if isinstance(obj, str | Path) and not (isinstance(obj, str) and obj.lstrip().startswith("{")):
         path = Path(obj)
         text = _read_text(path)
-        try:
-            obj = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InvalidRegionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") \
-                from exc
+        obj = loads_json(text, str(path), error=InvalidRegionError)
     elif isinstance(obj, str):
-        try:
-            obj = json.loads(obj)
-        except json.JSONDecodeError as exc:
-            raise InvalidRegionError(f"not valid GeoJSON text ({exc.msg})") from exc
+        obj = loads_json(obj, "GeoJSON text", error=InvalidRegionError)
     (geom,) = _geometries(obj)
     kind = geom.get("type")
     coords = geom.get("coordinates")
@@ -590,6 +580,8 @@ def _regions_from_toml(path: Path) -> list[Region]:
         data = tomllib.loads(_read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise InvalidRegionError(f"{path}: not valid TOML ({exc})") from exc
+    except RecursionError as exc:
+        raise InvalidRegionError(f"{path}: TOML nested too deeply to read") from exc
     section = data.get("region")
     if not isinstance(section, dict) or "polygon" not in section:
         raise InvalidRegionError(
@@ -625,8 +617,6 @@ def load_regions(path: str | Path, parts: Parts = "single") -> list[Region]:
     if parts not in ("single", "each"):
         raise InvalidRegionError(f"parts must be 'single' or 'each', got {parts!r}")
     path = Path(path)
-    if not path.is_file():
-        raise InvalidRegionError(f"region file not found: {path}")
     suffix = path.suffix.lower()
     if suffix in (".geojson", ".json"):
         return _regions_from_geojson(path, parts)

@@ -112,3 +112,52 @@ def test_frame_maps_in_blocks_are_bit_identical_to_one_product() -> None:
     np.testing.assert_array_equal(rect.to_world(pts), pts @ rect.rotation.T + rect.origin)
     np.testing.assert_array_equal(rect.to_local(pts), (pts - rect.origin) @ rect.rotation)
     np.testing.assert_array_equal(rect.to_world(pts[:5]), pts[:5] @ rect.rotation.T + rect.origin)
+
+
+def _all_edges_area(points: np.ndarray) -> float:
+    """The previous implementation: every hull vertex projected on every edge direction (an
+    h x e matrix; the reference of the O(h) search)."""
+    hull = convex_hull(points)
+    edges = np.roll(hull, -1, axis=0) - hull
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    u = edges[lengths > 0] / lengths[lengths > 0, None]
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    pu, pv = hull @ u.T, hull @ v.T
+    return float(np.min(np.ptp(pu, axis=0) * np.ptp(pv, axis=0)))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 60), st.sampled_from(["grid", "ring", "blob"]))
+def test_extreme_vertex_search_matches_the_all_edges_matrix(seed: int, k: int, kind: str) -> None:
+    # grid points: many collinear hull points and exact ties; rings: nearly equal edge angles
+    rng = np.random.default_rng(seed)
+    if kind == "grid":
+        pts = rng.integers(-3, 4, size=(k, 2)).astype(float)
+    elif kind == "ring":
+        a = rng.uniform(0.0, 2 * np.pi, k)
+        pts = np.c_[np.cos(a), np.sin(a)] * [rng.uniform(1.0, 5.0), 1.0]
+    else:
+        pts = rng.normal(size=(k, 2)) * rng.uniform(0.01, 100.0)
+    try:
+        expected = _all_edges_area(pts)
+    except InvalidRegionError:
+        return
+    assert min_area_rectangle(pts).area == pytest.approx(expected, rel=1e-12)
+
+
+def test_memory_is_linear_in_the_vertex_count() -> None:
+    # issue 16: a valid 15,000-vertex circle needed 3.6 GB (hull x edges matrix); 50,000
+    # vertices would need 40 GB. Linear memory: a few hundred bytes per vertex.
+    import tracemalloc
+
+    n = 50_000
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    pts = np.c_[np.cos(a), np.sin(a)] * 100.0
+    tracemalloc.start()
+    try:
+        r = min_area_rectangle(pts)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert r.area == pytest.approx(200.0**2, rel=1e-6)
+    assert peak < 1000 * n, f"peak {peak / 1e6:.1f} MB for {n} vertices"
