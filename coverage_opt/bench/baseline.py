@@ -176,22 +176,22 @@ def load_baseline(path: str | Path | None = None) -> dict:
         except (OSError, FileNotFoundError) as exc:
             raise ScenarioError(f"{where} not found: {exc}") from exc
     else:
+        from coverage_opt.fileio import read_text
+
         where = str(path)
-        try:
-            text = Path(path).read_text()
-        except OSError as exc:
-            raise ScenarioError(f"cannot read baseline {where}: {exc}") from exc
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{where} is not valid JSON: {exc}") from exc
+        text = read_text(path, "baseline", error=ScenarioError)
+    from coverage_opt.fileio import loads_json
+
+    doc = loads_json(text, where, error=ScenarioError)
     return _validate(doc, where)
 
 
 def save_baseline(doc: Mapping[str, Any], path: str | Path) -> None:
     """Write a baseline document (validated first) as indented JSON."""
+    from coverage_opt.fileio import write_text
+
     _validate(dict(doc), str(path))
-    Path(path).write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
+    write_text(path, json.dumps(doc, indent=2, sort_keys=True) + "\n", "baseline")
 
 
 def check_ratios(

@@ -69,8 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--max-disks",
-        type=float,
-        help="scaling suite: largest decade of disk counts (e.g. 1e6)",
+        help="scaling suite: largest decade of disk counts (e.g. 1e6; at most the cover's "
+        "MAX_LATTICE_POINTS = 1e7)",
     )
     p.add_argument(
         "--profile-hotspots",
@@ -80,17 +80,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+_DOC_FIELDS = {"profile": str, "machine": dict, "suites": dict, "ratios": dict}
+
+
 def _load_results(path: Path) -> dict:
     from coverage_opt.bench.run import SCHEMA
     from coverage_opt.errors import ScenarioError
+    from coverage_opt.fileio import read_json
 
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ScenarioError(f"cannot read bench results {path}: {exc}") from exc
+    doc = read_json(path, "bench results", error=ScenarioError)
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         raise ScenarioError(f"{path} is not a bench result file (expected schema {SCHEMA!r})")
+    for key, kind in _DOC_FIELDS.items():
+        if not isinstance(doc.get(key), kind):
+            raise ScenarioError(
+                f"{path}: field {key!r} must be a JSON {'object' if kind is dict else 'string'}"
+            )
     return doc
+
+
+def _bad_results(exc: Exception) -> Exception:
+    """A result document whose inner fields have the wrong type or shape: bad input."""
+    from coverage_opt.errors import ScenarioError
+
+    return ScenarioError(
+        "the bench results do not have the fields expected "
+        f"({type(exc).__name__}: {' '.join(str(exc).split())[:200]})"
+    )
 
 
 def _summary(doc: dict) -> str:
@@ -100,25 +116,56 @@ def _summary(doc: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from coverage_opt.errors import CoverageOptError
+
+    try:
+        return _run(args)
+    except CoverageOptError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        if args.results is None:  # our own fresh results: not an input problem
+            raise
+        raise _bad_results(exc) from exc
+
+
+def _run(args: argparse.Namespace) -> int:
     from coverage_opt.bench import baseline as bl
     from coverage_opt.bench.run import SUITES, run_suites
+    from coverage_opt.cover.lattice import MAX_LATTICE_POINTS
+    from coverage_opt.fileio import check_outputs, prepare_dir, write_text
     from coverage_opt.jsonable import to_jsonable
+    from coverage_opt.validate import at_most, integer_at_least
 
+    inputs = [*(args.results or ()), args.baseline]
     if args.results is not None:
         from coverage_opt.bench.run import merge_documents
 
         doc = merge_documents([_load_results(path) for path in args.results])
         if len(args.results) > 1:
-            args.out.mkdir(parents=True, exist_ok=True)
             path = args.out / f"bench-{doc['profile']}.json"
-            path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+            check_outputs({"merged results": path}, inputs)
+            prepare_dir(args.out, "--out")
+            write_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n", "--out")
             print(f"wrote {path} (merged {len(args.results)} files)", file=sys.stderr)
     else:
         options: dict[str, dict] = {}
         if args.max_disks is not None:
-            options.setdefault("scaling", {})["max_disks"] = int(args.max_disks)
+            max_disks = integer_at_least(args.max_disks, "--max-disks", 1, text=True)
+            at_most(
+                max_disks, MAX_LATTICE_POINTS, f"--max-disks {args.max_disks}",
+                limit_name=f"MAX_LATTICE_POINTS = {MAX_LATTICE_POINTS:g} of the cover stage",
+            )
+            options.setdefault("scaling", {})["max_disks"] = max_disks
         if args.profile_hotspots:
             options.setdefault("scaling", {})["hotspots"] = True
+        name = (
+            f"bench-{args.profile}.json"
+            if args.suite is None
+            else (f"bench-{args.profile}-{'-'.join(args.suite)}.json")
+        )
+        path = args.out / name
+        check_outputs({"results": path}, inputs)  # before the suites run, not after
+        prepare_dir(args.out, "--out")
         doc = run_suites(
             args.suite or SUITES,
             profile=args.profile,
@@ -126,14 +173,7 @@ def run(args: argparse.Namespace) -> int:
             progress=lambda msg: print(msg, file=sys.stderr, flush=True),
         )
         doc = to_jsonable(doc)
-        args.out.mkdir(parents=True, exist_ok=True)
-        name = (
-            f"bench-{args.profile}.json"
-            if args.suite is None
-            else (f"bench-{args.profile}-{'-'.join(args.suite)}.json")
-        )
-        path = args.out / name
-        path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        write_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n", "--out")
         print(f"wrote {path}", file=sys.stderr)
 
     if args.json:

@@ -9,9 +9,11 @@ from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.errors import InvalidParameterError, ScenarioError
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.experiments.records import COMPARE_RECORDS, RecordsWriter
+from coverage_opt.fileio import check_outputs, prepare_dir, write_text
 from coverage_opt.jsonable import to_jsonable
-from coverage_opt.validate import integer_at_least
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run", "read_records"]
 
@@ -37,31 +39,20 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--solvers", default=None, metavar="A,B", help="subset of the suite's solvers")
-    p.add_argument(
-        "--limit", type=int, default=None, metavar="N", help="run only the first N cases"
-    )
-    p.add_argument("--dt", type=float, default=0.05, help="executed-trajectory sample period [s]")
+    p.add_argument("--limit", default=None, metavar="N", help="run only the first N cases")
+    p.add_argument("--dt", default="0.05", help="executed-trajectory sample period [s]")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """Records of a JSON-lines file (a torn last line from an interrupted run is ignored)."""
-    p = Path(path)
-    if not p.exists():
-        return []
-    out = []
-    lines = p.read_text(encoding="utf-8").splitlines()
-    for k, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError as exc:
-            if k == len(lines) - 1:
-                break
-            raise ScenarioError(f"{p}:{k + 1}: not a JSON record ({exc.msg})") from exc
-    return out
+    """Records of a comparison records file (the runner's reader: a torn last line from an
+    interrupted run is ignored, any other bad line is a
+    :class:`~coverage_opt.experiments.records.RecordsError`)."""
+    from coverage_opt.experiments.records import COMPARE_RECORDS
+    from coverage_opt.experiments.records import read_records as read
+
+    return read(path, COMPARE_RECORDS)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -84,22 +75,22 @@ def run(args: argparse.Namespace) -> int:
                 f"--solvers: {bad} not in the suite's solvers {list(suite.solvers)}"
             )
     if args.limit is not None:
-        limit = integer_at_least(args.limit, "--limit", 0)
+        limit = integer_at_least(args.limit, "--limit", 0, text=True)
         suite = type(suite)(suite.name, suite.solvers, suite.cases[:limit], suite.source)
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameterError(f"--out {str(out)!r}: cannot create ({exc.strerror})") from exc
+    dt = positive(args.dt, "--dt", unit="s", text=True)
+    out = prepare_dir(args.out, "--out")
     path = out / RECORDS
-    existing = read_records(path)
-    done = {(r["scenario"], r["solver"]) for r in existing}
+    outputs = {"records": path, "summary": out / SUMMARY_JSON, "summary text": out / SUMMARY_TXT}
+    check_outputs(outputs, [suite.source, *(c.scenario.source for c in suite.cases)])
+    names = {c.name for c in suite.cases}
     total = len(suite.cases) * len(solvers)
-    count = len([k for k in done if k[1] in solvers and k[0] in {c.name for c in suite.cases}])
-    with path.open("a", encoding="utf-8") as fh:
-        for rec in iter_records(suite, solvers=solvers, done=done, dt=args.dt):
-            fh.write(json.dumps(to_jsonable(rec), allow_nan=False) + "\n")
-            fh.flush()
+    # the runner's records file: locked, a torn tail cut off before appending, any other bad
+    # line an error (never appended onto, never truncated)
+    with RecordsWriter.open(path, COMPARE_RECORDS) as writer:
+        done = {(r["scenario"], r["solver"]) for r in writer.records}
+        count = len([k for k in done if k[1] in solvers and k[0] in names])
+        for rec in iter_records(suite, solvers=solvers, done=done, dt=dt):
+            writer.append(rec)
             count += 1
             if not args.quiet:
                 print(
@@ -109,7 +100,6 @@ def run(args: argparse.Namespace) -> int:
                     file=sys.stderr,
                     flush=True,
                 )
-    names = {c.name for c in suite.cases}
     records = [r for r in read_records(path) if r["scenario"] in names and r["solver"] in solvers]
     summary = summarize(records)
     summary["suite"] = suite.name
@@ -117,11 +107,12 @@ def run(args: argparse.Namespace) -> int:
     summary["solvers_run"] = list(solvers)
     summary["commit"] = git_commit()
     summary["environment"] = environment()
-    (out / SUMMARY_JSON).write_text(
-        json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    write_text(
+        out / SUMMARY_JSON, json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n",
+        "summary",
     )
     table = format_summary(summary)
-    (out / SUMMARY_TXT).write_text(table + "\n", encoding="utf-8")
+    write_text(out / SUMMARY_TXT, table + "\n", "summary text")
     if args.json:
         print_json(summary)
     else:

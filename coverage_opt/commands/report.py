@@ -36,7 +36,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--experiment", default=None, help="experiment TOML to report on instead of the default"
     )
     p.add_argument(
-        "--jobs", type=int, default=0, help="worker processes (default 0 = all usable CPUs)"
+        "--jobs", default="0", help="worker processes (default 0 = all usable CPUs)"
+    )
+    p.add_argument(
+        "--max-total", default=None, metavar="N",
+        help="largest number of runs the experiment may define (default 100000)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the report manifest as JSON")
@@ -44,22 +48,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.records import records_path
     from coverage_opt.experiments.report import build_report
     from coverage_opt.experiments.runner import run_experiment, summary_line
-    from coverage_opt.experiments.spec import load_experiment
+    from coverage_opt.experiments.spec import MAX_RUNS, load_experiment
+    from coverage_opt.fileio import check_outputs, prepare_dir
+    from coverage_opt.validate import integer_at_least
 
     t0 = time.perf_counter()
+    jobs = integer_at_least(args.jobs, "--jobs", 0, text=True, note="0: all usable CPUs")
+    max_total = (
+        MAX_RUNS if args.max_total is None
+        else integer_at_least(args.max_total, "--max-total", 1, text=True)
+    )
     spec = args.experiment or (DEFAULT_QUICK if args.quick else DEFAULT_FULL)
-    experiment = load_experiment(spec)
-    out = Path(args.out)
+    experiment = load_experiment(spec, max_total=max_total)
+    out = prepare_dir(args.out, "--out")
     rec_dir = out / "records"
+    check_outputs(
+        {"report": out / "report.pdf", "manifest": out / "report.json"}, experiment.sources
+    )
     status = 0
     if not args.rebuild_only:
-        summary = run_experiment(experiment, rec_dir, jobs=args.jobs, progress=not args.no_progress)
+        summary = run_experiment(experiment, rec_dir, jobs=jobs, progress=not args.no_progress)
         print(summary_line(summary), file=sys.stderr)
         for run_id, error in summary.failures:
             print(f"failed: {run_id}: {error}", file=sys.stderr)

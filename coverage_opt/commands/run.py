@@ -21,9 +21,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file", help="experiment or scenario TOML file (or builtin:NAME)")
     p.add_argument("--out", default="reports/runs", help="output folder (default: reports/runs)")
     p.add_argument(
-        "--jobs", type=int, default=1, help="worker processes (default 1; 0 = all usable CPUs)"
+        "--jobs", default="1", help="worker processes (default 1; 0 = all usable CPUs)"
     )
-    p.add_argument("--max-runs", type=int, default=None, help="stop after N new runs")
+    p.add_argument("--max-runs", default=None, help="stop after N new runs")
+    p.add_argument(
+        "--max-total", default=None, metavar="N",
+        help="largest number of runs the experiment may define (default 100000: a larger sweep "
+        "is refused before anything runs)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the run summary as JSON")
     p.set_defaults(func=run)
@@ -32,13 +37,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.runner import run_experiment, summary_line
+    from coverage_opt.experiments.spec import MAX_RUNS
+    from coverage_opt.validate import integer_at_least
 
+    jobs = integer_at_least(args.jobs, "--jobs", 0, text=True, note="0: all usable CPUs")
+    max_runs = None
+    if args.max_runs is not None:
+        max_runs = integer_at_least(args.max_runs, "--max-runs", 0, text=True)
+    max_total = (
+        MAX_RUNS if args.max_total is None
+        else integer_at_least(args.max_total, "--max-total", 1, text=True)
+    )
     summary = run_experiment(
         args.file,
         args.out,
-        jobs=args.jobs,
+        jobs=jobs,
         progress=not args.no_progress,
-        max_runs=args.max_runs,
+        max_runs=max_runs,
+        max_total=max_total,
     )
     if args.json:
         print_json(

@@ -27,7 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="override the scenario's planner.solver",
     )
-    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--seed", default=None, help="override the scenario's seed (integer >= 0)")
     p.add_argument(
         "--json",
         dest="json_out",
@@ -40,17 +40,44 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _region_file(scenario: object) -> Path | None:
+    """The GeoJSON region file a patrol scenario reads (an input too), if any."""
+    spec = getattr(scenario, "region", None)
+    if spec is None or spec.geojson is None:
+        return None
+    gpath = Path(spec.geojson)
+    source = getattr(scenario, "source", None)
+    return gpath if gpath.is_absolute() or not source else Path(source).parent / gpath
+
+
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.paths import resolve_path
+    from coverage_opt.fileio import check_outputs, prepare_output, write_text
     from coverage_opt.jsonable import to_jsonable
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
     from coverage_opt.sim.simulation import patrol_config, simulate
+    from coverage_opt.validate import seed as validate_seed
 
     path = resolve_path(args.scenario, None)
-    config = patrol_config(load_scenario(path))
-    result = simulate(config, solver=args.solver, seed=args.seed)
+    seed = None if args.seed is None else validate_seed(args.seed, "--seed", text=True)
+    scenario = load_scenario(path)
+    outputs: dict[str, Path] = {}
+    if args.json_out not in (None, "-"):
+        out = Path(args.json_out)
+        outputs = {
+            "--json": out,
+            "--csv": Path(args.csv) if args.csv else out.with_suffix(".csv"),
+            "--geojson": Path(args.geojson) if args.geojson else out.with_suffix(".geojson"),
+        }
+        # before the run: an output over an input (the scenario, its region file) or in a
+        # folder that cannot be made is refused without simulating anything
+        check_outputs(outputs, [path, _region_file(scenario)])
+        for name, target in outputs.items():
+            prepare_output(target, name)
+    config = patrol_config(scenario)
+    result = simulate(config, solver=args.solver, seed=seed)
     doc = run_to_dict(result)
     if args.json_out in (None, "-"):
         if args.json_out == "-":
@@ -58,15 +85,10 @@ def run(args: argparse.Namespace) -> int:
         else:
             print_json(result.metrics)
         return 0
-    out = Path(args.json_out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w") as fh:
-        json.dump(to_jsonable(doc), fh, allow_nan=False)
-    csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
-    csv_path.write_text(trajectory_csv(doc))
-    geo_path = Path(args.geojson) if args.geojson else out.with_suffix(".geojson")
-    with open(geo_path, "w") as fh:
-        json.dump(to_jsonable(run_geojson(doc)), fh)
+    out, csv_path, geo_path = outputs["--json"], outputs["--csv"], outputs["--geojson"]
+    write_text(out, json.dumps(to_jsonable(doc), allow_nan=False), "--json")
+    write_text(csv_path, trajectory_csv(doc), "--csv")
+    write_text(geo_path, json.dumps(to_jsonable(run_geojson(doc)), allow_nan=False), "--geojson")
     m = result.metrics
     print(
         f"{config.name}: {m['collisions']} collisions, min clearance "

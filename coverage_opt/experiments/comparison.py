@@ -34,7 +34,6 @@ import functools
 import math
 import platform
 import time
-import tomllib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -117,9 +116,12 @@ class ComparisonSuite:
     source: str | None = None
 
 
+MAX_GENERATED_CASES = 100_000
+"""Largest ``generate.count`` of a suite (checked before any case is drawn)."""
+
 _GENERATE_SCHEMA = {
     "seed": Integer(ge=0),
-    "count": Integer(ge=0),
+    "count": Integer(ge=0, le=MAX_GENERATED_CASES),
 }
 
 
@@ -155,7 +157,7 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
     if not isinstance(solvers, list) or not solvers:
         raise ScenarioError(f"solvers: expected a non-empty array of names, got {solvers!r}")
     for s in solvers:
-        if s not in REGISTRY:
+        if not isinstance(s, str) or s not in REGISTRY:
             raise ScenarioError(f"solvers: unknown solver {s!r}; valid: {', '.join(REGISTRY)}")
     robot = validate_table(data.get("robot", {}), ROBOT_SCHEMA, "robot")
     planner = validate_table(data.get("planner", {}), PLANNER_SCHEMA, "planner")
@@ -200,15 +202,10 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
 
 def load_suite(path: str | Path) -> ComparisonSuite:
     """Read a suite file (see :func:`parse_suite`); relative case files resolve beside it."""
+    from coverage_opt.fileio import read_toml
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read suite file {str(p)!r}: {exc.strerror}") from exc
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{p}: invalid TOML: {exc}") from exc
+    data = read_toml(p, "suite file", error=ScenarioError)
     try:
         return parse_suite(data, base=p.parent, source=str(p))
     except ScenarioError as exc:

@@ -99,11 +99,13 @@ class ReportContext:
         if not rel:
             return None
         if rel not in self._cache:
+            from coverage_opt.experiments.records import RecordsError
+            from coverage_opt.fileio import read_json
+
             path = self.base_dir / rel
             if not path.is_file():
                 return None
-            with open(path) as fh:
-                self._cache[rel] = json.load(fh)
+            self._cache[rel] = read_json(path, "artifact", error=RecordsError)
         return self._cache[rel]
 
 
@@ -291,8 +293,8 @@ def build_report(
     """
     from matplotlib.backends.backend_pdf import PdfPages
 
-    from coverage_opt.errors import InvalidParameterError
-    from coverage_opt.experiments.records import read_records
+    from coverage_opt.errors import CoverageOptError, InvalidParameterError
+    from coverage_opt.experiments.records import RecordsError, read_records
 
     t0 = time.perf_counter()
     records_file = Path(records_file)
@@ -310,7 +312,16 @@ def build_report(
     built_pages: list[tuple[str, str, list[Any]]] = []
     omitted: list[str] = []
     for key, title, builder in sections():
-        figs = builder(ctx)
+        try:
+            figs = builder(ctx)
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            if isinstance(exc, CoverageOptError):
+                raise
+            # records are input: a field of the wrong type or shape is a records error
+            raise RecordsError(
+                f"{records_file}: the records of section {key!r} do not have the fields it "
+                f"needs ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})"
+            ) from exc
         if figs:
             built_pages.append((key, title, figs))
         else:

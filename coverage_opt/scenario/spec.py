@@ -65,9 +65,13 @@ from coverage_opt.scenario.schema import (
     validate_table,
 )
 from coverage_opt.trajectory.obstacles import Obstacle
+from coverage_opt.trajectory.problem import MAX_PROBLEM_ENTRIES
+from coverage_opt.trajectory.solvers import SOLVER_NAMES
 from coverage_opt.types import Pose
 
 __all__ = [
+    "MAX_PLANNER_SAMPLES",
+    "MAX_RANDOM_OBSTACLES",
     "Section",
     "SECTIONS",
     "ROBOT_SCHEMA",
@@ -125,13 +129,21 @@ SEGMENT_SCHEMA: dict[str, Any] = {
 }
 """``[segment]``: one leg between two guide-point poses."""
 
+MAX_PLANNER_SAMPLES = 100_000
+"""Largest ``planner.samples`` (constraint samples per plan; every re-plan allocates arrays of
+samples x obstacles)."""
+
+MAX_RANDOM_OBSTACLES = 10_000
+"""Largest ``obstacles.random.count``."""
+
 PLANNER_SCHEMA: dict[str, Any] = {
     "index": String("length", choices=tuple(INDEX_ORDER)),
     "sample_period": Number(0.5, gt=0.0, unit="[s]"),
-    "samples": Integer(200, ge=2),
-    "solver": String("interval"),
+    "samples": Integer(200, ge=3, le=MAX_PLANNER_SAMPLES),
+    "solver": String("interval", choices=SOLVER_NAMES),
 }
-"""``[planner]``: performance index, re-planning period ``Ts``, constraint samples, solver."""
+"""``[planner]``: performance index, re-planning period ``Ts``, constraint samples (at most
+:data:`MAX_PLANNER_SAMPLES`), solver (a name of the solver registry)."""
 
 OBSTACLE_SCHEMA: dict[str, Any] = {
     "center": Vector(2, names=("x [m]", "y [m]")),
@@ -156,7 +168,7 @@ class PlannerSettings:
     samples : int
         Constraint samples per plan.
     solver : str
-        Name of the a6 solver (validated by the solver registry, not here).
+        Name of the a6 solver (one of :data:`coverage_opt.trajectory.solvers.SOLVER_NAMES`).
     """
 
     index: str = "length"
@@ -276,13 +288,13 @@ SIMULATION_SCHEMA: dict[str, Any] = {
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 
 RANDOM_OBSTACLES_SCHEMA: dict[str, Any] = {
-    "count": Integer(ge=0),
+    "count": Integer(ge=0, le=MAX_RANDOM_OBSTACLES),
     "radius": Vector(2, (0.3, 0.8), names=("min [m]", "max [m]")),
     "speed": Vector(2, (0.0, 0.5), names=("min [m/s]", "max [m/s]")),
     "mean_change": Number(10.0, gt=0.0, unit="[s]"),
     "margin": Number(5.0, ge=0.0, unit="[m]"),
     "clear_start": Number(2.0, ge=0.0, unit="[m]"),
-    "seed": Integer(0),
+    "seed": Integer(0, ge=0),
 }
 """``[obstacles.random]``: seeded random movers
 (:class:`coverage_opt.sim.world.RandomObstacleSpec`)."""
@@ -521,6 +533,15 @@ def scenario_from_dict(
     kwargs: dict[str, Any] = {"name": default_name, "source": source}
     for key, section in SECTIONS.items():
         kwargs.update(section.build(values[key], key))
+    samples = kwargs["planner"].samples
+    movers = len(kwargs.get("obstacles", ())) + int(
+        (kwargs.get("random_obstacles") or {}).get("count", 0)
+    )
+    if movers * samples > MAX_PROBLEM_ENTRIES:  # every re-plan allocates obstacles x samples
+        raise ScenarioError(
+            f"{movers} obstacles x planner.samples = {samples} exceeds the limit "
+            f"MAX_PROBLEM_ENTRIES = {MAX_PROBLEM_ENTRIES:g} of one planning problem"
+        )
     if kwargs.get("region") is not None:
         if kwargs.get("segment") is not None:
             raise ScenarioError("a patrol scenario ([region]) cannot also have a [segment] table")
@@ -544,6 +565,8 @@ def parse_scenario(
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: invalid TOML: {exc}") from exc
+    except RecursionError as exc:
+        raise ScenarioError(f"{where}: TOML nested too deeply to read") from exc
     return scenario_from_dict(data, default_name=default_name, source=source)
 
 
@@ -555,13 +578,10 @@ def load_scenario(path: str | Path) -> Scenario:
     ScenarioError
         If the file cannot be read, is not valid TOML, or is not a valid scenario.
     """
+    from coverage_opt.fileio import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario file {str(p)!r}: {exc.strerror}") from exc
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"scenario file {str(p)!r} is not UTF-8 text") from exc
+    text = read_text(p, "scenario file", error=ScenarioError)
     try:
         return parse_scenario(text, default_name=p.stem, source=str(p))
     except ScenarioError as exc:

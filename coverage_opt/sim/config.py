@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.errors import InvalidParameterError, LimitError
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import Pose
@@ -25,7 +25,11 @@ if TYPE_CHECKING:
     from coverage_opt.cover.modes import Mode
     from coverage_opt.patrol.common import PatrolMode
 
-__all__ = ["SimulationOptions", "PatrolConfig"]
+__all__ = ["SimulationOptions", "PatrolConfig", "MAX_SIMULATION_SAMPLES"]
+
+MAX_SIMULATION_SAMPLES = 20_000_000
+"""Largest ``max_time / dt``: the executed trajectory of a run that uses all of ``max_time``
+(each sample holds a state and inputs, ~100 bytes with the records)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +89,13 @@ class SimulationOptions:
         if self.max_revisits < 0:
             raise InvalidParameterError(
                 f"simulation.max_revisits must be >= 0, got {self.max_revisits}"
+            )
+        samples = self.max_time / self.dt  # checked before any trajectory is allocated
+        if samples > MAX_SIMULATION_SAMPLES:
+            raise LimitError(
+                f"simulation.max_time / simulation.dt = {samples:.3g} trajectory samples exceeds "
+                f"the limit MAX_SIMULATION_SAMPLES = {MAX_SIMULATION_SAMPLES:g} (use a larger dt "
+                "or a shorter max_time)"
             )
 
 

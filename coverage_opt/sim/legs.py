@@ -380,6 +380,7 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             max_delay=req.max_delay,
             region=config.region,
             mirrored=req.mirrored,
+            t_limit=opts.max_time,  # max_time holds inside a leg too, not only between legs
         )
         return LegRun(
             t=np.asarray(out["t"], dtype=float),

@@ -314,6 +314,17 @@ def patrol_config(scenario: Any) -> PatrolConfig:
         options = SimulationOptions(**scenario.simulation)
     except CoverageOptError as exc:
         raise ScenarioError(f"simulation: {exc}") from exc
+    if scenario.start is not None:  # a start the robot cannot leave within max_time
+        import shapely
+
+        far = float(region.polygon.distance(shapely.Point(scenario.start.x, scenario.start.y)))
+        reach = options.max_time * scenario.vehicle.speed
+        if not far <= reach:
+            raise ScenarioError(
+                f"robot.start is {far:.6g} m from the region: at robot.speed = "
+                f"{scenario.vehicle.speed:g} m/s it cannot reach it within simulation.max_time = "
+                f"{options.max_time:g} s ({reach:.6g} m)"
+            )
     planner = scenario.planner
     return PatrolConfig(
         name=scenario.name,

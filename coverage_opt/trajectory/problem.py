@@ -88,7 +88,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.errors import InvalidParameterError, LimitError
 from coverage_opt.motion.chained import INDEX_ORDER, Index, PolynomialFamily
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.types import FloatArray
@@ -102,7 +102,11 @@ __all__ = [
     "GRAZE_TOL",
     "ANGULAR_MIN_SWEEP",
     "INHERITED_DEFICIT",
+    "MAX_PROBLEM_ENTRIES",
 ]
+
+MAX_PROBLEM_ENTRIES = 20_000_000
+"""Largest obstacles x clearance samples of one problem (each entry is a few float rows)."""
 
 STEER_TAPER = 0.05
 """Fraction of the remaining leg (in ``s``) over which the steering guard grows from 0."""
@@ -554,6 +558,11 @@ def build_problem(
     if not (math.isfinite(max_heading) and 0.0 < max_heading < 0.5 * math.pi):
         raise InvalidParameterError(f"max_heading must lie in (0, pi/2) [rad], got {max_heading!r}")
     obs = tuple(obstacles)
+    if len(obs) * n_samples > MAX_PROBLEM_ENTRIES:  # before any (obstacle, sample) array
+        raise LimitError(
+            f"{len(obs)} obstacles x {n_samples} samples exceeds the limit MAX_PROBLEM_ENTRIES = "
+            f"{MAX_PROBLEM_ENTRIES:g} (fewer samples or fewer obstacles)"
+        )
     for k, o in enumerate(obs):
         if not isinstance(o, MeasuredObstacle):
             raise InvalidParameterError(

@@ -74,7 +74,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.errors import CoverageOptError, InvalidParameterError, SingularityError
+from coverage_opt.errors import (
+    CoverageOptError,
+    InvalidParameterError,
+    LimitError,
+    SingularityError,
+)
 from coverage_opt.motion.chained import Index
 from coverage_opt.motion.frame import LegFrame, wrap_angle
 from coverage_opt.motion.integrate import integrate_inputs
@@ -99,9 +104,14 @@ __all__ = [
     "run_replanning",
     "execute_leg",
     "HOLD_CLEARANCE",
+    "MAX_LEG_SAMPLES",
 ]
 
 _EPS_T = 1e-9
+
+MAX_LEG_SAMPLES = 2_000_000
+"""Largest number of executed-trajectory samples one leg may produce (its duration plus the
+delay cap, divided by ``dt``), checked before the leg starts."""
 
 HOLD_CLEARANCE = 1e-6
 """Smallest predicted clearance [m] for which holding counts as safe: a hold predicted to end
@@ -137,6 +147,7 @@ def run_replanning(
     escape_horizon: int = 4,
     region: Any = None,
     mirrored: bool = False,
+    t_limit: float | None = None,
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -190,6 +201,10 @@ def run_replanning(
         The states are those of the mirrored car of a reverse leg
         (:func:`coverage_opt.sim.legs.mirror_states`): the fallbacks' own clearance predictions
         (hold, escape) put the body disk on the real robot's guide point.
+    t_limit : float, optional
+        Absolute time [s] at which the leg stops, arrived or not (the simulation's
+        ``max_time``): the loop ends at the first step boundary at or after it (at most one
+        ``sample_period`` later) with an ``abort`` fallback ``"time limit"``.
 
     Returns
     -------
@@ -225,6 +240,15 @@ def run_replanning(
     frame0 = frame
     t_planned = plan0.t_arrival
     cap = (t_planned - plan0.t_start) if max_delay is None else float(max_delay)
+    if t_limit is not None:
+        t_limit = float(t_limit)
+    horizon = min(t_planned + cap, t_limit if t_limit is not None else math.inf) - plan0.t_start
+    if horizon / dt > MAX_LEG_SAMPLES:  # before the first step allocates its samples
+        raise LimitError(
+            f"dt = {dt:g} s gives up to {horizon / dt:.3g} samples over the leg (duration and "
+            f"delay cap {horizon:.6g} s), more than MAX_LEG_SAMPLES = {MAX_LEG_SAMPLES}; use a "
+            "larger dt"
+        )
     t_end = t_planned
     t = plan0.t_start
     q = plan0.start_state
@@ -332,6 +356,12 @@ def run_replanning(
         return plan, problem, res, check, record
 
     while t_end - t > _EPS_T:
+        if t_limit is not None and t >= t_limit - _EPS_T:
+            fallbacks.append(
+                FallbackRecord(t, "abort", t_end, False, f"time limit {t_limit:g} s reached")
+            )
+            arrived = False
+            break
         step_end = min(t + sample_period, t_end)
         if t_end - step_end < 1e-6:
             step_end = t_end
@@ -339,6 +369,8 @@ def run_replanning(
         chart_error: str | None = None
         try:
             plan, problem, res, check, rec = attempt(t, t_end, "plan")
+        except LimitError:  # a size limit (obstacles x samples) is bad input, not a chart exit
+            raise
         except (SingularityError, InvalidParameterError) as exc:
             # the state left the leg frame's chart (after an escape): a new frame from here
             reason = " ".join(str(exc).split())
@@ -658,7 +690,7 @@ def execute_leg(
 
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
-    ``escape``, ``escape_horizon``, ``region``, ``mirrored``) for
+    ``escape``, ``escape_horizon``, ``region``, ``mirrored``, ``t_limit``) for
     executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 
     Returns

@@ -109,9 +109,14 @@ def test_defaults_fill_absent_tables_and_keys() -> None:
             "[planner]\nindex = 'energy'",
             "planner.index: expected one of 'length', 'curvature', got 'energy'",
         ),
-        ("[planner]\nsamples = 20.0", "planner.samples: expected an integer >= 2, got 20.0"),
-        ("[planner]\nsamples = 1", "planner.samples: expected an integer >= 2, got 1"),
-        ("[planner]\nsolver = ''", "planner.solver: expected a non-empty string"),
+        ("[planner]\nsamples = 20.0", "planner.samples: expected an integer >= 3 and <= 100000"),
+        ("[planner]\nsamples = 2", "planner.samples: expected an integer >= 3 and <= 100000, got"),
+        (
+            "[planner]\nsamples = 100001",
+            "planner.samples: expected an integer >= 3 and <= 100000, got 100001",
+        ),
+        ("[planner]\nsolver = ''", "planner.solver: expected one of 'interval', 'ipopt', 'socp'"),
+        ("[planner]\nsolver = 'foo'", "planner.solver: expected one of 'interval', 'ipopt'"),
         ("name = 5", "name: expected a non-empty string, got 5"),
         ("[[obstacles]]\ncenter = [1, 2]", "obstacles[0].radius: missing required key"),
         (
