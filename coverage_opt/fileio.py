@@ -243,7 +243,9 @@ def prepare_dir(path: str | os.PathLike[str], what: str) -> Path:
 
 
 def _tmp_name(p: Path) -> Path:
-    return p.with_name(f".{p.name}.tmp{os.getpid()}")
+    """``dir/.name.tmpPID.ext``: hidden, per process, and with the target's extension (writers
+    such as Pillow choose the format from it)."""
+    return p.with_name(f".{p.stem}.tmp{os.getpid()}{p.suffix}")
 
 
 @contextlib.contextmanager

@@ -63,13 +63,102 @@ def load_run_document(path: str) -> dict:
         raise InvalidParameterError(
             f"{path} is not a run document (expected the JSON of `coverage-opt simulate --json`)"
         )
+    check_run_document(doc, path)
     return doc
+
+
+def check_run_document(doc: dict, where: str) -> None:
+    """Check the fields of a run document that the animation reads (types, shapes, values).
+
+    A document that passes draws without a data error; one that does not is an
+    :class:`~coverage_opt.errors.InvalidParameterError` naming the field.
+    """
+    import numpy as np
+
+    from coverage_opt.errors import CoverageOptError, InvalidParameterError
+
+    def bad(field: str, expected: str) -> InvalidParameterError:
+        return InvalidParameterError(f"{where}: run document field {field} must be {expected}")
+
+    def numbers(value: object, field: str, shape: str = "a list of numbers") -> np.ndarray:
+        if not isinstance(value, list) or any(isinstance(v, bool | str | dict) for v in value):
+            raise bad(field, shape)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise bad(field, shape) from exc
+        if not np.all(np.isfinite(arr)):
+            raise bad(field, shape + " (finite)")
+        return arr
+
+    def table(value: object, field: str) -> dict:
+        if not isinstance(value, dict):
+            raise bad(field, "a JSON object")
+        return value
+
+    def number(value: object, field: str, low: float = 0.0) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value >= low:
+            raise bad(field, f"a number >= {low:g}")
+        return float(value)
+
+    tr = table(doc["trajectory"], "trajectory")
+    cols = {k: numbers(tr.get(k), f"trajectory.{k}") for k in ("t", "x", "y", "theta")}
+    sizes = {c.shape for c in cols.values()}
+    if len(sizes) != 1 or cols["t"].ndim != 1 or cols["t"].size < 1:
+        raise bad("trajectory", "t, x, y, theta lists of one equal length >= 1")
+    if np.any(np.diff(cols["t"]) < 0):
+        raise bad("trajectory.t", "non-decreasing")
+    cov = table(doc.get("coverage"), "coverage")
+    if numbers(cov.get("t"), "coverage.t").shape != numbers(
+        cov.get("fraction"), "coverage.fraction"
+    ).shape:
+        raise bad("coverage", "t and fraction lists of equal length")
+    number(doc.get("coverage_radius"), "coverage_radius", 1e-300)
+    number(table(doc.get("robot"), "robot").get("radius"), "robot.radius")
+    if doc.get("sensing_radius") is not None:
+        number(doc["sensing_radius"], "sensing_radius", 1e-300)
+    if not isinstance(doc.get("name", ""), str):
+        raise bad("name", "a string")
+    centers = numbers(doc.get("centers"), "centers", "a list of [x, y] pairs")
+    if centers.size % 2 or (centers.ndim != 2 and centers.size):
+        raise bad("centers", "a list of [x, y] pairs")
+    reg = table(doc.get("region"), "region")
+    rings = [numbers(reg.get("exterior"), "region.exterior", "a list of [x, y] pairs")]
+    holes = reg.get("holes")
+    if not isinstance(holes, list):
+        raise bad("region.holes", "a list of rings")
+    rings += [numbers(h, f"region.holes[{i}]", "a list of [x, y] pairs") for i, h in
+              enumerate(holes)]
+    for i, ring in enumerate(rings):
+        if ring.ndim != 2 or ring.shape[1:] != (2,) or len(ring) < 3:
+            raise bad("region" if i == 0 else f"region.holes[{i - 1}]", "at least 3 [x, y] pairs")
+    obstacles = doc["obstacles"]
+    if not isinstance(obstacles, list):
+        raise bad("obstacles", "a list")
+    from coverage_opt.trajectory.obstacles import Obstacle
+
+    for i, ob in enumerate(obstacles):
+        ob = table(ob, f"obstacles[{i}]")
+        try:
+            Obstacle(
+                tuple(numbers(ob.get("center"), f"obstacles[{i}].center")),
+                number(ob.get("radius"), f"obstacles[{i}].radius"),
+                tuple(numbers(ob.get("velocity"), f"obstacles[{i}].velocity")),
+                tuple(
+                    tuple(row) for row in numbers(
+                        ob.get("schedule"), f"obstacles[{i}].schedule", "a list of [t, vx, vy]"
+                    ).reshape(-1, 3)
+                ),
+            )
+        except CoverageOptError as exc:
+            raise InvalidParameterError(f"{where}: run document obstacles[{i}]: {exc}") from exc
+        except ValueError as exc:  # reshape of a schedule that is not rows of 3
+            raise bad(f"obstacles[{i}].schedule", "a list of [t, vx, vy] rows") from exc
 
 
 def run(args: argparse.Namespace) -> int:
     from matplotlib.animation import PillowWriter
 
-    from coverage_opt.errors import CoverageOptError, InvalidParameterError
     from coverage_opt.fileio import atomic_output, check_outputs, prepare_output
     from coverage_opt.sim.animate import animate_run
     from coverage_opt.validate import at_most, integer_at_least
@@ -90,18 +179,9 @@ def run(args: argparse.Namespace) -> int:
     out = prepare_output(args.out, "--out")
     doc = load_run_document(args.run_file)
     with atomic_output(out, "--out") as tmp:
-        try:
-            fig, anim = animate_run(
-                doc, frames=frames, interval_ms=max(1, int(1000 / fps)), figsize=FIGSIZE
-            )
-            anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi)
-        except CoverageOptError:
-            raise
-        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-            # the run document is input: a field of the wrong type or shape is bad input
-            raise InvalidParameterError(
-                f"{args.run_file} is not a valid run document ({type(exc).__name__}: "
-                f"{' '.join(str(exc).split())[:200]})"
-            ) from exc
+        fig, anim = animate_run(
+            doc, frames=frames, interval_ms=max(1, int(1000 / fps)), figsize=FIGSIZE
+        )
+        anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi)
     print(f"wrote {out} ({frames} frames)")
     return 0
