@@ -137,6 +137,7 @@ def _run(args: argparse.Namespace) -> int:
     from coverage_opt.validate import at_most, integer_at_least
 
     inputs = [*(args.results or ()), args.baseline]
+    base = bl.load_baseline(args.baseline) if args.check else None  # bad baseline: fail first
     if args.results is not None:
         from coverage_opt.bench.run import merge_documents
 
@@ -187,8 +188,7 @@ def _run(args: argparse.Namespace) -> int:
         print(_summary(doc))
 
     status = 0
-    if args.check:
-        base = bl.load_baseline(args.baseline)
+    if base is not None:
         made_from = base.get("source", {}).get("profile")
         if made_from is not None and made_from != doc.get("profile"):
             from coverage_opt.errors import InvalidParameterError

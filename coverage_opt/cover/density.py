@@ -32,10 +32,10 @@ DEFAULT_ASPECTS: tuple[float, ...] = (1, 2, 4)
 
 def _check_rectangle(x_w: float, y_w: float, radius: float) -> None:
     """Raise unless the rectangle's area in units of R_c^2 is a finite float > 0."""
-    x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
     radius = positive(radius, "radius", unit="m")
+    x_w, y_w = float(x_w), float(y_w)
     area = (x_w / radius) * (y_w / radius)
-    if not (math.isfinite(area) and area > 0.0):
+    if not (math.isfinite(x_w) and math.isfinite(y_w) and math.isfinite(area) and area > 0.0):
         raise InvalidParameterError(
             f"the rectangle {x_w!r} x {y_w!r} m has an area of {area!r} R_c^2 for R_c = "
             f"{radius!r} m: expected a finite area > 0 in units of R_c^2 (a size or aspect too "

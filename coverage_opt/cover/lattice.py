@@ -69,8 +69,21 @@ at most max_points = 100 (use a larger R_c, a smaller region or a larger max_poi
 
 
 def count_text(count: int) -> str:
-    """An integer in full, or in scientific notation beyond 15 digits."""
-    return str(count) if count < 10**15 else f"{float(count):.3e}"
+    """An integer in full, or in scientific notation beyond 15 digits (any size: the count of a
+    lattice for R_c = 1e-300 is beyond a float).
+
+    Examples
+    --------
+    >>> count_text(12), count_text(3 * 10**20), count_text(10**600)
+    ('12', '3.000e+20', '1.000e+600')
+    """
+    if count < 10**15:
+        return str(count)
+    e = int(math.log10(count))  # math.log10 takes ints of any size
+    m = count / 10**e  # exact-rounded int division
+    if m >= 10.0:
+        m, e = m / 10.0, e + 1
+    return f"{m:.3f}e+{e:02d}"
 
 
 @dataclass(frozen=True, slots=True)

@@ -43,6 +43,10 @@ __all__ = [
 Parts = Literal["single", "each"]
 
 
+MAX_COORDINATE = 1e12
+"""Largest coordinate magnitude of a region [m] (squares of coordinates stay far from float
+overflow, and 1e12 m keeps 0.1 mm resolution)."""
+
 def _as_ring(points: ArrayLike, what: str) -> FloatArray:
     """Return the distinct vertices of a ring as an (n, 2) float array, closing point removed."""
     try:
@@ -156,6 +160,12 @@ class Region:
         coords = shapely.get_coordinates(poly)
         if not np.all(np.isfinite(coords)):
             raise InvalidRegionError("the region has non-finite coordinates")
+        biggest = float(np.max(np.abs(coords)))
+        if biggest > MAX_COORDINATE:
+            raise InvalidRegionError(
+                f"the region has a coordinate of magnitude {biggest:.3g} m: expected at most "
+                f"MAX_COORDINATE = {MAX_COORDINATE:g} m (areas would overflow a float)"
+            )
         shell = np.asarray(poly.exterior.coords, dtype=float)
         centred = shell - shell.mean(axis=0)
         scale = float(np.max(np.abs(centred))) or 1.0

@@ -249,8 +249,12 @@ def _seeds(value: Any, where: str, limit: int = MAX_RUNS) -> list[int | None]:
     )
 
 
-def _grid(value: Any, where: str, limit: int = MAX_RUNS) -> list[dict[str, Any]]:
-    """Points of a sweep's ``grid`` table: the product of its keys' value lists."""
+def _grid(
+    value: Any, where: str, limit: int = MAX_RUNS, factor: int = 1, before: int = 0
+) -> list[dict[str, Any]]:
+    """Points of a sweep's ``grid`` table: the product of its keys' value lists (``factor``
+    runs each, after ``before`` runs of earlier sweeps: refused beyond ``limit`` runs before
+    the product is built)."""
     import itertools
 
     if value is None:
@@ -266,7 +270,7 @@ def _grid(value: Any, where: str, limit: int = MAX_RUNS) -> list[dict[str, Any]]
                 f"{where}.grid.{key} must be a non-empty list (or {{start, count}}), got {vals!r}"
             )
         axes.append(vals)
-        _limit(math.prod(len(a) for a in axes), limit, f"{where}.grid")
+        _limit(before + factor * math.prod(len(a) for a in axes), limit, f"{where}.grid")
     return [dict(zip(value, combo, strict=True)) for combo in itertools.product(*axes)]
 
 
@@ -374,7 +378,7 @@ def expand_experiment(
         per_point = n_scen * len(solvers) * _seed_count(sweep.get("seeds"), where)
         _limit(len(runs) + per_point, max_total, f"{where} (with the sweeps before it)")
         seeds = _seeds(sweep.get("seeds"), where, max_total)
-        grid = _grid(sweep.get("grid"), where, max(1, max_total // max(1, per_point)))
+        grid = _grid(sweep.get("grid"), where, max_total, per_point, len(runs))
         _limit(len(runs) + per_point * len(grid), max_total, f"{where} (with the sweeps before it)")
         entries: list[tuple[str | None, str | None, dict[str, Any] | None]] = []
         if "scenarios" in sweep:
