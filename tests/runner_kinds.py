@@ -29,3 +29,17 @@ def flaky(scenario, *, solver, seed, params):
     if seed % 2 == 1 and not os.path.exists(params["marker"]):
         raise RuntimeError(f"seed {seed} fails")
     return {"seed_echo": seed}
+
+
+def gate(scenario, *, solver, seed, params):
+    """Seed 0 returns at once; every other seed waits until the file ``params["gate"]`` exists
+    (at most ``params["timeout"]`` s, default 60): lets a test hold a runner mid-experiment."""
+    import os
+
+    if seed != 0:
+        deadline = time.monotonic() + float(params.get("timeout", 60.0))
+        while not os.path.exists(params["gate"]):
+            if time.monotonic() > deadline:
+                raise TimeoutError("the gate was never opened")
+            time.sleep(0.02)
+    return {"seed_echo": seed, "artifact": {"seed": seed}}

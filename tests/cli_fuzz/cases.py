@@ -9,7 +9,8 @@ in) and the outcome it must have:
 - ``"ok"``: exit status 0, no error line (``match`` is searched in stdout).
 
 In both cases no file outside ``{out}`` may change (the fixture folder is hashed before and
-after), and the files named in ``keep`` (inside ``{out}``, made by ``setup``) must be unchanged.
+after), the files named in ``keep`` (inside ``{out}``, made by ``setup``) must be unchanged, and
+an accepted case must have written the files named in ``creates``.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ class Case:
     match: str = ""
     setup: Callable[[Path, Fixtures], None] | None = None
     keep: tuple[str, ...] = ()
+    creates: tuple[str, ...] = ()  # files (inside {out}) an accepted case must have written
 
     @property
     def command(self) -> str:
@@ -136,7 +138,8 @@ CASES: list[Case] = [
     Case("density-small", "density --sizes 1 2 --aspects 1 --check-limit 100", OK, r"limit"),
     Case("density-counts-1e30", "density --sizes 1e30 --check-limit 0", OK, r"limit"),
     Case("density-json", "density --sizes 3 --aspects 2 --json", OK, r'"density"'),
-    Case("density-output", "density --sizes 3 --output {out}/d.json", OK, r"limit"),
+    Case("density-output", "density --sizes 3 --output {out}/d.json", OK, r"limit",
+         creates=("d.json",)),
     Case("density-sizes-1e-300", "density --sizes 1e-300", E, r"area"),
     Case("density-sizes-huge-aspect", "density --sizes 1e300 --aspects 1e10", E, r"area"),
     Case("density-sizes-0", "density --sizes 0", E, r"--sizes"),
@@ -219,7 +222,8 @@ CASES: list[Case] = [
     Case("segment-name-int", "segment --scenario {seg_name_int}", E, r"name"),
     Case("segment-obstacle-nan", "segment --scenario {seg_obstacle_nan}", E, r"obstacles"),
     # ------------------------------------------------------------------ simulate
-    Case("simulate-json", "simulate --scenario {patrol} --json {out}/r.json", OK, r""),
+    Case("simulate-json", "simulate --scenario {patrol} --json {out}/r.json", OK, r"",
+         creates=("r.json", "r.csv", "r.geojson")),
     Case("simulate-over-input", "simulate --scenario {patrol} --json {patrol}", E,
          r"is the input file"),
     Case("simulate-csv-over-input", "simulate --scenario {patrol} --json {out}/r.json "
@@ -258,7 +262,8 @@ CASES: list[Case] = [
     Case("simulate-region-missing", "simulate --scenario {pat_geojson_missing}", E,
          r"not found"),
     # ------------------------------------------------------------------ run
-    Case("run-experiment", "run {exp} --out {out} --no-progress", OK, r"3/3 recorded"),
+    Case("run-experiment", "run {exp} --out {out} --no-progress", OK, r"3/3 recorded",
+         creates=("fz.jsonl",)),
     Case("run-single-scenario", "run {seg} --out {out} --no-progress --json", OK, r'"total": 1'),
     Case("run-resume-torn", "run {exp} --out {out} --no-progress", OK, r"1 new",
          setup=_copy("rec_torn", "fz.jsonl")),
@@ -311,7 +316,8 @@ CASES: list[Case] = [
     Case("run-records-over-input", "run {exp_self} --out {root}", E, r"is the input file"),
     # ------------------------------------------------------------------ report
     Case("report-rebuild", "report --rebuild-only --experiment {exp} --out {out} --no-progress",
-         OK, r"wrote", setup=_copy("records", "records/fz.jsonl")),
+         OK, r"wrote", setup=_copy("records", "records/fz.jsonl"),
+         creates=("report.pdf", "report.json")),
     Case("report-rebuild-torn", "report --rebuild-only --experiment {exp} --out {out}", OK,
          r"wrote", setup=_copy("rec_torn", "records/fz.jsonl")),
     Case("report-no-records", "report --rebuild-only --experiment {exp} --out {out}", E,
@@ -341,7 +347,8 @@ CASES: list[Case] = [
     Case("report-manifest-over-input", "report --rebuild-only --experiment {exp_report_json} "
          "--out {root}", E, r"is the input file"),
     # ------------------------------------------------------------------ compare
-    Case("compare-ok", "compare --suite {suite} --out {out} --quiet", OK, r"interval"),
+    Case("compare-ok", "compare --suite {suite} --out {out} --quiet", OK, r"interval",
+         creates=("records.jsonl", "summary.json", "summary.txt")),
     Case("compare-resume-torn", "compare --suite {suite} --out {out} --quiet --json", OK,
          r'"scenarios": 1', setup=_write("records.jsonl", '{"scenario": "fr')),
     Case("compare-records-notes", "compare --suite {suite} --out {out}", E,
@@ -373,7 +380,8 @@ CASES: list[Case] = [
     Case("compare-summary-over-input", "compare --suite {root}/summary.json --out {root}", E,
          r"not found"),
     # ------------------------------------------------------------------ animate
-    Case("animate-ok", "animate {run} --out {out}/a.gif --frames 3 --dpi 10", OK, r"wrote"),
+    Case("animate-ok", "animate {run} --out {out}/a.gif --frames 3 --dpi 10", OK, r"wrote",
+         creates=("a.gif",)),
     Case("animate-frames-huge", "animate {run} --out {out}/a.gif --frames 100000000", E,
          r"--max-memory"),
     Case("animate-dpi-huge", "animate {run} --out {out}/a.gif --dpi 100000", E, r"MAX_DPI"),
@@ -400,7 +408,8 @@ CASES: list[Case] = [
     # ------------------------------------------------------------------ bench
     Case("bench-results", "bench --results {bench}", OK, r"quick profile"),
     Case("bench-results-json", "bench --results {bench} --json", OK, r'"schema"'),
-    Case("bench-merge", "bench --results {bench} {bench2} --out {out}", OK, r"quick profile"),
+    Case("bench-merge", "bench --results {bench} {bench2} --out {out}", OK, r"quick profile",
+         creates=("bench-quick.json",)),
     Case("bench-merge-over-input", "bench --results {bench_quick} {bench} --out {root}", E,
          r"is the input file"),
     Case("bench-max-disks-nan", "bench --max-disks nan --suite scaling --out {out}", E,

@@ -120,3 +120,7 @@ def test_cli_case(case: Case, fx: Fixtures, tmp_path: Path,
         assert code == 0, (code, stderr)
         assert "error" not in stderr.lower(), stderr
         assert re.search(case.match, stdout), (case.match, stdout[:500])
+        for name in case.creates:
+            assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+        leftovers = [p.name for p in out.rglob("*") if ".tmp" in p.name] if out.exists() else []
+        assert leftovers == [], leftovers

@@ -203,6 +203,8 @@ def test_resume_after_sigkill_of_cli(tmp_path):
     assert len(ids) == 12 == len(set(ids))
     assert set(ids) == {r.run_id for r in load_experiment(path).runs}
     assert f"{12 - killed_at} new" in done.stdout
+    # the killed workers' temporary artifacts are gone, and no lock file is used
+    assert [p.name for p in out.rglob("*") if ".tmp" in p.name or p.suffix == ".lock"] == []
 
 
 def test_failures_are_not_recorded_and_are_retried(tmp_path):
