@@ -217,12 +217,10 @@ def min_area_rectangle(points_or_region: object) -> OrientedRect:
     ok = lengths > 0
     u = edges[ok] / lengths[ok, None]  # (e, 2) unit edge directions
     v = np.stack([-u[:, 1], u[:, 0]], axis=1)  # inward normals (the hull is CCW)
-    starts = hull[ok]
-    umax, umin, vmax = (
-        _extreme(hull, d, sign) for d, sign in ((u, 1.0), (u, -1.0), (v, 1.0))
+    umax, umin, vmax, vmin = (
+        _extreme(hull, d, sign) for d, sign in ((u, 1.0), (u, -1.0), (v, 1.0), (v, -1.0))
     )
-    umin = -umin
-    vmin = np.einsum("ij,ij->i", starts, v)  # the edge itself is the lowest line along v
+    umin, vmin = -umin, -vmin  # vmin: the edge itself (its lower end point, to rounding)
     areas = (umax - umin) * (vmax - vmin)
     best = int(np.argmin(areas))
     ub, vb = u[best], v[best]
