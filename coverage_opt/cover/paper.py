@@ -39,7 +39,7 @@ from coverage_opt.cover.lattice import (
     check_point_count,
     count_text,
 )
-from coverage_opt.cover.region import Region
+from coverage_opt.cover.region import MAX_COORDINATE, Region
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray, IntArray
 from coverage_opt.validate import integer_at_least, positive
@@ -95,6 +95,11 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     """
     x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
     radius = positive(radius, "radius", unit="m")
+    if radius > MAX_COORDINATE:  # the centres lie ~R_c from the origin: coordinates too
+        raise InvalidParameterError(
+            f"R_c = {radius!r} m: expected at most MAX_COORDINATE = {MAX_COORDINATE:g} m (the "
+            "disk centres would be beyond the coordinates a region may have)"
+        )
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
     if not (math.isfinite(t) and math.isfinite(s)):
