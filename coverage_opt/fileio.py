@@ -37,6 +37,7 @@ __all__ = [
     "loads_json",
     "check_outputs",
     "prepare_output",
+    "prepare_dir",
     "write_text",
     "atomic_output",
 ]
@@ -220,8 +221,7 @@ def prepare_output(path: str | os.PathLike[str], what: str) -> Path:
     """
     p = Path(path)
     if p.is_dir():
-        raise _fail(FileAccessError, f"cannot write {what}", p, os_reason(
-            IsADirectoryError(errno.EISDIR, "")))
+        raise _fail(FileAccessError, f"cannot write {what}", p, _REASONS[errno.EISDIR])
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
