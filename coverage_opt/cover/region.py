@@ -47,8 +47,20 @@ MAX_COORDINATE = 1e12
 """Largest coordinate magnitude of a region [m] (squares of coordinates stay far from float
 overflow, and 1e12 m keeps 0.1 mm resolution)."""
 
+MAX_RING_VERTICES = 1_000_000
+"""Largest number of vertices of one ring, checked before its array is built (the geometry is
+linear in it, but the certificate and the patrol of a 10^6-vertex boundary already take
+minutes: simplify the polygon first, e.g. ``shapely.simplify``)."""
+
+
 def _as_ring(points: ArrayLike, what: str) -> FloatArray:
     """Return the distinct vertices of a ring as an (n, 2) float array, closing point removed."""
+    n = len(points) if hasattr(points, "__len__") else 0  # type: ignore[arg-type]
+    if n > MAX_RING_VERTICES:
+        raise InvalidRegionError(
+            f"{what} has {n} vertices: expected at most MAX_RING_VERTICES = {MAX_RING_VERTICES} "
+            "(simplify the polygon, e.g. with shapely.simplify)"
+        )
     try:
         arr = np.asarray(points, dtype=float)
     except (TypeError, ValueError) as exc:

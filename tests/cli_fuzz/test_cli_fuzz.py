@@ -124,3 +124,28 @@ def test_cli_case(case: Case, fx: Fixtures, tmp_path: Path,
             assert (out / name).is_file() and (out / name).stat().st_size > 0, name
         leftovers = [p.name for p in out.rglob("*") if ".tmp" in p.name] if out.exists() else []
         assert leftovers == [], leftovers
+
+
+@pytest.mark.parametrize("where", ["mkdir", "replace"])
+def test_an_unwritable_output_folder_is_one_line(
+    where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # as root no folder is read-only, so the refusal is simulated where the OS would give it:
+    # making the folder, or renaming the finished temporary file into it
+    import errno
+    import os
+
+    def denied(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    if where == "mkdir":
+        monkeypatch.setattr(Path, "mkdir", denied)
+    else:
+        monkeypatch.setattr(os, "replace", denied)
+    target = tmp_path / "ro" / "d.json"
+    assert main(["density", "--sizes", "1", "--output", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"coverage-opt density: error: cannot write --output {str(target)!r}: " \
+        "permission denied\n"
+    assert not any(".tmp" in p.name for p in tmp_path.rglob("*"))

@@ -335,3 +335,14 @@ def test_boundary_distance_of_many_edges_uses_shapely_and_agrees() -> None:
     np.testing.assert_array_equal(reg.distance_to_boundary(pts), expected)
     np.testing.assert_array_equal(segment_distances(pts, reg.boundary_segments), expected)
     assert np.all(np.isinf(segment_distances(pts, np.zeros((0, 2, 2)))))
+
+
+def test_vertex_and_coordinate_limits_are_checked_first() -> None:
+    # issue 16: limits named in the message, before the geometry is built
+    from coverage_opt.cover.region import MAX_COORDINATE, MAX_RING_VERTICES
+
+    a = np.linspace(0.0, 2 * np.pi, MAX_RING_VERTICES + 1, endpoint=False)
+    with pytest.raises(InvalidRegionError, match="MAX_RING_VERTICES"):
+        Region.from_vertices(np.c_[np.cos(a), np.sin(a)])
+    with pytest.raises(InvalidRegionError, match="MAX_COORDINATE"):
+        Region.from_vertices([[0, 0], [10 * MAX_COORDINATE, 0], [0, 1]])
