@@ -33,8 +33,16 @@ from typing import NoReturn
 from coverage_opt import __version__
 from coverage_opt.errors import CoverageOptError
 
-__all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE",
-           "EXIT_INTERNAL"]
+__all__ = [
+    "main",
+    "build_parser",
+    "COMMANDS",
+    "EXIT_USAGE",
+    "EXIT_INTERRUPTED",
+    "EXIT_TERMINATED",
+    "EXIT_PIPE",
+    "EXIT_INTERNAL",
+]
 
 EXIT_USAGE = 2
 """Bad input: usage errors and every :class:`~coverage_opt.errors.CoverageOptError`."""
