@@ -27,6 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="largest memory the frames of the GIF may take while it is built (they are kept "
         f"until the file is written; default {MAX_MEMORY_MB} MB)",
     )
+    p.add_argument(
+        "--no-progress", action="store_true", help="no progress on stderr (default: shown)"
+    )
     p.set_defaults(func=run)
 
 
@@ -159,6 +162,7 @@ def check_run_document(doc: dict, where: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from matplotlib.animation import PillowWriter
 
+    from coverage_opt.commands._progress import StepProgress
     from coverage_opt.fileio import atomic_output, check_outputs, prepare_output
     from coverage_opt.sim.animate import animate_run
     from coverage_opt.validate import at_most, integer_at_least
@@ -178,10 +182,19 @@ def run(args: argparse.Namespace) -> int:
     check_outputs({"--out": args.out}, [args.run_file])
     out = prepare_output(args.out, "--out")
     doc = load_run_document(args.run_file)
+    fig, anim = animate_run(doc, frames=frames, interval_ms=max(1, int(1000 / fps)),
+                            figsize=FIGSIZE)
+    for ax in fig.axes:  # the map is in metres
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    bar = StepProgress(frames, f"animate {out.name}", "frames", enabled=not args.no_progress)
     with atomic_output(out, "--out") as tmp:
-        fig, anim = animate_run(
-            doc, frames=frames, interval_ms=max(1, int(1000 / fps)), figsize=FIGSIZE
+        anim.save(
+            str(tmp),
+            writer=PillowWriter(fps=fps),
+            dpi=dpi,
+            progress_callback=lambda i, n: bar.update(i + 1),
         )
-        anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi)
-    print(f"wrote {out} ({frames} frames)")
+    bar.close(frames)
+    print(f"wrote {out} ({frames} frames, {frames / fps:.1f} s at {fps} fps)")
     return 0

@@ -14,7 +14,6 @@ Exit status: 0 ok, 1 a ratio regressed beyond its tolerance (``--check``), 2 bad
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -133,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
     from coverage_opt.bench.run import SUITES, run_suites
     from coverage_opt.cover.lattice import MAX_LATTICE_POINTS
     from coverage_opt.fileio import check_outputs, prepare_dir, write_text
-    from coverage_opt.jsonable import to_jsonable
+    from coverage_opt.jsonable import dumps_text, print_json, to_jsonable
     from coverage_opt.validate import at_most, integer_at_least
 
     inputs = [*(args.results or ()), args.baseline]
@@ -146,7 +145,7 @@ def _run(args: argparse.Namespace) -> int:
             path = args.out / f"bench-{doc['profile']}.json"
             check_outputs({"merged results": path}, inputs)
             prepare_dir(args.out, "--out")
-            write_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n", "--out")
+            write_text(path, dumps_text(doc, indent=True) + "\n", "--out")
             print(f"wrote {path} (merged {len(args.results)} files)", file=sys.stderr)
     else:
         options: dict[str, dict] = {}
@@ -173,13 +172,12 @@ def _run(args: argparse.Namespace) -> int:
             options=options,
             progress=lambda msg: print(msg, file=sys.stderr, flush=True),
         )
-        doc = to_jsonable(doc)
-        write_text(path, json.dumps(doc, indent=1, allow_nan=False) + "\n", "--out")
+        doc = to_jsonable(doc)  # plain values in memory too (the summary and --check read it)
+        write_text(path, dumps_text(doc, indent=True) + "\n", "--out")
         print(f"wrote {path}", file=sys.stderr)
 
     if args.json:
-        json.dump(doc, sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
+        print_json(doc)
     elif args.markdown:
         from coverage_opt.bench.report import markdown_text
 

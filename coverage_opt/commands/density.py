@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 from coverage_opt.commands._util import print_json
 from coverage_opt.fileio import prepare_output, write_text
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps_text
 from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run"]
@@ -49,8 +48,7 @@ def run(args: argparse.Namespace) -> int:
         prepare_output(args.output, "--output")
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
-        text = json.dumps(to_jsonable(rows), indent=1, allow_nan=False) + "\n"
-        write_text(args.output, text, "--output")
+        write_text(args.output, dumps_text(rows, indent=True) + "\n", "--output")
     if args.json:
         print_json(rows)
         return 0

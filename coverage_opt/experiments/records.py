@@ -36,7 +36,7 @@ from typing import Any
 from coverage_opt.errors import CoverageOptError, FileAccessError
 from coverage_opt.experiments.spec import Experiment
 from coverage_opt.fileio import os_reason, read_bytes
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps_text, to_jsonable
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -248,7 +248,7 @@ def recorded_ids(path: str | os.PathLike[str]) -> set[str]:
 
 def append_line(fh: Any, obj: Mapping[str, Any]) -> None:
     """Write ``obj`` as one JSON line to a text or binary file and flush it to disk (fsync)."""
-    line = json.dumps(to_jsonable(obj), allow_nan=False, separators=(",", ":")) + "\n"
+    line = dumps_text(obj) + "\n"
     fh.write(line.encode("utf-8") if "b" in getattr(fh, "mode", "") else line)
     fh.flush()
     os.fsync(fh.fileno())
@@ -331,8 +331,7 @@ class RecordsWriter:
         if problem is not None:  # a bug of the caller: never write what readers refuse
             raise RecordsError(f"refusing to write a bad {self.layout.what}: {problem}")
         self.check_identity()
-        line = json.dumps(to_jsonable(obj), allow_nan=False, separators=(",", ":")) + "\n"
-        data = line.encode("utf-8")
+        data = (dumps_text(obj) + "\n").encode("utf-8")
         try:
             while data:
                 n = os.write(self._fd, data)

@@ -11,11 +11,12 @@ first). Runs that raise are not recorded as results: their tracebacks go to
 ``OUT/<name>.errors.jsonl`` and they are tried again on the next invocation.
 
 **Faults.** The records file is locked by the runner process itself (an OS lock on the file,
-:class:`~.records.RecordsWriter`); worker processes are *spawned* (not forked), so they never
-inherit the lock, and each one watches its parent: a worker whose runner died (killed alone, by
-``kill -9 PID``) removes its temporary artifact and exits within a fraction of a second, so a
-resumed run is never blocked by orphans. Ctrl-C / SIGTERM stop the workers (SIGTERM, then
-SIGKILL after :data:`STOP_GRACE_S`). Artifacts are written to ``artifacts/<id>.json.tmp<pid>``
+:class:`~.records.RecordsWriter`). The local pool's worker processes are *spawned* (not
+forked), so they never inherit the lock, and each one watches its parent: a worker whose runner
+died (killed alone, by ``kill -9 PID``) removes its temporary artifact and exits within a
+fraction of a second, so a resumed run is never blocked by orphans. Ctrl-C / SIGTERM stop the
+workers (SIGTERM, then SIGKILL after :data:`STOP_GRACE_S`); Dask workers belong to their
+cluster and never touch the records. Artifacts are written to ``artifacts/<id>.json.tmp<pid>``
 and renamed into place; the temporary file is removed on every exit path (an exception such as
 a full disk, SIGTERM, a dead parent), and a run that starts removes the ones of dead processes
 for its own run ids (left by SIGKILL).
@@ -24,11 +25,11 @@ for its own run ids (left by SIGKILL).
 from __future__ import annotations
 
 import contextlib
-import json
 import multiprocessing
 import os
 import re
 import signal
+import socket
 import threading
 import time
 import traceback
@@ -57,7 +58,7 @@ from coverage_opt.experiments.spec import (
     load_experiment,
 )
 from coverage_opt.fileio import check_outputs, prepare_dir
-from coverage_opt.jsonable import to_jsonable
+from coverage_opt.jsonable import dumps
 from coverage_opt.validate import integer_at_least
 
 __all__ = [
@@ -78,6 +79,8 @@ _WATCH_PERIOD_S = 0.2
 
 class RunnerError(CoverageOptError, RuntimeError):
     """The runner cannot go on (a worker process died); what is recorded stays recorded."""
+
+
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,10 +168,36 @@ def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
 
     The run kind returns a JSON-able dict; an optional ``"artifact"`` entry (bulky data such as
     trajectories) is written to ``out_dir/artifacts/<run_id>.json`` (atomically: a temporary
-    file renamed into place, removed if anything fails) and replaced in the record by its
-    relative path. Exceptions propagate (the caller records them as failures).
+    file renamed into place, removed if anything fails, :func:`write_artifact`) and replaced in
+    the record by its relative path. Exceptions propagate (the caller records them as failures).
     """
+    record, artifact = _compute(spec)
+    if artifact is not None and out_dir is not None:
+        record["artifact"] = artifact_name(spec.run_id)
+        write_artifact(Path(out_dir) / record["artifact"], dumps(artifact))
+    return record
+
+
+def write_artifact(target: Path, data: bytes) -> None:
+    """Write ``data`` to ``target`` atomically (temporary file, fsync, rename); the temporary
+    file is removed on every exit path (an error such as a full disk, SIGTERM in a worker)."""
     global _CURRENT_TMP
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _tmp_path(target)
+    _CURRENT_TMP = tmp
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    finally:
+        _drop_tmp()
+        _CURRENT_TMP = None
+
+
+def _compute(spec: RunSpec) -> tuple[dict[str, Any], Any]:
+    """Run one spec: (record with ``artifact`` None, the run's artifact or None)."""
     from coverage_opt.experiments.kinds import resolve_kind
 
     fn = resolve_kind(spec.kind)
@@ -185,31 +214,15 @@ def execute(spec: RunSpec, out_dir: str | None) -> dict[str, Any]:
         raise TypeError(f"run kind {spec.kind!r} returned {type(result).__name__}, not a dict")
     result = dict(result)
     artifact = result.pop("artifact", None)
-    artifact_rel = None
-    if artifact is not None and out_dir is not None:
-        artifact_rel = artifact_name(spec.run_id)
-        target = Path(out_dir) / artifact_rel
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = _tmp_path(target)
-        _CURRENT_TMP = tmp
-        try:
-            with open(tmp, "w") as fh:
-                json.dump(to_jsonable(artifact), fh, allow_nan=False, separators=(",", ":"))
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, target)
-        finally:
-            _drop_tmp()
-            _CURRENT_TMP = None
     record = {"schema": SCHEMA_VERSION, **spec.describe()}
     record.update(
         status="ok",
         result=result,
-        artifact=artifact_rel,
+        artifact=None,
         timings={"started": started, "finished": _now(), "wall_s": wall, "cpu_s": cpu},
-        worker={"pid": os.getpid()},
+        worker={"pid": os.getpid(), "host": socket.gethostname()},
     )
-    return record
+    return record, artifact
 
 
 def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str, Any]]:
@@ -224,6 +237,29 @@ def _execute_safely(spec: RunSpec, out_dir: str | None) -> tuple[bool, dict[str,
             "error": f"{type(exc).__name__}: {' '.join(str(exc).split())}",
             "traceback": traceback.format_exc(),
         }
+
+
+def _execute_detached(spec: RunSpec) -> tuple[bool, dict[str, Any], bytes | None]:
+    """Worker entry point of remote executors: the artifact comes back as JSON bytes.
+
+    (True, record, artifact bytes or None) or (False, failure description, None); the driver
+    writes the artifact (:func:`write_artifact`) before the record that points at it.
+    """
+    try:
+        record, artifact = _compute(spec)
+        data = None
+        if artifact is not None:
+            data = dumps(artifact)
+            record["artifact"] = artifact_name(spec.run_id)
+        return True, record, data
+    except Exception as exc:  # recorded in the errors file and retried on the next invocation
+        return False, _failure(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc()), None
+
+
+def _failure(spec: RunSpec, error: str, trace: str) -> dict[str, Any]:
+    """A failure description (the errors file's line) for a detached run."""
+    return {"run_id": spec.run_id, "kind": spec.kind, "time": _now(), "error": error,
+            "traceback": trace}
 
 
 def _worker_exit(signum: int, frame: FrameType | None) -> None:
@@ -257,6 +293,8 @@ def run_experiment(
     *,
     max_runs: int | None = None,
     on_record: Callable[[dict[str, Any]], None] | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
     max_total: int = MAX_RUNS,
 ) -> RunSummary:
     """Run every not-yet-recorded run of an experiment, appending a record as each finishes.
@@ -269,14 +307,21 @@ def run_experiment(
         Output folder: ``<name>.jsonl`` (records), ``<name>.errors.jsonl`` (failures),
         ``artifacts/`` (bulky per-run data).
     jobs : int
-        Worker processes (``concurrent.futures.ProcessPoolExecutor``); ``1`` runs in this
-        process; ``0`` uses every usable CPU.
+        Worker processes (``concurrent.futures.ProcessPoolExecutor``, or the workers of the
+        embedded Dask ``LocalCluster``); ``1`` runs in this process (``local``); ``0`` uses
+        every usable CPU.
     progress : bool or text stream
         Draw a progress bar on stderr (or on the given stream).
     max_runs : int, optional
         Stop after this many new runs finished (the rest stays for the next invocation).
     on_record : callable, optional
         Called with each record after it is written (e.g. for tests).
+    executor : {"local", "dask"}
+        Where the runs are computed (:mod:`coverage_opt.experiments.executors`): this machine's
+        process pool, or Dask -- an embedded ``LocalCluster``, or the cluster at ``scheduler``.
+        With ``dask`` the artifacts come back to this process, which writes them.
+    scheduler : str, optional
+        Address (``tcp://HOST:8786``) or scheduler file of an existing Dask cluster.
     max_total : int
         Largest number of runs the experiment may define
         (:data:`~coverage_opt.experiments.spec.MAX_RUNS`), checked before any list of runs is
@@ -286,9 +331,11 @@ def run_experiment(
     -------
     RunSummary
     """
+    from coverage_opt.experiments.executors import check_executor
     from coverage_opt.experiments.meta import environment
     from coverage_opt.experiments.progress import ProgressBar
 
+    check_executor(executor, scheduler)
     jobs = integer_at_least(jobs, "jobs", 0)
     if jobs == 0:
         try:
@@ -343,7 +390,9 @@ def run_experiment(
             if bar is not None:
                 bar.update(done=resumed + completed, failed=len(failures))
 
-        if jobs == 1 or len(todo) <= 1:
+        if executor != "local" and todo:  # (nothing to run: no cluster started)
+            _run_detached(todo, out, executor, scheduler, jobs, handle)
+        elif jobs == 1 or len(todo) <= 1:
             for spec in todo:
                 handle(*_execute_safely(spec, str(out)))
         else:
@@ -362,6 +411,31 @@ def run_experiment(
         wall_s=time.perf_counter() - t_start,
         failures=tuple(failures),
     )
+
+
+def _run_detached(
+    todo: Sequence[RunSpec],
+    out: Path,
+    executor: str,
+    scheduler: str | None,
+    jobs: int,
+    handle: Callable[[bool, dict[str, Any]], None],
+) -> None:
+    """Run on a remote executor; artifacts come back as bytes and are written here."""
+    from coverage_opt.experiments.executors import map_unordered
+
+    outcomes = map_unordered(
+        _execute_detached, todo, executor=executor, scheduler=scheduler, jobs=jobs
+    )
+    with contextlib.closing(outcomes):
+        for outcome in outcomes:
+            if outcome.lost is not None:  # its workers kept dying: a failure, retried next time
+                handle(False, _failure(outcome.item, outcome.lost, ""))
+                continue
+            ok, payload, data = outcome.value
+            if ok and data is not None:
+                write_artifact(out / payload["artifact"], data)
+            handle(ok, payload)
 
 
 def _run_pool(

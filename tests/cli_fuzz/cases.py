@@ -270,7 +270,7 @@ CASES: list[Case] = [
     # ------------------------------------------------------------------ run
     Case("run-experiment", "run {exp} --out {out} --no-progress", OK, r"3/3 recorded",
          creates=("fz.jsonl",)),
-    Case("run-single-scenario", "run {seg} --out {out} --no-progress --json", OK, r'"total": 1'),
+    Case("run-single-scenario", "run {seg} --out {out} --no-progress --json", OK, r'"total": ?1'),
     Case("run-resume-torn", "run {exp} --out {out} --no-progress", OK, r"1 new",
          setup=_copy("rec_torn", "fz.jsonl")),
     Case("run-missing", "run {cwd}/none.toml --out {out}", E, r"not found"),
@@ -356,7 +356,7 @@ CASES: list[Case] = [
     Case("compare-ok", "compare --suite {suite} --out {out} --quiet", OK, r"interval",
          creates=("records.jsonl", "summary.json", "summary.txt")),
     Case("compare-resume-torn", "compare --suite {suite} --out {out} --quiet --json", OK,
-         r'"scenarios": 1', setup=_write("records.jsonl", '{"scenario": "fr')),
+         r'"scenarios": ?1', setup=_write("records.jsonl", '{"scenario": "fr')),
     Case("compare-records-notes", "compare --suite {suite} --out {out}", E,
          r"not a JSON comparison record", setup=_write("records.jsonl", "notes\n"),
          keep=("records.jsonl",)),

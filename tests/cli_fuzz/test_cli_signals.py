@@ -117,12 +117,13 @@ def test_ctrl_c_and_sigterm_end_a_run_with_one_line(
 
 
 def test_broken_pipe_is_a_quiet_exit(tmp_path: Path) -> None:
+    # the reader has gone before the first byte is written (as in `coverage-opt ... | true`):
+    # every write of the command meets a closed pipe
     proc = subprocess.Popen(
         [*_cli(), "density", "--json"], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )
     assert proc.stdout is not None and proc.stderr is not None
-    assert proc.stdout.read(1) == b"["  # the reader takes one byte and goes away (| head -c1)
     proc.stdout.close()
     stderr = proc.stderr.read()
     proc.wait(timeout=120)

@@ -188,16 +188,20 @@ def test_stale_temporary_artifacts_are_removed_live_ones_kept(tmp_path: Path) ->
     assert not stale.exists() and live.exists() and other.exists()
 
 
+@pytest.mark.skipif(not LINUX, reason="reads /proc/self/fd")
 def test_a_full_disk_while_writing_an_artifact_leaves_no_temporary_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     exp = _experiment(tmp_path, count=2)
     out = tmp_path / "out"
+    real_fsync = os.fsync
 
-    def no_space(*args, **kwargs):
-        raise OSError(errno.ENOSPC, "No space left on device")
+    def fsync(fd: int) -> None:  # the disk fills up while a temporary artifact is written
+        if ".tmp" in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_fsync(fd)
 
-    monkeypatch.setattr(runner.json, "dump", no_space)
+    monkeypatch.setattr(runner.os, "fsync", fsync)
     s = run_experiment(exp, out, jobs=1)
     assert s.failed == 2 and s.completed == 0
     assert all("No space left" in e for _, e in s.failures)
