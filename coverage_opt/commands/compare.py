@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 from collections.abc import Generator
 from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import add_executor_arguments, executor_options, print_json
-from coverage_opt.errors import InvalidParameterError, ScenarioError
-from coverage_opt.jsonable import dumps
-from coverage_opt.validate import integer_at_least
+from coverage_opt.errors import InvalidParameterError
+from coverage_opt.experiments.records import COMPARE_RECORDS, RecordsWriter
+from coverage_opt.fileio import check_outputs, prepare_dir, write_text
+from coverage_opt.jsonable import dumps_text
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run", "read_records"]
 
@@ -40,13 +41,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--solvers", default=None, metavar="A,B", help="subset of the suite's solvers")
-    p.add_argument(
-        "--limit", type=int, default=None, metavar="N", help="run only the first N cases"
-    )
-    p.add_argument("--dt", type=float, default=0.05, help="executed-trajectory sample period [s]")
+    p.add_argument("--limit", default=None, metavar="N", help="run only the first N cases")
+    p.add_argument("--dt", default="0.05", help="executed-trajectory sample period [s]")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument(
-        "--jobs", type=int, default=1,
+        "--jobs", default="1",
         help="worker processes, local or of the embedded Dask cluster (default 1: in this "
         "process, in suite order; 0 = all usable CPUs; not used with --scheduler)",
     )
@@ -67,23 +66,30 @@ def _run_task(item: tuple[Any, str, float]) -> dict[str, Any]:
     return run_case(case, solver, dt=dt)
 
 
+def _check_samples(todo: list[tuple[Any, str, float]], dt: float, limit: int) -> None:
+    """Refuse a ``dt`` that gives a leg more than ``limit`` samples, before any run starts (in a
+    worker the re-planning loop's own check would only fail that run)."""
+    from coverage_opt.errors import LimitError
+    from coverage_opt.trajectory.segment import plan_segment
+
+    for case in {id(c): c for c, _, _ in todo}.values():
+        plan = plan_segment(case.scenario)
+        horizon = 2.0 * (plan.t_arrival - plan.t_start)  # duration plus the default delay cap
+        if horizon / dt > limit:
+            raise LimitError(
+                f"dt = {dt:g} s gives up to {horizon / dt:.3g} samples over the leg of case "
+                f"{case.name!r} (duration and delay cap {horizon:.6g} s), more than "
+                f"MAX_LEG_SAMPLES = {limit}; use a larger --dt"
+            )
+
+
 def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """Records of a JSON-lines file (a torn last line from an interrupted run is ignored)."""
-    p = Path(path)
-    if not p.exists():
-        return []
-    out = []
-    lines = p.read_text(encoding="utf-8").splitlines()
-    for k, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError as exc:
-            if k == len(lines) - 1:
-                break
-            raise ScenarioError(f"{p}:{k + 1}: not a JSON record ({exc.msg})") from exc
-    return out
+    """Records of a comparison records file (the runner's reader: a torn last line from an
+    interrupted run is ignored, any other bad line is a
+    :class:`~coverage_opt.experiments.records.RecordsError`)."""
+    from coverage_opt.experiments.records import read_records as read
+
+    return read(path, COMPARE_RECORDS)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -91,7 +97,6 @@ def run(args: argparse.Namespace) -> int:
     from coverage_opt.experiments.comparison import format_summary, load_suite, summarize
     from coverage_opt.experiments.executors import map_unordered
     from coverage_opt.experiments.meta import environment, git_commit
-    from coverage_opt.experiments.records import append_line
 
     suite = load_suite(args.suite)
     solvers = suite.solvers
@@ -103,48 +108,54 @@ def run(args: argparse.Namespace) -> int:
                 f"--solvers: {bad} not in the suite's solvers {list(suite.solvers)}"
             )
     executor = executor_options(args)
-    jobs = integer_at_least(args.jobs, "--jobs", 0)
+    jobs = integer_at_least(args.jobs, "--jobs", 0, text=True, note="0: all usable CPUs")
     if args.limit is not None:
-        limit = integer_at_least(args.limit, "--limit", 0)
+        limit = integer_at_least(args.limit, "--limit", 0, text=True)
         suite = type(suite)(suite.name, suite.solvers, suite.cases[:limit], suite.source)
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameterError(f"--out {str(out)!r}: cannot create ({exc.strerror})") from exc
+    dt = positive(args.dt, "--dt", unit="s", text=True)
+    out = prepare_dir(args.out, "--out")
     path = out / RECORDS
-    existing = read_records(path)
-    done = {(r["scenario"], r["solver"]) for r in existing}
-    total = len(suite.cases) * len(solvers)
-    count = len([k for k in done if k[1] in solvers and k[0] in {c.name for c in suite.cases}])
-    todo = [
-        (case, solver, args.dt)
-        for case in suite.cases
-        for solver in solvers
-        if (case.name, solver) not in done
-    ]
-    lost = 0
-    # (nothing left to run: no pool or cluster started)
-    outcomes = map_unordered(_run_task, todo, jobs=jobs, **executor) if todo else _iter_none()
-    with path.open("a", encoding="utf-8") as fh, contextlib.closing(outcomes):
-        for outcome in outcomes:
-            if outcome.lost is not None:  # not recorded: run again by the next invocation
-                lost += 1
-                case, solver, _ = outcome.item
-                print(f"lost: {case.name} {solver}: {outcome.lost}", file=sys.stderr, flush=True)
-                continue
-            rec = outcome.value
-            append_line(fh, rec)  # this process is the only writer (flush + fsync)
-            count += 1
-            if not args.quiet:
-                print(
-                    f"[{count}/{total}] {rec['scenario']} {rec['solver']}: "
-                    f"{rec['first_status']}, fallbacks {rec['n_fallbacks']}, "
-                    f"min clearance {rec['min_clearance']:.3g} m, {rec['wall_time_s']:.1f} s",
-                    file=sys.stderr,
-                    flush=True,
-                )
+    outputs = {"records": path, "summary": out / SUMMARY_JSON, "summary text": out / SUMMARY_TXT}
+    check_outputs(outputs, [suite.source, *(c.scenario.source for c in suite.cases)])
     names = {c.name for c in suite.cases}
+    total = len(suite.cases) * len(solvers)
+    lost = 0
+    # the runner's records file: locked, a torn tail cut off before appending, any other bad
+    # line an error (never appended onto, never truncated)
+    with RecordsWriter.open(path, COMPARE_RECORDS) as writer:
+        done = {(r["scenario"], r["solver"]) for r in writer.records}
+        count = len([k for k in done if k[1] in solvers and k[0] in names])
+        todo = [
+            (case, solver, dt)
+            for case in suite.cases
+            for solver in solvers
+            if (case.name, solver) not in done
+        ]
+        if todo:  # the check of the leg's sample count, before any pool or cluster starts
+            from coverage_opt.trajectory.replan import MAX_LEG_SAMPLES
+
+            _check_samples(todo, dt, MAX_LEG_SAMPLES)
+        # (nothing left to run: no pool or cluster started)
+        outcomes = map_unordered(_run_task, todo, jobs=jobs, **executor) if todo else _iter_none()
+        with contextlib.closing(outcomes):
+            for outcome in outcomes:
+                if outcome.lost is not None:  # not recorded: run again by the next invocation
+                    lost += 1
+                    case, solver, _ = outcome.item
+                    print(f"lost: {case.name} {solver}: {outcome.lost}", file=sys.stderr,
+                          flush=True)
+                    continue
+                rec = outcome.value
+                writer.append(rec)  # this process is the only writer (flush + fsync)
+                count += 1
+                if not args.quiet:
+                    print(
+                        f"[{count}/{total}] {rec['scenario']} {rec['solver']}: "
+                        f"{rec['first_status']}, fallbacks {rec['n_fallbacks']}, "
+                        f"min clearance {rec['min_clearance']:.3g} m, {rec['wall_time_s']:.1f} s",
+                        file=sys.stderr,
+                        flush=True,
+                    )
     records = [r for r in read_records(path) if r["scenario"] in names and r["solver"] in solvers]
     summary = summarize(records)
     summary["suite"] = suite.name
@@ -152,9 +163,9 @@ def run(args: argparse.Namespace) -> int:
     summary["solvers_run"] = list(solvers)
     summary["commit"] = git_commit()
     summary["environment"] = environment()
-    (out / SUMMARY_JSON).write_bytes(dumps(summary, indent=True) + b"\n")
+    write_text(out / SUMMARY_JSON, dumps_text(summary, indent=True) + "\n", "summary")
     table = format_summary(summary)
-    (out / SUMMARY_TXT).write_text(table + "\n", encoding="utf-8")
+    write_text(out / SUMMARY_TXT, table + "\n", "summary text")
     if args.json:
         print_json(summary)
     else:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from coverage_opt.commands._util import print_json
-from coverage_opt.jsonable import dumps
+from coverage_opt.fileio import prepare_output, write_text
+from coverage_opt.jsonable import dumps_text
 from coverage_opt.validate import integer_at_least, positive
 
 __all__ = ["register", "run"]
@@ -44,9 +44,11 @@ def run(args: argparse.Namespace) -> int:
     check_limit = integer_at_least(
         args.check_limit, "--check-limit", 0, text=True, note="0: never certify"
     )
+    if args.output:
+        prepare_output(args.output, "--output")
     rows = density_table(sizes, aspects, radius, check_limit=check_limit)
     if args.output:
-        Path(args.output).write_bytes(dumps(rows, indent=True) + b"\n")
+        write_text(args.output, dumps_text(rows, indent=True) + "\n", "--output")
     if args.json:
         print_json(rows)
         return 0

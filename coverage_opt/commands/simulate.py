@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="override the scenario's planner.solver",
     )
-    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--seed", default=None, help="override the scenario's seed (integer >= 0)")
     p.add_argument(
         "--json",
         dest="json_out",
@@ -95,17 +95,44 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
     return [head] + [f"  {k:<17}{v}" for k, v in rows]
 
 
+def _region_file(scenario: object) -> Path | None:
+    """The GeoJSON region file a patrol scenario reads (an input too), if any."""
+    spec = getattr(scenario, "region", None)
+    if spec is None or spec.geojson is None:
+        return None
+    gpath = Path(spec.geojson)
+    source = getattr(scenario, "source", None)
+    return gpath if gpath.is_absolute() or not source else Path(source).parent / gpath
+
+
 def run(args: argparse.Namespace) -> int:
     from coverage_opt.commands._progress import StepProgress
     from coverage_opt.commands._util import print_json
     from coverage_opt.experiments.paths import resolve_path
-    from coverage_opt.jsonable import dumps
+    from coverage_opt.fileio import check_outputs, prepare_output, write_text
+    from coverage_opt.jsonable import dumps_text
     from coverage_opt.scenario.spec import load_scenario
     from coverage_opt.sim.export import run_geojson, run_to_dict, trajectory_csv
     from coverage_opt.sim.simulation import patrol_config, simulate
+    from coverage_opt.validate import seed as validate_seed
 
     path = resolve_path(args.scenario, None)
-    config = patrol_config(load_scenario(path))
+    seed = None if args.seed is None else validate_seed(args.seed, "--seed", text=True)
+    scenario = load_scenario(path)
+    outputs: dict[str, Path] = {}
+    if args.json_out not in (None, "-"):
+        out = Path(args.json_out)
+        outputs = {
+            "--json": out,
+            "--csv": Path(args.csv) if args.csv else out.with_suffix(".csv"),
+            "--geojson": Path(args.geojson) if args.geojson else out.with_suffix(".geojson"),
+        }
+        # before the run: an output over an input (the scenario, its region file) or in a
+        # folder that cannot be made is refused without simulating anything
+        check_outputs(outputs, [path, _region_file(scenario)])
+        for name, target in outputs.items():
+            prepare_output(target, name)
+    config = patrol_config(scenario)
     bar = StepProgress(
         0, f"simulate {config.name}", "waypoints", enabled=not args.no_progress
     )
@@ -114,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         bar.total = max(total, 1)
         bar.update(done, f"t = {t_sim:.0f} s simulated")
 
-    result = simulate(config, solver=args.solver, seed=args.seed, progress=progress)
+    result = simulate(config, solver=args.solver, seed=seed, progress=progress)
     m = result.metrics
     bar.close(int(m.get("visited") or 0), f"t = {float(m['duration_s']):.0f} s simulated")
     doc = run_to_dict(result)
@@ -125,12 +152,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json_out is None:
         print("\n".join(lines))
         return 0
-    out = Path(args.json_out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_bytes(dumps(doc))
-    csv_path = Path(args.csv) if args.csv else out.with_suffix(".csv")
-    csv_path.write_text(trajectory_csv(doc))
-    geo_path = Path(args.geojson) if args.geojson else out.with_suffix(".geojson")
-    geo_path.write_bytes(dumps(run_geojson(doc)))
+    out, csv_path, geo_path = outputs["--json"], outputs["--csv"], outputs["--geojson"]
+    write_text(out, dumps_text(doc), "--json")
+    write_text(csv_path, trajectory_csv(doc), "--csv")
+    write_text(geo_path, dumps_text(run_geojson(doc)), "--geojson")
     print("\n".join(lines + [f"wrote {out}, {csv_path}, {geo_path}"]))
     return 0

@@ -39,7 +39,7 @@ from coverage_opt.cover.lattice import (
     check_point_count,
     count_text,
 )
-from coverage_opt.cover.region import Region
+from coverage_opt.cover.region import MAX_COORDINATE, Region
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import FloatArray, IntArray
 from coverage_opt.validate import integer_at_least, positive
@@ -95,6 +95,11 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
     """
     x_w, y_w = positive(x_w, "x_w", unit="m"), positive(y_w, "y_w", unit="m")
     radius = positive(radius, "radius", unit="m")
+    if radius > MAX_COORDINATE:  # the centres lie ~R_c from the origin: coordinates too
+        raise InvalidParameterError(
+            f"R_c = {radius!r} m: expected at most MAX_COORDINATE = {MAX_COORDINATE:g} m (the "
+            "disk centres would be beyond the coordinates a region may have)"
+        )
     t = y_w / (SQRT3 * radius)
     s = x_w / (1.5 * radius)
     if not (math.isfinite(t) and math.isfinite(s)):
@@ -112,7 +117,11 @@ def paper_counts(x_w: float, y_w: float, radius: float) -> tuple[int, int]:
         h = k - Fraction(1, 2) + sig_t
         return h > 0 and y2 <= r2 * h * h
 
-    n = max(1, math.ceil(t + 0.5))
+    # start from the exact floor of t = sqrt(y2 / r2) (integer square root): the loops below
+    # then take at most two steps, for any size (a float start is off by up to ulp(t), which
+    # for t = 1e30 is 1e14 steps)
+    q = y2 / r2
+    n = max(1, math.isqrt(q.numerator * q.denominator) // q.denominator + 1)
     while n > 1 and covers(n - 1):
         n -= 1
     while not covers(n):

@@ -101,11 +101,13 @@ class ReportContext:
         if not rel:
             return None
         if rel not in self._cache:
+            from coverage_opt.experiments.records import RecordsError
+            from coverage_opt.fileio import read_json
+
             path = self.base_dir / rel
             if not path.is_file():
                 return None
-            with open(path) as fh:
-                self._cache[rel] = json.load(fh)
+            self._cache[rel] = read_json(path, "artifact", error=RecordsError)
         return self._cache[rel]
 
 
@@ -362,12 +364,23 @@ def report_figures(
 
     The figures are in page order, title page first, each with its page footer drawn.
     """
+    from coverage_opt.errors import CoverageOptError
     from coverage_opt.experiments.pages import FOOTER_Y
+    from coverage_opt.experiments.records import RecordsError
 
     built_pages: list[tuple[str, str, list[Any]]] = []
     omitted: list[str] = []
     for key, title, builder in sections():
-        figs = builder(ctx)
+        try:
+            figs = builder(ctx)
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            if isinstance(exc, CoverageOptError):
+                raise
+            # records are input: a field of the wrong type or shape is a records error
+            raise RecordsError(
+                f"the records of experiment {ctx.experiment!r} for section {key!r} do not have "
+                f"the fields it needs ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})"
+            ) from exc
         if figs:
             built_pages.append((key, title, figs))
         else:

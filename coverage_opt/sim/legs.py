@@ -413,6 +413,7 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
             mirrored=req.mirrored,
             goal_steer=float(req.goal_steer),
             **extra,
+            t_limit=opts.max_time,  # max_time holds inside a leg too, not only between legs
         )
         return LegRun(
             t=np.asarray(out["t"], dtype=float),

@@ -116,7 +116,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from coverage_opt.errors import InvalidParameterError
+from coverage_opt.errors import InvalidParameterError, LimitError
 from coverage_opt.motion.chained import (
     INDEX_ORDER,
     MAX_FREE_COEFFICIENTS,
@@ -152,11 +152,15 @@ __all__ = [
     "ANGULAR_MIN_SWEEP",
     "INHERITED_DEFICIT",
     "RATE_MARGIN",
+    "MAX_PROBLEM_ENTRIES",
 ]
 
 RATE_MARGIN = 0.01
 """Default relative steering-rate guard: the solvers keep ``|u2| <= r (1 - RATE_MARGIN)`` at
 the samples, the verifier checks ``|u2| <= r`` densely."""
+
+MAX_PROBLEM_ENTRIES = 20_000_000
+"""Largest obstacles x clearance samples of one problem (each entry is a few float rows)."""
 
 DEFAULT_MAX_HEADING = math.radians(80.0)
 """Default chart guard ``|theta| <= 80 deg`` relative to the leg axis [rad]."""
@@ -656,6 +660,11 @@ def build_problem(
     if not (math.isfinite(max_heading) and 0.0 < max_heading < 0.5 * math.pi):
         raise InvalidParameterError(f"max_heading must lie in (0, pi/2) [rad], got {max_heading!r}")
     obs = tuple(obstacles)
+    if len(obs) * n_samples > MAX_PROBLEM_ENTRIES:  # before any (obstacle, sample) array
+        raise LimitError(
+            f"{len(obs)} obstacles x {n_samples} samples exceeds the limit MAX_PROBLEM_ENTRIES = "
+            f"{MAX_PROBLEM_ENTRIES:g} (fewer samples or fewer obstacles)"
+        )
     for k, o in enumerate(obs):
         if not isinstance(o, MeasuredObstacle):
             raise InvalidParameterError(
