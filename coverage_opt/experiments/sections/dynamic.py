@@ -138,14 +138,18 @@ METRIC_COLUMNS: list[MetricColumn] = [
 records today)."""
 
 DRIVABLE_PATROL_COLUMNS: list[MetricColumn] = [
-    MetricColumn("peak |phi| /\nmax_steer [rad]", ("max_abs_phi", "max_steer"), _against),
-    MetricColumn("peak |u2| /\nmax rate [rad/s]", ("max_abs_u2", "max_steer_rate"), _against),
+    MetricColumn("states", ("waypoint_states",), str, align="left"),
+    MetricColumn("peak |phi| /\nmax_steer [rad]", ("peak_steer", "max_steer"), _against),
+    MetricColumn("peak |u2| /\nmax rate [rad/s]", ("peak_steer_rate", "max_steer_rate"),
+                 _against),
+    MetricColumn("holds", ("holds",)),
     MetricColumn("hold time\n[s]", ("hold_time_s",), _fixed(1)),
-    MetricColumn("max outside\nregion [m]", ("max_outside_distance",), _num(3)),
+    MetricColumn("max outside\nregion [m]", ("max_outside",), _num(3)),
 ]
-"""Columns of the drivable-patrol and lane-patrol metrics (issues 13 and 15), one line each:
-they appear as soon as the records carry their keys; until then they are named under the table
-as not measured. Rename a key here if the simulation records it under another name."""
+"""Columns of the drivable-patrol metrics (issue 13: the keys of
+:func:`coverage_opt.sim.metrics.drive_metrics`), one line each: they appear as soon as the records carry their keys
+(records of older runs lack them; the table then names them under it as not measured). The
+steering and rate peaks are shown against the vehicle's limits."""
 
 
 def metrics_table(
