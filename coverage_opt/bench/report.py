@@ -544,12 +544,32 @@ def throughput_tables(results: Mapping[str, Any]) -> list[Table]:
     return tables
 
 
+def route_tables(results: Mapping[str, Any]) -> list[Table]:
+    """The route's waypoint states of a long patrol: smooth (searched) against paper (checked)."""
+    r = results.get("route")
+    if not r:
+        return []
+    return [
+        Table(
+            f"Route waypoint states of a {r['waypoints']}-waypoint patrol: medians [s]",
+            ["smooth (wall)", "smooth (CPU)", "paper (wall)", "states", "vias",
+             "infeasible legs", "feasible"],
+            [[_fmt(r["smooth_s"]), _fmt(r["smooth_cpu_s"]), _fmt(r["paper_s"]),
+              str(r["states"]), str(r["vias"]), str(r["infeasible_legs"]), str(r["feasible"])]],
+            note="coverage_opt.motion.route.route_states alone (cover and patrol planned once "
+            "before); target: smooth under 2 s at 400 waypoints. states: waypoints plus via "
+            "poses of repaired legs.",
+        )
+    ]
+
+
 _BUILDERS: list[tuple[str, Any]] = [
     ("scaling", scaling_tables),
     ("scaling", hotspot_table),
     ("solvers", solver_tables),
     ("limits", limits_tables),
     ("throughput", throughput_tables),
+    ("route", route_tables),
 ]
 
 

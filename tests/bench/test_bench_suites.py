@@ -248,3 +248,16 @@ def test_solver_cell_records_cold_first_call_and_per_replan_ratios() -> None:
     tables = bench_tables({"suites": {"solvers": {"results": {"solvers": list(names),
                                                                 "cells": [cell]}}}})
     assert any("cold first call" in t.title for t in tables)
+
+
+def test_route_suite_measures_the_smooth_states_of_a_scaled_field() -> None:
+    from coverage_opt.bench.report import route_tables
+    from coverage_opt.bench.route import measure_route
+
+    res = measure_route(40, 1)
+    assert 25 <= res["waypoints"] <= 70  # the field scaled to about 40 waypoints
+    assert res["states"] >= res["waypoints"]  # via poses only add states
+    assert res["feasible"] and res["infeasible_legs"] == 0
+    assert res["smooth_s"] > 0 and res["paper_s"] > 0
+    (table,) = route_tables({"route": res})
+    assert str(res["waypoints"]) in table.title
