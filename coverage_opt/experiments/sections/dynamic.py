@@ -147,9 +147,9 @@ DRIVABLE_PATROL_COLUMNS: list[MetricColumn] = [
     MetricColumn("max outside\nregion [m]", ("max_outside",), _num(3)),
 ]
 """Columns of the drivable-patrol metrics (issue 13: the keys of
-:func:`coverage_opt.sim.metrics.drive_metrics`), one line each: they appear as soon as the records carry their keys
-(records of older runs lack them; the table then names them under it as not measured). The
-steering and rate peaks are shown against the vehicle's limits."""
+:func:`coverage_opt.sim.metrics.drive_metrics`), one line each: they appear as soon as the
+records carry their keys (records of older runs lack them; the table then names them under it
+as not measured). The steering and rate peaks are shown against the vehicle's limits."""
 
 
 def metrics_table(
