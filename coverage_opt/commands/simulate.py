@@ -86,8 +86,22 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
          "simulated time)"),
         ("fallbacks", f"{m.get('fallbacks')} ({m.get('unsafe_fallbacks')} unsafe)"
          + (f": {kinds}" if kinds else "")),
-        ("wall time", _opt(m.get("wall_s"), ".1f", " s")),
     ]
+    if "peak_steer" in m:  # the drivability metrics (issue 13), against the car's limits
+        rate = m.get("max_steer_rate")
+        rows += [
+            ("waypoint states", f"{m.get('waypoint_states')}, {m.get('holds')} holds "
+             f"({_opt(m.get('hold_time_s'), '.1f', ' s')} standing)"),
+            ("steering", f"peak |phi| {_opt(m.get('peak_steer'), '.3f')} / "
+             f"{_opt(m.get('max_steer'), '.3f')} rad, peak |u2| "
+             f"{_opt(m.get('peak_steer_rate'), '.3f')} / "
+             + ("no limit" if rate is None else f"{_opt(rate, '.3f')} rad/s")),
+            ("outside region", f"up to {_opt(m.get('max_outside'), '.3f', ' m')} "
+             f"(margin {_opt(m.get('margin'), '.2f', ' m')}), "
+             f"{_opt(100 * float(m.get('outside_fraction') or 0.0), '.1f', ' %')} of samples "
+             "beyond it"),
+        ]
+    rows.append(("wall time", _opt(m.get("wall_s"), ".1f", " s")))
     head = (
         f"{name} (solver {m.get('solver')}, seed {m.get('seed')}, "
         f"{m.get('obstacles')} obstacles)"

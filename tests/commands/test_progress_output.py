@@ -70,3 +70,21 @@ def test_simulate_summary_is_rounded_with_units():
     # a metric the run did not record reads n/a instead of failing
     short = "\n".join(summary_lines("x", {k: v for k, v in m.items() if k != "min_clearance"}))
     assert "min clearance n/a" in short
+
+
+def test_simulate_summary_shows_the_drive_metrics_against_the_limits():
+    m = {
+        "solver": "interval", "seed": 0, "obstacles": 0, "final_coverage": 1.0,
+        "waypoint_states": "smooth", "holds": 0, "hold_time_s": 0.0,
+        "peak_steer": 0.6661234, "max_steer": 0.7, "peak_steer_rate": 1.3456789,
+        "max_steer_rate": 1.5, "max_outside": 0.0123456, "margin": 0.0,
+        "outside_fraction": 0.0,
+    }
+    text = "\n".join(summary_lines("drive", m))
+    assert "smooth, 0 holds (0.0 s standing)" in text
+    assert "peak |phi| 0.666 / 0.700 rad, peak |u2| 1.346 / 1.500 rad/s" in text
+    assert "up to 0.012 m (margin 0.00 m), 0.0 % of samples beyond it" in text
+    no_limit = "\n".join(summary_lines("drive", {**m, "max_steer_rate": None}))
+    assert "peak |u2| 1.346 / no limit" in no_limit
+    # runs without the drive metrics (older records) print no drive lines
+    assert "steering" not in "\n".join(summary_lines("x", {"final_coverage": 1.0}))
