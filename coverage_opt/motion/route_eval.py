@@ -84,7 +84,7 @@ def lobatto(n: int) -> FloatArray:
 
     Examples
     --------
-    >>> lobatto(3).tolist()
+    >>> lobatto(3).round(12).tolist()
     [0.0, 0.5, 1.0]
     """
     k = np.arange(n)

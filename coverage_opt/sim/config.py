@@ -210,7 +210,7 @@ def default_inset(vehicle: Vehicle, coverage_radius: float) -> float:
     Examples
     --------
     >>> round(default_inset(Vehicle(wheelbase=0.6, max_steer=0.7), 2.0), 3)
-    0.655
+    0.656
     """
     half = 0.5 * vehicle.wheelbase + 0.5 * vehicle.min_turning_radius
     return float(min(half, 0.5 * float(coverage_radius)))
