@@ -211,7 +211,7 @@ def parse_suite(data: Mapping[str, Any], *, base: Path | None = None, source: st
         raise ScenarioError(f"solvers: expected a non-empty array of names, got {solvers!r}")
     for s in solvers:
         if not isinstance(s, str):
-            raise ScenarioError(f"solvers: expected solver names, got {s!r}")
+            raise ScenarioError(f"solvers: unknown solver {s!r} (expected a solver name)")
         parse_label(s)
     ps = data.get("free_coefficients", [1])
     if (
