@@ -187,34 +187,69 @@ def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
     return out.reshape(13, 2 * n)
 
 
-def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
-    """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` the rows of
-    :func:`_stencil_constants`, each broadcast to ``u``'s shape. ``+inf`` off the leg."""
-    # s and 1 - s anchored at the window ends (no cancellation next to a leg end)
-    s = np.sin(0.5 * (u + k[9]))
-    s *= np.sin(0.5 * (u - k[9]))
-    s *= -2.0 * k[1]
-    s += k[10]
-    r = np.sin(0.5 * (u + k[11]))
-    r *= np.sin(0.5 * (u - k[11]))
-    r *= 2.0 * k[1]
-    r += k[12]
-    acc = k[2] * s
-    acc += k[3]
-    acc *= s
-    acc += k[4]
-    acc *= s
-    acc += k[5]
-    acc *= s
-    acc += k[6]
-    acc *= s
-    acc += k[7]
-    acc -= k[8] * np.sin(u)  # u in [0, pi]: sin >= 0
-    # |d|^(1/3): > 0 inside the leg; at its ends (d = 0) the value is left to the samples,
-    # which carry the limits there (with GRAZE_TOL), and outside the horizon it is +inf
-    dd = s * r
-    acc /= dd * dd * dd
-    return np.where((s > 0.0) & (r > 0.0), acc, np.inf)
+_HALF5 = np.array([0.5, 0.5, 0.5, 0.5, 1.0])[:, None, None]  # the five angles, see _Angular
+
+
+class _Angular:
+    """The chord-angle form of every row (:func:`_stencil_constants`), laid out so that one
+    evaluation at points ``u`` of shape ``(P, rows)`` is about twenty array operations.
+
+    The five sines an evaluation needs (``sin((u +- psi_0)/2)``, ``sin((u +- psi_1)/2)``,
+    ``sin u``) are one ``sin`` of a ``(5, P, rows)`` array, ``u/2 +- psi/2`` and ``u`` made by one
+    multiply and one add (``0.5 (u + c) == 0.5 u + 0.5 c`` exactly: halving is exact); ``s`` and
+    ``1 - s`` are one ``(2, P, rows)`` product-and-shift. Every value is that of the formulas of
+    :func:`_stencil_constants`, operation for operation in the same order (so the same bits);
+    the per-row constants are broadcast once per stencil height.
+    """
+
+    __slots__ = ("shift", "scale2", "offset2", "poly")
+
+    def __init__(self, k: FloatArray, heights: tuple[int, ...]) -> None:
+        rows = k.shape[1]
+        shift = np.zeros((5, 1, rows))
+        shift[0, 0] = 0.5 * k[9]
+        shift[1, 0] = -0.5 * k[9]
+        shift[2, 0] = 0.5 * k[11]
+        shift[3, 0] = -0.5 * k[11]
+        self.shift = shift
+        self.scale2 = np.array((-2.0 * k[1], 2.0 * k[1]))[:, None, :]
+        self.offset2 = np.array((k[10], k[12]))[:, None, :]
+        coeffs = k[2:9]  # C5..C0, rho
+        self.poly: dict[int, FloatArray] = {1: coeffs[:, None, :]}
+        for h in heights:
+            full = np.empty((7, h, rows))
+            full[...] = coeffs[:, None, :]
+            self.poly[h] = full
+
+    def __call__(self, u: FloatArray) -> FloatArray:
+        """``a-`` / ``-a+`` at ``u`` (shape ``(P, rows)`` with ``P`` a prepared height, or
+        ``(rows,)``); ``+inf`` off the leg (never ``nan``)."""
+        x = u * _HALF5
+        x += self.shift
+        np.sin(x, out=x)
+        sr = x[0:4:2] * x[1:4:2]  # sin((u+p)/2) sin((u-p)/2) for s and for 1 - s
+        sr *= self.scale2
+        sr += self.offset2
+        s = sr[0]
+        c = self.poly[u.shape[0] if u.ndim == 2 else 1]
+        acc = c[0] * s
+        acc += c[1]
+        acc *= s
+        acc += c[2]
+        acc *= s
+        acc += c[3]
+        acc *= s
+        acc += c[4]
+        acc *= s
+        acc += c[5]
+        acc -= c[6] * x[4]  # rho sin u (u in [0, pi]: sin >= 0)
+        # |d| = (s (1 - s))^3 > 0 inside the leg; at its ends (d = 0) the value is left to the
+        # samples, which carry the limits there (with GRAZE_TOL), outside the horizon +inf
+        dd = s * sr[1]
+        d3 = dd * dd
+        d3 *= dd
+        acc /= d3
+        return np.where(d3 > 0.0, acc, np.inf)
 
 
 def _twice(x: np.ndarray) -> np.ndarray:
@@ -270,8 +305,7 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
     finite-difference Newton step on ``f'``, so the vertex error falls like ``h_k^2`` and the
     value error like ``h_k^4``. Every evaluated value is a true value of ``f``, so the returned
     minimum (the smallest value seen, never larger than ``best``) can only approach the true
-    minimum from above. Rows whose sampled
-    minimum is not finite are returned unchanged.
+    minimum from above. Rows whose sampled minimum is not finite are returned unchanged.
     """
     n, m = problem.n_obstacles, problem.n_samples
     finite = np.isfinite(best)
@@ -279,16 +313,18 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
     psi = problem.angle_window
     angular = np.isfinite(psi[:, 0])
     frac = _unit_grid(m)
+    rows = 2 * n
     if angular.all():
-        p0, p1 = psi[:, 0], psi[:, 1]
-        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
-        start = _twice(p0) + _twice(p1 - p0) * frac[jj]
+        p0 = np.concatenate((psi[:, 0], psi[:, 0]))
+        p1 = np.concatenate((psi[:, 1], psi[:, 1]))
+        lo_u, hi_u = np.minimum(p0, p1), np.maximum(p0, p1)
+        start = p0 + (p1 - p0) * frac[jj]
         general = False
     else:
         win = problem.window
         p0 = np.where(angular, psi[:, 0], win[:, 0])
         p1 = np.where(angular, psi[:, 1], win[:, 1])
-        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
+        lo_u, hi_u = _twice(np.minimum(p0, p1)), _twice(np.maximum(p0, p1))
         on_grid = _twice(psi[:, 0]) + _twice(psi[:, 1] - psi[:, 0]) * frac[jj]
         sampled = problem.tau[_twice(np.arange(n)), jj]
         ang2 = _twice(angular)
@@ -296,69 +332,56 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
         # rows sampled in time need the general formula; inactive windows (non-finite rows)
         # are never used, whatever their formula
         general = bool(np.any(finite & ~ang2))
-    lo_u = _twice(lo_n)
-    hi_u = _twice(hi_n)
     h = (hi_u - lo_u) / (m - 1)
-    rows = 2 * n
+    fun: Any
     if general:
         ang2 = _twice(angular)
 
         def fun(u: FloatArray) -> FloatArray:
-            return _value_general(problem, u, ang2)
+            f = _value_general(problem, u, ang2)
+            return np.where(np.isnan(f), np.inf, f)
 
-        fun1 = fun_scan = fun
     else:
-        consts = _stencil_constants(problem)
-        k3 = np.empty((13, 3, rows))
-        k3[...] = consts[:, None, :]
-        ks = np.empty((13, _SCAN, rows))
-        ks[...] = consts[:, None, :]
-        rows3, rows1, rows_s = tuple(k3), tuple(consts), tuple(ks)  # the row views, made once
-
-        def fun(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows3)
-
-        def fun1(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows1)
-
-        def fun_scan(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows_s)
-
+        fun = _Angular(_stencil_constants(problem), (3, _SCAN))
+    cols = np.arange(rows)
     # local scan of the two grid cells around the best sample: the extreme between coarse
     # samples can be a narrow dip next to a singular window end (|d| -> 0 at a leg end),
     # which the parabolic steps from the sample alone do not reach
-    cols = np.arange(rows)
-    pts = np.minimum(np.maximum(start + _SCAN_OFFSETS * h, lo_u), hi_u)
-    f = fun_scan(pts)
-    f = np.where(np.isnan(f), np.inf, f)
+    pts = start + _SCAN_OFFSETS * h
+    np.maximum(pts, lo_u, out=pts)
+    np.minimum(pts, hi_u, out=pts)
+    f = fun(pts)
     pick = f.argmin(axis=0)
     out = np.minimum(best, f[pick, cols])
     b = pts[pick, cols]
     spread = _STENCIL * (h / (0.5 * (_SCAN - 1)))  # (3, rows): one scan step either side
     for _ in range(_PARABOLIC_STEPS):
         # (b - h, b, b + h) clipped into the window (b itself lies inside it)
-        stencil = np.minimum(np.maximum(b + spread, lo_u), hi_u)
-        f = fun(stencil)
-        fa, fb, fc = f[0], f[1], f[2]
-        out = np.minimum(out, np.fmin(np.fmin(fa, fb), fc))
-        diff = b - stencil
-        ba, bc = diff[0], diff[2]
-        p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
-        q = bc * (fb - fa)
-        v = b - (ba * p - bc * q) / (2.0 * (p - q))
+        stencil = b + spread
+        np.maximum(stencil, lo_u, out=stencil)
+        np.minimum(stencil, hi_u, out=stencil)
+        f = fun(stencil)  # never nan
+        np.minimum(out, f.min(axis=0), out=out)
+        fb = f[1]
+        diff = b - stencil  # (b - a, 0, b - c)
+        pq = diff[0::2] * (fb - f)[::-2]  # p = (b - a)(fb - fc), q = (b - c)(fb - fa)
+        num = diff[0::2] * pq
+        pmq = pq[0] - pq[1]
+        v = b - (num[0] - num[1]) / (2.0 * pmq)
         # a stencil reaching the singular end of a window (|d| -> 0 at a leg end, values up to
         # ~1e50) is no parabola, and the vertex of a concave one (p - q >= 0) is a maximum:
         # move to the best stencil point instead (Brent's fallback) and shrink
-        regular = np.fmax(fa, fc) - fb <= _SINGULAR * (1.0 + np.abs(fb))
-        regular &= np.isfinite(v) & (p - q < 0.0)
-        fs = np.where(np.isnan(f), np.inf, f)
-        low = stencil[fs.argmin(axis=0), cols]
-        b_new = np.minimum(np.maximum(np.where(regular, v, low), stencil[0]), stencil[2])
+        regular = np.fmax(f[0], f[2]) - fb <= _SINGULAR * (1.0 + np.abs(fb))
+        regular &= np.isfinite(v)
+        regular &= pmq < 0.0
+        b_new = np.where(regular, v, stencil[f.argmin(axis=0), cols])
+        np.maximum(b_new, stencil[0], out=b_new)
+        np.minimum(b_new, stencil[2], out=b_new)
         # shrink by 10, but not below the step just taken: a vertex far from b (or clipped
         # to the stencil) means the parabola was not yet a good model there
         spread = spread * np.fmax(0.1, np.abs(b_new - b) / spread[2])
         b = b_new
-    fb = fun1(b)
+    fb = fun(b[None])[0]
     out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
     return np.where(finite, out, best)
 
