@@ -64,6 +64,8 @@ as the reference of the property tests (``tests/interval_reference.py``).
 
 from __future__ import annotations
 
+import functools
+import importlib.util
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -97,6 +99,11 @@ _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violation
 _MAX_BRACKETS = 64
+
+KERNELS = ("numpy", "numba")
+"""The obstacle passes: ``numpy`` (whole-array operations, no dependency) and ``numba`` (the same
+computation as compiled loops, :mod:`~coverage_opt.trajectory.solvers.interval_jit`; needs the
+``fast`` extra). They agree to round-off."""
 
 
 # ---------------------------------------------------------------------------- obstacles
@@ -386,8 +393,17 @@ def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> Flo
     return np.where(finite, out, best)
 
 
-def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+def obstacle_intervals(
+    problem: TrajectoryProblem, kernel: str = "auto"
+) -> tuple[FloatArray, FloatArray]:
     """Forbidden open interval ``(a_lo_i, a_hi_i)`` of ``alpha`` per obstacle.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    kernel : {"auto", "numpy", "numba"}
+        The pass that computes them (see :data:`KERNELS`): ``"auto"`` is ``"numba"`` when numba
+        is installed, else ``"numpy"``.
 
     Returns
     -------
@@ -395,14 +411,43 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
         ``a_lo``, ``a_hi`` [m]; ``(inf, -inf)`` (empty) for obstacles with an empty window,
         ``(-inf, inf)`` when the robot is already inside the inflated disc.
     """
+    use = _kernel_name(kernel)
     with np.errstate(**_IGNORE):
-        return _obstacle_intervals(problem)
+        return _obstacle_intervals(problem, use)
 
 
-def _obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+@functools.cache
+def numba_available() -> bool:
+    """Whether numba is installed (then the ``numba`` kernel is the default)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def _kernel_name(kernel: Any) -> str:
+    """The kernel an option value selects (``"auto"`` resolved); one-line error otherwise."""
+    if kernel == "auto":
+        return "numba" if numba_available() else "numpy"
+    if kernel not in KERNELS:
+        raise InvalidParameterError(
+            f"interval kernel must be one of {list(KERNELS) + ['auto']}, got {kernel!r}"
+        )
+    if kernel == "numba" and not numba_available():
+        raise InvalidParameterError(
+            "interval kernel 'numba' needs numba (pip install 'coverage-opt[fast]'); "
+            "use kernel='numpy' or 'auto'"
+        )
+    return str(kernel)
+
+
+def _obstacle_intervals(problem: TrajectoryProblem, kernel: str) -> tuple[FloatArray, FloatArray]:
     n = problem.n_obstacles
     if n == 0:
         return np.empty(0), np.empty(0)
+    if kernel == "numba":
+        from coverage_opt.trajectory.solvers import interval_jit  # numba: only when installed
+
+        return interval_jit.obstacle_intervals_jit(
+            problem, _SCAN_OFFSETS.ravel(), _PARABOLIC_STEPS, _SINGULAR, GRAZE_TOL
+        )
     ff = _root_values(problem)
     best = ff.min(axis=1)
     if np.isfinite(best).any():
@@ -569,7 +614,7 @@ class IntervalSolver:
     handles_moving_obstacles = True
     has_lower_bound = True
     required_modules: tuple[str, ...] = ()
-    default_options: Mapping[str, Any] = dict(COMMON_OPTIONS)
+    default_options: Mapping[str, Any] = {**COMMON_OPTIONS, "kernel": "auto"}
 
     def is_available(self) -> bool:
         """Always true (numpy only)."""
@@ -586,6 +631,7 @@ class IntervalSolver:
                 f"free_coefficients = 1, got free_coefficients = {problem.free_coefficients}; "
                 "use 'ipopt' or 'socp' for p > 1"
             )
+        kernel = _kernel_name(opts["kernel"])
         start = time.perf_counter()
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
@@ -596,7 +642,7 @@ class IntervalSolver:
         n_bracketed = 0
         unsettled = False  # the rate loop hit its step cap (never seen; a guard)
         with np.errstate(**_IGNORE):
-            obs_lo, obs_hi = _obstacle_intervals(problem)
+            obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
             h_lo, h_hi = _heading_range(problem)
             st = _Steering(problem)
             st.outer((h_lo, h_hi))

@@ -1,0 +1,294 @@
+"""Compiled obstacle pass of the ``interval`` solver (optional: numba, extra ``fast``).
+
+The same computation as the numpy pass of :mod:`coverage_opt.trajectory.solvers.interval`
+(method notes §4; the module docstring there describes it): per (side, obstacle) row the
+sampled roots ``a-`` / ``-a+`` with the ``d = 0`` limits of the leg ends, their minimum, then the
+local scan of ``_SCAN`` points and the four shrinking parabolic steps around the best sample,
+in the chord-angle form anchored at the window ends (or the general form when some active row
+is sampled in time). Written as scalar loops, in the numpy pass's order of operations; only
+the sines may differ in the last bit (the C library's against numpy's), so the intervals agree
+with the numpy pass to round-off (``tests/trajectory/test_interval_fused.py`` checks 1e-12).
+
+At 5 obstacles x 200 samples the numpy pass is ~300 array operations on arrays of 10--3400
+elements, so numpy's per-call overhead, not arithmetic, sets its time; the loops here do the
+same arithmetic without it. The kernel is compiled on first use (``cache=True``: later
+processes load it from numba's cache); without numba the solver
+uses the numpy pass. This module imports numba: import it only when numba is installed
+(:func:`coverage_opt.trajectory.solvers.interval.numba_available`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+from coverage_opt.trajectory.clearance import _unit_grid
+from coverage_opt.types import FloatArray
+
+__all__ = ["obstacle_intervals_jit"]
+
+
+def _njit(fun: Any) -> Any:
+    """numba's ``njit``, cached, with numpy's division semantics (``x / 0`` is inf or nan)."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fun)
+
+
+def obstacle_intervals_jit(
+    problem: Any, scan_offsets: FloatArray, parabolic_steps: int, singular: float, graze: float
+) -> tuple[FloatArray, FloatArray]:
+    """``(a_lo, a_hi)`` per obstacle, as :func:`~coverage_opt.trajectory.solvers.interval.
+    obstacle_intervals` (``p = 1`` problems with at least one obstacle)."""
+    fam = problem.family
+    lo, hi = _kernel(
+        problem.lateral0,
+        problem.lateral1,
+        problem.half_width,
+        problem.window_active,
+        problem.angle_window,
+        problem.window,
+        _unit_grid(problem.n_samples),
+        problem.tau,
+        problem.obstacle_center,
+        problem.obstacle_velocity,
+        problem.margin,
+        fam.base,
+        float(problem.z_now[0]),
+        float(problem.v1),
+        float(fam.length),
+        float(problem.horizon),
+        scan_offsets,
+        int(parabolic_steps),
+        float(singular),
+        float(graze),
+    )
+    return lo, hi
+
+
+
+@_njit
+def _fmax(a: float, b: float) -> float:
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a >= b else b
+
+@_njit
+def _value_angular(u, k):
+    hu = 0.5 * u
+    s = math.sin(hu + 0.5 * k[9]) * math.sin(hu + -0.5 * k[9])
+    s = s * (-2.0 * k[1])
+    s = s + k[10]
+    r = math.sin(hu + 0.5 * k[11]) * math.sin(hu + -0.5 * k[11])
+    r = r * (2.0 * k[1])
+    r = r + k[12]
+    acc = k[2] * s
+    acc = acc + k[3]
+    acc = acc * s
+    acc = acc + k[4]
+    acc = acc * s
+    acc = acc + k[5]
+    acc = acc * s
+    acc = acc + k[6]
+    acc = acc * s
+    acc = acc + k[7]
+    acc = acc - k[8] * math.sin(u)
+    dd = s * r
+    d3 = dd * dd
+    d3 = d3 * dd
+    if d3 > 0.0:
+        return acc / d3
+    return math.inf
+
+@_njit
+def _value_general(u, g, base, z0, v1, horizon, ks):
+    # g: cx, cy, vx, vy, rho, sign, psi0, psi1, t0, t1, angular
+    cx, cy, vx, vy, rho, sign = g[0], g[1], g[2], g[3], g[4], g[5]
+    if g[10] > 0.0:
+        p0, p1 = g[6], g[7]
+        scale = 2.0 * rho / (v1 - vx)
+        since = g[8] - scale * math.sin(0.5 * (u + p0)) * math.sin(0.5 * (u - p0))
+        left = (horizon - g[9]) + scale * math.sin(0.5 * (u + p1)) * math.sin(0.5 * (u - p1))
+    else:
+        since = u
+        left = horizon - u
+    tau = since
+    z1 = z0 + v1 * tau
+    s = since * ks
+    r = left * ks
+    bb = ((((base[5] * s + base[4]) * s + base[3]) * s + base[2]) * s + base[1]) * s + base[0]
+    dx = z1 - cx - vx * tau
+    if g[10] > 0.0:
+        w = rho * abs(math.sin(u))
+    else:
+        w = math.sqrt(max(rho * rho - dx * dx, 0.0))
+    dd = s * r
+    val = (sign * (bb - cy - vy * tau) - w) / (dd * dd * dd)
+    if not (s > 0.0 and r > 0.0) or val != val:
+        return math.inf
+    return val
+
+@_njit
+def _evaluate(u, general, k, g, base, z0, v1, horizon, ks):
+    if general:
+        return _value_general(u, g, base, z0, v1, horizon, ks)
+    return _value_angular(u, k)
+
+@_njit
+def _kernel(
+    dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
+    z0, v1, length, horizon, offsets, steps, singular, graze,
+):
+    n, m = d.shape
+    rows = 2 * n
+    best = np.empty(rows)
+    jj = np.zeros(rows, dtype=np.int64)
+    # ---- sampled roots and their minimum (first index of the minimum, as argmin)
+    for i in range(n):
+        for side in range(2):
+            r = side * n + i
+            if not window_active[i]:
+                best[r] = math.inf
+                continue
+            bv = math.inf
+            bj = 0
+            first = True
+            for j in range(m):
+                dj = d[i, j]
+                if dj == 0.0:
+                    dz = dy0[i, j]
+                    inside = abs(dz) < w[i, j] - graze
+                    lim = math.inf if dz >= 0.0 else -math.inf
+                    if inside:
+                        f = -math.inf
+                    elif side == 0:
+                        f = lim
+                    else:
+                        f = -lim
+                else:
+                    inv = -1.0 / dj
+                    if side == 0:
+                        f = (dy0[i, j] - w[i, j]) * inv
+                    else:
+                        f = (-(dy0[i, j] + w[i, j])) * inv
+                if first or f < bv:
+                    bv = f
+                    bj = j
+                    first = False
+            best[r] = bv
+            jj[r] = bj
+    out = best.copy()
+    angular_all = True
+    for i in range(n):
+        if not (psi[i, 0] == psi[i, 0]):
+            angular_all = False
+    general = False
+    if not angular_all:
+        for r in range(rows):
+            i = r % n
+            if math.isfinite(best[r]) and not (psi[i, 0] == psi[i, 0]):
+                general = True
+    ks = v1 / length
+    k = np.empty(13)
+    g = np.empty(11)
+    nscan = offsets.size
+    stencil = np.empty(3)
+    fs = np.empty(3)
+    spread = np.empty(3)
+    for r in range(rows):
+        if not math.isfinite(best[r]):
+            continue
+        i = r % n
+        sg = 1.0 if r < n else -1.0
+        ang = psi[i, 0] == psi[i, 0]
+        if ang:
+            p0, p1 = psi[i, 0], psi[i, 1]
+        else:
+            p0, p1 = window[i, 0], window[i, 1]
+        lo_u, hi_u = min(p0, p1), max(p0, p1)
+        if ang:
+            start = psi[i, 0] + (psi[i, 1] - psi[i, 0]) * frac[jj[r]]
+        else:
+            start = tau[i, jj[r]]
+        h = (hi_u - lo_u) / (m - 1)
+        # the row's constants (_stencil_constants, _value_general)
+        cx, cy = center[i, 0], center[i, 1]
+        vx, vy = velocity[i, 0], velocity[i, 1]
+        rr = rho[i]
+        scale = ks / (v1 - vx)
+        k[0] = (cx - z0) * scale
+        k[1] = rr * scale
+        k[2] = sg * base[5]
+        k[3] = sg * base[4]
+        k[4] = sg * base[3]
+        k[5] = sg * base[2]
+        k[6] = sg * (base[1] - vy / ks)
+        k[7] = sg * (base[0] - cy)
+        k[8] = rr
+        k[9] = psi[i, 0]
+        k[10] = window[i, 0] * ks
+        k[11] = psi[i, 1]
+        k[12] = (horizon - window[i, 1]) * ks
+        g[0], g[1], g[2], g[3], g[4], g[5] = cx, cy, vx, vy, rr, sg
+        g[6], g[7], g[8], g[9] = psi[i, 0], psi[i, 1], window[i, 0], window[i, 1]
+        g[10] = 1.0 if ang else 0.0
+        # local scan of the two grid cells around the best sample
+        o = best[r]
+        bf = math.inf
+        b = start
+        firstp = True
+        for q in range(nscan):
+            x = min(max(start + offsets[q] * h, lo_u), hi_u)
+            f = _evaluate(x, general, k, g, base, z0, v1, horizon, ks)
+            if firstp or f < bf:
+                bf = f
+                b = x
+                firstp = False
+        o = min(o, bf)
+        step = h / (0.5 * (nscan - 1))
+        spread[0], spread[1], spread[2] = -step, 0.0 * step, step
+        for _ in range(steps):
+            for q in range(3):
+                stencil[q] = min(max(b + spread[q], lo_u), hi_u)
+                fs[q] = _evaluate(stencil[q], general, k, g, base, z0, v1, horizon, ks)
+            fa, fb, fc = fs[0], fs[1], fs[2]
+            o = min(o, min(fa, min(fb, fc)))
+            ba = b - stencil[0]
+            bc = b - stencil[2]
+            pp = ba * (fb - fc)
+            qq = bc * (fb - fa)
+            pmq = pp - qq
+            v = b - (ba * pp - bc * qq) / (2.0 * pmq)
+            regular = _fmax(fa, fc) - fb <= singular * (1.0 + abs(fb))
+            regular = regular and math.isfinite(v) and pmq < 0.0
+            if regular:
+                bn = v
+            else:
+                q_best = 0
+                if fs[1] < fs[q_best]:
+                    q_best = 1
+                if fs[2] < fs[q_best]:
+                    q_best = 2
+                bn = stencil[q_best]
+            bn = min(max(bn, stencil[0]), stencil[2])
+            factor = _fmax(0.1, abs(bn - b) / spread[2])
+            for q in range(3):
+                spread[q] = spread[q] * factor
+            b = bn
+        fl = _evaluate(b, general, k, g, base, z0, v1, horizon, ks)
+        if math.isfinite(fl):
+            o = min(o, fl)
+        out[r] = o
+    lo = np.empty(n)
+    hi = np.empty(n)
+    for i in range(n):
+        if window_active[i]:
+            lo[i] = out[i]
+            hi[i] = -out[n + i]
+        else:
+            lo[i] = math.inf
+            hi[i] = -math.inf
+    return lo, hi
