@@ -685,6 +685,7 @@ class IntervalSolver:
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
+            "kernel": kernel,
             "alpha_star": target,
             "obstacle_intervals": _pairs(obs_lo, obs_hi),
             "forbidden": _pairs(lo, hi),
