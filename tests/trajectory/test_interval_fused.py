@@ -20,7 +20,6 @@ from hypothesis import strategies as st
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.trajectory.problem import MeasuredObstacle, build_problem
-from coverage_opt.trajectory.result import SolverStatus
 from coverage_opt.trajectory.solvers import interval
 from coverage_opt.trajectory.solvers.interval import IntervalSolver, numba_available
 from tests import interval_unfused as oracle
@@ -108,9 +107,9 @@ def test_fused_pass_equals_the_unfused_implementation(kernel, seed) -> None:
         np.array(oracle.obstacle_intervals(prob)),
         "obstacle intervals",
     )
-    assert interval.heading_range(prob) == oracle.heading_range(prob)
+    assert interval.heading_range(prob, kernel) == oracle.heading_range(prob)
     for within in ((-np.inf, np.inf), oracle.heading_range(prob)):
-        got = interval.steering_intervals(prob, within)
+        got = interval.steering_intervals(prob, within, kernel)
         want = oracle.steering_intervals(prob, within)
         _close(np.array(got), np.array(want), "steering intervals")
     for prefer in ("low", "high"):

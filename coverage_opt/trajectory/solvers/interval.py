@@ -468,19 +468,32 @@ class _Steering:
     methods inside ``np.errstate``.
     """
 
-    def __init__(self, problem: TrajectoryProblem) -> None:
+    def __init__(self, problem: TrajectoryProblem, kernel: str = "numpy") -> None:
         self.k = problem.n_steer
         self.b1 = problem.slope_base  # (k,), shared by both sides
         self.d1 = problem.slope_dir
         self.kk = problem.steer_bound
-        self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
-        self.d2 = _SIGN2 * problem.curv_dir
-        self.left = np.full(2 * self.k, np.inf)
-        self.right = np.full(2 * self.k, -np.inf)
+        self.left = np.empty(2 * self.k)
+        self.right = np.empty(2 * self.k)
         self.exact = np.ones(2 * self.k, dtype=bool)  # rows whose interval is exact
+        self.jit: Any = None
+        if kernel == "numba":  # the same formulas as compiled loops (interval_jit)
+            from coverage_opt.trajectory.solvers import interval_jit
+
+            self.jit = interval_jit
+            self.c2, self.e2 = problem.curv_base, problem.curv_dir
+        else:
+            self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
+            self.d2 = _SIGN2 * problem.curv_dir
 
     def outer(self, within: tuple[float, float]) -> None:
         """Fill every row: exact for ``d1 = 0`` (linear), the minorant's interval otherwise."""
+        if self.jit is not None:
+            self.jit.steering_outer_jit(
+                self.b1, self.d1, self.kk, self.c2, self.e2, float(within[0]),
+                float(within[1]), self.left, self.right, self.exact,
+            )
+            return
         b1, d1, b2, d2, kk = self.b1, self.d1, self.b2, self.d2, self.kk
         lin = d1 == 0.0
         any_lin = bool(lin.any())
@@ -520,6 +533,12 @@ class _Steering:
 
     def refine(self, rows: np.ndarray) -> None:
         """Exact intervals of ``rows`` (outer ones): existence test, then Newton."""
+        if self.jit is not None:
+            self.jit.steering_refine_jit(
+                rows, self.b1, self.d1, self.kk, self.c2, self.e2, self.left, self.right,
+                self.exact, _NEWTON_STEPS,
+            )
+            return
         col = rows % self.k
         b1, d1, kk = self.b1[col], self.d1[col], self.kk[col]
         b2, d2 = self.b2.ravel()[rows], self.d2.ravel()[rows]
@@ -552,7 +571,9 @@ class _Steering:
 
 
 def steering_intervals(
-    problem: TrajectoryProblem, within: tuple[float, float] = (-np.inf, np.inf)
+    problem: TrajectoryProblem,
+    within: tuple[float, float] = (-np.inf, np.inf),
+    kernel: str = "auto",
 ) -> tuple[FloatArray, FloatArray]:
     """Forbidden open intervals of ``alpha`` from the steering samples (exact per sample).
 
@@ -562,6 +583,8 @@ def steering_intervals(
     within : (float, float)
         Only intervals that can meet this closed range are computed (the others are returned
         empty); the interval solver passes the heading-guard range.
+    kernel : {"auto", "numpy", "numba"}
+        As for :func:`obstacle_intervals`.
 
     Returns
     -------
@@ -569,8 +592,9 @@ def steering_intervals(
         Left and right ends (first ``k``: ``F'' > bound``, last ``k``: ``F'' < -bound``);
         empty intervals have ``left >= right``.
     """
+    use = _kernel_name(kernel)
     with np.errstate(**_IGNORE):
-        st = _Steering(problem)
+        st = _Steering(problem, use)
         st.outer(within)
         rows = np.flatnonzero(~st.exact)
         if rows.size:
@@ -578,17 +602,24 @@ def steering_intervals(
     return st.left, st.right
 
 
-def heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
+def heading_range(problem: TrajectoryProblem, kernel: str = "auto") -> tuple[float, float]:
     """Closed range of ``alpha`` allowed by the chart guard ``|F'| <= heading_bound``.
 
-    Returns ``(lo, hi)``; ``lo > hi`` when no ``alpha`` is allowed.
+    Returns ``(lo, hi)``; ``lo > hi`` when no ``alpha`` is allowed. ``kernel`` as for
+    :func:`obstacle_intervals`.
     """
+    use = _kernel_name(kernel)
     with np.errstate(**_IGNORE):
-        return _heading_range(problem)
+        return _heading_range(problem, use)
 
 
-def _heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
+def _heading_range(problem: TrajectoryProblem, kernel: str = "numpy") -> tuple[float, float]:
     b1, d1, bound = problem.slope_base, problem.slope_dir, problem.heading_bound
+    if kernel == "numba":
+        from coverage_opt.trajectory.solvers import interval_jit
+
+        lo_j, hi_j = interval_jit.heading_range_jit(b1, d1, float(bound))
+        return float(lo_j), float(hi_j)
     ra = (-bound - b1) / d1
     rb = (bound - b1) / d1
     lo = np.minimum(ra, rb)
@@ -643,8 +674,8 @@ class IntervalSolver:
         unsettled = False  # the rate loop hit its step cap (never seen; a guard)
         with np.errstate(**_IGNORE):
             obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
-            h_lo, h_hi = _heading_range(problem)
-            st = _Steering(problem)
+            h_lo, h_hi = _heading_range(problem, kernel)
+            st = _Steering(problem, kernel)
             st.outer((h_lo, h_hi))
             fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
             fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))

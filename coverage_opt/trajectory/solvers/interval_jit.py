@@ -292,3 +292,114 @@ def _kernel(
             lo[i] = math.inf
             hi[i] = -math.inf
     return lo, hi
+
+
+# ---------------------------------------------------------------------------- steering
+@_njit
+def heading_range_jit(b1, d1, bound):
+    """The chart guard's closed range ``(lo, hi)`` (``lo > hi``: empty), as
+    :func:`~coverage_opt.trajectory.solvers.interval.heading_range`."""
+    lo = -math.inf
+    hi = math.inf
+    for j in range(b1.size):
+        if d1[j] == 0.0:
+            if abs(b1[j]) > bound:
+                return math.inf, -math.inf
+            continue
+        ra = (-bound - b1[j]) / d1[j]
+        rb = (bound - b1[j]) / d1[j]
+        lo = max(lo, min(ra, rb))
+        hi = min(hi, max(ra, rb))
+    return lo, hi
+
+
+@_njit
+def steering_outer_jit(b1, d1, kk, curv_base, curv_dir, w_lo, w_hi, left, right, exact):
+    """The outer (Bernoulli minorant) steering intervals of every row, in place, as
+    ``_Steering.outer`` (rows ``j`` and ``k + j``: ``+F''`` and ``-F''`` at sample ``j``)."""
+    k = b1.size
+    for side in range(2):
+        sg = 1.0 if side == 0 else -1.0
+        for j in range(k):
+            r = side * k + j
+            b2 = sg * curv_base[j]
+            d2 = sg * curv_dir[j]
+            if d1[j] == 0.0:
+                # phi = c - d2 alpha is linear: forbidden where phi < 0 (a ray, all, none)
+                c = kk[j] * (1.0 + b1[j] * b1[j]) ** 1.5 - b2
+                root = c / d2
+                up = d2 > 0.0
+                dn = d2 < 0.0
+                bad = d2 == 0.0 and c < 0.0
+                left[r] = root if up else (-math.inf if (dn or bad) else math.inf)
+                right[r] = root if dn else (math.inf if (up or bad) else -math.inf)
+                exact[r] = True
+                continue
+            qa = 1.5 * kk[j] * d1[j] * d1[j]
+            qb = 3.0 * kk[j] * b1[j] * d1[j] - d2
+            qc = kk[j] * (1.0 + 1.5 * b1[j] * b1[j]) - b2
+            disc = qb * qb - 4.0 * qa * qc
+            cand = disc > 0.0
+            if cand:
+                qq = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+                r1 = qq / qa
+                r2 = qc / qq
+                lo_b = min(r1, r2)
+                hi_b = max(r1, r2)
+                cand = hi_b >= w_lo and lo_b <= w_hi
+            if cand:
+                left[r] = lo_b
+                right[r] = hi_b
+                exact[r] = False
+            else:
+                left[r] = math.inf
+                right[r] = -math.inf
+                exact[r] = True
+
+
+@_njit
+def steering_refine_jit(rows, b1s, d1s, kks, curv_base, curv_dir, left, right, exact, steps):
+    """Exact intervals of the outer rows ``rows``, in place, as ``_Steering.refine``: the
+    minimum of the convex ``phi`` in closed form (existence), then Newton from the minorant's
+    roots (monotone, never crossing the exact roots); an end stops once its step is below
+    ``1e-12 (1 + |x|)``."""
+    k = b1s.size
+    for t in range(rows.size):
+        row = rows[t]
+        col = row % k
+        sg = 1.0 if row < k else -1.0
+        b1, d1, kk = b1s[col], d1s[col], kks[col]
+        b2 = sg * curv_base[col]
+        d2 = sg * curv_dir[col]
+        q = d2 / (3.0 * kk * d1)
+        sq = q * q
+        u_min = math.sqrt(0.5 * (math.sqrt(1.0 + 4.0 * sq) - 1.0))
+        if q < 0.0:
+            u_min = -u_min
+        elif q == 0.0:
+            u_min = 0.0 * u_min
+        x_min = (u_min - b1) / d1
+        phi_min = kk * (1.0 + u_min * u_min) ** 1.5 - (b2 + d2 * x_min)
+        c3 = 3.0 * kk * d1
+        ends = (min(left[row], x_min), max(right[row], x_min))
+        out = np.empty(2)
+        for e in range(2):
+            x = ends[e]
+            for _ in range(steps):
+                u = b1 + d1 * x
+                rr = 1.0 + u * u
+                sr = math.sqrt(rr)
+                step = (kk * rr * sr - b2 - d2 * x) / (c3 * u * sr - d2)
+                if not math.isfinite(step):
+                    step = 0.0
+                x -= step
+                if abs(step) <= 1e-12 * (1.0 + abs(x)):
+                    break
+            out[e] = x
+        if phi_min < 0.0:
+            left[row] = out[0]
+            right[row] = out[1]
+        else:
+            left[row] = math.inf
+            right[row] = -math.inf
+        exact[row] = True
