@@ -634,7 +634,18 @@ def _heading_range(problem: TrajectoryProblem, kernel: str = "numpy") -> tuple[f
 
 
 def _pairs(lo: FloatArray, hi: FloatArray) -> list[list[float]]:
-    return [[a, b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+    out: list[list[float]] = np.array((lo, hi)).T.tolist()
+    return out
+
+
+def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.ndarray:
+    """Rate samples where ``|u2(alpha)|`` exceeds the limit (relative ``_RATE_RTOL``)."""
+    if jit is None:
+        return problem.rate_values(alpha) > _RATE_RTOL * problem.rate_limit
+    return jit.rate_violations_jit(
+        problem.rate_base, problem.rate_dir, float(alpha), float(problem.v1),
+        float(problem.vehicle.wheelbase), problem.rate_limit, _RATE_RTOL,
+    )
 
 
 class IntervalSolver:
@@ -679,8 +690,9 @@ class IntervalSolver:
             st.outer((h_lo, h_hi))
             fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
             fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
+            merge = merge_intervals if st.jit is None else st.jit.merge_intervals_jit
             while True:
-                lo, hi = merge_intervals(
+                lo, hi = merge(
                     np.concatenate((fixed_lo, st.left, *rate_lo)),
                     np.concatenate((fixed_hi, st.right, *rate_hi)),
                 )
@@ -697,7 +709,7 @@ class IntervalSolver:
                     break
                 # steering rate, lazily: exact sets of the samples violated at the answer
                 # (a superset's nearest point that meets every sample is the optimum)
-                viol = problem.rate_values(alpha) > _RATE_RTOL * problem.rate_limit
+                viol = _rate_violations(problem, alpha, st.jit)
                 if not viol.any():
                     break
                 new = viol & ~rate_done

@@ -403,3 +403,51 @@ def steering_refine_jit(rows, b1s, d1s, kks, curv_base, curv_dir, left, right, e
             left[row] = math.inf
             right[row] = -math.inf
         exact[row] = True
+
+
+# ---------------------------------------------------------------------------- selection, rate
+@_njit
+def merge_intervals_jit(left, right):
+    """Disjoint union of the open intervals ``(left_i, right_i)`` (empty ones dropped), as
+    :func:`~coverage_opt.trajectory.solvers.selection.merge_intervals`."""
+    keep = left < right
+    lo = left[keep]
+    hi = right[keep]
+    if lo.size == 0:
+        return lo, hi
+    order = np.argsort(lo, kind="mergesort")
+    out_lo = np.empty(lo.size)
+    out_hi = np.empty(lo.size)
+    g = 0
+    out_lo[0] = lo[order[0]]
+    reach = hi[order[0]]
+    for t in range(1, lo.size):
+        a = lo[order[t]]
+        b = hi[order[t]]
+        if a >= reach:  # touching intervals stay apart: the common end is allowed
+            out_hi[g] = reach
+            g += 1
+            out_lo[g] = a
+            reach = b
+        elif b > reach:
+            reach = b
+    out_hi[g] = reach
+    return out_lo[: g + 1].copy(), out_hi[: g + 1].copy()
+
+
+@_njit
+def rate_violations_jit(base, dirn, alpha, v1, wheelbase, limit, rtol):
+    """``|u2(alpha)| - rate_limit > rtol rate_limit`` at every rate sample (the formula of
+    :func:`coverage_opt.motion.vehicle.steer_rate`, same order of operations)."""
+    n = limit.size
+    out = np.empty(n, dtype=np.bool_)
+    for j in range(n):
+        f1 = base[0, j] + alpha * dirn[0, j]
+        f2 = base[1, j] + alpha * dirn[1, j]
+        f3 = base[2, j] + alpha * dirn[2, j]
+        s = 1.0 + f1 * f1
+        num = f3 * s - 3.0 * f1 * f2 * f2
+        den = s * s * s + wheelbase * wheelbase * f2 * f2
+        u2 = wheelbase * v1 * num * math.sqrt(s) / den
+        out[j] = abs(u2) - limit[j] > rtol * limit[j]
+    return out
