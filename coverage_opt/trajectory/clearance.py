@@ -125,10 +125,9 @@ def clearance_rows(
         small = (now < full_margin) & (full_margin - now <= max_inherited_deficit)
         rho = np.where(small, now, full_margin) if small.any() else full_margin
         rel = v1 - vels[:, 0]  # d Dx / d tau
-        ta = (-rho - offset) / rel
-        tb = (rho - offset) / rel
-        lo = np.minimum(ta, tb)
-        hi = np.maximum(ta, tb)
+        tab = (np.array((-rho, rho)) - offset) / rel  # (-rho - Dx0) / rel, (rho - Dx0) / rel
+        lo = np.minimum(tab[0], tab[1])
+        hi = np.maximum(tab[0], tab[1])
         still = rel == 0.0
         any_still = bool(still.any())
         if any_still:  # no relative x motion: whole horizon or never
@@ -151,8 +150,10 @@ def clearance_rows(
         # obstacle moves relative to the robot in x: w(tau) has a square-root singularity at
         # the window edges, w(psi) is smooth, and the samples crowd where w changes fastest.
         frac = _unit_grid(m)
-        psi_lo = np.arccos(np.minimum(np.maximum((offset + rel * lo) / rho, -1.0), 1.0))
-        psi_hi = np.arccos(np.minimum(np.maximum((offset + rel * hi) / rho, -1.0), 1.0))
+        cos_ends = (offset + rel * np.array((lo, hi))) / rho
+        np.maximum(cos_ends, -1.0, out=cos_ends)
+        np.minimum(cos_ends, 1.0, out=cos_ends)
+        psi_lo, psi_hi = np.arccos(cos_ends)
         # chord-angle sampling needs the obstacle to sweep its window in x: with almost no
         # relative x motion tau(psi) = (rho cos psi - Dx0) / rel cancels catastrophically
         # (the samples collapse onto the window ends), so such rows are sampled in time
