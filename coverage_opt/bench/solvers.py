@@ -11,7 +11,8 @@ constant-velocity position. ``build_problem`` makes one :class:`TrajectoryProble
 
 Per re-plan, each solver is timed as it is used in the re-planning loop:
 
-* ``interval``: stateless, closed form;
+* ``interval``: stateless, closed form, with its default pass (``results["interval_kernel"]``:
+  the compiled one with the ``fast`` extra, which ``bench`` installs, else numpy);
 * ``ipopt``: one solver instance per problem shape, reused across the whole run (the NLP is built
   once, in a warm-up pass that is not timed), warm-started from its own previous ``a6`` on the
   same leg (``warm_a6``, as the re-planning loop passes it);
@@ -409,6 +410,16 @@ def _measure_vehicle(k, s, legs, seed, solver, vehicle, budget_s):
     }
 
 
+def _interval_kernel() -> str | None:
+    """The pass the ``interval`` solver uses by default here (``numba`` with the ``fast``
+    extra, else ``numpy``); ``None`` without the solver stage."""
+    try:
+        from coverage_opt.trajectory.solvers.interval import numba_available
+    except ImportError:  # pragma: no cover - the solver stage is optional for the bench
+        return None
+    return "numba" if numba_available() else "numpy"
+
+
 def _ok(result: Any) -> bool:
     ok = getattr(result, "ok", None)
     if ok is not None:
@@ -590,6 +601,7 @@ def run(
     results: dict[str, Any] = {
         "realtime_factor_estimate": {"ts_s": PATROL_TS, "cell": REFERENCE_CELL, **estimate},
         "solvers": sorted(available),
+        "interval_kernel": _interval_kernel(),
         "legs": LEGS[profile],
         "replans_per_leg": REPLANS,
         "seed": seed,
