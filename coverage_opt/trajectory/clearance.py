@@ -11,6 +11,7 @@ arithmetic, dominates at these sizes); its values are those of the straightforwa
 from __future__ import annotations
 
 import functools
+import importlib.util
 from collections.abc import Sequence
 from typing import Any
 
@@ -78,6 +79,60 @@ def _lateral(
     dy0 = base - (cy + vy * tau)
     w = np.sqrt(np.maximum(rho * rho - dx * dx, 0.0))
     return dy0, d, w
+
+
+@functools.cache
+def _numba_available() -> bool:
+    """Whether numba is installed (then the sample rows are computed by ``clearance_jit``)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def _rows_compiled(
+    family: PolynomialFamily,
+    za: tuple[float, float, float, float],
+    v1: float,
+    n: int,
+    m: int,
+    frac: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    rho: FloatArray,
+    offset: FloatArray,
+    rel: FloatArray,
+    angular: np.ndarray,
+    window_active: np.ndarray,
+    all_active: bool,
+    centers: FloatArray,
+    vels: FloatArray,
+    full_margin: FloatArray,
+    window: FloatArray,
+    psi_lo: FloatArray,
+    psi_hi: FloatArray,
+) -> dict[str, Any]:
+    """:func:`clearance_rows`' sample rows by :mod:`~coverage_opt.trajectory.clearance_jit`:
+    numpy computes the cosines of the chord-angle samples, the loop everything else."""
+    from coverage_opt.trajectory import clearance_jit  # numba: only when installed
+
+    any_angular = bool(angular.any())
+    if any_angular:
+        cosang = np.cos(psi_lo[:, None] + (psi_hi - psi_lo)[:, None] * frac)
+    else:
+        cosang = np.empty((n, m))
+    base = family.base
+    ncoef = base.size - 1 if base.size > 1 and base[-1] == 0.0 else base.size  # as _horner
+    tau, dy0, d, w, g2, g1, g0 = clearance_jit.sample_rows_jit(
+        cosang, frac, lo, hi, rho, offset, rel, angular, window_active, any_angular,
+        centers, vels, base, ncoef, float(family.x0), float(family.length), float(za[0]),
+        float(v1), GRAZE_TOL,
+    )
+    take: slice | np.ndarray = slice(None) if all_active else np.flatnonzero(window_active)
+    active = np.empty((n, m), dtype=bool)
+    active[...] = window_active[:, None]
+    return dict(
+        centers=centers, vels=vels, rho=rho, full_margin=full_margin, window=window,
+        window_active=window_active, psi_lo=psi_lo, psi_hi=psi_hi, tau=tau, active=active,
+        dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0, take=take, tau_active=tau[take],
+    )
 
 
 @functools.lru_cache(maxsize=32)
@@ -163,6 +218,11 @@ def clearance_rows(
         if not angular.all():
             psi_lo[~angular] = np.nan
             psi_hi[~angular] = np.nan
+        if _numba_available():  # the sample rows as one compiled loop (same bits)
+            return _rows_compiled(
+                family, za, v1, n, m, frac, lo, hi, rho, offset, rel, angular, window_active,
+                all_active, centers, vels, full_margin, window, psi_lo, psi_hi,
+            )
         # Only rows with a window are computed (about half of them in the benchmarks); the
         # others are the constant inactive rows, filled in afterwards.
         take: slice | np.ndarray

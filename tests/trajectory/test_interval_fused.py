@@ -166,3 +166,39 @@ def test_kernel_option_is_checked() -> None:
     res = IntervalSolver().solve(prob, options={"kernel": "numpy"})
     assert res.details["kernel"] == "numpy"
     assert IntervalSolver().solve(prob).details["kernel"] == KERNELS[-1]  # auto
+
+
+@pytest.mark.skipif(not numba_available(), reason="numba not installed (extra 'fast')")
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+@example(seed=0)
+def test_compiled_builder_rows_equal_the_numpy_rows_bit_for_bit(seed) -> None:
+    """``build_problem`` with the compiled sample rows (numba) gives the numpy path's arrays
+    to the bit, signs of zeros and nan positions included (the builder has one output)."""
+    from dataclasses import fields
+
+    from coverage_opt.trajectory import clearance
+
+    rng = np.random.default_rng(seed)
+    prob = _problem(seed)
+    p = int(rng.integers(1, 4))
+    args = (prob.z_now, prob.z_goal, prob.t_now, prob.t_arrival, prob.vehicle, prob.obstacles)
+    kwargs = {"n_samples": prob.n_samples, "n_steer": prob.n_steer, "free_coefficients": p}
+    compiled = build_problem(*args, **kwargs)
+    clearance._numba_available.cache_clear()
+    try:
+        import unittest.mock as mock
+
+        with mock.patch.object(clearance.importlib.util, "find_spec", return_value=None):
+            plain = build_problem(*args, **kwargs)
+    finally:
+        clearance._numba_available.cache_clear()
+    assert clearance._numba_available()
+    for f in fields(prob):
+        a, b = getattr(compiled, f.name), getattr(plain, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.shape == b.shape and a.dtype == b.dtype, f.name
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+            if a.dtype.kind == "f":
+                assert np.array_equal(np.signbit(a), np.signbit(b)), f.name
+            assert not a.flags.writeable, f.name
