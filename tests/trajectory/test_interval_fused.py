@@ -7,7 +7,8 @@ x motion (chord-angle or time sampling, so the general formula), empty windows, 
 inside an inflated disc now (the whole line forbidden) or just inside it (inherited deficit),
 obstacles at the start or the goal (``d = 0`` limits: rays to +-inf), zero radii, steering
 limits from loose to tight (often no feasible alpha: an empty set), and rate limits from none to
-tight (the lazy rate sets).
+tight (the lazy rate sets). The last test checks the builder's compiled sample rows against its
+numpy path, bit for bit.
 """
 
 from __future__ import annotations
