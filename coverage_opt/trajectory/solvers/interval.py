@@ -39,14 +39,24 @@
    the Bernoulli minorant ``k (1 + 1.5 F'^2) -+ F''`` (a quadratic): Newton on a convex
    function from outside its roots converges monotonically and never crosses them, so the
    computed intervals always contain the exact ones (safe even if not fully converged).
-**Implementation.** All of it is a few whole-array numpy passes per problem: the roots of every
-(obstacle, sample) quadratic at once, the refinement of all ``2 n`` extremes (both sides of
-every obstacle) together on one ``(3, 2 n)`` stencil, in the chord-angle form
-``s = S0 + S1 cos psi``, ``Dy0`` a polynomial in ``s``, ``w = rho sin psi`` (per-row constants
-broadcast once), the steering minorant on one ``(2, k)`` array, one sort for the union. At these
-sizes numpy's per-call overhead (~0.5 us), not the arithmetic, is the cost, so the code counts
-operations rather than elements. The straightforward per-quantity version it replaced is kept
-as the reference of the property tests (``tests/interval_reference.py``).
+**Implementation.** Two passes compute the same sets (option ``kernel``, :data:`KERNELS`):
+
+* ``numpy`` (always available): a few whole-array passes per problem: the roots of every
+  (obstacle, sample) quadratic at once, the refinement of all ``2 n`` extremes (both sides of
+  every obstacle) together on one ``(3, 2 n)`` stencil in the chord-angle form
+  ``s = S0 + S1 cos psi``, ``Dy0`` a polynomial in ``s``, ``w = rho sin psi``, each evaluation
+  one sine of a ``(5, P, 2 n)`` array (:class:`_Angular`), the steering minorant on one
+  ``(2, k)`` array, one sort for the union. At these sizes numpy's per-call overhead, not the
+  arithmetic, is the cost (about 300 calls per re-plan at 5 obstacles x 200 samples).
+* ``numba`` (extra ``fast``; the default when numba is installed): the same formulas, in the
+  same order, as compiled loops (:mod:`~coverage_opt.trajectory.solvers.interval_jit`):
+  obstacle roots and refinement, heading range, steering minorant and Newton ends, the merge
+  and the rate check; about 25x faster than the numpy pass on the obstacles. Only the sines and
+  powers may differ in the last bit (the C library's against numpy's).
+
+Both agree with the unfused per-quantity implementation they replaced
+(``tests/interval_unfused.py``, ``tests/trajectory/test_interval_fused.py``) to 1e-12; the older
+straightforward version is the reference of ``tests/interval_reference.py``.
 
 4. **Selection.** The forbidden intervals are merged; the feasible set is the complement
    (a union of closed intervals). Steering intervals start as the closed-form minorant
@@ -64,6 +74,8 @@ as the reference of the property tests (``tests/interval_reference.py``).
 
 from __future__ import annotations
 
+import functools
+import importlib.util
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -71,10 +83,18 @@ from typing import Any
 import numpy as np
 
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.trajectory.clearance import GRAZE_TOL, _unit_grid
+from coverage_opt.trajectory.clearance import GRAZE_TOL
 from coverage_opt.trajectory.problem import TrajectoryProblem
 from coverage_opt.trajectory.result import SolverResult, SolverStatus
 from coverage_opt.trajectory.solvers.base import COMMON_OPTIONS, check_options, make_result
+from coverage_opt.trajectory.solvers.interval_numpy import (
+    IGNORE,
+    PARABOLIC_STEPS,
+    SCAN_OFFSETS,
+    SINGULAR,
+    refine,
+    root_values,
+)
 from coverage_opt.trajectory.solvers.interval_rate import rate_interval_at, rate_intervals
 from coverage_opt.trajectory.solvers.selection import merge_intervals, nearest_feasible
 from coverage_opt.types import FloatArray
@@ -88,283 +108,28 @@ __all__ = [
     "nearest_feasible",
 ]
 
-_PARABOLIC_STEPS = 4
-_SCAN = 17  # points of the local scan over the two grid cells around the best sample (odd)
-_SCAN_OFFSETS = np.linspace(-1.0, 1.0, _SCAN)[:, None]
-_STENCIL = np.array([[-1.0], [0.0], [1.0]])
-_SINGULAR = 1e6  # stencil value jump (relative to 1 + |f(b)|) taken as a singularity
 _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violation
 _MAX_BRACKETS = 64
 
-
-# ---------------------------------------------------------------------------- obstacles
-# Everything below works on all (side, obstacle) rows at once: row ``r < n`` minimises ``a-`` of
-# obstacle ``r``, row ``n + r`` minimises ``-a+``. numpy's per-call overhead (~0.5 us), not the
-# arithmetic, sets the cost at these sizes, so the kernel is written to a small, fixed number of
-# array operations per problem: no Python loop over obstacles or samples, no ``np.stack`` /
-# ``np.clip`` / ``np.linspace`` wrappers in the hot path, one ``np.errstate`` per public call,
-# and per-row constants broadcast once to the stencil shape (broadcasting inside a ufunc costs
-# about twice a same-shape operation on small arrays).
-
-_IGNORE: dict[str, Any] = {"divide": "ignore", "invalid": "ignore", "over": "ignore"}
+KERNELS = ("numpy", "numba")
+"""The obstacle passes: ``numpy`` (whole-array operations, no dependency) and ``numba`` (the same
+computation as compiled loops, :mod:`~coverage_opt.trajectory.solvers.interval_jit`; needs the
+``fast`` extra). They agree to round-off."""
 
 
-def _root_values(problem: TrajectoryProblem) -> FloatArray:
-    """``a-`` (rows ``0..n-1``) and ``-a+`` (rows ``n..2n-1``) at the samples, shape (2n, m).
-
-    ``d = 0`` samples (leg ends) get their limits, inactive rows ``+inf`` (neutral for the
-    minimum). Call inside ``np.errstate`` (divisions by ``d = 0``).
-    """
-    dy0, d, w = problem.lateral0, problem.lateral1, problem.half_width
-    n, m = d.shape
-    inv = -1.0 / d
-    # (-(dy0 + w)) * inv == -((dy0 + w) * inv) exactly: the same values as -a+
-    ff = np.array((dy0 - w, -(dy0 + w))) * inv
-    zero = d == 0.0
-    active = problem.window_active
-    all_active = bool(active.all())
-    if not all_active:
-        zero &= problem.active
-    if zero.any():
-        # d = 0 (leg ends): the condition does not depend on alpha. Inside the inflated disc
-        # -> the whole line; clear with Dy0 >= 0 -> limits +inf (the forbidden interval
-        # reaches +inf nearby), Dy0 < 0 -> -inf.
-        idx = np.nonzero(zero)
-        dz, wz = dy0[idx], w[idx]
-        inside = np.abs(dz) < wz - GRAZE_TOL  # round-off at a grazing re-plan is not inside
-        limit = np.where(dz >= 0.0, np.inf, -np.inf)
-        ff[0][idx] = np.where(inside, -np.inf, limit)
-        ff[1][idx] = np.where(inside, -np.inf, -limit)
-    if not all_active:
-        ff[:, ~active] = np.inf
-    return ff.reshape(2 * n, m)
-
-
-def _stencil_constants(problem: TrajectoryProblem) -> FloatArray:
-    """Per-row constants of the chord-angle form of ``a-`` / ``-a+``, shape (13, 2n).
-
-    With ``c = cos psi``: ``tau = (rho c - Dx(0)) / (v1 - vx)`` and ``s = tau v1 / D``
-    are affine in ``c``, ``s = S0 + S1 c``; the lateral offset
-    ``Dy0 = P0(s) - cy - vy tau = P0(s) - cy - vy (D / v1) s`` is a polynomial in ``s`` and
-    ``w = rho sin psi``, so that for side ``sigma``
-
-        ``sigma Dy0 - w = sum_j C_j s^j - rho sin psi``,
-        ``C_j = sigma b_j`` (``j >= 2``), ``C_1 = sigma (b_1 - vy D / v1)``,
-        ``C_0 = sigma (b_0 - cy)``,
-
-    and the value is that over ``|d| = (s (1 - s))^3``. Next to a leg end ``s`` (or ``1 - s``)
-    is a tiny difference of ``O(1)`` terms, so :func:`_value_angular` anchors them at the
-    window ends ``psi_0`` (time ``tau_0``) and ``psi_1`` (``tau_1``):
-    ``s = s(tau_0) - 2 S1 sin((psi + psi_0)/2) sin((psi - psi_0)/2)`` and
-    ``1 - s = (1 - s(tau_1)) + 2 S1 sin((psi + psi_1)/2) sin((psi - psi_1)/2)``, exact zeros
-    at a window end that is a leg end. Rows: ``S0, S1, C5..C0, rho, psi_0, s(tau_0), psi_1,
-    1 - s(tau_1)``.
-    """
-    n = problem.n_obstacles
-    cx, cy = problem.obstacle_center.T
-    vy = problem.obstacle_velocity[:, 1]
-    rho = problem.margin
-    ks = problem.v1 / problem.family.length  # ds / dtau
-    scale = ks / (problem.v1 - problem.obstacle_velocity[:, 0])
-    base = problem.family.base
-    out = np.empty((13, 2, n))
-    out[0] = (cx - float(problem.z_now[0])) * scale
-    out[1] = rho * scale
-    out[2:6] = _SIGN2 * base[5:1:-1, None, None]
-    c1 = base[1] - vy / ks
-    c0 = base[0] - cy
-    out[6, 0] = c1
-    out[6, 1] = -c1
-    out[7, 0] = c0
-    out[7, 1] = -c0
-    out[8] = rho
-    out[9] = problem.angle_window[:, 0]
-    out[10] = problem.window[:, 0] * ks
-    out[11] = problem.angle_window[:, 1]
-    out[12] = (problem.horizon - problem.window[:, 1]) * ks
-    return out.reshape(13, 2 * n)
-
-
-def _value_angular(u: FloatArray, k: tuple[FloatArray, ...]) -> FloatArray:
-    """``a-`` / ``-a+`` at chord angles ``u`` (any shape ending in rows); ``k`` the rows of
-    :func:`_stencil_constants`, each broadcast to ``u``'s shape. ``+inf`` off the leg."""
-    # s and 1 - s anchored at the window ends (no cancellation next to a leg end)
-    s = np.sin(0.5 * (u + k[9]))
-    s *= np.sin(0.5 * (u - k[9]))
-    s *= -2.0 * k[1]
-    s += k[10]
-    r = np.sin(0.5 * (u + k[11]))
-    r *= np.sin(0.5 * (u - k[11]))
-    r *= 2.0 * k[1]
-    r += k[12]
-    acc = k[2] * s
-    acc += k[3]
-    acc *= s
-    acc += k[4]
-    acc *= s
-    acc += k[5]
-    acc *= s
-    acc += k[6]
-    acc *= s
-    acc += k[7]
-    acc -= k[8] * np.sin(u)  # u in [0, pi]: sin >= 0
-    # |d|^(1/3): > 0 inside the leg; at its ends (d = 0) the value is left to the samples,
-    # which carry the limits there (with GRAZE_TOL), and outside the horizon it is +inf
-    dd = s * r
-    acc /= dd * dd * dd
-    return np.where((s > 0.0) & (r > 0.0), acc, np.inf)
-
-
-def _twice(x: np.ndarray) -> np.ndarray:
-    """``x`` repeated for both sides (rows ``0..n-1`` and ``n..2n-1``)."""
-    return np.concatenate((x, x))
-
-
-def _value_general(problem: TrajectoryProblem, u: FloatArray, angular: FloatArray) -> FloatArray:
-    """Same as :func:`_value_angular` for rows sampled in time (no relative x motion).
-
-    ``u`` has shape (..., 2n); ``angular`` (2n,) says which rows are chord angles.
-    """
-    n = problem.n_obstacles
-    cx, cy = np.concatenate((problem.obstacle_center, problem.obstacle_center)).T
-    vx, vy = np.concatenate((problem.obstacle_velocity, problem.obstacle_velocity)).T
-    rho = _twice(problem.margin)
-    sign = np.repeat([1.0, -1.0], n)
-    fam = problem.family
-    z0, v1, horizon = float(problem.z_now[0]), problem.v1, problem.horizon
-    # time since the window start and time to the horizon, anchored at the window ends for
-    # chord-angle rows (tau - tau_0 = rho (cos u - cos psi_0) / rel, no cancellation next to
-    # a leg end; see _stencil_constants)
-    p0, p1 = _twice(problem.angle_window[:, 0]), _twice(problem.angle_window[:, 1])
-    t0, t1 = _twice(problem.window[:, 0]), _twice(problem.window[:, 1])
-    scale = 2.0 * rho / (v1 - vx)
-    since = t0 - scale * np.sin(0.5 * (u + p0)) * np.sin(0.5 * (u - p0))
-    left = (horizon - t1) + scale * np.sin(0.5 * (u + p1)) * np.sin(0.5 * (u - p1))
-    since = np.where(angular, since, u)
-    left = np.where(angular, left, horizon - u)
-    tau = since
-    z1 = z0 + v1 * tau
-    ks = v1 / fam.length  # ds / dtau
-    s = since * ks
-    r = left * ks  # 1 - s
-    b = fam.base
-    base = ((((b[5] * s + b[4]) * s + b[3]) * s + b[2]) * s + b[1]) * s + b[0]
-    dx = z1 - cx - vx * tau
-    w = np.where(angular, rho * np.abs(np.sin(u)), np.sqrt(np.maximum(rho * rho - dx * dx, 0.0)))
-    dd = s * r
-    val = (sign * (base - cy - vy * tau) - w) / (dd * dd * dd)
-    # d = 0 (leg ends) and beyond: left to the samples / not part of the problem
-    return np.where((s > 0.0) & (r > 0.0), val, np.inf)
-
-
-def _refine(problem: TrajectoryProblem, best: FloatArray, jj: np.ndarray) -> FloatArray:
-    """Local scan + shrinking-stencil parabolic refinement of every finite row minimum.
-
-    A scan of ``_SCAN`` points over ``b +- h`` (the two grid cells around the best sample,
-    clipped into the window ``[lo, hi]`` of the sampling variable) picks the start; step ``k``
-    fits the parabola through ``(b - h_k, b, b + h_k)`` (``h_0`` the scan spacing, clipped into
-    the window), moves ``b`` to its vertex (clipped into the stencil; the best stencil point
-    when the stencil is singular or concave) and shrinks ``h_{k+1} = h_k / 10``: a
-    finite-difference Newton step on ``f'``, so the vertex error falls like ``h_k^2`` and the
-    value error like ``h_k^4``. Every evaluated value is a true value of ``f``, so the returned
-    minimum (the smallest value seen, never larger than ``best``) can only approach the true
-    minimum from above. Rows whose sampled
-    minimum is not finite are returned unchanged.
-    """
-    n, m = problem.n_obstacles, problem.n_samples
-    finite = np.isfinite(best)
-    # sampling variable u per obstacle: chord angle psi (relative x motion) or time
-    psi = problem.angle_window
-    angular = np.isfinite(psi[:, 0])
-    frac = _unit_grid(m)
-    if angular.all():
-        p0, p1 = psi[:, 0], psi[:, 1]
-        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
-        start = _twice(p0) + _twice(p1 - p0) * frac[jj]
-        general = False
-    else:
-        win = problem.window
-        p0 = np.where(angular, psi[:, 0], win[:, 0])
-        p1 = np.where(angular, psi[:, 1], win[:, 1])
-        lo_n, hi_n = np.minimum(p0, p1), np.maximum(p0, p1)
-        on_grid = _twice(psi[:, 0]) + _twice(psi[:, 1] - psi[:, 0]) * frac[jj]
-        sampled = problem.tau[_twice(np.arange(n)), jj]
-        ang2 = _twice(angular)
-        start = np.where(ang2, on_grid, sampled)
-        # rows sampled in time need the general formula; inactive windows (non-finite rows)
-        # are never used, whatever their formula
-        general = bool(np.any(finite & ~ang2))
-    lo_u = _twice(lo_n)
-    hi_u = _twice(hi_n)
-    h = (hi_u - lo_u) / (m - 1)
-    rows = 2 * n
-    if general:
-        ang2 = _twice(angular)
-
-        def fun(u: FloatArray) -> FloatArray:
-            return _value_general(problem, u, ang2)
-
-        fun1 = fun_scan = fun
-    else:
-        consts = _stencil_constants(problem)
-        k3 = np.empty((13, 3, rows))
-        k3[...] = consts[:, None, :]
-        ks = np.empty((13, _SCAN, rows))
-        ks[...] = consts[:, None, :]
-        rows3, rows1, rows_s = tuple(k3), tuple(consts), tuple(ks)  # the row views, made once
-
-        def fun(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows3)
-
-        def fun1(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows1)
-
-        def fun_scan(u: FloatArray) -> FloatArray:
-            return _value_angular(u, rows_s)
-
-    # local scan of the two grid cells around the best sample: the extreme between coarse
-    # samples can be a narrow dip next to a singular window end (|d| -> 0 at a leg end),
-    # which the parabolic steps from the sample alone do not reach
-    cols = np.arange(rows)
-    pts = np.minimum(np.maximum(start + _SCAN_OFFSETS * h, lo_u), hi_u)
-    f = fun_scan(pts)
-    f = np.where(np.isnan(f), np.inf, f)
-    pick = f.argmin(axis=0)
-    out = np.minimum(best, f[pick, cols])
-    b = pts[pick, cols]
-    spread = _STENCIL * (h / (0.5 * (_SCAN - 1)))  # (3, rows): one scan step either side
-    for _ in range(_PARABOLIC_STEPS):
-        # (b - h, b, b + h) clipped into the window (b itself lies inside it)
-        stencil = np.minimum(np.maximum(b + spread, lo_u), hi_u)
-        f = fun(stencil)
-        fa, fb, fc = f[0], f[1], f[2]
-        out = np.minimum(out, np.fmin(np.fmin(fa, fb), fc))
-        diff = b - stencil
-        ba, bc = diff[0], diff[2]
-        p = ba * (fb - fc)  # inf - inf where a stencil point is off the horizon: nan
-        q = bc * (fb - fa)
-        v = b - (ba * p - bc * q) / (2.0 * (p - q))
-        # a stencil reaching the singular end of a window (|d| -> 0 at a leg end, values up to
-        # ~1e50) is no parabola, and the vertex of a concave one (p - q >= 0) is a maximum:
-        # move to the best stencil point instead (Brent's fallback) and shrink
-        regular = np.fmax(fa, fc) - fb <= _SINGULAR * (1.0 + np.abs(fb))
-        regular &= np.isfinite(v) & (p - q < 0.0)
-        fs = np.where(np.isnan(f), np.inf, f)
-        low = stencil[fs.argmin(axis=0), cols]
-        b_new = np.minimum(np.maximum(np.where(regular, v, low), stencil[0]), stencil[2])
-        # shrink by 10, but not below the step just taken: a vertex far from b (or clipped
-        # to the stencil) means the parabola was not yet a good model there
-        spread = spread * np.fmax(0.1, np.abs(b_new - b) / spread[2])
-        b = b_new
-    fb = fun1(b)
-    out = np.minimum(out, np.where(np.isfinite(fb), fb, np.inf))
-    return np.where(finite, out, best)
-
-
-def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+def obstacle_intervals(
+    problem: TrajectoryProblem, kernel: str = "auto"
+) -> tuple[FloatArray, FloatArray]:
     """Forbidden open interval ``(a_lo_i, a_hi_i)`` of ``alpha`` per obstacle.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+    kernel : {"auto", "numpy", "numba"}
+        The pass that computes them (see :data:`KERNELS`): ``"auto"`` is ``"numba"`` when numba
+        is installed, else ``"numpy"``.
 
     Returns
     -------
@@ -372,18 +137,47 @@ def obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArr
         ``a_lo``, ``a_hi`` [m]; ``(inf, -inf)`` (empty) for obstacles with an empty window,
         ``(-inf, inf)`` when the robot is already inside the inflated disc.
     """
-    with np.errstate(**_IGNORE):
-        return _obstacle_intervals(problem)
+    use = _kernel_name(kernel)
+    with np.errstate(**IGNORE):
+        return _obstacle_intervals(problem, use)
 
 
-def _obstacle_intervals(problem: TrajectoryProblem) -> tuple[FloatArray, FloatArray]:
+@functools.cache
+def numba_available() -> bool:
+    """Whether numba is installed (then the ``numba`` kernel is the default)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def _kernel_name(kernel: Any) -> str:
+    """The kernel an option value selects (``"auto"`` resolved); one-line error otherwise."""
+    if kernel == "auto":
+        return "numba" if numba_available() else "numpy"
+    if kernel not in KERNELS:
+        raise InvalidParameterError(
+            f"interval kernel must be one of {list(KERNELS) + ['auto']}, got {kernel!r}"
+        )
+    if kernel == "numba" and not numba_available():
+        raise InvalidParameterError(
+            "interval kernel 'numba' needs numba (pip install 'coverage-opt[fast]'); "
+            "use kernel='numpy' or 'auto'"
+        )
+    return str(kernel)
+
+
+def _obstacle_intervals(problem: TrajectoryProblem, kernel: str) -> tuple[FloatArray, FloatArray]:
     n = problem.n_obstacles
     if n == 0:
         return np.empty(0), np.empty(0)
-    ff = _root_values(problem)
+    if kernel == "numba":
+        from coverage_opt.trajectory.solvers import interval_jit  # numba: only when installed
+
+        return interval_jit.obstacle_intervals_jit(
+            problem, SCAN_OFFSETS.ravel(), PARABOLIC_STEPS, SINGULAR, GRAZE_TOL
+        )
+    ff = root_values(problem)
     best = ff.min(axis=1)
     if np.isfinite(best).any():
-        best = _refine(problem, best, ff.argmin(axis=1))
+        best = refine(problem, best, ff.argmin(axis=1))
     active = problem.window_active
     if active.all():
         return best[:n], -best[n:]
@@ -400,19 +194,32 @@ class _Steering:
     methods inside ``np.errstate``.
     """
 
-    def __init__(self, problem: TrajectoryProblem) -> None:
+    def __init__(self, problem: TrajectoryProblem, kernel: str = "numpy") -> None:
         self.k = problem.n_steer
         self.b1 = problem.slope_base  # (k,), shared by both sides
         self.d1 = problem.slope_dir
         self.kk = problem.steer_bound
-        self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
-        self.d2 = _SIGN2 * problem.curv_dir
-        self.left = np.full(2 * self.k, np.inf)
-        self.right = np.full(2 * self.k, -np.inf)
+        self.left = np.empty(2 * self.k)
+        self.right = np.empty(2 * self.k)
         self.exact = np.ones(2 * self.k, dtype=bool)  # rows whose interval is exact
+        self.jit: Any = None
+        if kernel == "numba":  # the same formulas as compiled loops (interval_jit)
+            from coverage_opt.trajectory.solvers import interval_jit
+
+            self.jit = interval_jit
+            self.c2, self.e2 = problem.curv_base, problem.curv_dir
+        else:
+            self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
+            self.d2 = _SIGN2 * problem.curv_dir
 
     def outer(self, within: tuple[float, float]) -> None:
         """Fill every row: exact for ``d1 = 0`` (linear), the minorant's interval otherwise."""
+        if self.jit is not None:
+            self.jit.steering_outer_jit(
+                self.b1, self.d1, self.kk, self.c2, self.e2, float(within[0]),
+                float(within[1]), self.left, self.right, self.exact,
+            )
+            return
         b1, d1, b2, d2, kk = self.b1, self.d1, self.b2, self.d2, self.kk
         lin = d1 == 0.0
         any_lin = bool(lin.any())
@@ -452,6 +259,12 @@ class _Steering:
 
     def refine(self, rows: np.ndarray) -> None:
         """Exact intervals of ``rows`` (outer ones): existence test, then Newton."""
+        if self.jit is not None:
+            self.jit.steering_refine_jit(
+                rows, self.b1, self.d1, self.kk, self.c2, self.e2, self.left, self.right,
+                self.exact, _NEWTON_STEPS,
+            )
+            return
         col = rows % self.k
         b1, d1, kk = self.b1[col], self.d1[col], self.kk[col]
         b2, d2 = self.b2.ravel()[rows], self.d2.ravel()[rows]
@@ -484,7 +297,9 @@ class _Steering:
 
 
 def steering_intervals(
-    problem: TrajectoryProblem, within: tuple[float, float] = (-np.inf, np.inf)
+    problem: TrajectoryProblem,
+    within: tuple[float, float] = (-np.inf, np.inf),
+    kernel: str = "auto",
 ) -> tuple[FloatArray, FloatArray]:
     """Forbidden open intervals of ``alpha`` from the steering samples (exact per sample).
 
@@ -494,6 +309,8 @@ def steering_intervals(
     within : (float, float)
         Only intervals that can meet this closed range are computed (the others are returned
         empty); the interval solver passes the heading-guard range.
+    kernel : {"auto", "numpy", "numba"}
+        As for :func:`obstacle_intervals`.
 
     Returns
     -------
@@ -501,8 +318,9 @@ def steering_intervals(
         Left and right ends (first ``k``: ``F'' > bound``, last ``k``: ``F'' < -bound``);
         empty intervals have ``left >= right``.
     """
-    with np.errstate(**_IGNORE):
-        st = _Steering(problem)
+    use = _kernel_name(kernel)
+    with np.errstate(**IGNORE):
+        st = _Steering(problem, use)
         st.outer(within)
         rows = np.flatnonzero(~st.exact)
         if rows.size:
@@ -510,17 +328,24 @@ def steering_intervals(
     return st.left, st.right
 
 
-def heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
+def heading_range(problem: TrajectoryProblem, kernel: str = "auto") -> tuple[float, float]:
     """Closed range of ``alpha`` allowed by the chart guard ``|F'| <= heading_bound``.
 
-    Returns ``(lo, hi)``; ``lo > hi`` when no ``alpha`` is allowed.
+    Returns ``(lo, hi)``; ``lo > hi`` when no ``alpha`` is allowed. ``kernel`` as for
+    :func:`obstacle_intervals`.
     """
-    with np.errstate(**_IGNORE):
-        return _heading_range(problem)
+    use = _kernel_name(kernel)
+    with np.errstate(**IGNORE):
+        return _heading_range(problem, use)
 
 
-def _heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
+def _heading_range(problem: TrajectoryProblem, kernel: str = "numpy") -> tuple[float, float]:
     b1, d1, bound = problem.slope_base, problem.slope_dir, problem.heading_bound
+    if kernel == "numba":
+        from coverage_opt.trajectory.solvers import interval_jit
+
+        lo_j, hi_j = interval_jit.heading_range_jit(b1, d1, float(bound))
+        return float(lo_j), float(hi_j)
     ra = (-bound - b1) / d1
     rb = (bound - b1) / d1
     lo = np.minimum(ra, rb)
@@ -535,7 +360,18 @@ def _heading_range(problem: TrajectoryProblem) -> tuple[float, float]:
 
 
 def _pairs(lo: FloatArray, hi: FloatArray) -> list[list[float]]:
-    return [[a, b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+    out: list[list[float]] = np.array((lo, hi)).T.tolist()
+    return out
+
+
+def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.ndarray:
+    """Rate samples where ``|u2(alpha)|`` exceeds the limit (relative ``_RATE_RTOL``)."""
+    if jit is None:
+        return problem.rate_values(alpha) > _RATE_RTOL * problem.rate_limit
+    return jit.rate_violations_jit(
+        problem.rate_base, problem.rate_dir, float(alpha), float(problem.v1),
+        float(problem.vehicle.wheelbase), problem.rate_limit, _RATE_RTOL,
+    )
 
 
 class IntervalSolver:
@@ -546,7 +382,7 @@ class IntervalSolver:
     handles_moving_obstacles = True
     has_lower_bound = True
     required_modules: tuple[str, ...] = ()
-    default_options: Mapping[str, Any] = dict(COMMON_OPTIONS)
+    default_options: Mapping[str, Any] = {**COMMON_OPTIONS, "kernel": "auto"}
 
     def is_available(self) -> bool:
         """Always true (numpy only)."""
@@ -563,6 +399,7 @@ class IntervalSolver:
                 f"free_coefficients = 1, got free_coefficients = {problem.free_coefficients}; "
                 "use 'ipopt' or 'socp' for p > 1"
             )
+        kernel = _kernel_name(opts["kernel"])
         start = time.perf_counter()
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
@@ -572,15 +409,16 @@ class IntervalSolver:
         rate_hi: list[FloatArray] = []
         n_bracketed = 0
         unsettled = False  # the rate loop hit its step cap (never seen; a guard)
-        with np.errstate(**_IGNORE):
-            obs_lo, obs_hi = _obstacle_intervals(problem)
-            h_lo, h_hi = _heading_range(problem)
-            st = _Steering(problem)
+        with np.errstate(**IGNORE):
+            obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
+            h_lo, h_hi = _heading_range(problem, kernel)
+            st = _Steering(problem, kernel)
             st.outer((h_lo, h_hi))
             fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
             fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
+            merge = merge_intervals if st.jit is None else st.jit.merge_intervals_jit
             while True:
-                lo, hi = merge_intervals(
+                lo, hi = merge(
                     np.concatenate((fixed_lo, st.left, *rate_lo)),
                     np.concatenate((fixed_hi, st.right, *rate_hi)),
                 )
@@ -597,7 +435,7 @@ class IntervalSolver:
                     break
                 # steering rate, lazily: exact sets of the samples violated at the answer
                 # (a superset's nearest point that meets every sample is the optimum)
-                viol = problem.rate_values(alpha) > _RATE_RTOL * problem.rate_limit
+                viol = _rate_violations(problem, alpha, st.jit)
                 if not viol.any():
                     break
                 new = viol & ~rate_done
@@ -616,6 +454,7 @@ class IntervalSolver:
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
+            "kernel": kernel,
             "alpha_star": target,
             "obstacle_intervals": _pairs(obs_lo, obs_hi),
             "forbidden": _pairs(lo, hi),
