@@ -250,6 +250,22 @@ _SIMULATE_PARAMS = {
 """``simulate`` run parameters that go to other scenario tables than ``[simulation]``."""
 
 
+def _with_movers(obstacles: Any, count: Any) -> Any:
+    """The scenario's ``obstacles`` value with ``[obstacles.random].count`` set to ``count``
+    (both TOML forms: a table ``{random = ...}`` or ``[[obstacles]]`` entries whose last one
+    carries ``random``); the input is not modified."""
+    if isinstance(obstacles, list):
+        if obstacles and isinstance(obstacles[-1], dict) and "random" in obstacles[-1]:
+            last = dict(obstacles[-1])
+            last["random"] = {**last["random"], "count": count}
+            return [*obstacles[:-1], last]
+    elif isinstance(obstacles, dict) and "random" in obstacles:
+        return {**obstacles, "random": {**obstacles["random"], "count": count}}
+    raise ScenarioError(
+        "run kind 'simulate': params.movers needs a scenario with an [obstacles.random] table"
+    )
+
+
 def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     """The closed-loop patrol of a patrol scenario (:func:`coverage_opt.sim.simulation.simulate`).
 
@@ -258,7 +274,8 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     writes and ``coverage-opt animate`` reads). ``params`` may override ``[simulation]`` keys,
     the ``[patrol]`` keys ``waypoint_states`` and ``margin`` and the ``[coverage]`` keys
     ``radius`` (as ``coverage_radius``) and ``inset`` (e.g. ``params = {waypoint_states =
-    "paper"}`` for the seed's waypoints).
+    "paper"}`` for the seed's waypoints), ``sensing_radius`` (``robot.sensing_radius`` [m]) and
+    ``movers`` (``obstacles.random.count``: the safety sweep's mover counts).
     """
     from coverage_opt.scenario.spec import scenario_from_dict
     from coverage_opt.sim.export import run_to_dict
@@ -274,6 +291,10 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
         for section, values in sections.items():
             if values:
                 doc[section] = {**doc.get(section, {}), **values}
+        if "sensing_radius" in rest:
+            doc["robot"] = {**doc.get("robot", {}), "sensing_radius": rest.pop("sensing_radius")}
+        if "movers" in rest:
+            doc["obstacles"] = _with_movers(doc.get("obstacles"), rest.pop("movers"))
         if rest:
             doc["simulation"] = {**doc.get("simulation", {}), **rest}
     config = patrol_config(scenario_from_dict(doc, default_name="patrol"))
