@@ -332,6 +332,7 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "turn_radius_factor": Number(3.0, gt=0.0),
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
     "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
+    "fallback": String("tree", choices=("tree", "primitives")),
 }
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 

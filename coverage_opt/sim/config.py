@@ -60,6 +60,10 @@ class SimulationOptions:
         duration).
     position_noise, velocity_noise : float
         Standard deviations of the sensor's measurement noise [m], [m/s].
+    fallback : str
+        The re-planning loop's fallback without a verified plan: ``"tree"`` (the safe fallback,
+        :mod:`coverage_opt.trajectory.fallback`) or ``"primitives"`` (the escape library before
+        issue 14), see :data:`coverage_opt.trajectory.replan.FALLBACKS`.
     """
 
     dt: float = 0.05
@@ -72,8 +76,13 @@ class SimulationOptions:
     revisit_delay: float = 30.0
     position_noise: float = 0.0
     velocity_noise: float = 0.0
+    fallback: str = "tree"
 
     def __post_init__(self) -> None:
+        if self.fallback not in ("tree", "primitives"):
+            raise InvalidParameterError(
+                f"simulation.fallback must be 'tree' or 'primitives', got {self.fallback!r}"
+            )
         for name in ("dt", "max_time", "turn_radius_factor", "reach_tolerance", "revisit_delay"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):

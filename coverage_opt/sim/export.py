@@ -8,7 +8,9 @@ JSON keys: ``trajectory`` (``t, x, y, theta, phi, u1, u2`` arrays of the execute
 run, and ``steps``: the row where each re-planning step starts), ``obstacles`` (for each: its
 ``radius``, its true ``t, x, y`` samples, and its exact schedule ``center, velocity,
 schedule``), ``waypoints`` (planned ``[x, y, theta]``), ``visits`` (``[route index, time]``),
-``skipped``, ``coverage`` (``t, fraction``), ``collisions``, ``min_clearance``, ``fallbacks``,
+``skipped``, ``coverage`` (``t, fraction``), ``collisions``, ``collision_intervals``,
+``collision_events`` (the collision oracle's classes, :mod:`coverage_opt.sim.oracle`: ``t``,
+``obstacle``, ``threat_t``, ``class``, ``witness``), ``min_clearance``, ``fallbacks``,
 ``replans``, ``legs``, ``region`` (exterior and holes), ``centers``, ``route``, ``robot``,
 ``sensing_radius``, ``coverage_radius``, ``metrics``, ``config`` and ``schema``.
 """
@@ -107,6 +109,7 @@ def run_to_dict(run: Any, *, obstacle_dt: float | None = None) -> dict[str, Any]
         "coverage": {"t": run.coverage_t, "fraction": run.coverage_fraction},
         "collisions": int(run.clearance.collisions),
         "collision_intervals": [list(iv) for iv in run.clearance.collision_intervals],
+        "collision_events": list(getattr(run, "collision_events", ())),
         "min_clearance": run.clearance.min_clearance if run.obstacles else None,
         "clearance": run.clearance.clearance if run.obstacles else None,
         "fallbacks": list(res.fallbacks),

@@ -365,6 +365,22 @@ def _execute_leg(
 # the executor of the issue-6 re-planning loop
 
 
+def prediction_error(config: PatrolConfig) -> Any:
+    """The safe fallback's prediction error of a configuration
+    (:class:`coverage_opt.trajectory.fallback.PredictionError`): the sensor's noise and, from
+    the random movers' specification, their rate of velocity changes ``1 / mean_change`` and
+    their largest speed (explicit obstacles' schedules are not known to the robot)."""
+    from coverage_opt.trajectory.fallback import PredictionError
+
+    opts = config.options
+    spec = config.random_obstacles
+    rate, vmax = 0.0, 0.0
+    if spec is not None and spec.count > 0:
+        rate = 0.0 if not math.isfinite(spec.mean_change) else 1.0 / spec.mean_change
+        vmax = float(spec.speed[1])
+    return PredictionError(opts.position_noise, opts.velocity_noise, rate, vmax)
+
+
 def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegExecutor:
     """The leg executor backed by the issue-6 re-planning loop.
 
@@ -393,6 +409,8 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
     extra: dict[str, Any] = {}
     if config.free_coefficients != 1:
         extra["free_coefficients"] = config.free_coefficients
+    extra["fallback"] = opts.fallback
+    extra["prediction"] = prediction_error(config)
 
     def run(req: LegRequest) -> LegRun:
         out = execute_leg(

@@ -75,6 +75,10 @@ class PatrolRun:
         Exact coverage radius of the region by the whole executed path [m].
     metrics : dict
         Summary numbers (see :func:`simulate`).
+    collision_events : tuple of dict
+        Every collision classified by the oracle (:mod:`coverage_opt.sim.oracle`): ``t``,
+        ``obstacle``, ``threat_t``, ``class`` (``"avoidable"`` / ``"unavoidable"``),
+        ``witness`` (the avoiding inputs, or ``None``) and the search's details.
     """
 
     config: PatrolConfig
@@ -89,6 +93,7 @@ class PatrolRun:
     time_to_full: float | None
     final_coverage_radius: float
     metrics: dict[str, Any]
+    collision_events: tuple[dict[str, Any], ...] = ()
 
 
 def _percentile(values: Sequence[float], q: float) -> float | None:
@@ -142,7 +147,9 @@ def simulate(
     -------
     PatrolRun
         ``metrics`` holds: ``collisions`` (number of intervals with constraint (2) violated),
-        ``collision``, ``collision_time_s``, ``min_clearance`` [m] and its time,
+        ``collision``, ``collision_time_s``, ``collisions_avoidable`` and
+        ``collisions_unavoidable`` (the oracle's classes), ``collision_events`` (the oracle's
+        events), ``min_clearance`` [m] and its time,
         ``final_coverage`` (fraction, buffers), ``coverage_complete`` (exact certificate of the
         executed path), ``time_to_full_coverage`` [s], ``final_coverage_radius`` [m],
         ``patrol_length`` (planned) and ``path_length`` (executed guide point) [m],
@@ -168,6 +175,7 @@ def simulate(
         drive_metrics,
     )
     from coverage_opt.sim.metrics import path_length as polyline_length
+    from coverage_opt.sim.oracle import OracleOptions, classify_collisions
     from coverage_opt.sim.world import random_obstacles
 
     t_wall = time.perf_counter()
@@ -225,6 +233,19 @@ def simulate(
     )
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)
+    events = tuple(
+        ev.to_dict()
+        for ev in classify_collisions(
+            result.t,
+            result.states,
+            obstacles,
+            config.vehicle,
+            config.sensing_radius,
+            clearance.collision_intervals,
+            region=region,
+            options=OracleOptions(seed=int(config.seed)),
+        )
+    )
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
     full_t, final_r = coverage_complete_time(
         result.t, xy, config.coverage_radius, lambda pts: coverage_radius(region, pts)[0]
@@ -249,6 +270,9 @@ def simulate(
         "collisions": clearance.collisions,
         "collision": clearance.collision,
         "collision_time_s": clearance.collision_time,
+        "collisions_avoidable": sum(1 for ev in events if ev["class"] == "avoidable"),
+        "collisions_unavoidable": sum(1 for ev in events if ev["class"] == "unavoidable"),
+        "collision_events": list(events),
         "min_clearance": clearance.min_clearance if obstacles else None,
         "min_clearance_time": clearance.min_time if obstacles else None,
         "final_coverage": float(cov_f[-1]),
@@ -293,6 +317,7 @@ def simulate(
         time_to_full=full_t,
         final_coverage_radius=final_r,
         metrics=metrics,
+        collision_events=events,
     )
 
 

@@ -104,6 +104,7 @@ from coverage_opt.motion.integrate import integrate_inputs
 from coverage_opt.motion.leg import LegPlan, plan_leg
 from coverage_opt.motion.vehicle import Vehicle, state_to_chained
 from coverage_opt.trajectory.escape import PredictedObstacle, choose_escape, drive_primitive
+from coverage_opt.trajectory.fallback import PredictionError, choose_fallback, drive_command
 from coverage_opt.trajectory.measure import (
     clearance,
     hold_clearance,
@@ -130,7 +131,13 @@ __all__ = [
     "HOLD_CLEARANCE",
     "REPLAN_OBJECTIVES",
     "MAX_LEG_SAMPLES",
+    "FALLBACKS",
 ]
+
+FALLBACKS = ("tree", "primitives")
+"""The fallback when no plan verifies (``escape=True``): the safe fallback's search over a tree of
+input sequences with inflated predictions (:mod:`.fallback`, issue 14), or the fixed escape
+library after a hold test (:mod:`.escape`, before issue 14)."""
 
 REPLAN_OBJECTIVES = ("track", "index")
 """What a re-plan minimises: the deviation from the plan being driven, or the plain index."""
@@ -173,6 +180,9 @@ def run_replanning(
     max_delay: float | None = None,
     escape: bool = True,
     escape_horizon: int = 4,
+    fallback: str = "tree",
+    fallback_horizon: int = 6,
+    prediction: PredictionError | None = None,
     region: Any = None,
     mirrored: bool = False,
     free_coefficients: int = 1,
@@ -224,7 +234,15 @@ def run_replanning(
     escape : bool
         Use the escape fallback (:mod:`.escape`) before driving or holding unsafely.
     escape_horizon : int
-        Escape scoring horizon in steps ``Ts``.
+        Escape scoring horizon in steps ``Ts`` (``fallback = "primitives"``).
+    fallback : str
+        With ``escape``: ``"tree"`` (default, issue 14) the safe fallback of :mod:`.fallback`
+        (hold, straighten and motion scored together by inflated predicted clearance), or
+        ``"primitives"`` the hold test then the escape library of :mod:`.escape` (before).
+    fallback_horizon : int
+        The tree fallback's horizon in steps ``Ts`` (>= 3).
+    prediction : PredictionError, optional
+        The tree fallback's inflation of the predictions (sensor noise, velocity changes).
     region : shapely Polygon or Region, optional
         ``Omega``: escape primitives leaving it are ranked last.
     mirrored : bool
@@ -303,6 +321,8 @@ def run_replanning(
     t_end = t_planned
     t = plan0.t_start
     q = plan0.start_state
+    if fallback not in FALLBACKS:
+        raise InvalidParameterError(f"fallback must be one of {FALLBACKS}, got {fallback!r}")
 
     if sense is not None and measure is not None:
         raise InvalidParameterError("give at most one of sense= and measure=")
@@ -499,104 +519,170 @@ def run_replanning(
             fallbacks.append(FallbackRecord(t, "abort", t_end, True, "delay cap reached"))
             arrived = False
             break
-        # with the escape fallback, holding counts as safe only over the escape horizon: a
-        # hold that is safe for one step but not for the next wastes the step an escape needs
-        look = span * (escape_horizon if escape else 1)
-        hold_c = hold_clearance(q, measured, frame, vehicle, look, mirrored)
-        hold_safe = hold_c >= HOLD_CLEARANCE
-        if chart_error is not None and (hold_safe or not escape):
-            fallbacks.append(
-                FallbackRecord(t, "abort", t_end, not hold_safe, f"cannot re-plan: {chart_error}")
-            )
-            arrived = False
-            break
-        if hold_safe and escaped and q[3] != 0.0:
-            # after an escape the wheels may be at full lock, from where no chained-form plan
-            # keeps |phi| <= phi_max: straighten them in place (x, y, theta held; phidot = u2)
-            rate = (
-                vehicle.max_steer_rate
-                if vehicle.max_steer_rate is not None
-                else 2.0 * vehicle.max_steer / sample_period
-            )
-            tt = _times(t, t + span, dt)
-            phi = np.sign(q[3]) * np.maximum(abs(q[3]) - rate * (tt - t), 0.0)
-            qs = np.tile(q, (tt.size, 1))
-            qs[:, 3] = phi
-            us = np.zeros((tt.size, 2))
-            us[:, 1] = np.where(phi != 0.0, -np.sign(q[3]) * rate, 0.0)
-            fallbacks.append(
-                FallbackRecord(
-                    t,
-                    "straighten",
-                    t_end + span,
-                    False,
-                    f"hold {span:.3g} s, steering {q[3]:.3g} rad -> {phi[-1]:.3g} rad at "
-                    f"{rate:.3g} rad/s",
-                )
-            )
-            q = executed(
-                "straighten", t, t + span, tt, qs, us, z_start=_chained_local(q, frame, vehicle)
-            )
-            reference = None  # the steering moved off the plan: the next plan starts afresh
-            t_end += span
-            t = t + span
-            continue
-        if hold_safe:
-            fallbacks.append(FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s"))
-            t_end += span
-            tt = _times(t, t + span, dt)
-            q = executed("hold", t, t + span, tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2)))
-            t = t + span
-            continue
         prev_c = -math.inf
         if last is not None and last[0].t_arrival - t > _EPS_T:
             step_end = min(t + sample_period, last[0].t_arrival)
             prev_c = plan_clearance(last[0], last[1], t, step_end, measured, vehicle)
-        if escape:
-            world_obs = [
-                PredictedObstacle(
-                    tuple(float(v) for v in frame.points_to_world(m.center)),  # type: ignore[arg-type]
-                    tuple(float(v) for v in frame.vectors_to_world(m.velocity)),  # type: ignore[arg-type]
-                    m.radius,
-                )
-                for m in measured
-            ]
-            dec = choose_escape(
+        if escape and fallback == "tree":
+            # the safe fallback (issue 14): one search over hold, straighten and motion
+            dec = choose_fallback(
                 q,
-                world_obs,
+                _world_obstacles(measured, frame),
                 vehicle,
                 span,
                 goal=(goal.x, goal.y),
                 region=region,
-                horizon_steps=escape_horizon,
+                prediction=prediction,
+                horizon_steps=fallback_horizon,
                 mirrored=mirrored,
+                # standing on the plan being driven keeps its steering; off it (after an
+                # escape, at a leg's start) the wheels straighten: from a turned wheel at rest
+                # a chained-form plan rarely meets phi_max, and the robot would hold for ever
+                stand_steer=None if (reference is not None and not escaped) else 0.0,
             )
-            best = dec.chosen
-            if not dec.unsafe or best.clearance_step >= prev_c:
+            hold = dec.hold
+            hold_safe = (
+                hold["admissible"]
+                and hold["t_safe"] >= dec.horizon - 1e-12
+                and hold["clearance"] >= HOLD_CLEARANCE
+            )
+            if chart_error is not None and hold_safe:
+                fallbacks.append(
+                    FallbackRecord(t, "abort", t_end, False, f"cannot re-plan: {chart_error}")
+                )
+                arrived = False
+                break
+            if not dec.unsafe or dec.clearance_step >= prev_c:
+                first = dec.sequence[0]
                 detail = (
-                    f"{best.primitive.name}: predicted clearance {best.clearance:.3g} m over "
-                    f"{dec.horizon:.3g} s ({best.clearance_step:.3g} m over the step), "
-                    f"{hold_c:.3g} m holding"
+                    f"{first.name}: predicted clearance {dec.clearance:.3g} m (inflated), safe "
+                    f"for {dec.t_safe:.3g} of {dec.horizon:.3g} s; holding "
+                    f"{hold['clearance']:.3g} m for {hold['t_safe']:.3g} s"
                     + ("" if last is None else f", {prev_c:.3g} m on the previous plan")
                     + ("" if chart_error is None else f"; {chart_error}")
                 )
                 fallbacks.append(
-                    FallbackRecord(t, "escape", t_end + span, dec.unsafe, detail, dec.to_dict())
+                    FallbackRecord(t, dec.kind, t_end + span, dec.unsafe, detail, dec.to_dict())
                 )
                 t_end += span
                 tt = _times(t, t + span, dt)
-                q_int, u_int = drive_primitive(
-                    vehicle, q, tt, best.primitive, dec.steer_rate, max_step=sample_period
-                )
+                if dec.kind == "hold":
+                    q_int, u_int = np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))
+                else:
+                    q_int, u_int = drive_command(
+                        vehicle, q, tt, first, dec.steer_rate, max_step=sample_period
+                    )
                 q = executed(
-                    "escape", t, t + span, tt, q_int, u_int,
+                    dec.kind, t, t + span, tt, q_int, u_int,
                     z_start=_chained_local(q, frame, vehicle),
-                    z_planned_end=_chained_local(np.asarray(best.end_state), frame, vehicle),
+                    z_planned_end=_chained_local(q_int[-1], frame, vehicle),
                 )
                 t = t + span
-                escaped = True
-                reference = None  # off the plan being driven
+                if dec.kind != "hold":  # the robot left the plan being driven
+                    reference = None
+                    escaped = escaped or dec.kind == "escape"
                 continue
+            hold_c = hold["clearance"]
+            # falls through to previous_plan / hold_unsafe below
+        else:  # the escape library after a hold test (before issue 14), or escape=False
+            # with the escape fallback, holding counts as safe only over the escape horizon: a
+            # hold that is safe for one step but not for the next wastes the step an escape needs
+            look = span * (escape_horizon if escape else 1)
+            hold_c = hold_clearance(q, measured, frame, vehicle, look, mirrored)
+            hold_safe = hold_c >= HOLD_CLEARANCE
+            if chart_error is not None and (hold_safe or not escape):
+                fallbacks.append(
+                    FallbackRecord(
+                        t, "abort", t_end, not hold_safe, f"cannot re-plan: {chart_error}"
+                    )
+                )
+                arrived = False
+                break
+            if hold_safe and escaped and q[3] != 0.0:
+                # after an escape the wheels may be at full lock, from where no chained-form plan
+                # keeps |phi| <= phi_max: straighten them in place (x, y, theta held; phidot = u2)
+                rate = (
+                    vehicle.max_steer_rate
+                    if vehicle.max_steer_rate is not None
+                    else 2.0 * vehicle.max_steer / sample_period
+                )
+                tt = _times(t, t + span, dt)
+                phi = np.sign(q[3]) * np.maximum(abs(q[3]) - rate * (tt - t), 0.0)
+                qs = np.tile(q, (tt.size, 1))
+                qs[:, 3] = phi
+                us = np.zeros((tt.size, 2))
+                us[:, 1] = np.where(phi != 0.0, -np.sign(q[3]) * rate, 0.0)
+                fallbacks.append(
+                    FallbackRecord(
+                        t,
+                        "straighten",
+                        t_end + span,
+                        False,
+                        f"hold {span:.3g} s, steering {q[3]:.3g} rad -> {phi[-1]:.3g} rad at "
+                        f"{rate:.3g} rad/s",
+                    )
+                )
+                q = executed(
+                    "straighten", t, t + span, tt, qs, us,
+                    z_start=_chained_local(q, frame, vehicle),
+                )
+                reference = None  # the steering moved off the plan: the next plan starts afresh
+                t_end += span
+                t = t + span
+                continue
+            if hold_safe:
+                fallbacks.append(
+                    FallbackRecord(t, "hold", t_end + span, False, f"hold {span:.3g} s")
+                )
+                t_end += span
+                tt = _times(t, t + span, dt)
+                q = executed(
+                    "hold", t, t + span, tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))
+                )
+                t = t + span
+                continue
+            if escape:
+                world_obs = _world_obstacles(measured, frame)
+                dec = choose_escape(
+                    q,
+                    world_obs,
+                    vehicle,
+                    span,
+                    goal=(goal.x, goal.y),
+                    region=region,
+                    horizon_steps=escape_horizon,
+                    mirrored=mirrored,
+                )
+                best = dec.chosen
+                if not dec.unsafe or best.clearance_step >= prev_c:
+                    detail = (
+                        f"{best.primitive.name}: predicted clearance {best.clearance:.3g} m over "
+                        f"{dec.horizon:.3g} s ({best.clearance_step:.3g} m over the step), "
+                        f"{hold_c:.3g} m holding"
+                        + ("" if last is None else f", {prev_c:.3g} m on the previous plan")
+                        + ("" if chart_error is None else f"; {chart_error}")
+                    )
+                    fallbacks.append(
+                        FallbackRecord(
+                            t, "escape", t_end + span, dec.unsafe, detail, dec.to_dict()
+                        )
+                    )
+                    t_end += span
+                    tt = _times(t, t + span, dt)
+                    q_int, u_int = drive_primitive(
+                        vehicle, q, tt, best.primitive, dec.steer_rate, max_step=sample_period
+                    )
+                    q = executed(
+                        "escape", t, t + span, tt, q_int, u_int,
+                        z_start=_chained_local(q, frame, vehicle),
+                        z_planned_end=_chained_local(
+                            np.asarray(best.end_state), frame, vehicle
+                        ),
+                    )
+                    t = t + span
+                    escaped = True
+                    reference = None  # off the plan being driven
+                    continue
         if prev_c > hold_c:
             plan_p, alpha = last  # type: ignore[misc]
             fallbacks.append(
@@ -660,6 +746,18 @@ def run_replanning(
 
 
 Z4 = tuple[float, float, float, float]
+
+
+def _world_obstacles(measured: Sequence[MeasuredObstacle], frame: LegFrame) -> list:
+    """The measured obstacles in world coordinates (the fallbacks work in the world)."""
+    return [
+        PredictedObstacle(
+            tuple(float(v) for v in frame.points_to_world(m.center)),  # type: ignore[arg-type]
+            tuple(float(v) for v in frame.vectors_to_world(m.velocity)),  # type: ignore[arg-type]
+            m.radius,
+        )
+        for m in measured
+    ]
 
 
 def _z4(values: ArrayLike) -> Z4:
@@ -755,7 +853,8 @@ def execute_leg(
 
     A thin wrapper of :func:`run_replanning` (``kwargs``: ``solver``, ``index``,
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
-    ``escape``, ``escape_horizon``, ``region``, ``mirrored``, ``goal_steer``,
+    ``escape``, ``escape_horizon``, ``fallback``, ``fallback_horizon``, ``prediction``,
+    ``region``, ``mirrored``, ``goal_steer``,
     ``free_coefficients``, ``replan_objective``, ``t_limit``) for
     executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 

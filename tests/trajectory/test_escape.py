@@ -28,10 +28,16 @@ from coverage_opt.trajectory.escape import (
     predicted_clearance,
 )
 from coverage_opt.trajectory.obstacles import Obstacle
-from coverage_opt.trajectory.replan import run_replanning
+from coverage_opt.trajectory.replan import run_replanning as _run_replanning
 from coverage_opt.types import Pose
 
 VEH = Vehicle(wheelbase=1.0, wheel_radius=0.15, radius=0.6, max_steer=0.7)
+
+
+def run_replanning(*args, **kwargs):
+    """The loop with the escape library this module tests (the default is the tree fallback of
+    issue 14, tested in test_fallback.py)."""
+    return _run_replanning(*args, fallback="primitives", **kwargs)
 
 
 # ------------------------------------------------------------------ independent checks
