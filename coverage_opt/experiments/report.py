@@ -14,6 +14,7 @@ Sections, in order (builders listed by :func:`sections`):
 ``trajectory``   a leg with obstacles, executed through the model             -- kind ``segment``
 ``solvers``      the three-solver comparison tables and plots                 -- kind ``compare``
 ``dynamic``      dynamic patrol runs: snapshots, coverage and clearance       -- kind ``simulate``
+``safety``       collisions per cell by the oracle's class, R_m trend         -- kind ``simulate``
 ``corrections``  the corrections to the seed (package data, from ERRATA.md)   -- always
 ``environment``  appendix: versions, host, runs per kind, elapsed and worker time -- always
 """

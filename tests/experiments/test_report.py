@@ -86,6 +86,7 @@ SECTIONS = [
     "trajectory",
     "solvers",
     "dynamic",
+    "safety",
     "corrections",
     "environment",
 ]
