@@ -31,7 +31,7 @@ __all__ = [
     "merge_documents",
 ]
 
-SUITES: tuple[str, ...] = ("scaling", "solvers", "limits", "throughput")
+SUITES: tuple[str, ...] = ("scaling", "solvers", "limits", "throughput", "fallback")
 """Suite names, in run order (each is ``coverage_opt.bench.<name>``)."""
 
 PROFILES: tuple[str, ...] = ("quick", "full")

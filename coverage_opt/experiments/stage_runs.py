@@ -250,19 +250,20 @@ _SIMULATE_PARAMS = {
 """``simulate`` run parameters that go to other scenario tables than ``[simulation]``."""
 
 
-def _with_movers(obstacles: Any, count: Any) -> Any:
-    """The scenario's ``obstacles`` value with ``[obstacles.random].count`` set to ``count``
-    (both TOML forms: a table ``{random = ...}`` or ``[[obstacles]]`` entries whose last one
-    carries ``random``); the input is not modified."""
+def _with_movers(obstacles: Any, values: dict[str, Any]) -> Any:
+    """The scenario's ``obstacles`` value with ``values`` set in ``[obstacles.random]`` (both
+    TOML forms: a table ``{random = ...}`` or ``[[obstacles]]`` entries whose last one carries
+    ``random``); the input is not modified."""
     if isinstance(obstacles, list):
         if obstacles and isinstance(obstacles[-1], dict) and "random" in obstacles[-1]:
             last = dict(obstacles[-1])
-            last["random"] = {**last["random"], "count": count}
+            last["random"] = {**last["random"], **values}
             return [*obstacles[:-1], last]
     elif isinstance(obstacles, dict) and "random" in obstacles:
-        return {**obstacles, "random": {**obstacles["random"], "count": count}}
+        return {**obstacles, "random": {**obstacles["random"], **values}}
     raise ScenarioError(
-        "run kind 'simulate': params.movers needs a scenario with an [obstacles.random] table"
+        "run kind 'simulate': params.movers and params.mover_speed need a scenario with an "
+        "[obstacles.random] table"
     )
 
 
@@ -275,7 +276,8 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
     the ``[patrol]`` keys ``waypoint_states`` and ``margin`` and the ``[coverage]`` keys
     ``radius`` (as ``coverage_radius``) and ``inset`` (e.g. ``params = {waypoint_states =
     "paper"}`` for the seed's waypoints), ``sensing_radius`` (``robot.sensing_radius`` [m]) and
-    ``movers`` (``obstacles.random.count``: the safety sweep's mover counts).
+    ``movers`` (``obstacles.random.count``: the safety sweep's mover counts) and
+    ``mover_speed`` (``obstacles.random.speed``, ``[min, max]`` [m/s]).
     """
     from coverage_opt.scenario.spec import scenario_from_dict
     from coverage_opt.sim.export import run_to_dict
@@ -293,8 +295,10 @@ def run_simulate(scenario, *, solver=None, seed=None, params) -> dict[str, Any]:
                 doc[section] = {**doc.get(section, {}), **values}
         if "sensing_radius" in rest:
             doc["robot"] = {**doc.get("robot", {}), "sensing_radius": rest.pop("sensing_radius")}
-        if "movers" in rest:
-            doc["obstacles"] = _with_movers(doc.get("obstacles"), rest.pop("movers"))
+        movers = {k: rest.pop(p) for p, k in (("movers", "count"), ("mover_speed", "speed"))
+                  if p in rest}
+        if movers:
+            doc["obstacles"] = _with_movers(doc.get("obstacles"), movers)
         if rest:
             doc["simulation"] = {**doc.get("simulation", {}), **rest}
     config = patrol_config(scenario_from_dict(doc, default_name="patrol"))

@@ -336,8 +336,18 @@ def choose_fallback(
     tau = h * np.arange(sum(durations) + 1)
     tgt = 0.5 * vehicle.wheelbase if target is None else float(target)
     anchor = np.asarray(goal if goal is not None else q0[:2], dtype=float)
-    # predicted obstacle centres and inflated radii at every step: (M, S, 2), (M, S)
+    # predicted obstacle centres and inflated radii at every step: (M, S, 2), (M, S); an
+    # obstacle that cannot come within ``target`` of any reachable body position is left out
+    # (the ranking caps the clearance at ``target``, so it changes no decision)
     grow = pred.inflation(tau)
+    reach = vehicle.speed * horizon + vehicle.wheelbase
+    b_start = _body(q0[None, None, :], vehicle.wheelbase, mirrored)[0, 0]
+    obstacles = [
+        o for o in obstacles
+        if math.hypot(o.center[0] - b_start[0], o.center[1] - b_start[1])
+        - math.hypot(*o.velocity) * horizon
+        <= reach + o.radius + vehicle.radius + float(grow[-1]) + tgt
+    ]
     if obstacles:
         centres = np.stack(
             [np.asarray(o.center) + np.outer(tau, o.velocity) for o in obstacles]
@@ -348,8 +358,12 @@ def choose_fallback(
     if poly is not None:
         import shapely
 
-        b0 = _body(q0[None, None, :], vehicle.wheelbase, mirrored)[0, 0]
-        start_excess = float(shapely.distance(poly, shapely.Point(b0[0], b0[1])))
+        b0 = shapely.Point(b_start[0], b_start[1])
+        start_excess = float(shapely.distance(poly, b0))
+        if start_excess == 0.0 and float(shapely.distance(poly.boundary, b0)) > reach:
+            poly = None  # no reachable body position can leave Omega
+        elif poly is not None:
+            shapely.prepare(poly)
     commands = [(float(v), float(s)) for v in sp for s in st]
     k_step = substeps
 
@@ -376,10 +390,12 @@ def choose_fallback(
         if poly is not None:
             import shapely
 
-            dist = np.asarray(
-                shapely.distance(poly, shapely.points(body.reshape(-1, 2))), dtype=float
-            ).reshape(n, -1)
-            admissible = np.max(dist, axis=1) <= start_excess + 1e-9
+            flat = body.reshape(-1, 2)
+            dist = np.zeros(flat.shape[0])
+            out_k = np.flatnonzero(~shapely.contains_xy(poly, flat[:, 0], flat[:, 1]))
+            if out_k.size:
+                dist[out_k] = shapely.distance(poly, shapely.points(flat[out_k]))
+            admissible = np.max(dist.reshape(n, -1), axis=1) <= start_excess + 1e-9
         end_dist = np.hypot(*(states[:, -1, :2] - anchor).T)
         effort = np.sum(np.abs(steers), axis=1) + 0.1 * np.sum(speeds < 0, axis=1)
         return states, t_safe, clear, clear_step, admissible, end_dist, effort
@@ -394,23 +410,20 @@ def choose_fallback(
     evaluated = len(seqs)
 
     def ranking(res, seq_list):
+        """Indices best first: the lexicographic key of the module docstring."""
         _, t_safe, clear, _, adm, end_dist, effort = res
-        keys = []
-        for k, s in enumerate(seq_list):
-            safe = bool(adm[k]) and t_safe[k] >= horizon - 1e-12 and clear[k] >= tgt
-            is_hold = s == hold_seq
-            keys.append(
-                (
-                    not adm[k],
-                    -round(float(t_safe[k]), 9),
-                    -round(min(float(clear[k]), tgt), 9),
-                    not (safe and is_hold),
-                    round(float(end_dist[k]), 9),
-                    float(effort[k]),
-                    k,
-                )
-            )
-        return sorted(range(len(seq_list)), key=lambda k: keys[k])
+        is_hold = np.array([s == hold_seq for s in seq_list])
+        safe = adm & (t_safe >= horizon - 1e-12) & (clear >= tgt)
+        keys = (
+            np.arange(len(seq_list)),
+            effort,
+            np.round(end_dist, 9),
+            ~(safe & is_hold),
+            -np.round(np.minimum(clear, tgt), 9),
+            -np.round(t_safe, 9),
+            ~adm,
+        )
+        return [int(k) for k in np.lexsort(keys)]
 
     order = ranking(out, seqs)
     hold_k = len(seqs) - 1
