@@ -36,7 +36,7 @@ imports the trajectory stage's planner, escape or fallback code.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -290,7 +290,7 @@ def find_witness(
     q0 = np.asarray(state, dtype=float)
     n_pieces = max(1, int(math.ceil((t_check_end - t_start) / opts.piece - 1e-9)))
     sub = int(round(opts.piece / opts.dt))
-    times = t_start + opts.dt * np.arange(n_pieces * sub + 1)
+    times = np.asarray(t_start + opts.dt * np.arange(n_pieces * sub + 1), dtype=float)
     rate = vehicle.max_steer_rate if vehicle.max_steer_rate is not None else math.inf
     vmax = vehicle.speed
     allowed = 0.0
@@ -342,7 +342,7 @@ def find_witness(
     ts_all, qs_all = [np.array([t_start])], [q0[None, :]]
     for t0, t1, a, b in pieces:
         grid = np.linspace(t0, t1, 2 * sub + 1)
-        qs = integrate_inputs(vehicle, q, grid, lambda _t, a=a, b=b: (a, b), max_step=opts.dt)
+        qs = integrate_inputs(vehicle, q, grid, _constant(a, b), max_step=opts.dt)
         ts_all.append(grid[1:])
         qs_all.append(qs[1:])
         q = qs[-1]
@@ -365,6 +365,11 @@ def find_witness(
         "min_clearance": float(rep.min_clearance),
     }
     return witness, best_val
+
+
+def _constant(a: float, b: float) -> Callable[[float], tuple[float, float]]:
+    """The input function ``t -> (a, b)`` of one piece."""
+    return lambda _t: (a, b)
 
 
 def _state_at(t: FloatArray, states: FloatArray, when: float) -> tuple[float, FloatArray]:
@@ -480,10 +485,10 @@ def classify_document(doc: dict[str, Any], options: OracleOptions | None = None)
     states = np.column_stack([np.asarray(tr[k], dtype=float) for k in ("x", "y", "theta", "phi")])
     obstacles = [
         Obstacle(
-            tuple(o["center"]),  # type: ignore[arg-type]
+            tuple(o["center"]),
             float(o["radius"]),
-            tuple(o["velocity"]),  # type: ignore[arg-type]
-            schedule=tuple(tuple(s) for s in o["schedule"]),  # type: ignore[arg-type]
+            tuple(o["velocity"]),
+            schedule=tuple(tuple(s) for s in o["schedule"]),
         )
         for o in doc["obstacles"]
     ]

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -367,7 +367,7 @@ def choose_fallback(
     commands = [(float(v), float(s)) for v in sp for s in st]
     k_step = substeps
 
-    def score(seqs: list[tuple[tuple[float, float], ...]]):
+    def score(seqs: Sequence[tuple[tuple[float, float], ...]]):
         speeds = np.array([[c[0] for c in s] for s in seqs]) * vehicle.speed
         steers = np.array([[c[1] for c in s] for s in seqs]) * vehicle.max_steer
         states = _rollout(q0, speeds, steers, durations, h, vehicle, rate)
@@ -469,6 +469,11 @@ def choose_fallback(
     )
 
 
+def _constant(u: tuple[float, float]) -> Callable[[float], tuple[float, float]]:
+    """The input function ``t -> u`` of one constant piece."""
+    return lambda _t: (float(u[0]), float(u[1]))
+
+
 def drive_command(
     vehicle: Vehicle,
     q0: ArrayLike,
@@ -514,9 +519,7 @@ def drive_command(
         grid = np.concatenate([[lo], tt[mask]])
         if grid[-1] < hi - 1e-12:
             grid = np.append(grid, hi)
-        qs = integrate_inputs(
-            vehicle, q, grid, lambda _t, u=u: (float(u[0]), float(u[1])), max_step=max_step
-        )
+        qs = integrate_inputs(vehicle, q, grid, _constant(u), max_step=max_step)
         states[mask] = qs[1 : 1 + int(np.count_nonzero(mask))]
         q = qs[-1]
     if abs(target) >= vehicle.max_steer:  # the ramp ends exactly on the limit

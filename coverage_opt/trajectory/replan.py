@@ -643,7 +643,7 @@ def run_replanning(
                 continue
             if escape:
                 world_obs = _world_obstacles(measured, frame)
-                dec = choose_escape(
+                esc = choose_escape(
                     q,
                     world_obs,
                     vehicle,
@@ -653,24 +653,24 @@ def run_replanning(
                     horizon_steps=escape_horizon,
                     mirrored=mirrored,
                 )
-                best = dec.chosen
-                if not dec.unsafe or best.clearance_step >= prev_c:
+                best = esc.chosen
+                if not esc.unsafe or best.clearance_step >= prev_c:
                     detail = (
                         f"{best.primitive.name}: predicted clearance {best.clearance:.3g} m over "
-                        f"{dec.horizon:.3g} s ({best.clearance_step:.3g} m over the step), "
+                        f"{esc.horizon:.3g} s ({best.clearance_step:.3g} m over the step), "
                         f"{hold_c:.3g} m holding"
                         + ("" if last is None else f", {prev_c:.3g} m on the previous plan")
                         + ("" if chart_error is None else f"; {chart_error}")
                     )
                     fallbacks.append(
                         FallbackRecord(
-                            t, "escape", t_end + span, dec.unsafe, detail, dec.to_dict()
+                            t, "escape", t_end + span, esc.unsafe, detail, esc.to_dict()
                         )
                     )
                     t_end += span
                     tt = _times(t, t + span, dt)
                     q_int, u_int = drive_primitive(
-                        vehicle, q, tt, best.primitive, dec.steer_rate, max_step=sample_period
+                        vehicle, q, tt, best.primitive, esc.steer_rate, max_step=sample_period
                     )
                     q = executed(
                         "escape", t, t + span, tt, q_int, u_int,
