@@ -321,3 +321,27 @@ def test_planning_error_is_a_failed_leg_not_a_crash():
     errs = [f for f in res.fallbacks if f["kind"] == "planning_error"]
     assert len(errs) == 2 and "outside the chart" in errs[0]["detail"]
     assert any(leg.status.startswith("planning error") for leg in res.legs)
+
+
+def test_collisions_are_classified_in_metrics_and_document():
+    # the free-space executor ignores obstacles: it drives through an obstacle parked on a
+    # waypoint, which it had in sight long before (avoidable: stopping earlier misses it)
+    ex = free_space_executor(VEH, 0.5, 0.01, "curvature")
+    free = simulate(small_config(obstacles=(), random_obstacles=None), executor=ex)
+    wx, wy = free.result.waypoints[2, :2]
+    cfg = small_config(obstacles=(Obstacle((float(wx), float(wy)), 0.4),), random_obstacles=None)
+    run = simulate(cfg, executor=ex)
+    m = run.metrics
+    events = m["collision_events"]
+    assert m["collisions"] == len(events) >= 1
+    assert m["collisions_avoidable"] + m["collisions_unavoidable"] == len(events)
+    assert m["collisions_avoidable"] >= 1
+    doc = to_jsonable(run_to_dict(run))
+    assert doc["collision_events"] == to_jsonable(events)
+    for ev in events:
+        assert ev["class"] in ("avoidable", "unavoidable") and ev["obstacle"] == 0
+        assert ev["threat_t"] <= ev["t"]
+        assert (ev["witness"] is None) == (ev["class"] == "unavoidable")
+        if ev["witness"] is not None:
+            assert ev["witness"]["t_start"] >= ev["threat_t"] - 1e-9
+            assert ev["witness"]["min_clearance"] >= 0.0
