@@ -25,6 +25,11 @@ the car could have avoided it from the moment it could first have known of the t
   :func:`coverage_opt.motion.integrate.integrate_inputs` (scipy, adaptive) and checked densely
   with :func:`coverage_opt.sim.metrics.clearance_check` against the true obstacles.
 
+For an avoidable collision with an obstacle whose velocity changed between ``threat_t`` and
+the contact, the search is repeated from start times after its last change (``after_change``):
+a collision avoidable only from before the change needed foreknowledge of the change, which a
+constant-velocity prediction (Assumption 4) does not have.
+
 ``avoidable`` means a verified witness exists (it is returned). ``unavoidable`` means the
 search found none: a statement about this search (its sample budget, its start times, its
 horizon), not a proof that none exists; the budget is recorded with every event.
@@ -144,6 +149,11 @@ class CollisionEvent:
         Start times searched [s].
     best_clearance : float
         Best clearance the search reached over all start times [m].
+    after_change : dict or None
+        For an avoidable collision with an obstacle that changed velocity between
+        ``threat_t`` and the contact: ``t_change`` (its last change before contact [s]) and
+        ``avoidable`` (a witness also exists starting at or after it, i.e. with what a
+        constant-velocity prediction of the sensed obstacle could know). ``None`` otherwise.
     """
 
     t: float
@@ -155,6 +165,7 @@ class CollisionEvent:
     witness: dict[str, Any] | None
     tried: tuple[float, ...]
     best_clearance: float
+    after_change: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The interface of issue 14 (``t, obstacle, threat_t, class, witness``) plus details."""
@@ -168,6 +179,7 @@ class CollisionEvent:
             "witness": self.witness,
             "tried": list(self.tried),
             "best_clearance": self.best_clearance,
+            "after_change": self.after_change,
         }
 
 
@@ -440,20 +452,34 @@ def classify_collisions(
         starts = [a - d for d in (0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0) if a - d > earliest]
         starts.append(earliest)
         rng = np.random.default_rng(opts.seed + e)
-        witness = None
-        tried: list[float] = []
-        best = -math.inf
-        for ts in starts:
-            t0, q0 = _state_at(t, q, ts)
-            if tried and abs(t0 - tried[-1]) < 1e-9:
-                continue
-            tried.append(t0)
-            witness, val = find_witness(
-                q0, t0, t_end, obstacles, vehicle, region=region, options=opts, rng=rng
-            )
-            best = max(best, val)
-            if witness is not None:
-                break
+
+        def search(candidates: Sequence[float]) -> tuple[dict[str, Any] | None, list, float]:
+            found, seen, top = None, [], -math.inf
+            for ts in candidates:
+                t0, q0 = _state_at(t, q, ts)
+                if seen and abs(t0 - seen[-1]) < 1e-9:
+                    continue
+                seen.append(t0)
+                found, val = find_witness(
+                    q0, t0, t_end, obstacles, vehicle, region=region, options=opts, rng=rng
+                )
+                top = max(top, val)
+                if found is not None:
+                    break
+            return found, seen, top
+
+        witness, tried, best = search(starts)
+        # diagnostic: was it avoidable after the obstacle's last velocity change before contact,
+        # i.e. with what a constant-velocity prediction of the sensed obstacle could know?
+        after_change = None
+        changes = [float(c) for c in obstacles[j].change_times if threat < c < a]
+        if witness is not None and changes and witness["t_start"] < changes[-1]:
+            tc = changes[-1]
+            late = [s for s in starts if s >= tc] + [tc]
+            w2, _, _ = search(sorted(set(late), reverse=True))
+            after_change = {"t_change": tc, "avoidable": w2 is not None}
+        elif witness is not None and changes:
+            after_change = {"t_change": changes[-1], "avoidable": True}
         events.append(
             CollisionEvent(
                 t=float(a),
@@ -465,6 +491,7 @@ def classify_collisions(
                 witness=witness,
                 tried=tuple(tried),
                 best_clearance=float(best),
+                after_change=after_change,
             )
         )
     return tuple(events)

@@ -125,3 +125,21 @@ def test_options_are_checked():
         OracleOptions(piece=0.5, dt=0.3)
     with pytest.raises(InvalidParameterError, match="samples"):
         OracleOptions(samples=2)
+
+
+def test_after_change_tells_foreknowledge_from_reaction():
+    # a mover passes 2 m beside the standing robot and turns at it 0.25 s before contact
+    # would be possible to avoid: avoidable with foreknowledge, not after the turn
+    ob = Obstacle((-6.0, 2.0), 0.5, (1.0, 0.0), schedule=((6.0, 0.0, -3.0),))
+    t, q = _standing(10.0)
+    intervals = _collide(t, q, [ob])
+    (ev,) = classify_collisions(t, q, [ob], VEHICLE, 8.0, intervals, options=FAST)
+    assert ev.cls == "avoidable"
+    assert ev.after_change is not None and ev.after_change["t_change"] == 6.0
+    assert ev.after_change["avoidable"] is False
+    # a mover that turns at the robot early: avoidable after the change too
+    ob = Obstacle((-6.0, 2.0), 0.5, (1.0, 0.0), schedule=((1.0, 1.0, -0.4),))
+    intervals = _collide(t, q, [ob])
+    (ev,) = classify_collisions(t, q, [ob], VEHICLE, 8.0, intervals, options=FAST)
+    assert ev.cls == "avoidable" and ev.after_change is not None
+    assert ev.after_change["avoidable"] is True
