@@ -453,7 +453,9 @@ def classify_collisions(
         starts.append(earliest)
         rng = np.random.default_rng(opts.seed + e)
 
-        def search(candidates: Sequence[float]) -> tuple[dict[str, Any] | None, list, float]:
+        def search(
+            candidates: Sequence[float], t_end: float = t_end, rng: np.random.Generator = rng
+        ) -> tuple[dict[str, Any] | None, list, float]:
             found, seen, top = None, [], -math.inf
             for ts in candidates:
                 t0, q0 = _state_at(t, q, ts)
