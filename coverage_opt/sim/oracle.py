@@ -153,7 +153,8 @@ class CollisionEvent:
         For an avoidable collision with an obstacle that changed velocity between
         ``threat_t`` and the contact: ``t_change`` (its last change before contact [s]) and
         ``avoidable`` (a witness also exists starting at or after it, i.e. with what a
-        constant-velocity prediction of the sensed obstacle could know). ``None`` otherwise.
+        constant-velocity prediction of the sensed obstacle could know; with ``instants``,
+        starting at a sampling instant after it). ``None`` otherwise.
     """
 
     t: float
@@ -401,6 +402,7 @@ def classify_collisions(
     *,
     region: Any = None,
     options: OracleOptions | None = None,
+    instants: ArrayLike | None = None,
 ) -> tuple[CollisionEvent, ...]:
     """Classify every collision interval of an executed run (see the module docstring).
 
@@ -420,6 +422,10 @@ def classify_collisions(
     region : Region or shapely Polygon, optional
         ``Omega`` (witnesses may not leave it further than the robot already was).
     options : OracleOptions, optional
+    instants : array_like, optional
+        The run's sampling instants (where its re-planning steps start) [s]. When given, the
+        ``after_change`` search starts only at instants at or after the change (the loop senses
+        the new velocity at its next instant); the main search is not restricted.
 
     Returns
     -------
@@ -455,8 +461,10 @@ def classify_collisions(
 
         def search(
             candidates: Sequence[float], t_end: float = t_end, rng: np.random.Generator = rng
-        ) -> tuple[dict[str, Any] | None, list, float]:
-            found, seen, top = None, [], -math.inf
+        ) -> tuple[dict[str, Any] | None, list[float], float]:
+            found: dict[str, Any] | None = None
+            seen: list[float] = []
+            top = -math.inf
             for ts in candidates:
                 t0, q0 = _state_at(t, q, ts)
                 if seen and abs(t0 - seen[-1]) < 1e-9:
@@ -475,10 +483,16 @@ def classify_collisions(
         # i.e. with what a constant-velocity prediction of the sensed obstacle could know?
         after_change = None
         changes = [float(c) for c in obstacles[j].change_times if threat < c < a]
-        if witness is not None and changes and witness["t_start"] < changes[-1]:
+        if witness is not None and changes and (
+            instants is not None or witness["t_start"] < changes[-1]
+        ):
             tc = changes[-1]
-            late = [s for s in starts if s >= tc] + [tc]
-            w2, _, _ = search(sorted(set(late), reverse=True))
+            if instants is None:
+                late = [x for x in starts if x >= tc] + [tc]
+            else:
+                inst = np.asarray(instants, dtype=float)
+                late = [float(x) for x in inst[(inst >= tc) & (inst < a)]]
+            w2 = search(sorted(set(late), reverse=True))[0] if late else None
             after_change = {"t_change": tc, "avoidable": w2 is not None}
         elif witness is not None and changes:
             after_change = {"t_change": changes[-1], "avoidable": True}
@@ -537,7 +551,10 @@ def classify_document(doc: dict[str, Any], options: OracleOptions | None = None)
     rm = doc.get("sensing_radius")
     sensing = math.inf if rm is None else float(rm)
     intervals = [tuple(iv) for iv in doc.get("collision_intervals", [])]
+    steps = tr.get("steps")
+    instants = None if steps is None else t[np.asarray(steps, dtype=int)[:-1]]
     events = classify_collisions(
-        t, states, obstacles, vehicle, sensing, intervals, region=region, options=options
+        t, states, obstacles, vehicle, sensing, intervals, region=region, options=options,
+        instants=instants,
     )
     return [ev.to_dict() for ev in events]

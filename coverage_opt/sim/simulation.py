@@ -244,6 +244,7 @@ def simulate(
             clearance.collision_intervals,
             region=region,
             options=OracleOptions(seed=int(config.seed)),
+            instants=result.t[np.asarray(result.steps, dtype=int)[:-1]],
         )
     )
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)

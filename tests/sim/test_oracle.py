@@ -143,3 +143,16 @@ def test_after_change_tells_foreknowledge_from_reaction():
     (ev,) = classify_collisions(t, q, [ob], VEHICLE, 8.0, intervals, options=FAST)
     assert ev.cls == "avoidable" and ev.after_change is not None
     assert ev.after_change["avoidable"] is True
+
+
+def test_after_change_starts_at_sampling_instants_when_given():
+    # the early turn of the test above, but the loop's instants are 2 s apart and none falls
+    # between the turn and the contact: not avoidable by reacting at an instant
+    ob = Obstacle((-6.0, 2.0), 0.5, (1.0, 0.0), schedule=((1.0, 1.0, -0.4),))
+    t, q = _standing(10.0)
+    intervals = _collide(t, q, [ob])
+    a = intervals[0][0]
+    (ev,) = classify_collisions(
+        t, q, [ob], VEHICLE, 8.0, intervals, options=FAST, instants=[0.0, a + 0.1]
+    )
+    assert ev.cls == "avoidable" and ev.after_change == {"t_change": 1.0, "avoidable": False}
