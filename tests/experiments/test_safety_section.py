@@ -20,6 +20,10 @@ def _rec(seed, movers, rm, *, collisions=0, avoidable=None, unavoidable=None, cl
     if avoidable is not None:
         res["collisions_avoidable"] = avoidable
         res["collisions_unavoidable"] = unavoidable
+        res["collision_events"] = [
+            {"class": "avoidable", "after_change": {"t_change": 1.0, "avoidable": k > 0}}
+            for k in range(avoidable)
+        ] + [{"class": "unavoidable", "after_change": None}] * unavoidable
     return {
         "kind": "simulate", "status": "ok", "scenario_name": "patrol-small", "solver": solver,
         "seed": seed, "params": {"movers": movers, "sensing_radius": rm},
@@ -52,7 +56,7 @@ def test_cells_group_runs_and_count_classes():
     assert [(c.movers, c.sensing_radius, c.runs) for c in cells] == [(8, 3.0, 3), (8, 8.0, 2)]
     a, b = cells
     assert (a.collided, a.avoidable, a.unavoidable, a.unclassified) == (2, 1, 1, 0)
-    assert (a.events_avoidable, a.events_unavoidable) == (1, 2)
+    assert (a.events_avoidable, a.events_unavoidable, a.events_foreknowledge) == (1, 2, 1)
     assert a.complete == 1 and a.t_full_median == 252.0
     assert a.clearance_q[1] == pytest.approx(-0.1)
     assert (b.collided, b.unclassified) == (1, 1)

@@ -64,6 +64,7 @@ class Cell:
     unclassified: int
     events_avoidable: int
     events_unavoidable: int
+    events_foreknowledge: int
     clearance_q: tuple[float, float, float]
     complete: int
     t_full_median: float | None
@@ -125,6 +126,11 @@ def safety_cells(records: Sequence[Mapping[str, Any]]) -> list[Cell]:
                 unclassified=len(collided) - len(classified),
                 events_avoidable=sum(int(m.get("collisions_avoidable", 0)) for m in res),
                 events_unavoidable=sum(int(m.get("collisions_unavoidable", 0)) for m in res),
+                events_foreknowledge=sum(
+                    1 for m in res for ev in m.get("collision_events") or ()
+                    if ev.get("class") == "avoidable" and ev.get("after_change") is not None
+                    and not ev["after_change"].get("avoidable")
+                ),
                 clearance_q=q,  # type: ignore[arg-type]
                 complete=sum(1 for m in res if m.get("coverage_complete")),
                 t_full_median=float(np.median(fulls)) if fulls else None,
@@ -148,6 +154,7 @@ def safety_table(cells: Sequence[Cell]) -> tuple[list[Column], list[list[str]]]:
         Column("R_m\n[m]", align="right"),
         Column("runs with a collision\n(95 % Wilson)", align="right"),
         Column("avoidable\nruns (events)", align="right"),
+        Column("of which only\nforeseeing a turn", align="right"),
         Column("unavoidable\nruns (events)", align="right"),
         Column("unclass-\nified", align="right"),
         Column("min clearance [m]\nq05 / q50 / q95", align="right"),
@@ -165,6 +172,7 @@ def safety_table(cells: Sequence[Cell]) -> tuple[list[Column], list[list[str]]]:
                 "–" if c.sensing_radius is None else f"{c.sensing_radius:g}",
                 _rate(c.collided, c.runs),
                 f"{_rate(c.avoidable, c.runs)} ({c.events_avoidable})",
+                str(c.events_foreknowledge),
                 f"{_rate(c.unavoidable, c.runs)} ({c.events_unavoidable})",
                 str(c.unclassified),
                 " / ".join(f"{v:.3f}" for v in c.clearance_q),
@@ -225,7 +233,10 @@ def section_safety(ctx: Any) -> list[Any] | None:
         "avoidable when a verified admissible motion of the car (speed, steering and steering-"
         "rate limits, inside Omega), started at or after the moment the obstacle entered the "
         "sensing radius, stays clear of every true obstacle disk; unavoidable when its search "
-        "finds none. Runs with both count as avoidable.",
+        "finds none. Runs with both count as avoidable. 'Only foreseeing a turn': avoidable "
+        "events whose obstacle changed velocity after threat_t and for which no witness starts "
+        "at a sampling instant after that change (the robot could not have seen the turn in "
+        "time: a constant-velocity prediction, Assumption 4, does not foresee it).",
         f"Avoidable collision events over all cells: {total}.",
         "Unsafe fallbacks: fallback steps predicted (inflated prediction) to violate the "
         "clearance within the fallback horizon. complete: certified 100 % coverage.",
