@@ -53,7 +53,9 @@ def test_cells_group_runs_and_count_classes():
         {"kind": "simulate", "status": "error", "params": {}, "result": None},
     ]
     cells = safety_cells(recs)
-    assert [(c.movers, c.sensing_radius, c.runs) for c in cells] == [(8, 3.0, 3), (8, 8.0, 2)]
+    assert [(c.movers, c.sensing_radius, c.runs) for c in cells] == [
+        ("8", 3.0, 3), ("8", 8.0, 2)
+    ]
     a, b = cells
     assert (a.collided, a.avoidable, a.unavoidable, a.unclassified) == (2, 1, 1, 0)
     assert (a.events_avoidable, a.events_unavoidable, a.events_foreknowledge) == (1, 2, 1)

@@ -55,7 +55,7 @@ class Cell:
 
     scenario: str
     solver: str
-    movers: int | None
+    movers: str | None
     sensing_radius: float | None
     runs: int
     collided: int
@@ -71,7 +71,7 @@ class Cell:
     unsafe_fallbacks: int
 
 
-def _cell_key(rec: Mapping[str, Any]) -> tuple[str, str, int | None, float | None]:
+def _cell_key(rec: Mapping[str, Any]) -> tuple[str, str, str | None, float | None]:
     res = rec.get("result") or {}
     params = rec.get("params") or {}
     scen = rec.get("scenario") or {}
@@ -86,17 +86,21 @@ def _cell_key(rec: Mapping[str, Any]) -> tuple[str, str, int | None, float | Non
     rm = params.get("sensing_radius")
     if rm is None:
         rm = (scen.get("robot") or {}).get("sensing_radius")
+    label = None if movers is None else str(int(movers))
+    speed = params.get("mover_speed")
+    if label is not None and speed is not None:
+        label += f" ({float(speed[0]):g}-{float(speed[1]):g} m/s)"
     return (
         str(rec.get("scenario_name") or res.get("name") or "?"),
         str(res.get("solver") or rec.get("solver") or "?"),
-        None if movers is None else int(movers),
+        label,
         None if rm is None else float(rm),
     )
 
 
 def safety_cells(records: Sequence[Mapping[str, Any]]) -> list[Cell]:
     """Group ``simulate`` records (status ok) into cells, in order of first appearance."""
-    groups: dict[tuple[str, str, int | None, float | None], list[Mapping[str, Any]]] = {}
+    groups: dict[tuple[str, str, str | None, float | None], list[Mapping[str, Any]]] = {}
     for rec in records:
         if rec.get("kind") != "simulate" or rec.get("status") != "ok":
             continue
@@ -168,7 +172,7 @@ def safety_table(cells: Sequence[Cell]) -> tuple[list[Column], list[list[str]]]:
             [
                 c.scenario,
                 c.solver,
-                "–" if c.movers is None else str(c.movers),
+                "–" if c.movers is None else c.movers,
                 "–" if c.sensing_radius is None else f"{c.sensing_radius:g}",
                 _rate(c.collided, c.runs),
                 f"{_rate(c.avoidable, c.runs)} ({c.events_avoidable})",
@@ -186,7 +190,7 @@ def safety_table(cells: Sequence[Cell]) -> tuple[list[Column], list[list[str]]]:
 
 def _trend_page(cells: Sequence[Cell]) -> Any | None:
     """Unavoidable-collision rate against the sensing radius (cells differing only in R_m)."""
-    series: dict[tuple[str, str, int | None], list[Cell]] = {}
+    series: dict[tuple[str, str, str | None], list[Cell]] = {}
     for c in cells:
         if c.sensing_radius is not None:
             series.setdefault((c.scenario, c.solver, c.movers), []).append(c)
