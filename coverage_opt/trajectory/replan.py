@@ -41,7 +41,13 @@ rows, checked densely by the verifier), so the driven ``u2`` stays within
 ``free_coefficients = p > 1`` the family has ``p`` coefficients (``ipopt``, ``socp``; ``interval``
 is one-dimensional and refuses ``p > 1``).
 
-**Fallback policy** (when the solver has no verified answer), in this order, each recorded:
+**Fallback policy** (when the solver has no verified answer), in this order, each recorded.
+With ``fallback = "tree"`` (the default, issue 14) the hold, straighten and escape steps below
+are one decision of :func:`.fallback.choose_fallback`: a beam search over a tree of speed x
+steering commands, ranked by the time to the first predicted violation of the clearance against
+inflated constant-velocity predictions (``prediction``), inside ``Omega``; standing is one
+candidate, chosen when it is predicted safe by ``l/2`` over the whole horizon. With
+``fallback = "primitives"`` (before issue 14):
 
 * ``"stretch"``: re-plan with a later arrival ``T + k dT`` (``dT = max(Ts, 0.25 (T - t))``,
   ``k = 1..max_stretch``); the first verified plan is driven and its arrival time kept;
