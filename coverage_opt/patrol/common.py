@@ -31,7 +31,8 @@ __all__ = [
     "frozen",
 ]
 
-PatrolMode = Literal["paper", "complete"]
+PatrolMode = Literal["paper", "complete", "lanes"]
+"""``"lanes"`` is planned by :mod:`coverage_opt.patrol.lanes` (not through a disk cover)."""
 
 MAX_TURN = math.pi - 1e-6
 """Largest admissible turn [rad] between consecutive heading directions (a turn of pi is a

@@ -311,7 +311,7 @@ stay at least this far inside the region (``certified`` mode; default: half the 
 half the turning radius, at most ``R_c / 2``, for smooth waypoint states, 0 for the paper's)."""
 
 PATROL_SCHEMA: dict[str, Any] = {
-    "mode": String("complete", choices=("complete", "paper")),
+    "mode": String("complete", choices=("complete", "paper", "lanes")),
     "closed": Boolean(False),
     "waypoint_states": String("smooth", choices=("smooth", "paper")),
     "margin": Number(0.0, ge=0.0, unit="[m]"),

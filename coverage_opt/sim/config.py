@@ -111,7 +111,8 @@ class PatrolConfig:
     coverage_radius : float
         ``R_c`` [m].
     cover_mode : {"paper", "certified", "min"}
-    patrol_mode : {"complete", "paper"}
+    patrol_mode : {"complete", "paper", "lanes"}
+        ``"lanes"``: the lane patrol of :func:`coverage_opt.patrol.lanes.plan_lanes`.
     closed : bool
         Return to the start at the end.
     vehicle : Vehicle

@@ -185,9 +185,21 @@ def simulate(
         cover = cover_region(region, config.coverage_radius, config.cover_mode, inset=inset)
     else:
         cover = cover_region(region, config.coverage_radius, config.cover_mode)
-    patrol = plan_patrol(
-        cover, config.start, config.patrol_mode, config.closed, wheelbase=config.vehicle.wheelbase
-    )
+    if config.patrol_mode == "lanes":
+        from coverage_opt.patrol.lanes import plan_lanes
+
+        patrol: Any = plan_lanes(
+            region,
+            config.coverage_radius,
+            min_turning_radius=config.vehicle.min_turning_radius,
+            closed=config.closed,
+            start=config.start,
+        )
+    else:
+        patrol = plan_patrol(
+            cover, config.start, config.patrol_mode, config.closed,
+            wheelbase=config.vehicle.wheelbase,
+        )
     route = plan_route(config, patrol, config.start)
     smooth = config.waypoint_states == "smooth"
     poses = np.asarray(route.waypoints if smooth else patrol.poses, dtype=float)

@@ -1,0 +1,156 @@
+"""Convex cells of a region for the lane patrol, their order and the transfers between them.
+
+* :func:`convex_cells`: a convex polygon without holes is its own cell. Otherwise a
+  trapezoidal decomposition along the sweep direction (the long side of the minimum-area
+  rectangle of the region's hull): every vertex (exterior and holes) cuts the region with a
+  line across the sweep, each connected piece of a slab between two consecutive cuts is a
+  trapezoid (no vertex inside it, so it is convex), and vertically adjacent pieces are merged
+  greedily, largest first, while the union stays convex (its hull adds at most 1e-9 of its
+  area). This is a boustrophedon decomposition restricted to convex cells, which is what the
+  ring-and-lanes plan of a cell (:mod:`coverage_opt.patrol.lanes`) needs.
+* :func:`order_cells`: greedy nearest neighbour from the cell nearest the start, each cell
+  entered at its first waypoint, or driven backwards (poses reversed, headings flipped) when
+  its last waypoint is nearer.
+* :func:`transfer_path`: the shortest path inside ``Omega`` (shrunk by a small margin) from one
+  point to another: the straight segment when it lies inside, else the visibility graph of the
+  shrunk region's vertices (Dijkstra).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from coverage_opt.types import FloatArray, Pose
+
+__all__ = ["convex_cells", "order_cells", "transfer_path", "is_convex"]
+
+_CONVEX_RTOL = 1e-9
+
+
+def is_convex(poly: Any) -> bool:
+    """True for a polygon without holes whose hull adds at most 1e-9 of its area."""
+    if poly.geom_type != "Polygon" or len(poly.interiors) > 0:
+        return False
+    return bool(poly.convex_hull.area - poly.area <= _CONVEX_RTOL * poly.area)
+
+
+def _sweep_angle(poly: Any) -> float:
+    rect = shapely.minimum_rotated_rectangle(poly)
+    v = np.asarray(rect.exterior.coords)
+    e = np.diff(v[:3], axis=0)
+    k = int(np.argmax(np.hypot(e[:, 0], e[:, 1])))
+    return math.atan2(e[k, 1], e[k, 0])
+
+
+def convex_cells(poly: Any) -> list[Any]:
+    """Convex cells covering ``poly`` exactly (disjoint interiors), see the module docstring."""
+    if poly.geom_type == "MultiPolygon":
+        return [c for g in poly.geoms for c in convex_cells(g)]
+    if is_convex(poly):
+        return [poly]
+    from shapely import affinity
+
+    a = _sweep_angle(poly)
+    frame = affinity.rotate(poly, -a, origin=(0.0, 0.0), use_radians=True)
+    coords = [np.asarray(frame.exterior.coords)] + [np.asarray(r.coords) for r in frame.interiors]
+    ys = np.unique(np.round(np.concatenate([c[:, 1] for c in coords]), 12))
+    x0, _, x1, _ = frame.bounds
+    pieces: list[tuple[int, Any]] = []
+    for i in range(ys.size - 1):
+        slab = shapely.box(x0 - 1.0, ys[i], x1 + 1.0, ys[i + 1]).intersection(frame)
+        for g in getattr(slab, "geoms", [slab]):
+            if g.geom_type == "Polygon" and g.area > 1e-12 * frame.area:
+                pieces.append((i, g))
+    cells = [g for _, g in pieces]
+    merged = True
+    while merged:
+        merged = False
+        order = sorted(range(len(cells)), key=lambda k: -cells[k].area)
+        for i in order:
+            for j in order:
+                if i == j or cells[i] is None or cells[j] is None:
+                    continue
+                shared = cells[i].intersection(cells[j])
+                if shared.length <= 1e-9 * math.sqrt(frame.area):
+                    continue
+                u = shapely.union(cells[i], cells[j])
+                if u.geom_type == "Polygon" and is_convex(u):
+                    cells[i] = u.simplify(0.0)
+                    cells[j] = None
+                    merged = True
+        cells = [c for c in cells if c is not None]
+    return [affinity.rotate(c, a, origin=(0.0, 0.0), use_radians=True) for c in cells]
+
+
+def _reversed(plan: Any) -> Any:
+    from dataclasses import replace
+
+    from coverage_opt.patrol.common import frozen, wrap_arr
+
+    p = np.asarray(plan.poses)[::-1].copy()
+    p[:, 2] = wrap_arr(p[:, 2] + math.pi)
+    return replace(plan, poses=frozen(p), kinds=frozen(np.asarray(plan.kinds)[::-1].copy()))
+
+
+def order_cells(plans: list[Any], region: Any, start: Pose | None) -> list[Any]:
+    """Greedy order of the cells' plans (see the module docstring); transfers are not added
+    here (:func:`transfer_path`)."""
+    if len(plans) <= 1:
+        return list(plans)
+    left = list(plans)
+    if start is None:
+        here = np.asarray(left[0].poses)[0, :2]
+    else:
+        here = np.array([start.x, start.y])
+    out = []
+    while left:
+        best = (math.inf, 0, False)
+        for k, p in enumerate(left):
+            ps = np.asarray(p.poses)
+            for rev, pt in ((False, ps[0, :2]), (True, ps[-1, :2])):
+                d = float(np.hypot(*(pt - here)))
+                if d < best[0] - 1e-12:
+                    best = (d, k, rev)
+        _, k, rev = best
+        p = left.pop(k)
+        p = _reversed(p) if rev else p
+        out.append(p)
+        here = np.asarray(p.poses)[-1, :2]
+    return out
+
+
+def transfer_path(region: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
+    """Points ``(k, 2)`` from ``a`` to ``b`` (ends included) along the shortest path inside
+    ``region`` shrunk by ``margin`` [m] (the straight segment when it lies in ``region``)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    seg = shapely.LineString([a, b])
+    if region.buffer(1e-9).covers(seg):
+        return np.array([a, b])
+    inner = region.buffer(-margin, join_style="mitre")
+    if inner.is_empty:
+        inner = region
+    geoms = getattr(inner, "geoms", [inner])
+    verts = [np.asarray(g.exterior.coords)[:-1] for g in geoms]
+    verts += [np.asarray(r.coords)[:-1] for g in geoms for r in g.interiors]
+    nodes = np.vstack([a[None], b[None], *verts])
+    n = nodes.shape[0]
+    room = region.buffer(1e-9)
+    ii, jj = np.triu_indices(n, 1)
+    lines = shapely.linestrings(np.stack([nodes[ii], nodes[jj]], axis=1))
+    ok = shapely.covers(room, lines)
+    w = np.hypot(*(nodes[ii] - nodes[jj]).T)
+    g = csr_matrix((w[ok], (ii[ok], jj[ok])), shape=(n, n))
+    dist, pred = dijkstra(g, directed=False, indices=0, return_predecessors=True)
+    if not np.isfinite(dist[1]):
+        return np.array([a, b])  # not joined inside: the straight leg (reported by the route)
+    path = [1]
+    while path[-1] != 0:
+        path.append(int(pred[path[-1]]))
+    return nodes[path[::-1]]
