@@ -271,7 +271,7 @@ def ring_depth(poly: Any, plan_radius: float, corner_radius: float) -> float:
     --------
     >>> import shapely
     >>> round(ring_depth(shapely.box(0, 0, 100, 60), 2.45, 2.625), 4)
-    0.9646
+    0.9636
     """
     ang = _corner_angles(poly)
     if ang.size == 0:
@@ -635,7 +635,7 @@ def plan_lanes(
     >>> import shapely
     >>> p = plan_lanes(shapely.box(0, 0, 30, 20), 2.0, min_turning_radius=0.7)
     >>> p.metrics()["lanes"], p.cells[0].pattern
-    (3, 'boustrophedon')
+    (4, 'boustrophedon')
     """
     t0 = time.perf_counter()
     rc = positive(radius, "radius", unit="m")

@@ -7,14 +7,18 @@
   what the
   planner predicted, and shares no code with the constraint builders or the solver verifier.
 * :func:`coverage_timeline` -- eq. (1) corrected: a point q of the region is covered at time t
-  once ``min_{s <= t} |q - O(s)| <= R_c``. The covered set at t is the region intersected with the
-  ``R_c``-buffer of the executed guide-point polyline up to t (shapely; each circle approximated
-  by a regular polygon with ``4 * quad_segs`` sides *inscribed* in it, so the fraction is a slight
-  under-estimate).
-* :func:`coverage_complete_time` -- the exact test: the region is covered by the samples up to t
-  iff the exact coverage radius of the region with respect to those samples (the issue-2
-  certificate) is at most ``R_c``; the first such sample is found by bisection (coverage only
-  grows). Path samples are a subset of the path, so this test is conservative.
+  once ``min_{s <= t} |q - O(s)| <= R_c``. The fraction at t is a **proved lower bound**: the
+  region intersected with buffers that lie inside the union of the ``R_c``-disks of the executed
+  samples up to t (chords buffered by ``R_c - c/2``, ``c`` the longest chord of the piece;
+  circles replaced by *inscribed* ``4 * quad_segs``-gons), see
+  :mod:`coverage_opt.cover.path_certificate`.
+* :func:`certified_cover_time` -- time to certified 100 %: the first sample at which those
+  buffers cover the region (GEOS ``covers``), by bisection over chunks of samples
+  (:func:`coverage_opt.cover.path_certificate.first_covered`); sound for any curve through the
+  samples, fast on long runs. Used by the simulation for every patrol mode.
+* :func:`coverage_complete_time` -- the same question answered with the exact point
+  certificate (issue 2) on sample prefixes: exact for the samples, but Qhull is slow on the
+  nearly collinear samples of lanes; kept for callers that pass their own radius function.
 * :func:`drive_metrics` -- drivability of the executed run (issue 13): executed / planned
   length, peak ``|phi|`` and ``|u2|`` at the samples against the robot's limits, the share of
   re-plans without a feasible answer, holds and the time stood still (measured on the executed
@@ -42,6 +46,8 @@ __all__ = [
     "clearance_check",
     "coverage_timeline",
     "coverage_complete_time",
+    "certified_cover_time",
+    "final_radius_bound",
     "path_length",
     "hold_time",
     "drive_metrics",
@@ -241,11 +247,12 @@ def path_length(xy: ArrayLike) -> float:
 
 
 def _piece(xy: FloatArray, radius: float, quad_segs: int):
-    import shapely
+    """A polygon inside the union of the samples' ``radius``-disks (chord buffers of radius
+    ``radius - c_max / 2``, inscribed polygons: :func:`coverage_opt.cover.path_certificate.
+    sample_buffer`)."""
+    from coverage_opt.cover.path_certificate import path_samples, sample_buffer
 
-    if xy.shape[0] == 1 or np.allclose(xy, xy[0]):
-        return shapely.Point(xy[0]).buffer(radius, quad_segs=quad_segs)
-    return shapely.LineString(xy).buffer(radius, quad_segs=quad_segs)
+    return sample_buffer(path_samples(xy)[0], radius, quad_segs)
 
 
 def coverage_timeline(
@@ -281,11 +288,21 @@ def coverage_timeline(
 
     Examples
     --------
+    Samples 0.01 m apart along the middle of a 4 m x 1 m box: proved fully covered at the end
+    (the chord allowance ``c / 2 = 0.005`` m and the polygons are well within the slack).
+
     >>> import shapely
     >>> sq = shapely.box(0.0, 0.0, 4.0, 1.0)
-    >>> tt, f = coverage_timeline(sq, [0.0, 4.0], [[0.0, 0.5], [4.0, 0.5]], 1.0, [0.0, 4.0])
+    >>> x = np.linspace(0.0, 4.0, 401)
+    >>> xy = np.column_stack([x, np.full_like(x, 0.5)])
+    >>> tt, f = coverage_timeline(sq, x, xy, 1.0, [0.0, 4.0])
     >>> bool(f[0] < 0.25), bool(abs(f[1] - 1.0) < 1e-12)
     (True, True)
+
+    Two samples 4 m apart prove nothing between them (the path could be any curve):
+
+    >>> float(coverage_timeline(sq, [0.0, 4.0], [[0.0, 0.5], [4.0, 0.5]], 1.0, [4.0])[1][0])
+    0.0
     """
 
     t, xy = _check_samples(t, xy)
@@ -362,6 +379,44 @@ def coverage_complete_time(
         else:
             lo = mid + 1
     return float(t[hi]), final
+
+
+def certified_cover_time(region: Any, t: ArrayLike, xy: ArrayLike, radius: float) -> float | None:
+    """First sample time [s] at which the executed samples prove the region covered within
+    ``radius`` (:func:`coverage_opt.cover.path_certificate.first_covered`); ``None`` if never.
+
+    Examples
+    --------
+    >>> import shapely
+    >>> t = np.linspace(0.0, 12.0, 241)
+    >>> xy = np.column_stack([t - 1.0, np.full_like(t, 0.5)])  # along a 10 x 1 strip
+    >>> round(certified_cover_time(shapely.box(0, 0, 10, 1), t, xy, 1.0), 2)  # x = 10 - 0.84
+    10.2
+    """
+    from coverage_opt.cover.path_certificate import first_covered
+
+    t, xy = _check_samples(t, xy)
+    return first_covered(region, t, xy, radius)
+
+
+def final_radius_bound(region: Any, xy: ArrayLike, spacing: float) -> float:
+    """Upper bound [m] of the coverage radius of the region by the path through the samples:
+    the exact certificate on the samples thinned to about ``spacing`` [m] of path between kept
+    samples (a subset of the path, so the bound is sound; at most ``spacing / 2`` plus the
+    original spacing above the path's own radius)."""
+    from coverage_opt.cover.certificate import coverage_radius
+    from coverage_opt.cover.path_certificate import path_samples
+
+    pts, _ = path_samples(np.asarray(xy, dtype=float))
+    h = positive(spacing, "spacing", unit="m")
+    if pts.shape[0] > 2:
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        bins = np.floor(s / h)
+        keep = np.ones(pts.shape[0], dtype=bool)
+        keep[1:] = bins[1:] != bins[:-1]
+        keep[-1] = True
+        pts = pts[keep]
+    return float(coverage_radius(region, pts)[0])
 
 
 def hold_time(t: ArrayLike, states: ArrayLike, inputs: ArrayLike) -> float:

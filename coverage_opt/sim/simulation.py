@@ -47,7 +47,11 @@ from coverage_opt.sim.world import Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import FloatArray, Pose
 
-__all__ = ["PatrolRun", "simulate", "patrol_config"]
+__all__ = ["PatrolRun", "simulate", "patrol_config", "FINAL_RADIUS_SPACING"]
+
+FINAL_RADIUS_SPACING = 0.05
+"""Path spacing of the samples kept for the final coverage radius, in ``R_c`` (the exact
+certificate is slow on the nearly collinear samples of long straight legs)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
@@ -70,9 +74,11 @@ class PatrolRun:
         Covered fraction of the region against time (shapely buffers, see
         :func:`coverage_opt.sim.metrics.coverage_timeline`).
     time_to_full : float or None
-        First time the executed path covers the region exactly (certificate), ``None`` if never.
+        First time the executed samples prove the region covered
+        (:func:`coverage_opt.sim.metrics.certified_cover_time`), ``None`` if never.
     final_coverage_radius : float
-        Exact coverage radius of the region by the whole executed path [m].
+        Upper bound of the coverage radius of the region by the whole executed path [m]
+        (:func:`coverage_opt.sim.metrics.final_radius_bound`).
     metrics : dict
         Summary numbers (see :func:`simulate`).
     """
@@ -143,8 +149,8 @@ def simulate(
     PatrolRun
         ``metrics`` holds: ``collisions`` (number of intervals with constraint (2) violated),
         ``collision``, ``collision_time_s``, ``min_clearance`` [m] and its time,
-        ``final_coverage`` (fraction, buffers), ``coverage_complete`` (exact certificate of the
-        executed path), ``time_to_full_coverage`` [s], ``final_coverage_radius`` [m],
+        ``final_coverage`` (proved fraction, buffers), ``coverage_complete`` (certified by the
+        executed samples), ``time_to_full_coverage`` [s], ``final_coverage_radius`` [m],
         ``patrol_length`` (planned) and ``path_length`` (executed guide point) [m],
         ``duration_s`` (simulated), ``waypoints``, ``visited``, ``skipped``, ``legs``,
         ``replans``, ``planning_time_s`` (total, build + solve), ``replan_time_median_s``,
@@ -157,14 +163,14 @@ def simulate(
         ``max_steer_rate``, ``infeasible_replan_fraction``, ``holds``, ``hold_time_s``,
         ``max_outside``, the route's planned states ``route_*``, ...) and ``wall_s``.
     """
-    from coverage_opt.cover.certificate import coverage_radius
     from coverage_opt.cover.modes import cover_region
     from coverage_opt.patrol.path import plan_patrol
     from coverage_opt.sim.approach import plan_route, smooth_approach
     from coverage_opt.sim.metrics import (
+        certified_cover_time,
         clearance_check,
-        coverage_complete_time,
         coverage_timeline,
+        final_radius_bound,
         drive_metrics,
     )
     from coverage_opt.sim.metrics import path_length as polyline_length
@@ -238,9 +244,8 @@ def simulate(
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
-    full_t, final_r = coverage_complete_time(
-        result.t, xy, config.coverage_radius, lambda pts: coverage_radius(region, pts)[0]
-    )
+    full_t = certified_cover_time(region, result.t, xy, config.coverage_radius)
+    final_r = final_radius_bound(region, xy, FINAL_RADIUS_SPACING * config.coverage_radius)
     solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
     duration = result.duration
     fb_kinds: dict[str, int] = {}
