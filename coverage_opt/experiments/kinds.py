@@ -30,6 +30,7 @@ KINDS: dict[str, str] = {
     "square_cover": "coverage_opt.experiments.stage_runs:run_square_cover",
     "patrol": "coverage_opt.experiments.stage_runs:run_patrol",
     "compare": "coverage_opt.experiments.stage_runs:run_compare",
+    "lanes_compare": "coverage_opt.experiments.lane_runs:run_lanes_compare",
 }
 """Built-in run kinds (name -> ``module:function``)."""
 

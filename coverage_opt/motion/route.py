@@ -723,6 +723,7 @@ def route_states(
     end: tuple[float | None, float | None] | None = None,
     vias: bool = True,
     check_samples: int = 101,
+    fixed: ArrayLike | None = None,
 ) -> RouteStates:
     """Heading and steering angle of every waypoint of a route (see the module docstring).
 
@@ -746,6 +747,10 @@ def route_states(
         Insert via poses on legs the search leaves infeasible (``"smooth"`` only).
     check_samples : int
         Samples per leg of the final dense check.
+    fixed : array_like, shape (M, 2), optional
+        Fixed ``(theta, phi)`` per waypoint [rad], NaN where the search chooses (e.g. zero
+        steering at both ends of a long straight lane, which the bending energy alone would
+        let drift sideways); ``start``/``end`` take precedence.
 
     Returns
     -------
@@ -794,6 +799,17 @@ def route_states(
     fix_t = np.zeros(m, dtype=bool)
     fix_p = np.zeros(m, dtype=bool)
     ph = np.zeros(m) if mode == "paper" else _guess_phi(p, rev, ctx)
+    if fixed is not None:
+        fx = np.asarray(fixed, dtype=float)
+        if fx.shape != (m, 2):
+            raise InvalidParameterError(
+                f"fixed must have shape ({m}, 2) (theta, phi per waypoint), got {fx.shape}"
+            )
+        for col, arr, mask in ((0, th, fix_t), (1, ph, fix_p)):
+            sel = np.isfinite(fx[:, col])
+            if mode == "smooth":
+                arr[sel] = fx[sel, col]
+                mask |= sel
     for k, value, name in ((0, start, "start"), (m - 1, end, "end")):
         ft, fp = _fixed(value, name)
         if ft is not None:

@@ -168,6 +168,11 @@ class LanePatrol:
         Length of the designed path (lanes, arcs, straight transfers) [m].
     seconds : float
         Planning wall time [s].
+    fixed_states : numpy.ndarray, shape (M, 2)
+        ``(theta, phi)`` the route's states must keep (NaN: free): the designed heading and
+        zero steering at both ends of every straight piece between two straight lead legs
+        (lanes and the ring's long sides), so that they are driven straight (passed to
+        :func:`coverage_opt.motion.route.route_states` by the simulation).
     """
 
     mode: str
@@ -183,6 +188,7 @@ class LanePatrol:
     turn_radius: float
     length: float
     seconds: float
+    fixed_states: FloatArray
 
     @property
     def visited_fraction(self) -> float:
@@ -310,7 +316,26 @@ def _ring_poses(cell: Any, depth: float, rc: float) -> tuple[FloatArray, Any] | 
             dense.append((v[i, 0] + rc * math.cos(a), v[i, 1] + rc * math.sin(a)))
     poses.append(poses[0])
     dense.append(dense[0])
-    return np.array(poses), shapely.LineString(dense)
+    return _with_leads(np.array(poses), rc), shapely.LineString(dense)
+
+
+def _with_leads(poses: FloatArray, lead: float) -> FloatArray:
+    """``poses`` with a waypoint ``lead`` [m] inside each end of every straight piece longer
+    than ``4 lead`` (consecutive poses with the same heading): the long leg between them then
+    keeps zero steering instead of trading curvature with the arcs at its ends (the search's
+    bending energy barely sees a slow lateral drift over a long leg)."""
+    out = [poses[0]]
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
+        d = b[:2] - a[:2]
+        n = math.hypot(*d)
+        same = abs(wrap(float(b[2] - a[2]))) < 1e-9
+        along = n > 0 and abs(wrap(math.atan2(d[1], d[0]) - float(a[2]))) < 1e-6
+        if same and along and n > 4.0 * lead:
+            u = d / n
+            out.append(np.array([a[0] + lead * u[0], a[1] + lead * u[1], a[2]]))
+            out.append(np.array([b[0] - lead * u[0], b[1] - lead * u[1], b[2]]))
+        out.append(b)
+    return np.array(out)
 
 
 def _ring_pose_at(line: Any, s: float) -> tuple[float, float, float]:
@@ -680,6 +705,23 @@ def plan_lanes(
     kk = all_k[keep[1:]]
     all_p = all_p[keep]
     m = all_p.shape[0]
+    fixed = np.full((m, 2), np.nan)
+    if m > 1:
+        d = np.diff(all_p[:, :2], axis=0)
+        n = np.hypot(d[:, 0], d[:, 1])
+        dirs = np.arctan2(d[:, 1], d[:, 0])
+        w = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
+        straight = (
+            (n > 0.0)
+            & (np.abs(w(all_p[1:, 2] - all_p[:-1, 2])) < 1e-9)
+            & (np.abs(w(dirs - all_p[:-1, 2])) < 1e-6)
+        )
+        # the middle leg of lead-in, straight, lead-out: its ends keep zero steering; the lead
+        # legs (r_t long) are where the curvature builds up towards the arcs
+        inner = np.zeros_like(straight)
+        inner[1:-1] = straight[:-2] & straight[1:-1] & straight[2:]
+        for k in np.flatnonzero(inner):
+            fixed[k] = fixed[k + 1] = (all_p[k, 2], 0.0)
     return LanePatrol(
         mode="lanes",
         poses=frozen(all_p),
@@ -694,4 +736,5 @@ def plan_lanes(
         turn_radius=rt,
         length=_design_length(all_p),
         seconds=time.perf_counter() - t0,
+        fixed_states=frozen(fixed),
     )

@@ -123,8 +123,9 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
     ----------
     config : PatrolConfig
         ``vehicle``, ``index``, ``region``, ``margin``, ``waypoint_states``.
-    patrol : PatrolPath
-        ``poses`` (the waypoints and their bisector headings) and ``gears``.
+    patrol : PatrolPath or LanePatrol
+        ``poses`` (the waypoints and their bisector headings) and ``gears``; an optional
+        ``fixed_states`` (M, 2) (``(theta, phi)``, NaN = free) is passed to ``route_states``.
     start : Pose or None
         The robot's start pose (``phi = 0``); ``None``: the first waypoint, whose heading is
         then chosen with the others (``"smooth"``). A start farther than the reach tolerance
@@ -154,7 +155,10 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
             theta = np.concatenate([[start.theta], theta])
             gg = np.concatenate([[1], gears])
             first = 1
-    states = route_states(pts, gg, ctx, theta=theta, mode=mode, start=fixed_start)
+    fixed = getattr(patrol, "fixed_states", None)  # lane patrols: straight lanes stay straight
+    if fixed is not None and first:
+        fixed = np.vstack([[np.nan, np.nan], fixed])
+    states = route_states(pts, gg, ctx, theta=theta, mode=mode, start=fixed_start, fixed=fixed)
     if first:  # index the patrol's waypoints (the start pose is not one: -1 like a via pose)
         route_wp = np.asarray(states.waypoint)
         shifted = np.where(route_wp >= first, route_wp - first, -1).astype(np.int64)
