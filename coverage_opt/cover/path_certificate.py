@@ -112,6 +112,12 @@ def _pieces(
     pieces: list[Any] = []
     ranges: list[tuple[int, int]] = []
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if b == a + 1 and long[a]:  # a long chord: its ends' disks (and its own thin buffer)
+            ends = [sample_buffer(pts[k : k + 1], radius, quad_segs) for k in (a, b)]
+            pieces.append(shapely.union_all([sample_buffer(pts[a : b + 1], radius, quad_segs),
+                                             *ends]))
+            ranges.append((a, b))
+            continue
         for s in range(a, b, chunk):
             e = min(s + chunk, b)
             pieces.append(sample_buffer(pts[s : e + 1], radius, quad_segs))

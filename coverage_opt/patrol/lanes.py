@@ -66,6 +66,7 @@ from coverage_opt.validate import nonnegative, positive
 
 __all__ = [
     "LANE_SLACK",
+    "ARC_STEP",
     "TURN_FACTOR",
     "LEG_LANE",
     "LEG_TURN",
@@ -538,7 +539,7 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
             add((c.x, c.y, 0.0), LEG_LANE)
     else:
         first_start, _ = lane(order[0], True)
-        if pattern == "boustrophedon":
+        if pattern == "boustrophedon" and not closed:
             ring_lap(None, first_start, True)
         prev_end: FloatArray | None = None
         for passes, seq in enumerate((order, odd)):
@@ -569,9 +570,9 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                 add(tuple(en), LEG_LANE)
                 prev_end = en
                 forward = not forward
-        if closed:
+        if closed:  # boustrophedon: the ring lap now; skip: the rest of the ring
             assert prev_end is not None
-            ring_lap(prev_end, first_start, False)
+            ring_lap(prev_end, first_start, pattern == "boustrophedon")
             turns += 2
         elif pattern == "boustrophedon" and ring is not None:
             turns += 1

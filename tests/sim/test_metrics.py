@@ -95,11 +95,16 @@ def test_coverage_of_a_strip_matches_the_closed_form(h):
     t = np.linspace(0.0, 8.0, 801)
     xy = np.stack([t, np.zeros_like(t)], axis=1)
     times, frac = coverage_timeline(rect, t, xy, R, [0.0, 2.0, 5.0, 8.0], quad_segs=64)
-    cap = h * math.sqrt(R * R - h * h) + R * R * math.asin(h / R)
+
+    def closed_form(s, r):
+        hh = min(h, r)
+        cap = hh * math.sqrt(r * r - hh * hh) + r * r * math.asin(hh / r)
+        return (2 * hh * s + cap) / (2 * h * L)
+
+    proved = R - 0.5 * 0.01  # the chord allowance: samples 0.01 m apart (one sample: R)
     for s, f in zip(times, frac, strict=True):
-        exact = (2 * h * s + cap) / (2 * h * L)
-        assert f == pytest.approx(exact, rel=2e-3)
-        assert f <= exact + 1e-12  # inscribed polygons: never an over-estimate
+        assert f == pytest.approx(closed_form(s, proved if s > 0 else R), rel=2e-3)
+        assert f <= closed_form(s, R) + 1e-12  # a proved lower bound: never an over-estimate
     assert np.all(np.diff(frac) >= 0.0)
 
 
