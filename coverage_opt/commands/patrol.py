@@ -32,7 +32,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--region", required=True, metavar="FILE", help="GeoJSON, WKT or TOML")
     parser.add_argument("--radius", required=True, type=float, metavar="RC", help="R_c [m]")
     parser.add_argument(
-        "--mode", choices=("paper", "complete"), default="complete", help="default: complete"
+        "--mode", choices=("paper", "complete", "lanes"), default="complete",
+        help="default: complete; lanes: a boundary ring and parallel lanes (no disk cover, "
+        "turns for the car of --wheelbase/--max-steer; docs/patrol.md)"
     )
     parser.add_argument(
         "--cover",
@@ -178,6 +180,8 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidParameterError(
                 f"--inset needs --cover certified (centres moved inside), got --cover {args.cover}"
             )
+    if args.mode == "lanes":
+        return _run_lanes(args, region, vehicle, start)
     cover = cover_region(region, args.radius, mode=args.cover, **options)
     path = plan_patrol(
         cover, start, mode=args.mode, closed=args.closed, wheelbase=args.wheelbase, **limit
@@ -237,5 +241,78 @@ def _states(args: argparse.Namespace, path: Any, region: Any, vehicle: Any) -> A
 
     ctx = RouteContext(vehicle, region=region, index=args.index)
     return route_states(
-        path.poses[:, :2], path.gears, ctx, theta=path.poses[:, 2], mode=args.waypoint_states
+        path.poses[:, :2], path.gears, ctx, theta=path.poses[:, 2], mode=args.waypoint_states,
+        fixed=getattr(path, "fixed_states", None),
     )
+
+
+def lanes_document(path: Any, states: Any) -> dict[str, Any]:
+    """The JSON object of a :class:`~coverage_opt.patrol.lanes.LanePatrol`: ``waypoints``,
+    ``gears``, ``kinds`` (0 lane, 1 turn, 2 ring, 3 transfer), ``length`` (design), ``closed``,
+    ``mode``, ``radius``, ``metrics`` (:meth:`LanePatrol.metrics`), ``cells`` (per cell:
+    ``polygon``, ``angle`` [rad], ``lanes``, ``spacing``, ``ring_depth``, ``pattern``) and
+    ``states`` (as for the hex patrol)."""
+    doc = patrol_document_states(states)
+    return {
+        "waypoints": path.poses,
+        "gears": path.gears,
+        "kinds": path.kinds,
+        "length": path.length,
+        "closed": path.closed,
+        "mode": path.mode,
+        "radius": path.radius,
+        "metrics": path.metrics(),
+        "cells": [
+            {"polygon": [list(c) for c in cell.polygon.exterior.coords], "angle": cell.angle,
+             "lanes": cell.lanes, "spacing": cell.spacing, "ring_depth": cell.ring_depth,
+             "pattern": cell.pattern}
+            for cell in path.cells
+        ],
+        **doc,
+    }
+
+
+def patrol_document_states(states: Any) -> dict[str, Any]:
+    """The ``states`` entry of the patrol documents."""
+    legs = states.legs
+    return {"states": {
+        "mode": states.mode, "points": states.points, "theta": states.theta, "phi": states.phi,
+        "gears": states.gears, "waypoint": states.waypoint, "peak_steer": legs.peak_steer,
+        "peak_steer_rate": legs.peak_steer_rate, "outside": legs.outside,
+        "feasible": legs.feasible, "summary": states.summary(),
+    }}
+
+
+def _run_lanes(args: argparse.Namespace, region: Any, vehicle: Any, start: Any) -> int:
+    """``--mode lanes``: plan the lanes, choose the route's states, print or write JSON."""
+    from coverage_opt.patrol.lanes import plan_lanes
+
+    if args.waypoint_states != "smooth":
+        raise InvalidParameterError(
+            "--mode lanes needs --waypoint-states smooth (designed turns need steering at the "
+            f"waypoints), got {args.waypoint_states}"
+        )
+    path = plan_lanes(region, args.radius, min_turning_radius=vehicle.min_turning_radius,
+                      closed=args.closed, start=start)
+    doc = lanes_document(path, _states(args, path, region, vehicle))
+    if args.json:
+        print_json(doc)
+        return 0
+    m = doc["metrics"]
+    st = doc["states"]["summary"]
+    print("\n".join([
+        f"region        {args.region}  (lanes, R_c = {args.radius:g} m, r_min = "
+        f"{vehicle.min_turning_radius:.4g} m)",
+        f"cells         {m['cells']}  ({', '.join(m['patterns'])})",
+        f"lanes         {m['lanes']}  angle(s) {', '.join(f'{a:.1f}' for a in m['angles'])} deg, "
+        f"spacing {', '.join(f'{w:.3f}' for w in m['spacing'])} m",
+        f"turns         {m['turns']}",
+        f"length        {m['length']:.6g} m designed ({m['lane_length']:.6g} m of lanes), "
+        f"{st['length']:.6g} m of legs",
+        f"planning      {m['seconds']:.3f} s (lanes), {st['seconds']:.3f} s (states)",
+        f"states        {st['mode']}: {'feasible' if st['feasible'] else 'INFEASIBLE'} "
+        f"({st['infeasible_legs']} legs over a limit), peak |phi| {st['peak_steer']:.3f} rad, "
+        f"peak |u2| {st['peak_steer_rate']:.3f} rad/s, {st['vias']} via poses, "
+        f"outside {st['max_outside']:.3g} m",
+    ]))
+    return 0

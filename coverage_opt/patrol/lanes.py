@@ -34,8 +34,8 @@ waypoints (:mod:`coverage_opt.motion.route`), not the designed arcs, and the cer
 points of the executed path; ``slack`` is the room for both (default :data:`LANE_SLACK`).
 ``r_t = TURN_FACTOR * r_min`` leaves room for continuous curvature.
 
-The lane angle is chosen by search (:func:`lane_angle`): every degree in ``[0, 180)`` and every
-edge direction of the cell, by the estimated length of lanes plus turns (the ring's length does
+The lane angle is chosen by search (:func:`lane_angle`): every 4 degrees in ``[0, 180)`` and
+every edge direction of the cell, then every degree around the best, by the estimated length of lanes plus turns (the ring's length does
 not depend on the angle). Non-convex regions and holes are split into convex cells first
 (:mod:`coverage_opt.patrol.lane_cells`), which are ordered greedily by the transfer from the end
 of one to the start of the next.
@@ -101,6 +101,7 @@ LEG_TRANSFER = 3
 """Leg kind: from one cell to the next."""
 
 _ANGLE_STEP = math.radians(1.0)
+_COARSE_STEP = math.radians(4.0)
 _MIN_LEG = 1e-6
 
 
@@ -413,20 +414,28 @@ def _estimate(rows: list[tuple[float, float, float]], rt: float) -> float:
 
 def lane_angle(inner: Any, radius: float, turn_radius: float) -> float:
     """Lane direction [rad] in ``[0, pi)`` minimising the estimated lanes + turns length of the
-    inner region (every degree and every edge direction of its hull)."""
+    inner region: every 4 degrees and every edge direction of its hull, then every degree
+    within 4 degrees of the best."""
     if inner.is_empty:
         return 0.0
     hull = inner.convex_hull
-    cands = list(np.arange(0.0, math.pi, _ANGLE_STEP))
+    cands = list(np.arange(0.0, math.pi, _COARSE_STEP))
     if hull.geom_type == "Polygon":
         v = np.asarray(hull.exterior.coords)
         e = np.diff(v, axis=0)
         cands += [math.atan2(y, x) % math.pi for x, y in e if math.hypot(x, y) > 0]
     best = (math.inf, 0.0)
-    for a in cands:
-        est = _estimate(_lane_rows(_to_frame(inner, a), radius), turn_radius)
-        if est < best[0] - 1e-9:
-            best = (est, float(a))
+
+    def visit(angles: Any) -> None:
+        nonlocal best
+        for a in angles:
+            est = _estimate(_lane_rows(_to_frame(inner, a), radius), turn_radius)
+            if est < best[0] - 1e-9:
+                best = (est, float(a) % math.pi)
+
+    visit(cands)
+    a0 = best[1]
+    visit(a0 + np.arange(-_COARSE_STEP, _COARSE_STEP + 1e-12, _ANGLE_STEP))
     return best[1]
 
 
