@@ -317,6 +317,7 @@ _OMITTED_WHY = {
     "trajectory": "no segment record",
     "solvers": "no compare record",
     "dynamic": "no simulate record",
+    "lanes": "no lanes_compare record (experiments/lanes_comparison.toml)",
     "bench": "no result of coverage-opt bench in OUT/bench/ (run it to add the section)",
 }
 

@@ -11,6 +11,7 @@ read recorded results only; drawing reuses the stages' ``coverage_opt.plotting``
 * :mod:`.trajectory` -- a leg among moving obstacles, the three-solver comparison (kinds
   ``segment``, ``compare``).
 * :mod:`.dynamic` -- dynamic patrol runs (kind ``simulate``).
+* :mod:`.lanes` -- hex spiral against the lane patrol (kind ``lanes_compare``).
 * :mod:`.bench` -- the benchmark pages (from ``coverage-opt bench`` results, not records).
 """
 
@@ -21,6 +22,7 @@ from typing import Any
 from coverage_opt.experiments.sections.bench import section_bench
 from coverage_opt.experiments.sections.cover import section_cover, section_density, section_patrol
 from coverage_opt.experiments.sections.dynamic import section_dynamic
+from coverage_opt.experiments.sections.lanes import section_lanes
 from coverage_opt.experiments.sections.trajectory import section_solvers, section_trajectory
 
 __all__ = [
@@ -31,6 +33,7 @@ __all__ = [
     "section_trajectory",
     "section_solvers",
     "section_dynamic",
+    "section_lanes",
     "section_bench",
 ]
 
@@ -41,6 +44,7 @@ STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("trajectory", "Trajectories among moving obstacles", section_trajectory),
     ("solvers", "Three a6 solvers: comparison", section_solvers),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
+    ("lanes", "Lane patrol against the hex spiral", section_lanes),
     ("bench", "Benchmarks: scaling, solver ratios, distance to the limits", section_bench),
 ]
 """``(key, title, builder)`` in report order."""
