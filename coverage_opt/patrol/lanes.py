@@ -35,10 +35,10 @@ points of the executed path; ``slack`` is the room for both (default :data:`LANE
 ``r_t = TURN_FACTOR * r_min`` leaves room for continuous curvature.
 
 The lane angle is chosen by search (:func:`lane_angle`): every 4 degrees in ``[0, 180)`` and
-every edge direction of the cell, then every degree around the best, by the estimated length of lanes plus turns (the ring's length does
-not depend on the angle). Non-convex regions and holes are split into convex cells first
-(:mod:`coverage_opt.patrol.lane_cells`), which are ordered greedily by the transfer from the end
-of one to the start of the next.
+every edge direction of the cell, then every degree around the best, by the estimated length of
+lanes plus turns (the ring's length does not depend on the angle). Non-convex regions and holes
+are split into convex cells first (:mod:`coverage_opt.patrol.lane_cells`), which are ordered
+greedily by the transfer from the end of one to the start of the next.
 
 The waypoints carry the designed headings (tangents of the designed curve); the route's states
 (heading and steering at every waypoint, continuous curvature, steering and steering-rate

@@ -170,8 +170,8 @@ def simulate(
         certified_cover_time,
         clearance_check,
         coverage_timeline,
-        final_radius_bound,
         drive_metrics,
+        final_radius_bound,
     )
     from coverage_opt.sim.metrics import path_length as polyline_length
     from coverage_opt.sim.world import random_obstacles

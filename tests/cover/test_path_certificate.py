@@ -69,7 +69,9 @@ def test_first_covered_is_proved_and_not_later_than_the_tight_bound():
     assert path_covers(square, xy[: k + 1], r)
     assert not path_covers(square, xy[: k - 300], r)
     # the exact certificate of the samples cannot cover earlier than the buffers' proof ...
-    first_exact = next(j for j in range(xy.shape[0]) if coverage_radius(square, xy[: j + 1])[0] <= r)
+    first_exact = next(
+        j for j in range(xy.shape[0]) if coverage_radius(square, xy[: j + 1])[0] <= r
+    )
     assert first_exact <= k
     # ... and the proof comes no later than the exact certificate at the reduced radius
     tight = r * (1 - 1.05 * (1 - math.cos(math.pi / (4 * QUAD_SEGS)))) - 0.5 * h - 1e-6
