@@ -178,8 +178,9 @@ def first_covered(
     rc = positive(radius, "radius", unit="m")
     tt = np.asarray(t, dtype=float).reshape(-1)
     pts, idx = path_samples(xy)
-    if tt.size != np.asarray(xy).shape[0]:
-        raise InvalidParameterError(f"need one time per sample, got {tt.size} and {len(xy)}")
+    n_xy = np.asarray(xy).shape[0]
+    if tt.size != n_xy:
+        raise InvalidParameterError(f"need one time per sample, got {tt.size} and {n_xy}")
     tk = tt[idx]
     chunk = max(int(chunk), 1)
     pieces, ranges = _pieces(pts, rc, chunk, quad_segs)

@@ -805,10 +805,10 @@ def route_states(
             raise InvalidParameterError(
                 f"fixed must have shape ({m}, 2) (theta, phi per waypoint), got {fx.shape}"
             )
-        for col, arr, mask in ((0, th, fix_t), (1, ph, fix_p)):
+        for col, vals, mask in ((0, th, fix_t), (1, ph, fix_p)):
             sel = np.isfinite(fx[:, col])
             if mode == "smooth":
-                arr[sel] = fx[sel, col]
+                vals[sel] = fx[sel, col]
                 mask |= sel
     for k, value, name in ((0, start, "start"), (m - 1, end, "end")):
         ft, fp = _fixed(value, name)

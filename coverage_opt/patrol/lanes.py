@@ -695,7 +695,7 @@ def plan_lanes(
         plans.append(_plan_cell(c, r_plan, rt, angle, closed and len(cells) == 1))
     plans = order_cells(plans, poly, start)
     poses: list[FloatArray] = []
-    kinds: list[FloatArray] = []
+    kinds: list[np.ndarray] = []
     margin = 0.5 * r_plan
     for i, p in enumerate(plans):
         if i:
