@@ -48,6 +48,7 @@ __all__ = [
     "QUAD_SEGS",
     "path_samples",
     "sample_buffer",
+    "proved_region",
     "path_covers",
     "first_covered",
 ]
@@ -123,6 +124,14 @@ def _pieces(
             pieces.append(sample_buffer(pts[s : e + 1], radius, quad_segs))
             ranges.append((s, e))
     return pieces, ranges
+
+
+def proved_region(xy: ArrayLike, radius: float, *, quad_segs: int = QUAD_SEGS) -> Any:
+    """A polygon inside the union of the samples' ``radius``-disks (the union of the pieces'
+    buffers, long chords split off): what the samples prove covered."""
+    rc = positive(radius, "radius", unit="m")
+    pts, _ = path_samples(xy)
+    return shapely.union_all(_pieces(pts, rc, CHUNK, quad_segs)[0])
 
 
 def path_covers(region: Any, xy: ArrayLike, radius: float, *, quad_segs: int = QUAD_SEGS) -> bool:

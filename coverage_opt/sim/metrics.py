@@ -248,11 +248,11 @@ def path_length(xy: ArrayLike) -> float:
 
 def _piece(xy: FloatArray, radius: float, quad_segs: int):
     """A polygon inside the union of the samples' ``radius``-disks (chord buffers of radius
-    ``radius - c_max / 2``, inscribed polygons: :func:`coverage_opt.cover.path_certificate.
-    sample_buffer`)."""
-    from coverage_opt.cover.path_certificate import path_samples, sample_buffer
+    ``radius - c_max / 2`` per piece, long chords split off, inscribed polygons:
+    :func:`coverage_opt.cover.path_certificate.proved_region`)."""
+    from coverage_opt.cover.path_certificate import proved_region
 
-    return sample_buffer(path_samples(xy)[0], radius, quad_segs)
+    return proved_region(xy, radius, quad_segs=quad_segs)
 
 
 def coverage_timeline(
