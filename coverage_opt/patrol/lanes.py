@@ -67,6 +67,7 @@ from coverage_opt.validate import nonnegative, positive
 __all__ = [
     "LANE_SLACK",
     "ARC_STEP",
+    "TURN_CLEARANCE",
     "TURN_FACTOR",
     "LEG_LANE",
     "LEG_TURN",
@@ -87,6 +88,11 @@ TURN_FACTOR = 1.25
 """Designed turn radius in minimum turning radii: the route search keeps 10 % of the steering
 limit in reserve (:class:`~coverage_opt.motion.route_eval.RouteContext`), and the polynomial
 legs need a little more curvature than the arc they follow."""
+
+TURN_CLEARANCE = 0.04
+"""Designed turn waypoints stay this many ``r_t`` inside the cell (lanes are shortened at that
+end otherwise); 0.04 keeps the 100 m x 60 m field's turns (apex 0.045 ``r_t`` inside) as
+designed."""
 
 ARC_STEP = math.pi / 6
 """Largest heading change [rad] between two waypoints on a designed arc."""
@@ -474,6 +480,32 @@ def _turn(end: FloatArray, start: FloatArray, rt: float) -> list[tuple[float, fl
     return pts
 
 
+def _fit_turn(
+    end: FloatArray, start: FloatArray, rt: float, cell_f: Any
+) -> tuple[FloatArray, FloatArray, list[tuple[float, float, float]]]:
+    """The turn from ``end`` to ``start`` with both lane ends pulled back along the lanes until
+    every designed turn waypoint is at least :data:`TURN_CLEARANCE` ``r_t`` inside the cell
+    (at slanted lane ends the outer lane's end plus ``r_t`` can be outside)."""
+    out = 1.0 if math.cos(end[2]) > 0 else -1.0
+    e, s = np.array(end, dtype=float), np.array(start, dtype=float)
+    clear = TURN_CLEARANCE * rt
+    boundary = cell_f.boundary
+    pts = _turn(e, s, rt)
+    for _ in range(8):
+        arr = np.array(pts).reshape(-1, 3)
+        if arr.shape[0] == 0:
+            break
+        d = shapely.distance(boundary, shapely.points(arr[:, :2]))
+        depth = np.where(shapely.contains_xy(cell_f, arr[:, 0], arr[:, 1]), d, -d)
+        short = float(clear - depth.min())
+        if short <= 0.0:
+            break
+        e[0] -= out * (short + 1e-9)
+        s[0] -= out * (short + 1e-9)
+        pts = _turn(e, s, rt)
+    return e, s, pts
+
+
 def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                closed: bool) -> CellPlan:
     """Ring and lanes of one convex cell (world frame)."""
@@ -565,7 +597,15 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
             for k in seq:
                 st, en = lane(k, forward)
                 if prev_end is not None:
-                    for p in _turn(prev_end, st, rt):
+                    end2, st, pts = _fit_turn(prev_end, st, rt, cell_f)
+                    if abs(end2[0] - prev_end[0]) > 0.0:  # the previous lane ends earlier
+                        poses[-1] = (float(end2[0]), float(end2[1]), float(end2[2]))
+                        if len(poses) >= 3 and (poses[-2][0] - end2[0]) * (
+                            poses[-3][0] - end2[0]
+                        ) <= 0.0:  # its lead-in is no longer before it
+                            del poses[-2]
+                            del kinds[-1]
+                    for p in pts:
                         add(p, LEG_TURN)
                     add(tuple(st), LEG_TURN)
                     turns += 1
