@@ -100,6 +100,13 @@ def run_lanes_compare(scenario, *, solver=None, seed=None, params) -> dict[str, 
     run = simulate(config, solver=solver, seed=seed)
     m = run.metrics
     patrol = run.patrol
+    witness = None
+    if not m["coverage_complete"]:  # where the proof fails: the farthest point of the region
+        from coverage_opt.cover.certificate import coverage_radius
+        from coverage_opt.cover.path_certificate import path_samples
+
+        pts, _ = path_samples(np.asarray(run.result.states)[:, :2])
+        witness = [float(v) for v in coverage_radius(config.region, pts[::4])[1]]
     turns = int(patrol.turns) if mode == "lanes" else turn_count(patrol.poses)
     return {
         "region": p["region"],
@@ -129,5 +136,6 @@ def run_lanes_compare(scenario, *, solver=None, seed=None, params) -> dict[str, 
         "skipped": m["skipped"],
         "fallbacks": m["fallbacks"],
         "lanes": patrol.metrics() if mode == "lanes" else None,
+        "uncovered_witness": witness,
         "elapsed_s": time.perf_counter() - t0,
     }

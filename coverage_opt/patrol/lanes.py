@@ -68,6 +68,7 @@ __all__ = [
     "LANE_SLACK",
     "ARC_STEP",
     "TURN_CLEARANCE",
+    "CORNER_MARGIN",
     "TURN_FACTOR",
     "LEG_LANE",
     "LEG_TURN",
@@ -88,6 +89,11 @@ TURN_FACTOR = 1.25
 """Designed turn radius in minimum turning radii: the route search keeps 10 % of the steering
 limit in reserve (:class:`~coverage_opt.motion.route_eval.RouteContext`), and the polynomial
 legs need a little more curvature than the arc they follow."""
+
+CORNER_MARGIN = 0.02
+"""The ring passes the corners this fraction of ``R`` closer than ``R`` (on top of the slack):
+the corners are the only places where the design has no other spare distance, and the
+polynomial legs across a corner arc do not follow it exactly."""
 
 TURN_CLEARANCE = 0.04
 """Designed turn waypoints stay this many ``r_t`` inside the cell (lanes are shortened at that
@@ -509,7 +515,7 @@ def _fit_turn(
 def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                closed: bool) -> CellPlan:
     """Ring and lanes of one convex cell (world frame)."""
-    depth = ring_depth(cell, radius, rt)
+    depth = min(ring_depth(cell, radius * (1.0 - CORNER_MARGIN), rt), radius)
     d = max(depth, 0.0)
     big = d + radius
     inner = cell.buffer(-big, join_style="mitre")
