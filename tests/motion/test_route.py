@@ -260,3 +260,22 @@ def test_bad_gears_and_context():
         RouteContext(CAR, reserve=1.0)
     with pytest.raises(InvalidParameterError, match="context must be a RouteContext"):
         route_states(pts, [1, 1, 1], CAR)  # type: ignore[arg-type]
+
+
+def test_fixed_states_are_kept_and_checked():
+    """``fixed`` pins (theta, phi) per waypoint (NaN = free); a wrong shape is an error."""
+    from coverage_opt.motion.route import route_states as _states
+    from coverage_opt.motion.route_eval import RouteContext as _Ctx
+    from coverage_opt.motion.vehicle import Vehicle as _Vehicle
+
+    ctx = _Ctx(_Vehicle(wheelbase=0.6, max_steer=0.7, max_steer_rate=1.5))
+    pts = [[0.0, 0.0], [4.0, 0.0], [8.0, 0.0], [10.0, 2.0]]
+    fixed = np.full((4, 2), np.nan)
+    fixed[1] = fixed[2] = (0.0, 0.0)
+    st = _states(pts, [1, 1, 1], ctx, fixed=fixed)
+    assert np.allclose(st.theta[1:3], 0.0) and np.allclose(st.phi[1:3], 0.0)
+    assert st.legs.peak_steer[1] == 0.0  # the straight middle leg stays straight
+    free = _states(pts, [1, 1, 1], ctx)
+    assert abs(free.phi[2]) > 1e-6  # without it the search bends the straight towards the turn
+    with pytest.raises(InvalidParameterError, match="fixed must have shape"):
+        _states(pts, [1, 1, 1], ctx, fixed=np.zeros((3, 2)))
