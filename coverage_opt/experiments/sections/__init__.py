@@ -13,6 +13,7 @@ read recorded results only; drawing reuses the stages' ``coverage_opt.plotting``
 * :mod:`.dynamic` -- dynamic patrol runs (kind ``simulate``).
 * :mod:`.safety` -- safety among movers: collision rates per cell by the oracle's class
   (kind ``simulate``).
+* :mod:`.lanes` -- hex spiral against the lane patrol (kind ``lanes_compare``).
 * :mod:`.bench` -- the benchmark pages (from ``coverage-opt bench`` results, not records).
 """
 
@@ -23,6 +24,7 @@ from typing import Any
 from coverage_opt.experiments.sections.bench import section_bench
 from coverage_opt.experiments.sections.cover import section_cover, section_density, section_patrol
 from coverage_opt.experiments.sections.dynamic import section_dynamic
+from coverage_opt.experiments.sections.lanes import section_lanes
 from coverage_opt.experiments.sections.safety import section_safety
 from coverage_opt.experiments.sections.trajectory import section_solvers, section_trajectory
 
@@ -35,6 +37,7 @@ __all__ = [
     "section_solvers",
     "section_dynamic",
     "section_safety",
+    "section_lanes",
     "section_bench",
 ]
 
@@ -46,6 +49,7 @@ STAGE_SECTIONS: list[tuple[str, str, Any]] = [
     ("solvers", "Three a6 solvers: comparison", section_solvers),
     ("dynamic", "Dynamic patrol in an uncertain world", section_dynamic),
     ("safety", "Safety among movers: collisions by oracle class", section_safety),
+    ("lanes", "Lane patrol against the hex spiral", section_lanes),
     ("bench", "Benchmarks: scaling, solver ratios, distance to the limits", section_bench),
 ]
 """``(key, title, builder)`` in report order."""
