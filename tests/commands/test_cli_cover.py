@@ -176,7 +176,10 @@ def test_cli_mode_lists_follow_modes(monkeypatch) -> None:
 def test_patrol_with_the_complete_cover_modes(capsys, tmp_path, mode) -> None:
     path = tmp_path / "room.toml"
     path.write_text("[region]\npolygon = [[0, 0], [6, 0], [6, 4], [2, 4], [2, 2], [0, 2]]\n")
-    argv = ["patrol", "--region", str(path), "--radius", "1", "--cover", mode]
+    # the cover modes, not the waypoint states, are under test: the paper states skip the route
+    # search (R_c = 1 m is below the default car's 1.19 m turning radius: a long search)
+    argv = ["patrol", "--region", str(path), "--radius", "1", "--cover", mode,
+            "--waypoint-states", "paper"]
     code, out, err = _run(capsys, [*argv, "--json"])
     assert code == 0 and err == ""
     d = json.loads(out)
@@ -203,7 +206,8 @@ def test_density_rejects_a_negative_check_limit(capsys, value) -> None:
 def test_patrol_max_centers_exits_2(capsys, tmp_path) -> None:
     path = tmp_path / "sq.toml"
     path.write_text("[region]\npolygon = [[0, 0], [10, 0], [10, 10], [0, 10]]\n")
-    argv = ["patrol", "--region", str(path), "--radius", "1", "--max-centers", "5"]
+    argv = ["patrol", "--region", str(path), "--radius", "1", "--waypoint-states", "paper",
+            "--max-centers", "5"]
     code, out, err = _run(capsys, argv)
     assert code == 2 and out == "" and "max_centers = 5" in err and err.count("\n") == 1
     code, out, err = _run(capsys, [*argv[:-1], "1e4", "--json"])

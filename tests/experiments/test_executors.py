@@ -274,15 +274,18 @@ def test_compare_on_dask_equals_compare_in_process(tmp_path, capsys) -> None:
                  "--executor", "dask", "--jobs", "2"]) == 0
     capsys.readouterr()
 
+    def untimed(value):  # every "*time_s" key is a timing (solve, build, fallback planning)
+        if isinstance(value, dict):
+            return {k: untimed(v) for k, v in value.items() if not k.endswith("time_s")}
+        if isinstance(value, list):
+            return [untimed(v) for v in value]
+        return value
+
     def records(name: str) -> dict:
         lines = (tmp_path / name / "records.jsonl").read_text().splitlines()
         out = {}
         for line in lines:
-            r = json.loads(line)
-            r.pop("wall_time_s")
-            for call in r["calls"]:  # solve/build times are timings
-                for key in [k for k in call if k.endswith("time_s")]:
-                    call.pop(key)
+            r = untimed(json.loads(line))
             out[(r["scenario"], r["solver"])] = r
         return out
 

@@ -115,7 +115,7 @@ def test_report_has_the_sections_of_its_records(small_report):
     manifest = json.loads((out / "report.json").read_text())
     keys = [s["key"] for s in manifest["sections"]]
     assert keys == SECTIONS
-    assert manifest["omitted"] == ["bench"]
+    assert manifest["omitted"] == ["lanes", "bench"]  # no lanes_compare records, no bench
     # every run is listed in report.json (not in the PDF)
     assert len(manifest["runs"]) == len((out / "records" / "small.jsonl").read_text().splitlines())
     assert manifest["pages"] == 1 + sum(s["pages"] for s in manifest["sections"])
