@@ -178,8 +178,30 @@ def traced_peak(fn: Callable[[], Any]) -> tuple[int, Any]:
     return max(0, peak - before), result
 
 
+def _vm_hwm() -> int | None:
+    """``VmHWM`` of ``/proc/self/status`` [bytes], ``None`` where there is no such file."""
+    try:
+        with open("/proc/self/status") as fh:
+            lines = fh.read().splitlines()
+    except OSError:
+        return None
+    for line in lines:
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) * 1024  # kB
+    return None
+
+
 def rss_high_water() -> int:
-    """This process's resident-set high-water mark [bytes] (``ru_maxrss``; KiB on Linux)."""
+    """This process's resident-set high-water mark [bytes].
+
+    ``VmHWM`` of ``/proc/self/status`` where it exists (Linux): the mark of this process image,
+    reset by ``exec``. ``ru_maxrss`` (the fallback elsewhere) is not: on Linux a spawned child
+    inherits the resident size its parent had at the fork, so a child of a large parent (a test
+    run that imported every stage) would report the parent's size as its own peak.
+    """
+    hwm = _vm_hwm()
+    if hwm is not None:
+        return hwm
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
 
 

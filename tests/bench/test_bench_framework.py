@@ -266,3 +266,13 @@ def test_merge_documents_combines_suites(tmp_path: Path) -> None:
         "scaling",
         "limits",
     }
+
+
+def test_run_isolated_peak_is_the_childs_own_under_a_large_parent() -> None:
+    # regression: ru_maxrss of a spawned child starts at the parent's resident size (Linux keeps
+    # it across exec), so under a large parent (a full test run) the child set no new mark
+    held = np.ones(75_000_000)  # 600 MB resident in this (parent) process
+    n = 50_000_000  # 400 MB in the child
+    rep = timing.run_isolated(_allocate, {"n": n}, timeout=120)
+    assert held.size and rep["new_high_water"]
+    assert 0.9 * 8 * n <= rep["rss_peak_delta_bytes"] < 2 * 8 * n
