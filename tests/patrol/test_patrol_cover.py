@@ -144,8 +144,14 @@ def region_file(tmp_path):
     return p
 
 
+# The patrol (walk, order, jumps) is under test here, not the waypoint states: the paper states
+# skip the route search (R_c = 1 m is below the default car's 1.19 m turning radius).
+PAPER_STATES = ["--waypoint-states", "paper"]
+
+
 def test_cli_patrol_json(region_file, capsys):
-    assert main(["patrol", "--region", str(region_file), "--radius", "1", "--json"]) == 0
+    argv = ["patrol", "--region", str(region_file), "--radius", "1", *PAPER_STATES, "--json"]
+    assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     for key in ("waypoints", "order", "centers", "length", "visited_fraction", "jumps"):
         assert key in doc
@@ -162,7 +168,8 @@ def test_cli_patrol_json(region_file, capsys):
 
 
 def test_cli_patrol_paper_mode_and_start(region_file, capsys):
-    argv = ["patrol", "--region", str(region_file), "--radius", "1", "--mode", "paper"]
+    argv = ["patrol", "--region", str(region_file), "--radius", "1", "--mode", "paper",
+            *PAPER_STATES]
     assert main([*argv, "--start", "11", "0.5", "3.1", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     centers = np.array(doc["centers"])
