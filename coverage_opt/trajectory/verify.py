@@ -10,17 +10,17 @@ the whole remaining horizon:
   ``O`` obtained from the polynomial path through the chained-to-state map
   (:func:`coverage_opt.motion.vehicle.chained_to_state`) and ``O_i`` the constant-velocity
   prediction;
-  every local minimum of the sampled distance is refined by a bounded Brent search
-  (:func:`scipy.optimize.minimize_scalar`);
+  every local minimum of the sampled distance is refined by nested grids (bracket between its
+  neighbouring samples, shrunk 8x per vectorised round to 1e-11 s);
 * the **sufficient rear-axle margin** the solvers use, ``|p(tau) - O_i(tau)| >= r_i + r0 + l/2``
   (ERRATA: a sufficient condition for (2)); here the closest approach is computed
   **analytically**: ``|p - O_i|^2`` is a degree-12 polynomial in ``tau`` whose minimum over the
   horizon is found from the real roots of its derivative;
 * the **steering limit** ``|phi| <= phi_max`` (untightened), ``phi = atan(l z2 cos^3 theta)``,
-  densely with the largest local maxima refined by Brent;
+  densely with the largest local maxima refined the same way;
 * the **steering-rate limit** ``|u2| <= max_steer_rate`` (untightened; when the vehicle has
   one), with ``u2`` from the input map (15) at the dense states and ``v2 = F3 v1`` (not the
-  closed form the problem rows use), the largest local maxima refined by Brent.
+  closed form the problem rows use), the largest local maxima refined the same way.
 
 ``ok`` is the verdict the project uses: true clearance, steering and steering rate hold (to
 ``tol``). The
@@ -36,7 +36,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike
-from scipy.optimize import minimize_scalar
 
 from coverage_opt.motion.chained import PolynomialFamily
 from coverage_opt.motion.vehicle import chained_to_inputs, chained_to_state
@@ -48,7 +47,10 @@ from coverage_opt.validate import finite, integer_at_least
 __all__ = ["Verification", "verify", "verify_result"]
 
 _MAX_REFINE = 12
-_MAX_REFINE_RATE = 4  # |u2| maxima refined (u2 is smooth; each refinement costs ~30 evaluations)
+_MAX_REFINE_RATE = 4  # |u2| maxima refined (u2 is smooth)
+_REFINE_POINTS = 17  # points per bracket and round: the bracket shrinks 8x per round
+_REFINE_XATOL = 1e-11  # [s] final bracket width
+_REFINE_ROUNDS = 40  # cap (a bracket of 1e4 s reaches 1e-11 s in 14 rounds)
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,17 +151,36 @@ def _local_minima(values: FloatArray, limit: int) -> np.ndarray:
 def _refined_min(
     fun, grid: FloatArray, values: FloatArray, limit: int = 0
 ) -> tuple[float, float]:
-    """Minimum of ``fun`` near the best sampled local minima (bounded Brent); (value, arg)."""
+    """Minimum of ``fun`` near the best sampled local minima; ``(value, arg)``.
+
+    ``fun`` maps an array of times to an array of values. Each selected local minimum ``j`` of
+    the samples is bracketed by its neighbours ``[grid[j-1], grid[j+1]]`` and refined by nested
+    grids: every round samples ``_REFINE_POINTS`` equispaced points in each bracket (all brackets
+    in one vectorised call) and shrinks the bracket to the best point's neighbours, a factor
+    ``(_REFINE_POINTS - 1) / 2`` per round, until it is narrower than ``_REFINE_XATOL``. The
+    result is never above the best sample.
+    """
     best_v = float(np.min(values))
     best_t = float(grid[int(np.argmin(values))])
-    for j in _local_minima(values, limit or _MAX_REFINE):
-        a = grid[max(j - 1, 0)]
-        b = grid[min(j + 1, grid.size - 1)]
-        if b <= a:
-            continue
-        res = minimize_scalar(fun, bounds=(a, b), method="bounded", options={"xatol": 1e-12})
-        if res.fun < best_v:
-            best_v, best_t = float(res.fun), float(res.x)
+    idx = _local_minima(values, limit or _MAX_REFINE)
+    a = grid[np.maximum(idx - 1, 0)]
+    b = grid[np.minimum(idx + 1, grid.size - 1)]
+    keep = b > a
+    a, b = a[keep], b[keep]
+    frac = np.linspace(0.0, 1.0, _REFINE_POINTS)
+    rows = np.arange(a.size)
+    for _ in range(_REFINE_ROUNDS):
+        if a.size == 0 or float(np.max(b - a)) <= _REFINE_XATOL:
+            break
+        t = a[:, None] + (b - a)[:, None] * frac
+        v = np.asarray(fun(t.ravel()), dtype=float).reshape(t.shape)
+        j = np.argmin(v, axis=1)
+        vj = v[rows, j]
+        k = int(np.argmin(vj))
+        if vj[k] < best_v:
+            best_v, best_t = float(vj[k]), float(t[k, j[k]])
+        a = t[rows, np.maximum(j - 1, 0)]
+        b = t[rows, np.minimum(j + 1, _REFINE_POINTS - 1)]
     return best_v, best_t
 
 
@@ -221,8 +242,8 @@ def verify(
     phi = np.abs(states[:, 3])
 
     # ---- steering: dense, refine the largest local maxima
-    def neg_phi(t: float) -> float:
-        return -abs(float(guide(np.array([t]))[0, 3]))
+    def neg_phi(t: FloatArray) -> FloatArray:
+        return -np.abs(guide(t)[:, 3])
 
     neg_best, _ = _refined_min(neg_phi, tau, -phi)
     max_abs_phi = -neg_best
@@ -238,7 +259,7 @@ def verify(
     rate_limit = vehicle.max_steer_rate
     u2_abs = np.abs(u2_at(tau))
     neg_u2, _ = _refined_min(
-        lambda t: -abs(float(u2_at(np.array([t]))[0])), tau, -u2_abs, limit=_MAX_REFINE_RATE
+        lambda t: -np.abs(u2_at(t)), tau, -u2_abs, limit=_MAX_REFINE_RATE
     )
     max_abs_u2 = -neg_u2
     rate_ok = rate_limit is None or max_abs_u2 <= rate_limit + tol
@@ -258,10 +279,9 @@ def verify(
         pos = c + v * tau[:, None]
         dist = np.hypot(states[:, 0] - pos[:, 0], states[:, 1] - pos[:, 1])
 
-        def gdist(t: float, c=c, v=v) -> float:
-            st = guide(np.array([t]))[0]
-            p = c + v * t
-            return float(math.hypot(st[0] - p[0], st[1] - p[1]))
+        def gdist(t: FloatArray, c=c, v=v) -> FloatArray:
+            st = guide(t)
+            return np.hypot(st[:, 0] - (c[0] + v[0] * t), st[:, 1] - (c[1] + v[1] * t))
 
         dmin, tmin = _refined_min(gdist, tau, dist)
         clear_by.append(dmin - need)

@@ -14,7 +14,15 @@ import numpy as np
 from coverage_opt.trajectory.result import SolverStatus
 from coverage_opt.types import FloatArray
 
-__all__ = ["STATUS_MAP", "GAP_RTOL", "CCP_STEPS", "normalise", "clarabel_solve"]
+__all__ = [
+    "STATUS_MAP",
+    "GAP_RTOL",
+    "CCP_STEPS",
+    "normalise",
+    "clarabel_solve",
+    "rate_not_met",
+    "close_restriction",
+]
 
 STATUS_MAP: dict[str, SolverStatus] = {
     "optimal": SolverStatus.OPTIMAL,
@@ -33,6 +41,54 @@ and maps to ``INACCURATE``."""
 
 GAP_RTOL = 1e-7
 CCP_STEPS = 3
+
+
+def rate_not_met(finish: Any, details: dict[str, Any], sides: FloatArray, lower: Any) -> Any:
+    """The answer when no restriction answer meets the steering-rate limit: ``INFEASIBLE``
+    (not proven), through the solver's ``finish(status, alpha, message, lower)``."""
+    details["proven"] = False
+    details["sides"] = np.asarray(sides).tolist()
+    return finish(
+        SolverStatus.INFEASIBLE,
+        None,
+        "no restriction answer meets the steering-rate limit (linearised in a trust region, "
+        "checked exactly; not a proof)",
+        lower,
+    )
+
+
+def close_restriction(
+    finish: Any,
+    details: dict[str, Any],
+    *,
+    sides: FloatArray,
+    label: str,
+    alpha: Any,
+    objective: float,
+    lower: float | None,
+    relaxation_status: str,
+) -> Any:
+    """The answer of a restriction ``alpha`` with objective ``objective``: ``OPTIMAL`` when
+    its gap to the relaxation's ``lower`` bound is below ``GAP_RTOL`` (relative), else
+    ``FEASIBLE`` (also without a lower bound); gap and label go into ``details``."""
+    details["sides"] = np.asarray(sides).tolist()
+    details["restriction"] = label
+    if lower is None:
+        return finish(
+            SolverStatus.FEASIBLE,
+            alpha,
+            f"restriction ({label}); no proven lower bound (relaxation: {relaxation_status})",
+        )
+    gap = objective - lower
+    details["gap"] = gap
+    details["relative_gap"] = gap / max(1.0, abs(objective))
+    closed = gap <= GAP_RTOL * max(1.0, abs(objective))
+    return finish(
+        SolverStatus.OPTIMAL if closed else SolverStatus.FEASIBLE,
+        alpha,
+        f"restriction ({label}); gap {gap:.3g}",
+        lower,
+    )
 
 
 def normalise(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -96,10 +96,11 @@ from coverage_opt.trajectory.solvers.base import (
 from coverage_opt.trajectory.solvers.rate_scp import sequential_rate
 from coverage_opt.trajectory.solvers.socp_common import (
     CCP_STEPS,
-    GAP_RTOL,
     STATUS_MAP,
     clarabel_solve,
+    close_restriction,
     normalise,
+    rate_not_met,
 )
 from coverage_opt.trajectory.solvers.socp_multi import MultiCompiled, _VectorQP, solve_multi
 from coverage_opt.types import FloatArray
@@ -107,7 +108,6 @@ from coverage_opt.types import FloatArray
 __all__ = ["SocpSolver"]
 
 _STATUS_MAP = STATUS_MAP
-_GAP_RTOL = GAP_RTOL
 _CCP_STEPS = CCP_STEPS
 _normalise = normalise
 
@@ -587,34 +587,18 @@ class SocpSolver:
             details["rate_trials"] = trials
             iterations += sum(t.get("iterations", 0) for t in trials)
             if found is None:
-                details["proven"] = False
-                details["sides"] = sd.tolist()
-                return finish(
-                    SolverStatus.INFEASIBLE,
-                    None,
-                    "no restriction answer meets the steering-rate limit (linearised in a "
-                    "trust region, checked exactly; not a proof)",
-                    lower,
-                )
+                return rate_not_met(finish, details, sd, lower)
             best_alpha, obj = found, problem.objective(found)
             label += " + steering rate (trust region)"
-        details["sides"] = sd.tolist()
-        details["restriction"] = label
-        if lower is None:
-            return finish(
-                SolverStatus.FEASIBLE,
-                best_alpha,
-                f"restriction ({label}); no proven lower bound (relaxation: {r_native})",
-            )
-        gap = obj - lower
-        details["gap"] = gap
-        details["relative_gap"] = gap / max(1.0, abs(obj))
-        closed = gap <= _GAP_RTOL * max(1.0, abs(obj))
-        return finish(
-            SolverStatus.OPTIMAL if closed else SolverStatus.FEASIBLE,
-            best_alpha,
-            f"restriction ({label}); gap {gap:.3g}",
-            lower,
+        return close_restriction(
+            finish,
+            details,
+            sides=sd,
+            label=label,
+            alpha=best_alpha,
+            objective=obj,
+            lower=lower,
+            relaxation_status=r_native,
         )
 
     def _rate_qp(self, n_rows: int) -> _LinearQP:
