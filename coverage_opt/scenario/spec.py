@@ -333,6 +333,7 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
     "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
     "fallback": String("tree", choices=("tree", "primitives")),
+    "turn_margin": Number(0.0, ge=0.0, unit="[m]"),
 }
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 

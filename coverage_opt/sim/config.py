@@ -64,6 +64,12 @@ class SimulationOptions:
         The re-planning loop's fallback without a verified plan: ``"tree"`` (the safe fallback,
         :mod:`coverage_opt.trajectory.fallback`) or ``"primitives"`` (the escape library before
         issue 14), see :data:`coverage_opt.trajectory.replan.FALLBACKS`.
+    turn_margin : float
+        Added to every sensed obstacle's radius before the planner and the fallbacks see it
+        [m] (default 0): a guard against a mover that changes velocity between two re-plans.
+        An obstacle whose speed is at most ``v_max`` deviates from its constant-velocity
+        prediction by at most ``2 v_max Ts`` before the next re-plan, so ``turn_margin =
+        2 v_max Ts`` keeps every verified plan step clear of it whatever it does in between.
     """
 
     dt: float = 0.05
@@ -77,6 +83,7 @@ class SimulationOptions:
     position_noise: float = 0.0
     velocity_noise: float = 0.0
     fallback: str = "tree"
+    turn_margin: float = 0.0
 
     def __post_init__(self) -> None:
         if self.fallback not in ("tree", "primitives"):
@@ -87,6 +94,10 @@ class SimulationOptions:
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
+        if not (math.isfinite(float(self.turn_margin)) and float(self.turn_margin) >= 0.0):
+            raise InvalidParameterError(
+                f"simulation.turn_margin must be finite and >= 0 [m], got {self.turn_margin!r}"
+            )
         for name in ("max_start_offset", "max_goal_offset"):
             v = float(getattr(self, name))
             if not (0.0 < v < 0.5 * math.pi):

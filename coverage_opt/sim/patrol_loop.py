@@ -29,7 +29,7 @@ import math
 import time
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -169,8 +169,13 @@ def run_patrol(
     if (options.position_noise or options.velocity_noise) and rng is None:
         raise InvalidParameterError("measurement noise needs a numpy.random.Generator")
 
+    grow = float(options.turn_margin)
+
     def sense(t: float, state: FloatArray) -> list[Measurement]:
-        return noisy_sensor.measure(t, (float(state[0]), float(state[1])), obstacles, rng)
+        seen = noisy_sensor.measure(t, (float(state[0]), float(state[1])), obstacles, rng)
+        if grow > 0.0:  # the turn guard: every sensed obstacle planned as larger
+            seen = [replace(m, radius=m.radius + grow) for m in seen]
+        return seen
 
     ts: list[FloatArray] = []
     qs: list[FloatArray] = []

@@ -19,6 +19,7 @@ from scipy.interpolate import CubicSpline
 
 from coverage_opt.cli import main
 from coverage_opt.cover.region import Region
+from coverage_opt.errors import InvalidParameterError
 from coverage_opt.jsonable import to_jsonable
 from coverage_opt.motion.vehicle import Vehicle, kinematics
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
@@ -345,3 +346,30 @@ def test_collisions_are_classified_in_metrics_and_document():
         if ev["witness"] is not None:
             assert ev["witness"]["t_start"] >= ev["threat_t"] - 1e-9
             assert ev["witness"]["min_clearance"] >= 0.0
+
+
+def test_turn_margin_inflates_what_the_planner_senses_not_the_world():
+    """``[simulation] turn_margin``: every sensed obstacle reaches the leg executor with its
+    radius grown by the margin; the true obstacles (metrics, clearance) keep their radius."""
+    seen: list[tuple[float, int]] = []
+    inner = free_space_executor(VEH, 0.5, 0.01, "curvature")
+
+    def recording(req):
+        for m in req.sense(req.t_start, np.asarray(req.state, dtype=float)):
+            seen.append((m.radius, m.index))
+        return inner(req)
+
+    obstacle = Obstacle((7.0, 4.5), 0.4, (0.0, 0.0))  # static, always within sensing range
+    with pytest.raises(InvalidParameterError, match="turn_margin"):
+        SimulationOptions(turn_margin=-0.1)
+    for margin in (0.0, 0.35):
+        seen.clear()
+        cfg = small_config(
+            obstacles=(obstacle,),
+            random_obstacles=None,
+            options=SimulationOptions(dt=0.01, max_time=200.0, turn_margin=margin),
+        )
+        run = simulate(cfg, executor=recording)
+        assert seen, "the obstacle was never sensed"
+        assert all(r == pytest.approx(0.4 + margin, abs=1e-12) for r, _ in seen)
+        assert run.obstacles[0].radius == 0.4  # the world is unchanged
