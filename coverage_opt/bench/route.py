@@ -31,9 +31,6 @@ REPEATS: dict[str, int] = {"quick": 3, "full": 5}
 _FIELD = ((0.0, 0.0), (29.0, 0.0), (32.0, 13.0), (19.0, 21.0), (0.0, 19.0))
 """The built-in small field's polygon [m]; scaled to reach the waypoint count."""
 
-_FIELD_WAYPOINTS = 68
-"""Waypoints of the complete patrol of the unscaled field at ``R_c = 2 m`` (measured)."""
-
 
 def measure_route(waypoints: int, repeats: int) -> dict[str, Any]:
     """Time ``route_states`` (smooth and paper) on a patrol of about ``waypoints`` waypoints.
@@ -41,7 +38,8 @@ def measure_route(waypoints: int, repeats: int) -> dict[str, Any]:
     Parameters
     ----------
     waypoints : int
-        Target number of waypoints (the field is scaled by ``sqrt(waypoints / 68)``).
+        Target number of waypoints (the field is scaled by ``sqrt(waypoints / n0)``, ``n0`` the
+        disks of the unscaled field's cover, counted first with the same radius and inset).
     repeats : int
         Timed repeats of each mode.
 
@@ -63,10 +61,12 @@ def measure_route(waypoints: int, repeats: int) -> dict[str, Any]:
     from coverage_opt.patrol import plan_patrol
     from coverage_opt.sim.config import default_inset
 
-    scale = math.sqrt(waypoints / _FIELD_WAYPOINTS)
-    region = Region(shapely.Polygon([(scale * x, scale * y) for x, y in _FIELD]))
     vehicle = Vehicle(wheelbase=0.6, max_steer=0.7, max_steer_rate=1.5)
-    cover = cover_region(region, 2.0, "certified", inset=default_inset(vehicle, 2.0))
+    inset = default_inset(vehicle, 2.0)
+    n0 = len(cover_region(Region(shapely.Polygon(_FIELD)), 2.0, "certified", inset=inset).centers)
+    scale = math.sqrt(waypoints / n0)
+    region = Region(shapely.Polygon([(scale * x, scale * y) for x, y in _FIELD]))
+    cover = cover_region(region, 2.0, "certified", inset=inset)
     patrol = plan_patrol(cover, None, "complete", False, wheelbase=vehicle.wheelbase)
     poses = np.asarray(patrol.poses, dtype=float)
     gears = np.asarray(patrol.gears)
