@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal
@@ -134,6 +135,19 @@ def _exact_moments_p(m: int, p: int, n: int) -> tuple[FloatArray, FloatArray]:
     return e, w
 
 
+def _checked_p(p: object) -> int:
+    """``free_coefficients`` as an int in 1 .. :data:`MAX_FREE_COEFFICIENTS` (else an error)."""
+    if (
+        isinstance(p, bool)
+        or not isinstance(p, int | np.integer)
+        or not 1 <= int(p) <= MAX_FREE_COEFFICIENTS
+    ):
+        raise InvalidParameterError(
+            f"free_coefficients must be an integer in 1..{MAX_FREE_COEFFICIENTS}, got {p!r}"
+        )
+    return int(p)
+
+
 def _hilbert(n: int) -> FloatArray:
     if n <= 7:
         return _HILBERT[:n, :n]
@@ -211,29 +225,38 @@ class PolynomialFamily:
     xf: float
     base: FloatArray
     free_coefficients: int = 1
-    # s-derivatives of ``base`` (orders 0..6), cached because evaluation sits in ODE loops.
-    _base_derivs: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
+    # s-derivatives of ``base`` (orders 0..6), each computed on first use and kept, because
+    # evaluation sits in ODE loops (and a re-plan's problem builder needs only one of them).
+    _base_derivs: list[FloatArray | None] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         base = np.array(self.base, dtype=float)  # a copy: equality and hash rely on it
         base.flags.writeable = False
         object.__setattr__(self, "base", base)
-        p = self.free_coefficients
-        if (
-            isinstance(p, bool)
-            or not isinstance(p, int | np.integer)
-            or not 1 <= int(p) <= MAX_FREE_COEFFICIENTS
-        ):
-            raise InvalidParameterError(
-                f"free_coefficients must be an integer in 1..{MAX_FREE_COEFFICIENTS}, got {p!r}"
-            )
-        object.__setattr__(self, "free_coefficients", int(p))
-        # same values as P.polyder(base, k), without its per-call overhead (re-plans build
-        # families at every step)
-        derivs = tuple(base[k:] * _FALLING[k] for k in range(7))
-        for c in derivs:
+        object.__setattr__(self, "free_coefficients", _checked_p(self.free_coefficients))
+        object.__setattr__(self, "_base_derivs", [None] * 7)
+
+    @classmethod
+    def _made(cls, x0: float, xf: float, base: FloatArray, p: int) -> PolynomialFamily:
+        """A family from values this module computed and checked itself (``base`` a fresh
+        read-only float array of shape (7,), ``p`` an int in range): no copy, no re-check."""
+        fam = object.__new__(cls)
+        object.__setattr__(fam, "x0", x0)
+        object.__setattr__(fam, "xf", xf)
+        object.__setattr__(fam, "base", base)
+        object.__setattr__(fam, "free_coefficients", p)
+        object.__setattr__(fam, "_base_derivs", [None] * 7)
+        return fam
+
+    def _base_deriv(self, k: int) -> FloatArray:
+        """``k``-th s-derivative of ``base`` (read-only; computed once)."""
+        c = self._base_derivs[k]
+        if c is None:
+            # same values as P.polyder(base, k), without its per-call overhead
+            c = self.base[k:] * _FALLING[k]
             c.flags.writeable = False
-        object.__setattr__(self, "_base_derivs", derivs)
+            self._base_derivs[k] = c
+        return c
 
     def __eq__(self, other: object) -> bool:
         """Exact value equality of ``x0``, ``xf``, the ``base`` coefficients and ``p``.
@@ -289,9 +312,25 @@ class PolynomialFamily:
             raise InvalidParameterError(
                 f"chained states must have shape (4,), got {za.shape} and {zb.shape}"
             )
-        if not (np.all(np.isfinite(za)) and np.all(np.isfinite(zb))):
+        if not (np.isfinite(za).all() and np.isfinite(zb).all()):
             raise InvalidParameterError(f"chained states must be finite, got {za} and {zb}")
-        x0, xf = float(za[0]), float(zb[0])
+        return cls._from_states(za.tolist(), zb.tolist(), free_coefficients)
+
+    @classmethod
+    def _from_states(
+        cls, za: Sequence[float], zb: Sequence[float], free_coefficients: int
+    ) -> PolynomialFamily:
+        """:meth:`from_boundary` for states already checked (4 finite Python floats each): the
+        same checks after those and the same coefficients, without array conversions (the
+        problem builder calls it once per re-plan).
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``z1`` is equal at both ends, or ``free_coefficients`` is out of range.
+        """
+        x0, c0, t0, y0 = za
+        xf, cf, tf, yf = zb
         d = xf - x0
         scale = max(1.0, abs(x0), abs(xf))
         if abs(d) <= 1e-12 * scale:
@@ -299,15 +338,14 @@ class PolynomialFamily:
                 f"z1 must differ between start and goal (paper: z1^0 != z1^f), got "
                 f"z1 = {x0!r} at both ends"
             )
-        y0, t0, c0 = float(za[3]), float(za[2]), float(za[1])
-        yf, tf, cf = float(zb[3]), float(zb[2]), float(zb[1])
         d0, e0, d1, e1, delta = d * t0, d * d * c0, d * tf, d * d * cf, yf - y0
         b3 = 10.0 * delta - 6.0 * d0 - 4.0 * d1 - 1.5 * e0 + 0.5 * e1
         b4 = -15.0 * delta + 8.0 * d0 + 7.0 * d1 + 1.5 * e0 - e1
         b5 = 6.0 * delta - 3.0 * d0 - 3.0 * d1 - 0.5 * e0 + 0.5 * e1
+        p = _checked_p(free_coefficients)
         base = np.array([y0, d0, 0.5 * e0, b3, b4, b5, 0.0])
         base.flags.writeable = False
-        return cls(x0=x0, xf=xf, base=base, free_coefficients=free_coefficients)
+        return cls._made(x0, xf, base, p)
 
     # ------------------------------------------------------------------ parametrisation
     @property
@@ -417,7 +455,7 @@ class PolynomialFamily:
             raise InvalidParameterError(f"derivative must be 0..6, got {derivative!r}")
         s = self.s_of(z1)
         scale = self.length ** (-derivative)
-        b = P.polyval(s, self._base_derivs[derivative]) * scale
+        b = P.polyval(s, self._base_deriv(derivative)) * scale
         h = P.polyval(s, _DIRECTION_DERIVS[derivative]) * scale
         return np.asarray(b, dtype=float), np.asarray(h, dtype=float)
 
@@ -437,7 +475,7 @@ class PolynomialFamily:
             raise InvalidParameterError(f"derivative must be 0..6, got {derivative!r}")
         s = self.s_of(z1)
         scale = self.length ** (-derivative)
-        b = np.asarray(P.polyval(s, self._base_derivs[derivative]) * scale, dtype=float)
+        b = np.asarray(P.polyval(s, self._base_deriv(derivative)) * scale, dtype=float)
         dd = _directions(self.free_coefficients)[1][derivative]
         # polyval with a 2-D coefficient array evaluates every column at every point
         h = np.moveaxis(np.asarray(P.polyval(s, dd.T), dtype=float), 0, -1) * scale
@@ -486,7 +524,7 @@ class PolynomialFamily:
             )
         m = INDEX_ORDER[index]
         scale = abs(self.length) ** (1 - 2 * m)
-        db = self._base_derivs[m]
+        db = self._base_deriv(m)
         energy, weights = _MOMENTS[m]
         n = db.size
         q2 = scale * energy

@@ -89,49 +89,55 @@ def _numba_available() -> bool:
 
 def _rows_compiled(
     family: PolynomialFamily,
-    za: tuple[float, float, float, float],
+    z1_now: float,
+    z4_now: float,
     v1: float,
-    n: int,
+    horizon: float,
+    vehicle: Vehicle,
+    obs: Sequence[Any],
     m: int,
-    frac: FloatArray,
-    lo: FloatArray,
-    hi: FloatArray,
-    rho: FloatArray,
-    offset: FloatArray,
-    rel: FloatArray,
-    angular: np.ndarray,
-    window_active: np.ndarray,
-    all_active: bool,
-    centers: FloatArray,
-    vels: FloatArray,
-    full_margin: FloatArray,
-    window: FloatArray,
-    psi_lo: FloatArray,
-    psi_hi: FloatArray,
+    max_inherited_deficit: float,
 ) -> dict[str, Any]:
-    """:func:`clearance_rows`' sample rows by :mod:`~coverage_opt.trajectory.clearance_jit`:
-    numpy computes the cosines of the chord-angle samples, the loop everything else."""
+    """:func:`clearance_rows` by :mod:`~coverage_opt.trajectory.clearance_jit`: numpy computes
+    the current distances, the chord angles of the window ends and the cosines of the
+    chord-angle samples, two compiled loops everything else (the numpy path's bits)."""
     from coverage_opt.trajectory import clearance_jit  # numba: only when installed
 
+    n = len(obs)
+    centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
+    vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
+    radii = np.array([o.radius for o in obs], dtype=float)
+    offset = z1_now - centers[:, 0]  # Dx at tau = 0
+    now = np.hypot(offset, z4_now - centers[:, 1])
+    per, window, flags = clearance_jit.windows_jit(
+        centers, vels, radii, offset, now, vehicle.radius + 0.5 * vehicle.wheelbase,
+        float(max_inherited_deficit), float(v1), float(horizon), ANGULAR_MIN_SWEEP,
+    )
+    window_active, angular = flags
+    psi = np.arccos(per[6:8])  # (2, n): chord angles of the window ends
+    frac = _unit_grid(m)
     any_angular = bool(angular.any())
-    if any_angular:
-        cosang = np.cos(psi_lo[:, None] + (psi_hi - psi_lo)[:, None] * frac)
+    if any_angular:  # the samples' chord angles (psi of the other rows: nan), their cosines
+        cosang = clearance_jit.angles_jit(psi, angular, frac)
+        np.cos(cosang, out=cosang)
     else:
+        psi[...] = np.nan
         cosang = np.empty((n, m))
     base = family.base
     ncoef = base.size - 1 if base.size > 1 and base[-1] == 0.0 else base.size  # as _horner
-    tau, dy0, d, w, g2, g1, g0 = clearance_jit.sample_rows_jit(
-        cosang, frac, lo, hi, rho, offset, rel, angular, window_active, any_angular,
-        centers, vels, base, ncoef, float(family.x0), float(family.length), float(za[0]),
-        float(v1), GRAZE_TOL,
+    block, active = clearance_jit.sample_rows_jit(
+        cosang, frac, per[4], per[5], per[1], offset, per[3], angular, window_active,
+        any_angular, centers, vels, base, ncoef, float(family.x0), float(family.length),
+        float(z1_now), float(v1), GRAZE_TOL,
     )
-    take: slice | np.ndarray = slice(None) if all_active else np.flatnonzero(window_active)
-    active = np.empty((n, m), dtype=bool)
-    active[...] = window_active[:, None]
+    # read-only blocks: the views taken from them below are read-only too
+    for arr in (block, per, flags, centers, vels, window, active):
+        arr.flags.writeable = False
+    tau, dy0, d, w, g2, g1, g0 = block
     return dict(
-        centers=centers, vels=vels, rho=rho, full_margin=full_margin, window=window,
-        window_active=window_active, psi_lo=psi_lo, psi_hi=psi_hi, tau=tau, active=active,
-        dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0, take=take, tau_active=tau[take],
+        centers=centers, vels=vels, rho=per[1], margin_deficit=per[2], window=window,
+        window_active=flags[0], angle_window=_frozen(psi.T), tau=tau, active=active,
+        dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0,
     )
 
 
@@ -155,11 +161,16 @@ def clearance_rows(
     :mod:`coverage_opt.trajectory.problem`), as the arrays the problem stores.
 
     ``obs`` are the measured obstacles (``center``, ``velocity``, ``radius``; leg frame).
-    Returns ``centers, vels, rho, full_margin, window, window_active, psi_lo, psi_hi, tau,
-    active, dy0, d, w, g2, g1, g0`` (``d`` the first direction, shape (n, m)) and
-    ``take``/``tau_active`` (the rows with a window and their sample times), from which
-    the directions of further coefficients are computed.
+    Returns the read-only arrays ``centers, vels, rho, margin_deficit, window, window_active,
+    angle_window, tau, active, dy0, d, w, g2, g1, g0`` (``d`` the first direction, shape
+    (n, m)). With numba installed the windows and
+    the sample rows are compiled loops (:mod:`~coverage_opt.trajectory.clearance_jit`, the
+    same bits).
     """
+    if _numba_available():  # the windows and sample rows as compiled loops (same bits)
+        return _rows_compiled(
+            family, z1_now, z4_now, v1, horizon, vehicle, obs, n_samples, max_inherited_deficit
+        )
     za = (z1_now, 0.0, 0.0, z4_now)
     # Written as few whole-array numpy operations as possible (numpy's per-call overhead, not
     # the arithmetic, dominates at these sizes); the values are those of the straightforward
@@ -218,11 +229,6 @@ def clearance_rows(
         if not angular.all():
             psi_lo[~angular] = np.nan
             psi_hi[~angular] = np.nan
-        if _numba_available():  # the sample rows as one compiled loop (same bits)
-            return _rows_compiled(
-                family, za, v1, n, m, frac, lo, hi, rho, offset, rel, angular, window_active,
-                all_active, centers, vels, full_margin, window, psi_lo, psi_hi,
-            )
         # Only rows with a window are computed (about half of them in the benchmarks); the
         # others are the constant inactive rows, filled in afterwards.
         take: slice | np.ndarray
@@ -285,8 +291,11 @@ def clearance_rows(
                 full[take] = part
         active = np.empty((n, m), dtype=bool)
         active[...] = window_active[:, None]
-    return dict(
-        centers=centers, vels=vels, rho=rho, full_margin=full_margin, window=window,
-        window_active=window_active, psi_lo=psi_lo, psi_hi=psi_hi, tau=tau, active=active,
-        dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0, take=take, tau_active=tau_a,
+    out = dict(
+        centers=centers, vels=vels, rho=rho, margin_deficit=full_margin - rho, window=window,
+        window_active=window_active, angle_window=np.array((psi_lo, psi_hi)).T.copy(), tau=tau,
+        active=active, dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0,
     )
+    for arr in out.values():
+        arr.flags.writeable = False
+    return out

@@ -1,13 +1,17 @@
-"""Compiled sample rows of :func:`coverage_opt.trajectory.clearance.clearance_rows` (numba,
-extra ``fast``).
+"""Compiled windows and sample rows of :func:`coverage_opt.trajectory.clearance.clearance_rows`
+(numba, extra ``fast``).
 
-From the windows and the cosines of the chord-angle samples (computed by numpy, so that the
-transcendental function is numpy's on every machine) it computes, per sample, the time ``tau``,
+:func:`windows_jit` computes the per-obstacle pieces (margin with the inherited deficit, time
+window, chord-cosines of its ends, whether it is sampled in the chord angle) from the current
+distances (``numpy.hypot``); :func:`sample_rows_jit`, from the windows and the cosines of the
+chord-angle samples (``numpy.arccos`` and ``numpy.cos`` in between, so that every
+transcendental function is numpy's on every machine), computes, per sample, the time ``tau``,
 the lateral pieces ``(Dy0, d, w)``, the clearance quadratic ``(g2, g1, g0)`` with the graze rule
 at the leg ends, and the constant inactive rows, in one loop: the same arithmetic in the same
 order as the numpy code (``+``, ``*``, ``/`` and ``sqrt`` are correctly rounded, and numba does
-not contract them into fused multiply-adds without ``fastmath``), so the arrays are bit-for-bit
-those of the numpy path (``tests/trajectory/test_interval_kernel.py`` checks the builder against
+not contract them into fused multiply-adds without ``fastmath``; ``numpy.maximum``/``minimum``
+are mirrored with their nan propagation and their choice between equal operands, which decides
+the sign of a zero), so the arrays are bit-for-bit those of the numpy path (``tests/trajectory/test_interval_kernel.py`` checks the builder against
 ``tests/problem_reference.py`` bit for bit). This module imports numba: import it only when
 numba is installed.
 """
@@ -19,7 +23,100 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["sample_rows_jit"]
+__all__ = ["windows_jit", "angles_jit", "sample_rows_jit"]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _np_maximum(a, b):
+    """``numpy.maximum`` of two floats: a nan operand wins, equal operands give ``b``."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a > b else b
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _np_minimum(a, b):
+    """``numpy.minimum`` of two floats: a nan operand wins, equal operands give ``b``."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def windows_jit(centers, vels, radii, offset, now, pad, max_deficit, v1, horizon, min_sweep):
+    """Per obstacle, as the numpy path of ``clearance_rows``.
+
+    Returns ``(per, window, flags)``: ``per`` (8, n) holds the rows ``full_margin, rho,
+    full_margin - rho, rel, lo, hi`` and the clipped chord cosines of the window ends (rows
+    6, 7); ``window`` (n, 2) the window (nan rows when empty); ``flags`` (2, n) bool the rows
+    ``window_active, angular``. (Few arrays: numba boxes each returned array at a cost.)
+    """
+    n = radii.size
+    per = np.empty((8, n))
+    window = np.empty((n, 2))
+    flags = np.empty((2, n), dtype=np.bool_)
+    for i in range(n):
+        f = radii[i] + pad
+        off = offset[i]
+        dist = now[i]
+        # inherited deficit: the margin is lowered to the current distance
+        r = dist if (dist < f and f - dist <= max_deficit) else f
+        rl = v1 - vels[i, 0]
+        t0 = (-r - off) / rl
+        t1 = (r - off) / rl
+        a = _np_minimum(t0, t1)
+        b = _np_maximum(t0, t1)
+        if rl == 0.0:  # no relative x motion: whole horizon or never
+            if abs(off) <= r:
+                a, b = 0.0, horizon
+            else:
+                a, b = np.inf, -np.inf
+        a = _np_maximum(a, 0.0)
+        b = _np_minimum(b, horizon)
+        act = a <= b
+        if act:
+            window[i, 0] = a
+            window[i, 1] = b
+        else:
+            a, b = 0.0, 0.0
+            window[i, 0] = np.nan
+            window[i, 1] = np.nan
+        c0 = (off + rl * a) / r
+        c1 = (off + rl * b) / r
+        per[0, i] = f
+        per[1, i] = r
+        per[2, i] = f - r
+        per[3, i] = rl
+        per[4, i] = a
+        per[5, i] = b
+        per[6, i] = _np_minimum(_np_maximum(c0, -1.0), 1.0)
+        per[7, i] = _np_minimum(_np_maximum(c1, -1.0), 1.0)
+        flags[0, i] = act
+        flags[1, i] = act and (abs(rl) * (b - a) > min_sweep * r) and not rl == 0.0
+    return per, window, flags
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def angles_jit(psi, angular, frac):
+    """Chord angles of the samples, ``psi_lo + (psi_hi - psi_lo) * frac`` per angular row
+    (numpy's operation order), shape (n, m); 0 in the other rows, whose ``psi`` (2, n) is set
+    to nan in place."""
+    n, m = angular.size, frac.size
+    angle = np.zeros((n, m))
+    for i in range(n):
+        if not angular[i]:
+            psi[0, i] = np.nan
+            psi[1, i] = np.nan
+            continue
+        lo = psi[0, i]
+        span = psi[1, i] - lo
+        for j in range(m):
+            angle[i, j] = lo + span * frac[j]
+    return angle
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -27,16 +124,15 @@ def sample_rows_jit(
     cosang, frac, lo, hi, rho, offset, rel, angular, window_active, any_angular,
     centers, vels, base, ncoef, x0, length, z0, v1, graze,
 ):
-    """``tau, dy0, d, w, g2, g1, g0``, each (n, m), as the numpy path of ``clearance_rows``."""
+    """``tau, dy0, d, w, g2, g1, g0`` stacked, shape (7, n, m), and ``active`` (n, m) bool, as
+    the numpy path of ``clearance_rows``."""
     n, m = lo.size, frac.size
-    tau = np.zeros((n, m))
-    dy0 = np.zeros((n, m))
-    d = np.zeros((n, m))
-    w = np.zeros((n, m))
-    g2 = np.zeros((n, m))
-    g1 = np.zeros((n, m))
-    g0 = np.ones((n, m))
+    rows = np.zeros((7, n, m))
+    tau, dy0, d, w, g2, g1, g0 = rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6]
+    g0[:] = 1.0
+    active = np.empty((n, m), dtype=np.bool_)
     for i in range(n):
+        active[i, :] = window_active[i]
         if not window_active[i]:
             continue
         lo_i, hi_i, rho_i = lo[i], hi[i], rho[i]
@@ -85,4 +181,4 @@ def sample_rows_jit(
             if dd == 0.0 and gg < 0.0 and abs(dy) >= ww - graze:
                 gg = 0.0
             g0[i, j] = gg
-    return tau, dy0, d, w, g2, g1, g0
+    return rows, active

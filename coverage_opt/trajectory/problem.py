@@ -546,8 +546,9 @@ class TrajectoryProblem:
 
 
 def _check_state(name: str, z: ArrayLike) -> FloatArray:
-    arr = np.asarray(z, dtype=float)
-    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+    """``z`` as a new float array of shape (4,) (a copy: the problem freezes its own)."""
+    arr = np.array(z, dtype=float)
+    if arr.shape != (4,) or not np.isfinite(arr).all():
         raise InvalidParameterError(
             f"{name} must be a finite chained state (z1, z2, z3, z4), got {z!r}"
         )
@@ -684,7 +685,8 @@ def build_problem(
     if not (math.isfinite(rate_margin) and 0.0 <= rate_margin < 0.5):
         raise InvalidParameterError(f"rate_margin must lie in [0, 0.5), got {rate_margin!r}")
 
-    family = PolynomialFamily.from_boundary(za, zb, p)
+    # the states and p are checked above: the family from their values, without a re-check
+    family = PolynomialFamily._from_states(za.tolist(), zb.tolist(), p)
     horizon = t_arrival - t_now
     length = family.length
     v1 = length / horizon
@@ -707,18 +709,16 @@ def build_problem(
     rows = clearance_rows(
         family, float(za[0]), float(za[3]), v1, horizon, vehicle, obs, m, max_inherited_deficit
     )
-    centers, vels, rho = rows["centers"], rows["vels"], rows["rho"]
-    full_margin = rows["full_margin"]
-    window, window_active = rows["window"], rows["window_active"]
-    psi_lo, psi_hi, tau, active = rows["psi_lo"], rows["psi_hi"], rows["tau"], rows["active"]
-    dy0, d, w, g2, g1, g0 = (rows[k] for k in ("dy0", "d", "w", "g2", "g1", "g0"))
+    d = rows["d"]
     if p > 1:  # directions s^k d of the p coefficients at the samples: (n, m, p)
-        take, tau_a = rows["take"], rows["tau_active"]
+        window_active = rows["window_active"]
+        take = slice(None) if window_active.all() else np.flatnonzero(window_active)
         d_a = d[take]
-        s_a = np.clip((float(za[0]) + v1 * tau_a - family.x0) / length, 0.0, 1.0)
+        s_a = np.clip((float(za[0]) + v1 * rows["tau"][take] - family.x0) / length, 0.0, 1.0)
         lat_a = d_a[..., None] * s_a[..., None] ** np.arange(p)
         d = np.zeros((n, m, p))
         d[take] = lat_a
+        d.flags.writeable = False
 
     # ---------------------------------------------------------------- steering (method notes §4)
     s, m1, m2, dir1, dir2, taper = steer_grid(n_steer)
@@ -756,8 +756,8 @@ def build_problem(
 
     return TrajectoryProblem(
         family=family,
-        z_now=_frozen(za),
-        z_goal=_frozen(zb),
+        z_now=_ro(za),
+        z_goal=_ro(zb),
         t_now=t_now,
         t_arrival=t_arrival,
         v1=v1,
@@ -768,21 +768,22 @@ def build_problem(
         q1=q1,
         q0=q0,
         alpha_star=alpha_star,
-        obstacle_center=_ro(centers),
-        obstacle_velocity=_ro(vels),
-        margin=_ro(rho),
-        margin_deficit=_ro(full_margin - rho),
-        window=_ro(window),
-        window_active=_ro(window_active),
-        angle_window=_ro(np.array((psi_lo, psi_hi)).T.copy()),
-        tau=_ro(tau),
-        active=_ro(active),
-        lateral0=_ro(dy0),
-        lateral1=_ro(d),
-        half_width=_ro(w),
-        g2=_ro(g2),
-        g1=_ro(g1),
-        g0=_ro(g0),
+        # the clearance arrays are read-only as clearance_rows returns them
+        obstacle_center=rows["centers"],
+        obstacle_velocity=rows["vels"],
+        margin=rows["rho"],
+        margin_deficit=rows["margin_deficit"],
+        window=rows["window"],
+        window_active=rows["window_active"],
+        angle_window=rows["angle_window"],
+        tau=rows["tau"],
+        active=rows["active"],
+        lateral0=rows["dy0"],
+        lateral1=d,
+        half_width=rows["w"],
+        g2=rows["g2"],
+        g1=rows["g1"],
+        g0=rows["g0"],
         steer_s=s,
         steer_z1=_ro(za[0] + length * s),
         slope_base=_ro(slope_base),
