@@ -2,17 +2,19 @@
 (numba, extra ``fast``).
 
 :func:`windows_jit` computes the per-obstacle pieces (margin with the inherited deficit, time
-window, chord-cosines of its ends, whether it is sampled in the chord angle) from the current
-distances (``numpy.hypot``); :func:`sample_rows_jit`, from the windows and the cosines of the
-chord-angle samples (``numpy.arccos`` and ``numpy.cos`` in between, so that every
-transcendental function is numpy's on every machine), computes, per sample, the time ``tau``,
-the lateral pieces ``(Dy0, d, w)``, the clearance quadratic ``(g2, g1, g0)`` with the graze rule
-at the leg ends, and the constant inactive rows, in one loop: the same arithmetic in the same
-order as the numpy code (``+``, ``*``, ``/`` and ``sqrt`` are correctly rounded, and numba does
-not contract them into fused multiply-adds without ``fastmath``; ``numpy.maximum``/``minimum``
-are mirrored with their nan propagation and their choice between equal operands, which decides
-the sign of a zero), so the arrays are bit-for-bit those of the numpy path (``tests/trajectory/test_interval_kernel.py`` checks the builder against
-``tests/problem_reference.py`` bit for bit). This module imports numba: import it only when
+window, chord cosines of its ends, whether it is sampled in the chord angle) from the current
+distances (``numpy.hypot``); :func:`angles_jit` the chord angles of the samples from those of
+the window ends (``numpy.arccos``); :func:`sample_rows_jit`, from the windows and the cosines of
+the chord-angle samples (``numpy.cos``: every transcendental function is numpy's, on every
+machine), computes, per sample, the time ``tau``, the lateral pieces ``(Dy0, d, w)``, the
+clearance quadratic ``(g2, g1, g0)`` with the graze rule at the leg ends, and the constant
+inactive rows, in one loop. Each is the same arithmetic in the same order as the numpy code
+(``+``, ``*``, ``/`` and ``sqrt`` are correctly rounded, and numba does not contract them into
+fused multiply-adds without ``fastmath``; ``numpy.maximum``/``minimum`` are mirrored with their
+nan propagation and their choice between equal operands, which decides the sign of a zero), so
+the arrays are bit-for-bit those of the numpy path (``tests/trajectory/test_interval_fused.py``
+compares the two paths, ``tests/trajectory/test_interval_kernel.py`` the builder with
+``tests/problem_reference.py``, bit for bit). This module imports numba: import it only when
 numba is installed.
 """
 
