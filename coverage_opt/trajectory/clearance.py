@@ -122,7 +122,7 @@ def _rows_compiled(
         np.cos(cosang, out=cosang)
     else:
         psi[...] = np.nan
-        cosang = np.empty((n, m))
+        cosang = np.empty((0, m))
     base = family.base
     ncoef = base.size - 1 if base.size > 1 and base[-1] == 0.0 else base.size  # as _horner
     block, active = clearance_jit.sample_rows_jit(

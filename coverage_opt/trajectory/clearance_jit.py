@@ -104,11 +104,17 @@ def windows_jit(centers, vels, radii, offset, now, pad, max_deficit, v1, horizon
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def angles_jit(psi, angular, frac):
-    """Chord angles of the samples, ``psi_lo + (psi_hi - psi_lo) * frac`` per angular row
-    (numpy's operation order), shape (n, m); 0 in the other rows, whose ``psi`` (2, n) is set
-    to nan in place."""
+    """Chord angles of the samples, ``psi_lo + (psi_hi - psi_lo) * frac`` (numpy's operation
+    order), of the angular rows only, in row order: shape (number of angular rows, m) (the
+    cosines are numpy's, of these rows only). ``psi`` (2, n) of the other rows is set to nan
+    in place."""
     n, m = angular.size, frac.size
-    angle = np.zeros((n, m))
+    k = 0
+    for i in range(n):
+        if angular[i]:
+            k += 1
+    angle = np.empty((k, m))
+    row = 0
     for i in range(n):
         if not angular[i]:
             psi[0, i] = np.nan
@@ -117,7 +123,8 @@ def angles_jit(psi, angular, frac):
         lo = psi[0, i]
         span = psi[1, i] - lo
         for j in range(m):
-            angle[i, j] = lo + span * frac[j]
+            angle[row, j] = lo + span * frac[j]
+        row += 1
     return angle
 
 
@@ -127,33 +134,34 @@ def sample_rows_jit(
     centers, vels, base, ncoef, x0, length, z0, v1, graze,
 ):
     """``tau, dy0, d, w, g2, g1, g0`` stacked, shape (7, n, m), and ``active`` (n, m) bool, as
-    the numpy path of ``clearance_rows``."""
+    the numpy path of ``clearance_rows``; ``cosang`` holds the sample cosines of the angular
+    rows only, in row order (:func:`angles_jit`)."""
     n, m = lo.size, frac.size
     rows = np.zeros((7, n, m))
     tau, dy0, d, w, g2, g1, g0 = rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6]
     g0[:] = 1.0
     active = np.empty((n, m), dtype=np.bool_)
+    slot = 0
     for i in range(n):
         active[i, :] = window_active[i]
         if not window_active[i]:
             continue
         lo_i, hi_i, rho_i = lo[i], hi[i], rho[i]
         cx, cy, vx, vy = centers[i, 0], centers[i, 1], vels[i, 0], vels[i, 1]
+        if angular[i]:  # this row's cosines are the next row of cosang
+            off_i, rel_i = offset[i], rel[i]
+            for j in range(m):
+                t = (rho_i * cosang[slot, j] - off_i) / rel_i
+                tau[i, j] = _np_minimum(_np_maximum(t, lo_i), hi_i)
+            slot += 1
+        else:
+            for j in range(m):
+                tau[i, j] = lo_i + (hi_i - lo_i) * frac[j]
+        if any_angular:  # exact window ends (the numpy path sets them when any row is angular)
+            tau[i, 0] = lo_i
+            tau[i, m - 1] = hi_i
         for j in range(m):
-            if angular[i]:
-                t = (rho_i * cosang[i, j] - offset[i]) / rel[i]
-                if not (t >= lo_i or t != t):  # np.maximum(t, lo)
-                    t = lo_i
-                if not (t <= hi_i or t != t):  # np.minimum(t, hi)
-                    t = hi_i
-            else:
-                t = lo_i + (hi_i - lo_i) * frac[j]
-            if any_angular:  # exact window ends (the numpy path sets them when any row is angular)
-                if j == 0:
-                    t = lo_i
-                elif j == m - 1:
-                    t = hi_i
-            tau[i, j] = t
+            t = tau[i, j]
             # _lateral
             z1 = z0 + v1 * t
             s = (z1 - x0) / length
