@@ -322,12 +322,16 @@ class TrajectoryProblem:
 
     def __post_init__(self) -> None:
         # problems built without the general-p fields (p = 1): fill them from the scalars
-        if self.q_matrix is None:
-            object.__setattr__(self, "q_matrix", _frozen([[self.q2]]))
-        if self.q_vector is None:
-            object.__setattr__(self, "q_vector", _frozen([self.q1]))
-        if self.coef_star is None:
-            object.__setattr__(self, "coef_star", _frozen([self.alpha_star]))
+        if self.q_matrix is None or self.q_vector is None or self.coef_star is None:
+            # one read-only block, three read-only views of it
+            block = np.array((self.q2, self.q1, self.alpha_star), dtype=float)
+            block.flags.writeable = False
+            if self.q_matrix is None:
+                object.__setattr__(self, "q_matrix", block[0:1].reshape(1, 1))
+            if self.q_vector is None:
+                object.__setattr__(self, "q_vector", block[1:2])
+            if self.coef_star is None:
+                object.__setattr__(self, "coef_star", block[2:3])
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -686,7 +690,8 @@ def build_problem(
         raise InvalidParameterError(f"rate_margin must lie in [0, 0.5), got {rate_margin!r}")
 
     # the states and p are checked above: the family from their values, without a re-check
-    family = PolynomialFamily._from_states(za.tolist(), zb.tolist(), p)
+    za_f, zb_f = za.tolist(), zb.tolist()  # the states as Python floats
+    family = PolynomialFamily._from_states(za_f, zb_f, p)
     horizon = t_arrival - t_now
     length = family.length
     v1 = length / horizon
@@ -707,14 +712,14 @@ def build_problem(
     n = len(obs)
     m = n_samples
     rows = clearance_rows(
-        family, float(za[0]), float(za[3]), v1, horizon, vehicle, obs, m, max_inherited_deficit
+        family, za_f[0], za_f[3], v1, horizon, vehicle, obs, m, max_inherited_deficit
     )
     d = rows["d"]
     if p > 1:  # directions s^k d of the p coefficients at the samples: (n, m, p)
         window_active = rows["window_active"]
         take = slice(None) if window_active.all() else np.flatnonzero(window_active)
         d_a = d[take]
-        s_a = np.clip((float(za[0]) + v1 * rows["tau"][take] - family.x0) / length, 0.0, 1.0)
+        s_a = np.clip((za_f[0] + v1 * rows["tau"][take] - family.x0) / length, 0.0, 1.0)
         lat_a = d_a[..., None] * s_a[..., None] ** np.arange(p)
         d = np.zeros((n, m, p))
         d[take] = lat_a
@@ -733,7 +738,7 @@ def build_problem(
         slope_dir = dirs1 / length
         curv_dir = dirs2 / (length * length)
     # the guard never excludes the boundary headings themselves
-    end_heading = max(abs(math.atan(za[2])), abs(math.atan(zb[2]))) + 0.05
+    end_heading = max(abs(math.atan(za_f[2])), abs(math.atan(zb_f[2]))) + 0.05
     head_limit = min(max(max_heading, end_heading), 0.5 * math.pi - 1e-3)
     phi_limit, steer_bound = steer_limits(
         n_steer, vehicle.max_steer, steer_margin, vehicle.wheelbase
@@ -785,7 +790,7 @@ def build_problem(
         g1=rows["g1"],
         g0=rows["g0"],
         steer_s=s,
-        steer_z1=_ro(za[0] + length * s),
+        steer_z1=_ro(za_f[0] + length * s),
         slope_base=_ro(slope_base),
         slope_dir=_ro(slope_dir),
         curv_base=_ro(curv_base),
