@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy.polynomial import polynomial as P
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.chained import PolynomialFamily
@@ -169,3 +170,89 @@ def test_small_inherited_deficit_lowers_the_margin_large_one_does_not() -> None:
     near = MeasuredObstacle((0.0, 0.5), (0.0, 0.0), 0.0)
     prob = build_problem(*STRAIGHT, 0.0, 10.0, UNIT, [near])
     assert prob.margin[0] == 1.0 and not IntervalSolver().solve(prob).ok
+
+
+# ---------------------------------------------------------------------- builder mechanics
+def test_build_problem_copies_its_states_and_leaves_the_inputs_writable() -> None:
+    za, zb = np.array([0.0, 0.01, 0.2, 0.0]), np.array([10.0, 0.0, 0.0, 0.5])
+    before = (za.copy(), zb.copy())
+    prob = build_problem(za, zb, 0.0, 10.0, UNIT, [MeasuredObstacle((5, 0), (0, 0), 0.0)])
+    assert za.flags.writeable and zb.flags.writeable  # the caller's arrays, untouched
+    np.testing.assert_array_equal(za, before[0])
+    np.testing.assert_array_equal(zb, before[1])
+    assert not np.shares_memory(prob.z_now, za) and not np.shares_memory(prob.z_goal, zb)
+    za[3] = 9.0  # the caller may reuse its buffer: the problem keeps its own state
+    assert prob.z_now[3] == 0.0
+    for name in ("z_now", "z_goal", "q_matrix", "q_vector", "coef_star", "margin", "window",
+                 "window_active", "tau", "active", "lateral0", "lateral1", "g0", "slope_dir"):
+        assert not getattr(prob, name).flags.writeable, name
+    assert prob.q_matrix.shape == (1, 1) and prob.q_vector.shape == prob.coef_star.shape == (1,)
+    assert (prob.q_matrix[0, 0], prob.q_vector[0], prob.coef_star[0]) == (
+        prob.q2, prob.q1, prob.alpha_star
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    z=st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
+    length=st.floats(0.5, 30.0),
+    p=st.integers(1, 3),
+)
+def test_builder_family_is_from_boundary_family(z, length, p) -> None:
+    """The builder makes its family from the checked states without re-checking them: the
+    same family (exact equality, hash, derivatives) as ``from_boundary``."""
+    za = [z[0], z[1] * 0.1, z[2], z[3]]
+    zb = [z[0] + length, z[4] * 0.1, z[5], 0.0]
+    prob = build_problem(za, zb, 0.0, 10.0, UNIT, free_coefficients=p)
+    fam = PolynomialFamily.from_boundary(za, zb, p)
+    assert prob.family == fam and hash(prob.family) == hash(fam)
+    plain = PolynomialFamily(x0=fam.x0, xf=fam.xf, base=fam.base, free_coefficients=p)
+    z1 = np.array([z[0], z[0] + 0.3 * length, z[0] + length])
+    for k in range(7):  # the base derivatives, computed on first use
+        b_new, h_new = prob.family.base_and_direction(z1, k)
+        b_old, h_old = plain.base_and_direction(z1, k)
+        np.testing.assert_array_equal(b_new, b_old)
+        np.testing.assert_array_equal(h_new, h_old)
+        oracle = P.polyval((z1 - fam.x0) / fam.length, P.polyder(fam.base, k)) / fam.length**k
+        np.testing.assert_allclose(b_new, oracle, rtol=1e-13, atol=1e-13 * np.abs(oracle).max())
+
+
+def test_builder_rejects_a_goal_not_distinct_from_the_start() -> None:
+    with pytest.raises(InvalidParameterError, match="z1 must differ"):
+        build_problem([1e3, 0, 0, 0], [1e3 + 1e-10, 0, 0, 0], 0.0, 1.0, UNIT)
+    with pytest.raises(InvalidParameterError, match="free_coefficients"):
+        build_problem(*STRAIGHT, 0.0, 10.0, UNIT, free_coefficients=7)
+
+
+def test_signed_zero_window_end_is_the_same_with_and_without_numba() -> None:
+    """A window that starts exactly now with the obstacle moving towards the robot ends at
+    ``tau = -0.0`` (``0 / rel`` with ``rel < 0``): the compiled windows give numpy's bits,
+    signs of zeros included; with a window sampled in time and others in the chord angle."""
+    from dataclasses import fields
+
+    pytest.importorskip("numba")
+    import unittest.mock as mock
+
+    from coverage_opt.trajectory import clearance
+
+    # rho = 1: an obstacle at x = z1_now + 1 moving at +3 m/s (rel = v1 - vx = -2 < 0)
+    obs = [MeasuredObstacle((1.0, 0.0), (3.0, 0.0), 0.0),
+           MeasuredObstacle((4.0, 2.0), (0.0, 0.0), 0.0),
+           MeasuredObstacle((-30.0, 0.0), (-1.0, 0.0), 0.0),
+           MeasuredObstacle((2.0, 1.5), (1.0, 0.0), 0.2)]
+    args = (*STRAIGHT, 0.0, 10.0, UNIT, obs)
+    compiled = build_problem(*args, n_samples=7)
+    assert math.copysign(1.0, compiled.window[0, 1]) == -1.0  # the case under test
+    clearance._numba_available.cache_clear()
+    try:
+        with mock.patch.object(clearance.importlib.util, "find_spec", return_value=None):
+            plain = build_problem(*args, n_samples=7)
+    finally:
+        clearance._numba_available.cache_clear()
+    assert clearance._numba_available()
+    for f in fields(compiled):
+        a, b = getattr(compiled, f.name), getattr(plain, f.name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+            if a.dtype.kind == "f":
+                assert np.array_equal(np.signbit(a), np.signbit(b)), f.name
