@@ -1,14 +1,20 @@
-"""Compiled sample rows of :func:`coverage_opt.trajectory.clearance.clearance_rows` (numba,
-extra ``fast``).
+"""Compiled windows and sample rows of :func:`coverage_opt.trajectory.clearance.clearance_rows`
+(numba, extra ``fast``).
 
-From the windows and the cosines of the chord-angle samples (computed by numpy, so that the
-transcendental function is numpy's on every machine) it computes, per sample, the time ``tau``,
-the lateral pieces ``(Dy0, d, w)``, the clearance quadratic ``(g2, g1, g0)`` with the graze rule
-at the leg ends, and the constant inactive rows, in one loop: the same arithmetic in the same
-order as the numpy code (``+``, ``*``, ``/`` and ``sqrt`` are correctly rounded, and numba does
-not contract them into fused multiply-adds without ``fastmath``), so the arrays are bit-for-bit
-those of the numpy path (``tests/trajectory/test_interval_kernel.py`` checks the builder against
-``tests/problem_reference.py`` bit for bit). This module imports numba: import it only when
+:func:`windows_jit` computes the per-obstacle pieces (margin with the inherited deficit, time
+window, chord cosines of its ends, whether it is sampled in the chord angle) from the current
+distances (``numpy.hypot``); :func:`angles_jit` the chord angles of the samples from those of
+the window ends (``numpy.arccos``); :func:`sample_rows_jit`, from the windows and the cosines of
+the chord-angle samples (``numpy.cos``: every transcendental function is numpy's, on every
+machine), computes, per sample, the time ``tau``, the lateral pieces ``(Dy0, d, w)``, the
+clearance quadratic ``(g2, g1, g0)`` with the graze rule at the leg ends, and the constant
+inactive rows, in one loop. Each is the same arithmetic in the same order as the numpy code
+(``+``, ``*``, ``/`` and ``sqrt`` are correctly rounded, and numba does not contract them into
+fused multiply-adds without ``fastmath``; ``numpy.maximum``/``minimum`` are mirrored with their
+nan propagation and their choice between equal operands, which decides the sign of a zero), so
+the arrays are bit-for-bit those of the numpy path (``tests/trajectory/test_interval_fused.py``
+compares the two paths, ``tests/trajectory/test_interval_kernel.py`` the builder with
+``tests/problem_reference.py``, bit for bit). This module imports numba: import it only when
 numba is installed.
 """
 
@@ -19,7 +25,107 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["sample_rows_jit"]
+__all__ = ["windows_jit", "angles_jit", "sample_rows_jit"]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _np_maximum(a, b):
+    """``numpy.maximum`` of two floats: a nan operand wins, equal operands give ``b``."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a > b else b
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _np_minimum(a, b):
+    """``numpy.minimum`` of two floats: a nan operand wins, equal operands give ``b``."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def windows_jit(centers, vels, radii, offset, now, pad, max_deficit, v1, horizon, min_sweep):
+    """Per obstacle, as the numpy path of ``clearance_rows``.
+
+    Returns ``(per, window, flags)``: ``per`` (8, n) holds the rows ``full_margin, rho,
+    full_margin - rho, rel, lo, hi`` and the clipped chord cosines of the window ends (rows
+    6, 7); ``window`` (n, 2) the window (nan rows when empty); ``flags`` (2, n) bool the rows
+    ``window_active, angular``. (Few arrays: numba boxes each returned array at a cost.)
+    """
+    n = radii.size
+    per = np.empty((8, n))
+    window = np.empty((n, 2))
+    flags = np.empty((2, n), dtype=np.bool_)
+    for i in range(n):
+        f = radii[i] + pad
+        off = offset[i]
+        dist = now[i]
+        # inherited deficit: the margin is lowered to the current distance
+        r = dist if (dist < f and f - dist <= max_deficit) else f
+        rl = v1 - vels[i, 0]
+        t0 = (-r - off) / rl
+        t1 = (r - off) / rl
+        a = _np_minimum(t0, t1)
+        b = _np_maximum(t0, t1)
+        if rl == 0.0:  # no relative x motion: whole horizon or never
+            if abs(off) <= r:
+                a, b = 0.0, horizon
+            else:
+                a, b = np.inf, -np.inf
+        a = _np_maximum(a, 0.0)
+        b = _np_minimum(b, horizon)
+        act = a <= b
+        if act:
+            window[i, 0] = a
+            window[i, 1] = b
+        else:
+            a, b = 0.0, 0.0
+            window[i, 0] = np.nan
+            window[i, 1] = np.nan
+        c0 = (off + rl * a) / r
+        c1 = (off + rl * b) / r
+        per[0, i] = f
+        per[1, i] = r
+        per[2, i] = f - r
+        per[3, i] = rl
+        per[4, i] = a
+        per[5, i] = b
+        per[6, i] = _np_minimum(_np_maximum(c0, -1.0), 1.0)
+        per[7, i] = _np_minimum(_np_maximum(c1, -1.0), 1.0)
+        flags[0, i] = act
+        flags[1, i] = act and (abs(rl) * (b - a) > min_sweep * r) and not rl == 0.0
+    return per, window, flags
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def angles_jit(psi, angular, frac):
+    """Chord angles of the samples, ``psi_lo + (psi_hi - psi_lo) * frac`` (numpy's operation
+    order), of the angular rows only, in row order: shape (number of angular rows, m) (the
+    cosines are numpy's, of these rows only). ``psi`` (2, n) of the other rows is set to nan
+    in place."""
+    n, m = angular.size, frac.size
+    k = 0
+    for i in range(n):
+        if angular[i]:
+            k += 1
+    angle = np.empty((k, m))
+    row = 0
+    for i in range(n):
+        if not angular[i]:
+            psi[0, i] = np.nan
+            psi[1, i] = np.nan
+            continue
+        lo = psi[0, i]
+        span = psi[1, i] - lo
+        for j in range(m):
+            angle[row, j] = lo + span * frac[j]
+        row += 1
+    return angle
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -27,35 +133,35 @@ def sample_rows_jit(
     cosang, frac, lo, hi, rho, offset, rel, angular, window_active, any_angular,
     centers, vels, base, ncoef, x0, length, z0, v1, graze,
 ):
-    """``tau, dy0, d, w, g2, g1, g0``, each (n, m), as the numpy path of ``clearance_rows``."""
+    """``tau, dy0, d, w, g2, g1, g0`` stacked, shape (7, n, m), and ``active`` (n, m) bool, as
+    the numpy path of ``clearance_rows``; ``cosang`` holds the sample cosines of the angular
+    rows only, in row order (:func:`angles_jit`)."""
     n, m = lo.size, frac.size
-    tau = np.zeros((n, m))
-    dy0 = np.zeros((n, m))
-    d = np.zeros((n, m))
-    w = np.zeros((n, m))
-    g2 = np.zeros((n, m))
-    g1 = np.zeros((n, m))
-    g0 = np.ones((n, m))
+    rows = np.zeros((7, n, m))
+    tau, dy0, d, w, g2, g1, g0 = rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6]
+    g0[:] = 1.0
+    active = np.empty((n, m), dtype=np.bool_)
+    slot = 0
     for i in range(n):
+        active[i, :] = window_active[i]
         if not window_active[i]:
             continue
         lo_i, hi_i, rho_i = lo[i], hi[i], rho[i]
         cx, cy, vx, vy = centers[i, 0], centers[i, 1], vels[i, 0], vels[i, 1]
+        if angular[i]:  # this row's cosines are the next row of cosang
+            off_i, rel_i = offset[i], rel[i]
+            for j in range(m):
+                t = (rho_i * cosang[slot, j] - off_i) / rel_i
+                tau[i, j] = _np_minimum(_np_maximum(t, lo_i), hi_i)
+            slot += 1
+        else:
+            for j in range(m):
+                tau[i, j] = lo_i + (hi_i - lo_i) * frac[j]
+        if any_angular:  # exact window ends (the numpy path sets them when any row is angular)
+            tau[i, 0] = lo_i
+            tau[i, m - 1] = hi_i
         for j in range(m):
-            if angular[i]:
-                t = (rho_i * cosang[i, j] - offset[i]) / rel[i]
-                if not (t >= lo_i or t != t):  # np.maximum(t, lo)
-                    t = lo_i
-                if not (t <= hi_i or t != t):  # np.minimum(t, hi)
-                    t = hi_i
-            else:
-                t = lo_i + (hi_i - lo_i) * frac[j]
-            if any_angular:  # exact window ends (the numpy path sets them when any row is angular)
-                if j == 0:
-                    t = lo_i
-                elif j == m - 1:
-                    t = hi_i
-            tau[i, j] = t
+            t = tau[i, j]
             # _lateral
             z1 = z0 + v1 * t
             s = (z1 - x0) / length
@@ -85,4 +191,4 @@ def sample_rows_jit(
             if dd == 0.0 and gg < 0.0 and abs(dy) >= ww - graze:
                 gg = 0.0
             g0[i, j] = gg
-    return tau, dy0, d, w, g2, g1, g0
+    return rows, active
