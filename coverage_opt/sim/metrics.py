@@ -15,7 +15,10 @@
 * :func:`certified_cover_time` -- time to certified 100 %: the first sample at which those
   buffers cover the region (GEOS ``covers``), by bisection over chunks of samples
   (:func:`coverage_opt.cover.path_certificate.first_covered`); sound for any curve through the
-  samples, fast on long runs. Used by the simulation for every patrol mode.
+  samples, fast on long runs. Used by the simulation for every patrol mode; when it fails but
+  the exact certificate on the thinned samples (:func:`final_radius_bound`) is within ``R_c``
+  (a path with less spare than the buffers give away), :func:`exact_cover_time` finds the time
+  by bisection with that certificate (about ``log2 K`` calls; slow on long lane runs).
 * :func:`coverage_complete_time` -- the same question answered with the exact point
   certificate (issue 2) on sample prefixes: exact for the samples, but Qhull is slow on the
   nearly collinear samples of lanes; kept for callers that pass their own radius function.
@@ -48,6 +51,7 @@ __all__ = [
     "coverage_complete_time",
     "certified_cover_time",
     "final_radius_bound",
+    "exact_cover_time",
     "path_length",
     "hold_time",
     "drive_metrics",
@@ -399,15 +403,12 @@ def certified_cover_time(region: Any, t: ArrayLike, xy: ArrayLike, radius: float
     return first_covered(region, t, xy, radius)
 
 
-def final_radius_bound(region: Any, xy: ArrayLike, spacing: float) -> float:
-    """Upper bound [m] of the coverage radius of the region by the path through the samples:
-    the exact certificate on the samples thinned to about ``spacing`` [m] of path between kept
-    samples (a subset of the path, so the bound is sound; at most ``spacing / 2`` plus the
-    original spacing above the path's own radius)."""
-    from coverage_opt.cover.certificate import coverage_radius
+def _thinned(xy: ArrayLike, spacing: float) -> tuple[FloatArray, np.ndarray]:
+    """The executed samples (consecutive duplicates dropped) thinned to about ``spacing`` [m]
+    of path between kept samples (the last one kept), and their indices into ``xy``."""
     from coverage_opt.cover.path_certificate import path_samples
 
-    pts, _ = path_samples(np.asarray(xy, dtype=float))
+    pts, idx = path_samples(np.asarray(xy, dtype=float))
     h = positive(spacing, "spacing", unit="m")
     if pts.shape[0] > 2:
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
@@ -415,8 +416,47 @@ def final_radius_bound(region: Any, xy: ArrayLike, spacing: float) -> float:
         keep = np.ones(pts.shape[0], dtype=bool)
         keep[1:] = bins[1:] != bins[:-1]
         keep[-1] = True
-        pts = pts[keep]
+        pts, idx = pts[keep], idx[keep]
+    return pts, idx
+
+
+def final_radius_bound(region: Any, xy: ArrayLike, spacing: float) -> float:
+    """Upper bound [m] of the coverage radius of the region by the path through the samples:
+    the exact certificate on the samples thinned to about ``spacing`` [m] of path between kept
+    samples (a subset of the path, so the bound is sound; at most ``spacing / 2`` plus the
+    original spacing above the path's own radius)."""
+    from coverage_opt.cover.certificate import coverage_radius
+
+    pts, _ = _thinned(xy, spacing)
     return float(coverage_radius(region, pts)[0])
+
+
+def exact_cover_time(
+    region: Any, t: ArrayLike, xy: ArrayLike, radius: float, spacing: float
+) -> float | None:
+    """First sample time [s] at which the exact certificate
+    (:func:`coverage_opt.cover.certificate.coverage_radius`) on the samples so far, thinned as
+    in :func:`final_radius_bound`, proves every point of the region within ``radius`` of a
+    sample; ``None`` if the whole run does not (:func:`coverage_complete_time` on the kept
+    samples).
+
+    Sound (the kept samples are points of the path) and monotone in the prefix, found by
+    bisection: about ``log2(K)`` exact certificates. The fallback of
+    :func:`certified_cover_time`, whose chord buffers give away ``c / 2`` and the polygon
+    rounding: a path that covers with less spare than that is proved here.
+    """
+    from coverage_opt.cover.certificate import coverage_radius
+
+    tt = np.asarray(t, dtype=float).reshape(-1)
+    if tt.size != np.asarray(xy).shape[0]:
+        raise InvalidParameterError(
+            f"need one time per sample, got {tt.size} and {np.asarray(xy).shape[0]}"
+        )
+    pts, idx = _thinned(xy, spacing)
+    when, _ = coverage_complete_time(
+        tt[idx], pts, radius, lambda p: float(coverage_radius(region, p)[0])
+    )
+    return when
 
 
 def hold_time(t: ArrayLike, states: ArrayLike, inputs: ArrayLike) -> float:

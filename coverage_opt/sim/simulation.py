@@ -178,6 +178,7 @@ def simulate(
         clearance_check,
         coverage_timeline,
         drive_metrics,
+        exact_cover_time,
         final_radius_bound,
     )
     from coverage_opt.sim.metrics import path_length as polyline_length
@@ -267,7 +268,12 @@ def simulate(
     )
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
     full_t = certified_cover_time(region, result.t, xy, config.coverage_radius)
-    final_r = final_radius_bound(region, xy, FINAL_RADIUS_SPACING * config.coverage_radius)
+    spacing = FINAL_RADIUS_SPACING * config.coverage_radius
+    final_r = final_radius_bound(region, xy, spacing)
+    if full_t is None and final_r <= config.coverage_radius:
+        # the chord buffers gave away more than the path's spare: the exact certificate on
+        # the thinned samples proves it (sound, slower), and finds when
+        full_t = exact_cover_time(region, result.t, xy, config.coverage_radius, spacing)
     solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
     duration = result.duration
     fb_kinds: dict[str, int] = {}

@@ -127,3 +127,22 @@ def test_coverage_complete_time_by_bisection():
 
 def test_path_length():
     assert path_length([[0, 0]]) == 0.0
+
+
+def test_exact_cover_time_proves_what_the_chord_buffers_give_away():
+    """A 10 x 1 strip swept along its centre line: every point is within 0.5 m of the path,
+    so R_c = 0.505 m covers it, but the chord buffers (R_c - c/2 and the polygon rounding, with
+    5 cm chords) fall short; the exact certificate on the thinned samples proves it, first when
+    the path reaches the far corners (x = 10, t = 11 s), and not at R_c = 0.49 m."""
+    from coverage_opt.errors import InvalidParameterError
+    from coverage_opt.sim.metrics import certified_cover_time, exact_cover_time
+
+    strip = shapely.box(0.0, 0.0, 10.0, 1.0)
+    t = np.linspace(0.0, 12.0, 241)  # 5 cm apart
+    xy = np.column_stack([t - 1.0, np.full_like(t, 0.5)])
+    assert certified_cover_time(strip, t, xy, 0.505) is None
+    when = exact_cover_time(strip, t, xy, 0.505, 0.05 * 0.505)
+    assert when is not None and 10.95 <= when <= 11.05
+    assert exact_cover_time(strip, t, xy, 0.49, 0.05 * 0.49) is None
+    with pytest.raises(InvalidParameterError, match="one time per sample"):
+        exact_cover_time(strip, t[:-1], xy, 0.505, 0.025)
