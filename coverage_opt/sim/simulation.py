@@ -47,11 +47,16 @@ from coverage_opt.sim.world import Sensor
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import FloatArray, Pose
 
-__all__ = ["PatrolRun", "simulate", "patrol_config", "FINAL_RADIUS_SPACING"]
+__all__ = ["PatrolRun", "simulate", "patrol_config", "FINAL_RADIUS_SPACING", "EXACT_SPACING"]
 
 FINAL_RADIUS_SPACING = 0.05
 """Path spacing of the samples kept for the final coverage radius, in ``R_c`` (the exact
 certificate is slow on the nearly collinear samples of long straight legs)."""
+
+EXACT_SPACING = 0.005
+"""Path spacing of the samples kept, in ``R_c``, when the chord buffers do not prove the cover
+and the exact certificate decides (about every sample: thinning to ``FINAL_RADIUS_SPACING``
+overstates the radius by up to ``0.025 R_c``, more than a tight cover's spare)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)  # arrays: compared by identity
@@ -268,12 +273,15 @@ def simulate(
     )
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
     full_t = certified_cover_time(region, result.t, xy, config.coverage_radius)
-    spacing = FINAL_RADIUS_SPACING * config.coverage_radius
-    final_r = final_radius_bound(region, xy, spacing)
-    if full_t is None and final_r <= config.coverage_radius:
-        # the chord buffers gave away more than the path's spare: the exact certificate on
-        # the thinned samples proves it (sound, slower), and finds when
-        full_t = exact_cover_time(region, result.t, xy, config.coverage_radius, spacing)
+    final_r = final_radius_bound(region, xy, FINAL_RADIUS_SPACING * config.coverage_radius)
+    if full_t is None:
+        # the chord buffers give away c/2 and the polygon rounding, the thinned bound up to
+        # 0.025 R_c: a patrol through a tight cover can have less spare than that. The exact
+        # certificate on (about) every sample decides, and finds when (sound, slower).
+        spacing = EXACT_SPACING * config.coverage_radius
+        final_r = min(final_r, final_radius_bound(region, xy, spacing))
+        if final_r <= config.coverage_radius:
+            full_t = exact_cover_time(region, result.t, xy, config.coverage_radius, spacing)
     solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
     duration = result.duration
     fb_kinds: dict[str, int] = {}
