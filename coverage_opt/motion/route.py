@@ -515,13 +515,13 @@ def _evaluate_chain(
 
 def _window_cost(
     ctx: RouteContext, p: FloatArray, rev: FloatArray, th: FloatArray, ph: FloatArray
-) -> tuple[float, bool, float]:
-    """Penalised cost of a chain (with its cusps), whether every leg is feasible, and its
+) -> tuple[float, int, float]:
+    """Penalised cost of a chain (with its cusps), how many of its legs break a limit, and its
     guide-point length [m]."""
     ev = _evaluate_chain(ctx, p, rev, th, ph)
     cusps = int(np.count_nonzero(np.diff(rev) != 0)) if rev.size > 1 else 0
     cost = float(np.sum(_penalised(ev))) + CUSP * cusps
-    return cost, bool(np.all(ev["violation"] <= 0.0)), float(np.sum(ev["length"]))
+    return cost, int(np.count_nonzero(ev["violation"] > 0.0)), float(np.sum(ev["length"]))
 
 
 def _repair_leg(
@@ -542,14 +542,18 @@ def _repair_leg(
     (two such arcs); Dubins paths in the other gear; a cusp first (:func:`_cusp_pose`) and
     Dubins poses from there; one-cusp manoeuvres anywhere (last). The first
     variant whose window is feasible is taken, else the cheapest one that improves on the
-    current window; variants with via poses only if they make the window feasible and lengthen
-    it by at most the leg's length plus one loop of the Dubins radius.
+    current window; variants with via poses only if they leave fewer infeasible legs in the
+    window (all feasible, or fewer next to other infeasible legs, as three in a row at a field's
+    corner: they are then repaired one at a time) and lengthen it by at most the leg's length
+    plus one loop of the Dubins radius.
     """
     p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
     fix_t, fix_p, origin = arrays["fix_t"], arrays["fix_p"], arrays["origin"]
     m = p.shape[0]
     a, b = max(0, i - window), min(m - 1, i + 1 + window)
-    current, _, length0 = _window_cost(ctx, p[a : b + 1], rev[a:b], th[a : b + 1], ph[a : b + 1])
+    current, bad0, length0 = _window_cost(
+        ctx, p[a : b + 1], rev[a:b], th[a : b + 1], ph[a : b + 1]
+    )
     chord = float(np.hypot(*(p[i + 1] - p[i])))
     best: tuple[float, dict[str, np.ndarray]] | None = None
     radius0 = ctx.vehicle.min_turning_radius
@@ -627,9 +631,13 @@ def _repair_leg(
             wf[j + 1 : j + 1 + n] = guess[j + 1 : j + 1 + n]
         free = np.ones(wr.size, dtype=bool)
         wt, wf, wr, _ = _search(ctx, wp, wr, wt, wf, ft, fp, free=free, schedule=REPAIR_SCHEDULE)
-        cost, ok, length = _window_cost(ctx, wp, wr, wt, wf)
-        if n and not (ok and length <= length0 + detour):
-            continue  # via poses only when they make the window feasible without a long detour
+        cost, bad, length = _window_cost(ctx, wp, wr, wt, wf)
+        ok = bad == 0
+        if n and not (bad < bad0 and length <= length0 + detour):
+            # via poses only when they leave fewer infeasible legs in the window (all of them
+            # feasible, or, next to other infeasible legs, e.g. three in a row at a field's
+            # corner, fewer than before) without a long detour
+            continue
         if cost < current and (best is None or cost < best[0]):
             out = {
                 "p": np.concatenate([p[:a], wp, p[b + 1 :]]),

@@ -21,9 +21,8 @@ is one leg (goal pose, goal steering angle, gear).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -60,10 +59,16 @@ class SubGoal:
     reverse: bool
 
 
-Approach = Callable[[FloatArray, int, bool], list[SubGoal]]
-"""``approach(state, target, reverse) -> sub-goals``: the legs from the robot's state
-``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the patrol's gear of the
-leg into it), the target's pose last."""
+class Approach(Protocol):
+    """``approach(state, target, reverse, reroute=False) -> sub-goals``: the legs from the
+    robot's state ``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the
+    patrol's gear of the leg into it), the target's pose last. ``reroute``: a leg into the
+    target just failed on the limits alone (the patrol loop asks again at once): do not return
+    the same planned legs."""
+
+    def __call__(
+        self, state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]: ...
 
 
 def paper_approach(
@@ -73,7 +78,9 @@ def paper_approach(
     (:func:`coverage_opt.sim.legs.approach_poses`)."""
     wps = np.asarray(waypoints, dtype=float)
 
-    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+    def approach(
+        state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]:
         goal = Pose(*(float(v) for v in wps[target]))
         legs = approach_poses(state, goal, vehicle, options, reverse)
         return [SubGoal(pose, 0.0, rev) for pose, rev in legs]
@@ -212,11 +219,15 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     The robot is on its route for a target when its state is the planned state where the
     target's legs start: within ``2 reach_tolerance`` [m], :data:`ON_ROUTE_HEADING` and
     :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
-    target.
+    target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
+    is joined by :func:`connect` from where it is, also when it is on its route (the planned
+    legs are what failed).
     """
     tol = 2.0 * options.reach_tolerance
 
-    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+    def approach(
+        state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]:
         q = np.asarray(state, dtype=float)
         planned = plan.legs_to[target]
         origin = plan.leg_from[target]
@@ -225,7 +236,7 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
             and abs(math.remainder(q[2] - origin[2], 2.0 * math.pi)) <= ON_ROUTE_HEADING
             and abs(q[3] - origin[3]) <= ON_ROUTE_STEER
         )
-        if planned and on_route:
+        if planned and on_route and not reroute:
             return list(planned)
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse

@@ -21,6 +21,13 @@ the route (at most ``max_revisits`` attempts per waypoint), and the robot contin
 next waypoint from where it is. On a revisit the loop may hold up to ``revisit_delay`` seconds
 (while holding is safe) for the blocking obstacle to move away. Skipped waypoints that are never
 reached are reported. The run also stops at ``max_time``.
+
+**Re-route at once.** A leg whose plan fails on the limits alone (the re-planning loop's
+``"abort"`` with reason ``"limits"``: nothing sensed close, no verified plan however long the
+robot would stand) is not held: the loop asks the approach again at once, from where the robot
+is, with ``reroute=True`` (the smooth approach then joins the target's planned state by
+:func:`coverage_opt.motion.route.connect`), once per attempt at a target; if that fails too the
+target is skipped and revisited as above.
 """
 
 from __future__ import annotations
@@ -106,6 +113,17 @@ class SimulationResult:
         return float(
             sum(r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in self.replans)
         )
+
+
+def _limits_abort(fallbacks: Sequence[dict[str, Any]]) -> bool:
+    """Whether a leg ended with an abort on the limits alone
+    (:data:`coverage_opt.trajectory.replan.LIMITS_ABORT`)."""
+    from coverage_opt.trajectory.replan import LIMITS_ABORT
+
+    return any(
+        f.get("kind") == "abort" and (f.get("data") or {}).get("reason") == LIMITS_ABORT
+        for f in fallbacks
+    )
 
 
 def run_patrol(
@@ -198,7 +216,10 @@ def run_patrol(
             visits.append((target, now))
             continue
         reached = True
-        for sub in approach(q, target, reverse):
+        subs = deque(approach(q, target, reverse))
+        rerouted = False
+        while subs:
+            sub = subs.popleft()
             sub_goal, sub_reverse = sub.pose, sub.reverse
             is_target = sub_goal.x == goal.x and sub_goal.y == goal.y
             delay = options.revisit_delay if attempts.get(target, 0) > 0 else None
@@ -234,6 +255,12 @@ def run_patrol(
                     sample_range=(first, n_rows),
                 )
             )
+            if not ok and not rerouted and _limits_abort(run.fallbacks):
+                # the leg failed on the limits alone (nothing close to wait for): re-route from
+                # here at once, once per target, instead of holding or moving on
+                rerouted = True
+                subs = deque(approach(q, target, reverse, reroute=True))
+                continue
             if not ok:
                 reached = False
                 break

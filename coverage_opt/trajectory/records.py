@@ -112,7 +112,8 @@ class FallbackRecord:
     detail : str
     data : dict or None
         Machine-readable decision data (``"escape"``: :meth:`.escape.EscapeDecision.to_dict`,
-        every candidate primitive with its predicted clearance).
+        every candidate primitive with its predicted clearance; ``"abort"`` of a leg that
+        failed on the limits alone: ``{"reason": "limits"}``).
     """
 
     t: float

@@ -42,6 +42,14 @@ rows, checked densely by the verifier), so the driven ``u2`` stays within
 is one-dimensional and refuses ``p > 1``).
 
 **Fallback policy** (when the solver has no verified answer), in this order, each recorded.
+First the stretch below. Then, with ``limits_abort`` (the default), a leg whose plan fails on the
+limits alone ends at once (``"abort"``, not unsafe, ``arrived = False``) instead of holding:
+when nothing is sensed (free space: standing cannot make the leg feasible, and before this rule
+the robot stood re-planning until the delay cap, e.g. 30 s and 238 re-plans on one leg of the
+small field at R_c = 2 turning radii), or when obstacles are sensed but the problem without them
+has no verified answer either and the standing robot is predicted clear of each by ``l/2`` over
+the fallback horizon (no mover close). The patrol loop then re-routes from where the robot is
+(:mod:`coverage_opt.sim.patrol_loop`). A hold stays the answer when a mover is close.
 With ``fallback = "tree"`` (the default, issue 14) the hold, straighten and escape steps below
 are one decision of :func:`.fallback.choose_fallback`: a beam search over a tree of speed x
 steering commands, ranked by the time to the first predicted violation of the clearance against
@@ -138,7 +146,12 @@ __all__ = [
     "REPLAN_OBJECTIVES",
     "MAX_LEG_SAMPLES",
     "FALLBACKS",
+    "LIMITS_ABORT",
 ]
+
+LIMITS_ABORT = "limits"
+"""``data["reason"]`` of an ``"abort"`` fallback that ended a leg whose plan failed on the limits
+alone (``limits_abort``): the patrol loop re-routes at once."""
 
 FALLBACKS = ("tree", "primitives")
 """The fallback when no plan verifies (``escape=True``): the safe fallback's search over a tree of
@@ -194,6 +207,7 @@ def run_replanning(
     free_coefficients: int = 1,
     replan_objective: str = "track",
     t_limit: float | None = None,
+    limits_abort: bool = True,
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -264,6 +278,10 @@ def run_replanning(
         Absolute time [s] at which the leg stops, arrived or not (the simulation's
         ``max_time``): the loop ends at the first step boundary at or after it (at most one
         ``sample_period`` later) with an ``abort`` fallback ``"time limit"``.
+    limits_abort : bool
+        When no plan verifies because of the limits alone (see the module docstring,
+        ``"abort"`` in free space), end the leg at once instead of holding (default); ``False``
+        keeps the fallback (hold while re-planning) as before.
 
     Returns
     -------
@@ -402,8 +420,11 @@ def run_replanning(
     arrived = True
     escaped = False  # an escape was driven since the last verified plan
 
-    def attempt(t_now: float, arrival: float, purpose: str):
-        """Plan from the current state for ``arrival``; return (plan, alpha, record)."""
+    def attempt(t_now: float, arrival: float, purpose: str, free: bool = False):
+        """Plan from the current state for ``arrival``; return (plan, alpha, record).
+
+        ``free``: without the measured obstacles (is the leg infeasible by the limits alone?).
+        """
         plan = plan_leg(
             q,
             goal,
@@ -416,7 +437,7 @@ def run_replanning(
             start_name="current",
             free_coefficients=n_free,
         )
-        measured, sensed = measure_now(t_now, q)
+        measured, sensed = ([], ()) if free else measure_now(t_now, q)
         problem = build_problem(
             plan.z_start,
             plan.z_goal,
@@ -443,6 +464,41 @@ def run_replanning(
         check = verify(problem, res.member) if res.ok and res.alpha is not None else None
         record = _record(t_now, arrival, res, problem, check, purpose, sensed)
         return plan, problem, res, check, record
+
+    def _limits_only(
+        measured: Sequence[MeasuredObstacle],
+        t_now: float,
+        state: FloatArray,
+        arrival: float,
+        frame_now: LegFrame,
+        is_mirrored: bool,
+        look: float,
+    ) -> str | None:
+        """Why holding cannot help (the abort's message), or None when it may.
+
+        Nothing sensed: the plan failed on the limits (steering, rate, chart) alone and stays
+        infeasible however long the robot stands. Obstacles sensed: the same when the problem
+        without them has no verified answer either and standing is predicted clear of every
+        sensed obstacle by ``l/2`` over ``look`` seconds (no mover close: a hold would only
+        wait). Otherwise None (a mover is close, or the obstacles are the reason: the fallback
+        decides).
+        """
+        if not measured:
+            return (
+                "no feasible plan in free space (nothing sensed): the limits alone, holding "
+                "cannot help; re-route"
+            )
+        if hold_clearance(state, measured, frame_now, vehicle, look, is_mirrored) < (
+            0.5 * vehicle.wheelbase
+        ):
+            return None
+        *_, check_f, _rec = attempt(t_now, arrival, "limits", free=True)
+        if check_f is not None and check_f.ok:
+            return None
+        return (
+            "no feasible plan even without the sensed obstacles, none close: the limits alone, "
+            "holding cannot help; re-route"
+        )
 
     while t_end - t > _EPS_T:
         if t_limit is not None and t >= t_limit - _EPS_T:
@@ -520,6 +576,14 @@ def run_replanning(
         # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
         measured, _ = measure_now(t, q)
         span = sample_period
+        if limits_abort and chart_error is None:
+            why = _limits_only(measured, t, q, t_end, frame, mirrored, span * fallback_horizon)
+            if why is not None:
+                fallbacks.append(
+                    FallbackRecord(t, "abort", t_end, False, why, {"reason": LIMITS_ABORT})
+                )
+                arrived = False
+                break
         delay = (t_end + span) - t_planned
         if delay > cap + _EPS_T:
             fallbacks.append(FallbackRecord(t, "abort", t_end, True, "delay cap reached"))
@@ -861,7 +925,7 @@ def execute_leg(
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
     ``escape``, ``escape_horizon``, ``fallback``, ``fallback_horizon``, ``prediction``,
     ``region``, ``mirrored``, ``goal_steer``,
-    ``free_coefficients``, ``replan_objective``, ``t_limit``) for
+    ``free_coefficients``, ``replan_objective``, ``t_limit``, ``limits_abort``) for
     executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 
     Returns
