@@ -75,7 +75,9 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
          f"{_opt(m.get('min_clearance_time'), '.1f', ' s')})"),
         ("duration", f"{_opt(m.get('duration_s'), '.1f', ' s')} simulated ({m.get('stopped')})"),
         ("path", f"{_opt(executed, '.1f', ' m')} executed / {_opt(planned, '.1f', ' m')} planned"
-         + (f" (x {float(executed) / float(planned):.2f})" if executed and planned else "")),
+         + (f" (x {float(executed) / float(planned):.2f})" if executed and planned else "")
+         + (f"; {_opt(m['planned_length'], '.1f', ' m')} planned with the route's manoeuvres"
+            f" (x {_opt(m.get('planned_ratio'), '.2f', '')})" if m.get("planned_length") else "")),
         ("waypoints", f"{m.get('visited')}/{m.get('waypoints')} visited, "
          f"{m.get('skipped')} skipped"),
         ("re-plans", f"{m.get('replans')}"

@@ -42,12 +42,18 @@ __all__ = [
     "smooth_approach",
     "ON_ROUTE_HEADING",
     "ON_ROUTE_STEER",
+    "REROUTE_HEADINGS",
 ]
 
 ON_ROUTE_HEADING = 0.05
 """Largest heading error [rad] at which the robot counts as on its planned route."""
 ON_ROUTE_STEER = 0.05
 """Largest steering-angle error [rad] at which the robot counts as on its planned route."""
+REROUTE_HEADINGS: tuple[float, ...] = tuple(
+    math.radians(a) for a in (45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
+)
+"""Heading offsets [rad] from a target's planned heading tried by :func:`smooth_approach` when
+its planned state cannot be reached (a connection with every limit met is looked for)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -221,7 +227,11 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
     target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
     is joined by :func:`connect` from where it is, also when it is on its route (the planned
-    legs are what failed).
+    legs are what failed). When no connection to the target's planned state meets the limits,
+    the target's position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to
+    the planned one, zero steering), the first feasible connection taken (the waypoint's
+    heading is the route's choice, not the cover's); none feasible: the least bad connection to
+    the planned state.
     """
     tol = 2.0 * options.reach_tolerance
 
@@ -241,6 +251,16 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse
         conn = connect(q, goal, plan.context, reverse=gear)
+        for offset in () if conn.feasible else REROUTE_HEADINGS:
+            # the waypoint's planned state cannot be reached from here within the limits: its
+            # position is what the cover needs, so try other headings (zero steering)
+            alt = connect(
+                q, np.array([goal[0], goal[1], goal[2] + offset, 0.0]), plan.context,
+                reverse=gear,
+            )
+            if alt.feasible:
+                conn = alt
+                break
         return [
             SubGoal(Pose(float(s[0]), float(s[1]), float(s[2])), float(s[3]), rev)
             for s, rev in zip(conn.states, conn.reverse, strict=True)

@@ -458,8 +458,10 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
     -------
     dict
         ``waypoint_states``, ``margin`` [m], ``cover_inset`` [m]; ``path_ratio`` (executed
-        guide-point length / planned patrol length); ``peak_steer`` (largest ``|phi|``) and
-        ``max_steer`` [rad], ``steer_exceed_fraction`` (samples above ``max_steer``);
+        guide-point length / planned patrol length); ``planned_length`` [m] (the planned
+        patrol with its planned manoeuvres: the polyline through the route's waypoints and via
+        poses) and ``planned_ratio`` (executed / ``planned_length``); ``peak_steer`` (largest
+        ``|phi|``) and ``max_steer`` [rad], ``steer_exceed_fraction`` (samples above ``max_steer``);
         ``peak_steer_rate`` (largest ``|u2|``) and ``max_steer_rate`` [rad/s] (``None``: no
         limit), ``rate_exceed_fraction``; ``infeasible_replans`` (status ``infeasible``) and
         ``unsolved_replans`` (no verified answer, any reason) with their fractions of all
@@ -491,12 +493,20 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
     outside = np.asarray(config.region.distance(xy), dtype=float)
     states = route.states
     summary = states.summary()
+    # the planned patrol with every planned manoeuvre: the polyline through the route's driven
+    # points (waypoints and via poses) from the first waypoint on, as the patrol's own length
+    # is the polyline through its waypoints (straight chords: nothing the car does not plan)
+    driven = np.asarray(states.points, dtype=float)
+    wp_rows = np.flatnonzero(np.asarray(states.waypoint) >= 0)
+    with_vias = path_length(driven[int(wp_rows[0]) :]) if wp_rows.size else planned
     gears = np.asarray(states.gears)
     return {
         "waypoint_states": config.waypoint_states,
         "margin": config.margin,
         "cover_inset": config.inset,
         "path_ratio": executed / planned if planned > 0 else None,
+        "planned_length": with_vias,
+        "planned_ratio": executed / with_vias if with_vias > 0 else None,
         "peak_steer": float(phi.max()) if phi.size else 0.0,
         "max_steer": veh.max_steer,
         "steer_exceed_fraction": float(np.count_nonzero(phi > veh.max_steer * (1 + 1e-9))) / n,

@@ -932,11 +932,11 @@ def execute_leg(
     -------
     dict
         ``t``, ``states`` (n, 4), ``inputs`` (n, 2) with every step's samples, both of its ends
-        included (step boundaries appear twice); ``steps`` (index where each step starts, last
-        entry ``n``); ``reached`` (the leg ended at its arrival time, not aborted); ``status``;
-        ``replans`` (:meth:`ReplanRecord.to_dict` each, with ``sensed``); ``fallbacks``
-        (``t``, ``kind``, ``message``, ``unsafe``, ``t_arrival``); ``run`` (the
-        :class:`ReplanRun`).
+        included (step boundaries appear twice; ``n = 0`` when the leg ended before its first
+        step); ``steps`` (index where each step starts, last entry ``n``); ``reached`` (the
+        leg ended at its arrival time, not aborted); ``status``; ``replans``
+        (:meth:`ReplanRecord.to_dict` each, with ``sensed``); ``fallbacks`` (``t``, ``kind``,
+        ``message``, ``unsafe``, ``t_arrival``, ``data``); ``run`` (the :class:`ReplanRun`).
     """
     t_start = float(t_start)
     run = run_replanning(
@@ -954,9 +954,9 @@ def execute_leg(
         states = np.concatenate([p[1] for p in run.pieces])
         inputs = np.concatenate([p[2] for p in run.pieces])
         steps = np.cumsum([0] + [p[0].size for p in run.pieces])
-    else:  # pragma: no cover - a leg always has at least one step
-        t, states, inputs = np.array([t_start]), np.zeros((1, 4)), np.zeros((1, 2))
-        steps = np.array([0, 1])
+    else:  # ended before its first step (an abort on the limits): nothing was driven
+        t, states, inputs = np.empty((0,)), np.empty((0, 4)), np.empty((0, 2))
+        steps = np.array([0])
     status = run.problem or "reached"
     return {
         "t": t,

@@ -164,3 +164,30 @@ def test_measure_hook_gives_leg_frame_obstacles_directly() -> None:
         run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, measure=measure, sense=lambda t, q: [])
     with pytest.raises(InvalidParameterError, match="MeasuredObstacle"):
         run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, measure=lambda t, q, f: [(1, 2)])
+
+
+def test_free_space_leg_without_a_feasible_plan_aborts_at_once_instead_of_holding() -> None:
+    """A lane change of 0.8 m over 1 m (turning radius 1.19 m): no member of the family meets
+    max_steer, however late the arrival. In free space the loop ends the leg at once (an abort
+    on the limits, not unsafe, nothing driven, no hold); before (``limits_abort=False``) it
+    stood still re-planning until the delay cap."""
+    from coverage_opt.trajectory.replan import LIMITS_ABORT
+
+    start, goal = Pose(0.0, 0.0, 0.0), Pose(1.0, 0.8, 0.0)
+    run = run_replanning(start, goal, VEH, t_arrival=2.0)
+    kinds = [f.kind for f in run.fallbacks]
+    assert kinds[-1] == "abort" and "hold" not in kinds and "hold_unsafe" not in kinds
+    assert run.fallbacks[-1].data == {"reason": LIMITS_ABORT}
+    assert not run.fallbacks[-1].unsafe and not run.arrived
+    assert run.pieces == () and all(not r.verified for r in run.replans)
+    old = run_replanning(start, goal, VEH, t_arrival=2.0, limits_abort=False)
+    assert sum(f.kind == "hold" for f in old.fallbacks) >= 2 and not old.arrived
+
+
+def test_limits_abort_is_not_taken_when_an_obstacle_is_the_reason() -> None:
+    """An obstacle parked on the goal makes every plan infeasible, but the leg alone is
+    feasible: the robot holds (as before), it does not abort."""
+    ob = Obstacle((10.0, 0.0), 0.4, (0.0, 0.0), schedule=((5.0, 0.0, 2.0),))
+    run = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], t_arrival=11.0)
+    assert "hold" in [f.kind for f in run.fallbacks] and run.arrived
+    assert not any(f.kind == "abort" for f in run.fallbacks)
