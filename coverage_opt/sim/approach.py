@@ -116,6 +116,8 @@ class RoutePlan:
         waypoint the robot starts on.
     leg_from : numpy.ndarray, shape (M, 4)
         Per waypoint: the planned state where its legs start (the previous point of the route).
+    feasible_to : numpy.ndarray of bool, shape (M,)
+        Per waypoint: every planned leg into it meets the limits (the route's dense check).
     start : numpy.ndarray, shape (4,)
         The robot's initial state ``(x, y, theta, phi)``.
     """
@@ -127,6 +129,7 @@ class RoutePlan:
     legs_to: tuple[tuple[SubGoal, ...], ...]
     leg_from: FloatArray
     start: FloatArray
+    feasible_to: np.ndarray | None = None
 
 
 def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePlan:
@@ -190,12 +193,15 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         s0 = np.array([start.x, start.y, start.theta, 0.0])
     legs_to: list[tuple[SubGoal, ...]] = []
     leg_from = np.zeros((m, 4))
+    leg_ok = np.asarray(states.legs.feasible, dtype=bool)
+    feasible_to = np.ones(m, dtype=bool)
     for w in range(m):
         if w == 0 and first == 0:
             legs_to.append(())
             leg_from[0] = s0
             continue
         k0, k1 = (int(at[w - 1]) if w > 0 else 0), int(at[w])
+        feasible_to[w] = bool(np.all(leg_ok[k0:k1]))
         subs: list[SubGoal] = []
         for k in range(k0 + 1, k1 + 1):
             pose = Pose(float(states.points[k, 0]), float(states.points[k, 1]),
@@ -204,7 +210,7 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         legs_to.append(tuple(subs))
         leg_from[w] = [states.points[k0, 0], states.points[k0, 1], states.theta[k0],
                        states.phi[k0]]
-    for arr in (wp_steer, leg_from, s0):
+    for arr in (wp_steer, leg_from, s0, feasible_to):
         arr.flags.writeable = False
     wps = np.column_stack([poses[:, :2], wp_theta])
     wps.flags.writeable = False
@@ -216,6 +222,7 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         legs_to=tuple(legs_to),
         leg_from=leg_from,
         start=s0,
+        feasible_to=feasible_to,
     )
 
 
@@ -227,7 +234,9 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
     target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
     is joined by :func:`connect` from where it is, also when it is on its route (the planned
-    legs are what failed). When no connection to the target's planned state meets the limits,
+    legs are what failed), and at once when the route's own check found a planned leg into the
+    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). When no
+    connection to the target's planned state meets the limits,
     the target's position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to
     the planned one, zero steering), the first feasible connection taken (the waypoint's
     heading is the route's choice, not the cover's); none feasible: the least bad connection to
@@ -246,7 +255,8 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
             and abs(math.remainder(q[2] - origin[2], 2.0 * math.pi)) <= ON_ROUTE_HEADING
             and abs(q[3] - origin[3]) <= ON_ROUTE_STEER
         )
-        if planned and on_route and not reroute:
+        known_bad = plan.feasible_to is not None and not bool(plan.feasible_to[target])
+        if planned and on_route and not reroute and not known_bad:
             return list(planned)
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse

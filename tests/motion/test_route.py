@@ -279,3 +279,24 @@ def test_fixed_states_are_kept_and_checked():
     assert abs(free.phi[2]) > 1e-6  # without it the search bends the straight towards the turn
     with pytest.raises(InvalidParameterError, match="fixed must have shape"):
         _states(pts, [1, 1, 1], ctx, fixed=np.zeros((3, 2)))
+
+
+def test_adjacent_infeasible_legs_are_repaired_one_at_a_time():
+    """Two infeasible legs in a row with their end states fixed (a 0.8 m lane change over 1 m,
+    then a U-turn whose goal heading is 90 degrees off the leg: as at the small field's corner
+    at R_c = 2 turning radii, where three legs in a row were left infeasible). A repair of one
+    used to be refused because the other kept its window infeasible; now each leg gets via
+    poses that make it feasible, checked again with plan_leg's member at 801 samples."""
+    pts = np.array([[-1.0, -0.8], [0.0, 0.0], [0.0, 4.0]])
+    fixed = np.array([[0.0, 0.0], [0.0, 0.0], [math.pi, 0.0]])
+    st = route_states(pts, [1, 1], RouteContext(CAR, index="curvature"), fixed=fixed)
+    assert st.feasible and st.infeasible_legs == () and st.vias > 0
+    assert st.waypoint[st.waypoint >= 0].tolist() == [0, 1, 2]
+    np.testing.assert_array_equal(st.theta[st.waypoint >= 0], fixed[:, 0])
+    for i in range(len(st.points) - 1):
+        qa = np.array([*st.points[i], st.theta[i], st.phi[i]])
+        qb = np.array([*st.points[i + 1], st.theta[i + 1], st.phi[i + 1]])
+        reverse = bool(st.gears[i] < 0)
+        plan, alpha, tt, _ = _plan_member(qa, qb, CAR, "curvature", reverse, n=801)
+        assert np.abs(plan.states(tt, alpha)[:, 3]).max() <= CAR.max_steer + 1e-9
+        assert np.abs(plan.inputs(tt, alpha)[:, 1]).max() <= CAR.max_steer_rate + 1e-9
