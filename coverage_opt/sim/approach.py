@@ -52,8 +52,9 @@ ON_ROUTE_STEER = 0.05
 REROUTE_HEADINGS: tuple[float, ...] = tuple(
     math.radians(a) for a in (45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
 )
-"""Heading offsets [rad] from a target's planned heading tried by :func:`smooth_approach` when
-its planned state cannot be reached (a connection with every limit met is looked for)."""
+"""Heading offsets [rad] from a target's planned heading tried by :func:`smooth_approach` on a
+re-route when its planned state cannot be reached (a connection with every limit met is looked
+for)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,12 +236,13 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
     is joined by :func:`connect` from where it is, also when it is on its route (the planned
     legs are what failed), and at once when the route's own check found a planned leg into the
-    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). When no
-    connection to the target's planned state meets the limits,
-    the target's position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to
-    the planned one, zero steering), the first feasible connection taken (the waypoint's
-    heading is the route's choice, not the cover's); none feasible: the least bad connection to
-    the planned state.
+    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). On a
+    re-route, when no connection to the target's planned state meets the limits, the target's
+    position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to the planned
+    one, zero steering), the first feasible connection taken (the waypoint's heading is the
+    route's choice, not the cover's). Otherwise (none feasible, or a first attempt) the least
+    bad connection to the planned state is driven: the connection's check judges the ``alpha*``
+    member only, and the closed loop's solver may find another member within the limits.
     """
     tol = 2.0 * options.reach_tolerance
 
@@ -261,7 +263,7 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse
         conn = connect(q, goal, plan.context, reverse=gear)
-        for offset in () if conn.feasible else REROUTE_HEADINGS:
+        for offset in REROUTE_HEADINGS if reroute and not conn.feasible else ():
             # the waypoint's planned state cannot be reached from here within the limits: its
             # position is what the cover needs, so try other headings (zero steering)
             alt = connect(

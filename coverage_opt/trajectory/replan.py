@@ -48,7 +48,8 @@ when nothing is sensed (free space: standing cannot make the leg feasible, and b
 the robot stood re-planning until the delay cap, e.g. 30 s and 238 re-plans on one leg of the
 small field at R_c = 2 turning radii), or when obstacles are sensed but the problem without them
 has no verified answer either and the standing robot is predicted clear of each by ``l/2`` over
-the fallback horizon (no mover close). The patrol loop then re-routes from where the robot is
+the fallback horizon (no mover close); not after an escape (the fallback straightens the
+wheels first). The patrol loop then re-routes from where the robot is
 (:mod:`coverage_opt.sim.patrol_loop`). A hold stays the answer when a mover is close.
 With ``fallback = "tree"`` (the default, issue 14) the hold, straighten and escape steps below
 are one decision of :func:`.fallback.choose_fallback`: a beam search over a tree of speed x
@@ -576,7 +577,9 @@ def run_replanning(
         # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
         measured, _ = measure_now(t, q)
         span = sample_period
-        if limits_abort and chart_error is None:
+        if limits_abort and chart_error is None and not escaped:
+            # (after an escape the wheels may be at full lock, from where no chained-form plan
+            # meets phi_max: the fallback straightens them first, that is no failure of the leg)
             why = _limits_only(measured, t, q, t_end, frame, mirrored, span * fallback_horizon)
             if why is not None:
                 fallbacks.append(

@@ -130,22 +130,22 @@ def test_off_route_robot_is_joined_to_the_target_state():
     target = 3
     planned = approach(np.array(plan.leg_from[target]), target, False)
     assert list(planned) == list(plan.legs_to[target])
-    # a robot elsewhere, facing away: a connection ending in the target's planned state when
-    # one meets the limits, else at the target's position with another heading, feasible
+    # a robot elsewhere, facing away: a connection ending in the target's planned state
     wp = plan.waypoints[target]
     q = np.array([wp[0] - 2.0 * math.cos(wp[2]), wp[1] - 2.0 * math.sin(wp[2]),
                   wp[2] + math.pi, 0.0])
     subs = approach(q, target, False)
-    end = subs[-1]
-    assert (end.pose.x, end.pose.y) == (wp[0], wp[1]) and len(subs) > 1
-    to_planned = connect(q, np.array([*wp, plan.steer[target]]), plan.context)
-    if to_planned.feasible:
-        assert end.pose == Pose(*(float(v) for v in wp))
-        assert end.steer == pytest.approx(plan.steer[target])
+    assert subs[-1].pose == Pose(*(float(v) for v in wp)) and len(subs) > 1
+    assert subs[-1].steer == pytest.approx(plan.steer[target])
+    # on a re-route (a leg into it just failed on the limits): the planned state when a
+    # connection to it meets the limits, else the target's position with another heading
+    end = approach(q, target, False, reroute=True)[-1]
+    assert (end.pose.x, end.pose.y) == (wp[0], wp[1])
+    if connect(q, np.array([*wp, plan.steer[target]]), plan.context).feasible:
+        assert end.pose == subs[-1].pose
     else:
         assert end.pose.theta != wp[2] and end.steer == 0.0
-        alt = connect(q, np.array([wp[0], wp[1], end.pose.theta, 0.0]), plan.context)
-        assert alt.feasible
+        assert connect(q, np.array([wp[0], wp[1], end.pose.theta, 0.0]), plan.context).feasible
 
 
 def test_start_pose_away_from_the_first_waypoint_is_planned_in_the_route():
