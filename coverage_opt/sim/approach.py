@@ -21,9 +21,8 @@ is one leg (goal pose, goal steering angle, gear).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -43,12 +42,19 @@ __all__ = [
     "smooth_approach",
     "ON_ROUTE_HEADING",
     "ON_ROUTE_STEER",
+    "REROUTE_HEADINGS",
 ]
 
 ON_ROUTE_HEADING = 0.05
 """Largest heading error [rad] at which the robot counts as on its planned route."""
 ON_ROUTE_STEER = 0.05
 """Largest steering-angle error [rad] at which the robot counts as on its planned route."""
+REROUTE_HEADINGS: tuple[float, ...] = tuple(
+    math.radians(a) for a in (45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
+)
+"""Heading offsets [rad] from a target's planned heading tried by :func:`smooth_approach` on a
+re-route when its planned state cannot be reached (a connection with every limit met is looked
+for)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,10 +66,16 @@ class SubGoal:
     reverse: bool
 
 
-Approach = Callable[[FloatArray, int, bool], list[SubGoal]]
-"""``approach(state, target, reverse) -> sub-goals``: the legs from the robot's state
-``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the patrol's gear of the
-leg into it), the target's pose last."""
+class Approach(Protocol):
+    """``approach(state, target, reverse, reroute=False) -> sub-goals``: the legs from the
+    robot's state ``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the
+    patrol's gear of the leg into it), the target's pose last. ``reroute``: a leg into the
+    target just failed on the limits alone (the patrol loop asks again at once): do not return
+    the same planned legs."""
+
+    def __call__(
+        self, state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]: ...
 
 
 def paper_approach(
@@ -73,7 +85,9 @@ def paper_approach(
     (:func:`coverage_opt.sim.legs.approach_poses`)."""
     wps = np.asarray(waypoints, dtype=float)
 
-    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+    def approach(
+        state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]:
         goal = Pose(*(float(v) for v in wps[target]))
         legs = approach_poses(state, goal, vehicle, options, reverse)
         return [SubGoal(pose, 0.0, rev) for pose, rev in legs]
@@ -103,6 +117,8 @@ class RoutePlan:
         waypoint the robot starts on.
     leg_from : numpy.ndarray, shape (M, 4)
         Per waypoint: the planned state where its legs start (the previous point of the route).
+    feasible_to : numpy.ndarray of bool, shape (M,)
+        Per waypoint: every planned leg into it meets the limits (the route's dense check).
     start : numpy.ndarray, shape (4,)
         The robot's initial state ``(x, y, theta, phi)``.
     """
@@ -114,6 +130,7 @@ class RoutePlan:
     legs_to: tuple[tuple[SubGoal, ...], ...]
     leg_from: FloatArray
     start: FloatArray
+    feasible_to: np.ndarray | None = None
 
 
 def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePlan:
@@ -177,12 +194,15 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         s0 = np.array([start.x, start.y, start.theta, 0.0])
     legs_to: list[tuple[SubGoal, ...]] = []
     leg_from = np.zeros((m, 4))
+    leg_ok = np.asarray(states.legs.feasible, dtype=bool)
+    feasible_to = np.ones(m, dtype=bool)
     for w in range(m):
         if w == 0 and first == 0:
             legs_to.append(())
             leg_from[0] = s0
             continue
         k0, k1 = (int(at[w - 1]) if w > 0 else 0), int(at[w])
+        feasible_to[w] = bool(np.all(leg_ok[k0:k1]))
         subs: list[SubGoal] = []
         for k in range(k0 + 1, k1 + 1):
             pose = Pose(float(states.points[k, 0]), float(states.points[k, 1]),
@@ -191,7 +211,7 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         legs_to.append(tuple(subs))
         leg_from[w] = [states.points[k0, 0], states.points[k0, 1], states.theta[k0],
                        states.phi[k0]]
-    for arr in (wp_steer, leg_from, s0):
+    for arr in (wp_steer, leg_from, s0, feasible_to):
         arr.flags.writeable = False
     wps = np.column_stack([poses[:, :2], wp_theta])
     wps.flags.writeable = False
@@ -203,6 +223,7 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         legs_to=tuple(legs_to),
         leg_from=leg_from,
         start=s0,
+        feasible_to=feasible_to,
     )
 
 
@@ -212,11 +233,22 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     The robot is on its route for a target when its state is the planned state where the
     target's legs start: within ``2 reach_tolerance`` [m], :data:`ON_ROUTE_HEADING` and
     :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
-    target.
+    target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
+    is joined by :func:`connect` from where it is, also when it is on its route (the planned
+    legs are what failed), and at once when the route's own check found a planned leg into the
+    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). On a
+    re-route, when no connection to the target's planned state meets the limits, the target's
+    position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to the planned
+    one, zero steering), the first feasible connection taken (the waypoint's heading is the
+    route's choice, not the cover's). Otherwise (none feasible, or a first attempt) the least
+    bad connection to the planned state is driven: the connection's check judges the ``alpha*``
+    member only, and the closed loop's solver may find another member within the limits.
     """
     tol = 2.0 * options.reach_tolerance
 
-    def approach(state: FloatArray, target: int, reverse: bool) -> list[SubGoal]:
+    def approach(
+        state: FloatArray, target: int, reverse: bool, reroute: bool = False
+    ) -> list[SubGoal]:
         q = np.asarray(state, dtype=float)
         planned = plan.legs_to[target]
         origin = plan.leg_from[target]
@@ -225,11 +257,22 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
             and abs(math.remainder(q[2] - origin[2], 2.0 * math.pi)) <= ON_ROUTE_HEADING
             and abs(q[3] - origin[3]) <= ON_ROUTE_STEER
         )
-        if planned and on_route:
+        known_bad = plan.feasible_to is not None and not bool(plan.feasible_to[target])
+        if planned and on_route and not reroute and not known_bad:
             return list(planned)
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse
         conn = connect(q, goal, plan.context, reverse=gear)
+        for offset in REROUTE_HEADINGS if reroute and not conn.feasible else ():
+            # the waypoint's planned state cannot be reached from here within the limits: its
+            # position is what the cover needs, so try other headings (zero steering)
+            alt = connect(
+                q, np.array([goal[0], goal[1], goal[2] + offset, 0.0]), plan.context,
+                reverse=gear,
+            )
+            if alt.feasible:
+                conn = alt
+                break
         return [
             SubGoal(Pose(float(s[0]), float(s[1]), float(s[2])), float(s[3]), rev)
             for s, rev in zip(conn.states, conn.reverse, strict=True)

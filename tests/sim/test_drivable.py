@@ -17,6 +17,7 @@ import shapely
 from coverage_opt.cover.modes import cover_region
 from coverage_opt.cover.region import Region
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.route import connect
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.patrol.path import plan_patrol
 from coverage_opt.sim.approach import plan_route, smooth_approach
@@ -136,6 +137,15 @@ def test_off_route_robot_is_joined_to_the_target_state():
     subs = approach(q, target, False)
     assert subs[-1].pose == Pose(*(float(v) for v in wp)) and len(subs) > 1
     assert subs[-1].steer == pytest.approx(plan.steer[target])
+    # on a re-route (a leg into it just failed on the limits): the planned state when a
+    # connection to it meets the limits, else the target's position with another heading
+    end = approach(q, target, False, reroute=True)[-1]
+    assert (end.pose.x, end.pose.y) == (wp[0], wp[1])
+    if connect(q, np.array([*wp, plan.steer[target]]), plan.context).feasible:
+        assert end.pose == subs[-1].pose
+    else:
+        assert end.pose.theta != wp[2] and end.steer == 0.0
+        assert connect(q, np.array([wp[0], wp[1], end.pose.theta, 0.0]), plan.context).feasible
 
 
 def test_start_pose_away_from_the_first_waypoint_is_planned_in_the_route():
