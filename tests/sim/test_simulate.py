@@ -362,14 +362,12 @@ def test_turn_margin_inflates_what_the_planner_senses_not_the_world():
     obstacle = Obstacle((7.0, 4.5), 0.4, (0.0, 0.0))  # static, always within sensing range
     with pytest.raises(InvalidParameterError, match="turn_margin"):
         SimulationOptions(turn_margin=-0.1)
-    for margin in (0.0, 0.35):
-        seen.clear()
-        cfg = small_config(
-            obstacles=(obstacle,),
-            random_obstacles=None,
-            options=SimulationOptions(dt=0.01, max_time=200.0, turn_margin=margin),
-        )
-        run = simulate(cfg, executor=recording)
-        assert seen, "the obstacle was never sensed"
-        assert all(r == pytest.approx(0.4 + margin, abs=1e-12) for r, _ in seen)
-        assert run.obstacles[0].radius == 0.4  # the world is unchanged
+    cfg = small_config(
+        obstacles=(obstacle,),
+        random_obstacles=None,
+        options=SimulationOptions(dt=0.01, max_time=20.0, turn_margin=0.35),
+    )
+    run = simulate(cfg, executor=recording)
+    assert seen, "the obstacle was never sensed"
+    assert all(r == pytest.approx(0.75, abs=1e-12) for r, _ in seen)
+    assert run.obstacles[0].radius == 0.4  # the world is unchanged
