@@ -433,12 +433,13 @@ def final_radius_bound(region: Any, xy: ArrayLike, spacing: float) -> float:
 
 def exact_cover_time(
     region: Any, t: ArrayLike, xy: ArrayLike, radius: float, spacing: float
-) -> float | None:
+) -> tuple[float | None, float]:
     """First sample time [s] at which the exact certificate
     (:func:`coverage_opt.cover.certificate.coverage_radius`) on the samples so far, thinned as
     in :func:`final_radius_bound`, proves every point of the region within ``radius`` of a
-    sample; ``None`` if the whole run does not (:func:`coverage_complete_time` on the kept
-    samples).
+    sample (``None`` if the whole run does not), and the coverage radius of all kept samples
+    [m] (:func:`final_radius_bound` at this ``spacing``): :func:`coverage_complete_time` on the
+    kept samples.
 
     Sound (the kept samples are points of the path) and monotone in the prefix, found by
     bisection: about ``log2(K)`` exact certificates. The fallback of
@@ -453,10 +454,9 @@ def exact_cover_time(
             f"need one time per sample, got {tt.size} and {np.asarray(xy).shape[0]}"
         )
     pts, idx = _thinned(xy, spacing)
-    when, _ = coverage_complete_time(
+    return coverage_complete_time(
         tt[idx], pts, radius, lambda p: float(coverage_radius(region, p)[0])
     )
-    return when
 
 
 def hold_time(t: ArrayLike, states: ArrayLike, inputs: ArrayLike) -> float:

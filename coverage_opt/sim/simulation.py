@@ -278,10 +278,12 @@ def simulate(
         # the chord buffers give away c/2 and the polygon rounding, the thinned bound up to
         # 0.025 R_c: a patrol through a tight cover can have less spare than that. The exact
         # certificate on (about) every sample decides, and finds when (sound, slower).
-        spacing = EXACT_SPACING * config.coverage_radius
-        final_r = min(final_r, final_radius_bound(region, xy, spacing))
-        if final_r <= config.coverage_radius:
-            full_t = exact_cover_time(region, result.t, xy, config.coverage_radius, spacing)
+        # (one certificate on all kept samples gives both the bound and the early "never")
+        when, r_all = exact_cover_time(
+            region, result.t, xy, config.coverage_radius, EXACT_SPACING * config.coverage_radius
+        )
+        final_r = min(final_r, r_all)
+        full_t = when if final_r <= config.coverage_radius else None
     solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
     duration = result.duration
     fb_kinds: dict[str, int] = {}

@@ -141,8 +141,9 @@ def test_exact_cover_time_proves_what_the_chord_buffers_give_away():
     t = np.linspace(0.0, 12.0, 241)  # 5 cm apart
     xy = np.column_stack([t - 1.0, np.full_like(t, 0.5)])
     assert certified_cover_time(strip, t, xy, 0.505) is None
-    when = exact_cover_time(strip, t, xy, 0.505, 0.05 * 0.505)
+    when, radius = exact_cover_time(strip, t, xy, 0.505, 0.05 * 0.505)
     assert when is not None and 10.95 <= when <= 11.05
-    assert exact_cover_time(strip, t, xy, 0.49, 0.05 * 0.49) is None
+    assert radius == pytest.approx(0.5, abs=0.02)
+    assert exact_cover_time(strip, t, xy, 0.49, 0.05 * 0.49)[0] is None
     with pytest.raises(InvalidParameterError, match="one time per sample"):
         exact_cover_time(strip, t[:-1], xy, 0.505, 0.025)
