@@ -20,27 +20,36 @@ Per re-plan, each solver is timed as it is used in the re-planning loop:
   solve of a shape (warm-up pass not timed either); it gets ``warm_a6`` too (its restriction is
   linearised there first).
 
-The recorded per-re-plan time is ``build_problem`` (shared, timed once per problem) plus the
-solver's wall time around ``solve`` (``time.perf_counter``; the solvers' own ``solve_time_s`` is
-recorded too). Ratios are of medians over the cell's re-plans: ``ipopt / interval`` and
-``socp / interval`` (both for solve only and for build + solve); each cell also records the
-median of the per-re-plan ratios (``per_replan_ratio_median``) and each solver's cold first call
-on the cell's shape (``cold_first_call_s``: building ipopt's NLP, canonicalising socp's DPP
-problem), which the per-re-plan times exclude. The issue's targets are
-``interval >= 100x faster than warm ipopt`` and ``>= 30x faster than warm socp`` at 5 obstacles
-x 200 samples.
+Each cell is timed twice, on the same problems. **Back to back** (the primary numbers and the
+targets): each solver runs all of the cell's re-plans, one solver after another, caches warm;
+``interval`` and ``build_problem`` repeat :data:`HOT_REPEATS` passes (median per re-plan), since
+their whole block takes a few milliseconds and a single preemption would set the ratio.
+**Interleaved** (``interleaved`` per solver, ratios ``*_interleaved``): at every re-plan the
+problem is built once and each solver solves it in turn (order rotated by one solver per
+re-plan), so a change of load hits every solver alike; every call then starts with caches
+another method has filled, as in a loop with other work between re-plans, which costs the
+sub-millisecond closed form proportionally far more than a 20 ms IPOPT solve (measured 2-3x on
+its build + solve; see docs/benchmarks.md). The recorded per-re-plan time is ``build_problem``
+(shared, timed once per problem) plus the solver's wall time around ``solve``
+(``time.perf_counter``; the solvers' own ``solve_time_s`` is recorded too). Ratios are of
+medians over the cell's re-plans: ``ipopt / interval`` and ``socp / interval`` (both for solve
+only and for build + solve); each cell also records the median of the per-re-plan ratios
+(``per_replan_ratio_median``) and each solver's cold first call on the cell's shape
+(``cold_first_call_s``: building ipopt's NLP, canonicalising socp's DPP problem), which the
+per-re-plan times exclude. The issue's targets are ``interval >= 100x faster than warm ipopt``
+and ``>= 30x faster than warm socp`` at 5 obstacles x 200 samples.
 
 The suite also measures the **whole-patrol planning time against its simulated duration** when
 :mod:`coverage_opt.sim.simulation` is present (see :func:`patrol_planning`).
 
 Issue 13 adds two comparisons on the reference cell's problems, each within one run
-(:func:`measure_factors`): **p = 3 against p = 1** for ``ipopt`` and ``socp`` (the same re-plan
-states and obstacles, families with 3 free coefficients; warm start: the previous answer as a
-member of the new family, as ``warm_a6`` for ``p = 1``), target ``p3 / p1 <= 3`` per re-plan;
-and the **closed form with the steering-rate rows against without** (the default vehicle's
-1.5 rad/s limit against ``max_steer_rate = None``, the problem of the code before the limit),
-target ``<= 1`` ("no slower than today"; the rate costs one vectorised check per re-plan when
-the answer meets it, exact root sets only where it does not).
+(:func:`measure_factors`, all arms interleaved as above): **p = 3 against p = 1** for ``ipopt`` and
+``socp`` (the same re-plan states and obstacles, families with 3 free coefficients; warm start: the
+previous answer as a member of the new family, as ``warm_a6`` for ``p = 1``), target ``p3 / p1 <=
+3`` per re-plan; and the **closed form with the steering-rate rows against without** (the default
+vehicle's 1.5 rad/s limit against ``max_steer_rate = None``, the problem of the code before the
+limit), target ``<= 1`` ("no slower than today"; the rate costs one vectorised check per re-plan
+when the answer meets it, exact root sets only where it does not).
 """
 
 from __future__ import annotations
@@ -55,7 +64,16 @@ import numpy as np
 from coverage_opt.bench.targets import target
 from coverage_opt.bench.timing import summarize
 
-__all__ = ["REQUIRES", "GRIDS", "run", "problem_set", "measure_cell", "get_solver"]
+__all__ = [
+    "REQUIRES",
+    "GRIDS",
+    "run",
+    "problem_specs",
+    "problem_set",
+    "build",
+    "measure_cell",
+    "get_solver",
+]
 
 REQUIRES: tuple[str, ...] = ("coverage_opt.trajectory", "coverage_opt.trajectory.solvers")
 
@@ -96,7 +114,7 @@ def _new_solver(name: str) -> Any:
         return solver
 
 
-def problem_set(
+def problem_specs(
     n_obstacles: int,
     n_samples: int,
     legs: int,
@@ -104,8 +122,8 @@ def problem_set(
     *,
     free_coefficients: int = 1,
     vehicle: Any = None,
-) -> list[list[Any]]:
-    """Re-plan sequences: ``legs`` lists of ``REPLANS`` :class:`TrajectoryProblem` each.
+) -> list[list[dict[str, Any]]]:
+    """The arguments of ``build_problem`` for every re-plan: ``legs`` lists of ``REPLANS`` dicts.
 
     Parameters
     ----------
@@ -118,10 +136,16 @@ def problem_set(
         ``p`` of the problems' families (the states are those of the ``p = 1`` plan).
     vehicle : Vehicle, optional
         Default: ``Vehicle()`` (with its steering-rate limit).
+
+    Notes
+    -----
+    The draws do not depend on ``free_coefficients`` or ``vehicle``: the same ``seed`` gives the
+    same states and obstacles, so problem sets that differ only in ``p`` or in the vehicle's
+    limits can be compared re-plan by re-plan.
     """
     from coverage_opt.motion.chained import PolynomialFamily
     from coverage_opt.motion.vehicle import Vehicle
-    from coverage_opt.trajectory import MeasuredObstacle, build_problem
+    from coverage_opt.trajectory import MeasuredObstacle
 
     vehicle = Vehicle() if vehicle is None else vehicle
     rng = np.random.default_rng(seed)
@@ -143,19 +167,51 @@ def problem_set(
                 for i in range(n_obstacles)
             ]
             seq.append(
-                build_problem(
-                    z_now,
-                    z_goal,
-                    t,
-                    LEG_TIME,
-                    vehicle,
-                    obstacles,
-                    n_samples=n_samples,
-                    free_coefficients=free_coefficients,
-                )
+                {
+                    "z_now": z_now,
+                    "z_goal": z_goal,
+                    "t_now": t,
+                    "vehicle": vehicle,
+                    "obstacles": obstacles,
+                    "n_samples": n_samples,
+                    "free_coefficients": free_coefficients,
+                }
             )
         out.append(seq)
     return out
+
+
+def build(spec: dict[str, Any]) -> Any:
+    """``build_problem`` on one entry of :func:`problem_specs`."""
+    from coverage_opt.trajectory import build_problem
+
+    return build_problem(
+        spec["z_now"],
+        spec["z_goal"],
+        spec["t_now"],
+        LEG_TIME,
+        spec["vehicle"],
+        spec["obstacles"],
+        n_samples=spec["n_samples"],
+        free_coefficients=spec["free_coefficients"],
+    )
+
+
+def problem_set(
+    n_obstacles: int,
+    n_samples: int,
+    legs: int,
+    seed: int,
+    *,
+    free_coefficients: int = 1,
+    vehicle: Any = None,
+) -> list[list[Any]]:
+    """Re-plan sequences: ``legs`` lists of ``REPLANS`` :class:`TrajectoryProblem` each (the
+    problems of :func:`problem_specs`, same arguments)."""
+    specs = problem_specs(
+        n_obstacles, n_samples, legs, seed, free_coefficients=free_coefficients, vehicle=vehicle
+    )
+    return [[build(spec) for spec in seq] for seq in specs]
 
 
 def _draw_obstacles(
@@ -201,6 +257,168 @@ def _solve(solver: Any, problem: Any, warm: Any) -> tuple[Any, float]:
     return result, time.perf_counter() - start
 
 
+def _interleaved(
+    arms: dict[str, tuple[Any, str]],
+    specs: dict[str, list[list[dict[str, Any]]]],
+    budget_s: float,
+) -> dict[str, Any]:
+    """Time every arm on its problems, re-plan by re-plan in turn.
+
+    Parameters
+    ----------
+    arms : dict
+        ``label -> (solver, set)``: the solver and the key of its problem set in ``specs``.
+    specs : dict
+        ``set -> problem_specs(...)``; all sets have the same legs and re-plans.
+    budget_s : float
+        After a leg, the run stops when one arm has spent more than this [s] (whole legs only,
+        at least one): every arm is measured on the same legs.
+
+    Notes
+    -----
+    At every re-plan each set's problem is built (its ``build_time_s`` is the build time of
+    that re-plan) and every arm solves it, in an order rotated by one arm per re-plan, so that
+    a change of the machine's load between re-plans hits every arm alike: the ratios between
+    arms are of times taken side by side, not of blocks measured minutes apart. Each arm keeps
+    its own warm start along a leg (its previous ``a6`` for ``p = 1``, its previous answer as a
+    member of the new family for ``p > 1``), as the re-planning loop does.
+    """
+    labels = list(arms)
+    first = {key: build(seq[0][0]) for key, seq in specs.items()}
+    # Warm-up: builds ipopt's NLP and socp's DPP problem of each shape, timed apart as the
+    # cold first call (interval is stateless: its first timed call is its cold call).
+    cold: dict[str, float] = {}
+    for label, (solver, key) in arms.items():
+        if getattr(solver, "name", "") != "interval":
+            cold[label] = _solve(solver, first[key], None)[1]
+    n_legs = min(len(seq) for seq in specs.values())
+    results: dict[str, list[Any]] = {label: [] for label in labels}
+    walls: dict[str, list[float]] = {label: [] for label in labels}
+    builds: dict[str, list[float]] = {key: [] for key in specs}
+    spent = dict.fromkeys(labels, 0.0)
+    turn = 0
+    legs_done = 0
+    for j in range(n_legs):
+        warm: dict[str, Any] = dict.fromkeys(labels)
+        prev: dict[str, Any] = dict.fromkeys(labels)  # (family, member) of the previous answer
+        for k in range(REPLANS):
+            problems = {key: build(seq[j][k]) for key, seq in specs.items()}
+            for key, problem in problems.items():
+                builds[key].append(float(problem.build_time_s))
+            for label in labels[turn % len(labels) :] + labels[: turn % len(labels)]:
+                solver, key = arms[label]
+                problem = problems[key]
+                if problem.free_coefficients > 1 and prev[label] is not None:
+                    warm[label] = _project(prev[label], problem)
+                res, wall = _solve(solver, problem, warm[label])
+                spent[label] += wall
+                results[label].append(res)
+                walls[label].append(wall)
+                if res.a6 is not None and problem.free_coefficients == 1:
+                    warm[label] = res.a6
+                elif res.alpha is not None:
+                    prev[label] = (problem.family, res.member)
+            turn += 1
+        legs_done = j + 1
+        if max(spent.values()) > budget_s:
+            break
+    return {
+        "legs": legs_done,
+        "results": results,
+        "walls": walls,
+        "builds": builds,
+        "cold": cold,
+    }
+
+
+def _arm_summary(run: dict[str, Any], label: str, key: str) -> dict[str, Any]:
+    """Time summaries and status counts of one arm of :func:`_interleaved`."""
+    results, walls = run["results"][label], run["walls"][label]
+    statuses: dict[str, int] = {}
+    for res in results:
+        name = str(getattr(res.status, "value", res.status))
+        statuses[name] = statuses.get(name, 0) + 1
+    replan = [w + b for w, b in zip(walls, run["builds"][key], strict=True)]
+    return {
+        "wall_s": summarize(walls),
+        "solver_reported_s": summarize([float(r.solve_time_s) for r in results]),
+        "build_s": summarize(run["builds"][key]),
+        "replan_s": summarize(replan),
+        "cold_first_call_s": run["cold"].get(label, walls[0] if walls else None),
+        "statuses": statuses,
+    }
+
+
+HOT_REPEATS = 5
+"""Passes over a cell's problems for the stateless ``interval`` solver and for
+``build_problem`` in the back-to-back measurement (per re-plan, the median of the passes)."""
+
+
+def _blocks(
+    solvers: dict[str, Any], specs: list[list[dict[str, Any]]], budget_s: float
+) -> dict[str, Any]:
+    """Time each solver on all of a cell's re-plans back to back (one solver after another).
+
+    The cache-warm, best-case time of each method. The stateless ``interval`` solver and
+    ``build_problem`` run :data:`HOT_REPEATS` passes over the problems (their whole block of 20
+    re-plans takes a few milliseconds, so one scheduler preemption would otherwise set the
+    ratio); the warm-started solvers run once, as their warm start chains along each leg.
+    A slow solver stops after ``budget_s`` (whole legs only, at least one): all solvers are
+    then compared on the legs every one of them completed.
+    """
+    problems = [[build(spec) for spec in seq] for seq in specs]
+    passes = [[p.build_time_s for seq in problems for p in seq]]
+    for _ in range(HOT_REPEATS - 1):
+        passes.append([build(spec).build_time_s for seq in specs for spec in seq])
+    builds = [float(v) for v in np.median(np.asarray(passes), axis=0)]
+    cold: dict[str, float] = {}
+    for name, solver in solvers.items():
+        if name != "interval":
+            cold[name] = _solve(solver, problems[0][0], None)[1]
+    results: dict[str, list[Any]] = {}
+    walls: dict[str, list[float]] = {}
+    done = len(problems)
+    for name, solver in solvers.items():
+        spent = 0.0
+        # the warm-started solvers chain their warm start along each leg: one pass
+        repeats = HOT_REPEATS if name == "interval" else 1
+        timed: list[list[float]] = []
+        for r in range(repeats):
+            row: list[float] = []
+            res_row: list[Any] = []
+            for j, seq in enumerate(problems[:done]):
+                warm: Any = None
+                prev: Any = None  # (family, member) of the previous answer (p > 1)
+                for problem in seq:
+                    if problem.free_coefficients > 1 and prev is not None:
+                        warm = _project(prev, problem)
+                    res, wall = _solve(solver, problem, warm)
+                    spent += wall
+                    row.append(wall)
+                    res_row.append(res)
+                    if res.a6 is not None and problem.free_coefficients == 1:
+                        warm = res.a6
+                    elif res.alpha is not None:
+                        prev = (problem.family, res.member)
+                if r == 0 and spent > budget_s and j + 1 < done:
+                    done = j + 1
+                    break
+            timed.append(row)
+            if r == 0:
+                results[name] = res_row
+        n = done * REPLANS
+        walls[name] = [float(v) for v in np.median(np.asarray([t[:n] for t in timed]), axis=0)]
+        results[name] = results[name][:n]
+    n = done * REPLANS
+    return {
+        "legs": done,
+        "results": {k: v[:n] for k, v in results.items()},
+        "walls": {k: v[:n] for k, v in walls.items()},
+        "builds": {"cell": builds[:n]},
+        "cold": cold,
+    }
+
+
 def measure_cell(
     n_obstacles: int,
     n_samples: int,
@@ -209,72 +427,28 @@ def measure_cell(
     solvers: dict[str, Any],
     budget_s: float = 30.0,
 ) -> dict[str, Any]:
-    """Time the solvers on one cell's problems (see the module docstring).
+    """Time the solvers on one cell's problems, back to back and interleaved (module docstring).
 
     Returns
     -------
     dict
         ``obstacles``, ``samples``, ``replans``, ``build_s`` (summary of ``build_problem``
-        times), per solver ``wall_s`` / ``replan_s`` summaries, status counts, objective gap to
-        ``interval`` where both succeed, and the ratios.
+        times), per solver ``wall_s`` / ``replan_s`` summaries of the back-to-back measurement
+        and ``interleaved`` (the same of the interleaved one), status counts, objective gap to
+        ``interval`` where both succeed, and the ratios (``*.replan`` back to back,
+        ``*.replan_interleaved`` interleaved).
     """
-    from coverage_opt.trajectory import build_problem  # noqa: F401 - imported for timing below
-
     t0 = time.perf_counter()
-    sets = problem_set(n_obstacles, n_samples, legs, seed)
-    build_total = time.perf_counter() - t0
-    build_each = [p.build_time_s for seq in sets for p in seq]
-    # Warm-up pass: builds ipopt's NLP and socp's DPP problem for this shape; timed apart as the
-    # cold first call, not part of the per-re-plan times. interval is stateless: its first
-    # timed call is its cold call.
-    cold: dict[str, float] = {}
-    for name, solver in solvers.items():
-        if name != "interval":
-            cold[name] = _solve(solver, sets[0][0], None)[1]
-    per: dict[str, dict[str, Any]] = {}
-    timed: dict[str, list[tuple[Any, float]]] = {name: [] for name in solvers}
-    # A slow solver stops after ``budget_s`` (whole legs only, at least one leg); all solvers
-    # are then compared on the legs every one of them completed.
-    done = len(sets)
-    for name, solver in solvers.items():
-        spent = 0.0
-        for j, seq in enumerate(sets[:done]):
-            warm: Any = None
-            prev: Any = None  # (family, member) of the previous answer (p > 1)
-            for problem in seq:
-                if problem.free_coefficients > 1 and prev is not None:
-                    warm = _project(prev, problem)
-                res, wall = _solve(solver, problem, warm)
-                spent += wall
-                timed[name].append((res, wall))
-                if res.a6 is not None and problem.free_coefficients == 1:
-                    warm = res.a6
-                elif res.alpha is not None:
-                    prev = (problem.family, res.member)
-            if spent > budget_s and j + 1 < done:
-                done = j + 1
-                break
-    n_done = done * REPLANS
-    build_each = build_each[:n_done]
-    results: dict[str, list[Any]] = {}
-    replans: dict[str, list[float]] = {}
+    specs = problem_specs(n_obstacles, n_samples, legs, seed)
+    block = _blocks(solvers, specs, budget_s)
+    arms = {name: (solver, "cell") for name, solver in solvers.items()}
+    inter = _interleaved(arms, {"cell": specs[: block["legs"]]}, math.inf)
+    elapsed = time.perf_counter() - t0
+    per = {name: _arm_summary(block, name, "cell") for name in solvers}
     for name in solvers:
-        results[name] = [r for r, _ in timed[name][:n_done]]
-        walls = [w for _, w in timed[name][:n_done]]
-        own = [float(r.solve_time_s) for r in results[name]]
-        statuses: dict[str, int] = {}
-        for res in results[name]:
-            key = getattr(res.status, "value", str(res.status))
-            statuses[str(key)] = statuses.get(str(key), 0) + 1
-        replan = [w + b for w, b in zip(walls, build_each, strict=True)]
-        per[name] = {
-            "wall_s": summarize(walls),
-            "solver_reported_s": summarize(own),
-            "replan_s": summarize(replan),
-            "cold_first_call_s": cold.get(name, walls[0] if walls else None),
-            "statuses": statuses,
-        }
-        replans[name] = replan
+        per[name]["interleaved"] = _arm_summary(inter, name, "cell")
+    results = block["results"]
+    build_each = block["builds"]["cell"]
     gaps: dict[str, dict[str, Any]] = {}
     ref = results.get("interval", [])
     for name in solvers:
@@ -288,28 +462,33 @@ def measure_cell(
     # The median over re-plans of each re-plan's own ratio (less sensitive than the ratio of
     # medians to a few slow re-plans of one solver).
     per_replan_ratio: dict[str, float] = {}
-    if replans.get("interval"):
-        base = np.asarray(replans["interval"])
-        for name in solvers:
-            if name != "interval":
-                per_replan_ratio[name] = float(np.median(np.asarray(replans[name]) / base))
     ratios: dict[str, float] = {}
     if "interval" in per:
-        base_wall = per["interval"]["wall_s"]["median"]
-        base_replan = per["interval"]["replan_s"]["median"]
+        base = np.asarray(block["walls"]["interval"]) + np.asarray(build_each)
         for name in solvers:
             if name == "interval":
                 continue
-            ratios[f"{name}_over_interval.solve"] = per[name]["wall_s"]["median"] / base_wall
-            ratios[f"{name}_over_interval.replan"] = per[name]["replan_s"]["median"] / base_replan
+            mine = np.asarray(block["walls"][name]) + np.asarray(build_each)
+            per_replan_ratio[name] = float(np.median(mine / base))
+            for suffix, rec, own in (
+                ("", per[name], per["interval"]),
+                ("_interleaved", per[name]["interleaved"], per["interval"]["interleaved"]),
+            ):
+                ratios[f"{name}_over_interval.solve{suffix}"] = (
+                    rec["wall_s"]["median"] / own["wall_s"]["median"]
+                )
+                ratios[f"{name}_over_interval.replan{suffix}"] = (
+                    rec["replan_s"]["median"] / own["replan_s"]["median"]
+                )
     return {
         "obstacles": n_obstacles,
         "samples": n_samples,
         "replans": len(build_each),
-        "legs_measured": done,
+        "legs_measured": block["legs"],
         "budget_s": budget_s,
+        "hot_repeats": HOT_REPEATS,
         "build_s": summarize(build_each),
-        "problem_set_s": build_total,
+        "cell_s": elapsed,
         "solvers": per,
         "objective_gap_to_interval": gaps,
         "ratios": ratios,
@@ -329,28 +508,40 @@ def measure_factors(
     legs: int, seed: int, budget_s: float, available: dict[str, Any]
 ) -> dict[str, Any]:
     """p = 3 against p = 1 (ipopt, socp) and interval with against without the rate rows, on
-    the reference cell (see the module docstring); ratios of median per-re-plan times."""
+    the reference cell (see the module docstring); ratios of median per-re-plan times, all arms
+    interleaved re-plan by re-plan (:func:`_interleaved`), each with a fresh solver."""
     from coverage_opt.motion.vehicle import Vehicle
 
     k, s = REFERENCE_CELL
-    out: dict[str, Any] = {"cell": REFERENCE_CELL}
-    ratios: dict[str, float] = {}
-    multi = {n: available[n] for n in ("ipopt", "socp") if n in available}
-    if multi:
-        one = measure_cell(k, s, legs, seed, {n: _fresh(v) for n, v in multi.items()}, budget_s)
-        three = _measure_p(k, s, legs, seed, multi, budget_s, 3)
-        out["p1"], out["p3"] = one, three
-        for name in multi:
-            r1 = one["solvers"][name]["replan_s"]["median"]
-            r3 = three["solvers"][name]["replan_s"]["median"]
-            ratios[f"solvers.p3_over_p1.{name}.replan"] = r3 / r1
+    specs = {
+        "p1": problem_specs(k, s, legs, seed),
+        "p3": problem_specs(k, s, legs, seed, free_coefficients=3),
+        "no_rate": problem_specs(k, s, legs, seed, vehicle=Vehicle(max_steer_rate=None)),
+    }
+    arms: dict[str, tuple[Any, str]] = {}
+    for name in ("ipopt", "socp"):
+        if name in available:
+            arms[f"{name}.p1"] = (_fresh(available[name]), "p1")
+            arms[f"{name}.p3"] = (_fresh(available[name]), "p3")
     if "interval" in available:
-        free = Vehicle(max_steer_rate=None)
-        rate = _measure_vehicle(k, s, legs, seed, available["interval"], None, budget_s)
-        norate = _measure_vehicle(k, s, legs, seed, available["interval"], free, budget_s)
-        out["interval_rate"], out["interval_no_rate"] = rate, norate
+        arms["interval.rate"] = (available["interval"], "p1")
+        arms["interval.no_rate"] = (available["interval"], "no_rate")
+    used = {key for _, key in arms.values()}
+    out: dict[str, Any] = {"cell": REFERENCE_CELL, "interleaved": True}
+    ratios: dict[str, float] = {}
+    if not arms:
+        out["ratios"] = ratios
+        return out
+    run = _interleaved(arms, {key: v for key, v in specs.items() if key in used}, budget_s)
+    out["legs_measured"] = run["legs"]
+    out["arms"] = {label: _arm_summary(run, label, key) for label, (_, key) in arms.items()}
+    med = {label: rec["replan_s"]["median"] for label, rec in out["arms"].items()}
+    for name in ("ipopt", "socp"):
+        if f"{name}.p1" in med:
+            ratios[f"solvers.p3_over_p1.{name}.replan"] = med[f"{name}.p3"] / med[f"{name}.p1"]
+    if "interval.rate" in med:
         ratios["solvers.interval_rate_over_no_rate.replan"] = (
-            rate["replan_s"]["median"] / norate["replan_s"]["median"]
+            med["interval.rate"] / med["interval.no_rate"]
         )
     out["ratios"] = ratios
     return out
@@ -361,53 +552,6 @@ def _fresh(solver: Any) -> Any:
         return type(solver)()
     except TypeError:  # pragma: no cover - registry entries that need arguments are shared
         return solver
-
-
-def _measure_p(k, s, legs, seed, solvers, budget_s, p):
-    """:func:`measure_cell` with families of ``p`` free coefficients (fresh solvers)."""
-    sets = problem_set(k, s, legs, seed, free_coefficients=p)
-    per: dict[str, Any] = {}
-    for name, solver in solvers.items():
-        fresh = _fresh(solver)
-        _solve(fresh, sets[0][0], None)  # cold call: builds the p = 3 NLP / DPP problems
-        walls, builds, statuses = [], [], {}
-        spent = 0.0
-        for seq in sets:
-            prev = None
-            for problem in seq:
-                warm = _project(prev, problem) if prev is not None else None
-                res, wall = _solve(fresh, problem, warm)
-                walls.append(wall)
-                builds.append(problem.build_time_s)
-                key = str(getattr(res.status, "value", res.status))
-                statuses[key] = statuses.get(key, 0) + 1
-                if res.alpha is not None:
-                    prev = (problem.family, res.member)
-                spent += wall
-            if spent > budget_s:
-                break
-        per[name] = {
-            "wall_s": summarize(walls),
-            "replan_s": summarize([w + b for w, b in zip(walls, builds, strict=True)]),
-            "statuses": statuses,
-        }
-    return {"obstacles": k, "samples": s, "free_coefficients": p, "solvers": per}
-
-
-def _measure_vehicle(k, s, legs, seed, solver, vehicle, budget_s):
-    """Per-re-plan time of the stateless ``solver`` on the cell built with ``vehicle``."""
-    sets = problem_set(k, s, legs, seed, vehicle=vehicle)
-    walls, builds = [], []
-    for seq in sets:
-        for problem in seq:
-            _, wall = _solve(solver, problem, None)
-            walls.append(wall)
-            builds.append(problem.build_time_s)
-    return {
-        "wall_s": summarize(walls),
-        "build_s": summarize(builds),
-        "replan_s": summarize([w + b for w, b in zip(walls, builds, strict=True)]),
-    }
 
 
 def _interval_kernel() -> str | None:
@@ -571,10 +715,11 @@ def run(
     ref = next((c for c in cells if (c["obstacles"], c["samples"]) == REFERENCE_CELL), None)
     if ref is not None:
         for name, label, goal in (("ipopt", "warm ipopt", 100.0), ("socp", "DPP socp", 30.0)):
-            key = f"{name}_over_interval.replan"
-            if key in ref["ratios"]:
-                title = f"interval speed-up over {label} (5 x 200, per re-plan)"
-                targets.append(target(title, ref["ratios"][key], ">=", goal))
+            for suffix, how in (("", "back to back"), ("_interleaved", "interleaved")):
+                key = f"{name}_over_interval.replan{suffix}"
+                if key in ref["ratios"]:
+                    title = f"interval speed-up over {label} (5 x 200, per re-plan, {how})"
+                    targets.append(target(title, ref["ratios"][key], ">=", goal))
     say("  solvers: p = 3 against p = 1, interval with against without the rate rows")
     factors = measure_factors(LEGS[profile], seed + 7, BUDGET_S[profile], available)
     ratios.update(factors["ratios"])
@@ -587,8 +732,9 @@ def run(
     key = "solvers.interval_rate_over_no_rate.replan"
     if key in factors["ratios"]:
         targets.append(
-            target("interval re-plan with the rate rows over without (5 x 200)", ratios[key],
-                   "<=", 1.0)
+            target(
+                "interval re-plan with the rate rows over without (5 x 200)", ratios[key], "<=", 1.0
+            )
         )
     if ref is not None:
         # Without the closed-loop run: one re-plan per sampling period Ts, so the planning

@@ -182,6 +182,32 @@ def solver_tables(results: Mapping[str, Any]) -> list[Table]:
             "with its NLP built once per shape, socp re-solved through cvxpy DPP.",
         )
     ]
+    inter = [c for c in results["cells"] if all("interleaved" in v for v in c["solvers"].values())]
+    if inter:
+        rows = []
+        for c in inter:
+            per = c["solvers"]
+            row = [str(c["obstacles"]), str(c["samples"])]
+            row.append(ms(per[names[0]]["interleaved"]["build_s"].get("median")))
+            row += [ms(per[n]["interleaved"]["replan_s"].get("median")) for n in names if n in per]
+            row += [
+                fmt(c["ratios"].get(f"{n}_over_interval.replan_interleaved"), ".3g")
+                for n in names
+                if n != "interval"
+            ]
+            rows.append(row)
+        tables.append(
+            Table(
+                "Solvers interleaved: median time per re-plan, every solver in turn per re-plan",
+                ["obst.", "samples", "build [ms]"]
+                + [f"{n} [ms]" for n in names]
+                + [f"{n}/interval" for n in names if n != "interval"],
+                rows,
+                "the same problems, each built once per re-plan and solved by every solver in "
+                "turn (order rotated): every call starts with caches another method filled, as "
+                "in a loop with other work between re-plans.",
+            )
+        )
     tails = []
     for c in results["cells"]:
         per = c["solvers"]
