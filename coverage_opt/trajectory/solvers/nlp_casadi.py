@@ -208,6 +208,12 @@ class IpoptSolver:
                 # adaptive barrier update: 2-5x fewer iterations than monotone on these
                 # problems (measured on the contract problems)
                 "mu_strategy": "adaptive",
+                # MUMPS fill-reducing ordering: AMD (0) instead of the automatic choice (7). The
+                # KKT matrix is p dense columns against ~10^3 constraint rows; measured
+                # interleaved in one process on 80 bench re-plans (5 x 200): the same iterates
+                # (answers equal to 1e-13), p = 3 solves 0.52x the time (median per-problem
+                # ratio), p = 1 0.99x.
+                "mumps_pivot_order": 0,
             },
         }
         return ca.nlpsol("a6_ipopt", "ipopt", nlp, opts)  # type: ignore[arg-type]  # casadi stubs
