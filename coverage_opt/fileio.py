@@ -224,6 +224,11 @@ def prepare_output(path: str | os.PathLike[str], what: str) -> Path:
         raise _fail(FileAccessError, f"cannot write {what}", p, _REASONS[errno.EISDIR])
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError as exc:  # a parent of the path is a file
+        blocker = next((q for q in p.parents if q.exists() and not q.is_dir()), p.parent)
+        raise _fail(
+            FileAccessError, f"cannot write {what}", p, f"{os.fspath(blocker)!r} is not a folder"
+        ) from exc
     except OSError as exc:
         raise _fail(FileAccessError, f"cannot write {what}", p, os_reason(exc)) from exc
     return p

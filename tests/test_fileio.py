@@ -86,6 +86,8 @@ def test_output_folders(tmp_path: Path) -> None:
         prepare_dir(tmp_path / "file", "--out")
     with pytest.raises(FileAccessError, match="is a directory"):
         prepare_output(tmp_path, "--out")
-    with pytest.raises(FileAccessError, match="cannot write --out"):
+    with pytest.raises(FileAccessError, match="cannot write --out .*file' is not a folder"):
         prepare_output(tmp_path / "file" / "x.gif", "--out")
+    with pytest.raises(FileAccessError, match="cannot write --out"):
+        prepare_output(tmp_path / "file" / "sub" / "x.gif", "--out")
     assert prepare_dir(tmp_path / "a" / "b", "--out").is_dir()
