@@ -77,7 +77,9 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
         ("path", f"{_opt(executed, '.1f', ' m')} executed / {_opt(planned, '.1f', ' m')} planned"
          + (f" (x {float(executed) / float(planned):.2f})" if executed and planned else "")
          + (f"; {_opt(m['planned_length'], '.1f', ' m')} planned with the route's manoeuvres"
-            f" (x {_opt(m.get('planned_ratio'), '.2f', '')})" if m.get("planned_length") else "")),
+            f" (x {_opt(m.get('planned_ratio'), '.2f', '')})" if m.get("planned_length") else "")
+         + (f"; {_opt(m['planned_arc_length'], '.1f', ' m')} along the planned legs"
+            f" (x {_opt(m.get('arc_ratio'), '.2f', '')})" if m.get("planned_arc_length") else "")),
         ("waypoints", f"{m.get('visited')}/{m.get('waypoints')} visited, "
          f"{m.get('skipped')} skipped"),
         ("re-plans", f"{m.get('replans')}"

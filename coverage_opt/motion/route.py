@@ -76,6 +76,8 @@ __all__ = [
     "CONNECT_RADII",
     "LEAD_FACTOR",
     "CONNECT_BACKUP",
+    "UNWIND_STRAIGHT",
+    "UNWIND_RATE",
     "RouteStates",
     "Connection",
     "route_states",
@@ -869,7 +871,10 @@ def connect(
     states are chosen by the route search with both ends fixed; the direct leg in the other
     gear; a cusp first (backing up, or driving forward for ``reverse``, straight or on an arc of
     45 degrees either way, :data:`CONNECT_BACKUP` turning radii long) and then Dubins via
-    poses from there (a three-point turn, e.g. out of a corner).
+    poses from there (a three-point turn, e.g. out of a corner); last, a first leg that only
+    straightens the wheels (:func:`_unwind_pose`, in either gear, its end state fixed with zero
+    steering) and then Dubins via poses (out of a state at or near full lock, from which the
+    legs above all ask for more steering or steering rate than the car has).
 
     Parameters
     ----------
@@ -928,16 +933,64 @@ def _chain(
     g: FloatArray,
     mid: list[tuple[float, float, float]],
     rev: FloatArray,
+    straight_first: bool = False,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """States of the chain ``q -> mid... -> g`` (ends fixed) chosen by the search."""
+    """States of the chain ``q -> mid... -> g`` (ends fixed) chosen by the search;
+    ``straight_first``: the first intermediate pose is kept as given with zero steering (an
+    unwinding pose, :func:`_unwind_pose`)."""
     p = np.vstack([q[:2], np.array(mid).reshape(-1, 3)[:, :2], g[:2]])
     th = np.concatenate([[q[2]], np.array(mid).reshape(-1, 3)[:, 2], [g[2]]])
     ph = _guess_phi(p, rev, ctx)
     ph[0], ph[-1] = q[3], g[3]
     fix = np.zeros(p.shape[0], dtype=bool)
     fix[0] = fix[-1] = True
+    if straight_first and p.shape[0] > 2:
+        fix[1] = True
+        ph[1] = 0.0
     th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
     return p, th, ph, rev
+
+
+UNWIND_STRAIGHT = 0.5
+"""Straight piece after the wheels are straightened in an unwinding first leg of
+:func:`connect`, in minimum turning radii."""
+
+UNWIND_RATE = 0.5
+"""Fraction of the steering-rate limit at which an unwinding first leg straightens the
+wheels (the leg polynomial between its end states needs slack over the exact motion)."""
+
+
+def _unwind_pose(
+    ctx: RouteContext, q: FloatArray, backwards: bool
+) -> tuple[float, float, float]:
+    """Where the real car ends when it drives (``backwards``: in reverse) from ``q`` while it
+    straightens its wheels at :data:`UNWIND_RATE` times the rate limit at nominal speed, then
+    drives :data:`UNWIND_STRAIGHT` turning radii straight on (integrated rear-axle kinematics,
+    guide point ``l / 2`` ahead of the rear axle): a pose the car reaches with ``phi = 0``
+    without any steering beyond its current angle."""
+    veh = ctx.vehicle
+    l = veh.wheelbase  # noqa: E741 - the paper's symbol
+    half = 0.5 * l
+    th = float(q[2])
+    rx, ry = float(q[0]) - half * math.cos(th), float(q[1]) - half * math.sin(th)
+    phi0 = float(q[3])
+    rate = veh.max_steer_rate
+    sign = -1.0 if backwards else 1.0
+    if rate is not None and abs(phi0) > 0.0:
+        dist = abs(phi0) / (UNWIND_RATE * float(rate)) * veh.speed  # [m] to straighten
+        n = 64
+        ds = dist / n
+        for k in range(n):  # midpoint rule on phi(s), linear in the distance driven
+            phi = phi0 * (1.0 - (k + 0.5) / n)
+            dth = sign * ds * math.tan(phi) / l
+            mid = th + 0.5 * dth
+            rx += sign * ds * math.cos(mid)
+            ry += sign * ds * math.sin(mid)
+            th += dth
+    straight = UNWIND_STRAIGHT * veh.min_turning_radius
+    rx += sign * straight * math.cos(th)
+    ry += sign * straight * math.sin(th)
+    return rx + half * math.cos(th), ry + half * math.sin(th), th
 
 
 def _arc_pose(
@@ -990,3 +1043,12 @@ def _connections(ctx: RouteContext, q: FloatArray, g: FloatArray, reverse: bool)
             rev = np.concatenate([[1.0 - r], np.full(len(vias) + 1, r)])
             yield (f"cusp {math.degrees(turn):+.0f} via {k:g}",
                    *_chain(ctx, q, g, [cusp, *vias], rev))
+    # last: straighten the wheels first (forwards or backwards), then Dubins via poses: out of
+    # a state at (near) full lock from which every leg above asks for more steering or rate
+    for backwards in (reverse, not reverse):
+        unwound = _unwind_pose(ctx, q, backwards)
+        for k in CONNECT_RADII[:2]:
+            vias = _dubins_vias(ctx, unwound, (g[0], g[1], g[2]), reverse, k * r0)
+            rev = np.concatenate([[1.0 if backwards else 0.0], np.full(len(vias) + 1, r)])
+            yield (f"unwind {'back' if backwards else 'forward'} via {k:g}",
+                   *_chain(ctx, q, g, [unwound, *vias], rev, straight_first=True))

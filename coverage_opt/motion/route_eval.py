@@ -23,6 +23,7 @@ limits, the index, ``Omega`` with its signed-distance grid (:class:`DistanceGrid
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -174,6 +175,10 @@ class RouteContext:
         (:class:`~coverage_opt.cover.region.Region`); ``None``: no region constraint.
     margin : float
         Allowed distance of the guide point outside ``Omega`` [m] (default 0).
+    inset : float
+        Distance [m] the guide point must keep inside ``Omega`` (default 0): the legs are
+        judged against ``Omega`` shrunk by ``inset`` (the search's grid, the dense check's
+        exact signed distance), e.g. to leave the closed loop some slack (:meth:`with_inset`).
     index : {"length", "curvature"}
         The planner's performance index: each leg is its ``alpha*`` member.
     reserve : float
@@ -193,6 +198,7 @@ class RouteContext:
         *,
         region: Any = None,
         margin: float = 0.0,
+        inset: float = 0.0,
         index: str = "curvature",
         reserve: float = 0.1,
         samples: int = 13,
@@ -210,6 +216,7 @@ class RouteContext:
         self.vehicle = vehicle
         self.region = region
         self.margin = nonnegative(margin, "margin", unit="m")
+        self.inset = nonnegative(inset, "inset", unit="m")
         self.index = index
         self.reserve = reserve
         self.samples = integer_at_least(samples, "samples", 3)
@@ -226,10 +233,18 @@ class RouteContext:
             step = max(0.02, l / 10.0) if grid_step is None else positive(grid_step, "grid_step")
             self.grid = DistanceGrid(region, step, pad=4.0 * l + 2.0)
 
+    def with_inset(self, inset: float) -> RouteContext:
+        """The same context (limits, index, region, the same distance grid) with another
+        :attr:`inset` [m]."""
+        other = copy.copy(self)
+        other.inset = nonnegative(inset, "inset", unit="m")
+        return other
+
     def outside(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Conservative distance outside ``Omega`` [m] from the grid: ``max(0, tol - sd)``."""
+        """Conservative distance outside ``Omega`` shrunk by :attr:`inset` [m] from the grid:
+        ``max(0, tol + inset - sd)``."""
         assert self.grid is not None
-        return np.maximum(self.grid.tolerance - self.grid(x, y), 0.0)
+        return np.maximum(self.grid.tolerance + self.inset - self.grid(x, y), 0.0)
 
     def segment_clearance(self, pa: FloatArray, pb: FloatArray) -> FloatArray:
         """Distance [m] from each segment ``pa[k] pb[k]`` to ``∂Omega`` if it lies inside
@@ -244,7 +259,7 @@ class RouteContext:
         lines = shapely.linestrings(np.stack([pa, pb], axis=1))
         inside = shapely.contains(poly, lines) if n else np.zeros(0, bool)
         d = shapely.distance(poly.boundary, lines) if n else np.zeros(0)
-        return np.where(inside, d, 0.0)
+        return np.where(inside, np.maximum(d - self.inset, 0.0), 0.0)
 
 
 # ====================================================================== evaluation
@@ -423,7 +438,8 @@ class LegChecks:
         Largest heading from the leg axis [rad] (the chart needs ``< pi/2``).
     outside : numpy.ndarray
         Largest distance of the guide point outside ``Omega`` at the samples [m] (exact
-        distances; 0 inside, 0 without a region).
+        distances; 0 inside, 0 without a region); with a context :attr:`~RouteContext.inset`,
+        outside ``Omega`` shrunk by it.
     duration, length : numpy.ndarray
         Leg duration at nominal speed [s] and guide-point path length [m].
     feasible : numpy.ndarray of bool
@@ -467,7 +483,8 @@ def check_legs(
     """Check the legs between given waypoint states densely against the full limits.
 
     Independent of the search's grid: the distance outside ``Omega`` is exact
-    (``region.distance`` at every sample).
+    (``region.distance`` at every sample; with an :attr:`RouteContext.inset`, the distance
+    outside ``Omega`` shrunk by it, from the exact signed distance to ``∂Omega``).
 
     Parameters
     ----------
@@ -499,9 +516,17 @@ def check_legs(
     s = np.linspace(0.0, 1.0, integer_at_least(samples, "samples", 3))
     region = ctx.region
 
+    inset = ctx.inset
+
     def exact(x: FloatArray, y: FloatArray) -> FloatArray:
         pts = np.column_stack([np.ravel(x), np.ravel(y)])
-        return np.asarray(region.distance(pts), dtype=float).reshape(np.shape(x))
+        if inset > 0.0:  # outside Omega shrunk by the inset: inset - signed distance
+            d = np.asarray(region.distance_to_boundary(pts), dtype=float)
+            signed = np.where(np.asarray(region.contains(pts), dtype=bool), d, -d)
+            out = np.maximum(inset - signed, 0.0)
+        else:
+            out = np.asarray(region.distance(pts), dtype=float)
+        return out.reshape(np.shape(x))
 
     veh = ctx.vehicle
     rate = math.inf if veh.max_steer_rate is None else float(veh.max_steer_rate)

@@ -26,7 +26,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from coverage_opt.motion.route import RouteStates, connect, route_states
+from coverage_opt.motion.route import Connection, RouteStates, connect, route_states
 from coverage_opt.motion.route_eval import RouteContext
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
@@ -43,6 +43,8 @@ __all__ = [
     "ON_ROUTE_HEADING",
     "ON_ROUTE_STEER",
     "REROUTE_HEADINGS",
+    "CONNECT_INSET",
+    "join_target",
 ]
 
 ON_ROUTE_HEADING = 0.05
@@ -52,9 +54,9 @@ ON_ROUTE_STEER = 0.05
 REROUTE_HEADINGS: tuple[float, ...] = tuple(
     math.radians(a) for a in (45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
 )
-"""Heading offsets [rad] from a target's planned heading tried by :func:`smooth_approach` on a
-re-route when its planned state cannot be reached (a connection with every limit met is looked
-for)."""
+"""Heading offsets [rad] from a target's planned heading tried by :func:`join_target` when its
+planned state cannot be reached inside ``Omega`` within the limits (a connection with every
+limit met is looked for)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,7 +73,9 @@ class Approach(Protocol):
     robot's state ``(x, y, theta, phi)`` to the route's waypoint ``target`` (``reverse``: the
     patrol's gear of the leg into it), the target's pose last. ``reroute``: a leg into the
     target just failed on the limits alone (the patrol loop asks again at once): do not return
-    the same planned legs."""
+    the same planned legs. A list that does not end at the target's position (possibly empty:
+    no drivable leg from here) is a failed attempt after its legs are driven: the target is
+    revisited like a blocked one."""
 
     def __call__(
         self, state: FloatArray, target: int, reverse: bool, reroute: bool = False
@@ -227,6 +231,131 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
     )
 
 
+CONNECT_INSET = 0.05
+"""Distance a connection's guide point keeps inside ``Omega`` when it can, in wheelbases
+(:func:`join_target`): slack for the closed loop, which re-plans from integrated states."""
+
+
+def _inside_by(context: RouteContext, xy: FloatArray) -> float:
+    """Smallest signed distance [m] of the points ``xy`` (n, 2) to ``∂Omega`` (inf: no region)."""
+    region = context.region
+    if region is None:
+        return math.inf
+    d = np.asarray(region.distance_to_boundary(xy), dtype=float)
+    inside = np.asarray(region.contains(xy), dtype=bool)
+    return float(np.min(np.where(inside, d, -d)))
+
+
+def join_target(
+    state: FloatArray,
+    goal: FloatArray,
+    context: RouteContext,
+    *,
+    reverse: bool = False,
+    headings: tuple[float, ...] = (),
+    inset: float | None = None,
+    onward: tuple[FloatArray, bool] | None = None,
+) -> Connection:
+    """A connection from the robot's state to a target, inside ``Omega`` and within the limits
+    when one exists.
+
+    Every candidate is joined by :func:`~coverage_opt.motion.route.connect` (direct, via poses,
+    three-point turns, unwinding first legs) and checked densely on the exact leg polynomials
+    (model (12) is flat in them: the check is the true model's ``alpha*`` member) against the
+    full limits and ``Omega``. Tried in this order, the first feasible taken:
+
+    1. the target's planned state ``goal`` with the guide point kept ``inset`` [m] inside
+       ``Omega`` (default :data:`CONNECT_INSET` wheelbases; skipped when the robot or the
+       target is not that far inside);
+    2. the planned state in ``Omega``;
+    3. the target's position with the planned heading turned by each of ``headings`` [rad] and
+       zero steering (the cover needs the position; heading and steering are the route's
+       choice). With ``onward`` (the next target's planned state and gear), an alternative
+       from which that state cannot be joined within the limits is taken only when no
+       alternative can (it would leave the robot in a dead end).
+
+    When none is feasible (the check judges the ``alpha*`` member only; the closed loop's
+    solver may still find another member), the candidate that leaves ``Omega`` least is
+    returned (``feasible`` False), among equals one whose first leg is within the limits (the
+    robot moves on instead of standing where every leg fails), then the planned state's: a
+    motion outside ``Omega`` is the last resort, never chosen when an inside one exists.
+
+    Parameters
+    ----------
+    state, goal : numpy.ndarray, shape (4,)
+        ``(x, y, theta, phi)`` of the robot and of the target's planned state.
+    context : RouteContext
+    reverse : bool
+        Gear of the connection.
+    headings : tuple of float
+        Heading offsets [rad] tried after the planned state.
+    inset : float, optional
+        Slack inside ``Omega`` [m] of the first candidate (``0``: none).
+    onward : (numpy.ndarray, bool), optional
+        The next target's planned state ``(x, y, theta, phi)`` and the gear into it.
+
+    Returns
+    -------
+    Connection
+    """
+    q = np.asarray(state, dtype=float)
+    g = np.asarray(goal, dtype=float)
+    slack = CONNECT_INSET * context.vehicle.wheelbase if inset is None else float(inset)
+    if slack > 0.0 and context.region is not None:
+        if _inside_by(context, np.array([q[:2], g[:2]])) >= 2.0 * slack:
+            conn = connect(q, g, context.with_inset(slack), reverse=reverse)
+            if conn.feasible:  # judged against the inset: report the legs in Omega itself
+                return connect_checked(conn, q, context)
+    planned = connect(q, g, context, reverse=reverse)
+    if planned.feasible:
+        return planned
+    tried = [planned]
+    dead_end: Connection | None = None
+    for off in headings:
+        alt_goal = np.array([g[0], g[1], g[2] + off, 0.0])
+        alt = connect(q, alt_goal, context, reverse=reverse)
+        tried.append(alt)
+        if not alt.feasible:
+            continue
+        if onward is None or connect(alt_goal, onward[0], context, reverse=onward[1]).feasible:
+            return alt
+        if dead_end is None:
+            dead_end = alt
+    if dead_end is not None:
+        return dead_end
+
+    def badness(c: Connection) -> tuple[float, int, int]:
+        out = float(np.max(c.legs.outside, initial=0.0))
+        return (round(out, 6), 0 if bool(c.legs.feasible[0]) else 1, 0 if c is planned else 1)
+
+    return min(tried, key=badness)
+
+
+def connect_checked(conn: Connection, state: FloatArray, context: RouteContext) -> Connection:
+    """``conn`` with its legs checked again in ``context`` (e.g. without the inset it was
+    chosen with)."""
+    from coverage_opt.motion.route_eval import check_legs
+
+    st = np.asarray(conn.states, dtype=float)
+    q = np.asarray(state, dtype=float)
+    pts = np.vstack([q[:2], st[:, :2]])
+    gears = [-1 if r else 1 for r in conn.reverse]
+    th = np.concatenate([[q[2]], st[:, 2]])
+    ph = np.concatenate([[q[3]], st[:, 3]])
+    legs = check_legs(context, pts, gears, th, ph)
+    return replace(conn, legs=legs, feasible=bool(np.all(legs.feasible)))
+
+
+def _same_state(a: FloatArray, b: FloatArray, tol: float) -> bool:
+    """Whether two states ``(x, y, theta, phi)`` agree within ``tol`` [m] and the on-route
+    angle tolerances."""
+    return (
+        math.hypot(a[0] - b[0], a[1] - b[1]) <= tol
+        and abs(math.remainder(a[2] - b[2], 2.0 * math.pi)) <= ON_ROUTE_HEADING
+        and abs(a[3] - b[3]) <= ON_ROUTE_STEER
+    )
+
+
 def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     """Planned legs while the robot is on its route, :func:`connect` otherwise.
 
@@ -234,17 +363,19 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     target's legs start: within ``2 reach_tolerance`` [m], :data:`ON_ROUTE_HEADING` and
     :data:`ON_ROUTE_STEER` [rad]. A connection uses the gear of the last planned leg into the
     target. With ``reroute`` (a leg into the target just failed on the limits alone) the robot
-    is joined by :func:`connect` from where it is, also when it is on its route (the planned
+    is joined by :func:`join_target` from where it is, also when it is on its route (the planned
     legs are what failed), and at once when the route's own check found a planned leg into the
-    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). On a
-    re-route, when no connection to the target's planned state meets the limits, the target's
-    position is joined with the headings of :data:`REROUTE_HEADINGS` (relative to the planned
-    one, zero steering), the first feasible connection taken (the waypoint's heading is the
-    route's choice, not the cover's). Otherwise (none feasible, or a first attempt) the least
-    bad connection to the planned state is driven: the connection's check judges the ``alpha*``
-    member only, and the closed loop's solver may find another member within the limits.
+    target over a limit (:attr:`RoutePlan.feasible_to`: driving it would only fail). Every
+    connection (a first one or a re-route) is :func:`join_target`'s: the target's planned
+    state when a connection to it stays inside ``Omega`` (with :data:`CONNECT_INSET` slack when
+    it can) within every limit, else its position with the headings of
+    :data:`REROUTE_HEADINGS` (relative to the planned one, zero steering), the first feasible
+    taken; none feasible: the connection to the planned state if it stays in ``Omega`` (the
+    closed loop's solver may find a member within the limits), else the one that leaves
+    ``Omega`` least.
     """
     tol = 2.0 * options.reach_tolerance
+    stuck: list[FloatArray] = []  # states where a re-route found no feasible connection
 
     def approach(
         state: FloatArray, target: int, reverse: bool, reroute: bool = False
@@ -262,20 +393,33 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
             return list(planned)
         goal = np.array([*plan.waypoints[target], plan.steer[target]])
         gear = planned[-1].reverse if planned else reverse
-        conn = connect(q, goal, plan.context, reverse=gear)
-        for offset in REROUTE_HEADINGS if reroute and not conn.feasible else ():
-            # the waypoint's planned state cannot be reached from here within the limits: its
-            # position is what the cover needs, so try other headings (zero steering)
-            alt = connect(
-                q, np.array([goal[0], goal[1], goal[2] + offset, 0.0]), plan.context,
-                reverse=gear,
+        onward = None
+        if target + 1 < len(plan.legs_to) and plan.legs_to[target + 1]:
+            nxt = target + 1
+            onward = (
+                np.array([*plan.waypoints[nxt], plan.steer[nxt]]),
+                plan.legs_to[nxt][-1].reverse,
             )
-            if alt.feasible:
-                conn = alt
-                break
-        return [
+        conn = join_target(
+            q, goal, plan.context, reverse=gear, headings=REROUTE_HEADINGS, onward=onward
+        )
+        subs = [
             SubGoal(Pose(float(s[0]), float(s[1]), float(s[2])), float(s[3]), rev)
             for s, rev in zip(conn.states, conn.reverse, strict=True)
         ]
+        if conn.feasible:
+            return subs
+        at_stuck = any(_same_state(q, s, tol) for s in stuck)
+        if reroute or at_stuck:
+            # a leg into this target already failed on the limits from here (or from this
+            # state for another target) and no connection is feasible: drive only the legs
+            # before the first one over a limit (possibly none: the target waits for its
+            # revisit), not a motion that would fail again after re-plans on the spot
+            if not at_stuck:
+                stuck.append(q.copy())
+            ok = np.asarray(conn.legs.feasible, dtype=bool)
+            first_bad = int(np.argmin(ok)) if not ok.all() else len(subs)
+            return subs[:first_bad]
+        return subs
 
     return approach

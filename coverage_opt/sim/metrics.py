@@ -500,7 +500,11 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         ``waypoint_states``, ``margin`` [m], ``cover_inset`` [m]; ``path_ratio`` (executed
         guide-point length / planned patrol length); ``planned_length`` [m] (the planned
         patrol with its planned manoeuvres: the polyline through the route's waypoints and via
-        poses) and ``planned_ratio`` (executed / ``planned_length``); ``peak_steer`` (largest
+        poses) and ``planned_ratio`` (executed / ``planned_length``); ``planned_arc_length``
+        [m] (the planned patrol as planned to be driven: the arc length of the route's planned
+        legs, the guide-point curves between the chosen states, from the first waypoint on;
+        nothing the closed loop adds) and ``arc_ratio`` (executed / ``planned_arc_length``, the
+        honest executed / planned); ``peak_steer`` (largest
         ``|phi|``) and ``max_steer`` [rad], ``steer_exceed_fraction`` (samples above ``max_steer``);
         ``peak_steer_rate`` (largest ``|u2|``) and ``max_steer_rate`` [rad/s] (``None``: no
         limit), ``rate_exceed_fraction``; ``infeasible_replans`` (status ``infeasible``) and
@@ -539,6 +543,11 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
     driven = np.asarray(states.points, dtype=float)
     wp_rows = np.flatnonzero(np.asarray(states.waypoint) >= 0)
     with_vias = path_length(driven[int(wp_rows[0]) :]) if wp_rows.size else planned
+    # the planned patrol as the car means to drive it: the arc length of the route's planned
+    # legs (the alpha* guide-point curves between the chosen states, at nominal speed), from the
+    # first waypoint on; re-plans and connections the closed loop adds are not in it
+    leg_len = np.asarray(states.legs.length, dtype=float)
+    arc = float(leg_len[int(wp_rows[0]) :].sum()) if wp_rows.size else planned
     gears = np.asarray(states.gears)
     return {
         "waypoint_states": config.waypoint_states,
@@ -547,6 +556,8 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         "path_ratio": executed / planned if planned > 0 else None,
         "planned_length": with_vias,
         "planned_ratio": executed / with_vias if with_vias > 0 else None,
+        "planned_arc_length": arc,
+        "arc_ratio": executed / arc if arc > 0 else None,
         "peak_steer": float(phi.max()) if phi.size else 0.0,
         "max_steer": veh.max_steer,
         "steer_exceed_fraction": float(np.count_nonzero(phi > veh.max_steer * (1 + 1e-9))) / n,

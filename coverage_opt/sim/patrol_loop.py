@@ -126,6 +126,11 @@ def _limits_abort(fallbacks: Sequence[dict[str, Any]]) -> bool:
     )
 
 
+def _ends_at(pose: Pose, goal: Pose) -> bool:
+    """Whether a sub-goal is the target's position (the approach keeps it exactly)."""
+    return pose.x == goal.x and pose.y == goal.y
+
+
 def run_patrol(
     waypoints: FloatArray,
     gears: Sequence[int],
@@ -220,8 +225,10 @@ def run_patrol(
         if math.hypot(goal.x - q[0], goal.y - q[1]) <= options.reach_tolerance:
             visits.append((target, now))
             continue
-        reached = True
         subs = deque(approach(q, target, reverse))
+        # a sub-goal list that stops short of the target (the approach found no drivable legs
+        # all the way, possibly none at all) is a failed attempt once its legs are driven
+        reached = bool(subs) and _ends_at(subs[-1].pose, goal)
         rerouted = False
         while subs:
             sub = subs.popleft()
@@ -265,6 +272,7 @@ def run_patrol(
                 # here at once, once per target, instead of holding or moving on
                 rerouted = True
                 subs = deque(approach(q, target, reverse, reroute=True))
+                reached = bool(subs) and _ends_at(subs[-1].pose, goal)
                 continue
             if not ok:
                 reached = False

@@ -134,18 +134,21 @@ def test_off_route_robot_is_joined_to_the_target_state():
     wp = plan.waypoints[target]
     q = np.array([wp[0] - 2.0 * math.cos(wp[2]), wp[1] - 2.0 * math.sin(wp[2]),
                   wp[2] + math.pi, 0.0])
-    subs = approach(q, target, False)
-    assert subs[-1].pose == Pose(*(float(v) for v in wp)) and len(subs) > 1
-    assert subs[-1].steer == pytest.approx(plan.steer[target])
-    # on a re-route (a leg into it just failed on the limits): the planned state when a
-    # connection to it meets the limits, else the target's position with another heading
-    end = approach(q, target, False, reroute=True)[-1]
-    assert (end.pose.x, end.pose.y) == (wp[0], wp[1])
-    if connect(q, np.array([*wp, plan.steer[target]]), plan.context).feasible:
-        assert end.pose == subs[-1].pose
-    else:
-        assert end.pose.theta != wp[2] and end.steer == 0.0
-        assert connect(q, np.array([wp[0], wp[1], end.pose.theta, 0.0]), plan.context).feasible
+    # the planned state when a connection to it meets the limits inside Omega, else the
+    # target's position with another heading (and zero steering) that does; the same on a
+    # re-route (a leg into it just failed on the limits)
+    direct_ok = connect(q, np.array([*wp, plan.steer[target]]), plan.context).feasible
+    for reroute in (False, True):
+        subs = approach(q, target, False, reroute=reroute)
+        end = subs[-1]
+        assert (end.pose.x, end.pose.y) == (wp[0], wp[1]) and len(subs) > 1
+        if direct_ok:
+            assert end.pose == Pose(*(float(v) for v in wp))
+            assert end.steer == pytest.approx(plan.steer[target])
+        else:
+            assert end.pose.theta != wp[2] and end.steer == 0.0
+            alt = np.array([wp[0], wp[1], end.pose.theta, 0.0])
+            assert connect(q, alt, plan.context).feasible
 
 
 def test_start_pose_away_from_the_first_waypoint_is_planned_in_the_route():
