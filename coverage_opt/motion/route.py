@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.dubins import dubins_paths, dubins_sample, dubins_waypoints
 from coverage_opt.motion.route_eval import (
+    CHART_GUARD,
     LegChecks,
     RouteContext,
     as_route,
@@ -76,8 +77,7 @@ __all__ = [
     "CONNECT_RADII",
     "LEAD_FACTOR",
     "CONNECT_BACKUP",
-    "UNWIND_STRAIGHT",
-    "UNWIND_RATE",
+    "UNWIND_OPTIONS",
     "RouteStates",
     "Connection",
     "route_states",
@@ -951,46 +951,67 @@ def _chain(
     return p, th, ph, rev
 
 
-UNWIND_STRAIGHT = 0.5
-"""Straight piece after the wheels are straightened in an unwinding first leg of
-:func:`connect`, in minimum turning radii."""
-
-UNWIND_RATE = 0.5
-"""Fraction of the steering-rate limit at which an unwinding first leg straightens the
-wheels (the leg polynomial between its end states needs slack over the exact motion)."""
+UNWIND_OPTIONS: tuple[tuple[float, float], ...] = (
+    (0.0, 0.6), (0.0, 0.45), (0.5, 0.35), (1.0, 0.35), (1.5, 0.25), (2.5, 0.25)
+)
+"""Unwinding first legs of :func:`connect`, tried in this order: (straight piece after the
+wheels are straight [x the minimum turning radius], fraction of the steering-rate limit at
+which they are straightened). The first whose leg polynomial meets the search's limits is
+used (the polynomial between the end states is not the exact motion: it needs some room;
+measured for l = 0.6 and 1 m, max_steer 0.7 rad, 1.5 rad/s, from 0.1 rad to full lock: the
+leg that only straightens the wheels at 0.6 of the rate meets both limits, a straight piece
+after it does not always; with straight wheels the first option is empty and skipped)."""
 
 
 def _unwind_pose(
     ctx: RouteContext, q: FloatArray, backwards: bool
 ) -> tuple[float, float, float]:
     """Where the real car ends when it drives (``backwards``: in reverse) from ``q`` while it
-    straightens its wheels at :data:`UNWIND_RATE` times the rate limit at nominal speed, then
-    drives :data:`UNWIND_STRAIGHT` turning radii straight on (integrated rear-axle kinematics,
-    guide point ``l / 2`` ahead of the rear axle): a pose the car reaches with ``phi = 0``
-    without any steering beyond its current angle."""
+    straightens its wheels at a fraction of the rate limit at nominal speed, then drives
+    straight on (integrated rear-axle kinematics, guide point ``l / 2`` ahead of the rear axle;
+    :data:`UNWIND_OPTIONS`): a pose the car reaches with ``phi = 0`` without steering beyond
+    its current angle. The first option whose leg (``q`` to the pose, zero steering there)
+    meets the full limits inside ``Omega``, else the first within the limits, else the
+    last."""
     veh = ctx.vehicle
     l = veh.wheelbase  # noqa: E741 - the paper's symbol
     half = 0.5 * l
-    th = float(q[2])
-    rx, ry = float(q[0]) - half * math.cos(th), float(q[1]) - half * math.sin(th)
     phi0 = float(q[3])
     rate = veh.max_steer_rate
     sign = -1.0 if backwards else 1.0
-    if rate is not None and abs(phi0) > 0.0:
-        dist = abs(phi0) / (UNWIND_RATE * float(rate)) * veh.speed  # [m] to straighten
-        n = 64
-        ds = dist / n
-        for k in range(n):  # midpoint rule on phi(s), linear in the distance driven
-            phi = phi0 * (1.0 - (k + 0.5) / n)
-            dth = sign * ds * math.tan(phi) / l
-            mid = th + 0.5 * dth
-            rx += sign * ds * math.cos(mid)
-            ry += sign * ds * math.sin(mid)
-            th += dth
-    straight = UNWIND_STRAIGHT * veh.min_turning_radius
-    rx += sign * straight * math.cos(th)
-    ry += sign * straight * math.sin(th)
-    return rx + half * math.cos(th), ry + half * math.sin(th), th
+    pose = (float(q[0]), float(q[1]), float(q[2]))
+    limits_ok: tuple[float, float, float] | None = None
+    for straight, fraction in UNWIND_OPTIONS:
+        th = float(q[2])
+        rx, ry = float(q[0]) - half * math.cos(th), float(q[1]) - half * math.sin(th)
+        if rate is not None and abs(phi0) > 0.0:
+            dist = abs(phi0) / (fraction * float(rate)) * veh.speed  # [m] to straighten
+            n = 64
+            ds = dist / n
+            for k in range(n):  # midpoint rule on phi(s), linear in the distance driven
+                phi = phi0 * (1.0 - (k + 0.5) / n)
+                dth = sign * ds * math.tan(phi) / l
+                mid = th + 0.5 * dth
+                rx += sign * ds * math.cos(mid)
+                ry += sign * ds * math.sin(mid)
+                th += dth
+        run = straight * veh.min_turning_radius
+        rx += sign * run * math.cos(th)
+        ry += sign * run * math.sin(th)
+        pose = (rx + half * math.cos(th), ry + half * math.sin(th), th)
+        p = np.array([[q[0], q[1]], [pose[0], pose[1]]])
+        ev = _evaluate_chain(
+            ctx, p, np.array([1.0 if backwards else 0.0]), np.array([q[2], th]),
+            np.array([phi0, 0.0]), full=True,
+        )
+        if ev["violation"][0] <= 0.0:
+            return pose
+        rate_ok = rate is None or ev["rate"][0] <= float(rate)
+        if limits_ok is None and rate_ok and (
+            ev["steer"][0] <= veh.max_steer and ev["heading"][0] <= CHART_GUARD
+        ):
+            limits_ok = pose  # within the limits, only outside Omega (the chain decides)
+    return pose if limits_ok is None else limits_ok
 
 
 def _arc_pose(

@@ -94,6 +94,11 @@ def test_drive_metrics_measure_the_executed_run(smooth_run):
     run, _ = smooth_run
     m = run.metrics
     assert m["path_ratio"] == pytest.approx(m["path_length"] / m["patrol_length"])
+    # the planned patrol along the route's planned legs (the run starts on the first waypoint:
+    # every leg of the route counts); curves through the same points are longer than chords
+    assert m["planned_arc_length"] == pytest.approx(m["route_length"])
+    assert m["planned_arc_length"] >= m["planned_length"] >= m["patrol_length"]
+    assert m["arc_ratio"] == pytest.approx(m["path_length"] / m["planned_arc_length"])
     states, inputs = run.result.states, run.result.inputs
     assert m["peak_steer"] == pytest.approx(np.abs(states[:, 3]).max())
     assert m["peak_steer_rate"] == pytest.approx(np.abs(inputs[:, 1]).max())
