@@ -77,6 +77,7 @@ __all__ = [
     "CONNECT_RADII",
     "LEAD_FACTOR",
     "CONNECT_BACKUP",
+    "UNWIND_FROM",
     "UNWIND_OPTIONS",
     "RouteStates",
     "Connection",
@@ -871,10 +872,11 @@ def connect(
     states are chosen by the route search with both ends fixed; the direct leg in the other
     gear; a cusp first (backing up, or driving forward for ``reverse``, straight or on an arc of
     45 degrees either way, :data:`CONNECT_BACKUP` turning radii long) and then Dubins via
-    poses from there (a three-point turn, e.g. out of a corner); last, a first leg that only
-    straightens the wheels (:func:`_unwind_pose`, in either gear, its end state fixed with zero
-    steering) and then Dubins via poses (out of a state at or near full lock, from which the
-    legs above all ask for more steering or steering rate than the car has).
+    poses from there (a three-point turn, e.g. out of a corner); last (from a steering angle of
+    at least :data:`UNWIND_FROM` ``max_steer``), a first leg that only straightens the wheels
+    (:func:`_unwind_pose`, in either gear, its end state fixed with zero steering) and then
+    Dubins via poses (out of a state at or near full lock, from which the legs above all ask
+    for more steering or steering rate than the car has).
 
     Parameters
     ----------
@@ -950,6 +952,10 @@ def _chain(
     th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
     return p, th, ph, rev
 
+
+UNWIND_FROM = 0.25
+"""Unwinding first legs are tried by :func:`connect` only from a steering angle of at least
+this fraction of ``max_steer``."""
 
 UNWIND_OPTIONS: tuple[tuple[float, float], ...] = (
     (0.0, 0.6), (0.0, 0.45), (0.5, 0.35), (1.0, 0.35), (1.5, 0.25), (2.5, 0.25)
@@ -1066,6 +1072,8 @@ def _connections(ctx: RouteContext, q: FloatArray, g: FloatArray, reverse: bool)
                    *_chain(ctx, q, g, [cusp, *vias], rev))
     # last: straighten the wheels first (forwards or backwards), then Dubins via poses: out of
     # a state at (near) full lock from which every leg above asks for more steering or rate
+    if abs(float(q[3])) < UNWIND_FROM * ctx.vehicle.max_steer:
+        return  # straight enough wheels: the three-point turns above start the same way
     for backwards in (reverse, not reverse):
         unwound = _unwind_pose(ctx, q, backwards)
         for k in CONNECT_RADII[:2]:

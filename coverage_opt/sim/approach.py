@@ -45,6 +45,7 @@ __all__ = [
     "REROUTE_HEADINGS",
     "CONNECT_INSET",
     "join_target",
+    "unstick_legs",
 ]
 
 ON_ROUTE_HEADING = 0.05
@@ -346,6 +347,26 @@ def connect_checked(conn: Connection, state: FloatArray, context: RouteContext) 
     return replace(conn, legs=legs, feasible=bool(np.all(legs.feasible)))
 
 
+def unstick_legs(state: FloatArray, context: RouteContext) -> list[SubGoal]:
+    """One leg that moves the robot off a state from which no connection is drivable: the
+    first of the unwinding poses (:func:`coverage_opt.motion.route._unwind_pose`, backwards
+    first, then forwards; zero steering at the end) whose leg meets the full limits inside
+    ``Omega`` (dense check); none: ``[]``."""
+    from coverage_opt.motion.route import _unwind_pose
+    from coverage_opt.motion.route_eval import check_legs
+
+    q = np.asarray(state, dtype=float)
+    for backwards in (True, False):
+        x, y, th = _unwind_pose(context, q, backwards)
+        legs = check_legs(
+            context, np.array([q[:2], [x, y]]), [-1 if backwards else 1], [q[2], th],
+            [q[3], 0.0],
+        )
+        if bool(legs.feasible[0]) and math.hypot(x - q[0], y - q[1]) > 0.0:
+            return [SubGoal(Pose(x, y, th), 0.0, backwards)]
+    return []
+
+
 def _same_state(a: FloatArray, b: FloatArray, tol: float) -> bool:
     """Whether two states ``(x, y, theta, phi)`` agree within ``tol`` [m] and the on-route
     angle tolerances."""
@@ -370,12 +391,17 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
     state when a connection to it stays inside ``Omega`` (with :data:`CONNECT_INSET` slack when
     it can) within every limit, else its position with the headings of
     :data:`REROUTE_HEADINGS` (relative to the planned one, zero steering), the first feasible
-    taken; none feasible: the connection to the planned state if it stays in ``Omega`` (the
-    closed loop's solver may find a member within the limits), else the one that leaves
-    ``Omega`` least.
+    taken (one that does not leave the robot in a dead end before the next target preferred).
+    None feasible on a first attempt: the least bad (inside ``Omega`` first) is driven (the
+    closed loop's solver may find a member within the limits). None feasible on a re-route, or
+    from a state where a re-route already found none: only the legs before the first one over
+    a limit are driven (the target is revisited later); when that is no leg at all, one leg
+    that moves the robot off the state (:func:`unstick_legs`) instead of failing on the spot
+    again.
     """
     tol = 2.0 * options.reach_tolerance
     stuck: list[FloatArray] = []  # states where a re-route found no feasible connection
+    last: dict[tuple[Any, ...], Connection] = {}  # the last connection asked for
 
     def approach(
         state: FloatArray, target: int, reverse: bool, reroute: bool = False
@@ -400,9 +426,15 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
                 np.array([*plan.waypoints[nxt], plan.steer[nxt]]),
                 plan.legs_to[nxt][-1].reverse,
             )
-        conn = join_target(
-            q, goal, plan.context, reverse=gear, headings=REROUTE_HEADINGS, onward=onward
-        )
+        key = (target, gear, *q.tolist())
+        if key in last:  # the same question again (a re-route after a leg that drove nothing)
+            conn = last[key]
+        else:
+            conn = join_target(
+                q, goal, plan.context, reverse=gear, headings=REROUTE_HEADINGS, onward=onward
+            )
+            last.clear()
+            last[key] = conn
         subs = [
             SubGoal(Pose(float(s[0]), float(s[1]), float(s[2])), float(s[3]), rev)
             for s, rev in zip(conn.states, conn.reverse, strict=True)
@@ -419,7 +451,12 @@ def smooth_approach(plan: RoutePlan, options: SimulationOptions) -> Approach:
                 stuck.append(q.copy())
             ok = np.asarray(conn.legs.feasible, dtype=bool)
             first_bad = int(np.argmin(ok)) if not ok.all() else len(subs)
-            return subs[:first_bad]
+            if first_bad > 0:
+                return subs[:first_bad]
+            # not even the first leg: move off this state with a leg that only straightens
+            # the wheels / drives straight (inside Omega, within the limits), so that the
+            # next target (and this one's revisit) is joined from elsewhere
+            return unstick_legs(q, plan.context)
         return subs
 
     return approach
