@@ -14,7 +14,7 @@ from coverage_opt.cover.region import Region
 from coverage_opt.motion.route import _unwind_pose, connect
 from coverage_opt.motion.route_eval import RouteContext, check_legs
 from coverage_opt.motion.vehicle import Vehicle
-from coverage_opt.sim.approach import REROUTE_HEADINGS, SubGoal, join_target
+from coverage_opt.sim.approach import REROUTE_HEADINGS, SubGoal, join_target, unstick_legs
 from coverage_opt.sim.config import SimulationOptions
 from coverage_opt.sim.patrol_loop import run_patrol
 from coverage_opt.sim.world import Sensor
@@ -103,3 +103,17 @@ def test_target_whose_approach_stops_short_is_revisited_not_visited():
     )
     assert calls == [1, 2, 1]
     assert [v for v, _ in res.visits] == [0, 2, 1] and res.skipped == ()
+
+
+def test_unstick_leg_moves_off_a_state_facing_the_wall_at_full_lock():
+    ctx = RouteContext(CAR, region=BOX, index="curvature")
+    q = np.array([0.45, 3.0, math.pi - 0.3, CAR.max_steer])  # 0.45 m from the west wall
+    legs = unstick_legs(q, ctx)
+    assert len(legs) == 1
+    sub = legs[0]
+    assert sub.steer == 0.0 and math.hypot(sub.pose.x - q[0], sub.pose.y - q[1]) > 0.1
+    checked = check_legs(
+        ctx, np.array([q[:2], [sub.pose.x, sub.pose.y]]), [-1 if sub.reverse else 1],
+        [q[2], sub.pose.theta], [q[3], 0.0], samples=401,
+    )
+    assert checked.feasible[0] and checked.outside.max() == 0.0
