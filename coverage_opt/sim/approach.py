@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from coverage_opt.motion.route import Connection, RouteStates, connect, route_states
-from coverage_opt.motion.route_eval import RouteContext
+from coverage_opt.motion.route_eval import CHART_GUARD, RouteContext
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
 from coverage_opt.sim.legs import approach_poses
@@ -276,10 +276,12 @@ def join_target(
        alternative can (it would leave the robot in a dead end).
 
     When none is feasible (the check judges the ``alpha*`` member only; the closed loop's
-    solver may still find another member), the candidate that leaves ``Omega`` least is
-    returned (``feasible`` False), among equals one whose first leg is within the limits (the
-    robot moves on instead of standing where every leg fails), then the planned state's: a
-    motion outside ``Omega`` is the last resort, never chosen when an inside one exists.
+    solver may still find another member), the candidate that leaves ``Omega`` least among
+    those whose legs all lie in the chained-form chart (a leg outside it cannot be planned at
+    all) is returned (``feasible`` False), among equals one whose first leg is within the
+    limits (the robot moves on instead of standing where every leg fails), then the planned
+    state's: a motion outside ``Omega`` is the last resort, never chosen when an inside one
+    exists.
 
     Parameters
     ----------
@@ -325,9 +327,12 @@ def join_target(
     if dead_end is not None:
         return dead_end
 
-    def badness(c: Connection) -> tuple[float, int, int]:
+    def badness(c: Connection) -> tuple[int, float, int, int]:
+        # a leg outside the chained-form chart cannot even be planned (no motion at all)
+        chart = bool(np.all(c.legs.peak_heading < CHART_GUARD))
         out = float(np.max(c.legs.outside, initial=0.0))
-        return (round(out, 6), 0 if bool(c.legs.feasible[0]) else 1, 0 if c is planned else 1)
+        first_ok = bool(c.legs.feasible[0])
+        return (0 if chart else 1, round(out, 6), 0 if first_ok else 1, 0 if c is planned else 1)
 
     return min(tried, key=badness)
 

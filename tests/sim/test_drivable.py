@@ -97,7 +97,9 @@ def test_drive_metrics_measure_the_executed_run(smooth_run):
     # the planned patrol along the route's planned legs (the run starts on the first waypoint:
     # every leg of the route counts); curves through the same points are longer than chords
     assert m["planned_arc_length"] == pytest.approx(m["route_length"])
-    assert m["planned_arc_length"] >= m["planned_length"] >= m["patrol_length"]
+    # (up to rounding: straight legs have arc = chord)
+    assert m["planned_arc_length"] >= m["planned_length"] * (1 - 1e-12)
+    assert m["planned_length"] >= m["patrol_length"] * (1 - 1e-12)
     assert m["arc_ratio"] == pytest.approx(m["path_length"] / m["planned_arc_length"])
     states, inputs = run.result.states, run.result.inputs
     assert m["peak_steer"] == pytest.approx(np.abs(states[:, 3]).max())
