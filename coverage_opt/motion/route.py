@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.dubins import dubins_paths, dubins_sample, dubins_waypoints
 from coverage_opt.motion.route_eval import (
+    CHART_GUARD,
     LegChecks,
     RouteContext,
     as_route,
@@ -76,6 +77,8 @@ __all__ = [
     "CONNECT_RADII",
     "LEAD_FACTOR",
     "CONNECT_BACKUP",
+    "UNWIND_FROM",
+    "UNWIND_OPTIONS",
     "RouteStates",
     "Connection",
     "route_states",
@@ -869,7 +872,11 @@ def connect(
     states are chosen by the route search with both ends fixed; the direct leg in the other
     gear; a cusp first (backing up, or driving forward for ``reverse``, straight or on an arc of
     45 degrees either way, :data:`CONNECT_BACKUP` turning radii long) and then Dubins via
-    poses from there (a three-point turn, e.g. out of a corner).
+    poses from there (a three-point turn, e.g. out of a corner); last (from a steering angle of
+    at least :data:`UNWIND_FROM` ``max_steer``), a first leg that only straightens the wheels
+    (:func:`_unwind_pose`, in either gear, its end state fixed with zero steering) and then
+    Dubins via poses (out of a state at or near full lock, from which the legs above all ask
+    for more steering or steering rate than the car has).
 
     Parameters
     ----------
@@ -928,16 +935,89 @@ def _chain(
     g: FloatArray,
     mid: list[tuple[float, float, float]],
     rev: FloatArray,
+    straight_first: bool = False,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """States of the chain ``q -> mid... -> g`` (ends fixed) chosen by the search."""
+    """States of the chain ``q -> mid... -> g`` (ends fixed) chosen by the search;
+    ``straight_first``: the first intermediate pose is kept as given with zero steering (an
+    unwinding pose, :func:`_unwind_pose`)."""
     p = np.vstack([q[:2], np.array(mid).reshape(-1, 3)[:, :2], g[:2]])
     th = np.concatenate([[q[2]], np.array(mid).reshape(-1, 3)[:, 2], [g[2]]])
     ph = _guess_phi(p, rev, ctx)
     ph[0], ph[-1] = q[3], g[3]
     fix = np.zeros(p.shape[0], dtype=bool)
     fix[0] = fix[-1] = True
+    if straight_first and p.shape[0] > 2:
+        fix[1] = True
+        ph[1] = 0.0
     th, ph, _, _ = _search(ctx, p, rev, th, ph, fix, fix)
     return p, th, ph, rev
+
+
+UNWIND_FROM = 0.25
+"""Unwinding first legs are tried by :func:`connect` only from a steering angle of at least
+this fraction of ``max_steer``."""
+
+UNWIND_OPTIONS: tuple[tuple[float, float], ...] = (
+    (0.0, 0.6), (0.0, 0.45), (0.5, 0.35), (1.0, 0.35), (1.5, 0.25), (2.5, 0.25)
+)
+"""Unwinding first legs of :func:`connect`, tried in this order: (straight piece after the
+wheels are straight [x the minimum turning radius], fraction of the steering-rate limit at
+which they are straightened). The first whose leg polynomial meets the search's limits is
+used (the polynomial between the end states is not the exact motion: it needs some room;
+measured for l = 0.6 and 1 m, max_steer 0.7 rad, 1.5 rad/s, from 0.1 rad to full lock: the
+leg that only straightens the wheels at 0.6 of the rate meets both limits, a straight piece
+after it does not always; with straight wheels the first option is empty and skipped)."""
+
+
+def _unwind_pose(
+    ctx: RouteContext, q: FloatArray, backwards: bool
+) -> tuple[float, float, float]:
+    """Where the real car ends when it drives (``backwards``: in reverse) from ``q`` while it
+    straightens its wheels at a fraction of the rate limit at nominal speed, then drives
+    straight on (integrated rear-axle kinematics, guide point ``l / 2`` ahead of the rear axle;
+    :data:`UNWIND_OPTIONS`): a pose the car reaches with ``phi = 0`` without steering beyond
+    its current angle. The first option whose leg (``q`` to the pose, zero steering there)
+    meets the full limits inside ``Omega``, else the first within the limits, else the
+    last."""
+    veh = ctx.vehicle
+    l = veh.wheelbase  # noqa: E741 - the paper's symbol
+    half = 0.5 * l
+    phi0 = float(q[3])
+    rate = veh.max_steer_rate
+    sign = -1.0 if backwards else 1.0
+    pose = (float(q[0]), float(q[1]), float(q[2]))
+    limits_ok: tuple[float, float, float] | None = None
+    for straight, fraction in UNWIND_OPTIONS:
+        th = float(q[2])
+        rx, ry = float(q[0]) - half * math.cos(th), float(q[1]) - half * math.sin(th)
+        if rate is not None and abs(phi0) > 0.0:
+            dist = abs(phi0) / (fraction * float(rate)) * veh.speed  # [m] to straighten
+            n = 64
+            ds = dist / n
+            for k in range(n):  # midpoint rule on phi(s), linear in the distance driven
+                phi = phi0 * (1.0 - (k + 0.5) / n)
+                dth = sign * ds * math.tan(phi) / l
+                mid = th + 0.5 * dth
+                rx += sign * ds * math.cos(mid)
+                ry += sign * ds * math.sin(mid)
+                th += dth
+        run = straight * veh.min_turning_radius
+        rx += sign * run * math.cos(th)
+        ry += sign * run * math.sin(th)
+        pose = (rx + half * math.cos(th), ry + half * math.sin(th), th)
+        p = np.array([[q[0], q[1]], [pose[0], pose[1]]])
+        ev = _evaluate_chain(
+            ctx, p, np.array([1.0 if backwards else 0.0]), np.array([q[2], th]),
+            np.array([phi0, 0.0]), full=True,
+        )
+        if ev["violation"][0] <= 0.0:
+            return pose
+        rate_ok = rate is None or ev["rate"][0] <= float(rate)
+        if limits_ok is None and rate_ok and (
+            ev["steer"][0] <= veh.max_steer and ev["heading"][0] <= CHART_GUARD
+        ):
+            limits_ok = pose  # within the limits, only outside Omega (the chain decides)
+    return pose if limits_ok is None else limits_ok
 
 
 def _arc_pose(
@@ -990,3 +1070,14 @@ def _connections(ctx: RouteContext, q: FloatArray, g: FloatArray, reverse: bool)
             rev = np.concatenate([[1.0 - r], np.full(len(vias) + 1, r)])
             yield (f"cusp {math.degrees(turn):+.0f} via {k:g}",
                    *_chain(ctx, q, g, [cusp, *vias], rev))
+    # last: straighten the wheels first (forwards or backwards), then Dubins via poses: out of
+    # a state at (near) full lock from which every leg above asks for more steering or rate
+    if abs(float(q[3])) < UNWIND_FROM * ctx.vehicle.max_steer:
+        return  # straight enough wheels: the three-point turns above start the same way
+    for backwards in (reverse, not reverse):
+        unwound = _unwind_pose(ctx, q, backwards)
+        for k in CONNECT_RADII[:2]:
+            vias = _dubins_vias(ctx, unwound, (g[0], g[1], g[2]), reverse, k * r0)
+            rev = np.concatenate([[1.0 if backwards else 0.0], np.full(len(vias) + 1, r)])
+            yield (f"unwind {'back' if backwards else 'forward'} via {k:g}",
+                   *_chain(ctx, q, g, [unwound, *vias], rev, straight_first=True))
