@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.motion.chained import INDEX_ORDER, PolynomialFamily
+from coverage_opt.motion.timing import RATE_FRACTION, rate_slowdown
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import finite_array, integer_at_least, nonnegative, positive
@@ -370,6 +371,19 @@ def evaluate_legs(
     cost = (wts @ (t2 * r)) * dflat / (l * l)
     steer = np.arctan(np.max(np.abs(t), axis=0))
     rate = np.max(np.abs(u2), axis=0)
+    # the time law's slow-down (motion/timing.py): u2 is proportional to v1, so a leg over the
+    # rate at nominal speed is driven slower by the factor that brings it to RATE_FRACTION of
+    # the limit; its path (and steering angle) is the same
+    if veh.max_steer_rate is not None and math.isfinite(veh.max_steer_rate):
+        # slowed to the executor's fraction, or just inside this evaluation's limit if lower
+        frac = RATE_FRACTION
+        if RATE_FRACTION * veh.max_steer_rate >= rate_lim:
+            frac = rate_lim / veh.max_steer_rate * (1.0 - 1e-9)
+        slow = rate_slowdown(rate, veh.max_steer_rate, frac)
+    else:
+        slow = np.ones_like(rate)
+    rate = rate / slow
+    duration = duration * slow
     heading = np.maximum(np.arctan(np.max(np.abs(f1), axis=0)), end_heading.reshape(-1))
     out = np.zeros(nn)
     if outside is not None:
@@ -404,6 +418,7 @@ def evaluate_legs(
         "length": length,
         "alpha": alpha,
         "violation": violation,
+        "slowdown": slow,
     }
     return {k: v.reshape(shape) for k, v in res.items()}
 

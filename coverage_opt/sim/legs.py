@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from coverage_opt.motion.timing import rate_slowdown
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
 from coverage_opt.sim.world import Measurement
@@ -247,10 +248,14 @@ def leg_duration(
 ) -> float:
     """Duration of a leg [s]: the length of its unconstrained (``a6*``) guide-point path at the
     nominal speed, so that curved legs are not driven faster than straight ones (the default of
-    :func:`coverage_opt.motion.leg.plan_leg` divides the straight rear-axle distance by the speed).
-    The leg starts at ``state`` (its steering angle included) and ends with ``goal_steer``
-    [rad]; the route's waypoint states are chosen with the same time law
-    (:func:`coverage_opt.motion.route_eval.evaluate_legs`).
+    :func:`coverage_opt.motion.leg.plan_leg` divides the straight rear-axle distance by the
+    speed), **slowed down where the steering rate needs it**: ``u2`` of a given path is
+    proportional to the speed (``u2 = v1 g(z1)`` in the chained form), so when the ``a6*``
+    member's peak ``|u2|`` at the nominal speed exceeds ``RATE_FRACTION max_steer_rate``, the
+    leg is driven slower by exactly that ratio (at most ``MAX_SLOWDOWN`` times;
+    :mod:`coverage_opt.motion.timing`), as a car slows for a tight turn; its path, and so its
+    steering angle, is unchanged. The leg starts at ``state`` (its steering angle included) and
+    ends with ``goal_steer`` [rad].
 
     Examples
     --------
@@ -264,7 +269,14 @@ def leg_duration(
     t = np.linspace(plan.t_start, plan.t_arrival, 201)
     xy = plan.guide_points(t, alpha)
     length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
-    return max(length, 1e-9) / vehicle.speed
+    nominal = max(length, 1e-9) / vehicle.speed
+    limit = vehicle.max_steer_rate
+    if limit is None or not math.isfinite(limit):
+        return nominal
+    # u2 of the default plan (v1 = speed on the rear-axle distance), scaled to the nominal time
+    u2 = np.abs(plan.inputs(t, alpha)[:, 1])
+    peak = float(np.max(u2)) * (plan.t_arrival - plan.t_start) / nominal
+    return nominal * float(rate_slowdown(peak, limit))
 
 
 def execute(

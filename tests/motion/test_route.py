@@ -30,8 +30,9 @@ from coverage_opt.motion.route_eval import (
     check_legs,
     evaluate_legs,
 )
+from coverage_opt.motion.timing import RATE_FRACTION, rate_slowdown
 from coverage_opt.motion.vehicle import Vehicle
-from coverage_opt.sim.legs import mirror_states
+from coverage_opt.sim.legs import leg_duration, mirror_states
 from coverage_opt.types import Pose
 
 CAR = Vehicle(wheelbase=0.6, radius=0.4, max_steer=0.7, max_steer_rate=1.5, speed=1.0)
@@ -46,9 +47,10 @@ def _plan_member(qa, qb, vehicle, index, reverse, n=2001):
     alpha = plan.optimal_alpha(index)
     tt = np.linspace(plan.t_start, plan.t_arrival, n)
     length = float(np.sum(np.hypot(*np.diff(plan.guide_points(tt, alpha), axis=0).T)))
-    plan = plan_leg(
-        qa, goal, vehicle, goal_steer=float(qb[3]), t_arrival=length / vehicle.speed
-    )
+    nominal = length / vehicle.speed
+    peak = np.abs(plan.inputs(tt, alpha)[:, 1]).max() * plan.duration / nominal
+    slow = float(rate_slowdown(peak, vehicle.max_steer_rate))  # the time law's slow-down
+    plan = plan_leg(qa, goal, vehicle, goal_steer=float(qb[3]), t_arrival=nominal * slow)
     tt = np.linspace(plan.t_start, plan.t_arrival, n)
     return plan, alpha, tt, length
 
@@ -97,13 +99,16 @@ def _zigzag(length: float):
 
 
 def test_paper_states_infeasible_for_every_member_smooth_states_feasible():
-    """Zero steering at the waypoints: no member of the middle leg meets the limits; the
-    smooth states make every leg feasible through the same waypoints, without via poses."""
-    pts, bisectors = _zigzag(2.5)
+    """Zero steering at the waypoints: no member of the middle leg meets the steering limit
+    (the steering rate alone would be met by driving the leg slower, motion/timing.py; the
+    steering angle of a path does not depend on the speed); the smooth states make every leg
+    feasible through the same waypoints, without via poses."""
+    pts, bisectors = _zigzag(2.0)
     ctx = RouteContext(CAR)
     paper = route_states(pts, [1, 1, 1], ctx, theta=bisectors, mode="paper")
     assert not paper.feasible and 1 in paper.infeasible_legs
-    # every member alpha of the middle leg (within the chart guard) breaks a limit
+    assert paper.legs.peak_steer[1] > CAR.max_steer
+    # every member alpha of the middle leg (within the chart guard) breaks the steering limit
     qa = np.array([*pts[1], bisectors[1], 0.0])
     qb = np.array([*pts[2], bisectors[2], 0.0])
     plan, _, tt, _ = _plan_member(qa, qb, CAR, "curvature", False, n=401)
@@ -113,16 +118,41 @@ def test_paper_states_infeasible_for_every_member_smooth_states_feasible():
         if np.max(np.abs(local[:, 2])) > CHART_GUARD:
             continue
         admissible += 1
-        u2 = plan.inputs(tt, alpha)[:, 1]
-        ok = np.max(np.abs(local[:, 3])) <= CAR.max_steer
-        ok = ok and np.max(np.abs(u2)) <= CAR.max_steer_rate
-        assert not ok, alpha
+        assert np.max(np.abs(local[:, 3])) > CAR.max_steer, alpha
     assert admissible > 1000
     smooth = route_states(pts, [1, 1, 1], ctx, theta=bisectors, start=(0.0, 0.0), end=(0.0, 0.0))
     assert smooth.feasible and smooth.vias == 0 and smooth.points.shape == pts.shape
+    assert smooth.legs.peak_steer.max() <= CAR.max_steer
     assert smooth.legs.peak_steer_rate.max() <= CAR.max_steer_rate
     assert smooth.theta[0] == 0.0 and smooth.phi[0] == 0.0 and smooth.phi[-1] == 0.0
     assert np.any(np.abs(smooth.phi[1:-1]) > 0.1)  # curvature carried through the waypoints
+
+
+def test_a_leg_over_the_rate_at_nominal_speed_is_slowed_not_infeasible():
+    """The time law (motion/timing.py): u2 is proportional to the speed, so the route's check
+    of a leg whose path needs more steering rate than the servo has at the nominal speed gives
+    the slowed duration and the peak rate RATE_FRACTION of the limit, and the executor's
+    leg_duration agrees."""
+    pts, bisectors = _zigzag(2.5)  # paper states: steering met, rate over at nominal speed
+    ctx = RouteContext(CAR)
+    fast = Vehicle(wheelbase=0.6, radius=0.4, max_steer=0.7, max_steer_rate=math.inf, speed=1.0)
+    nominal = check_legs(RouteContext(fast), pts, [1, 1, 1], bisectors, np.zeros(4))
+    slowed = check_legs(ctx, pts, [1, 1, 1], bisectors, np.zeros(4))
+    over = nominal.peak_steer_rate > RATE_FRACTION * CAR.max_steer_rate
+    assert over[1] and slowed.feasible.all()
+    assert np.allclose(slowed.peak_steer_rate[over], RATE_FRACTION * CAR.max_steer_rate)
+    ratio = nominal.peak_steer_rate[over] / (RATE_FRACTION * CAR.max_steer_rate)
+    assert np.allclose(slowed.duration[over], nominal.duration[over] * ratio)
+    assert np.array_equal(slowed.peak_steer, nominal.peak_steer)  # the same paths
+    assert np.array_equal(slowed.duration[~over], nominal.duration[~over])
+    q1 = np.array([*pts[1], bisectors[1], 0.0])
+    goal = Pose(float(pts[2][0]), float(pts[2][1]), float(bisectors[2]))
+    assert leg_duration(q1, goal, CAR, "curvature") == pytest.approx(
+        slowed.duration[1], rel=1e-3
+    )
+    assert leg_duration(q1, goal, fast, "curvature") == pytest.approx(
+        nominal.duration[1], rel=1e-3
+    )
 
 
 def test_paper_mode_keeps_the_headings_and_zero_steering_exactly():
@@ -149,7 +179,7 @@ def test_route_dp_is_optimal_over_its_candidates():
     candidates, each full assignment's legs evaluated on their own."""
     from coverage_opt.motion.route import _leg_costs, _penalised
 
-    pts, bisectors = _zigzag(2.2)
+    pts, bisectors = _zigzag(1.6)  # tight: some candidate legs break the steering limit
     rev = np.zeros(3)
     ctx = RouteContext(CAR)
     rng = np.random.default_rng(11)
