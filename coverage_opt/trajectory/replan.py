@@ -419,7 +419,11 @@ def run_replanning(
         return qs[-1]
     max_dev = 0.0
     arrived = True
-    escaped = False  # an escape was driven since the last verified plan
+    # an escape was driven since the last verified plan; a leg that starts with the wheels at
+    # (nearly) full lock counts as one: from there no chained-form plan meets phi_max until the
+    # fallback has straightened them, and a "limits" abort in zero time would hand the same
+    # state to the next leg (a seeded run with fast movers skipped 68 waypoints that way)
+    escaped = bool(abs(float(q[3])) >= 0.99 * vehicle.max_steer)
 
     def attempt(t_now: float, arrival: float, purpose: str, free: bool = False):
         """Plan from the current state for ``arrival``; return (plan, alpha, record).
