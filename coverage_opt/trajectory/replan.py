@@ -419,11 +419,8 @@ def run_replanning(
         return qs[-1]
     max_dev = 0.0
     arrived = True
-    # an escape was driven since the last verified plan; a leg that starts with the wheels at
-    # (nearly) full lock counts as one: from there no chained-form plan meets phi_max until the
-    # fallback has straightened them, and a "limits" abort in zero time would hand the same
-    # state to the next leg (a seeded run with fast movers skipped 68 waypoints that way)
-    escaped = bool(abs(float(q[3])) >= 0.99 * vehicle.max_steer)
+    escaped = False  # an escape was driven since the last verified plan
+    at_lock = 0.99 * vehicle.max_steer  # [rad]
 
     def attempt(t_now: float, arrival: float, purpose: str, free: bool = False):
         """Plan from the current state for ``arrival``; return (plan, alpha, record).
@@ -581,9 +578,11 @@ def run_replanning(
         # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
         measured, _ = measure_now(t, q)
         span = sample_period
-        if limits_abort and chart_error is None and not escaped:
-            # (after an escape the wheels may be at full lock, from where no chained-form plan
-            # meets phi_max: the fallback straightens them first, that is no failure of the leg)
+        if limits_abort and chart_error is None and not escaped and abs(q[3]) < at_lock:
+            # (after an escape, or at a leg's start, the wheels may be at full lock, from where
+            # no chained-form plan meets phi_max: the fallback straightens them first, that is
+            # no failure of the leg; an abort there would drive nothing and hand the same state
+            # to the next leg: a seeded run with fast movers skipped 68 waypoints that way)
             why = _limits_only(measured, t, q, t_end, frame, mirrored, span * fallback_horizon)
             if why is not None:
                 fallbacks.append(

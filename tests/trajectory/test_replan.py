@@ -184,6 +184,22 @@ def test_free_space_leg_without_a_feasible_plan_aborts_at_once_instead_of_holdin
     assert sum(f.kind == "hold" for f in old.fallbacks) >= 2 and not old.arrived
 
 
+def test_a_leg_starting_at_full_lock_straightens_before_a_limits_abort() -> None:
+    """From the wheels at full lock (as an escape leaves them) no member meets max_steer; the
+    leg must not end in zero time on the limits (the next leg would get the same state: a
+    seeded patrol skipped 68 waypoints so): the wheels straighten in place first, then the leg
+    aborts on the limits (not unsafe, no hold) from a state the next leg can use."""
+    from coverage_opt.trajectory.replan import LIMITS_ABORT
+
+    q0 = np.array([0.0, 0.0, 0.0, VEH.max_steer])
+    run = run_replanning(q0, Pose(2.0, 0.5, 0.8), VEH)
+    kinds = [f.kind for f in run.fallbacks]
+    assert kinds == ["straighten", "abort"] and run.fallbacks[-1].data == {"reason": LIMITS_ABORT}
+    assert not any(f.unsafe for f in run.fallbacks) and not run.arrived
+    q_end = run.pieces[-1][1][-1]
+    assert np.allclose(q_end[:3], q0[:3]) and abs(q_end[3]) < 0.99 * VEH.max_steer
+
+
 def test_limits_abort_is_not_taken_when_an_obstacle_is_the_reason() -> None:
     """An obstacle parked on the goal makes every plan infeasible, but the leg alone is
     feasible: the robot holds (as before), it does not abort."""
