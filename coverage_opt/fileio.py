@@ -227,7 +227,7 @@ def prepare_output(path: str | os.PathLike[str], what: str) -> Path:
     except FileExistsError as exc:  # a parent of the path is a file
         blocker = next((q for q in p.parents if q.exists() and not q.is_dir()), p.parent)
         raise _fail(
-            FileAccessError, f"cannot write {what}", p, f"{os.fspath(blocker)!r} is not a folder"
+            FileAccessError, f"cannot write {what}", p, f"{os.fspath(blocker)!r} is not a directory"
         ) from exc
     except OSError as exc:
         raise _fail(FileAccessError, f"cannot write {what}", p, os_reason(exc)) from exc

@@ -86,7 +86,7 @@ def test_output_folders(tmp_path: Path) -> None:
         prepare_dir(tmp_path / "file", "--out")
     with pytest.raises(FileAccessError, match="is a directory"):
         prepare_output(tmp_path, "--out")
-    with pytest.raises(FileAccessError, match="cannot write --out .*file' is not a folder"):
+    with pytest.raises(FileAccessError, match="cannot write --out .*file' is not a directory"):
         prepare_output(tmp_path / "file" / "x.gif", "--out")
     with pytest.raises(FileAccessError, match="cannot write --out"):
         prepare_output(tmp_path / "file" / "sub" / "x.gif", "--out")
