@@ -257,6 +257,29 @@ def _solve(solver: Any, problem: Any, warm: Any) -> tuple[Any, float]:
     return result, time.perf_counter() - start
 
 
+class _WarmChain:
+    """The warm start a solver carries along one leg, as the re-planning loop passes it: its
+    previous ``a6`` for ``p = 1``, its previous answer as a member of the new family for
+    ``p > 1``."""
+
+    __slots__ = ("warm", "prev")
+
+    def __init__(self) -> None:
+        self.warm: Any = None
+        self.prev: Any = None  # (family, member) of the previous answer (p > 1)
+
+    def solve(self, solver: Any, problem: Any) -> tuple[Any, float]:
+        """:func:`_solve` from this chain's warm start; the chain moves on to its answer."""
+        if problem.free_coefficients > 1 and self.prev is not None:
+            self.warm = _project(self.prev, problem)
+        res, wall = _solve(solver, problem, self.warm)
+        if res.a6 is not None and problem.free_coefficients == 1:
+            self.warm = res.a6
+        elif res.alpha is not None:
+            self.prev = (problem.family, res.member)
+        return res, wall
+
+
 def _interleaved(
     arms: dict[str, tuple[Any, str]],
     specs: dict[str, list[list[dict[str, Any]]]],
@@ -299,25 +322,17 @@ def _interleaved(
     turn = 0
     legs_done = 0
     for j in range(n_legs):
-        warm: dict[str, Any] = dict.fromkeys(labels)
-        prev: dict[str, Any] = dict.fromkeys(labels)  # (family, member) of the previous answer
+        chains = {label: _WarmChain() for label in labels}
         for k in range(REPLANS):
             problems = {key: build(seq[j][k]) for key, seq in specs.items()}
             for key, problem in problems.items():
                 builds[key].append(float(problem.build_time_s))
             for label in labels[turn % len(labels) :] + labels[: turn % len(labels)]:
                 solver, key = arms[label]
-                problem = problems[key]
-                if problem.free_coefficients > 1 and prev[label] is not None:
-                    warm[label] = _project(prev[label], problem)
-                res, wall = _solve(solver, problem, warm[label])
+                res, wall = chains[label].solve(solver, problems[key])
                 spent[label] += wall
                 results[label].append(res)
                 walls[label].append(wall)
-                if res.a6 is not None and problem.free_coefficients == 1:
-                    warm[label] = res.a6
-                elif res.alpha is not None:
-                    prev[label] = (problem.family, res.member)
             turn += 1
         legs_done = j + 1
         if max(spent.values()) > budget_s:
@@ -387,28 +402,20 @@ def _blocks(
             row: list[float] = []
             res_row: list[Any] = []
             for j, seq in enumerate(problems[:done]):
-                warm: Any = None
-                prev: Any = None  # (family, member) of the previous answer (p > 1)
+                chain = _WarmChain()
                 for problem in seq:
-                    if problem.free_coefficients > 1 and prev is not None:
-                        warm = _project(prev, problem)
-                    res, wall = _solve(solver, problem, warm)
+                    res, wall = chain.solve(solver, problem)
                     spent += wall
                     row.append(wall)
                     res_row.append(res)
-                    if res.a6 is not None and problem.free_coefficients == 1:
-                        warm = res.a6
-                    elif res.alpha is not None:
-                        prev = (problem.family, res.member)
                 if r == 0 and spent > budget_s and j + 1 < done:
                     done = j + 1
                     break
             timed.append(row)
             if r == 0:
                 results[name] = res_row
-        n = done * REPLANS
-        walls[name] = [float(v) for v in np.median(np.asarray([t[:n] for t in timed]), axis=0)]
-        results[name] = results[name][:n]
+        # every pass of one solver covers the same legs; the end cuts all to the common legs
+        walls[name] = [float(v) for v in np.median(np.asarray(timed), axis=0)]
     n = done * REPLANS
     return {
         "legs": done,
