@@ -42,6 +42,7 @@ from coverage_opt.validate import finite_array, integer_at_least, nonnegative, p
 __all__ = [
     "CHART_GUARD",
     "DistanceGrid",
+    "signed_distance",
     "RouteContext",
     "LegChecks",
     "evaluate_legs",
@@ -62,6 +63,14 @@ _DIRECTION.flags.writeable = False
 def wrap(a: ArrayLike) -> FloatArray:
     """Angles wrapped to ``[-pi, pi)`` [rad]."""
     return np.remainder(np.asarray(a, dtype=float) + math.pi, _TWO_PI) - math.pi
+
+
+def signed_distance(region: Any, points: ArrayLike) -> FloatArray:
+    """Signed distance [m] of ``points`` (k, 2) to ``∂Omega``: positive inside ``Omega``,
+    negative outside (``region.distance_to_boundary`` signed by ``region.contains``)."""
+    pts = np.asarray(points, dtype=float)
+    d = np.asarray(region.distance_to_boundary(pts), dtype=float)
+    return np.where(np.asarray(region.contains(pts), dtype=bool), d, -d)
 
 
 def _alpha_weights(index: str) -> FloatArray:
@@ -135,9 +144,7 @@ class DistanceGrid:
         ny = int(math.ceil((y1 - y0) / h)) + 1
         gx, gy = np.meshgrid(x0 + h * np.arange(nx), y0 + h * np.arange(ny), indexing="ij")
         pts = np.column_stack([gx.ravel(), gy.ravel()])
-        d = np.asarray(region.distance_to_boundary(pts), dtype=float)
-        inside = np.asarray(region.contains(pts), dtype=bool)
-        self.values = np.where(inside, d, -d).reshape(nx, ny)
+        self.values = signed_distance(region, pts).reshape(nx, ny)
         self.flat = self.values.ravel()
         self.origin = (x0, y0)
         self.step = h
@@ -536,9 +543,7 @@ def check_legs(
     def exact(x: FloatArray, y: FloatArray) -> FloatArray:
         pts = np.column_stack([np.ravel(x), np.ravel(y)])
         if inset > 0.0:  # outside Omega shrunk by the inset: inset - signed distance
-            d = np.asarray(region.distance_to_boundary(pts), dtype=float)
-            signed = np.where(np.asarray(region.contains(pts), dtype=bool), d, -d)
-            out = np.maximum(inset - signed, 0.0)
+            out = np.maximum(inset - signed_distance(region, pts), 0.0)
         else:
             out = np.asarray(region.distance(pts), dtype=float)
         return out.reshape(np.shape(x))

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from coverage_opt.motion.route import Connection, RouteStates, connect, route_states
-from coverage_opt.motion.route_eval import CHART_GUARD, RouteContext
+from coverage_opt.motion.route_eval import CHART_GUARD, RouteContext, signed_distance
 from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.sim.config import PatrolConfig, SimulationOptions
 from coverage_opt.sim.legs import approach_poses
@@ -242,9 +242,7 @@ def _inside_by(context: RouteContext, xy: FloatArray) -> float:
     region = context.region
     if region is None:
         return math.inf
-    d = np.asarray(region.distance_to_boundary(xy), dtype=float)
-    inside = np.asarray(region.contains(xy), dtype=bool)
-    return float(np.min(np.where(inside, d, -d)))
+    return float(np.min(signed_distance(region, xy)))
 
 
 def join_target(
