@@ -126,9 +126,10 @@ def _limits_abort(fallbacks: Sequence[dict[str, Any]]) -> bool:
     )
 
 
-def _ends_at(pose: Pose, goal: Pose) -> bool:
-    """Whether a sub-goal is the target's position (the approach keeps it exactly)."""
-    return pose.x == goal.x and pose.y == goal.y
+def _reaches(subs: Sequence[Any], goal: Pose) -> bool:
+    """Whether a sub-goal list ends at the target's position (the approach keeps it exactly);
+    an empty list does not."""
+    return bool(subs) and subs[-1].pose.x == goal.x and subs[-1].pose.y == goal.y
 
 
 def run_patrol(
@@ -228,7 +229,7 @@ def run_patrol(
         subs = deque(approach(q, target, reverse))
         # a sub-goal list that stops short of the target (the approach found no drivable legs
         # all the way, possibly none at all) is a failed attempt once its legs are driven
-        reached = bool(subs) and _ends_at(subs[-1].pose, goal)
+        reached = _reaches(subs, goal)
         rerouted = False
         while subs:
             sub = subs.popleft()
@@ -272,7 +273,7 @@ def run_patrol(
                 # here at once, once per target, instead of holding or moving on
                 rerouted = True
                 subs = deque(approach(q, target, reverse, reroute=True))
-                reached = bool(subs) and _ends_at(subs[-1].pose, goal)
+                reached = _reaches(subs, goal)
                 continue
             if not ok:
                 reached = False
