@@ -79,7 +79,9 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
          + (f"; {_opt(m['planned_length'], '.1f', ' m')} planned with the route's manoeuvres"
             f" (x {_opt(m.get('planned_ratio'), '.2f', '')})" if m.get("planned_length") else "")
          + (f"; {_opt(m['planned_arc_length'], '.1f', ' m')} along the planned legs"
-            f" (x {_opt(m.get('arc_ratio'), '.2f', '')})" if m.get("planned_arc_length") else "")),
+            f" (x {_opt(m.get('arc_ratio'), '.2f', '')})" if m.get("planned_arc_length") else "")
+         + (f"; {_opt(m['dubins_length'], '.1f', ' m')} Dubins reference through the waypoints"
+            f" (x {_opt(m.get('dubins_ratio'), '.2f', '')})" if m.get("dubins_length") else "")),
         ("waypoints", f"{m.get('visited')}/{m.get('waypoints')} visited, "
          f"{m.get('skipped')} skipped"),
         ("re-plans", f"{m.get('replans')}"

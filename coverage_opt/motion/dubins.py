@@ -15,10 +15,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import ArrayLike
+
+from coverage_opt.errors import InvalidParameterError
 from coverage_opt.types import Pose
 from coverage_opt.validate import positive
 
 __all__ = [
+    "WORDS",
+    "dubins_words",
     "DubinsPath",
     "dubins_path",
     "dubins_paths",
@@ -28,6 +34,9 @@ __all__ = [
 ]
 
 _TWO_PI = 2.0 * math.pi
+
+WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
+"""The six Dubins words, in the order of :func:`dubins_words`' second axis."""
 
 
 def _mod(a: float) -> float:
@@ -245,3 +254,97 @@ def dubins_waypoints(path: DubinsPath, max_turn: float = math.pi / 3) -> list[Po
             pose = _step(pose, kind, length / pieces, path.radius)
             out.append(Pose(pose[0], pose[1], math.remainder(pose[2], _TWO_PI)))
     return out
+
+
+def dubins_words(
+    start: ArrayLike, goal: ArrayLike, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Segment lengths of all six Dubins words for many pose pairs at once (numpy).
+
+    The formulas of :func:`dubins_paths` (Shkel & Lumelsky's normalised form), vectorised: for
+    OMPL-style distances and dynamic programming over many candidate headings.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (..., 3)
+        Poses ``(x [m], y [m], theta [rad])``, broadcast against each other.
+    radius : float
+        Turning radius ``R`` [m], ``> 0``.
+
+    Returns
+    -------
+    lengths : numpy.ndarray, shape (..., 6, 3)
+        Per word of :data:`WORDS` its three segment lengths in units of ``R`` (arc angles [rad]
+        for ``L``/``R``); ``inf`` for a word that does not exist for the pair.
+    turns : numpy.ndarray of bool, shape (6, 3)
+        Which segments are arcs.
+
+    Examples
+    --------
+    >>> seg, turns = dubins_words([0.0, 0.0, 0.0], [10.0, 0.0, 0.0], 1.0)
+    >>> float(seg.sum(axis=-1).min())  # the straight line LSL / RSR with zero arcs
+    10.0
+    """
+    radius = positive(radius, "radius", unit="m")
+    q0 = np.asarray(start, dtype=float)
+    q1 = np.asarray(goal, dtype=float)
+    if q0.shape[-1:] != (3,) or q1.shape[-1:] != (3,):
+        raise InvalidParameterError(
+            f"start and goal must have a last axis of 3 (x, y, theta), got shapes {q0.shape} "
+            f"and {q1.shape}"
+        )
+    dx = (q1[..., 0] - q0[..., 0]) / radius
+    dy = (q1[..., 1] - q0[..., 1]) / radius
+    d = np.hypot(dx, dy)
+    phi = np.where(d > 0.0, np.arctan2(dy, dx), 0.0)
+    a = np.mod(q0[..., 2] - phi, _TWO_PI)
+    b = np.mod(q1[..., 2] - phi, _TWO_PI)
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    cab = np.cos(a - b)
+    h2 = 4.0 * np.sin(0.5 * (a - b)) ** 2  # 2 - 2 cos(a - b) without cancellation
+    inf = np.inf
+    out = np.full((*d.shape, 6, 3), inf)
+    two = _TWO_PI
+    with np.errstate(invalid="ignore"):
+        # LSL
+        p2 = d * d + h2 + 2.0 * d * (sa - sb)
+        tmp = np.arctan2(cb - ca, d + sa - sb)
+        ok = p2 >= 0.0
+        out[..., 0, :] = np.where(ok[..., None], np.stack(
+            [np.mod(tmp - a, two), np.sqrt(np.maximum(p2, 0.0)), np.mod(b - tmp, two)], -1), inf)
+        # RSR
+        p2 = d * d + h2 + 2.0 * d * (sb - sa)
+        tmp = np.arctan2(ca - cb, d - sa + sb)
+        ok = p2 >= 0.0
+        out[..., 1, :] = np.where(ok[..., None], np.stack(
+            [np.mod(a - tmp, two), np.sqrt(np.maximum(p2, 0.0)), np.mod(tmp - b, two)], -1), inf)
+        # LSR
+        p2 = d * d - h2 + 2.0 * d * (sa + sb)
+        p = np.sqrt(np.maximum(p2, 0.0))
+        tmp = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, p)
+        ok = p2 >= 0.0
+        out[..., 2, :] = np.where(ok[..., None], np.stack(
+            [np.mod(tmp - a, two), p, np.mod(tmp - b, two)], -1), inf)
+        # RSL
+        p2 = d * d - h2 - 2.0 * d * (sa + sb)
+        p = np.sqrt(np.maximum(p2, 0.0))
+        tmp = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, p)
+        ok = p2 >= 0.0
+        out[..., 3, :] = np.where(ok[..., None], np.stack(
+            [np.mod(a - tmp, two), p, np.mod(b - tmp, two)], -1), inf)
+        # RLR
+        c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+        p = np.mod(two - np.arccos(np.clip(c, -1.0, 1.0)), two)
+        t = np.mod(a - np.arctan2(ca - cb, d - sa + sb) + 0.5 * p, two)
+        ok = np.abs(c) <= 1.0
+        out[..., 4, :] = np.where(ok[..., None], np.stack(
+            [t, p, np.mod(a - b - t + p, two)], -1), inf)
+        # LRL
+        c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+        p = np.mod(two - np.arccos(np.clip(c, -1.0, 1.0)), two)
+        t = np.mod(-a - np.arctan2(ca - cb, d + sa - sb) + 0.5 * p, two)
+        ok = np.abs(c) <= 1.0
+        out[..., 5, :] = np.where(ok[..., None], np.stack(
+            [t, p, np.mod(b - a - t + p, two)], -1), inf)
+    turns = np.array([[ch != "S" for ch in w] for w in WORDS])
+    return out, turns

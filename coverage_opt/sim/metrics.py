@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.dubins_chain import dubins_chain
 from coverage_opt.trajectory.obstacles import Obstacle
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import nonnegative, positive
@@ -504,7 +505,11 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         [m] (the planned patrol as planned to be driven: the arc length of the route's planned
         legs, the guide-point curves between the chosen states, from the first waypoint on;
         nothing the closed loop adds) and ``arc_ratio`` (executed / ``planned_arc_length``, the
-        honest executed / planned); ``peak_steer`` (largest
+        honest executed / planned); ``dubins_length`` [m] (the Dubins reference through the
+        patrol's waypoints, :func:`coverage_opt.motion.dubins_chain.dubins_chain`: chained
+        rear-axle Dubins paths of the minimum turning radius, headings by dynamic programming,
+        measured at the guide point) and ``dubins_ratio`` (executed / ``dubins_length``);
+        ``peak_steer`` (largest
         ``|phi|``) and ``max_steer`` [rad], ``steer_exceed_fraction`` (samples above ``max_steer``);
         ``peak_steer_rate`` (largest ``|u2|``) and ``max_steer_rate`` [rad/s] (``None``: no
         limit), ``rate_exceed_fraction``; ``infeasible_replans`` (status ``infeasible``) and
@@ -549,6 +554,10 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
     leg_len = np.asarray(states.legs.length, dtype=float)
     arc = float(leg_len[int(wp_rows[0]) :].sum()) if wp_rows.size else planned
     gears = np.asarray(states.gears)
+    # the curvature-bounded reference through the same waypoints (OMPL-style Dubins chain of
+    # the rear axle, guide-point length): how much of the executed length the geometry demands
+    poses = np.asarray(patrol.poses, dtype=float)
+    ref = dubins_chain(poses[:, :2], patrol.gears, veh.min_turning_radius, veh.wheelbase)
     return {
         "waypoint_states": config.waypoint_states,
         "margin": config.margin,
@@ -558,6 +567,8 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         "planned_ratio": executed / with_vias if with_vias > 0 else None,
         "planned_arc_length": arc,
         "arc_ratio": executed / arc if arc > 0 else None,
+        "dubins_length": ref.length,
+        "dubins_ratio": executed / ref.length if ref.length > 0 else None,
         "peak_steer": float(phi.max()) if phi.size else 0.0,
         "max_steer": veh.max_steer,
         "steer_exceed_fraction": float(np.count_nonzero(phi > veh.max_steer * (1 + 1e-9))) / n,

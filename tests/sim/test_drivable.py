@@ -101,6 +101,11 @@ def test_drive_metrics_measure_the_executed_run(smooth_run):
     assert m["planned_arc_length"] >= m["planned_length"] * (1 - 1e-12)
     assert m["planned_length"] >= m["patrol_length"] * (1 - 1e-12)
     assert m["arc_ratio"] == pytest.approx(m["path_length"] / m["planned_arc_length"])
+    # the Dubins reference passes through the same waypoints with bounded curvature: at least
+    # the polyline, and the executed car (curvature bounded too, and continuous) at least that
+    assert m["dubins_length"] >= m["patrol_length"] * (1 - 1e-12)
+    assert m["path_length"] >= m["dubins_length"] * 0.98  # grid headings: a little slack
+    assert m["dubins_ratio"] == pytest.approx(m["path_length"] / m["dubins_length"])
     states, inputs = run.result.states, run.result.inputs
     assert m["peak_steer"] == pytest.approx(np.abs(states[:, 3]).max())
     assert m["peak_steer_rate"] == pytest.approx(np.abs(inputs[:, 1]).max())

@@ -139,6 +139,9 @@ records today)."""
 
 DRIVABLE_PATROL_COLUMNS: list[MetricColumn] = [
     MetricColumn("states", ("waypoint_states",), str, align="left"),
+    MetricColumn("executed /\nplanned legs", ("path_length", "planned_arc_length"), _ratio),
+    MetricColumn("Dubins ref.\n[m]", ("dubins_length",), _fixed(1)),
+    MetricColumn("executed /\nDubins ref.", ("path_length", "dubins_length"), _ratio),
     MetricColumn("peak |phi| /\nmax_steer [rad]", ("peak_steer", "max_steer"), _against),
     MetricColumn("peak |u2| /\nmax rate [rad/s]", ("peak_steer_rate", "max_steer_rate"),
                  _against),
