@@ -11,7 +11,10 @@ Modules:
 * :mod:`.frame` -- :class:`LegFrame` (origin at the start's rear axle) and the chart checks;
 * :mod:`.leg` -- :class:`LegPlan` with its time law, :func:`plan_leg` and :func:`replan`;
 * :mod:`.integrate` -- :func:`integrate_inputs` and :func:`verify_leg` (model (12) integrated);
-* :mod:`.dubins` -- Dubins paths, joining poses that one chained-form leg cannot.
+* :mod:`.dubins` -- Dubins paths, joining poses that one chained-form leg cannot;
+* :mod:`.route`, :mod:`.route_eval`, :mod:`.timing` -- waypoint states over the whole route,
+  the legs between them, the time law with its slow-down for the steering rate;
+* :mod:`.dubins_chain` -- the Dubins reference of a route (a yardstick for the executed path).
 """
 
 from __future__ import annotations

@@ -105,3 +105,15 @@ def test_dubins_chain_rejects_bad_input():
         dubins_chain([[0, 0], [1, 0]], None, 1.0, 0.6, headings=10_000)
     with pytest.raises(InvalidParameterError, match="radius"):
         dubins_chain([[0, 0], [1, 0]], None, -1.0, 0.6)
+
+
+def test_dubins_words_agree_with_ompl():
+    dub = pytest.importorskip("coverage_opt.bench.dubins")
+    if not dub.ompl_available():
+        pytest.skip("ompl not installed")
+    q0, q1 = _poses(5, 300)
+    r = 0.71
+    seg, _ = dubins_words(q0, q1, r)
+    ours = seg.sum(-1).min(-1) * r
+    theirs = dub.car_distances(q0, q1, r, "dubins")
+    assert np.allclose(ours, theirs, rtol=1e-9, atol=1e-9)
