@@ -391,8 +391,8 @@ def patrol_config(scenario: Any) -> PatrolConfig:
 
         if spec.geojson is not None:
             gpath = Path(spec.geojson)
-            if not gpath.is_absolute() and scenario.source:
-                gpath = Path(scenario.source).parent / gpath
+            if not gpath.is_absolute() and scenario.source:  # relative to the scenario file
+                gpath = (Path(scenario.source).parent / gpath).resolve()
             region = load_region(gpath)
         else:
             import shapely
@@ -401,7 +401,10 @@ def patrol_config(scenario: Any) -> PatrolConfig:
     except ScenarioError:
         raise
     except CoverageOptError as exc:
-        raise ScenarioError(f"region: {exc}") from exc
+        where = ""
+        if spec.geojson is not None and scenario.source:
+            where = f" (geojson = {spec.geojson!r} in {scenario.source})"
+        raise ScenarioError(f"region: {exc}{where}") from exc
     random_spec = None
     seed = 0
     if scenario.random_obstacles is not None:

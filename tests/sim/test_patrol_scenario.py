@@ -124,3 +124,26 @@ def test_errors_name_the_key(text, message):
     with pytest.raises(ScenarioError) as info:
         parse_scenario(text)
     assert message in str(info.value)
+
+
+def test_region_file_relative_to_the_scenario_file(tmp_path):
+    from coverage_opt.scenario.spec import load_scenario
+    from coverage_opt.sim.simulation import patrol_config
+
+    (tmp_path / "regions").mkdir()
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "regions" / "tri.geojson").write_text(
+        '{"type": "Polygon", "coordinates": [[[0, 0], [6, 0], [0, 6], [0, 0]]]}'
+    )
+    text = "[robot]\nwheelbase = 0.6\n[region]\ngeojson = '../regions/tri.geojson'\n" \
+           "[coverage]\nradius = 1.0\n"
+    (tmp_path / "sub" / "ok.toml").write_text(text)
+    cfg = patrol_config(load_scenario(tmp_path / "sub" / "ok.toml"))
+    assert cfg.region.polygon.area == pytest.approx(18.0)
+    (tmp_path / "sub" / "bad.toml").write_text(text.replace("tri.geojson", "none.geojson"))
+    with pytest.raises(ScenarioError) as info:
+        patrol_config(load_scenario(tmp_path / "sub" / "bad.toml"))
+    msg = str(info.value)
+    # the resolved file and where the relative name came from, on one line
+    assert str((tmp_path / "regions" / "none.geojson").resolve()) in msg
+    assert "'../regions/none.geojson' in" in msg and "bad.toml" in msg and "\n" not in msg
