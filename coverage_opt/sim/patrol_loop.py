@@ -20,7 +20,9 @@ where it stopped; the waypoint is **skipped** and queued for a **revisit** after
 the route (at most ``max_revisits`` attempts per waypoint), and the robot continues with the
 next waypoint from where it is. On a revisit the loop may hold up to ``revisit_delay`` seconds
 (while holding is safe) for the blocking obstacle to move away. Skipped waypoints that are never
-reached are reported. The run also stops at ``max_time``.
+reached are reported. The run also stops at ``max_time``. A leg counts as reached when it
+ends with the guide point within ``reach_tolerance`` of its goal, whatever status its last
+re-plan had (an infeasible re-plan at the arrival instant is not a failed leg).
 
 **Re-route at once.** A leg whose plan fails on the limits alone (the re-planning loop's
 ``"abort"`` with reason ``"limits"``: nothing sensed close, no verified plan however long the
@@ -251,9 +253,10 @@ def run_patrol(
             tag = target if is_target else -1
             replans.extend(dict(r, leg=len(legs), target=tag) for r in run.replans)
             fallbacks.extend(dict(f, leg=len(legs), target=tag) for f in run.fallbacks)
-            ok = run.reached and (
-                math.hypot(sub_goal.x - q[0], sub_goal.y - q[1]) <= options.reach_tolerance
-            )
+            # a leg that ends at its goal is reached, whatever its last re-plan said (e.g. an
+            # infeasible re-plan at the arrival instant, with the goal within rounding): the
+            # next leg starts from the robot's state, as after any leg
+            ok = math.hypot(sub_goal.x - q[0], sub_goal.y - q[1]) <= options.reach_tolerance
             legs.append(
                 LegRecord(
                     target=tag,

@@ -69,3 +69,31 @@ def test_free_space_leg_without_a_feasible_plan_is_rerouted_with_no_hold():
     assert step.max() <= 0.2
     assert np.abs(res.states[:, 3]).max() <= CAR.max_steer + 1e-9
     assert np.abs(res.inputs[:, 1]).max() <= CAR.max_steer_rate + 1e-9
+
+
+def test_a_leg_that_ends_on_its_goal_is_reached_whatever_its_last_replan_said():
+    # the re-planning loop may report "aborted" (an infeasible re-plan at the arrival instant)
+    # after driving the robot onto its goal: the loop counts the waypoint and drives on, with no
+    # re-route (measured on the L-shape at R_c = 2.37 m: a 10-leg, 16 m detour back to a point
+    # the robot stood on)
+    wps = np.array([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [8.0, 0.0, 0.0]])
+    calls: list[tuple[int, bool]] = []
+
+    def approach(state, target, reverse, reroute=False):
+        calls.append((target, reroute))
+        return [SubGoal(Pose(*wps[target]), 0.0, False)]
+
+    def aborting(req: LegRequest) -> LegRun:
+        run = _executor(req)
+        fb = [*run.fallbacks, {"t": float(run.t[-1]), "kind": "abort", "unsafe": False,
+                               "message": "no feasible plan", "data": {"reason": "limits"}}]
+        return LegRun(t=run.t, states=run.states, inputs=run.inputs, steps=run.steps,
+                      reached=False, status="aborted", replans=run.replans, fallbacks=fb)
+
+    res = run_patrol(
+        wps, [1, 1], np.zeros(4), CAR, [], Sensor(5.0), aborting,
+        SimulationOptions(dt=0.05, max_revisits=1), index="curvature", approach=approach,
+    )
+    assert calls == [(1, False), (2, False)]  # no re-route, no revisit
+    assert [v for v, _ in res.visits] == [0, 1, 2] and res.skipped == ()
+    assert all(leg.reached for leg in res.legs)
