@@ -334,6 +334,7 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
     "fallback": String("tree", choices=("tree", "primitives")),
     "turn_margin": Number(0.0, ge=0.0, unit="[m]"),
+    "sweep_up": Integer(2, ge=0, le=10),
 }
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 

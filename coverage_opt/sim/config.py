@@ -64,6 +64,9 @@ class SimulationOptions:
         The re-planning loop's fallback without a verified plan: ``"tree"`` (the safe fallback,
         :mod:`coverage_opt.trajectory.fallback`) or ``"primitives"`` (the escape library before
         issue 14), see :data:`coverage_opt.trajectory.replan.FALLBACKS`.
+    sweep_up : int
+        Rounds of sweep-up after a completed route whose executed path does not certify 100 %
+        coverage (:mod:`coverage_opt.sim.sweep_up`; 0: none).
     turn_margin : float
         Added to every sensed obstacle's radius before the planner and the fallbacks see it
         [m] (default 0): a guard against a mover that changes velocity between two re-plans.
@@ -84,6 +87,7 @@ class SimulationOptions:
     velocity_noise: float = 0.0
     fallback: str = "tree"
     turn_margin: float = 0.0
+    sweep_up: int = 2
 
     def __post_init__(self) -> None:
         if self.fallback not in ("tree", "primitives"):
@@ -94,6 +98,11 @@ class SimulationOptions:
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidParameterError(f"simulation.{name} must be finite and > 0, got {v!r}")
+        rounds = self.sweep_up
+        if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+            raise InvalidParameterError(
+                f"simulation.sweep_up must be an integer >= 0 (rounds), got {self.sweep_up!r}"
+            )
         if not (math.isfinite(float(self.turn_margin)) and float(self.turn_margin) >= 0.0):
             raise InvalidParameterError(
                 f"simulation.turn_margin must be finite and >= 0 [m], got {self.turn_margin!r}"

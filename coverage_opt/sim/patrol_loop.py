@@ -146,6 +146,7 @@ def run_patrol(
     rng: np.random.Generator | None = None,
     index: str = "length",
     approach: Approach | None = None,
+    t_start: float = 0.0,
 ) -> SimulationResult:
     """Drive the patrol route with the given leg executor (the patrol-level loop).
 
@@ -173,6 +174,8 @@ def run_patrol(
         The legs into each target (:data:`~coverage_opt.sim.approach.Approach`): goal poses,
         goal steering angles, gears. Default: :func:`~coverage_opt.sim.approach.paper_approach`
         (zero steering at the waypoints, Dubins arcs when a heading is too far off).
+    t_start : float
+        Simulated time at ``start`` [s] (a continuation, e.g. the sweep-up after a route).
 
     Returns
     -------
@@ -188,7 +191,7 @@ def run_patrol(
             f"need one gear per route leg ({wps.shape[0] - 1}), got {len(gears)}"
         )
     q = np.asarray(start, dtype=float).copy()
-    now = 0.0
+    now = float(t_start)
     if approach is None:
         approach = paper_approach(wps, vehicle, options)
     noisy_sensor = Sensor(sensor.radius, options.position_noise, options.velocity_noise)

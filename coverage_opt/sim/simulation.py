@@ -179,15 +179,13 @@ def simulate(
     from coverage_opt.patrol.path import plan_patrol
     from coverage_opt.sim.approach import plan_route, smooth_approach
     from coverage_opt.sim.metrics import (
-        certified_cover_time,
         clearance_check,
         coverage_timeline,
         drive_metrics,
-        exact_cover_time,
-        final_radius_bound,
     )
     from coverage_opt.sim.metrics import path_length as polyline_length
     from coverage_opt.sim.oracle import OracleOptions, classify_collisions
+    from coverage_opt.sim.sweep_up import sweep_up
     from coverage_opt.sim.world import random_obstacles
 
     t_wall = time.perf_counter()
@@ -255,6 +253,25 @@ def simulate(
         index=config.index,
         approach=smooth_approach(route, opts) if smooth else None,
     )
+
+    def _more(wps: Any, gears: Any, state: Any, t0: float, approach: Any) -> Any:
+        return run_patrol(
+            wps, [int(g) for g in gears], state, config.vehicle, obstacles, sensor, executor,
+            opts, rng=noise_rng, index=config.index, approach=approach, t_start=t0,
+        )
+
+    cover_of: dict[int, tuple[float | None, float]] = {}
+
+    def _cover(res: Any) -> tuple[float | None, float]:
+        """Time to certified 100 % (None: never) and the final coverage radius bound."""
+        if id(res) not in cover_of:
+            cover_of.clear()  # only the latest run is asked for again
+            cover_of[id(res)] = _coverage_times(region, res, config.coverage_radius)
+        return cover_of[id(res)]
+
+    result, sweep_targets, sweep_rounds = sweep_up(
+        result, config, _more, lambda res: _cover(res)[0] is not None
+    )
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)
     events = tuple(
@@ -272,18 +289,7 @@ def simulate(
         )
     )
     cov_t, cov_f = coverage_timeline(region.polygon, result.t, xy, config.coverage_radius)
-    full_t = certified_cover_time(region, result.t, xy, config.coverage_radius)
-    final_r = final_radius_bound(region, xy, FINAL_RADIUS_SPACING * config.coverage_radius)
-    if full_t is None:
-        # the chord buffers give away c/2 and the polygon rounding, the thinned bound up to
-        # 0.025 R_c: a patrol through a tight cover can have less spare than that. The exact
-        # certificate on (about) every sample decides, and finds when (sound, slower).
-        # (one certificate on all kept samples gives both the bound and the early "never")
-        when, r_all = exact_cover_time(
-            region, result.t, xy, config.coverage_radius, EXACT_SPACING * config.coverage_radius
-        )
-        final_r = min(final_r, r_all)
-        full_t = when if final_r <= config.coverage_radius else None
+    full_t, final_r = _cover(result)
     solve_times = [r.get("solve_time_s", 0.0) + r.get("build_time_s", 0.0) for r in result.replans]
     duration = result.duration
     fb_kinds: dict[str, int] = {}
@@ -335,6 +341,8 @@ def simulate(
         "fallback_kinds": fb_kinds,
         "statuses": statuses,
         "stopped": result.stopped,
+        "sweep_up_targets": sweep_targets,
+        "sweep_up_rounds": sweep_rounds,
         **drive_metrics(result, config, patrol, route),
         "wall_s": time.perf_counter() - t_wall,
     }
@@ -353,6 +361,29 @@ def simulate(
         metrics=metrics,
         collision_events=events,
     )
+
+
+def _coverage_times(region: Any, result: Any, radius: float) -> tuple[float | None, float]:
+    """Time to certified 100 % coverage by the executed path [s] (None: never) and the final
+    coverage radius bound [m]."""
+    from coverage_opt.sim.metrics import (
+        certified_cover_time,
+        exact_cover_time,
+        final_radius_bound,
+    )
+
+    xy = np.asarray(result.states[:, :2])
+    full_t = certified_cover_time(region, result.t, xy, radius)
+    final_r = final_radius_bound(region, xy, FINAL_RADIUS_SPACING * radius)
+    if full_t is None:
+        # the chord buffers give away c/2 and the polygon rounding, the thinned bound up to
+        # 0.025 R_c: a patrol through a tight cover can have less spare than that. The exact
+        # certificate on (about) every sample decides, and finds when (sound, slower).
+        # (one certificate on all kept samples gives both the bound and the early "never")
+        when, r_all = exact_cover_time(region, result.t, xy, radius, EXACT_SPACING * radius)
+        final_r = min(final_r, r_all)
+        full_t = when if final_r <= radius else None
+    return full_t, final_r
 
 
 def _unique_rows(xy: FloatArray) -> FloatArray:
