@@ -83,7 +83,9 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
          + (f"; {_opt(m['dubins_length'], '.1f', ' m')} Dubins reference through the waypoints"
             f" (x {_opt(m.get('dubins_ratio'), '.2f', '')})" if m.get("dubins_length") else "")),
         ("waypoints", f"{m.get('visited')}/{m.get('waypoints')} visited, "
-         f"{m.get('skipped')} skipped"),
+         f"{m.get('skipped')} skipped"
+         + (f"; then {m['sweep_up_targets']} sweep-up targets for what the path missed"
+            if m.get("sweep_up_targets") else "")),
         ("re-plans", f"{m.get('replans')}"
          + (f" ({100 * bad / total:.1f} % without a verified plan)" if total else "")
          + f", planning {_opt(m.get('planning_time_s'), '.2f', ' s')} in all, median "

@@ -148,6 +148,7 @@ DRIVABLE_PATROL_COLUMNS: list[MetricColumn] = [
     MetricColumn("holds", ("holds",)),
     MetricColumn("hold time\n[s]", ("hold_time_s",), _fixed(1)),
     MetricColumn("max outside\nregion [m]", ("max_outside",), _num(3)),
+    MetricColumn("sweep-up\ntargets", ("sweep_up_targets",)),
 ]
 """Columns of the drivable-patrol metrics (issue 13: the keys of
 :func:`coverage_opt.sim.metrics.drive_metrics`), one line each: they appear as soon as the
