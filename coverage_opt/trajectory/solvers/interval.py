@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import math
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -112,6 +113,8 @@ _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violation
 _MAX_BRACKETS = 64
+_SCAN_FLAT = np.ascontiguousarray(SCAN_OFFSETS.ravel())
+_NO_EXTRA = np.empty(0)
 
 KERNELS = ("numpy", "numba")
 """The obstacle passes: ``numpy`` (whole-array operations, no dependency) and ``numba`` (the same
@@ -360,8 +363,39 @@ def _heading_range(problem: TrajectoryProblem, kernel: str = "numpy") -> tuple[f
 
 
 def _pairs(lo: FloatArray, hi: FloatArray) -> list[list[float]]:
-    out: list[list[float]] = np.array((lo, hi)).T.tolist()
-    return out
+    return [[a, b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+
+
+def _settle(
+    st: _Steering,
+    obs_lo: FloatArray,
+    obs_hi: FloatArray,
+    h_lo: float,
+    h_hi: float,
+    extra_lo: FloatArray,
+    extra_hi: FloatArray,
+    target: float,
+) -> tuple[FloatArray, FloatArray]:
+    """The merged forbidden set (obstacles, heading rays, steering rows, ``extra``: the rate
+    samples' exact sets), with the outer steering rows inside the component holding
+    ``target`` refined until that component consists of exact intervals only (the numpy
+    pass; :func:`~coverage_opt.trajectory.solvers.interval_jit.settle_jit` is the compiled
+    one). Call inside ``np.errstate``."""
+    fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
+    fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
+    while True:
+        lo, hi = merge_intervals(
+            np.concatenate((fixed_lo, st.left, extra_lo)),
+            np.concatenate((fixed_hi, st.right, extra_hi)),
+        )
+        k = int(np.searchsorted(lo, target, side="left")) - 1
+        if k >= 0 and target < hi[k]:
+            # outer steering intervals inside the component holding alpha_star: exact
+            rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
+            if rows.size:
+                st.refine(rows)
+                continue
+        return lo, hi
 
 
 def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.ndarray:
@@ -404,31 +438,24 @@ class IntervalSolver:
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
         n_rate = problem.n_rate
-        rate_done = np.zeros(n_rate, dtype=bool)  # rate samples with exact forbidden sets
+        rate_done: np.ndarray | None = None  # rate samples with exact forbidden sets
         rate_lo: list[FloatArray] = []
         rate_hi: list[FloatArray] = []
         n_bracketed = 0
         unsettled = False  # the rate loop hit its step cap (never seen; a guard)
         with np.errstate(**IGNORE):
-            obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
-            h_lo, h_hi = _heading_range(problem, kernel)
             st = _Steering(problem, kernel)
-            st.outer((h_lo, h_hi))
-            fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
-            fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
-            merge = merge_intervals if st.jit is None else st.jit.merge_intervals_jit
-            while True:
-                lo, hi = merge(
-                    np.concatenate((fixed_lo, st.left, *rate_lo)),
-                    np.concatenate((fixed_hi, st.right, *rate_hi)),
+            if st.jit is not None:  # obstacles, heading, steering and the merge: one call
+                obs_lo, obs_hi, h_lo, h_hi, lo, hi = st.jit.front_jit(
+                    problem, st, _SCAN_FLAT, PARABOLIC_STEPS, SINGULAR, GRAZE_TOL,
+                    _NEWTON_STEPS,
                 )
-                k = int(np.searchsorted(lo, target, side="left")) - 1
-                if k >= 0 and target < hi[k]:
-                    # outer steering intervals inside the component holding alpha_star: exact
-                    rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
-                    if rows.size:
-                        st.refine(rows)
-                        continue
+            else:
+                obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
+                h_lo, h_hi = _heading_range(problem, kernel)
+                st.outer((h_lo, h_hi))
+                lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, _NO_EXTRA, _NO_EXTRA, target)
+            while True:
                 # the nearest point of the set without the rate samples not yet exact
                 alpha, side = nearest_feasible(lo, hi, target, prefer)
                 if alpha is None or n_rate == 0:
@@ -438,6 +465,8 @@ class IntervalSolver:
                 viol = _rate_violations(problem, alpha, st.jit)
                 if not viol.any():
                     break
+                if rate_done is None:
+                    rate_done = np.zeros(n_rate, dtype=bool)
                 new = viol & ~rate_done
                 if new.any():
                     a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
@@ -451,6 +480,14 @@ class IntervalSolver:
                     n_bracketed += 1
                 rate_lo.append(a)
                 rate_hi.append(b)
+                extra_lo, extra_hi = np.concatenate(rate_lo), np.concatenate(rate_hi)
+                if st.jit is not None:
+                    lo, hi = st.jit.settle_jit(
+                        obs_lo, obs_hi, h_lo, h_hi, st.b1, st.d1, st.kk, st.c2, st.e2,
+                        st.left, st.right, st.exact, extra_lo, extra_hi, target, _NEWTON_STEPS,
+                    )
+                else:
+                    lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, extra_lo, extra_hi, target)
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
@@ -460,7 +497,7 @@ class IntervalSolver:
             "forbidden": _pairs(lo, hi),
         }
         if n_rate:
-            details["rate_samples_exact"] = int(rate_done.sum())
+            details["rate_samples_exact"] = 0 if rate_done is None else int(rate_done.sum())
             details["rate_bracketed"] = n_bracketed
         if unsettled:
             return make_result(
@@ -482,14 +519,22 @@ class IntervalSolver:
                 message="the forbidden intervals cover every alpha",
                 details=details,
             )
+        message = "alpha_star feasible" if side == "free" else f"nearest end ({side} side)"
+        if not math.isfinite(alpha):  # never (the ends taken are finite): make_result's rule
+            return make_result(
+                problem, self.name, SolverStatus.OPTIMAL, alpha, solve_time_s=elapsed,
+                message=message, details=details,
+            )
+        # what make_result gives for a finite p = 1 answer, without its conversions
         objective = problem.objective(alpha)
-        return make_result(
-            problem,
-            self.name,
-            SolverStatus.OPTIMAL,
-            alpha,
+        return SolverResult(
+            status=SolverStatus.OPTIMAL,
+            solver=self.name,
+            alpha=alpha,
+            a6=problem.family.a6_from_alpha(alpha),
+            objective=objective,
             lower_bound=objective,
             solve_time_s=elapsed,
-            message="alpha_star feasible" if side == "free" else f"nearest end ({side} side)",
+            message=message,
             details=details,
         )

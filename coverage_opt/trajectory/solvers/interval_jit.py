@@ -451,3 +451,100 @@ def rate_violations_jit(base, dirn, alpha, v1, wheelbase, limit, rtol):
         u2 = wheelbase * v1 * num * math.sqrt(s) / den
         out[j] = abs(u2) - limit[j] > rtol * limit[j]
     return out
+
+
+# ---------------------------------------------------------------------------- one pass
+def front_jit(
+    problem: Any, st: Any, scan_offsets: FloatArray, parabolic_steps: int, singular: float,
+    graze: float, newton_steps: int,
+) -> tuple[FloatArray, FloatArray, float, float, FloatArray, FloatArray]:
+    """The fixed part of one solve in one compiled call: the obstacle intervals, the heading
+    range, the outer steering intervals (into ``st.left``, ``st.right``, ``st.exact``), then
+    the merge and the lazy steering refinement of :func:`settle_jit` (no rate intervals yet).
+
+    Returns ``(obs_lo, obs_hi, h_lo, h_hi, lo, hi)``; the same values as the separate kernels
+    called in turn (they are the same compiled functions)."""
+    fam = problem.family
+    return _front(
+        problem.lateral0, problem.lateral1, problem.half_width, problem.window_active,
+        problem.angle_window, problem.window, _unit_grid(problem.n_samples), problem.tau,
+        problem.obstacle_center, problem.obstacle_velocity, problem.margin, fam.base,
+        float(problem.z_now[0]), float(problem.v1), float(fam.length), float(problem.horizon),
+        scan_offsets, int(parabolic_steps), float(singular), float(graze),
+        problem.slope_base, problem.slope_dir, problem.steer_bound, problem.curv_base,
+        problem.curv_dir, float(problem.heading_bound), st.left, st.right, st.exact,
+        float(problem.alpha_star), int(newton_steps),
+    )
+
+
+@_njit
+def _front(
+    dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
+    z0, v1, length, horizon, offsets, steps, singular, graze,
+    b1, d1, kk, c2, e2, bound, left, right, exact, target, newton_steps,
+):
+    n = d.shape[0]
+    if n:
+        obs_lo, obs_hi = _kernel(
+            dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
+            z0, v1, length, horizon, offsets, steps, singular, graze,
+        )
+    else:
+        obs_lo, obs_hi = np.empty(0), np.empty(0)
+    h_lo, h_hi = heading_range_jit(b1, d1, bound)
+    steering_outer_jit(b1, d1, kk, c2, e2, h_lo, h_hi, left, right, exact)
+    lo, hi = settle_jit(
+        obs_lo, obs_hi, h_lo, h_hi, b1, d1, kk, c2, e2, left, right, exact, np.empty(0),
+        np.empty(0), target, newton_steps,
+    )
+    return obs_lo, obs_hi, h_lo, h_hi, lo, hi
+
+
+@_njit
+def settle_jit(
+    obs_lo, obs_hi, h_lo, h_hi, b1, d1, kk, c2, e2, left, right, exact, extra_lo, extra_hi,
+    target, newton_steps,
+):
+    """The union of the forbidden intervals, with the steering rows inside the component that
+    holds ``target`` made exact (in place), as the interval solver's loop: the intervals in
+    its order (obstacles, the heading rays ``(-inf, h_lo)`` and ``(h_hi, inf)``, the steering
+    rows, then ``extra`` (the rate samples' exact sets)), merged (:func:`merge_intervals_jit`);
+    while the component holding ``target`` meets outer steering rows, those rows are refined
+    (:func:`steering_refine_jit`) and the union merged again. Returns the merged ``(lo, hi)``.
+    """
+    n, k2, ne = obs_lo.size, left.size, extra_lo.size
+    tot = n + 2 + k2 + ne
+    all_lo = np.empty(tot)
+    all_hi = np.empty(tot)
+    all_lo[:n] = obs_lo
+    all_hi[:n] = obs_hi
+    all_lo[n] = -math.inf
+    all_hi[n] = h_lo
+    all_lo[n + 1] = h_hi
+    all_hi[n + 1] = math.inf
+    all_lo[n + 2 + k2 :] = extra_lo
+    all_hi[n + 2 + k2 :] = extra_hi
+    while True:
+        all_lo[n + 2 : n + 2 + k2] = left
+        all_hi[n + 2 : n + 2 + k2] = right
+        lo, hi = merge_intervals_jit(all_lo, all_hi)
+        # searchsorted(lo, target, side="left") - 1 (lo sorted, no nan)
+        c = 0
+        while c < lo.size and lo[c] < target:
+            c += 1
+        c -= 1
+        if c >= 0 and target < hi[c]:
+            count = 0
+            for r in range(k2):
+                if not exact[r] and left[r] < hi[c] and right[r] > lo[c]:
+                    count += 1
+            if count:
+                rows = np.empty(count, dtype=np.int64)
+                t = 0
+                for r in range(k2):
+                    if not exact[r] and left[r] < hi[c] and right[r] > lo[c]:
+                        rows[t] = r
+                        t += 1
+                steering_refine_jit(rows, b1, d1, kk, c2, e2, left, right, exact, newton_steps)
+                continue
+        return lo, hi

@@ -3,6 +3,8 @@ merge them, then the feasible point nearest a target with a deterministic tie ru
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from coverage_opt.types import FloatArray
@@ -59,7 +61,7 @@ def nearest_feasible(
     if k < 0 or not target < hi[k]:
         return float(target), "free"
     a, b = float(lo[k]), float(hi[k])
-    fin_a, fin_b = np.isfinite(a), np.isfinite(b)
+    fin_a, fin_b = math.isfinite(a), math.isfinite(b)
     if not (fin_a or fin_b):
         return None, "none"
     if not fin_b:
