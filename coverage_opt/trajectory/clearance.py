@@ -82,6 +82,14 @@ def _lateral(
 
 
 @functools.cache
+def _jit() -> Any:
+    """:mod:`~coverage_opt.trajectory.clearance_jit` (imports numba: only when installed)."""
+    from coverage_opt.trajectory import clearance_jit
+
+    return clearance_jit
+
+
+@functools.cache
 def _numba_available() -> bool:
     """Whether numba is installed (then the sample rows are computed by ``clearance_jit``)."""
     return importlib.util.find_spec("numba") is not None
@@ -98,46 +106,39 @@ def _rows_compiled(
     m: int,
     max_inherited_deficit: float,
 ) -> dict[str, Any]:
-    """:func:`clearance_rows` by :mod:`~coverage_opt.trajectory.clearance_jit`: numpy computes
-    the current distances, the chord angles of the window ends and the cosines of the
+    """:func:`clearance_rows` by :mod:`~coverage_opt.trajectory.clearance_jit`: one compiled
+    loop for the windows, numpy the chord angles of the window ends and the cosines of the
     chord-angle samples, two compiled loops everything else (the numpy path's bits)."""
-    from coverage_opt.trajectory import clearance_jit  # numba: only when installed
-
+    jit = _jit()
     n = len(obs)
-    centers = np.array([o.center for o in obs], dtype=float).reshape(n, 2)
-    vels = np.array([o.velocity for o in obs], dtype=float).reshape(n, 2)
-    radii = np.array([o.radius for o in obs], dtype=float)
-    offset = z1_now - centers[:, 0]  # Dx at tau = 0
-    now = np.hypot(offset, z4_now - centers[:, 1])
-    per, window, flags = clearance_jit.windows_jit(
-        centers, vels, radii, offset, now, vehicle.radius + 0.5 * vehicle.wheelbase,
+    flat = np.array([(*o.center, *o.velocity, o.radius) for o in obs], dtype=float)
+    centers, vels, per, ends, window, flags, any_angular = jit.windows_jit(
+        flat.reshape(n, 5), float(z1_now), float(z4_now), vehicle.radius + 0.5 * vehicle.wheelbase,
         float(max_inherited_deficit), float(v1), float(horizon), ANGULAR_MIN_SWEEP,
     )
     window_active, angular = flags
-    psi = np.arccos(per[6:8])  # (2, n): chord angles of the window ends
+    psi = np.arccos(ends, out=ends)  # (n, 2): chord angles of the window ends
     frac = _unit_grid(m)
-    any_angular = bool(angular.any())
     if any_angular:  # the samples' chord angles (psi of the other rows: nan), their cosines
-        cosang = clearance_jit.angles_jit(psi, angular, frac)
+        cosang = jit.angles_jit(psi, angular, frac)
         np.cos(cosang, out=cosang)
     else:
         psi[...] = np.nan
         cosang = np.empty((0, m))
     base = family.base
     ncoef = base.size - 1 if base.size > 1 and base[-1] == 0.0 else base.size  # as _horner
-    block, active = clearance_jit.sample_rows_jit(
-        cosang, frac, per[4], per[5], per[1], offset, per[3], angular, window_active,
+    block, active = jit.sample_rows_jit(
+        cosang, frac, per[4], per[5], per[1], per[3], angular, window_active,
         any_angular, centers, vels, base, ncoef, float(family.x0), float(family.length),
         float(z1_now), float(v1), GRAZE_TOL,
     )
     # read-only blocks: the views taken from them below are read-only too
-    for arr in (block, per, flags, centers, vels, window, active):
+    for arr in (block, per, flags, centers, vels, window, active, psi):
         arr.flags.writeable = False
-    tau, dy0, d, w, g2, g1, g0 = block
     return dict(
         centers=centers, vels=vels, rho=per[1], margin_deficit=per[2], window=window,
-        window_active=flags[0], angle_window=_frozen(psi.T), tau=tau, active=active,
-        dy0=dy0, d=d, w=w, g2=g2, g1=g1, g0=g0,
+        window_active=flags[0], angle_window=psi, tau=block[0], active=active,
+        dy0=block[1], d=block[2], w=block[3], g2=block[4], g1=block[5], g0=block[6],
     )
 
 

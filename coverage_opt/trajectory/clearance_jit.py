@@ -1,9 +1,9 @@
 """Compiled windows and sample rows of :func:`coverage_opt.trajectory.clearance.clearance_rows`
 (numba, extra ``fast``).
 
-:func:`windows_jit` computes the per-obstacle pieces (margin with the inherited deficit, time
-window, chord cosines of its ends, whether it is sampled in the chord angle) from the current
-distances (``numpy.hypot``); :func:`angles_jit` the chord angles of the samples from those of
+:func:`windows_jit` computes the per-obstacle pieces (current distance, margin with the
+inherited deficit, time window, chord cosines of its ends, whether it is sampled in the chord
+angle) from the obstacles' numbers; :func:`angles_jit` the chord angles of the samples from those of
 the window ends (``numpy.arccos``); :func:`sample_rows_jit`, from the windows and the cosines of
 the chord-angle samples (``numpy.cos``: every transcendental function is numpy's, on every
 machine), computes, per sample, the time ``tau``, the lateral pieces ``(Dy0, d, w)``, the
@@ -49,25 +49,37 @@ def _np_minimum(a, b):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def windows_jit(centers, vels, radii, offset, now, pad, max_deficit, v1, horizon, min_sweep):
-    """Per obstacle, as the numpy path of ``clearance_rows``.
+def windows_jit(flat, z1_now, z4_now, pad, max_deficit, v1, horizon, min_sweep):
+    """Per obstacle, as the numpy path of ``clearance_rows``, from ``flat`` (n, 5): the rows
+    ``(cx, cy, vx, vy, r)`` of the measured obstacles.
 
-    Returns ``(per, window, flags)``: ``per`` (8, n) holds the rows ``full_margin, rho,
-    full_margin - rho, rel, lo, hi`` and the clipped chord cosines of the window ends (rows
-    6, 7); ``window`` (n, 2) the window (nan rows when empty); ``flags`` (2, n) bool the rows
-    ``window_active, angular``. (Few arrays: numba boxes each returned array at a cost.)
+    Returns ``(centers, vels, per, ends, window, flags, any_angular)``: the centres and
+    velocities (n, 2); ``per`` (6, n) the rows ``full_margin, rho, full_margin - rho, rel, lo,
+    hi``; ``ends`` (n, 2) the clipped chord cosines of the window ends (their ``arccos`` is the
+    problem's ``angle_window``); ``window`` (n, 2) the window (nan rows when empty); ``flags``
+    (2, n) bool the rows ``window_active, angular``; whether any row is angular. The current
+    distance is ``math.hypot`` (the C library's ``hypot``, as ``numpy.hypot``).
     """
-    n = radii.size
-    per = np.empty((8, n))
+    n = flat.shape[0]
+    centers = np.empty((n, 2))
+    vels = np.empty((n, 2))
+    per = np.empty((6, n))
+    ends = np.empty((n, 2))
     window = np.empty((n, 2))
     flags = np.empty((2, n), dtype=np.bool_)
+    any_angular = False
     for i in range(n):
-        f = radii[i] + pad
-        off = offset[i]
-        dist = now[i]
+        cx, cy, vx, vy = flat[i, 0], flat[i, 1], flat[i, 2], flat[i, 3]
+        centers[i, 0] = cx
+        centers[i, 1] = cy
+        vels[i, 0] = vx
+        vels[i, 1] = vy
+        f = flat[i, 4] + pad
+        off = z1_now - cx  # Dx at tau = 0
+        dist = math.hypot(off, z4_now - cy)
         # inherited deficit: the margin is lowered to the current distance
         r = dist if (dist < f and f - dist <= max_deficit) else f
-        rl = v1 - vels[i, 0]
+        rl = v1 - vx
         t0 = (-r - off) / rl
         t1 = (r - off) / rl
         a = _np_minimum(t0, t1)
@@ -95,18 +107,20 @@ def windows_jit(centers, vels, radii, offset, now, pad, max_deficit, v1, horizon
         per[3, i] = rl
         per[4, i] = a
         per[5, i] = b
-        per[6, i] = _np_minimum(_np_maximum(c0, -1.0), 1.0)
-        per[7, i] = _np_minimum(_np_maximum(c1, -1.0), 1.0)
+        ends[i, 0] = _np_minimum(_np_maximum(c0, -1.0), 1.0)
+        ends[i, 1] = _np_minimum(_np_maximum(c1, -1.0), 1.0)
+        ang = act and (abs(rl) * (b - a) > min_sweep * r) and not rl == 0.0
         flags[0, i] = act
-        flags[1, i] = act and (abs(rl) * (b - a) > min_sweep * r) and not rl == 0.0
-    return per, window, flags
+        flags[1, i] = ang
+        any_angular = any_angular or ang
+    return centers, vels, per, ends, window, flags, any_angular
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def angles_jit(psi, angular, frac):
     """Chord angles of the samples, ``psi_lo + (psi_hi - psi_lo) * frac`` (numpy's operation
     order), of the angular rows only, in row order: shape (number of angular rows, m) (the
-    cosines are numpy's, of these rows only). ``psi`` (2, n) of the other rows is set to nan
+    cosines are numpy's, of these rows only). ``psi`` (n, 2) of the other rows is set to nan
     in place."""
     n, m = angular.size, frac.size
     k = 0
@@ -117,11 +131,11 @@ def angles_jit(psi, angular, frac):
     row = 0
     for i in range(n):
         if not angular[i]:
-            psi[0, i] = np.nan
-            psi[1, i] = np.nan
+            psi[i, 0] = np.nan
+            psi[i, 1] = np.nan
             continue
-        lo = psi[0, i]
-        span = psi[1, i] - lo
+        lo = psi[i, 0]
+        span = psi[i, 1] - lo
         for j in range(m):
             angle[row, j] = lo + span * frac[j]
         row += 1
@@ -130,7 +144,7 @@ def angles_jit(psi, angular, frac):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def sample_rows_jit(
-    cosang, frac, lo, hi, rho, offset, rel, angular, window_active, any_angular,
+    cosang, frac, lo, hi, rho, rel, angular, window_active, any_angular,
     centers, vels, base, ncoef, x0, length, z0, v1, graze,
 ):
     """``tau, dy0, d, w, g2, g1, g0`` stacked, shape (7, n, m), and ``active`` (n, m) bool, as
@@ -149,7 +163,7 @@ def sample_rows_jit(
         lo_i, hi_i, rho_i = lo[i], hi[i], rho[i]
         cx, cy, vx, vy = centers[i, 0], centers[i, 1], vels[i, 0], vels[i, 1]
         if angular[i]:  # this row's cosines are the next row of cosang
-            off_i, rel_i = offset[i], rel[i]
+            off_i, rel_i = z0 - cx, rel[i]  # Dx at tau = 0
             for j in range(m):
                 t = (rho_i * cosang[slot, j] - off_i) / rel_i
                 tau[i, j] = _np_minimum(_np_maximum(t, lo_i), hi_i)
