@@ -113,7 +113,6 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -132,7 +131,7 @@ from coverage_opt.trajectory.clearance import (
     INHERITED_DEFICIT,
     clearance_rows,
 )
-from coverage_opt.trajectory.description import TrajectoryProblem
+from coverage_opt.trajectory.description import _EMPTY, _EMPTY3, TrajectoryProblem
 from coverage_opt.trajectory.inputs import MeasuredObstacle, ReferencePath
 from coverage_opt.trajectory.steering import (
     STEER_TAPER,
@@ -174,14 +173,16 @@ def _frozen(arr: ArrayLike) -> FloatArray:
     return out
 
 
-def _check_state(name: str, z: ArrayLike) -> FloatArray:
-    """``z`` as a new float array of shape (4,) (a copy: the problem freezes its own)."""
+def _check_state(name: str, z: ArrayLike) -> tuple[FloatArray, list[float]]:
+    """``z`` as a new float array of shape (4,) (a copy: the problem freezes its own) and as
+    four Python floats."""
     arr = np.array(z, dtype=float)
-    if arr.shape != (4,) or not np.isfinite(arr).all():
+    vals: list[float] = arr.tolist()
+    if arr.shape != (4,) or not all(map(math.isfinite, vals)):
         raise InvalidParameterError(
             f"{name} must be a finite chained state (z1, z2, z3, z4), got {z!r}"
         )
-    return arr
+    return arr, vals
 
 
 def build_problem(
@@ -257,8 +258,8 @@ def build_problem(
     [[3.9, 6.1]]
     """
     start = time.perf_counter()
-    za = _check_state("z_now", z_now)
-    zb = _check_state("z_goal", z_goal)
+    za, za_f = _check_state("z_now", z_now)
+    zb, zb_f = _check_state("z_goal", z_goal)
     if not isinstance(vehicle, Vehicle):
         raise InvalidParameterError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
     t_now, t_arrival = float(t_now), float(t_arrival)
@@ -267,7 +268,7 @@ def build_problem(
             f"need finite times with t_arrival > t_now [s], got t_now={t_now!r}, "
             f"t_arrival={t_arrival!r}"
         )
-    if zb[0] <= za[0]:
+    if zb_f[0] <= za_f[0]:
         raise InvalidParameterError(
             f"z1 must increase towards the goal in the leg frame, got z1_now={za[0]!r} and "
             f"z1_goal={zb[0]!r}"
@@ -315,7 +316,6 @@ def build_problem(
         raise InvalidParameterError(f"rate_margin must lie in [0, 0.5), got {rate_margin!r}")
 
     # the states and p are checked above: the family from their values, without a re-check
-    za_f, zb_f = za.tolist(), zb.tolist()  # the states as Python floats
     family = PolynomialFamily._from_states(za_f, zb_f, p)
     horizon = t_arrival - t_now
     length = family.length
@@ -371,18 +371,17 @@ def build_problem(
 
     # ---------------------------------------------------------------- steering rate (§8b)
     rate = vehicle.max_steer_rate
-    rate_fields: dict[str, Any] = {}
+    # no rate rows: the dataclass defaults (passed explicitly: a call with ** builds a dict)
+    rate_s, rate_base, rate_dir, rate_limit = _EMPTY, _EMPTY3, _EMPTY3, _EMPTY
     if rate is not None:
         r_s, r_mats, r_dirs, r_pow = rate_grid(n_steer + 2, p)
         # F^(j) in z1 = (d^j/ds^j) / L^j: one scale per row of the (3, k_r) stack
         scale = (1.0 / length) ** r_pow
         r_dir = r_dirs * (scale if p == 1 else scale[..., None])
-        rate_fields = dict(
-            rate_s=r_s,
-            rate_base=_ro(r_mats @ base * scale),
-            rate_dir=_ro(r_dir),
-            rate_limit=_rate_limit(r_s.size, rate, rate_margin),
-        )
+        rate_s = r_s
+        rate_base = _ro(r_mats @ base * scale)
+        rate_dir = _ro(r_dir)
+        rate_limit = _rate_limit(r_s.size, rate, rate_margin)
 
     return TrajectoryProblem(
         family=family,
@@ -432,7 +431,10 @@ def build_problem(
         tracking=reference is not None,
         max_steer_rate=rate,
         rate_margin=rate_margin,
-        **rate_fields,
+        rate_s=rate_s,
+        rate_base=rate_base,
+        rate_dir=rate_dir,
+        rate_limit=rate_limit,
     )
 
 

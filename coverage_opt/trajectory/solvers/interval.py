@@ -97,7 +97,11 @@ from coverage_opt.trajectory.solvers.interval_numpy import (
     root_values,
 )
 from coverage_opt.trajectory.solvers.interval_rate import rate_interval_at, rate_intervals
-from coverage_opt.trajectory.solvers.selection import merge_intervals, nearest_feasible
+from coverage_opt.trajectory.solvers.selection import (
+    _TIE_RTOL,
+    merge_intervals,
+    nearest_feasible,
+)
 from coverage_opt.types import FloatArray
 
 __all__ = [
@@ -115,6 +119,7 @@ _RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violati
 _MAX_BRACKETS = 64
 _SCAN_FLAT = np.ascontiguousarray(SCAN_OFFSETS.ravel())
 _NO_EXTRA = np.empty(0)
+_SIDES = {0: "free", 1: "low", 2: "high", -1: "none"}  # front_jit's side codes
 
 KERNELS = ("numpy", "numba")
 """The obstacle passes: ``numpy`` (whole-array operations, no dependency) and ``numba`` (the same
@@ -408,6 +413,70 @@ def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.n
     )
 
 
+class _RateState:
+    """What the steering-rate loop of one solve has done (for ``details``)."""
+
+    __slots__ = ("done", "bracketed", "unsettled")
+
+    def __init__(self) -> None:
+        self.done: np.ndarray | None = None  # rate samples with exact forbidden sets
+        self.bracketed = 0
+        self.unsettled = False  # the loop hit its step cap (never seen; a guard)
+
+
+def _with_rate(
+    problem: TrajectoryProblem,
+    st: _Steering,
+    rate: _RateState,
+    obs_lo: FloatArray,
+    obs_hi: FloatArray,
+    h_lo: float,
+    h_hi: float,
+    lo: FloatArray,
+    hi: FloatArray,
+    prefer: str,
+) -> tuple[FloatArray, FloatArray, float | None, str]:
+    """The nearest point of the merged set ``(lo, hi)`` that meets every steering-rate sample:
+    the exact sets of the samples violated at the current answer are added lazily (a
+    superset's nearest point that meets every sample is the optimum), and the set merged
+    and settled again. Returns ``(lo, hi, alpha, side)``. Call inside ``np.errstate``."""
+    target = problem.alpha_star
+    n_rate = problem.n_rate
+    rate_lo: list[FloatArray] = []
+    rate_hi: list[FloatArray] = []
+    while True:
+        # the nearest point of the set without the rate samples not yet exact
+        alpha, side = nearest_feasible(lo, hi, target, prefer)
+        if alpha is None or n_rate == 0:
+            return lo, hi, alpha, side
+        viol = _rate_violations(problem, alpha, st.jit)
+        if not viol.any():
+            return lo, hi, alpha, side
+        if rate.done is None:
+            rate.done = np.zeros(n_rate, dtype=bool)
+        new = viol & ~rate.done
+        if new.any():
+            a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
+            rate.done |= new
+        else:  # a computed set missed this point (rounding): bracket it
+            if rate.bracketed >= _MAX_BRACKETS:
+                rate.unsettled = True
+                return lo, hi, alpha, side
+            j = int(np.flatnonzero(viol)[0])
+            a, b = (np.array([v]) for v in rate_interval_at(problem, j, alpha))
+            rate.bracketed += 1
+        rate_lo.append(a)
+        rate_hi.append(b)
+        extra_lo, extra_hi = np.concatenate(rate_lo), np.concatenate(rate_hi)
+        if st.jit is not None:
+            lo, hi = st.jit.settle_jit(
+                obs_lo, obs_hi, h_lo, h_hi, st.b1, st.d1, st.kk, st.c2, st.e2, st.left,
+                st.right, st.exact, extra_lo, extra_hi, target, _NEWTON_STEPS,
+            )
+        else:
+            lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, extra_lo, extra_hi, target)
+
+
 class IntervalSolver:
     """The closed-form interval method (see the module docstring); no optional dependency."""
 
@@ -437,57 +506,35 @@ class IntervalSolver:
         start = time.perf_counter()
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
-        n_rate = problem.n_rate
-        rate_done: np.ndarray | None = None  # rate samples with exact forbidden sets
-        rate_lo: list[FloatArray] = []
-        rate_hi: list[FloatArray] = []
-        n_bracketed = 0
-        unsettled = False  # the rate loop hit its step cap (never seen; a guard)
-        with np.errstate(**IGNORE):
-            st = _Steering(problem, kernel)
-            if st.jit is not None:  # obstacles, heading, steering and the merge: one call
-                obs_lo, obs_hi, h_lo, h_hi, lo, hi = st.jit.front_jit(
-                    problem, st, _SCAN_FLAT, PARABOLIC_STEPS, SINGULAR, GRAZE_TOL,
-                    _NEWTON_STEPS,
-                )
-            else:
+        st = _Steering(problem, kernel)
+        rate = _RateState()
+        if st.jit is not None:
+            # obstacles, heading, steering, the merge, the nearest point and the rate check at
+            # it: one compiled call; the rate samples' sets only when the check fails
+            obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, code, rate_ok = st.jit.front_jit(
+                problem, st, _SCAN_FLAT, PARABOLIC_STEPS, SINGULAR, GRAZE_TOL, _NEWTON_STEPS,
+                prefer == "low", _TIE_RTOL, _RATE_RTOL,
+            )
+            side = _SIDES[code]
+            if code < 0:
+                alpha = None
+            elif not rate_ok:
+                with np.errstate(**IGNORE):
+                    lo, hi, alpha, side = _with_rate(
+                        problem, st, rate, obs_lo, obs_hi, h_lo, h_hi, lo, hi, prefer
+                    )
+        else:
+            with np.errstate(**IGNORE):
                 obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
                 h_lo, h_hi = _heading_range(problem, kernel)
                 st.outer((h_lo, h_hi))
                 lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, _NO_EXTRA, _NO_EXTRA, target)
-            while True:
-                # the nearest point of the set without the rate samples not yet exact
-                alpha, side = nearest_feasible(lo, hi, target, prefer)
-                if alpha is None or n_rate == 0:
-                    break
-                # steering rate, lazily: exact sets of the samples violated at the answer
-                # (a superset's nearest point that meets every sample is the optimum)
-                viol = _rate_violations(problem, alpha, st.jit)
-                if not viol.any():
-                    break
-                if rate_done is None:
-                    rate_done = np.zeros(n_rate, dtype=bool)
-                new = viol & ~rate_done
-                if new.any():
-                    a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
-                    rate_done |= new
-                else:  # a computed set missed this point (rounding): bracket it
-                    if n_bracketed >= _MAX_BRACKETS:
-                        unsettled = True
-                        break
-                    j = int(np.flatnonzero(viol)[0])
-                    a, b = (np.array([v]) for v in rate_interval_at(problem, j, alpha))
-                    n_bracketed += 1
-                rate_lo.append(a)
-                rate_hi.append(b)
-                extra_lo, extra_hi = np.concatenate(rate_lo), np.concatenate(rate_hi)
-                if st.jit is not None:
-                    lo, hi = st.jit.settle_jit(
-                        obs_lo, obs_hi, h_lo, h_hi, st.b1, st.d1, st.kk, st.c2, st.e2,
-                        st.left, st.right, st.exact, extra_lo, extra_hi, target, _NEWTON_STEPS,
-                    )
-                else:
-                    lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, extra_lo, extra_hi, target)
+                lo, hi, alpha, side = _with_rate(
+                    problem, st, rate, obs_lo, obs_hi, h_lo, h_hi, lo, hi, prefer
+                )
+        n_rate, rate_done, n_bracketed, unsettled = (
+            problem.n_rate, rate.done, rate.bracketed, rate.unsettled
+        )
         elapsed = time.perf_counter() - start
         details = {
             "side": side,

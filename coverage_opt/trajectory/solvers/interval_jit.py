@@ -28,7 +28,7 @@ import numpy as np
 from coverage_opt.trajectory.clearance import _unit_grid
 from coverage_opt.types import FloatArray
 
-__all__ = ["obstacle_intervals_jit"]
+__all__ = ["obstacle_intervals_jit", "front_jit", "settle_jit"]
 
 
 def _njit(fun: Any) -> Any:
@@ -456,14 +456,17 @@ def rate_violations_jit(base, dirn, alpha, v1, wheelbase, limit, rtol):
 # ---------------------------------------------------------------------------- one pass
 def front_jit(
     problem: Any, st: Any, scan_offsets: FloatArray, parabolic_steps: int, singular: float,
-    graze: float, newton_steps: int,
-) -> tuple[FloatArray, FloatArray, float, float, FloatArray, FloatArray]:
-    """The fixed part of one solve in one compiled call: the obstacle intervals, the heading
-    range, the outer steering intervals (into ``st.left``, ``st.right``, ``st.exact``), then
-    the merge and the lazy steering refinement of :func:`settle_jit` (no rate intervals yet).
+    graze: float, newton_steps: int, prefer_low: bool, tie_rtol: float, rate_rtol: float,
+) -> tuple[Any, ...]:
+    """One solve up to the steering rate in one compiled call: the obstacle intervals, the
+    heading range, the outer steering intervals (into ``st.left``, ``st.right``,
+    ``st.exact``), the merge and the lazy steering refinement of :func:`settle_jit`, the
+    nearest feasible point (:func:`nearest_jit`) and whether it meets every rate sample
+    (:func:`rate_violations_jit`).
 
-    Returns ``(obs_lo, obs_hi, h_lo, h_hi, lo, hi)``; the same values as the separate kernels
-    called in turn (they are the same compiled functions)."""
+    Returns ``(obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, side, rate_ok)``: ``side`` 0 free,
+    1 low, 2 high, -1 none (``alpha`` nan); the same values as the separate kernels called in
+    turn (they are the same compiled functions)."""
     fam = problem.family
     return _front(
         problem.lateral0, problem.lateral1, problem.half_width, problem.window_active,
@@ -473,7 +476,9 @@ def front_jit(
         scan_offsets, int(parabolic_steps), float(singular), float(graze),
         problem.slope_base, problem.slope_dir, problem.steer_bound, problem.curv_base,
         problem.curv_dir, float(problem.heading_bound), st.left, st.right, st.exact,
-        float(problem.alpha_star), int(newton_steps),
+        float(problem.alpha_star), int(newton_steps), bool(prefer_low), float(tie_rtol),
+        problem.rate_base, problem.rate_dir, float(problem.vehicle.wheelbase),
+        problem.rate_limit, float(rate_rtol),
     )
 
 
@@ -481,7 +486,8 @@ def front_jit(
 def _front(
     dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
     z0, v1, length, horizon, offsets, steps, singular, graze,
-    b1, d1, kk, c2, e2, bound, left, right, exact, target, newton_steps,
+    b1, d1, kk, c2, e2, bound, left, right, exact, target, newton_steps, prefer_low, tie_rtol,
+    rate_base, rate_dir, wheelbase, rate_limit, rate_rtol,
 ):
     n = d.shape[0]
     if n:
@@ -497,7 +503,37 @@ def _front(
         obs_lo, obs_hi, h_lo, h_hi, b1, d1, kk, c2, e2, left, right, exact, np.empty(0),
         np.empty(0), target, newton_steps,
     )
-    return obs_lo, obs_hi, h_lo, h_hi, lo, hi
+    alpha, side = nearest_jit(lo, hi, target, prefer_low, tie_rtol)
+    rate_ok = True
+    if side >= 0 and rate_limit.size:
+        viol = rate_violations_jit(rate_base, rate_dir, alpha, v1, wheelbase, rate_limit, rate_rtol)
+        rate_ok = not viol.any()
+    return obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, side, rate_ok
+
+
+@_njit
+def nearest_jit(lo, hi, target, prefer_low, tie_rtol):
+    """:func:`~coverage_opt.trajectory.solvers.selection.nearest_feasible` (same rule, same
+    arithmetic): ``(alpha, side)`` with side 0 free, 1 low, 2 high, -1 none (alpha nan)."""
+    c = 0
+    while c < lo.size and lo[c] < target:  # searchsorted(lo, target, "left")
+        c += 1
+    k = c - 1
+    if k < 0 or not target < hi[k]:
+        return target, 0
+    a, b = lo[k], hi[k]
+    fin_a, fin_b = math.isfinite(a), math.isfinite(b)
+    if not (fin_a or fin_b):
+        return math.nan, -1
+    if not fin_b:
+        return a, 1
+    if not fin_a:
+        return b, 2
+    da, db = target - a, b - target
+    tol = tie_rtol * max(1.0, abs(a), abs(b))
+    if abs(da - db) <= tol:
+        return (a, 1) if prefer_low else (b, 2)
+    return (a, 1) if da < db else (b, 2)
 
 
 @_njit
