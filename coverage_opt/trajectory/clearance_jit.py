@@ -151,14 +151,16 @@ def sample_rows_jit(
     the numpy path of ``clearance_rows``; ``cosang`` holds the sample cosines of the angular
     rows only, in row order (:func:`angles_jit`)."""
     n, m = lo.size, frac.size
-    rows = np.zeros((7, n, m))
+    rows = np.empty((7, n, m))  # every entry written below (one pass over the block)
     tau, dy0, d, w, g2, g1, g0 = rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6]
-    g0[:] = 1.0
     active = np.empty((n, m), dtype=np.bool_)
     slot = 0
     for i in range(n):
         active[i, :] = window_active[i]
-        if not window_active[i]:
+        if not window_active[i]:  # inactive rows: tau = Dy0 = d = w = 0, (g2, g1, g0) = (0, 0, 1)
+            for q in range(6):
+                rows[q, i, :] = 0.0
+            g0[i, :] = 1.0
             continue
         lo_i, hi_i, rho_i = lo[i], hi[i], rho[i]
         cx, cy, vx, vy = centers[i, 0], centers[i, 1], vels[i, 0], vels[i, 1]
