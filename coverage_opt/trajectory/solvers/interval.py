@@ -156,6 +156,14 @@ def numba_available() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
+@functools.cache
+def _jit() -> Any:
+    """:mod:`~coverage_opt.trajectory.solvers.interval_jit` (imports numba: only when installed)."""
+    from coverage_opt.trajectory.solvers import interval_jit
+
+    return interval_jit
+
+
 def _kernel_name(kernel: Any) -> str:
     """The kernel an option value selects (``"auto"`` resolved); one-line error otherwise."""
     if kernel == "auto":
@@ -212,9 +220,7 @@ class _Steering:
         self.exact = np.ones(2 * self.k, dtype=bool)  # rows whose interval is exact
         self.jit: Any = None
         if kernel == "numba":  # the same formulas as compiled loops (interval_jit)
-            from coverage_opt.trajectory.solvers import interval_jit
-
-            self.jit = interval_jit
+            self.jit = _jit()
             self.c2, self.e2 = problem.curv_base, problem.curv_dir
         else:
             self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''

@@ -146,40 +146,43 @@ def _kernel(
     rows = 2 * n
     best = np.empty(rows)
     jj = np.zeros(rows, dtype=np.int64)
-    # ---- sampled roots and their minimum (first index of the minimum, as argmin)
+    # ---- sampled roots and their minimum (first index of the minimum, as argmin); both
+    # sides of an obstacle in one pass over its samples (the same values as one pass each)
     for i in range(n):
-        for side in range(2):
-            r = side * n + i
-            if not window_active[i]:
-                best[r] = math.inf
-                continue
-            bv = math.inf
-            bj = 0
-            first = True
-            for j in range(m):
-                dj = d[i, j]
-                if dj == 0.0:
-                    dz = dy0[i, j]
-                    inside = abs(dz) < w[i, j] - graze
-                    lim = math.inf if dz >= 0.0 else -math.inf
-                    if inside:
-                        f = -math.inf
-                    elif side == 0:
-                        f = lim
-                    else:
-                        f = -lim
+        r0, r1 = i, n + i
+        if not window_active[i]:
+            best[r0] = math.inf
+            best[r1] = math.inf
+            continue
+        bv0 = bv1 = math.inf
+        bj0 = bj1 = 0
+        for j in range(m):
+            dj = d[i, j]
+            dz = dy0[i, j]
+            wj = w[i, j]
+            if dj == 0.0:
+                inside = abs(dz) < wj - graze
+                lim = math.inf if dz >= 0.0 else -math.inf
+                if inside:
+                    f0 = -math.inf
+                    f1 = -math.inf
                 else:
-                    inv = -1.0 / dj
-                    if side == 0:
-                        f = (dy0[i, j] - w[i, j]) * inv
-                    else:
-                        f = (-(dy0[i, j] + w[i, j])) * inv
-                if first or f < bv:
-                    bv = f
-                    bj = j
-                    first = False
-            best[r] = bv
-            jj[r] = bj
+                    f0 = lim
+                    f1 = -lim
+            else:
+                inv = -1.0 / dj
+                f0 = (dz - wj) * inv
+                f1 = (-(dz + wj)) * inv
+            if j == 0 or f0 < bv0:
+                bv0 = f0
+                bj0 = j
+            if j == 0 or f1 < bv1:
+                bv1 = f1
+                bj1 = j
+        best[r0] = bv0
+        jj[r0] = bj0
+        best[r1] = bv1
+        jj[r1] = bj1
     out = best.copy()
     angular_all = True
     for i in range(n):
