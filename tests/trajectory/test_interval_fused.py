@@ -203,3 +203,43 @@ def test_compiled_builder_rows_equal_the_numpy_rows_bit_for_bit(seed) -> None:
             if a.dtype.kind == "f":
                 assert np.array_equal(np.signbit(a), np.signbit(b)), f.name
             assert not a.flags.writeable, f.name
+
+
+@pytest.mark.skipif(not numba_available(), reason="numba not installed (extra 'fast')")
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+@example(seed=0)
+def test_compiled_selection_equals_nearest_feasible(seed) -> None:
+    """The compiled nearest point (``interval_jit.nearest_jit``, inside the solver's one
+    compiled call) is :func:`nearest_feasible` to the bit: same point and side on random
+    merged sets with exact ties, targets on interval ends, unbounded ends and the whole line."""
+    from coverage_opt.trajectory.solvers import interval_jit
+    from coverage_opt.trajectory.solvers.selection import _TIE_RTOL, nearest_feasible
+
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 6))
+    ends = np.sort(rng.choice(np.arange(-20, 21), size=2 * k, replace=False)).astype(float)
+    lo, hi = ends[0::2].copy(), ends[1::2].copy()
+    if rng.random() < 0.3:
+        lo[0] = -np.inf
+    if rng.random() < 0.3:
+        hi[-1] = np.inf
+    if rng.random() < 0.1:
+        lo, hi = np.array([-np.inf]), np.array([np.inf])
+    j = int(rng.integers(0, lo.size))
+    targets = [float(rng.uniform(-25, 25)), float(lo[j]), float(hi[j])]  # ends: feasible
+    targets.append(float(np.nextafter(hi[j], -np.inf)))
+    if np.isfinite(lo[j]) and np.isfinite(hi[j]):
+        targets.append(0.5 * (lo[j] + hi[j]))  # an exact tie
+    names = {0: "free", 1: "low", 2: "high", -1: "none"}
+    for target in targets:
+        if not np.isfinite(target):
+            continue
+        for prefer in ("low", "high"):
+            want = nearest_feasible(lo, hi, target, prefer)
+            alpha, code = interval_jit.nearest_jit(lo, hi, target, prefer == "low", _TIE_RTOL)
+            assert names[code] == want[1], (lo, hi, target, prefer)
+            if want[0] is None:
+                assert np.isnan(alpha)
+            else:
+                assert alpha == want[0] and np.signbit(alpha) == np.signbit(want[0])
