@@ -483,6 +483,9 @@ def _with_rate(
             lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, extra_lo, extra_hi, target)
 
 
+_NO_RATE = _RateState()  # the rate loop did not run (never written to)
+
+
 class IntervalSolver:
     """The closed-form interval method (see the module docstring); no optional dependency."""
 
@@ -513,7 +516,7 @@ class IntervalSolver:
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
         st = _Steering(problem, kernel)
-        rate = _RateState()
+        rate = _NO_RATE  # replaced by a fresh state when the rate loop runs
         if st.jit is not None:
             # obstacles, heading, steering, the merge, the nearest point and the rate check at
             # it: one compiled call; the rate samples' sets only when the check fails
@@ -525,11 +528,13 @@ class IntervalSolver:
             if code < 0:
                 alpha = None
             elif not rate_ok:
+                rate = _RateState()
                 with np.errstate(**IGNORE):
                     lo, hi, alpha, side = _with_rate(
                         problem, st, rate, obs_lo, obs_hi, h_lo, h_hi, lo, hi, prefer
                     )
         else:
+            rate = _RateState()
             with np.errstate(**IGNORE):
                 obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
                 h_lo, h_hi = _heading_range(problem, kernel)

@@ -471,17 +471,18 @@ def front_jit(
     1 low, 2 high, -1 none (``alpha`` nan); the same values as the separate kernels called in
     turn (they are the same compiled functions)."""
     fam = problem.family
+    tau = problem.tau
+    # the problem's scalars are Python floats (the builder's); float() only where they are not
     return _front(
         problem.lateral0, problem.lateral1, problem.half_width, problem.window_active,
-        problem.angle_window, problem.window, _unit_grid(problem.n_samples), problem.tau,
+        problem.angle_window, problem.window, _unit_grid(tau.shape[1]), tau,
         problem.obstacle_center, problem.obstacle_velocity, problem.margin, fam.base,
-        float(problem.z_now[0]), float(problem.v1), float(fam.length), float(problem.horizon),
-        scan_offsets, int(parabolic_steps), float(singular), float(graze),
-        problem.slope_base, problem.slope_dir, problem.steer_bound, problem.curv_base,
+        float(problem.z_now[0]), float(problem.v1), float(fam.xf - fam.x0),
+        float(problem.t_arrival - problem.t_now), scan_offsets, parabolic_steps, singular,
+        graze, problem.slope_base, problem.slope_dir, problem.steer_bound, problem.curv_base,
         problem.curv_dir, float(problem.heading_bound), st.left, st.right, st.exact,
-        float(problem.alpha_star), int(newton_steps), bool(prefer_low), float(tie_rtol),
-        problem.rate_base, problem.rate_dir, float(problem.vehicle.wheelbase),
-        problem.rate_limit, float(rate_rtol),
+        float(problem.alpha_star), newton_steps, prefer_low, tie_rtol, problem.rate_base,
+        problem.rate_dir, float(problem.vehicle.wheelbase), problem.rate_limit, rate_rtol,
     )
 
 
