@@ -51,8 +51,11 @@
 * ``numba`` (extra ``fast``; the default when numba is installed): the same formulas, in the
   same order, as compiled loops (:mod:`~coverage_opt.trajectory.solvers.interval_jit`):
   obstacle roots and refinement, heading range, steering minorant and Newton ends, the merge
-  and the rate check; about 25x faster than the numpy pass on the obstacles. Only the sines and
-  powers may differ in the last bit (the C library's against numpy's).
+  with the lazy steering refinement, the nearest point and the rate check at it, all in one
+  compiled call per solve (``front_jit``); only when a rate sample is violated do the exact
+  rate sets (numpy, ``interval_rate``) and the compiled merge after them (``settle_jit``) run.
+  About 25x faster than the numpy pass on the obstacles. Only the sines and powers may differ
+  in the last bit (the C library's against numpy's).
 
 Both agree with the unfused per-quantity implementation they replaced
 (``tests/interval_unfused.py``, ``tests/trajectory/test_interval_fused.py``) to 1e-12; the older
