@@ -112,12 +112,13 @@ def _rows_compiled(
     jit = _jit()
     n = len(obs)
     flat = np.array([(*o.center, *o.velocity, o.radius) for o in obs], dtype=float)
-    centers, vels, per, ends, window, flags, any_angular = jit.windows_jit(
+    pairs, per, flags, any_angular = jit.windows_jit(
         flat.reshape(n, 5), float(z1_now), float(z4_now), vehicle.radius + 0.5 * vehicle.wheelbase,
         float(max_inherited_deficit), float(v1), float(horizon), ANGULAR_MIN_SWEEP,
     )
-    window_active, angular = flags
-    psi = np.arccos(ends, out=ends)  # (n, 2): chord angles of the window ends
+    centers, vels, psi = pairs[0], pairs[1], pairs[2]
+    np.arccos(psi, out=psi)  # (n, 2): chord angles of the window ends, in place of the cosines
+    angular = flags[1]
     frac = _unit_grid(m)
     if any_angular:  # the samples' chord angles (psi of the other rows: nan), their cosines
         cosang = jit.angles_jit(psi, angular, frac)
@@ -128,16 +129,16 @@ def _rows_compiled(
     base = family.base
     ncoef = base.size - 1 if base.size > 1 and base[-1] == 0.0 else base.size  # as _horner
     block, active = jit.sample_rows_jit(
-        cosang, frac, per[4], per[5], per[1], per[3], angular, window_active,
+        cosang, frac, per[4], per[5], per[1], per[3], angular, flags[0],
         any_angular, centers, vels, base, ncoef, float(family.x0), float(family.length),
         float(z1_now), float(v1), GRAZE_TOL,
     )
     # read-only blocks: the views taken from them below are read-only too
-    for arr in (block, per, flags, centers, vels, window, active, psi):
+    for arr in (block, per, flags, pairs, active):
         arr.flags.writeable = False
     return dict(
-        centers=centers, vels=vels, rho=per[1], margin_deficit=per[2], window=window,
-        window_active=flags[0], angle_window=psi, tau=block[0], active=active,
+        centers=pairs[0], vels=pairs[1], rho=per[1], margin_deficit=per[2], window=pairs[3],
+        window_active=flags[0], angle_window=pairs[2], tau=block[0], active=active,
         dy0=block[1], d=block[2], w=block[3], g2=block[4], g1=block[5], g0=block[6],
     )
 

@@ -53,19 +53,18 @@ def windows_jit(flat, z1_now, z4_now, pad, max_deficit, v1, horizon, min_sweep):
     """Per obstacle, as the numpy path of ``clearance_rows``, from ``flat`` (n, 5): the rows
     ``(cx, cy, vx, vy, r)`` of the measured obstacles.
 
-    Returns ``(centers, vels, per, ends, window, flags, any_angular)``: the centres and
-    velocities (n, 2); ``per`` (6, n) the rows ``full_margin, rho, full_margin - rho, rel, lo,
-    hi``; ``ends`` (n, 2) the clipped chord cosines of the window ends (their ``arccos`` is the
-    problem's ``angle_window``); ``window`` (n, 2) the window (nan rows when empty); ``flags``
-    (2, n) bool the rows ``window_active, angular``; whether any row is angular. The current
+    Returns ``(pairs, per, flags, any_angular)``: ``pairs`` (4, n, 2) holds the centres, the
+    velocities, the clipped chord cosines of the window ends (their ``arccos`` is the
+    problem's ``angle_window``) and the window (nan rows when empty); ``per`` (6, n) the rows
+    ``full_margin, rho, full_margin - rho, rel, lo, hi``; ``flags`` (2, n) bool the rows
+    ``window_active, angular``; whether any row is angular. (Few arrays: numba boxes each
+    returned array at a cost; the problem's arrays are views of these blocks.) The current
     distance is ``math.hypot`` (the C library's ``hypot``, as ``numpy.hypot``).
     """
     n = flat.shape[0]
-    centers = np.empty((n, 2))
-    vels = np.empty((n, 2))
+    pairs = np.empty((4, n, 2))
+    centers, vels, ends, window = pairs[0], pairs[1], pairs[2], pairs[3]
     per = np.empty((6, n))
-    ends = np.empty((n, 2))
-    window = np.empty((n, 2))
     flags = np.empty((2, n), dtype=np.bool_)
     any_angular = False
     for i in range(n):
@@ -113,7 +112,7 @@ def windows_jit(flat, z1_now, z4_now, pad, max_deficit, v1, horizon, min_sweep):
         flags[0, i] = act
         flags[1, i] = ang
         any_angular = any_angular or ang
-    return centers, vels, per, ends, window, flags, any_angular
+    return pairs, per, flags, any_angular
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

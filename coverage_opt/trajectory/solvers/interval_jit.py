@@ -473,7 +473,7 @@ def front_jit(
     fam = problem.family
     tau = problem.tau
     # the problem's scalars are Python floats (the builder's); float() only where they are not
-    return _front(
+    obs, h_lo, h_hi, merged, alpha, side, rate_ok = _front(
         problem.lateral0, problem.lateral1, problem.half_width, problem.window_active,
         problem.angle_window, problem.window, _unit_grid(tau.shape[1]), tau,
         problem.obstacle_center, problem.obstacle_velocity, problem.margin, fam.base,
@@ -484,6 +484,7 @@ def front_jit(
         float(problem.alpha_star), newton_steps, prefer_low, tie_rtol, problem.rate_base,
         problem.rate_dir, float(problem.vehicle.wheelbase), problem.rate_limit, rate_rtol,
     )
+    return obs[0], obs[1], h_lo, h_hi, merged[0], merged[1], alpha, side, rate_ok
 
 
 @_njit
@@ -512,7 +513,14 @@ def _front(
     if side >= 0 and rate_limit.size:
         viol = rate_violations_jit(rate_base, rate_dir, alpha, v1, wheelbase, rate_limit, rate_rtol)
         rate_ok = not viol.any()
-    return obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, side, rate_ok
+    # two blocks instead of four arrays (numba boxes each returned array at a cost)
+    obs = np.empty((2, n))
+    obs[0] = obs_lo
+    obs[1] = obs_hi
+    merged = np.empty((2, lo.size))
+    merged[0] = lo
+    merged[1] = hi
+    return obs, h_lo, h_hi, merged, alpha, side, rate_ok
 
 
 @_njit
