@@ -51,8 +51,11 @@
 * ``numba`` (extra ``fast``; the default when numba is installed): the same formulas, in the
   same order, as compiled loops (:mod:`~coverage_opt.trajectory.solvers.interval_jit`):
   obstacle roots and refinement, heading range, steering minorant and Newton ends, the merge
-  and the rate check; about 25x faster than the numpy pass on the obstacles. Only the sines and
-  powers may differ in the last bit (the C library's against numpy's).
+  with the lazy steering refinement, the nearest point and the rate check at it, all in one
+  compiled call per solve (``front_jit``); only when a rate sample is violated do the exact
+  rate sets (numpy, ``interval_rate``) and the compiled merge after them (``settle_jit``) run.
+  About 25x faster than the numpy pass on the obstacles. Only the sines and powers may differ
+  in the last bit (the C library's against numpy's).
 
 Both agree with the unfused per-quantity implementation they replaced
 (``tests/interval_unfused.py``, ``tests/trajectory/test_interval_fused.py``) to 1e-12; the older
@@ -76,6 +79,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import math
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -96,7 +100,11 @@ from coverage_opt.trajectory.solvers.interval_numpy import (
     root_values,
 )
 from coverage_opt.trajectory.solvers.interval_rate import rate_interval_at, rate_intervals
-from coverage_opt.trajectory.solvers.selection import merge_intervals, nearest_feasible
+from coverage_opt.trajectory.solvers.selection import (
+    _TIE_RTOL,
+    merge_intervals,
+    nearest_feasible,
+)
 from coverage_opt.types import FloatArray
 
 __all__ = [
@@ -112,6 +120,9 @@ _SIGN2 = np.array([[1.0], [-1.0]])  # the two sides: a- (+F'') and -a+ (-F'')
 _NEWTON_STEPS = 8
 _RATE_RTOL = 1e-9  # |u2| above rate_limit (1 + this) at the answer is a violation
 _MAX_BRACKETS = 64
+_SCAN_FLAT = np.ascontiguousarray(SCAN_OFFSETS.ravel())
+_NO_EXTRA = np.empty(0)
+_SIDES = {0: "free", 1: "low", 2: "high", -1: "none"}  # front_jit's side codes
 
 KERNELS = ("numpy", "numba")
 """The obstacle passes: ``numpy`` (whole-array operations, no dependency) and ``numba`` (the same
@@ -146,6 +157,14 @@ def obstacle_intervals(
 def numba_available() -> bool:
     """Whether numba is installed (then the ``numba`` kernel is the default)."""
     return importlib.util.find_spec("numba") is not None
+
+
+@functools.cache
+def _jit() -> Any:
+    """:mod:`~coverage_opt.trajectory.solvers.interval_jit` (imports numba: only when installed)."""
+    from coverage_opt.trajectory.solvers import interval_jit
+
+    return interval_jit
 
 
 def _kernel_name(kernel: Any) -> str:
@@ -204,9 +223,7 @@ class _Steering:
         self.exact = np.ones(2 * self.k, dtype=bool)  # rows whose interval is exact
         self.jit: Any = None
         if kernel == "numba":  # the same formulas as compiled loops (interval_jit)
-            from coverage_opt.trajectory.solvers import interval_jit
-
-            self.jit = interval_jit
+            self.jit = _jit()
             self.c2, self.e2 = problem.curv_base, problem.curv_dir
         else:
             self.b2 = _SIGN2 * problem.curv_base  # (2, k): sigma F''
@@ -360,8 +377,39 @@ def _heading_range(problem: TrajectoryProblem, kernel: str = "numpy") -> tuple[f
 
 
 def _pairs(lo: FloatArray, hi: FloatArray) -> list[list[float]]:
-    out: list[list[float]] = np.array((lo, hi)).T.tolist()
-    return out
+    return [[a, b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+
+
+def _settle(
+    st: _Steering,
+    obs_lo: FloatArray,
+    obs_hi: FloatArray,
+    h_lo: float,
+    h_hi: float,
+    extra_lo: FloatArray,
+    extra_hi: FloatArray,
+    target: float,
+) -> tuple[FloatArray, FloatArray]:
+    """The merged forbidden set (obstacles, heading rays, steering rows, ``extra``: the rate
+    samples' exact sets), with the outer steering rows inside the component holding
+    ``target`` refined until that component consists of exact intervals only (the numpy
+    pass; :func:`~coverage_opt.trajectory.solvers.interval_jit.settle_jit` is the compiled
+    one). Call inside ``np.errstate``."""
+    fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
+    fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
+    while True:
+        lo, hi = merge_intervals(
+            np.concatenate((fixed_lo, st.left, extra_lo)),
+            np.concatenate((fixed_hi, st.right, extra_hi)),
+        )
+        k = int(np.searchsorted(lo, target, side="left")) - 1
+        if k >= 0 and target < hi[k]:
+            # outer steering intervals inside the component holding alpha_star: exact
+            rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
+            if rows.size:
+                st.refine(rows)
+                continue
+        return lo, hi
 
 
 def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.ndarray:
@@ -372,6 +420,73 @@ def _rate_violations(problem: TrajectoryProblem, alpha: float, jit: Any) -> np.n
         problem.rate_base, problem.rate_dir, float(alpha), float(problem.v1),
         float(problem.vehicle.wheelbase), problem.rate_limit, _RATE_RTOL,
     )
+
+
+class _RateState:
+    """What the steering-rate loop of one solve has done (for ``details``)."""
+
+    __slots__ = ("done", "bracketed", "unsettled")
+
+    def __init__(self) -> None:
+        self.done: np.ndarray | None = None  # rate samples with exact forbidden sets
+        self.bracketed = 0
+        self.unsettled = False  # the loop hit its step cap (never seen; a guard)
+
+
+def _with_rate(
+    problem: TrajectoryProblem,
+    st: _Steering,
+    rate: _RateState,
+    obs_lo: FloatArray,
+    obs_hi: FloatArray,
+    h_lo: float,
+    h_hi: float,
+    lo: FloatArray,
+    hi: FloatArray,
+    prefer: str,
+) -> tuple[FloatArray, FloatArray, float | None, str]:
+    """The nearest point of the merged set ``(lo, hi)`` that meets every steering-rate sample:
+    the exact sets of the samples violated at the current answer are added lazily (a
+    superset's nearest point that meets every sample is the optimum), and the set merged
+    and settled again. Returns ``(lo, hi, alpha, side)``. Call inside ``np.errstate``."""
+    target = problem.alpha_star
+    n_rate = problem.n_rate
+    rate_lo: list[FloatArray] = []
+    rate_hi: list[FloatArray] = []
+    while True:
+        # the nearest point of the set without the rate samples not yet exact
+        alpha, side = nearest_feasible(lo, hi, target, prefer)
+        if alpha is None or n_rate == 0:
+            return lo, hi, alpha, side
+        viol = _rate_violations(problem, alpha, st.jit)
+        if not viol.any():
+            return lo, hi, alpha, side
+        if rate.done is None:
+            rate.done = np.zeros(n_rate, dtype=bool)
+        new = viol & ~rate.done
+        if new.any():
+            a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
+            rate.done |= new
+        else:  # a computed set missed this point (rounding): bracket it
+            if rate.bracketed >= _MAX_BRACKETS:
+                rate.unsettled = True
+                return lo, hi, alpha, side
+            j = int(np.flatnonzero(viol)[0])
+            a, b = (np.array([v]) for v in rate_interval_at(problem, j, alpha))
+            rate.bracketed += 1
+        rate_lo.append(a)
+        rate_hi.append(b)
+        extra_lo, extra_hi = np.concatenate(rate_lo), np.concatenate(rate_hi)
+        if st.jit is not None:
+            lo, hi = st.jit.settle_jit(
+                obs_lo, obs_hi, h_lo, h_hi, st.b1, st.d1, st.kk, st.c2, st.e2, st.left,
+                st.right, st.exact, extra_lo, extra_hi, target, _NEWTON_STEPS,
+            )
+        else:
+            lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, extra_lo, extra_hi, target)
+
+
+_NO_RATE = _RateState()  # the rate loop did not run (never written to)
 
 
 class IntervalSolver:
@@ -403,54 +518,37 @@ class IntervalSolver:
         start = time.perf_counter()
         target = problem.alpha_star
         prefer = opts["prefer"] or "low"
-        n_rate = problem.n_rate
-        rate_done = np.zeros(n_rate, dtype=bool)  # rate samples with exact forbidden sets
-        rate_lo: list[FloatArray] = []
-        rate_hi: list[FloatArray] = []
-        n_bracketed = 0
-        unsettled = False  # the rate loop hit its step cap (never seen; a guard)
-        with np.errstate(**IGNORE):
-            obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
-            h_lo, h_hi = _heading_range(problem, kernel)
-            st = _Steering(problem, kernel)
-            st.outer((h_lo, h_hi))
-            fixed_lo = np.concatenate((obs_lo, (-np.inf, h_hi)))
-            fixed_hi = np.concatenate((obs_hi, (h_lo, np.inf)))
-            merge = merge_intervals if st.jit is None else st.jit.merge_intervals_jit
-            while True:
-                lo, hi = merge(
-                    np.concatenate((fixed_lo, st.left, *rate_lo)),
-                    np.concatenate((fixed_hi, st.right, *rate_hi)),
+        st = _Steering(problem, kernel)
+        rate = _NO_RATE  # replaced by a fresh state when the rate loop runs
+        if st.jit is not None:
+            # obstacles, heading, steering, the merge, the nearest point and the rate check at
+            # it: one compiled call; the rate samples' sets only when the check fails
+            obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, code, rate_ok = st.jit.front_jit(
+                problem, st, _SCAN_FLAT, PARABOLIC_STEPS, SINGULAR, GRAZE_TOL, _NEWTON_STEPS,
+                prefer == "low", _TIE_RTOL, _RATE_RTOL,
+            )
+            side = _SIDES[code]
+            if code < 0:
+                alpha = None
+            elif not rate_ok:
+                rate = _RateState()
+                with np.errstate(**IGNORE):
+                    lo, hi, alpha, side = _with_rate(
+                        problem, st, rate, obs_lo, obs_hi, h_lo, h_hi, lo, hi, prefer
+                    )
+        else:
+            rate = _RateState()
+            with np.errstate(**IGNORE):
+                obs_lo, obs_hi = _obstacle_intervals(problem, kernel)
+                h_lo, h_hi = _heading_range(problem, kernel)
+                st.outer((h_lo, h_hi))
+                lo, hi = _settle(st, obs_lo, obs_hi, h_lo, h_hi, _NO_EXTRA, _NO_EXTRA, target)
+                lo, hi, alpha, side = _with_rate(
+                    problem, st, rate, obs_lo, obs_hi, h_lo, h_hi, lo, hi, prefer
                 )
-                k = int(np.searchsorted(lo, target, side="left")) - 1
-                if k >= 0 and target < hi[k]:
-                    # outer steering intervals inside the component holding alpha_star: exact
-                    rows = np.flatnonzero(~st.exact & (st.left < hi[k]) & (st.right > lo[k]))
-                    if rows.size:
-                        st.refine(rows)
-                        continue
-                # the nearest point of the set without the rate samples not yet exact
-                alpha, side = nearest_feasible(lo, hi, target, prefer)
-                if alpha is None or n_rate == 0:
-                    break
-                # steering rate, lazily: exact sets of the samples violated at the answer
-                # (a superset's nearest point that meets every sample is the optimum)
-                viol = _rate_violations(problem, alpha, st.jit)
-                if not viol.any():
-                    break
-                new = viol & ~rate_done
-                if new.any():
-                    a, b = rate_intervals(problem, np.flatnonzero(new), (h_lo, h_hi))
-                    rate_done |= new
-                else:  # a computed set missed this point (rounding): bracket it
-                    if n_bracketed >= _MAX_BRACKETS:
-                        unsettled = True
-                        break
-                    j = int(np.flatnonzero(viol)[0])
-                    a, b = (np.array([v]) for v in rate_interval_at(problem, j, alpha))
-                    n_bracketed += 1
-                rate_lo.append(a)
-                rate_hi.append(b)
+        n_rate, rate_done, n_bracketed, unsettled = (
+            problem.n_rate, rate.done, rate.bracketed, rate.unsettled
+        )
         elapsed = time.perf_counter() - start
         details = {
             "side": side,
@@ -460,7 +558,7 @@ class IntervalSolver:
             "forbidden": _pairs(lo, hi),
         }
         if n_rate:
-            details["rate_samples_exact"] = int(rate_done.sum())
+            details["rate_samples_exact"] = 0 if rate_done is None else int(rate_done.sum())
             details["rate_bracketed"] = n_bracketed
         if unsettled:
             return make_result(
@@ -482,14 +580,22 @@ class IntervalSolver:
                 message="the forbidden intervals cover every alpha",
                 details=details,
             )
+        message = "alpha_star feasible" if side == "free" else f"nearest end ({side} side)"
+        if not math.isfinite(alpha):  # never (the ends taken are finite): make_result's rule
+            return make_result(
+                problem, self.name, SolverStatus.OPTIMAL, alpha, solve_time_s=elapsed,
+                message=message, details=details,
+            )
+        # what make_result gives for a finite p = 1 answer, without its conversions
         objective = problem.objective(alpha)
-        return make_result(
-            problem,
-            self.name,
-            SolverStatus.OPTIMAL,
-            alpha,
+        return SolverResult(
+            status=SolverStatus.OPTIMAL,
+            solver=self.name,
+            alpha=alpha,
+            a6=problem.family.a6_from_alpha(alpha),
+            objective=objective,
             lower_bound=objective,
             solve_time_s=elapsed,
-            message="alpha_star feasible" if side == "free" else f"nearest end ({side} side)",
+            message=message,
             details=details,
         )

@@ -28,7 +28,7 @@ import numpy as np
 from coverage_opt.trajectory.clearance import _unit_grid
 from coverage_opt.types import FloatArray
 
-__all__ = ["obstacle_intervals_jit"]
+__all__ = ["obstacle_intervals_jit", "front_jit", "settle_jit"]
 
 
 def _njit(fun: Any) -> Any:
@@ -146,40 +146,43 @@ def _kernel(
     rows = 2 * n
     best = np.empty(rows)
     jj = np.zeros(rows, dtype=np.int64)
-    # ---- sampled roots and their minimum (first index of the minimum, as argmin)
+    # ---- sampled roots and their minimum (first index of the minimum, as argmin); both
+    # sides of an obstacle in one pass over its samples (the same values as one pass each)
     for i in range(n):
-        for side in range(2):
-            r = side * n + i
-            if not window_active[i]:
-                best[r] = math.inf
-                continue
-            bv = math.inf
-            bj = 0
-            first = True
-            for j in range(m):
-                dj = d[i, j]
-                if dj == 0.0:
-                    dz = dy0[i, j]
-                    inside = abs(dz) < w[i, j] - graze
-                    lim = math.inf if dz >= 0.0 else -math.inf
-                    if inside:
-                        f = -math.inf
-                    elif side == 0:
-                        f = lim
-                    else:
-                        f = -lim
+        r0, r1 = i, n + i
+        if not window_active[i]:
+            best[r0] = math.inf
+            best[r1] = math.inf
+            continue
+        bv0 = bv1 = math.inf
+        bj0 = bj1 = 0
+        for j in range(m):
+            dj = d[i, j]
+            dz = dy0[i, j]
+            wj = w[i, j]
+            if dj == 0.0:
+                inside = abs(dz) < wj - graze
+                lim = math.inf if dz >= 0.0 else -math.inf
+                if inside:
+                    f0 = -math.inf
+                    f1 = -math.inf
                 else:
-                    inv = -1.0 / dj
-                    if side == 0:
-                        f = (dy0[i, j] - w[i, j]) * inv
-                    else:
-                        f = (-(dy0[i, j] + w[i, j])) * inv
-                if first or f < bv:
-                    bv = f
-                    bj = j
-                    first = False
-            best[r] = bv
-            jj[r] = bj
+                    f0 = lim
+                    f1 = -lim
+            else:
+                inv = -1.0 / dj
+                f0 = (dz - wj) * inv
+                f1 = (-(dz + wj)) * inv
+            if j == 0 or f0 < bv0:
+                bv0 = f0
+                bj0 = j
+            if j == 0 or f1 < bv1:
+                bv1 = f1
+                bj1 = j
+        best[r0] = bv0
+        jj[r0] = bj0
+        best[r1] = bv1
+        jj[r1] = bj1
     out = best.copy()
     angular_all = True
     for i in range(n):
@@ -451,3 +454,145 @@ def rate_violations_jit(base, dirn, alpha, v1, wheelbase, limit, rtol):
         u2 = wheelbase * v1 * num * math.sqrt(s) / den
         out[j] = abs(u2) - limit[j] > rtol * limit[j]
     return out
+
+
+# ---------------------------------------------------------------------------- one pass
+def front_jit(
+    problem: Any, st: Any, scan_offsets: FloatArray, parabolic_steps: int, singular: float,
+    graze: float, newton_steps: int, prefer_low: bool, tie_rtol: float, rate_rtol: float,
+) -> tuple[Any, ...]:
+    """One solve up to the steering rate in one compiled call: the obstacle intervals, the
+    heading range, the outer steering intervals (into ``st.left``, ``st.right``,
+    ``st.exact``), the merge and the lazy steering refinement of :func:`settle_jit`, the
+    nearest feasible point (:func:`nearest_jit`) and whether it meets every rate sample
+    (:func:`rate_violations_jit`).
+
+    Returns ``(obs_lo, obs_hi, h_lo, h_hi, lo, hi, alpha, side, rate_ok)``: ``side`` 0 free,
+    1 low, 2 high, -1 none (``alpha`` nan); the same values as the separate kernels called in
+    turn (they are the same compiled functions)."""
+    fam = problem.family
+    tau = problem.tau
+    # the problem's scalars are Python floats (the builder's); float() only where they are not
+    obs, h_lo, h_hi, merged, alpha, side, rate_ok = _front(
+        problem.lateral0, problem.lateral1, problem.half_width, problem.window_active,
+        problem.angle_window, problem.window, _unit_grid(tau.shape[1]), tau,
+        problem.obstacle_center, problem.obstacle_velocity, problem.margin, fam.base,
+        float(problem.z_now[0]), float(problem.v1), float(fam.xf - fam.x0),
+        float(problem.t_arrival - problem.t_now), scan_offsets, parabolic_steps, singular,
+        graze, problem.slope_base, problem.slope_dir, problem.steer_bound, problem.curv_base,
+        problem.curv_dir, float(problem.heading_bound), st.left, st.right, st.exact,
+        float(problem.alpha_star), newton_steps, prefer_low, tie_rtol, problem.rate_base,
+        problem.rate_dir, float(problem.vehicle.wheelbase), problem.rate_limit, rate_rtol,
+    )
+    return obs[0], obs[1], h_lo, h_hi, merged[0], merged[1], alpha, side, rate_ok
+
+
+@_njit
+def _front(
+    dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
+    z0, v1, length, horizon, offsets, steps, singular, graze,
+    b1, d1, kk, c2, e2, bound, left, right, exact, target, newton_steps, prefer_low, tie_rtol,
+    rate_base, rate_dir, wheelbase, rate_limit, rate_rtol,
+):
+    n = d.shape[0]
+    if n:
+        obs_lo, obs_hi = _kernel(
+            dy0, d, w, window_active, psi, window, frac, tau, center, velocity, rho, base,
+            z0, v1, length, horizon, offsets, steps, singular, graze,
+        )
+    else:
+        obs_lo, obs_hi = np.empty(0), np.empty(0)
+    h_lo, h_hi = heading_range_jit(b1, d1, bound)
+    steering_outer_jit(b1, d1, kk, c2, e2, h_lo, h_hi, left, right, exact)
+    lo, hi = settle_jit(
+        obs_lo, obs_hi, h_lo, h_hi, b1, d1, kk, c2, e2, left, right, exact, np.empty(0),
+        np.empty(0), target, newton_steps,
+    )
+    alpha, side = nearest_jit(lo, hi, target, prefer_low, tie_rtol)
+    rate_ok = True
+    if side >= 0 and rate_limit.size:
+        viol = rate_violations_jit(rate_base, rate_dir, alpha, v1, wheelbase, rate_limit, rate_rtol)
+        rate_ok = not viol.any()
+    # two blocks instead of four arrays (numba boxes each returned array at a cost)
+    obs = np.empty((2, n))
+    obs[0] = obs_lo
+    obs[1] = obs_hi
+    merged = np.empty((2, lo.size))
+    merged[0] = lo
+    merged[1] = hi
+    return obs, h_lo, h_hi, merged, alpha, side, rate_ok
+
+
+@_njit
+def nearest_jit(lo, hi, target, prefer_low, tie_rtol):
+    """:func:`~coverage_opt.trajectory.solvers.selection.nearest_feasible` (same rule, same
+    arithmetic): ``(alpha, side)`` with side 0 free, 1 low, 2 high, -1 none (alpha nan)."""
+    c = 0
+    while c < lo.size and lo[c] < target:  # searchsorted(lo, target, "left")
+        c += 1
+    k = c - 1
+    if k < 0 or not target < hi[k]:
+        return target, 0
+    a, b = lo[k], hi[k]
+    fin_a, fin_b = math.isfinite(a), math.isfinite(b)
+    if not (fin_a or fin_b):
+        return math.nan, -1
+    if not fin_b:
+        return a, 1
+    if not fin_a:
+        return b, 2
+    da, db = target - a, b - target
+    tol = tie_rtol * max(1.0, abs(a), abs(b))
+    if abs(da - db) <= tol:
+        return (a, 1) if prefer_low else (b, 2)
+    return (a, 1) if da < db else (b, 2)
+
+
+@_njit
+def settle_jit(
+    obs_lo, obs_hi, h_lo, h_hi, b1, d1, kk, c2, e2, left, right, exact, extra_lo, extra_hi,
+    target, newton_steps,
+):
+    """The union of the forbidden intervals, with the steering rows inside the component that
+    holds ``target`` made exact (in place), as the interval solver's loop: the intervals in
+    its order (obstacles, the heading rays ``(-inf, h_lo)`` and ``(h_hi, inf)``, the steering
+    rows, then ``extra`` (the rate samples' exact sets)), merged (:func:`merge_intervals_jit`);
+    while the component holding ``target`` meets outer steering rows, those rows are refined
+    (:func:`steering_refine_jit`) and the union merged again. Returns the merged ``(lo, hi)``.
+    """
+    n, k2, ne = obs_lo.size, left.size, extra_lo.size
+    tot = n + 2 + k2 + ne
+    all_lo = np.empty(tot)
+    all_hi = np.empty(tot)
+    all_lo[:n] = obs_lo
+    all_hi[:n] = obs_hi
+    all_lo[n] = -math.inf
+    all_hi[n] = h_lo
+    all_lo[n + 1] = h_hi
+    all_hi[n + 1] = math.inf
+    all_lo[n + 2 + k2 :] = extra_lo
+    all_hi[n + 2 + k2 :] = extra_hi
+    while True:
+        all_lo[n + 2 : n + 2 + k2] = left
+        all_hi[n + 2 : n + 2 + k2] = right
+        lo, hi = merge_intervals_jit(all_lo, all_hi)
+        # searchsorted(lo, target, side="left") - 1 (lo sorted, no nan)
+        c = 0
+        while c < lo.size and lo[c] < target:
+            c += 1
+        c -= 1
+        if c >= 0 and target < hi[c]:
+            count = 0
+            for r in range(k2):
+                if not exact[r] and left[r] < hi[c] and right[r] > lo[c]:
+                    count += 1
+            if count:
+                rows = np.empty(count, dtype=np.int64)
+                t = 0
+                for r in range(k2):
+                    if not exact[r] and left[r] < hi[c] and right[r] > lo[c]:
+                        rows[t] = r
+                        t += 1
+                steering_refine_jit(rows, b1, d1, kk, c2, e2, left, right, exact, newton_steps)
+                continue
+        return lo, hi
