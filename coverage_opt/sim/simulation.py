@@ -305,6 +305,7 @@ def simulate(
         "seed": config.seed,
         "cover_mode": config.cover_mode,
         "patrol_mode": config.patrol_mode,
+        "coverage_radius": float(config.coverage_radius),
         "centers": int(cover.count),
         "obstacles": len(obstacles),
         "collisions": clearance.collisions,

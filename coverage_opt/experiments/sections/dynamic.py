@@ -110,6 +110,7 @@ def _against(value: Any, limit: Any) -> str:
 METRIC_COLUMNS: list[MetricColumn] = [
     MetricColumn("scenario", ("name",), str, align="left"),
     MetricColumn("solver", ("solver",), str, align="left"),
+    MetricColumn("R_c\n[m]", ("coverage_radius",), _num(3)),
     MetricColumn("seed", ("seed",)),
     MetricColumn("obst.", ("obstacles",)),
     MetricColumn("coll.", ("collisions",)),
@@ -156,6 +157,10 @@ records carry their keys (records of older runs lack them; the table then names 
 as not measured). The steering and rate peaks are shown against the vehicle's limits."""
 
 
+_KEY_METRICS = ("name", "solver", "coverage_radius", "seed")
+"""Metrics that identify a run: repeated in every column group of a split table."""
+
+
 def metrics_table(
     records: Sequence[Mapping[str, Any]],
     columns: Sequence[MetricColumn] | None = None,
@@ -173,7 +178,7 @@ def metrics_table(
     shown = [c for c in cols if any(all(k in m for k in c.keys) for m in records)]
     missing = [c.header.replace("\n", " ") for c in cols if c not in shown]
     header = [
-        Column(c.header, align=c.align, wrap=c.wrap, key=c.keys[0] in ("name", "solver", "seed"))
+        Column(c.header, align=c.align, wrap=c.wrap, key=c.keys[0] in _KEY_METRICS)
         for c in shown
     ]
     rows = [[c.cell(m) for c in shown] for m in records]
