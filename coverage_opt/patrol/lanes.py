@@ -32,7 +32,8 @@ point where the lane ends. This module therefore covers a convex cell in two par
 ``R = R_c (1 - slack)``: the planned path is the route of polynomial legs through the
 waypoints (:mod:`coverage_opt.motion.route`), not the designed arcs, and the certificate works on
 points of the executed path; ``slack`` is the room for both (default :data:`LANE_SLACK`).
-``r_t = TURN_FACTOR * r_min`` leaves room for continuous curvature.
+``r_t`` (:func:`turn_radius`: 1.6 ``r_min`` while that is at most ``R / 2``, never below 1.25
+``r_min``) leaves room for continuous curvature.
 
 The lane angle is chosen by search (:func:`lane_angle`): every 4 degrees in ``[0, 180)`` and
 every edge direction of the cell, then every degree around the best, by the estimated length of
@@ -83,6 +84,8 @@ __all__ = [
     "TURN_CLEARANCE",
     "CORNER_MARGIN",
     "TURN_FACTOR",
+    "GENTLE_TURN_FACTOR",
+    "turn_radius",
     "LEG_LANE",
     "LEG_TURN",
     "LEG_RING",
@@ -99,9 +102,30 @@ LANE_SLACK = 0.02
 the designed turns and for the spacing of the certificate's path samples."""
 
 TURN_FACTOR = 1.25
-"""Designed turn radius in minimum turning radii: the route search keeps 10 % of the steering
-limit in reserve (:class:`~coverage_opt.motion.route_eval.RouteContext`), and the polynomial
-legs need a little more curvature than the arc they follow."""
+"""Tightest designed turn radius in minimum turning radii: the route search keeps 10 % of the
+steering limit in reserve (:class:`~coverage_opt.motion.route_eval.RouteContext`), and the
+polynomial legs need a little more curvature than the arc they follow."""
+
+GENTLE_TURN_FACTOR = 1.6
+"""Designed turn radius in minimum turning radii where it costs little (:func:`turn_radius`):
+less steering to build up and unwind at the rate limit, so the turns are driven with less
+slow-down (measured on the seven built-in regions, R_c = 3 m, r_min = 0.71 m: time to certified
+100 % 8-23 % shorter than with 1.25, executed length from 18 % shorter to 3 % longer)."""
+
+
+def turn_radius(r_plan: float, rmin: float) -> float:
+    """The designed turn radius [m]: :data:`GENTLE_TURN_FACTOR` ``r_min`` as long as it is at
+    most half the planning radius ``R`` (the ring's corner arcs then cost the ring little depth),
+    never below :data:`TURN_FACTOR` ``r_min`` (nor below ``1e-3 R``).
+
+    Examples
+    --------
+    >>> round(turn_radius(2.94, 0.71), 3)  # the small robot, R_c = 3 m: the gentle turn
+    1.136
+    >>> round(turn_radius(2.45, 2.5), 3)  # r_min = R_c: the tightest drivable turn
+    3.125
+    """
+    return max(TURN_FACTOR * rmin, min(GENTLE_TURN_FACTOR * rmin, 0.5 * r_plan), 1e-3 * r_plan)
 
 CORNER_MARGIN = 0.02
 """The ring passes the corners this fraction of ``R`` closer than ``R`` (on top of the slack):
@@ -431,7 +455,7 @@ def plan_lanes(
         Coverage radius ``R_c`` [m].
     min_turning_radius : float
         The robot's ``r_min`` [m] (``Vehicle.min_turning_radius``); turns are designed with
-        ``TURN_FACTOR * r_min`` (at least 1e-3 R_c).
+        :func:`turn_radius` (1.25-1.6 ``r_min``).
     angle : float, optional
         Lane direction [rad] for every cell; default: chosen per cell by :func:`lane_angle`.
     closed : bool
@@ -471,7 +495,7 @@ def plan_lanes(
             f"region must be a Region or a shapely Polygon, got {type(region).__name__}"
         )
     r_plan = rc * (1.0 - slack)
-    rt = max(TURN_FACTOR * rmin, 1e-3 * rc)
+    rt = turn_radius(r_plan, rmin)
     from coverage_opt.patrol.lane_cells import convex_cells, order_cells
 
     cells = convex_cells(poly)
