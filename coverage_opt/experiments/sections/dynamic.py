@@ -217,8 +217,9 @@ def _snapshot_page(ctx: Any, rec: dict[str, Any], doc: dict[str, Any]) -> Any:
         f"The covered area (green) grows from {100 * _coverage_at(doc, 0.0):.0f} % to "
         f"{100 * float(m['final_coverage']):.1f} % over {float(m['duration_s']):.0f} s "
         f"({'certified complete' if m.get('coverage_complete') else 'not certified complete'}"
-        f"), with {m['collisions']} collisions and a smallest clearance of "
-        f"{fmt(m['min_clearance'], 3)} m to the {m['obstacles']} moving obstacles.",
+        + (f"), with {m['collisions']} collisions and a smallest clearance of "
+           f"{fmt(m['min_clearance'], 3)} m to the {m['obstacles']} moving obstacles."
+           if m.get("obstacles") else "), in free space (no obstacles)."),
         f"Sensing radius {fmt(sensing) + ' m' if sensing else 'unlimited'} (dashed circle); "
         "red filled disks with a cross: sensed obstacles; grey outlines: unsensed; blue: the "
         "executed guide-point path and the robot's body disk; dots: disk centres.",
