@@ -24,6 +24,7 @@ from coverage_opt.validate import positive
 
 __all__ = [
     "WORDS",
+    "WORD_TURNS",
     "dubins_words",
     "DubinsPath",
     "dubins_path",
@@ -37,6 +38,10 @@ _TWO_PI = 2.0 * math.pi
 
 WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 """The six Dubins words, in the order of :func:`dubins_words`' second axis."""
+
+WORD_TURNS = np.array([[ch != "S" for ch in w] for w in WORDS])
+"""(6, 3) bool: which segments of each word of :data:`WORDS` are arcs."""
+WORD_TURNS.flags.writeable = False
 
 
 def _mod(a: float) -> float:
@@ -277,7 +282,7 @@ def dubins_words(
         Per word of :data:`WORDS` its three segment lengths in units of ``R`` (arc angles [rad]
         for ``L``/``R``); ``inf`` for a word that does not exist for the pair.
     turns : numpy.ndarray of bool, shape (6, 3)
-        Which segments are arcs.
+        Which segments are arcs (:data:`WORD_TURNS`).
 
     Examples
     --------
@@ -346,5 +351,4 @@ def dubins_words(
         ok = np.abs(c) <= 1.0
         out[..., 5, :] = np.where(ok[..., None], np.stack(
             [t, p, np.mod(b - a - t + p, two)], -1), inf)
-    turns = np.array([[ch != "S" for ch in w] for w in WORDS])
-    return out, turns
+    return out, WORD_TURNS

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.motion.dubins import dubins_words
+from coverage_opt.motion.dubins import WORD_TURNS, dubins_words
 from coverage_opt.types import FloatArray
 from coverage_opt.validate import finite_array, integer_at_least, nonnegative, positive
 
@@ -136,27 +136,27 @@ def dubins_chain(
     grid = np.linspace(-math.pi, math.pi, n, endpoint=False)
     if m == 1:
         return DubinsChain(0.0, 0.0, np.zeros(1), r, n)
-    weight = np.where(dubins_words([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0)[1],
-                      math.sqrt(1.0 + (half / r) ** 2), 1.0)  # (6, 3): arcs of the guide point
-    cos, sin = np.cos(grid), np.sin(grid)
+    weight = np.where(WORD_TURNS, math.sqrt(1.0 + (half / r) ** 2), 1.0)  # guide-point arcs
+    offset = half * np.stack([np.cos(grid), np.sin(grid)], -1)  # (n, 2): guide - rear
+    flip = np.where(g < 0, math.pi, 0.0)  # reverse legs: the rear axle runs forwards, turned
+
+    def words(a: FloatArray, ta: FloatArray, b: FloatArray, tb: FloatArray) -> FloatArray:
+        """Segment lengths of every word between rear-axle poses (broadcast) [x r]."""
+        return dubins_words(np.concatenate([a, ta[..., None]], -1),
+                            np.concatenate([b, tb[..., None]], -1), r)[0]
+
     cost = np.zeros(n)
     back = np.empty((m - 1, n), dtype=np.int64)
-    rear_of = np.empty((m - 1, n, n))  # rear-axle length of the chosen word per pair
     legs_per_call = max(1, _BLOCK // (n * n))
     for lo in range(0, m - 1, legs_per_call):
         hi = min(m - 1, lo + legs_per_call)
-        k = hi - lo
-        flip = np.where(g[lo:hi] < 0, math.pi, 0.0)[:, None, None]
-        offset = half * np.stack([cos, sin], -1)[None]  # (1, n, 2): guide - rear
-        heading = np.broadcast_to(grid[None, :, None] + flip[:, :, 0, None], (k, n, 1))
-        start = np.concatenate([p[lo:hi, None, :] - offset, heading], -1)[:, :, None, :]
-        goal = np.concatenate([p[lo + 1 : hi + 1, None, :] - offset, heading], -1)[:, None]
-        seg, _ = dubins_words(start, goal, r)  # (k, n, n, 6, 3)
-        guide = np.sum(seg * weight, axis=-1)  # inf for missing words
-        word = np.argmin(guide, axis=-1)
-        best = np.take_along_axis(guide, word[..., None], -1)[..., 0] * r
-        rear_of[lo:hi] = np.take_along_axis(seg.sum(-1), word[..., None], -1)[..., 0] * r
-        for j in range(k):
+        heading = grid[None, :] + flip[lo:hi, None]  # (k, n)
+        seg = words(  # (k, n, n, 6, 3): start heading on axis 1, goal heading on axis 2
+            (p[lo:hi, None, :] - offset)[:, :, None], heading[:, :, None],
+            (p[lo + 1 : hi + 1, None, :] - offset)[:, None], heading[:, None, :],
+        )
+        best = np.min(np.sum(seg * weight, axis=-1), axis=-1) * r  # inf for missing words
+        for j in range(hi - lo):
             total = cost[:, None] + best[j]
             back[lo + j] = np.argmin(total, axis=0)
             cost = total[back[lo + j], np.arange(n)]
@@ -164,7 +164,11 @@ def dubins_chain(
     idx[-1] = int(np.argmin(cost))
     for i in range(m - 2, -1, -1):
         idx[i] = back[i, idx[i + 1]]
-    rear = float(np.sum(rear_of[np.arange(m - 1), idx[:-1], idx[1:]]))
+    # the rear-axle length of the chosen words, for the chosen headings only
+    seg = words(p[:-1] - offset[idx[:-1]], grid[idx[:-1]] + flip,
+                p[1:] - offset[idx[1:]], grid[idx[1:]] + flip)  # (m - 1, 6, 3)
+    word = np.argmin(np.sum(seg * weight, axis=-1), axis=-1)
+    rear = float(np.sum(np.take_along_axis(seg.sum(-1), word[:, None], -1)) * r)
     theta = grid[idx]
     theta.flags.writeable = False
     return DubinsChain(float(cost[idx[-1]]), rear, theta, r, n)

@@ -260,17 +260,17 @@ def simulate(
             opts, rng=noise_rng, index=config.index, approach=approach, t_start=t0,
         )
 
-    cover_of: dict[int, tuple[float | None, float]] = {}
+    last: list[Any] = []  # [run, its coverage times]: the final run's are asked for again
 
     def _cover(res: Any) -> tuple[float | None, float]:
         """Time to certified 100 % (None: never) and the final coverage radius bound."""
-        if id(res) not in cover_of:
-            cover_of.clear()  # only the latest run is asked for again
-            cover_of[id(res)] = _coverage_times(region, res, config.coverage_radius)
-        return cover_of[id(res)]
+        if not last or last[0] is not res:
+            last[:] = [res, _coverage_times(region, res, config.coverage_radius)]
+        return last[1]
 
     result, sweep_targets, sweep_rounds = sweep_up(
-        result, config, _more, lambda res: _cover(res)[0] is not None
+        result, config, _more, lambda res: _cover(res)[0] is not None,
+        EXACT_SPACING * config.coverage_radius,
     )
     xy = np.asarray(result.states[:, :2])
     clearance = clearance_check(result.t, xy, obstacles, config.vehicle.radius)

@@ -97,18 +97,13 @@ def uncovered_targets(
             tx, ty = (q.x, q.y) if q.distance(p) <= reach else (float(h[0]), float(h[1]))
         targets.append((tx, ty))
         left = left[np.hypot(left[:, 0] - tx, left[:, 1] - ty) > reach]
-    here = np.asarray(start if start is not None else pts[-1], dtype=float)
-    order: list[tuple[float, float]] = []
-    todo = list(targets)
-    while todo:
-        k = int(np.argmin([math.hypot(x - here[0], y - here[1]) for x, y in todo]))
-        order.append(todo.pop(k))
-        here = np.asarray(order[-1])
-    out = np.empty((len(order), 3))
-    prev = np.asarray(start if start is not None else pts[-1], dtype=float)
-    for i, (x, y) in enumerate(order):
-        out[i] = (x, y, math.atan2(y - prev[1], x - prev[0]))
-        prev = np.array([x, y])
+    here = tuple(start) if start is not None else (float(pts[-1, 0]), float(pts[-1, 1]))
+    out = np.empty((len(targets), 3))
+    for i in range(len(targets)):  # nearest first, each heading from the previous one
+        k = int(np.argmin([math.hypot(x - here[0], y - here[1]) for x, y in targets]))
+        x, y = targets.pop(k)
+        out[i] = (x, y, math.atan2(y - here[1], x - here[0]))
+        here = (x, y)
     return out
 
 
@@ -164,6 +159,7 @@ def sweep_up(
     config: Any,
     run: Any,
     covered: Any,
+    spacing: float,
 ) -> tuple[SimulationResult, int, int]:
     """Sweep-up rounds after a run (see the module docstring).
 
@@ -179,6 +175,9 @@ def sweep_up(
         with the run's vehicle, obstacles, sensor and executor.
     covered : callable
         ``covered(result) -> bool``: whether the run's coverage is certified (the metrics').
+    spacing : float
+        Thinning of the executed samples for the certificate that names the uncovered points
+        [m] (the metrics' exact certificate's).
 
     Returns
     -------
@@ -189,7 +188,6 @@ def sweep_up(
     opts = config.options
     n_targets = 0
     rounds = 0
-    spacing = 0.005 * float(config.coverage_radius)  # the metrics' EXACT_SPACING
     while (
         rounds < int(opts.sweep_up)
         and result.stopped == "route complete"
