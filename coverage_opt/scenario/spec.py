@@ -335,6 +335,8 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "fallback": String("tree", choices=("tree", "primitives")),
     "turn_margin": Number(0.0, ge=0.0, unit="[m]"),
     "sweep_up": Integer(2, ge=0, le=10),
+    "sense_period": Number(0.0, ge=0.0, unit="[s]"),
+    "change_threshold": Number(0.15, gt=0.0, unit="[m/s]"),
 }
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""
 

@@ -73,6 +73,15 @@ class SimulationOptions:
         An obstacle whose speed is at most ``v_max`` deviates from its constant-velocity
         prediction by at most ``2 v_max Ts`` before the next re-plan, so ``turn_margin =
         2 v_max Ts`` keeps every verified plan step clear of it whatever it does in between.
+    sense_period : float
+        While a verified plan is driven, the sensor is read every ``sense_period`` [s]; an
+        obstacle whose measured velocity changed by more than ``change_threshold`` [m/s] since
+        the plan ends the step and the loop re-plans at once (0: re-plan only every ``Ts``, the
+        paper). See :func:`coverage_opt.trajectory.replan.run_replanning`.
+    change_threshold : float
+        The velocity-change trigger's threshold [m/s]; keep it well above the sensor's
+        velocity noise (the difference of two readings has ``sqrt(2) velocity_noise`` per
+        axis: 0.15 m/s is 5.3 of those at the built-in scenarios' 0.02 m/s).
     """
 
     dt: float = 0.05
@@ -88,6 +97,8 @@ class SimulationOptions:
     fallback: str = "tree"
     turn_margin: float = 0.0
     sweep_up: int = 2
+    sense_period: float = 0.0
+    change_threshold: float = 0.15
 
     def __post_init__(self) -> None:
         if self.fallback not in ("tree", "primitives"):
@@ -102,6 +113,17 @@ class SimulationOptions:
         if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
             raise InvalidParameterError(
                 f"simulation.sweep_up must be an integer >= 0 (rounds), got {self.sweep_up!r}"
+            )
+        if not (math.isfinite(float(self.sense_period)) and float(self.sense_period) >= 0.0):
+            raise InvalidParameterError(
+                f"simulation.sense_period must be finite and >= 0 [s], got {self.sense_period!r}"
+            )
+        if not (
+            math.isfinite(float(self.change_threshold)) and float(self.change_threshold) > 0.0
+        ):
+            raise InvalidParameterError(
+                "simulation.change_threshold must be finite and > 0 [m/s], got "
+                f"{self.change_threshold!r}"
             )
         if not (math.isfinite(float(self.turn_margin)) and float(self.turn_margin) >= 0.0):
             raise InvalidParameterError(

@@ -423,6 +423,9 @@ def replan_executor(config: PatrolConfig, obstacles: Sequence[Obstacle]) -> LegE
         extra["free_coefficients"] = config.free_coefficients
     extra["fallback"] = opts.fallback
     extra["prediction"] = prediction_error(config)
+    if opts.sense_period > 0.0:
+        extra["sense_period"] = float(opts.sense_period)
+        extra["change_threshold"] = float(opts.change_threshold)
 
     def run(req: LegRequest) -> LegRun:
         out = execute_leg(

@@ -514,7 +514,9 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         ``peak_steer_rate`` (largest ``|u2|``) and ``max_steer_rate`` [rad/s] (``None``: no
         limit), ``rate_exceed_fraction``; ``infeasible_replans`` (status ``infeasible``) and
         ``unsolved_replans`` (no verified answer, any reason) with their fractions of all
-        re-plans (``infeasible_replan_fraction``, ``unsolved_replan_fraction``); ``holds``
+        re-plans (``infeasible_replan_fraction``, ``unsolved_replan_fraction``);
+        ``change_replans`` (re-plans the velocity-change trigger called between two sampling
+        instants, ``trigger == "change"``); ``holds``
         (fallbacks of :data:`HOLD_KINDS`), ``hold_time_s`` (:func:`hold_time`); ``max_outside``
         (largest distance of the guide point outside ``Omega`` [m], exact) and
         ``outside_fraction`` (samples more than ``margin`` outside); the route's planned
@@ -538,6 +540,7 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
     replans = list(result.replans)
     infeasible = sum(1 for r in replans if r.get("status") == "infeasible")
     unsolved = sum(1 for r in replans if not r.get("verified"))
+    changes = sum(1 for r in replans if r.get("trigger") == "change")
     holds = sum(1 for f in result.fallbacks if f.get("kind") in HOLD_KINDS)
     outside = np.asarray(config.region.distance(xy), dtype=float)
     states = route.states
@@ -581,6 +584,7 @@ def drive_metrics(result: Any, config: Any, patrol: Any, route: Any) -> dict[str
         "infeasible_replan_fraction": infeasible / len(replans) if replans else 0.0,
         "unsolved_replans": unsolved,
         "unsolved_replan_fraction": unsolved / len(replans) if replans else 0.0,
+        "change_replans": changes,
         "holds": holds,
         "hold_time_s": hold_time(t, q, u),
         "max_outside": float(outside.max()) if outside.size else 0.0,

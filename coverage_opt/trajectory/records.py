@@ -54,6 +54,11 @@ class ReplanRecord:
         Whether this plan was executed.
     purpose : str
         ``"plan"`` (regular) or ``"stretch"`` (fallback attempt).
+    trigger : str
+        Why the loop planned at ``t``: ``"period"`` (the step of ``Ts`` ended, the leg began or
+        a fallback step ended) or ``"change"`` (the velocity-change trigger ended the step
+        early: an obstacle's measured velocity changed, see ``sense_period`` of
+        :func:`~coverage_opt.trajectory.replan.run_replanning`).
     message : str
     sensed : tuple of int
         Indices of the obstacles the planner knew of (all, without a sensing model).
@@ -80,6 +85,7 @@ class ReplanRecord:
     purpose: str
     message: str
     sensed: tuple[int, ...] = ()
+    trigger: str = "period"
     coefficients: tuple[float, ...] | None = None
 
     def to_dict(self) -> dict[str, Any]:

@@ -209,6 +209,8 @@ def run_replanning(
     replan_objective: str = "track",
     t_limit: float | None = None,
     limits_abort: bool = True,
+    sense_period: float | None = None,
+    change_threshold: float = 0.1,
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -283,6 +285,15 @@ def run_replanning(
         When no plan verifies because of the limits alone (see the module docstring,
         ``"abort"`` in free space), end the leg at once instead of holding (default); ``False``
         keeps the fallback (hold while re-planning) as before.
+    sense_period : float, optional
+        Read the sensor every ``sense_period`` [s] while a verified plan is driven (default
+        ``None``: only at the re-plan instants, the paper). A sensed obstacle whose measured
+        velocity differs from the one the plan was made with by more than
+        ``change_threshold`` [m/s] ends the step there: the loop re-plans at once instead of
+        at the next multiple of ``Ts`` (see the module docstring, *velocity-change trigger*).
+    change_threshold : float
+        The trigger's threshold on the change of an obstacle's measured velocity [m/s]
+        (above the sensor's velocity noise, else noise alone triggers re-plans).
 
     Returns
     -------
@@ -300,6 +311,20 @@ def run_replanning(
             raise InvalidParameterError(f"{name} must be a finite number > 0 [s], got {value!r}")
     if isinstance(max_stretch, bool) or not isinstance(max_stretch, int) or max_stretch < 0:
         raise InvalidParameterError(f"max_stretch must be an integer >= 0, got {max_stretch!r}")
+    if sense_period is not None and not (
+        isinstance(sense_period, int | float) and math.isfinite(sense_period) and sense_period > 0
+    ):
+        raise InvalidParameterError(
+            f"sense_period must be None or a finite number > 0 [s], got {sense_period!r}"
+        )
+    if not (
+        isinstance(change_threshold, int | float)
+        and math.isfinite(change_threshold)
+        and change_threshold > 0.0
+    ):
+        raise InvalidParameterError(
+            f"change_threshold must be a finite number > 0 [m/s], got {change_threshold!r}"
+        )
     backend = get_solver(solver)
     extra = dict(options or {})
     for key in ("warm_a6", "warm_alpha", "prefer"):
@@ -417,6 +442,31 @@ def run_replanning(
             )
         )
         return qs[-1]
+    change_cuts: list[float] = []  # instants at which the velocity-change trigger ended a step
+
+    def first_change(
+        t0: float, tt: FloatArray, qs: FloatArray, problem: Any, sensed: Sequence[int]
+    ) -> int | None:
+        """Index into ``tt`` of the first sensor reading (every ``sense_period`` after ``t0``,
+        before the step's end) at which an obstacle the plan saw has changed its measured
+        velocity by more than ``change_threshold``; ``None`` if none did."""
+        seen = {int(i): o.velocity for i, o in zip(sensed, problem.obstacles, strict=True)}
+        if sense_period is None or not seen:
+            return None
+        due = t0 + sense_period
+        for j in range(1, tt.size - 1):
+            if tt[j] < due - _EPS_T:
+                continue
+            due += sense_period
+            now, idx = measure_now(float(tt[j]), qs[j])
+            for i, o in zip(idx, now, strict=True):
+                v0 = seen.get(int(i))
+                if v0 is not None and math.hypot(
+                    o.velocity[0] - v0[0], o.velocity[1] - v0[1]
+                ) > change_threshold:
+                    return j
+        return None
+
     max_dev = 0.0
     arrived = True
     escaped = False  # an escape was driven since the last verified plan
@@ -514,8 +564,10 @@ def run_replanning(
             step_end = t_end
         chosen: tuple[LegPlan, float] | None = None
         chart_error: str | None = None
+        trigger = "change" if change_cuts and change_cuts[-1] == t else "period"
         try:
             plan, problem, res, check, rec = attempt(t, t_end, "plan")
+            rec = dataclasses.replace(rec, trigger=trigger) if trigger != "period" else rec
         except LimitError:  # a size limit (obstacles x samples) is bad input, not a chart exit
             raise
         except (SingularityError, InvalidParameterError) as exc:
@@ -532,6 +584,7 @@ def run_replanning(
                 plan, problem, res, check, rec = attempt(t, t_end, "plan")
             except CoverageOptError as exc2:
                 chart_error = f"{reason}; no new frame: {' '.join(str(exc2).split())}"
+        seen_by = (problem, rec.sensed) if chart_error is None else None
         if chart_error is None and check is not None and check.ok:
             chosen = (plan, res.member)
             replans.append(rec)
@@ -547,6 +600,7 @@ def run_replanning(
                 replans.append(rec_s)
                 if check_s is not None and check_s.ok:
                     chosen = (plan_s, res_s.member)
+                    seen_by = (problem_s, rec_s.sensed)
                     res = res_s
                     t_end = arrival
                     step_end = min(t + sample_period, t_end)
@@ -567,6 +621,11 @@ def run_replanning(
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_c.input_function(alpha), max_step=sample_period
             )
+            cut = None if seen_by is None else first_change(t, tt, q_int, *seen_by)
+            if cut is not None:  # an obstacle changed velocity: re-plan from there
+                tt, q_int = tt[: cut + 1], q_int[: cut + 1]
+                step_end = float(tt[-1])
+                change_cuts.append(step_end)
             q_plan = plan_c.states(tt, alpha)
             max_dev = max(max_dev, float(np.max(np.hypot(*(q_int[:, :2] - q_plan[:, :2]).T))))
             q = executed(
@@ -817,7 +876,11 @@ def run_replanning(
         verifier_disagreements=sum(1 for r in replans if r.verifier_disagrees),
         steps=tuple(steps),
         pieces=tuple(pieces),
-        extras={"final_frame": frame, "escapes": sum(1 for f in fallbacks if f.kind == "escape")},
+        extras={
+            "final_frame": frame,
+            "escapes": sum(1 for f in fallbacks if f.kind == "escape"),
+            "change_replans": tuple(change_cuts),
+        },
     )
 
 
@@ -931,7 +994,8 @@ def execute_leg(
     ``sample_period``, ``n_samples``, ``dt``, ``options``, ``max_stretch``, ``max_delay``,
     ``escape``, ``escape_horizon``, ``fallback``, ``fallback_horizon``, ``prediction``,
     ``region``, ``mirrored``, ``goal_steer``,
-    ``free_coefficients``, ``replan_objective``, ``t_limit``, ``limits_abort``) for
+    ``free_coefficients``, ``replan_objective``, ``t_limit``, ``limits_abort``,
+    ``sense_period``, ``change_threshold``) for
     executors such as :func:`coverage_opt.sim.legs.replan_executor`.
 
     Returns

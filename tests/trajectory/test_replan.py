@@ -207,3 +207,31 @@ def test_limits_abort_is_not_taken_when_an_obstacle_is_the_reason() -> None:
     run = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], t_arrival=11.0)
     assert "hold" in [f.kind for f in run.fallbacks] and run.arrived
     assert not any(f.kind == "abort" for f in run.fallbacks)
+
+
+def test_a_velocity_change_between_replans_triggers_a_replan_at_the_next_reading() -> None:
+    # parked 3 m beside the path, it starts towards the path at t = 4.13 s, between the re-plan
+    # instants 4.0 and 4.5 s: with sense_period = 0.1 s the loop re-plans at the first reading
+    # after the change (4.2 s, the next multiple of 0.1 s after the 4.0 s plan), not at 4.5 s
+    ob = Obstacle((6.0, 3.0), 0.5, (0.0, 0.0), schedule=((4.13, 0.0, -1.0),))
+    kw = dict(t_arrival=10.0, dt=0.05)
+    plain = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], **kw)
+    watched = run_replanning(
+        Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], sense_period=0.1, change_threshold=0.1, **kw
+    )
+    grid = lambda run: [r.t for r in run.replans if abs(r.t / 0.5 - round(r.t / 0.5)) > 1e-6]  # noqa: E731
+    assert grid(plain) == [] and plain.extras["change_replans"] == ()
+    cuts = watched.extras["change_replans"]
+    assert cuts and cuts[0] == pytest.approx(4.2)
+    assert min(grid(watched)) == pytest.approx(4.2)
+    assert [r.t for r in watched.replans if r.trigger == "change"] == list(cuts)
+    assert not watched.collision and watched.arrived
+    _assert_continuous(watched)
+    # an obstacle that keeps its velocity never triggers
+    steady = Obstacle((6.0, 3.0), 0.5, (0.1, 0.0))
+    quiet = run_replanning(Pose(0, 0, 0), Pose(10, 0, 0), VEH, [steady], sense_period=0.1, **kw)
+    assert quiet.extras["change_replans"] == ()
+    with pytest.raises(InvalidParameterError, match="sense_period"):
+        run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, sense_period=-0.1)
+    with pytest.raises(InvalidParameterError, match="change_threshold"):
+        run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, sense_period=0.1, change_threshold=0.0)
