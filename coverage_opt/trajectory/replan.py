@@ -86,6 +86,20 @@ that is impossible (the goal more than ``pi/2`` off the heading) the run stops (
 ``arrived = False``) unless an obstacle is predicted to hit the held robot, in which case it
 escapes first.
 
+**Velocity-change trigger** (``sense_period``, off by default: the paper re-plans every
+``Ts``). Assumption 4 of the seed lets an obstacle change its velocity only at the sampling
+instants; a real mover (and the random movers of :mod:`coverage_opt.sim.world`) changes it at
+any time, and the plan made before the change is then driven, blind, until the next multiple of
+``Ts`` (the issue-14 collisions: a mover that turned 0.01-0.36 s before contact). With
+``sense_period`` the sensor is read every ``sense_period`` while a verified plan is driven; when
+an obstacle the plan was made with reports a velocity that differs from the plan's by more than
+``change_threshold``, the step ends at that reading and the loop plans again from there
+(``ReplanRecord.trigger == "change"``; the instants in ``extras["change_replans"]``). With the
+tracking objective a re-plan whose previous plan still clears the new prediction returns that
+plan, so a trigger changes the motion only when it must. The next step lasts ``Ts`` from the
+trigger. The steps of the safe fallback (``fallback = "tree"``: hold, straighten, escape) are
+cut the same way (against the obstacles the decision was made with); the others are not.
+
 The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
 ``arrived = False``). Nothing is ever driven without a record saying why.
 
@@ -445,12 +459,16 @@ def run_replanning(
     change_cuts: list[float] = []  # instants at which the velocity-change trigger ended a step
 
     def first_change(
-        t0: float, tt: FloatArray, qs: FloatArray, problem: Any, sensed: Sequence[int]
+        t0: float,
+        tt: FloatArray,
+        qs: FloatArray,
+        known: Sequence[MeasuredObstacle],
+        sensed: Sequence[int],
     ) -> int | None:
         """Index into ``tt`` of the first sensor reading (every ``sense_period`` after ``t0``,
         before the step's end) at which an obstacle the plan saw has changed its measured
         velocity by more than ``change_threshold``; ``None`` if none did."""
-        seen = {int(i): o.velocity for i, o in zip(sensed, problem.obstacles, strict=True)}
+        seen = {int(i): o.velocity for i, o in zip(sensed, known, strict=True)}
         if sense_period is None or not seen:
             return None
         due = t0 + sense_period
@@ -584,7 +602,7 @@ def run_replanning(
                 plan, problem, res, check, rec = attempt(t, t_end, "plan")
             except CoverageOptError as exc2:
                 chart_error = f"{reason}; no new frame: {' '.join(str(exc2).split())}"
-        seen_by = (problem, rec.sensed) if chart_error is None else None
+        seen_by = (problem.obstacles, rec.sensed) if chart_error is None else None
         if chart_error is None and check is not None and check.ok:
             chosen = (plan, res.member)
             replans.append(rec)
@@ -600,7 +618,7 @@ def run_replanning(
                 replans.append(rec_s)
                 if check_s is not None and check_s.ok:
                     chosen = (plan_s, res_s.member)
-                    seen_by = (problem_s, rec_s.sensed)
+                    seen_by = (problem_s.obstacles, rec_s.sensed)
                     res = res_s
                     t_end = arrival
                     step_end = min(t + sample_period, t_end)
@@ -635,7 +653,7 @@ def run_replanning(
             t = step_end
             continue
         # ---- fallback 2: hold if safe, 3: escape, 4: previous plan or hold anyway
-        measured, _ = measure_now(t, q)
+        measured, measured_idx = measure_now(t, q)
         span = sample_period
         if limits_abort and chart_error is None and not escaped and abs(q[3]) < at_lock:
             # (after an escape, or at a leg's start, the wheels may be at full lock, from where
@@ -696,10 +714,6 @@ def run_replanning(
                     + ("" if last is None else f", {prev_c:.3g} m on the previous plan")
                     + ("" if chart_error is None else f"; {chart_error}")
                 )
-                fallbacks.append(
-                    FallbackRecord(t, dec.kind, t_end + span, dec.unsafe, detail, dec.to_dict())
-                )
-                t_end += span
                 tt = _times(t, t + span, dt)
                 if dec.kind == "hold":
                     q_int, u_int = np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))
@@ -707,12 +721,20 @@ def run_replanning(
                     q_int, u_int = drive_command(
                         vehicle, q, tt, first, dec.steer_rate, max_step=sample_period
                     )
+                cut = first_change(t, tt, q_int, measured, measured_idx)
+                if cut is not None:  # an obstacle changed velocity: decide again from there
+                    tt, q_int, u_int = tt[: cut + 1], q_int[: cut + 1], u_int[: cut + 1]
+                    change_cuts.append(float(tt[-1]))
+                t_end += float(tt[-1]) - t
+                fallbacks.append(
+                    FallbackRecord(t, dec.kind, t_end, dec.unsafe, detail, dec.to_dict())
+                )
                 q = executed(
-                    dec.kind, t, t + span, tt, q_int, u_int,
+                    dec.kind, t, float(tt[-1]), tt, q_int, u_int,
                     z_start=_chained_local(q, frame, vehicle),
                     z_planned_end=_chained_local(q_int[-1], frame, vehicle),
                 )
-                t = t + span
+                t = float(tt[-1])
                 if dec.kind != "hold":  # the robot left the plan being driven
                     reference = None
                     escaped = escaped or dec.kind == "escape"

@@ -235,3 +235,19 @@ def test_a_velocity_change_between_replans_triggers_a_replan_at_the_next_reading
         run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, sense_period=-0.1)
     with pytest.raises(InvalidParameterError, match="change_threshold"):
         run_replanning(Pose(0, 0, 0), Pose(5, 0, 0), VEH, sense_period=0.1, change_threshold=0.0)
+
+
+def test_the_trigger_also_ends_a_fallback_step() -> None:
+    # parked on the goal (the loop holds), it drives away at t = 5.13 s: with the trigger the
+    # hold being driven ends at its first sensor reading after 5.13 s and the loop plans at once
+    ob = Obstacle((10.0, 0.0), 0.4, (0.0, 0.0), schedule=((5.13, 0.0, 2.0),))
+    run = run_replanning(
+        Pose(0, 0, 0), Pose(10, 0, 0), VEH, [ob], t_arrival=11.0, sense_period=0.1
+    )
+    cuts = run.extras["change_replans"]
+    assert len(cuts) == 1 and 5.13 < cuts[0] <= 5.13 + 0.1 + 1e-9
+    held = [f for f in run.fallbacks if f.t < cuts[0]]
+    assert held and held[-1].kind == "hold" and held[-1].t < 5.13
+    assert any(r.trigger == "change" and r.t == cuts[0] for r in run.replans)
+    assert run.arrived and not run.collision
+    _assert_continuous(run)
