@@ -1,4 +1,4 @@
-"""The environment block stored with every run record: package versions and host.
+"""The environment block stored with every run record: package versions, host and commit.
 
 Versions are read from the installed distributions' metadata (:mod:`importlib.metadata`), so
 nothing heavy (casadi, cvxpy) is imported to learn them.
@@ -6,6 +6,7 @@ nothing heavy (casadi, cvxpy) is imported to learn them.
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -73,19 +74,24 @@ def host_info() -> dict[str, Any]:
 
 
 def environment() -> dict[str, Any]:
-    """The full environment block: ``{"versions": ..., "host": ...}``."""
-    return {"versions": package_versions(), "host": host_info()}
+    """The full environment block: ``{"versions": ..., "host": ..., "commit": ...}``
+    (``commit``: :func:`git_commit`, the code the records come from when it runs from a
+    checkout)."""
+    return {"versions": package_versions(), "host": host_info(), "commit": git_commit()}
 
 
+@functools.cache
 def git_commit() -> str | None:
     """Commit of the checkout this package runs from (``-dirty`` if tracked files changed).
 
-    ``None`` when the package is not in a git checkout (an installed wheel) or git is missing.
+    ``None`` when the package is not the top of a git checkout (an installed wheel, also one
+    in a virtual environment inside some repository) or git is missing. Read once per process:
+    the code that runs is the code imported at the start, whatever is committed later.
     """
     root = Path(__file__).resolve().parents[2]
     try:
         out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            ["git", "-C", str(root), "rev-parse", "--show-toplevel", "HEAD"],
             capture_output=True,
             text=True,
             timeout=5,
@@ -93,7 +99,10 @@ def git_commit() -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    commit = out.stdout.strip()
+    lines = out.stdout.split()
+    if len(lines) != 2 or Path(lines[0]).resolve() != root:
+        return None
+    commit = lines[1]
     try:
         dirty = subprocess.run(
             ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],

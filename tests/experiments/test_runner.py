@@ -114,6 +114,9 @@ def test_records_hold_spec_env_timings_and_artifact(tmp_path):
     for pkg in ("numpy", "scipy", "shapely", "casadi", "cvxpy", "clarabel", "matplotlib", "python"):
         assert versions[pkg], pkg
     assert rec["env"]["host"]["cpu_count"] >= 1
+    # the code the record comes from: this checkout's commit (None from an installed wheel)
+    commit = rec["env"]["commit"]
+    assert commit is None or len(commit.removesuffix("-dirty")) == 40
     assert (
         rec["timings"]["wall_s"] >= 0.0 and rec["timings"]["started"] <= rec["timings"]["finished"]
     )
