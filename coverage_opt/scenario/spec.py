@@ -333,9 +333,9 @@ SIMULATION_SCHEMA: dict[str, Any] = {
     "reach_tolerance": Number(0.05, gt=0.0, unit="[m]"),
     "revisit_delay": Number(30.0, gt=0.0, unit="[s]"),
     "fallback": String("tree", choices=("tree", "primitives")),
-    "turn_margin": Number(0.0, ge=0.0, unit="[m]"),
+    "turn_margin": Number(0.1, ge=0.0, unit="[m]"),
     "sweep_up": Integer(2, ge=0, le=10),
-    "sense_period": Number(0.0, ge=0.0, unit="[s]"),
+    "sense_period": Number(0.1, ge=0.0, unit="[s]"),
     "change_threshold": Number(0.15, gt=0.0, unit="[m/s]"),
 }
 """``[simulation]``: options of :class:`coverage_opt.sim.config.SimulationOptions`."""

@@ -69,19 +69,25 @@ class SimulationOptions:
         coverage (:mod:`coverage_opt.sim.sweep_up`; 0: none).
     turn_margin : float
         Added to every sensed obstacle's radius before the planner and the fallbacks see it
-        [m] (default 0): a guard against a mover that changes velocity between two re-plans.
-        An obstacle whose speed is at most ``v_max`` deviates from its constant-velocity
-        prediction by at most ``2 v_max Ts`` before the next re-plan, so ``turn_margin =
-        2 v_max Ts`` keeps every verified plan step clear of it whatever it does in between.
+        [m] (default 0.1): a guard against a mover that changes velocity before the robot
+        knows. An obstacle whose speed is at most ``v_max`` deviates from its constant-velocity
+        prediction by at most ``2 v_max s`` within ``s`` seconds of a change; with the
+        velocity-change trigger (``sense_period``) the robot knows within ``sense_period``, so
+        ``2 v_max sense_period`` (0.08-0.1 m for the built-in movers, 0.4-0.5 m/s, at 0.1 s)
+        covers the blind time of a change it detects; without the trigger it needs
+        ``2 v_max Ts`` (0.4-0.5 m at Ts = 0.5 s). 0 plans against the bare prediction.
     sense_period : float
-        While a verified plan is driven, the sensor is read every ``sense_period`` [s]; an
-        obstacle whose measured velocity changed by more than ``change_threshold`` [m/s] since
-        the plan ends the step and the loop re-plans at once (0: re-plan only every ``Ts``, the
-        paper). See :func:`coverage_opt.trajectory.replan.run_replanning`.
+        While a verified plan or a step of the safe fallback is driven, the sensor is read
+        every ``sense_period`` [s] (default 0.1); an obstacle whose measured velocity changed
+        by more than ``change_threshold`` [m/s] since the plan ends the step and the loop
+        re-plans at once (0: re-plan only every ``Ts``, the paper's loop). See
+        :func:`coverage_opt.trajectory.replan.run_replanning`.
     change_threshold : float
         The velocity-change trigger's threshold [m/s]; keep it well above the sensor's
         velocity noise (the difference of two readings has ``sqrt(2) velocity_noise`` per
-        axis: 0.15 m/s is 5.3 of those at the built-in scenarios' 0.02 m/s).
+        axis: 0.15 m/s is 5.3 of those at the built-in scenarios' 0.02 m/s). A change below
+        it moves the obstacle off its prediction by at most ``change_threshold Ts`` per
+        sampling period (0.075 m).
     """
 
     dt: float = 0.05
@@ -95,9 +101,9 @@ class SimulationOptions:
     position_noise: float = 0.0
     velocity_noise: float = 0.0
     fallback: str = "tree"
-    turn_margin: float = 0.0
+    turn_margin: float = 0.1
     sweep_up: int = 2
-    sense_period: float = 0.0
+    sense_period: float = 0.1
     change_threshold: float = 0.15
 
     def __post_init__(self) -> None:
