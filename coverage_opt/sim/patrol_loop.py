@@ -117,6 +117,31 @@ class SimulationResult:
         )
 
 
+def turn_guard(m: Measurement, state: FloatArray, vehicle: Vehicle, margin: float) -> float:
+    """The turn guard added to a sensed obstacle's radius [m]: ``margin``, but never more than
+    half of the robot's current spare distance to it.
+
+    The spare distance is the smaller of the guide point's clearance
+    ``|O - O_i| - (r0 + r_i)`` and the planner's rear-axle margin
+    ``|p - O_i| - (r_i + r0 + l/2)`` (``p`` from ``state``'s heading, the car the loop plans:
+    the mirrored one on a reverse leg). A guard that put the robot *inside* the grown disk
+    would make every plan and every fallback motion start in violation (the loop's inherited
+    deficit is 1 mm): found in the courtyard, 8 movers, seed 20, where a mover closing in on
+    the robot left it inside the 0.1 m guard, no plan verified, the safe fallback ranked every
+    motion as violating from the start, and the robot drove its previous plan into the mover.
+    Halving the spare distance keeps room for the plan to move away; the guard comes back in
+    full once the robot has twice the margin to spare.
+    """
+    cx, cy = m.center
+    x, y, theta = float(state[0]), float(state[1]), float(state[2])
+    half = 0.5 * vehicle.wheelbase
+    guide = math.hypot(x - cx, y - cy) - (vehicle.radius + m.radius)
+    rear = math.hypot(x - half * math.cos(theta) - cx, y - half * math.sin(theta) - cy) - (
+        vehicle.radius + m.radius + half
+    )
+    return min(margin, max(0.0, 0.5 * min(guide, rear)))
+
+
 def _limits_abort(fallbacks: Sequence[dict[str, Any]]) -> bool:
     """Whether a leg ended with an abort on the limits alone
     (:data:`coverage_opt.trajectory.replan.LIMITS_ABORT`)."""
@@ -203,7 +228,7 @@ def run_patrol(
     def sense(t: float, state: FloatArray) -> list[Measurement]:
         seen = noisy_sensor.measure(t, (float(state[0]), float(state[1])), obstacles, rng)
         if grow > 0.0:  # the turn guard: every sensed obstacle planned as larger
-            seen = [replace(m, radius=m.radius + grow) for m in seen]
+            seen = [replace(m, radius=m.radius + turn_guard(m, state, vehicle, grow)) for m in seen]
         return seen
 
     ts: list[FloatArray] = []

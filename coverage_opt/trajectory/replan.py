@@ -97,8 +97,9 @@ an obstacle the plan was made with reports a velocity that differs from the plan
 (``ReplanRecord.trigger == "change"``; the instants in ``extras["change_replans"]``). With the
 tracking objective a re-plan whose previous plan still clears the new prediction returns that
 plan, so a trigger changes the motion only when it must. The next step lasts ``Ts`` from the
-trigger. The steps of the safe fallback (``fallback = "tree"``: hold, straighten, escape) are
-cut the same way (against the obstacles the decision was made with); the others are not.
+trigger. The steps of the safe fallback (``fallback = "tree"``: hold, straighten, escape) and
+the unsafe ``previous_plan`` / ``hold_unsafe`` steps are cut the same way (against the
+obstacles the decision was made with); those of ``fallback = "primitives"`` are not.
 
 The total delay is capped (``max_delay``); beyond it the run stops (``"abort"``,
 ``arrived = False``). Nothing is ever driven without a record saying why.
@@ -856,6 +857,11 @@ def run_replanning(
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_p.input_function(alpha), max_step=sample_period
             )
+            cut = first_change(t, tt, q_int, measured, measured_idx)
+            if cut is not None:
+                tt, q_int = tt[: cut + 1], q_int[: cut + 1]
+                step_end = float(tt[-1])
+                change_cuts.append(step_end)
             q = executed(
                 "previous_plan", t, step_end, tt, q_int, plan_p.inputs(tt, alpha),
                 z_start=_chained_local(q, frame, vehicle),
@@ -866,13 +872,16 @@ def run_replanning(
         detail = f"no verified plan; predicted clearance {hold_c:.3g} m holding" + (
             "" if last is None else f", {prev_c:.3g} m driving on the previous plan"
         )
-        fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end + span, True, detail))
-        t_end += span
         tt = _times(t, t + span, dt)
-        q = executed(
-            "hold_unsafe", t, t + span, tt, np.tile(q, (tt.size, 1)), np.zeros((tt.size, 2))
-        )
-        t = t + span
+        held = np.tile(q, (tt.size, 1))
+        cut = first_change(t, tt, held, measured, measured_idx)
+        if cut is not None:
+            tt, held = tt[: cut + 1], held[: cut + 1]
+            change_cuts.append(float(tt[-1]))
+        t_end += float(tt[-1]) - t
+        fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end, True, detail))
+        q = executed("hold_unsafe", t, float(tt[-1]), tt, held, np.zeros((tt.size, 2)))
+        t = float(tt[-1])
 
     traj = _concat(pieces, q, t)
     clear = clearance(traj, obstacles, vehicle)

@@ -350,13 +350,16 @@ def test_collisions_are_classified_in_metrics_and_document():
 
 def test_turn_margin_inflates_what_the_planner_senses_not_the_world():
     """``[simulation] turn_margin``: every sensed obstacle reaches the leg executor with its
-    radius grown by the margin; the true obstacles (metrics, clearance) keep their radius."""
-    seen: list[tuple[float, int]] = []
+    radius grown by the margin (less only where the robot has less than twice the margin to
+    spare, see the next test); the true obstacles (metrics, clearance) keep their radius."""
+    seen: list[tuple[float, float]] = []
     inner = free_space_executor(VEH, 0.5, 0.01, "curvature")
 
     def recording(req):
-        for m in req.sense(req.t_start, np.asarray(req.state, dtype=float)):
-            seen.append((m.radius, m.index))
+        q = np.asarray(req.state, dtype=float)
+        for m in req.sense(req.t_start, q):
+            spare = np.hypot(q[0] - m.center[0], q[1] - m.center[1]) - (VEH.radius + 0.4)
+            seen.append((m.radius, spare))
         return inner(req)
 
     obstacle = Obstacle((7.0, 4.5), 0.4, (0.0, 0.0))  # static, always within sensing range
@@ -369,5 +372,37 @@ def test_turn_margin_inflates_what_the_planner_senses_not_the_world():
     )
     run = simulate(cfg, executor=recording)
     assert seen, "the obstacle was never sensed"
-    assert all(r == pytest.approx(0.75, abs=1e-12) for r, _ in seen)
+    full = [r for r, spare in seen if spare >= 0.7 + VEH.wheelbase]
+    assert full and all(r == pytest.approx(0.75, abs=1e-12) for r in full)
+    assert all(0.4 <= r <= 0.75 + 1e-12 for r, _ in seen)
     assert run.obstacles[0].radius == 0.4  # the world is unchanged
+
+
+def test_the_turn_guard_never_puts_the_robot_inside_a_grown_obstacle():
+    """The guard is the margin while the robot has twice that to spare, else half its spare
+    distance (guide point or the planner's rear axle, whichever is closer), never negative."""
+    from coverage_opt.sim.patrol_loop import turn_guard
+    from coverage_opt.sim.world import Measurement
+
+    veh = VEH  # r0 + r_i below, l/2 on the rear axle
+    r0, half = veh.radius, 0.5 * veh.wheelbase
+    m = Measurement(0, (10.0, 0.0), (0.0, 0.0), 0.4)
+    far = np.array([0.0, 0.0, 0.0, 0.0])  # heading at the obstacle: the rear axle is farther
+    assert turn_guard(m, far, veh, 0.1) == 0.1
+    # guide point 0.1 m clear, heading at it: guard 0.05; heading away: the rear axle is then
+    # l/2 closer than the guide point and rho has l/2 more, so the rear margin is 0.1 - 0 too
+    near = np.array([10.0 - 0.4 - r0 - 0.1, 0.0, 0.0, 0.0])
+    assert turn_guard(m, near, veh, 0.1) == pytest.approx(0.05, abs=1e-12)
+    away = near.copy()
+    away[2] = np.pi  # the rear axle l/2 nearer the obstacle: rear margin 0.1 - l
+    assert turn_guard(m, away, veh, 0.1) == 0.0
+    inside = np.array([10.0 - 0.4 - r0 + 0.05, 0.0, 0.0, 0.0])  # already in contact
+    assert turn_guard(m, inside, veh, 0.1) == 0.0
+    # the grown disk never contains the robot: guide clearance to the grown obstacle >= 0
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        st = np.array([rng.uniform(8.0, 12.0), rng.uniform(-2.0, 2.0), rng.uniform(-3, 3), 0.0])
+        g = turn_guard(m, st, veh, 0.1)
+        spare = np.hypot(st[0] - 10.0, st[1]) - (r0 + 0.4)
+        assert 0.0 <= g <= 0.1 and (spare < 0 or spare - g >= 0.5 * spare - 1e-12)
+        assert g == 0.1 or g <= 0.5 * spare + half + 1e-12
