@@ -88,6 +88,8 @@ def summary_lines(name: str, m: dict[str, Any]) -> list[str]:
             if m.get("sweep_up_targets") else "")),
         ("re-plans", f"{m.get('replans')}"
          + (f" ({100 * bad / total:.1f} % without a verified plan)" if total else "")
+         + (f", {m['change_replans']} on a sensed velocity change"
+            if m.get("change_replans") else "")
          + f", planning {_opt(m.get('planning_time_s'), '.2f', ' s')} in all, median "
          f"{_ms(m.get('replan_time_median_s'))}, p95 {_ms(m.get('replan_time_p95_s'))}"),
         ("real-time factor", f"{_opt(m.get('real_time_factor'), '.3g')} (planning time / "
