@@ -240,8 +240,12 @@ def _states(args: argparse.Namespace, path: Any, region: Any, vehicle: Any) -> A
     from coverage_opt.motion.route_eval import RouteContext
 
     ctx = RouteContext(vehicle, region=region, index=args.index)
+    theta = path.poses[:, 2]
+    guess = getattr(path, "route_headings", None)  # lane patrols: headings on their arcs
+    if guess is not None and args.waypoint_states == "smooth":
+        theta = guess(vehicle.wheelbase)
     return route_states(
-        path.poses[:, :2], path.gears, ctx, theta=path.poses[:, 2], mode=args.waypoint_states,
+        path.poses[:, :2], path.gears, ctx, theta=theta, mode=args.waypoint_states,
         fixed=getattr(path, "fixed_states", None),
     )
 

@@ -213,6 +213,10 @@ class LanePatrol:
         zero steering at both ends of every straight piece between two straight lead legs
         (lanes and the ring's long sides), so that they are driven straight (passed to
         :func:`coverage_opt.motion.route.route_states` by the simulation).
+    curvature : numpy.ndarray, shape (M,)
+        Signed curvature of the designed guide-point curve at every waypoint [1/m]: the mean
+        of its two legs' arcs (a leg's arc is tangent to its start heading through its end;
+        0 on straight pieces, ``+-1 / r_t`` inside a designed arc, half that at its ends).
     """
 
     mode: str
@@ -229,6 +233,21 @@ class LanePatrol:
     length: float
     seconds: float
     fixed_states: FloatArray
+    curvature: FloatArray
+
+    def route_headings(self, wheelbase: float) -> FloatArray:
+        """First guess of the robot's heading at every waypoint for the route search [rad]:
+        the designed tangent turned by ``-asin(kappa l / 2)`` (``kappa``: :attr:`curvature`,
+        ``l``: ``wheelbase`` [m]). The guide point, ``l / 2`` ahead of the rear axle, runs on a
+        circle of radius ``r`` at ``asin(l / 2r)`` to the left of the heading in a left turn;
+        the tangent itself is that far off, which the search's coarse first grid (0.3 rad
+        steps) can turn into a poor local optimum (on the 100 m x 60 m field, r_t = 3.125 m:
+        the tangents left 3 of its 9 turns over the steering limit, 0.3995 > 0.3805 rad;
+        this guess none)."""
+        l = positive(wheelbase, "wheelbase", unit="m")  # noqa: E741 - the paper's symbol
+        k = np.clip(np.asarray(self.curvature, dtype=float) * (0.5 * l), -1.0, 1.0)
+        th = np.asarray(self.poses[:, 2], dtype=float) - np.arcsin(k)
+        return (th + np.pi) % (2.0 * np.pi) - np.pi
 
     @property
     def visited_fraction(self) -> float:
@@ -421,6 +440,23 @@ def _design_length(poses: FloatArray) -> float:
     return float(np.sum(chord * f))
 
 
+def _design_curvature(poses: FloatArray) -> FloatArray:
+    """Signed curvature [1/m] of the designed curve at every waypoint: per leg, the arc tangent
+    to the start heading through the end point (``2 sin(dtheta / 2) / chord``, signed like the
+    heading change ``dtheta``); at a waypoint the mean of its legs' (one leg at the ends)."""
+    m = poses.shape[0]
+    if m < 2:
+        return np.zeros(m)
+    d = np.diff(poses[:, :2], axis=0)
+    chord = np.hypot(d[:, 0], d[:, 1])
+    turn = (np.diff(poses[:, 2]) + np.pi) % (2 * np.pi) - np.pi
+    leg = np.where(chord > 0.0, 2.0 * np.sin(0.5 * turn) / np.maximum(chord, 1e-300), 0.0)
+    out = np.empty(m)
+    out[0], out[-1] = leg[0], leg[-1]
+    out[1:-1] = 0.5 * (leg[:-1] + leg[1:])
+    return out
+
+
 def _transfer(poly: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
     """Intermediate poses ``(k, 3)`` of the shortest transfer inside ``poly`` from pose ``a``
     to pose ``b`` (headings: the bisectors of the path's segments)."""
@@ -556,4 +592,5 @@ def plan_lanes(
         length=_design_length(all_p),
         seconds=time.perf_counter() - t0,
         fixed_states=frozen(fixed),
+        curvature=frozen(_design_curvature(all_p)),
     )

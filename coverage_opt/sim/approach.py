@@ -147,7 +147,9 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
         ``vehicle``, ``index``, ``region``, ``margin``, ``waypoint_states``.
     patrol : PatrolPath or LanePatrol
         ``poses`` (the waypoints and their bisector headings) and ``gears``; an optional
-        ``fixed_states`` (M, 2) (``(theta, phi)``, NaN = free) is passed to ``route_states``.
+        ``fixed_states`` (M, 2) (``(theta, phi)``, NaN = free) is passed to ``route_states``,
+        and an optional ``route_headings(wheelbase)`` (M,) is the search's first guess of the
+        headings instead of ``poses[:, 2]`` (``"smooth"``).
     start : Pose or None
         The robot's start pose (``phi = 0``); ``None``: the first waypoint, whose heading is
         then chosen with the others (``"smooth"``). A start farther than the reach tolerance
@@ -169,6 +171,9 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
     away = start is not None and math.hypot(start.x - poses[0, 0], start.y - poses[0, 1]) > tol
     fixed_start: tuple[float | None, float | None] | None = None
     pts, theta, gg, first = poses[:, :2], poses[:, 2], gears, 0
+    guess = getattr(patrol, "route_headings", None)  # lane patrols: headings on their arcs
+    if mode == "smooth" and guess is not None:
+        theta = np.asarray(guess(config.vehicle.wheelbase), dtype=float)
     if mode == "smooth":
         fixed_start = (None, 0.0) if start is None else (float(start.theta), 0.0)
         if away:  # the start pose is the route's first point (a fixed state)
