@@ -27,6 +27,7 @@ __all__ = [
     "lane_rows",
     "lane_angle",
     "fit_turn",
+    "fillet_join",
 ]
 
 TURN_CLEARANCE = 0.04
@@ -304,3 +305,65 @@ def fit_turn(
         s[0] -= out * (short + 1e-9)
         pts = _turn(e, s, rt)
     return e, s, pts
+
+
+def fillet_join(
+    pose: FloatArray, into: bool, line: Any, rt: float
+) -> tuple[FloatArray, list[tuple[float, float, float]], float] | None:
+    """A join between a lane and the ring (counter-clockwise, dense ``line``) on one arc of
+    radius ``rt`` tangent to both, turning left (lane frame).
+
+    ``into`` False: from the lane end ``pose`` onto the ring; True: from the ring into the lane
+    start ``pose``. The lane's line meets the ring at ``I``; the arc is tangent to the lane
+    ``rt tan(delta / 2)`` before ``I`` (``delta``: the heading change) and to the ring as far
+    after it, so the lane end (start) moves to its tangent point ``A`` along the lane: back when
+    the ring is nearer than that, out when farther. Without it the join is one leg that turns
+    the heading by ``delta`` over about ``R`` across, tighter than ``r_t``, and the route's legs
+    swing out of the lane before it (0.10-0.15 m on the 100 m x 60 m field, where R = 2.45 m,
+    r_t = 3.125 m: a point between the two joined lanes 4.5 cm short of ``R_c``).
+
+    Returns
+    -------
+    (A, arc, s) or None
+        ``A`` ``(x, y, theta)`` the new lane end (start), ``arc`` the waypoints strictly between
+        ``A`` and the ring's tangent point, in driving order, and ``s`` the ring arc length of
+        that tangent point; ``None`` when the lane's line does not meet the ring, the turn is
+        not a left turn of 15-165 degrees, or the ring is not straight where the arc meets it.
+    """
+    h = float(pose[2])
+    u = direction(h)
+    p0 = np.asarray(pose[:2], dtype=float)
+    sign = -1.0 if into else 1.0
+    reach = 4.0 * (rt + line.length)
+    ray = shapely.LineString([p0, p0 + sign * reach * u])
+    hit = ray.intersection(line)
+    if hit.is_empty:
+        return None
+    pts = shapely.get_coordinates(hit)
+    i_pt = pts[np.argmin(np.hypot(*(pts - p0).T))]
+    s_i = line.project(shapely.Point(*i_pt))
+    h2 = _ring_pose_at(line, s_i)[2]
+    delta = wrap((h - h2) if into else (h2 - h))
+    if not (math.radians(15.0) < delta < math.radians(165.0)):
+        return None
+    t = rt * math.tan(0.5 * delta)
+    u2 = direction(h2)
+    if into:
+        b_pt, a_pt, h_from = i_pt - t * u2, i_pt + t * u, h2
+    else:
+        a_pt, b_pt, h_from = i_pt - t * u, i_pt + t * u2, h
+    s_b = line.project(shapely.Point(*b_pt))
+    # the ring must be the straight line through I where the arc meets it
+    if line.distance(shapely.Point(*b_pt)) > 1e-6 * max(rt, 1.0) or abs(
+        wrap(_ring_pose_at(line, s_b)[2] - h2)
+    ) > 1e-3:
+        return None
+    start = b_pt if into else a_pt
+    left = direction(h_from + 0.5 * math.pi)
+    cx, cy = start + rt * left
+    k = max(1, math.ceil(delta / ARC_STEP - 1e-9))
+    arc = []
+    for j in range(1, k):
+        psi = h_from + delta * j / k
+        arc.append((cx + rt * math.sin(psi), cy - rt * math.cos(psi), psi))
+    return np.array([a_pt[0], a_pt[1], h]), arc, float(s_b)

@@ -66,6 +66,7 @@ from coverage_opt.patrol.lane_geometry import (
     MIN_LEG,
     TURN_CLEARANCE,
     direction,
+    fillet_join,
     fit_turn,
     lane_angle,
     lane_rows,
@@ -344,20 +345,74 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
         s = line.project(shapely.Point(*target))
         return float(s), line.length
 
-    def ring_lap(frm: FloatArray | None, to: FloatArray | None, full: bool) -> None:
+    def ring_lap(frm: FloatArray | None, to: FloatArray | None, full: bool,
+                 fillet_in: bool = True) -> FloatArray | None:
+        """Drive from the lane end ``frm`` (or the ring) along the ring to the lane start
+        ``to`` (or around); lane-ring joins on one arc of ``r_t`` where it fits
+        (:func:`fillet_join`: ``frm``'s lane end moved in ``poses``). Returns the lane start to
+        use (``to`` or the fillet's)."""
         if ring is None:
             if frm is not None and to is not None:
                 add(tuple(to), LEG_TRANSFER)
-            return
+            return to
         pts, line = ring
-        s0 = join(frm, False)[0] if frm is not None else (
-            join(to, True)[0] if to is not None else 0.0)
-        s1 = join(to, True)[0] if to is not None else s0
+        out_j = _fillet(frm, False) if frm is not None else None
+        in_j = _fillet(to, True) if (to is not None and fillet_in) else None
+        if out_j is not None:
+            a_pt, arc, s0 = out_j
+            _move_lane_end(a_pt)
+            for p in arc:
+                add(p, LEG_RING)
+        else:
+            s0 = join(frm, False)[0] if frm is not None else None
+        if in_j is not None:
+            s1 = in_j[2]
+        else:
+            s1 = join(to, True)[0] if to is not None else None
+        if s0 is None:
+            s0 = s1 if s1 is not None else 0.0
+        if s1 is None:
+            s1 = s0
         path = ring_path(pts, line, s0, s1, full)
         for p in path:
             add(p, LEG_RING)
+        if in_j is not None:
+            for p in in_j[1]:
+                add(p, LEG_RING)
+            to = in_j[0]
         if to is not None:
             add(tuple(to), LEG_RING)
+        return to
+
+    def _fillet(pose: FloatArray, into: bool) -> Any:
+        """:func:`fillet_join` when it keeps the lane at least ``2 MIN_LEG`` long (its other
+        end: the lane's row) and its lane point inside the cell."""
+        assert ring is not None
+        got = fillet_join(pose, into, ring[1], rt)
+        if got is None:
+            return None
+        a_pt = got[0]
+        y = float(pose[1])
+        row = next((r for r in rows if abs(r[0] - y) <= 1e-9 * max(1.0, abs(y))), None)
+        if row is None:
+            return None
+        other = row[1] if math.cos(float(pose[2])) > 0 else row[2]  # where the lane begins
+        if into:
+            other = row[2] if math.cos(float(pose[2])) > 0 else row[1]  # where it ends
+            along = (other - a_pt[0]) * math.cos(float(pose[2]))
+        else:
+            along = (a_pt[0] - other) * math.cos(float(pose[2]))
+        if along <= 2.0 * MIN_LEG or not cell_f.contains(shapely.Point(a_pt[0], a_pt[1])):
+            return None
+        return got
+
+    def _move_lane_end(a_pt: FloatArray) -> None:
+        """The last lane's end (``poses[-1]``) moved to ``a_pt`` along the lane; its lead-out
+        pose dropped when it is no longer before the end."""
+        poses[-1] = (float(a_pt[0]), float(a_pt[1]), float(a_pt[2]))
+        if len(poses) >= 3 and (poses[-2][0] - a_pt[0]) * (poses[-3][0] - a_pt[0]) <= 0.0:
+            del poses[-2]
+            del kinds[-1]
 
     turns = 0
     forward = True
@@ -368,8 +423,11 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
             add((c.x, c.y, 0.0), LEG_LANE)
     else:
         first_start, _ = lane(order[0], True)
+        starts: dict[int, FloatArray] = {}  # lane starts moved by a join from the ring
         if pattern == "boustrophedon" and not closed:
-            ring_lap(None, first_start, True)
+            new_st = ring_lap(None, first_start, True)
+            if new_st is not None:
+                starts[order[0]] = first_start = new_st
         prev_end: FloatArray | None = None
         for passes, seq in enumerate((order, odd)):
             if not seq:
@@ -379,11 +437,14 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                 # the odd pass starts at the side where the even pass ended
                 forward = math.cos(prev_end[2]) < 0.0
                 st, _ = lane(seq[0], forward)
-                ring_lap(prev_end, st, True)
+                new_st = ring_lap(prev_end, st, True)
+                if new_st is not None:
+                    starts[seq[0]] = new_st
                 turns += 2
                 prev_end = None
             for k in seq:
                 st, en = lane(k, forward)
+                st = starts.get(k, st)
                 if prev_end is not None:
                     end2, st, pts = fit_turn(prev_end, st, rt, cell_f)
                     if abs(end2[0] - prev_end[0]) > 0.0:  # the previous lane ends earlier
@@ -409,7 +470,7 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                 forward = not forward
         if closed:  # boustrophedon: the ring lap now; skip: the rest of the ring
             assert prev_end is not None
-            ring_lap(prev_end, first_start, pattern == "boustrophedon")
+            ring_lap(prev_end, first_start, pattern == "boustrophedon", fillet_in=False)
             turns += 2
         elif pattern == "boustrophedon" and ring is not None:
             turns += 1
