@@ -236,16 +236,16 @@ def _vehicle(args: argparse.Namespace) -> Any:
 
 def _states(args: argparse.Namespace, path: Any, region: Any, vehicle: Any) -> Any:
     """The waypoint states of ``--waypoint-states`` for ``vehicle``."""
-    from coverage_opt.motion.route import route_states
     from coverage_opt.motion.route_eval import RouteContext
+    from coverage_opt.sim.approach import best_route_states
 
     ctx = RouteContext(vehicle, region=region, index=args.index)
-    theta = path.poses[:, 2]
+    guesses = [path.poses[:, 2]]
     guess = getattr(path, "route_headings", None)  # lane patrols: headings on their arcs
     if guess is not None and args.waypoint_states == "smooth":
-        theta = guess(vehicle.wheelbase)
-    return route_states(
-        path.poses[:, :2], path.gears, ctx, theta=theta, mode=args.waypoint_states,
+        guesses.append(guess(vehicle.wheelbase))
+    return best_route_states(
+        path.poses[:, :2], path.gears, ctx, guesses, mode=args.waypoint_states,
         fixed=getattr(path, "fixed_states", None),
     )
 

@@ -59,7 +59,10 @@ def convex_cells(poly: Any) -> list[Any]:
     a = _sweep_angle(poly)
     frame = affinity.rotate(poly, -a, origin=(0.0, 0.0), use_radians=True)
     coords = [np.asarray(frame.exterior.coords)] + [np.asarray(r.coords) for r in frame.interiors]
-    ys = np.unique(np.round(np.concatenate([c[:, 1] for c in coords]), 12))
+    # the vertices' own ordinates (rounded ones cut slivers 1e-14 m high off the slabs, which
+    # the merge below then joined to a cell: the L-shape's inner arm came out 20.7 m wide)
+    ys = np.unique(np.concatenate([c[:, 1] for c in coords]))
+    ys = ys[np.concatenate([[True], np.diff(ys) > 1e-9 * math.sqrt(frame.area)])]
     x0, _, x1, _ = frame.bounds
     pieces: list[tuple[int, Any]] = []
     for i in range(ys.size - 1):

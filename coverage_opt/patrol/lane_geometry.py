@@ -15,6 +15,10 @@ from coverage_opt.patrol.common import wrap
 from coverage_opt.types import FloatArray
 
 __all__ = [
+    "LEG_LANE",
+    "LEG_TURN",
+    "LEG_RING",
+    "LEG_TRANSFER",
     "ARC_STEP",
     "TURN_CLEARANCE",
     "MIN_LEG",
@@ -29,6 +33,15 @@ __all__ = [
     "fit_turn",
     "fillet_join",
 ]
+
+LEG_LANE = 0
+"""Leg kind: along a lane."""
+LEG_TURN = 1
+"""Leg kind: a turn between two lanes."""
+LEG_RING = 2
+"""Leg kind: on the boundary ring, or joining it."""
+LEG_TRANSFER = 3
+"""Leg kind: from one cell to the next."""
 
 TURN_CLEARANCE = 0.04
 """Designed turn waypoints stay this many ``r_t`` inside the cell (lanes are shortened at that
@@ -317,9 +330,10 @@ def fillet_join(
     start ``pose``. The lane's line meets the ring at ``I``; the arc is tangent to the lane
     ``rt tan(delta / 2)`` before ``I`` (``delta``: the heading change) and to the ring as far
     after it, so the lane end (start) moves to its tangent point ``A`` along the lane: back when
-    the ring is nearer than that, out when farther. Without it the join is one leg that turns
-    the heading by ``delta`` over about ``R`` across, tighter than ``r_t``, and the route's legs
-    swing out of the lane before it (0.10-0.15 m on the 100 m x 60 m field, where R = 2.45 m,
+    the ring is nearer than that, out when farther (:func:`~coverage_opt.patrol.lanes.plan_lanes`
+    uses it only in the first case). Without it the join is one leg that turns the heading by
+    ``delta`` over about ``R`` across, tighter than ``r_t`` when ``R < r_t``, and the route's
+    legs swing out of the lane before it (0.10-0.15 m on the 100 m x 60 m field, where R = 2.45 m,
     r_t = 3.125 m: a point between the two joined lanes 4.5 cm short of ``R_c``).
 
     Returns

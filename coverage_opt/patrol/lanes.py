@@ -63,6 +63,10 @@ from coverage_opt.errors import InvalidParameterError
 from coverage_opt.patrol.common import frozen
 from coverage_opt.patrol.lane_geometry import (
     ARC_STEP,
+    LEG_LANE,
+    LEG_RING,
+    LEG_TRANSFER,
+    LEG_TURN,
     MIN_LEG,
     TURN_CLEARANCE,
     direction,
@@ -84,6 +88,8 @@ __all__ = [
     "ARC_STEP",
     "TURN_CLEARANCE",
     "CORNER_MARGIN",
+    "RING_CORNER_FACTORS",
+    "RING_DEPTH_KEEP",
     "TURN_FACTOR",
     "GENTLE_TURN_FACTOR",
     "turn_radius",
@@ -128,19 +134,29 @@ def turn_radius(r_plan: float, rmin: float) -> float:
     """
     return max(TURN_FACTOR * rmin, min(GENTLE_TURN_FACTOR * rmin, 0.5 * r_plan), 1e-3 * r_plan)
 
+RING_CORNER_FACTORS: tuple[float, ...] = (1.6, 1.3, 1.0)
+"""Corner radii of a cell's ring in designed turn radii ``r_t``, tried in this order: the first
+that gives the cell as many lanes (and the same pattern) as ``r_t`` corners is used. A larger
+corner arc costs the ring depth (:func:`ring_depth`), so the inner part grows; while that adds
+no lane it only makes the ring's corners gentler, and a corner of ``r_t`` is where the ring's
+legs slow down at the steering-rate limit (measured on the built-in regions, R_c = 3 m, small
+robot, planned route durations: rectangle 147.3 -> 142.8 s, pentagon 171.5 -> 154.3 s, L-shape
+184.6 -> 176.0 s at 1.6; the U-courtyard's ring-only cells 223.0 -> 193.9 s at 1.3, at 1.6 they
+get lanes; the rotated rectangle gets a lane at 1.3 and keeps ``r_t``). A cell whose ring
+disappears with the larger arcs (too thin for them) keeps ``r_t``."""
+
+RING_DEPTH_KEEP = 0.75
+"""A gentler ring corner (:data:`RING_CORNER_FACTORS`) is used only while the ring keeps this
+fraction of the depth it has with ``r_t`` corners: at sharp corners the depth falls fast with
+the corner radius and the ring runs close to the boundary (the built-in triangle, depth 0.58 m
+with ``r_t`` corners, 0.19 m with 1.6 ``r_t``: executed 182.6 m instead of 158.6 m, certified
+at 207.5 s instead of 177.3 s, the closed loop's legs rejoining the route)."""
+
 CORNER_MARGIN = 0.02
 """The ring passes the corners this fraction of ``R`` closer than ``R`` (on top of the slack):
 the corners are the only places where the design has no other spare distance, and the
 polynomial legs across a corner arc do not follow it exactly."""
 
-LEG_LANE = 0
-"""Leg kind: along a lane."""
-LEG_TURN = 1
-"""Leg kind: a turn between two lanes."""
-LEG_RING = 2
-"""Leg kind: on the boundary ring, or joining it."""
-LEG_TRANSFER = 3
-"""Leg kind: from one cell to the next."""
 
 
 
@@ -297,8 +313,28 @@ class LanePatrol:
 # ====================================================================== geometry helpers
 def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                closed: bool) -> CellPlan:
-    """Ring and lanes of one convex cell (world frame)."""
-    depth = min(ring_depth(cell, radius * (1.0 - CORNER_MARGIN), rt), radius)
+    """Ring and lanes of one convex cell (world frame), with the gentlest ring corners of
+    :data:`RING_CORNER_FACTORS` that keep the cell's lanes, pattern and ring as with ``r_t``
+    corners and at least :data:`RING_DEPTH_KEEP` of its ring depth (which must be positive:
+    every corner reached)."""
+    plan = _plan_cell_with(cell, radius, rt, angle, closed, rt)
+    ring = bool(np.any(np.asarray(plan.kinds) == LEG_RING))
+    for f in RING_CORNER_FACTORS:
+        if f <= 1.0 or not ring:
+            break
+        other = _plan_cell_with(cell, radius, rt, angle, closed, f * rt)
+        if (other.lanes == plan.lanes and other.pattern == plan.pattern
+                and other.ring_depth >= RING_DEPTH_KEEP * plan.ring_depth > 0.0
+                and bool(np.any(np.asarray(other.kinds) == LEG_RING))):
+            return other
+    return plan
+
+
+def _plan_cell_with(cell: Any, radius: float, rt: float, angle: float | None,
+                    closed: bool, rc: float) -> CellPlan:
+    """Ring (corner arcs of radius ``rc``) and lanes (turns of radius ``rt``) of one convex
+    cell (world frame)."""
+    depth = min(ring_depth(cell, radius * (1.0 - CORNER_MARGIN), rc), radius)
     d = max(depth, 0.0)
     big = d + radius
     inner = cell.buffer(-big, join_style="mitre")
@@ -306,7 +342,7 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
     cell_f = to_frame(cell, a)
     inner_f = to_frame(inner, a)
     rows = lane_rows(inner_f, radius)
-    ring = ring_poses(cell_f, d, rt)
+    ring = ring_poses(cell_f, d, rc)
     poses: list[tuple[float, float, float]] = []
     kinds: list[int] = []
 
@@ -385,13 +421,18 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
         return to
 
     def _fillet(pose: FloatArray, into: bool) -> Any:
-        """:func:`fillet_join` when it keeps the lane at least ``2 MIN_LEG`` long (its other
-        end: the lane's row) and its lane point inside the cell."""
+        """:func:`fillet_join` where the ring is nearer to the lane end (start) than the arc
+        needs (the one-leg join would be tighter than ``r_t``; farther, it is gentler and the
+        lane is kept as designed), the lane kept at least ``2 MIN_LEG`` long (its other end:
+        the lane's row) and its new end inside the cell."""
         assert ring is not None
         got = fillet_join(pose, into, ring[1], rt)
         if got is None:
             return None
         a_pt = got[0]
+        shift = (a_pt[0] - float(pose[0])) * math.cos(float(pose[2]))  # along the lane [m]
+        if (shift >= 0.0) if not into else (shift <= 0.0):
+            return None  # the lane would get longer: the ring is far enough for the old join
         y = float(pose[1])
         row = next((r for r in rows if abs(r[0] - y) <= 1e-9 * max(1.0, abs(y))), None)
         if row is None:

@@ -16,6 +16,7 @@ from coverage_opt.patrol.lane_cells import convex_cells, is_convex, transfer_pat
 from coverage_opt.patrol.lanes import (
     ARC_STEP,
     LEG_LANE,
+    LEG_RING,
     LEG_TRANSFER,
     plan_lanes,
     ring_depth,
@@ -113,3 +114,123 @@ def test_bad_input_is_a_clear_error():
         plan_lanes(FIELD, 2.5, min_turning_radius=-1.0)
     with pytest.raises(InvalidParameterError, match="region"):
         plan_lanes("field", 2.5)
+
+
+def _field_context():
+    from coverage_opt.cover.region import Region
+    from coverage_opt.motion.route_eval import RouteContext
+    from coverage_opt.motion.vehicle import Vehicle
+
+    veh = Vehicle(wheelbase=1.0, radius=0.5, max_steer=math.atan(0.4), max_steer_rate=1.5)
+    return veh, RouteContext(veh, region=Region(FIELD), index="curvature")
+
+
+def test_every_leg_of_the_field_route_passes_the_route_check_from_the_arc_headings():
+    """The field's turns (r_t = 1.25 r_min = 3.125 m, wheelbase 1 m) are drivable as designed:
+    the route search from :meth:`LanePatrol.route_headings` leaves no leg over a limit and
+    needs no via pose (from the guide point's tangents it left 3 turn legs at 0.3995 rad
+    against the 0.3805 rad steering limit)."""
+    from coverage_opt.motion.route import route_states
+
+    veh, ctx = _field_context()
+    p = plan_lanes(FIELD, 2.5, min_turning_radius=veh.min_turning_radius)
+    s = route_states(p.poses[:, :2], p.gears, ctx, theta=p.route_headings(veh.wheelbase),
+                     fixed=p.fixed_states)
+    assert s.feasible and s.vias == 0
+    assert float(s.legs.peak_steer.max()) <= veh.max_steer
+    assert float(s.legs.peak_steer_rate.max()) <= veh.max_steer_rate
+    assert float(s.legs.outside.max()) <= 0.0
+    # the planned legs are the design: within 0.1 % of its length
+    assert float(s.legs.length.sum()) == pytest.approx(p.length, rel=1e-3)
+
+
+def test_route_headings_are_the_robot_headings_on_a_designed_arc():
+    """Inside a designed arc of radius r_t the guide point (l / 2 ahead of the rear axle) runs
+    on that circle: the robot's heading is the tangent turned by asin(l / 2 r_t) towards the
+    outside of the turn."""
+    p = plan_lanes(shapely.box(0, 0, 30, 20), 3.0, min_turning_radius=0.71)
+    l = 0.6  # noqa: E741
+    k = np.asarray(p.curvature)
+    inside = np.flatnonzero(np.isclose(np.abs(k), 1.0 / p.turn_radius, rtol=1e-6))
+    assert inside.size >= 4
+    off = np.asarray(p.route_headings(l)) - p.poses[:, 2]
+    off = (off + np.pi) % (2 * np.pi) - np.pi
+    want = -np.sign(k[inside]) * math.asin(0.5 * l / p.turn_radius)
+    assert np.allclose(off[inside], want, atol=1e-9)
+    assert np.allclose(off[k == 0.0], 0.0)
+
+
+def test_lane_ring_joins_are_one_arc_of_the_turn_radius():
+    """Every join between a lane and the ring on the field: the waypoints from the lane's end
+    to the ring (or from the ring to the lane's start) lie on one circle of radius r_t tangent
+    to the lane, its centre r_t to the left of the lane end."""
+    p = plan_lanes(FIELD, 2.5, min_turning_radius=2.5)
+    kinds = np.asarray(p.kinds)
+    poses = np.asarray(p.poses)
+    rt = p.turn_radius
+    joins = 0
+    for i in range(1, kinds.size):
+        out = kinds[i - 1] == LEG_LANE and kinds[i] == LEG_RING
+        into = kinds[i - 1] == LEG_RING and kinds[i] == LEG_LANE
+        if not (out or into):
+            continue
+        joins += 1
+        e = poses[i]  # the lane end (out) / start (into)
+        h = e[2]
+        c = e[:2] + rt * np.array([-math.sin(h), math.cos(h)])
+        arc = poses[i : i + 4] if out else poses[i - 3 : i + 1]
+        assert np.allclose(np.hypot(*(arc[:, :2] - c).T), rt, atol=1e-6)
+        turn = (arc[-1, 2] - arc[0, 2] + np.pi) % (2 * np.pi) - np.pi
+        assert turn == pytest.approx(0.5 * math.pi, abs=1e-6)  # the ring is across the lanes
+    assert joins == 2  # out of the even pass onto the ring, off the ring into the odd pass
+
+
+def test_convex_cells_cut_at_the_vertices_own_ordinates():
+    """An L whose coordinates are not round to 12 digits: two rectangles (the slabs were cut at
+    rounded ordinates, leaving a 1e-14 m sliver along the arm that the merge joined to the
+    other rectangle: a 'cell' 20.7 m wide of 43.4 m^2)."""
+    e = 4.643505656472988
+    f = 7.356494343527012
+    poly = shapely.Polygon([(e, e), (e, 23.35649434352701), (f, 23.35649434352701), (f, f),
+                            (25.35649434352701, f), (25.35649434352701, e)])
+    cells = convex_cells(poly)
+    assert len(cells) == 2
+    assert sum(c.area for c in cells) == pytest.approx(poly.area, rel=1e-12)
+    for c in cells:  # each is its own bounding box
+        assert shapely.box(*c.bounds).area == pytest.approx(c.area, rel=1e-9)
+
+
+def _ring_arc_radii(p) -> set[float]:
+    """Radii [m] of the ring's designed arcs (legs that turn), rounded to 1 mm."""
+    poses = np.asarray(p.poses)
+    kinds = np.asarray(p.kinds)
+    out = set()
+    for i in np.flatnonzero(kinds == LEG_RING):
+        turn = abs((poses[i + 1, 2] - poses[i, 2] + np.pi) % (2 * np.pi) - np.pi)
+        if turn > 1e-6:
+            chord = math.hypot(*(poses[i + 1, :2] - poses[i, :2]))
+            out.add(round(chord / (2.0 * math.sin(0.5 * turn)), 3))
+    return out
+
+
+@pytest.mark.parametrize(("name", "factor"), [("rectangle-30x20", 1.6), ("rotated-rect", 1.0)])
+def test_ring_corners_are_as_gentle_as_the_lane_count_allows(name, factor):
+    """The ring's corner arcs get 1.6 r_t where that leaves the cell's lanes as with r_t
+    corners (the 30 x 20 rectangle), r_t where 1.3 r_t would already cost a lane (the rotated
+    rectangle)."""
+    from coverage_opt.patrol.lanes import RING_CORNER_FACTORS, _plan_cell_with
+
+    region = load_named_regions([name])[name]
+    p = plan_lanes(region, 3.0, min_turning_radius=0.6 / math.tan(0.7))
+    radii = _ring_arc_radii(p)  # the corner arcs, and the lane-ring joins (one leg each)
+    for f in RING_CORNER_FACTORS:
+        near = any(r == pytest.approx(f * p.turn_radius, abs=2e-3) for r in radii)
+        assert near == (f == factor), (f, radii)
+    cell = p.cells[0]
+    tight = _plan_cell_with(cell.polygon, p.plan_radius, p.turn_radius, None, False,
+                            p.turn_radius)
+    assert cell.lanes == tight.lanes
+    if factor < RING_CORNER_FACTORS[0]:
+        gentler = _plan_cell_with(cell.polygon, p.plan_radius, p.turn_radius, None, False,
+                                  RING_CORNER_FACTORS[-2] * p.turn_radius)
+        assert gentler.lanes > tight.lanes
