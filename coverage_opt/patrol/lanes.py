@@ -63,9 +63,14 @@ from coverage_opt.errors import InvalidParameterError
 from coverage_opt.patrol.common import frozen
 from coverage_opt.patrol.lane_geometry import (
     ARC_STEP,
+    LEG_LANE,
+    LEG_RING,
+    LEG_TRANSFER,
+    LEG_TURN,
     MIN_LEG,
     TURN_CLEARANCE,
     direction,
+    fillet_join,
     fit_turn,
     lane_angle,
     lane_rows,
@@ -83,6 +88,8 @@ __all__ = [
     "ARC_STEP",
     "TURN_CLEARANCE",
     "CORNER_MARGIN",
+    "RING_CORNER_FACTORS",
+    "RING_DEPTH_KEEP",
     "TURN_FACTOR",
     "GENTLE_TURN_FACTOR",
     "turn_radius",
@@ -127,19 +134,29 @@ def turn_radius(r_plan: float, rmin: float) -> float:
     """
     return max(TURN_FACTOR * rmin, min(GENTLE_TURN_FACTOR * rmin, 0.5 * r_plan), 1e-3 * r_plan)
 
+RING_CORNER_FACTORS: tuple[float, ...] = (1.6, 1.3, 1.0)
+"""Corner radii of a cell's ring in designed turn radii ``r_t``, tried in this order: the first
+that gives the cell as many lanes (and the same pattern) as ``r_t`` corners is used. A larger
+corner arc costs the ring depth (:func:`ring_depth`), so the inner part grows; while that adds
+no lane it only makes the ring's corners gentler, and a corner of ``r_t`` is where the ring's
+legs slow down at the steering-rate limit (measured on the built-in regions, R_c = 3 m, small
+robot, planned route durations: rectangle 147.3 -> 142.8 s, pentagon 171.5 -> 154.3 s, L-shape
+184.6 -> 176.0 s at 1.6; the U-courtyard's ring-only cells 223.0 -> 193.9 s at 1.3, at 1.6 they
+get lanes; the rotated rectangle gets a lane at 1.3 and keeps ``r_t``). A cell whose ring
+disappears with the larger arcs (too thin for them) keeps ``r_t``."""
+
+RING_DEPTH_KEEP = 0.75
+"""A gentler ring corner (:data:`RING_CORNER_FACTORS`) is used only while the ring keeps this
+fraction of the depth it has with ``r_t`` corners: at sharp corners the depth falls fast with
+the corner radius and the ring runs close to the boundary (the built-in triangle, depth 0.58 m
+with ``r_t`` corners, 0.19 m with 1.6 ``r_t``: executed 182.6 m instead of 158.6 m, certified
+at 207.5 s instead of 177.3 s, the closed loop's legs rejoining the route)."""
+
 CORNER_MARGIN = 0.02
 """The ring passes the corners this fraction of ``R`` closer than ``R`` (on top of the slack):
 the corners are the only places where the design has no other spare distance, and the
 polynomial legs across a corner arc do not follow it exactly."""
 
-LEG_LANE = 0
-"""Leg kind: along a lane."""
-LEG_TURN = 1
-"""Leg kind: a turn between two lanes."""
-LEG_RING = 2
-"""Leg kind: on the boundary ring, or joining it."""
-LEG_TRANSFER = 3
-"""Leg kind: from one cell to the next."""
 
 
 
@@ -213,6 +230,10 @@ class LanePatrol:
         zero steering at both ends of every straight piece between two straight lead legs
         (lanes and the ring's long sides), so that they are driven straight (passed to
         :func:`coverage_opt.motion.route.route_states` by the simulation).
+    curvature : numpy.ndarray, shape (M,)
+        Signed curvature of the designed guide-point curve at every waypoint [1/m]: the mean
+        of its two legs' arcs (a leg's arc is tangent to its start heading through its end;
+        0 on straight pieces, ``+-1 / r_t`` inside a designed arc, half that at its ends).
     """
 
     mode: str
@@ -229,6 +250,21 @@ class LanePatrol:
     length: float
     seconds: float
     fixed_states: FloatArray
+    curvature: FloatArray
+
+    def route_headings(self, wheelbase: float) -> FloatArray:
+        """First guess of the robot's heading at every waypoint for the route search [rad]:
+        the designed tangent turned by ``-asin(kappa l / 2)`` (``kappa``: :attr:`curvature`,
+        ``l``: ``wheelbase`` [m]). The guide point, ``l / 2`` ahead of the rear axle, runs on a
+        circle of radius ``r`` at ``asin(l / 2r)`` to the left of the heading in a left turn;
+        the tangent itself is that far off, which the search's coarse first grid (0.3 rad
+        steps) can turn into a poor local optimum (on the 100 m x 60 m field, r_t = 3.125 m:
+        the tangents left 3 of its 9 turns over the steering limit, 0.3995 > 0.3805 rad;
+        this guess none)."""
+        l = positive(wheelbase, "wheelbase", unit="m")  # noqa: E741 - the paper's symbol
+        k = np.clip(np.asarray(self.curvature, dtype=float) * (0.5 * l), -1.0, 1.0)
+        th = np.asarray(self.poses[:, 2], dtype=float) - np.arcsin(k)
+        return (th + np.pi) % (2.0 * np.pi) - np.pi
 
     @property
     def visited_fraction(self) -> float:
@@ -277,8 +313,28 @@ class LanePatrol:
 # ====================================================================== geometry helpers
 def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                closed: bool) -> CellPlan:
-    """Ring and lanes of one convex cell (world frame)."""
-    depth = min(ring_depth(cell, radius * (1.0 - CORNER_MARGIN), rt), radius)
+    """Ring and lanes of one convex cell (world frame), with the gentlest ring corners of
+    :data:`RING_CORNER_FACTORS` that keep the cell's lanes, pattern and ring as with ``r_t``
+    corners and at least :data:`RING_DEPTH_KEEP` of its ring depth (which must be positive:
+    every corner reached)."""
+    plan = _plan_cell_with(cell, radius, rt, angle, closed, rt)
+    ring = bool(np.any(np.asarray(plan.kinds) == LEG_RING))
+    for f in RING_CORNER_FACTORS:
+        if f <= 1.0 or not ring:
+            break
+        other = _plan_cell_with(cell, radius, rt, angle, closed, f * rt)
+        if (other.lanes == plan.lanes and other.pattern == plan.pattern
+                and other.ring_depth >= RING_DEPTH_KEEP * plan.ring_depth > 0.0
+                and bool(np.any(np.asarray(other.kinds) == LEG_RING))):
+            return other
+    return plan
+
+
+def _plan_cell_with(cell: Any, radius: float, rt: float, angle: float | None,
+                    closed: bool, rc: float) -> CellPlan:
+    """Ring (corner arcs of radius ``rc``) and lanes (turns of radius ``rt``) of one convex
+    cell (world frame)."""
+    depth = min(ring_depth(cell, radius * (1.0 - CORNER_MARGIN), rc), radius)
     d = max(depth, 0.0)
     big = d + radius
     inner = cell.buffer(-big, join_style="mitre")
@@ -286,7 +342,7 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
     cell_f = to_frame(cell, a)
     inner_f = to_frame(inner, a)
     rows = lane_rows(inner_f, radius)
-    ring = ring_poses(cell_f, d, rt)
+    ring = ring_poses(cell_f, d, rc)
     poses: list[tuple[float, float, float]] = []
     kinds: list[int] = []
 
@@ -325,20 +381,79 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
         s = line.project(shapely.Point(*target))
         return float(s), line.length
 
-    def ring_lap(frm: FloatArray | None, to: FloatArray | None, full: bool) -> None:
+    def ring_lap(frm: FloatArray | None, to: FloatArray | None, full: bool,
+                 fillet_in: bool = True) -> FloatArray | None:
+        """Drive from the lane end ``frm`` (or the ring) along the ring to the lane start
+        ``to`` (or around); lane-ring joins on one arc of ``r_t`` where it fits
+        (:func:`fillet_join`: ``frm``'s lane end moved in ``poses``). Returns the lane start to
+        use (``to`` or the fillet's)."""
         if ring is None:
             if frm is not None and to is not None:
                 add(tuple(to), LEG_TRANSFER)
-            return
+            return to
         pts, line = ring
-        s0 = join(frm, False)[0] if frm is not None else (
-            join(to, True)[0] if to is not None else 0.0)
-        s1 = join(to, True)[0] if to is not None else s0
+        out_j = _fillet(frm, False) if frm is not None else None
+        in_j = _fillet(to, True) if (to is not None and fillet_in) else None
+        if out_j is not None:
+            a_pt, arc, s0 = out_j
+            _move_lane_end(a_pt)
+            for p in arc:
+                add(p, LEG_RING)
+        else:
+            s0 = join(frm, False)[0] if frm is not None else None
+        if in_j is not None:
+            s1 = in_j[2]
+        else:
+            s1 = join(to, True)[0] if to is not None else None
+        if s0 is None:
+            s0 = s1 if s1 is not None else 0.0
+        if s1 is None:
+            s1 = s0
         path = ring_path(pts, line, s0, s1, full)
         for p in path:
             add(p, LEG_RING)
+        if in_j is not None:
+            for p in in_j[1]:
+                add(p, LEG_RING)
+            to = in_j[0]
         if to is not None:
             add(tuple(to), LEG_RING)
+        return to
+
+    def _fillet(pose: FloatArray, into: bool) -> Any:
+        """:func:`fillet_join` where the ring is nearer to the lane end (start) than the arc
+        needs (the one-leg join would be tighter than ``r_t``; farther, it is gentler and the
+        lane is kept as designed), the lane kept at least ``2 MIN_LEG`` long (its other end:
+        the lane's row) and its new end inside the cell."""
+        assert ring is not None
+        got = fillet_join(pose, into, ring[1], rt)
+        if got is None:
+            return None
+        a_pt = got[0]
+        shift = (a_pt[0] - float(pose[0])) * math.cos(float(pose[2]))  # along the lane [m]
+        if (shift >= 0.0) if not into else (shift <= 0.0):
+            return None  # the lane would get longer: the ring is far enough for the old join
+        y = float(pose[1])
+        row = next((r for r in rows if abs(r[0] - y) <= 1e-9 * max(1.0, abs(y))), None)
+        if row is None:
+            return None
+        other = row[1] if math.cos(float(pose[2])) > 0 else row[2]  # where the lane begins
+        if into:
+            other = row[2] if math.cos(float(pose[2])) > 0 else row[1]  # where it ends
+            along = (other - a_pt[0]) * math.cos(float(pose[2]))
+        else:
+            along = (a_pt[0] - other) * math.cos(float(pose[2]))
+        if along <= 2.0 * MIN_LEG or not cell_f.contains(shapely.Point(a_pt[0], a_pt[1])):
+            return None
+        return got
+
+    def _move_lane_end(a_pt: FloatArray) -> None:
+        """The last lane's end (``poses[-1]``) moved to ``a_pt`` along the lane; its lead-out
+        pose dropped when it is no longer before the end."""
+        poses[-1] = (float(a_pt[0]), float(a_pt[1]), float(a_pt[2]))
+        if len(poses) >= 3 and (poses[-2][0] - a_pt[0]) * (poses[-3][0] - a_pt[0]) <= 0.0:
+            del poses[-2]
+            del kinds[-1]
 
     turns = 0
     forward = True
@@ -349,8 +464,11 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
             add((c.x, c.y, 0.0), LEG_LANE)
     else:
         first_start, _ = lane(order[0], True)
+        starts: dict[int, FloatArray] = {}  # lane starts moved by a join from the ring
         if pattern == "boustrophedon" and not closed:
-            ring_lap(None, first_start, True)
+            new_st = ring_lap(None, first_start, True)
+            if new_st is not None:
+                starts[order[0]] = first_start = new_st
         prev_end: FloatArray | None = None
         for passes, seq in enumerate((order, odd)):
             if not seq:
@@ -360,11 +478,14 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                 # the odd pass starts at the side where the even pass ended
                 forward = math.cos(prev_end[2]) < 0.0
                 st, _ = lane(seq[0], forward)
-                ring_lap(prev_end, st, True)
+                new_st = ring_lap(prev_end, st, True)
+                if new_st is not None:
+                    starts[seq[0]] = new_st
                 turns += 2
                 prev_end = None
             for k in seq:
                 st, en = lane(k, forward)
+                st = starts.get(k, st)
                 if prev_end is not None:
                     end2, st, pts = fit_turn(prev_end, st, rt, cell_f)
                     if abs(end2[0] - prev_end[0]) > 0.0:  # the previous lane ends earlier
@@ -390,7 +511,7 @@ def _plan_cell(cell: Any, radius: float, rt: float, angle: float | None,
                 forward = not forward
         if closed:  # boustrophedon: the ring lap now; skip: the rest of the ring
             assert prev_end is not None
-            ring_lap(prev_end, first_start, pattern == "boustrophedon")
+            ring_lap(prev_end, first_start, pattern == "boustrophedon", fillet_in=False)
             turns += 2
         elif pattern == "boustrophedon" and ring is not None:
             turns += 1
@@ -419,6 +540,23 @@ def _design_length(poses: FloatArray) -> float:
     with np.errstate(invalid="ignore", divide="ignore"):
         f = np.where(turn > 1e-9, (0.5 * turn) / np.sin(0.5 * turn), 1.0)
     return float(np.sum(chord * f))
+
+
+def _design_curvature(poses: FloatArray) -> FloatArray:
+    """Signed curvature [1/m] of the designed curve at every waypoint: per leg, the arc tangent
+    to the start heading through the end point (``2 sin(dtheta / 2) / chord``, signed like the
+    heading change ``dtheta``); at a waypoint the mean of its legs' (one leg at the ends)."""
+    m = poses.shape[0]
+    if m < 2:
+        return np.zeros(m)
+    d = np.diff(poses[:, :2], axis=0)
+    chord = np.hypot(d[:, 0], d[:, 1])
+    turn = (np.diff(poses[:, 2]) + np.pi) % (2 * np.pi) - np.pi
+    leg = np.where(chord > 0.0, 2.0 * np.sin(0.5 * turn) / np.maximum(chord, 1e-300), 0.0)
+    out = np.empty(m)
+    out[0], out[-1] = leg[0], leg[-1]
+    out[1:-1] = 0.5 * (leg[:-1] + leg[1:])
+    return out
 
 
 def _transfer(poly: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
@@ -556,4 +694,5 @@ def plan_lanes(
         length=_design_length(all_p),
         seconds=time.perf_counter() - t0,
         fixed_states=frozen(fixed),
+        curvature=frozen(_design_curvature(all_p)),
     )
