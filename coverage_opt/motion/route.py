@@ -48,7 +48,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from coverage_opt.errors import InvalidParameterError
+from coverage_opt.motion.cc_turns import cc_limits, cc_path, cc_sample, cc_states
 from coverage_opt.motion.dubins import dubins_paths, dubins_sample, dubins_waypoints
+from coverage_opt.motion.dubins_chain import dubins_chain
 from coverage_opt.motion.route_eval import (
     CHART_GUARD,
     LegChecks,
@@ -135,6 +137,8 @@ LEAD_FACTOR = 2.5
 """Lead pieces of via-pose Dubins paths: this many times the distance in which the steering
 rate limit unwinds full lock at nominal speed (polynomial legs need that slack)."""
 
+import os as _os
+_DEBUG = bool(_os.environ.get('CCVIA_DEBUG'))
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOWS = (2, 4)  # waypoints on each side of a leg to repair, per round
 _ROUNDS = 2  # rounds of repairs of infeasible legs
@@ -487,8 +491,139 @@ def _dubins_vias(
     return kept
 
 
+CC_SHARPNESS: tuple[float, ...] = (2.0, 4.0, 8.0)
+"""Sharpness factors of the continuous-curvature via paths (:func:`_cc_vias`), in the order
+tried: ``sigma`` is this many times the servo's at nominal speed (the time law slows the legs
+that need more, :mod:`coverage_opt.motion.timing`)."""
+
+CC_STEER = 0.95
+"""Peak steering of the CC via paths' arcs, as a fraction of the search's (reserved) limit:
+a polynomial leg between two states on an arc bulges (measured: +3 % in ``phi`` over 30
+degrees of arc, +7 % over 45)."""
+
+CC_MAX_TURN = math.radians(30.0)
+"""Largest heading change between two via poses on a CC path's arcs [rad]."""
+
+CC_WINDOW_SHARPNESS = 4.0
+"""Sharpness factor of the CC paths that re-lay a repair window along a Dubins reference."""
+
+CC_REF_RADII: tuple[float, ...] = (1.0, 1.2, 1.4, 1.7)
+"""Radii of the Dubins references (:func:`~coverage_opt.motion.dubins_chain.dubins_chain`)
+whose headings the CC windows follow, in units of the CC paths' smallest radius."""
+
+CC_GAP = 0.1
+"""Shortest leg between CC via poses, in wheelbases (junctions closer than that are merged)."""
+
+CC_SCHEDULE: tuple[tuple[int, float, int, float], ...] = SCHEDULE[2:]
+"""Passes of the search around CC via poses: near their reference states only."""
+
+
+def _cc_vias(
+    ctx: RouteContext,
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+    reverse: bool,
+    sharpness: float,
+    phi_a: float = 0.0,
+    phi_b: float = 0.0,
+) -> list[tuple[float, float, float, float]]:
+    """Via states ``(x, y, theta, phi)`` (real guide point) on a continuous-curvature path.
+
+    The rear axle's CSC path of clothoid-arc-clothoid turns (:func:`~coverage_opt.motion.
+    cc_turns.cc_path`, limits of :func:`~coverage_opt.motion.cc_turns.cc_limits` with the
+    context's reserve, :data:`CC_STEER` and ``sharpness``) from ``a`` to ``b`` (steering
+    ``phi_a``, ``phi_b`` [rad] there, as curvatures within the path's limit; a reverse leg is the mirrored car's forward path of the same rear axle), the shortest whose
+    guide-point samples stay in ``Omega`` (grid, ``margin``); states at the junctions of its
+    pieces and every :data:`CC_MAX_TURN` on arcs, none closer than :data:`CC_GAP` wheelbases (arc length) to
+    the previous one or the end. Their steering angles ``phi = atan(l kappa)`` (mirrored for
+    reverse) make the curvature of neighbouring legs consistent. Empty if there is no path.
+    """
+    veh = ctx.vehicle
+    l = veh.wheelbase  # noqa: E741 - the paper's symbol
+    half = 0.5 * l
+    flip = math.pi if reverse else 0.0
+    sign = -1.0 if reverse else 1.0
+
+    def rear(q: tuple[float, float, float]) -> tuple[float, float, float]:
+        return (q[0] - half * math.cos(q[2]), q[1] - half * math.sin(q[2]), q[2] + flip)
+
+    def guide(st: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        th = st[:, 2] - flip
+        return (st[:, 0] + half * np.cos(th), st[:, 1] + half * np.sin(th), th,
+                sign * np.arctan(l * st[:, 3]))
+
+    def inside(path: Any) -> bool:
+        if ctx.grid is None:
+            return True
+        gx, gy, _, _ = guide(cc_sample(path, 0.25 * max(l, 0.1)))
+        return bool(np.max(ctx.outside(gx, gy)) <= ctx.margin)
+
+    lim = cc_limits(veh, reserve=ctx.reserve, sharpness=sharpness, steer_fraction=CC_STEER)
+    path = cc_path(rear(a), rear(b), lim, accept=inside, kappa_start=sign * math.tan(phi_a) / l,
+                   kappa_goal=sign * math.tan(phi_b) / l)
+    if path is None:
+        return []
+    st = cc_states(path, CC_MAX_TURN, min_gap=CC_GAP * l)
+    if st.shape[0] == 0:
+        return []
+    gx, gy, th, ph = guide(st)
+    return [(float(x), float(y), float(wrap(t)), float(f)) for x, y, t, f in zip(gx, gy, th, ph, strict=True)]
+
+
 _DENSE = lobatto(33)
 _DENSE_BASIS = leg_basis(_DENSE)
+
+
+def _cc_window(
+    ctx: RouteContext, arrays: dict[str, np.ndarray], a: int, b: int, sharpness: float, col: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray, np.ndarray, IntArray] | None:
+    """The window ``a..b`` re-laid along CC paths between the Dubins reference's headings.
+
+    Every leg of the window gets the via states of :func:`_cc_vias` between its ends: the
+    window's own end points keep their states when they are fixed (inside the route), the
+    others start from the reference's heading ``arrays["ref"][:, col]`` (where the point has
+    one: a waypoint) with zero steering. Returns the window's points, headings, steering
+    angles, reverse flags, fixed-state masks and origins, or None if no leg got via poses.
+    """
+    p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
+    fix_t, fix_p, origin, ref = arrays["fix_t"], arrays["fix_p"], arrays["origin"], arrays["ref"]
+    m = p.shape[0]
+    et, ef = th[a : b + 1].copy(), ph[a : b + 1].copy()
+    for k in range(a, b + 1):
+        keep = (k == a and a > 0) or (k == b and b < m - 1)
+        r = ref[k, col]
+        if not keep and np.isfinite(r):
+            if not fix_t[k]:
+                et[k - a] = r
+            if not fix_p[k]:
+                ef[k - a] = 0.0
+    pts, tt, ff, rr, ft, fp, org = [p[a]], [et[0]], [ef[0]], [], [fix_t[a]], [fix_p[a]], [origin[a]]
+    added = 0
+    for k in range(a, b):
+        qa = (float(p[k, 0]), float(p[k, 1]), float(et[k - a]))
+        qb = (float(p[k + 1, 0]), float(p[k + 1, 1]), float(et[k + 1 - a]))
+        vias = _cc_vias(ctx, qa, qb, bool(rev[k]), sharpness, float(ef[k - a]),
+                        float(ef[k + 1 - a]))
+        for x, y, t, f in vias:
+            pts.append(np.array([x, y]))
+            tt.append(t)
+            ff.append(f)
+            rr.append(rev[k])
+            ft.append(False)
+            fp.append(False)
+            org.append(-1)
+        added += len(vias)
+        pts.append(p[k + 1])
+        tt.append(et[k + 1 - a])
+        ff.append(ef[k + 1 - a])
+        rr.append(rev[k])
+        ft.append(bool(fix_t[k + 1]))
+        fp.append(bool(fix_p[k + 1]))
+        org.append(origin[k + 1])
+    if not added:
+        return None
+    return (np.array(pts, dtype=float), np.array(tt), np.array(ff), np.array(rr),
+            np.array(ft, dtype=bool), np.array(fp, dtype=bool), np.array(org, dtype=origin.dtype))
 
 
 def _evaluate_chain(
@@ -567,6 +702,14 @@ def _repair_leg(
     start = (float(p[i, 0]), float(p[i, 1]), float(th[i]))
     end = (float(p[i + 1, 0]), float(p[i + 1, 1]), float(th[i + 1]))
     g0 = float(rev[i])
+    ref = arrays.get("ref")
+    if ctx.cc_vias:
+        for sh in CC_SHARPNESS:  # continuous-curvature vias in the leg's gear
+            variants.append(("cc", sh, 0.0, g0))
+        if ref is not None:
+            for col in range(ref.shape[1]):  # the window along the Dubins references' headings
+                variants.append(("ccwin", CC_WINDOW_SHARPNESS, col, g0))
+    n_quick = len(variants) + len(VIA_RADII)
     for kr in VIA_RADII:  # Dubins vias in the leg's gear
         variants.append(("dubins", kr, 0.0, g0))
     if fix_t[i] and fix_p[i]:  # the robot's own start state: one-cusp manoeuvres first
@@ -577,7 +720,7 @@ def _repair_leg(
         for t1, t2 in itertools.product(ARC_TURNS[:6], repeat=2):  # two cusps
             variants.append(("arc2", ARC_RADII[-1], (t1, t2), g0))
     if quick:  # the cheap variants only (the first round)
-        variants = variants[: 2 + len(VIA_RADII)]
+        variants = variants[:n_quick]
     for kr in VIA_RADII if not quick else ():  # Dubins vias in the other gear
         variants.append(("dubins", kr, 0.0, 1.0 - g0))
     for gear in (g0, 1.0 - g0) if not quick else ():  # a cusp first, then Dubins vias
@@ -588,15 +731,28 @@ def _repair_leg(
             for first in (1.0 - g0, g0):
                 if not (fix_t[i] and fix_p[i]):
                     variants.append(("arc", kr, turn, first))
+    shortest: tuple[float, dict[str, np.ndarray]] | None = None
+    nref = 0 if ref is None else ref.shape[1]
     for variant in variants:
+        if shortest is not None and not (isinstance(variant, tuple) and variant[0][:2] == "cc"):
+            return shortest[1]  # feasible CC vias before the Dubins ones
         gear = g0
         first_gear = gear
         leg_gears: list[float] | None = None
+        window_arrays = None
         if isinstance(variant, tuple):
             kind, kr, turn, gear = variant
             first_gear = gear
             radius = kr * radius0
-            if kind == "dubins":
+            if kind == "cc":
+                vias = _cc_vias(ctx, start, end, bool(gear), kr, float(ph[i]), float(ph[i + 1]))
+                radius = radius0
+            elif kind == "ccwin":
+                assert ref is not None
+                window_arrays = _cc_window(ctx, arrays, a, b, kr, int(turn))
+                vias = [] if window_arrays is None else [(0.0, 0.0, 0.0, 0.0)]
+                radius = radius0
+            elif kind == "dubins":
                 vias = _dubins_vias(ctx, start, end, bool(gear), radius)
             elif kind == "arc":
                 vias = [_arc_pose(start, bool(gear), radius, turn)]
@@ -614,48 +770,80 @@ def _repair_leg(
         else:
             vias, radius = variant, VIA_RADII[0] * radius0
         detour = chord + 2.0 * math.pi * radius  # at most one loop
-        n = len(vias)
-        v = np.array(vias).reshape(n, 3)
-        j = i - a  # the leg's index in the window
-        wp = np.concatenate([p[a : i + 1], v[:, :2], p[i + 1 : b + 1]])
-        wt = np.concatenate([th[a : i + 1], v[:, 2], th[i + 1 : b + 1]])
-        wf = np.concatenate([ph[a : i + 1], np.zeros(n), ph[i + 1 : b + 1]])
-        if leg_gears is None:
-            leg_gears = [first_gear, *([gear] * n)]
-        wr = np.concatenate([rev[a:i], leg_gears, rev[i + 1 : b]])
-        ft = np.concatenate([fix_t[a : i + 1], np.zeros(n, bool), fix_t[i + 1 : b + 1]])
-        fp = np.concatenate([fix_p[a : i + 1], np.zeros(n, bool), fix_p[i + 1 : b + 1]])
+        if window_arrays is not None:
+            wp, wt, wf, wr, st_t, st_p, w_origin = window_arrays
+            cc = True
+        else:
+            n = len(vias)
+            cc = n > 0 and len(vias[0]) == 4  # CC via states carry their steering angle
+            v = np.array(vias, dtype=float).reshape(n, 4 if cc else 3)
+            j = i - a  # the leg's index in the window
+            wp = np.concatenate([p[a : i + 1], v[:, :2], p[i + 1 : b + 1]])
+            wt = np.concatenate([th[a : i + 1], v[:, 2], th[i + 1 : b + 1]])
+            wf = np.concatenate([ph[a : i + 1], np.zeros(n), ph[i + 1 : b + 1]])
+            if leg_gears is None:
+                leg_gears = [first_gear, *([gear] * n)]
+            wr = np.concatenate([rev[a:i], leg_gears, rev[i + 1 : b]])
+            st_t = np.concatenate([fix_t[a : i + 1], np.zeros(n, bool), fix_t[i + 1 : b + 1]])
+            st_p = np.concatenate([fix_p[a : i + 1], np.zeros(n, bool), fix_p[i + 1 : b + 1]])
+            w_origin = np.concatenate(
+                [origin[a : i + 1], np.full(n, -1, dtype=origin.dtype), origin[i + 1 : b + 1]]
+            )
+            if cc:
+                wf[j + 1 : j + 1 + n] = v[:, 3]
+            elif n:
+                guess = _guess_phi(wp, wr, ctx)
+                wf[j + 1 : j + 1 + n] = guess[j + 1 : j + 1 + n]
+        n = int(np.count_nonzero(w_origin < 0) - np.count_nonzero(origin[a : b + 1] < 0))
+        ft, fp = st_t.copy(), st_p.copy()
         if a > 0:
             ft[0] = fp[0] = True
         if b < m - 1:
             ft[-1] = fp[-1] = True
-        if n:
-            guess = _guess_phi(wp, wr, ctx)
-            wf[j + 1 : j + 1 + n] = guess[j + 1 : j + 1 + n]
         free = np.ones(wr.size, dtype=bool)
-        wt, wf, wr, _ = _search(ctx, wp, wr, wt, wf, ft, fp, free=free, schedule=REPAIR_SCHEDULE)
+        wt, wf, wr, _ = _search(
+            ctx, wp, wr, wt, wf, ft, fp, free=free, schedule=CC_SCHEDULE if cc else REPAIR_SCHEDULE
+        )
         cost, bad, length = _window_cost(ctx, wp, wr, wt, wf)
         ok = bad == 0
+        if _DEBUG:
+            ev = _evaluate_chain(ctx, wp, wr, wt, wf)
+            print("DBG", i, variant if isinstance(variant, tuple) else "mid/none", n, "bad", bad, bad0,
+                  "len %.2f %.2f cost %.1f %.1f" % (length, length0, cost, current),
+                  "steer", np.round(ev["steer"], 2).tolist(), "rate", np.round(ev["rate"], 2).tolist(),
+                  "head", np.round(ev["heading"], 2).tolist(), "out", np.round(ev["outside"], 2).tolist())
         if n and not (bad < bad0 and length <= length0 + detour):
             # via poses only when they leave fewer infeasible legs in the window (all of them
             # feasible, or, next to other infeasible legs, e.g. three in a row at a field's
             # corner, fewer than before) without a long detour
             continue
-        if cost < current and (best is None or cost < best[0]):
+
+        def changed() -> dict[str, np.ndarray]:
             out = {
                 "p": np.concatenate([p[:a], wp, p[b + 1 :]]),
                 "th": np.concatenate([th[:a], wt, th[b + 1 :]]),
                 "ph": np.concatenate([ph[:a], wf, ph[b + 1 :]]),
                 "rev": np.concatenate([rev[:a], wr, rev[b:]]),
-                "origin": np.concatenate(
-                    [origin[: i + 1], np.full(n, -1, dtype=origin.dtype), origin[i + 1 :]]
-                ),
-                "fix_t": np.concatenate([fix_t[: i + 1], np.zeros(n, bool), fix_t[i + 1 :]]),
-                "fix_p": np.concatenate([fix_p[: i + 1], np.zeros(n, bool), fix_p[i + 1 :]]),
+                "origin": np.concatenate([origin[:a], w_origin, origin[b + 1 :]]),
+                "fix_t": np.concatenate([fix_t[:a], st_t, fix_t[b + 1 :]]),
+                "fix_p": np.concatenate([fix_p[:a], st_p, fix_p[b + 1 :]]),
             }
-            best = (cost, out)
+            if ref is not None:  # the reference's headings stay with the route's waypoints
+                wref = np.full((w_origin.size, nref), np.nan)
+                wref[w_origin >= 0] = ref[a : b + 1][origin[a : b + 1] >= 0]
+                out["ref"] = np.concatenate([ref[:a], wref, ref[b + 1 :]])
+            return out
+
+        if cc and ok:  # feasible CC vias: the shortest of them is taken (after all CC variants)
+            if shortest is None or length < shortest[0]:
+                shortest = (length, changed())
+            continue
+        if cost < current and (best is None or cost < best[0]):
+            best = (cost, changed())
         if ok and best is not None and best[0] == cost:
             break
+    if shortest is not None:
+        return shortest[1]
     return None if best is None else best[1]
 
 
@@ -673,6 +861,16 @@ def _refine(
     the reserved ones), from the back."""
     arrays = {"p": p, "rev": rev, "origin": origin, "th": th, "ph": ph, "fix_t": fix_t,
               "fix_p": fix_p}
+    if ctx.cc_vias and p.shape[0] > 1:  # headings of the Dubins reference (CC via ends)
+        lim = cc_limits(ctx.vehicle, reserve=ctx.reserve, sharpness=CC_SHARPNESS[0],
+                        steer_fraction=CC_STEER)
+        gears = np.where(rev > 0, -1, 1)
+        ref = np.column_stack([
+            dubins_chain(p, gears, k / lim.kappa, ctx.vehicle.wheelbase).theta
+            for k in CC_REF_RADII
+        ])
+        ref[fix_t] = th[fix_t, None]
+        arrays["ref"] = ref
     for rnd in range(_ROUNDS):
         ev = _evaluate_chain(
             ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"], full=True

@@ -198,6 +198,9 @@ class RouteContext:
     grid_step : float, optional
         Step of the signed-distance grid [m] (default ``l / 10``, at least 0.02 m; coarser
         for very large regions, see :class:`DistanceGrid`).
+    cc_vias : bool
+        Let the route's repair of infeasible legs try via poses on continuous-curvature paths
+        (:mod:`coverage_opt.motion.cc_turns`) before Dubins paths (default True).
     """
 
     def __init__(
@@ -211,6 +214,7 @@ class RouteContext:
         reserve: float = 0.1,
         samples: int = 13,
         grid_step: float | None = None,
+        cc_vias: bool = True,
     ) -> None:
         if not isinstance(vehicle, Vehicle):
             raise InvalidParameterError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
@@ -227,6 +231,7 @@ class RouteContext:
         self.inset = nonnegative(inset, "inset", unit="m")
         self.index = index
         self.reserve = reserve
+        self.cc_vias = bool(cc_vias)
         self.samples = integer_at_least(samples, "samples", 3)
         self.s = lobatto(self.samples)
         self.basis = leg_basis(self.s)
