@@ -15,6 +15,7 @@ Modules:
 * :mod:`.route`, :mod:`.route_eval`, :mod:`.timing` -- waypoint states over the whole route,
   the legs between them, the time law with its slow-down for the steering rate;
 * :mod:`.dubins_chain` -- the Dubins reference of a route (a yardstick for the executed path).
+* :mod:`.cc_turns` -- continuous-curvature (clothoid-arc-clothoid) paths: the route's via states.
 """
 
 from __future__ import annotations

@@ -39,7 +39,16 @@ from coverage_opt.motion.vehicle import Vehicle
 from coverage_opt.types import FloatArray, Pose
 from coverage_opt.validate import positive
 
-__all__ = ["CCLimits", "CCPath", "cc_limits", "cc_turn", "cc_turn_from", "cc_path", "cc_sample", "cc_states"]
+__all__ = [
+    "CCLimits",
+    "CCPath",
+    "cc_limits",
+    "cc_turn",
+    "cc_turn_from",
+    "cc_path",
+    "cc_sample",
+    "cc_states",
+]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _GL_X = 0.5 * (_GL_X + 1.0)
@@ -320,8 +329,8 @@ def cc_path(
     >>> [round(d, 4) for d in path.deflections], round(path.straight, 4) >= 0.0
     ([1.5708, 1.5708], True)
     """
-    s = tuple(float(v) for v in start)
-    g = tuple(float(v) for v in goal)
+    s = _pose_tuple(start)
+    g = _pose_tuple(goal)
     if len(s) != 3 or len(g) != 3 or not all(math.isfinite(v) for v in s + g):
         raise InvalidParameterError(f"start and goal must be finite (x, y, theta), got {s}, {g}")
     # Dubins words of the radius whose circle the CC turns' ends lie on: the initial guesses
@@ -357,6 +366,12 @@ def cc_path(
         if accept is None or accept(cand):
             return cand
     return None
+
+
+def _pose_tuple(q: tuple[float, float, float] | Pose) -> tuple[float, ...]:
+    if isinstance(q, Pose):
+        return (float(q.x), float(q.y), float(q.theta))
+    return tuple(float(v) for v in q)
 
 
 def _equivalent_radius(limits: CCLimits) -> float:

@@ -20,11 +20,19 @@ driving, for the whole route at once:
   grids around the previous optimum (iterative dynamic programming, :data:`SCHEDULE`). Every
   candidate pair of a leg is evaluated in one vectorised call.
 * **Via poses.** A leg that is still infeasible (e.g. a 120 degree zig-zag of the spiral at
-  ``R_c`` near the turning radius) gets intermediate poses along a Dubins path between its end
-  states (radius ``k`` turning radii, ``k`` in :data:`VIA_RADII`, pieces of at most 60 degrees,
-  the shortest of the six words whose samples stay in ``Omega``), and the states of a window
-  around it are searched again. Via poses are sub-goals of the patrol (``waypoint == -1``),
-  not patrol waypoints.
+  ``R_c`` near the turning radius) gets intermediate states, and the states of a window around
+  it are searched again. First (``RouteContext(cc_vias=True)``, the default) from
+  **continuous-curvature** paths (:mod:`coverage_opt.motion.cc_turns`: clothoid-arc-clothoid
+  turns and a straight, curvature ramps of :data:`CC_SHARPNESS` times the servo's sharpness at
+  nominal speed): on the leg between its current end states, and the whole window re-laid leg
+  by leg along CC paths between the headings of Dubins references of :data:`CC_REF_RADII`
+  (:func:`~coverage_opt.motion.dubins_chain.dubins_chain`); the via states carry the path's
+  curvature as their steering angle, so neighbouring legs agree on it. The shortest CC variant
+  whose whole window is feasible is taken unless a Dubins variant below is shorter. Then (and
+  with ``cc_vias=False`` only) poses along a Dubins path between the leg's end states (radius
+  ``k`` turning radii, ``k`` in :data:`VIA_RADII`, pieces of at most 60 degrees, the shortest of
+  the six words whose samples stay in ``Omega``). Via poses are sub-goals of the patrol
+  (``waypoint == -1``), not patrol waypoints.
 * **Check.** The chosen states are re-checked densely against the full limits and the exact
   distance to ``Omega`` (:func:`~coverage_opt.motion.route_eval.check_legs`):
   :attr:`RouteStates.legs`, :attr:`RouteStates.feasible`.
@@ -137,8 +145,6 @@ LEAD_FACTOR = 2.5
 """Lead pieces of via-pose Dubins paths: this many times the distance in which the steering
 rate limit unwinds full lock at nominal speed (polynomial legs need that slack)."""
 
-import os as _os
-_DEBUG = bool(_os.environ.get('CCVIA_DEBUG'))
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOWS = (2, 4)  # waypoints on each side of a leg to repair, per round
 _ROUNDS = 2  # rounds of repairs of infeasible legs
@@ -530,13 +536,15 @@ def _cc_vias(
     """Via states ``(x, y, theta, phi)`` (real guide point) on a continuous-curvature path.
 
     The rear axle's CSC path of clothoid-arc-clothoid turns (:func:`~coverage_opt.motion.
-    cc_turns.cc_path`, limits of :func:`~coverage_opt.motion.cc_turns.cc_limits` with the
-    context's reserve, :data:`CC_STEER` and ``sharpness``) from ``a`` to ``b`` (steering
-    ``phi_a``, ``phi_b`` [rad] there, as curvatures within the path's limit; a reverse leg is the mirrored car's forward path of the same rear axle), the shortest whose
-    guide-point samples stay in ``Omega`` (grid, ``margin``); states at the junctions of its
-    pieces and every :data:`CC_MAX_TURN` on arcs, none closer than :data:`CC_GAP` wheelbases (arc length) to
-    the previous one or the end. Their steering angles ``phi = atan(l kappa)`` (mirrored for
-    reverse) make the curvature of neighbouring legs consistent. Empty if there is no path.
+    cc_turns.cc_path`; limits of :func:`~coverage_opt.motion.cc_turns.cc_limits` with the
+    context's reserve, :data:`CC_STEER` and ``sharpness``) from ``a`` to ``b``, starting and
+    ending at the curvatures of the steering angles ``phi_a``, ``phi_b`` [rad] (within the
+    path's limit); a reverse leg is the mirrored car's forward path of the same rear axle. The
+    shortest path whose guide-point samples stay in ``Omega`` (grid, ``margin``) is cut at the
+    junctions of its pieces and every :data:`CC_MAX_TURN` on arcs, no two states closer than
+    :data:`CC_GAP` wheelbases (arc length), nor to the end. The states' steering angles
+    ``phi = atan(l kappa)`` (mirrored for reverse) make the curvature of neighbouring legs
+    consistent. Empty if there is no such path.
     """
     veh = ctx.vehicle
     l = veh.wheelbase  # noqa: E741 - the paper's symbol
@@ -567,7 +575,10 @@ def _cc_vias(
     if st.shape[0] == 0:
         return []
     gx, gy, th, ph = guide(st)
-    return [(float(x), float(y), float(wrap(t)), float(f)) for x, y, t, f in zip(gx, gy, th, ph, strict=True)]
+    return [
+        (float(x), float(y), float(wrap(t)), float(f))
+        for x, y, t, f in zip(gx, gy, th, ph, strict=True)
+    ]
 
 
 _DENSE = lobatto(33)
@@ -662,6 +673,32 @@ def _window_cost(
     return cost, int(np.count_nonzero(ev["violation"] > 0.0)), float(np.sum(ev["length"]))
 
 
+def _splice(
+    arrays: dict[str, np.ndarray], a: int, b: int, window: tuple[np.ndarray, ...]
+) -> dict[str, np.ndarray]:
+    """The route's arrays with points ``a..b`` replaced by a window's (points, headings,
+    steering angles, reverse flags of its legs, fixed masks, origins); the Dubins references'
+    headings (``"ref"``) stay with the route's waypoints (NaN at new via poses)."""
+    wp, wt, wf, wr, st_t, st_p, w_origin = window
+    p, th, ph, rev = arrays["p"], arrays["th"], arrays["ph"], arrays["rev"]
+    origin = arrays["origin"]
+    out = {
+        "p": np.concatenate([p[:a], wp, p[b + 1 :]]),
+        "th": np.concatenate([th[:a], wt, th[b + 1 :]]),
+        "ph": np.concatenate([ph[:a], wf, ph[b + 1 :]]),
+        "rev": np.concatenate([rev[:a], wr, rev[b:]]),
+        "origin": np.concatenate([origin[:a], w_origin, origin[b + 1 :]]),
+        "fix_t": np.concatenate([arrays["fix_t"][:a], st_t, arrays["fix_t"][b + 1 :]]),
+        "fix_p": np.concatenate([arrays["fix_p"][:a], st_p, arrays["fix_p"][b + 1 :]]),
+    }
+    ref = arrays.get("ref")
+    if ref is not None:
+        wref = np.full((w_origin.size, ref.shape[1]), np.nan)
+        wref[w_origin >= 0] = ref[a : b + 1][origin[a : b + 1] >= 0]
+        out["ref"] = np.concatenate([ref[:a], wref, ref[b + 1 :]])
+    return out
+
+
 def _repair_leg(
     ctx: RouteContext,
     arrays: dict[str, np.ndarray],
@@ -693,7 +730,7 @@ def _repair_leg(
         ctx, p[a : b + 1], rev[a:b], th[a : b + 1], ph[a : b + 1]
     )
     chord = float(np.hypot(*(p[i + 1] - p[i])))
-    best: tuple[float, dict[str, np.ndarray]] | None = None
+    best: tuple[float, dict[str, np.ndarray], float, bool] | None = None
     radius0 = ctx.vehicle.min_turning_radius
     variants: list[Any] = [[]]
     mid = 0.5 * (p[i] + p[i + 1])
@@ -703,7 +740,7 @@ def _repair_leg(
     end = (float(p[i + 1, 0]), float(p[i + 1, 1]), float(th[i + 1]))
     g0 = float(rev[i])
     ref = arrays.get("ref")
-    if ctx.cc_vias:
+    if ctx.cc_vias and not (fix_t[i] and fix_p[i]):  # (from the robot's start: manoeuvres)
         for sh in CC_SHARPNESS:  # continuous-curvature vias in the leg's gear
             variants.append(("cc", sh, 0.0, g0))
         if ref is not None:
@@ -732,14 +769,14 @@ def _repair_leg(
                 if not (fix_t[i] and fix_p[i]):
                     variants.append(("arc", kr, turn, first))
     shortest: tuple[float, dict[str, np.ndarray]] | None = None
-    nref = 0 if ref is None else ref.shape[1]
-    for variant in variants:
-        if shortest is not None and not (isinstance(variant, tuple) and variant[0][:2] == "cc"):
-            return shortest[1]  # feasible CC vias before the Dubins ones
+    for idx, variant in enumerate(variants):
+        if shortest is not None and idx >= n_quick:
+            break  # feasible CC vias: compared with the Dubins vias in the leg's gear only
         gear = g0
         first_gear = gear
         leg_gears: list[float] | None = None
         window_arrays = None
+        vias: list[Any]
         if isinstance(variant, tuple):
             kind, kr, turn, gear = variant
             first_gear = gear
@@ -806,44 +843,24 @@ def _repair_leg(
         )
         cost, bad, length = _window_cost(ctx, wp, wr, wt, wf)
         ok = bad == 0
-        if _DEBUG:
-            ev = _evaluate_chain(ctx, wp, wr, wt, wf)
-            print("DBG", i, variant if isinstance(variant, tuple) else "mid/none", n, "bad", bad, bad0,
-                  "len %.2f %.2f cost %.1f %.1f" % (length, length0, cost, current),
-                  "steer", np.round(ev["steer"], 2).tolist(), "rate", np.round(ev["rate"], 2).tolist(),
-                  "head", np.round(ev["heading"], 2).tolist(), "out", np.round(ev["outside"], 2).tolist())
         if n and not (bad < bad0 and length <= length0 + detour):
             # via poses only when they leave fewer infeasible legs in the window (all of them
             # feasible, or, next to other infeasible legs, e.g. three in a row at a field's
             # corner, fewer than before) without a long detour
             continue
 
-        def changed() -> dict[str, np.ndarray]:
-            out = {
-                "p": np.concatenate([p[:a], wp, p[b + 1 :]]),
-                "th": np.concatenate([th[:a], wt, th[b + 1 :]]),
-                "ph": np.concatenate([ph[:a], wf, ph[b + 1 :]]),
-                "rev": np.concatenate([rev[:a], wr, rev[b:]]),
-                "origin": np.concatenate([origin[:a], w_origin, origin[b + 1 :]]),
-                "fix_t": np.concatenate([fix_t[:a], st_t, fix_t[b + 1 :]]),
-                "fix_p": np.concatenate([fix_p[:a], st_p, fix_p[b + 1 :]]),
-            }
-            if ref is not None:  # the reference's headings stay with the route's waypoints
-                wref = np.full((w_origin.size, nref), np.nan)
-                wref[w_origin >= 0] = ref[a : b + 1][origin[a : b + 1] >= 0]
-                out["ref"] = np.concatenate([ref[:a], wref, ref[b + 1 :]])
-            return out
-
-        if cc and ok:  # feasible CC vias: the shortest of them is taken (after all CC variants)
+        if cc and not ok:  # CC vias only where they make the whole window feasible
+            continue
+        if cc:  # feasible CC vias: the shortest of them is taken (after all CC variants)
             if shortest is None or length < shortest[0]:
-                shortest = (length, changed())
+                shortest = (length, _splice(arrays, a, b, (wp, wt, wf, wr, st_t, st_p, w_origin)))
             continue
         if cost < current and (best is None or cost < best[0]):
-            best = (cost, changed())
+            best = (cost, _splice(arrays, a, b, (wp, wt, wf, wr, st_t, st_p, w_origin)), length, ok)
         if ok and best is not None and best[0] == cost:
             break
-    if shortest is not None:
-        return shortest[1]
+    if shortest is not None and (best is None or not best[3] or shortest[0] < best[2]):
+        return shortest[1]  # the shortest feasible CC window, unless a variant above is shorter
     return None if best is None else best[1]
 
 
@@ -861,16 +878,6 @@ def _refine(
     the reserved ones), from the back."""
     arrays = {"p": p, "rev": rev, "origin": origin, "th": th, "ph": ph, "fix_t": fix_t,
               "fix_p": fix_p}
-    if ctx.cc_vias and p.shape[0] > 1:  # headings of the Dubins reference (CC via ends)
-        lim = cc_limits(ctx.vehicle, reserve=ctx.reserve, sharpness=CC_SHARPNESS[0],
-                        steer_fraction=CC_STEER)
-        gears = np.where(rev > 0, -1, 1)
-        ref = np.column_stack([
-            dubins_chain(p, gears, k / lim.kappa, ctx.vehicle.wheelbase).theta
-            for k in CC_REF_RADII
-        ])
-        ref[fix_t] = th[fix_t, None]
-        arrays["ref"] = ref
     for rnd in range(_ROUNDS):
         ev = _evaluate_chain(
             ctx, arrays["p"], arrays["rev"], arrays["th"], arrays["ph"], full=True
@@ -878,6 +885,15 @@ def _refine(
         bad = np.flatnonzero(ev["violation"] > 0.0)
         if bad.size == 0:
             break
+        if ctx.cc_vias and "ref" not in arrays:  # headings of Dubins references (CC windows)
+            lim = cc_limits(ctx.vehicle, reserve=ctx.reserve, steer_fraction=CC_STEER)
+            gears = np.where(rev > 0, -1, 1)
+            ref = np.column_stack([
+                dubins_chain(p, gears, k / lim.kappa, ctx.vehicle.wheelbase).theta
+                for k in CC_REF_RADII
+            ])
+            ref[fix_t] = th[fix_t, None]
+            arrays["ref"] = ref
         if ctx.grid is not None:  # a leg whose end lies outside (up to the grid) is hopeless
             pts = arrays["p"]
             out = ctx.outside(pts[:, 0], pts[:, 1]) > ctx.margin
