@@ -147,7 +147,7 @@ rate limit unwinds full lock at nominal speed (polynomial legs need that slack).
 
 _CHUNK = 150_000  # candidate pairs x samples evaluated per call
 _WINDOWS = (2, 4)  # waypoints on each side of a leg to repair, per round
-_ROUNDS = 2  # rounds of repairs of infeasible legs
+_ROUNDS = 3  # rounds of repairs of infeasible legs (the third only if some are left)
 _MAX_REPAIRS = 16  # legs repaired per round at most (bounds the time on hopeless routes)
 
 
