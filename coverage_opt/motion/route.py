@@ -586,18 +586,24 @@ _DENSE_BASIS = leg_basis(_DENSE)
 
 
 def _cc_window(
-    ctx: RouteContext, arrays: dict[str, np.ndarray], a: int, b: int, sharpness: float, col: int
+    ctx: RouteContext,
+    arrays: dict[str, np.ndarray],
+    ref: FloatArray,
+    a: int,
+    b: int,
+    sharpness: float,
+    col: int,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray, np.ndarray, IntArray] | None:
     """The window ``a..b`` re-laid along CC paths between the Dubins reference's headings.
 
     Every leg of the window gets the via states of :func:`_cc_vias` between its ends: the
     window's own end points keep their states when they are fixed (inside the route), the
-    others start from the reference's heading ``arrays["ref"][:, col]`` (where the point has
-    one: a waypoint) with zero steering. Returns the window's points, headings, steering
+    others start from the reference's heading ``ref[:, col]`` (:func:`_references`; where the
+    point has one: a waypoint) with zero steering. Returns the window's points, headings, steering
     angles, reverse flags, fixed-state masks and origins, or None if no leg got via poses.
     """
     p, rev, th, ph = arrays["p"], arrays["rev"], arrays["th"], arrays["ph"]
-    fix_t, fix_p, origin, ref = arrays["fix_t"], arrays["fix_p"], arrays["origin"], arrays["ref"]
+    fix_t, fix_p, origin = arrays["fix_t"], arrays["fix_p"], arrays["origin"]
     m = p.shape[0]
     et, ef = th[a : b + 1].copy(), ph[a : b + 1].copy()
     for k in range(a, b + 1):
@@ -677,8 +683,8 @@ def _splice(
     arrays: dict[str, np.ndarray], a: int, b: int, window: tuple[np.ndarray, ...]
 ) -> dict[str, np.ndarray]:
     """The route's arrays with points ``a..b`` replaced by a window's (points, headings,
-    steering angles, reverse flags of its legs, fixed masks, origins); the Dubins references'
-    headings (``"ref"``) stay with the route's waypoints (NaN at new via poses)."""
+    steering angles, reverse flags of its legs, fixed masks, origins); what
+    :func:`_references` keeps (the route's input and its references) is carried over."""
     wp, wt, wf, wr, st_t, st_p, w_origin = window
     p, th, ph, rev = arrays["p"], arrays["th"], arrays["ph"], arrays["rev"]
     origin = arrays["origin"]
@@ -691,11 +697,34 @@ def _splice(
         "fix_t": np.concatenate([arrays["fix_t"][:a], st_t, arrays["fix_t"][b + 1 :]]),
         "fix_p": np.concatenate([arrays["fix_p"][:a], st_p, arrays["fix_p"][b + 1 :]]),
     }
-    ref = arrays.get("ref")
-    if ref is not None:
-        wref = np.full((w_origin.size, ref.shape[1]), np.nan)
-        wref[w_origin >= 0] = ref[a : b + 1][origin[a : b + 1] >= 0]
-        out["ref"] = np.concatenate([ref[:a], wref, ref[b + 1 :]])
+    for key in _INPUT_KEYS + ("ref_full",):
+        if key in arrays:
+            out[key] = arrays[key]
+    return out
+
+
+_INPUT_KEYS = ("p0", "rev0", "th0", "fix_t0")
+
+
+def _references(ctx: RouteContext, arrays: dict[str, np.ndarray]) -> FloatArray:
+    """Headings ``(M', len(CC_REF_RADII))`` [rad] of the Dubins references at the route's
+    current points (NaN at via poses): :func:`~coverage_opt.motion.dubins_chain.dubins_chain`
+    through the route's input waypoints at :data:`CC_REF_RADII` x the CC paths' smallest radius,
+    the given headings at fixed points; computed once, when a repair first needs them."""
+    full = arrays.get("ref_full")
+    if full is None:
+        p, rev, th, fix_t = (arrays[k] for k in _INPUT_KEYS)
+        lim = cc_limits(ctx.vehicle, reserve=ctx.reserve, steer_fraction=CC_STEER)
+        gears = np.where(rev > 0, -1, 1)
+        full = np.column_stack([
+            dubins_chain(p, gears, k / lim.kappa, ctx.vehicle.wheelbase).theta
+            for k in CC_REF_RADII
+        ])
+        full[fix_t] = th[fix_t, None]
+        arrays["ref_full"] = full
+    origin = arrays["origin"]
+    out = np.full((origin.size, full.shape[1]), np.nan)
+    out[origin >= 0] = full[origin[origin >= 0]]
     return out
 
 
@@ -739,12 +768,12 @@ def _repair_leg(
     start = (float(p[i, 0]), float(p[i, 1]), float(th[i]))
     end = (float(p[i + 1, 0]), float(p[i + 1, 1]), float(th[i + 1]))
     g0 = float(rev[i])
-    ref = arrays.get("ref")
+    ref: FloatArray | None = None
     if ctx.cc_vias and not (fix_t[i] and fix_p[i]):  # (from the robot's start: manoeuvres)
         for sh in CC_SHARPNESS:  # continuous-curvature vias in the leg's gear
             variants.append(("cc", sh, 0.0, g0))
-        if ref is not None:
-            for col in range(ref.shape[1]):  # the window along the Dubins references' headings
+        if "p0" in arrays:
+            for col in range(len(CC_REF_RADII)):  # the window along the Dubins references' headings
                 variants.append(("ccwin", CC_WINDOW_SHARPNESS, col, g0))
     n_quick = len(variants) + len(VIA_RADII)
     for kr in VIA_RADII:  # Dubins vias in the leg's gear
@@ -785,8 +814,9 @@ def _repair_leg(
                 vias = _cc_vias(ctx, start, end, bool(gear), kr, float(ph[i]), float(ph[i + 1]))
                 radius = radius0
             elif kind == "ccwin":
-                assert ref is not None
-                window_arrays = _cc_window(ctx, arrays, a, b, kr, int(turn))
+                if ref is None:
+                    ref = _references(ctx, arrays)
+                window_arrays = _cc_window(ctx, arrays, ref, a, b, kr, int(turn))
                 vias = [] if window_arrays is None else [(0.0, 0.0, 0.0, 0.0)]
                 radius = radius0
             elif kind == "dubins":
@@ -885,15 +915,8 @@ def _refine(
         bad = np.flatnonzero(ev["violation"] > 0.0)
         if bad.size == 0:
             break
-        if ctx.cc_vias and "ref" not in arrays:  # headings of Dubins references (CC windows)
-            lim = cc_limits(ctx.vehicle, reserve=ctx.reserve, steer_fraction=CC_STEER)
-            gears = np.where(rev > 0, -1, 1)
-            ref = np.column_stack([
-                dubins_chain(p, gears, k / lim.kappa, ctx.vehicle.wheelbase).theta
-                for k in CC_REF_RADII
-            ])
-            ref[fix_t] = th[fix_t, None]
-            arrays["ref"] = ref
+        if ctx.cc_vias and "p0" not in arrays:  # for the Dubins references (CC windows)
+            arrays.update(p0=p, rev0=rev, th0=th, fix_t0=fix_t)
         if ctx.grid is not None:  # a leg whose end lies outside (up to the grid) is hopeless
             pts = arrays["p"]
             out = ctx.outside(pts[:, 0], pts[:, 1]) > ctx.margin
