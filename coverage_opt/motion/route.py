@@ -21,7 +21,8 @@ driving, for the whole route at once:
   candidate pair of a leg is evaluated in one vectorised call.
 * **Via poses.** A leg that is still infeasible (e.g. a 120 degree zig-zag of the spiral at
   ``R_c`` near the turning radius) gets intermediate states, and the states of a window around
-  it are searched again. First (``RouteContext(cc_vias=True)``, the default) from
+  it are searched again. First (``RouteContext(cc_vias=True)``, ``[patrol] via_paths = "cc"``;
+  off by default) from
   **continuous-curvature** paths (:mod:`coverage_opt.motion.cc_turns`: clothoid-arc-clothoid
   turns and a straight, curvature ramps of :data:`CC_SHARPNESS` times the servo's sharpness at
   nominal speed): on the leg between its current end states, and the whole window re-laid leg

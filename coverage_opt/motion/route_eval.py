@@ -200,7 +200,8 @@ class RouteContext:
         for very large regions, see :class:`DistanceGrid`).
     cc_vias : bool
         Let the route's repair of infeasible legs try via poses on continuous-curvature paths
-        (:mod:`coverage_opt.motion.cc_turns`) before Dubins paths (default True).
+        (:mod:`coverage_opt.motion.cc_turns`) before Dubins paths (default False;
+        ``[patrol] via_paths = "cc"``).
     """
 
     def __init__(
@@ -214,7 +215,7 @@ class RouteContext:
         reserve: float = 0.1,
         samples: int = 13,
         grid_step: float | None = None,
-        cc_vias: bool = True,
+        cc_vias: bool = False,
     ) -> None:
         if not isinstance(vehicle, Vehicle):
             raise InvalidParameterError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")

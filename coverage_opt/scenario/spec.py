@@ -269,12 +269,14 @@ class CoverageSpec:
 @dataclass(frozen=True, slots=True)
 class PatrolSpec:
     """The ``[patrol]`` table: patrol mode, whether the route closes, the waypoint states
-    (``"smooth"`` or ``"paper"``) and how far [m] the guide point may leave the region."""
+    (``"smooth"`` or ``"paper"``), how far [m] the guide point may leave the region and the
+    route repair's via paths (``"dubins"`` or ``"cc"``)."""
 
     mode: str = "complete"
     closed: bool = False
     waypoint_states: str = "smooth"
     margin: float = 0.0
+    via_paths: str = "dubins"
 
 
 @dataclass(frozen=True, slots=True)
@@ -315,11 +317,14 @@ PATROL_SCHEMA: dict[str, Any] = {
     "closed": Boolean(False),
     "waypoint_states": String("smooth", choices=("smooth", "paper")),
     "margin": Number(0.0, ge=0.0, unit="[m]"),
+    "via_paths": String("dubins", choices=("dubins", "cc")),
 }
 """``[patrol]``: patrol mode, whether the route returns to its start, ``waypoint_states``
 (``"smooth"``: heading and steering of every waypoint chosen over the route; ``"paper"``: the
-seed's bisector headings and zero steering) and ``margin``: how far the guide point may leave
-the region [m] (default 0)."""
+seed's bisector headings and zero steering), ``margin``: how far the guide point may leave
+the region [m] (default 0), and ``via_paths``: the paths the route's repair lays via poses
+along (``"dubins"``, default; ``"cc"``: continuous-curvature paths first, shorter routes at
+1.5-2 turning radii, later certified coverage and a slower route search, docs/trajectory.md)."""
 
 SIMULATION_SCHEMA: dict[str, Any] = {
     "dt": Number(0.05, gt=0.0, unit="[s]"),

@@ -166,7 +166,8 @@ def plan_route(config: PatrolConfig, patrol: Any, start: Pose | None) -> RoutePl
     poses = np.asarray(patrol.poses, dtype=float)
     gears = np.asarray(patrol.gears, dtype=np.int64)
     ctx = RouteContext(
-        config.vehicle, region=config.region, margin=config.margin, index=config.index
+        config.vehicle, region=config.region, margin=config.margin, index=config.index,
+        cc_vias=config.via_paths == "cc",
     )
     mode = config.waypoint_states
     tol = config.options.reach_tolerance

@@ -208,6 +208,10 @@ class PatrolConfig:
     free_coefficients : int
         Free coefficients ``p`` of the polynomial family per plan (``[planner]``, passed to the
         re-planning loop when not 1).
+    via_paths : {"dubins", "cc"}
+        ``[patrol] via_paths``: the paths along which the route's repair lays via poses on legs
+        it cannot make feasible (``"dubins"``, default; ``"cc"``: continuous-curvature paths of
+        :mod:`coverage_opt.motion.cc_turns` first, ``RouteContext(cc_vias=True)``).
     """
 
     name: str
@@ -231,6 +235,7 @@ class PatrolConfig:
     margin: float = 0.0
     cover_inset: float | None = None
     free_coefficients: int = 1
+    via_paths: str = "dubins"
 
     def __post_init__(self) -> None:
         from coverage_opt.motion.route import WAYPOINT_STATES
@@ -241,6 +246,10 @@ class PatrolConfig:
                 f"waypoint_states must be one of {WAYPOINT_STATES}, got {self.waypoint_states!r}"
             )
         object.__setattr__(self, "margin", nonnegative(self.margin, "patrol.margin", unit="m"))
+        if self.via_paths not in ("dubins", "cc"):
+            raise InvalidParameterError(
+                f"patrol.via_paths must be 'dubins' or 'cc', got {self.via_paths!r}"
+            )
         if self.cover_inset is not None:
             inset = nonnegative(self.cover_inset, "coverage.inset", unit="m")
             object.__setattr__(self, "cover_inset", inset)

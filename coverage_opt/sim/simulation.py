@@ -483,6 +483,7 @@ def patrol_config(scenario: Any) -> PatrolConfig:
         options=options,
         waypoint_states=patrol.waypoint_states,
         margin=patrol.margin,
+        via_paths=patrol.via_paths,
         cover_inset=scenario.coverage.inset,
         free_coefficients=int(getattr(planner, "free_coefficients", 1)),
     )

@@ -143,7 +143,7 @@ def test_cc_vias_shorten_the_hairpin_repair():
     gears = np.ones(len(pts) - 1)
     poly = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     old = route_states(pts, gears, RouteContext(CAR1, cc_vias=False), start=(0.0, 0.0))
-    new = route_states(pts, gears, RouteContext(CAR1), start=(0.0, 0.0))
+    new = route_states(pts, gears, RouteContext(CAR1, cc_vias=True), start=(0.0, 0.0))
     assert old.feasible and new.feasible
     assert new.summary()["length"] <= 1.55 * poly < old.summary()["length"]
     assert new.summary()["peak_steer"] <= CAR1.max_steer
