@@ -153,7 +153,7 @@ from coverage_opt.trajectory.result import SolverResult
 from coverage_opt.trajectory.solvers import get_solver
 from coverage_opt.trajectory.verify import Verification, verify
 from coverage_opt.types import FloatArray, Pose
-from coverage_opt.validate import integer_at_least
+from coverage_opt.validate import integer_at_least, positive
 
 __all__ = [
     "run_replanning",
@@ -326,20 +326,9 @@ def run_replanning(
             raise InvalidParameterError(f"{name} must be a finite number > 0 [s], got {value!r}")
     if isinstance(max_stretch, bool) or not isinstance(max_stretch, int) or max_stretch < 0:
         raise InvalidParameterError(f"max_stretch must be an integer >= 0, got {max_stretch!r}")
-    if sense_period is not None and not (
-        isinstance(sense_period, int | float) and math.isfinite(sense_period) and sense_period > 0
-    ):
-        raise InvalidParameterError(
-            f"sense_period must be None or a finite number > 0 [s], got {sense_period!r}"
-        )
-    if not (
-        isinstance(change_threshold, int | float)
-        and math.isfinite(change_threshold)
-        and change_threshold > 0.0
-    ):
-        raise InvalidParameterError(
-            f"change_threshold must be a finite number > 0 [m/s], got {change_threshold!r}"
-        )
+    if sense_period is not None:
+        sense_period = positive(sense_period, "sense_period", unit="s")
+    change_threshold = positive(change_threshold, "change_threshold", unit="m/s")
     backend = get_solver(solver)
     extra = dict(options or {})
     for key in ("warm_a6", "warm_alpha", "prefer"):
