@@ -41,6 +41,9 @@ from coverage_opt.validate import finite_array, integer_at_least, nonnegative, p
 
 __all__ = [
     "CHART_GUARD",
+    "CHECK_STEP",
+    "CHECK_MAX_SAMPLES",
+    "CHORD_FACTOR",
     "DistanceGrid",
     "signed_distance",
     "RouteContext",
@@ -50,6 +53,17 @@ __all__ = [
     "lobatto",
     "leg_basis",
 ]
+
+CHECK_STEP = 0.002
+"""Largest guide-point spacing [m] of :func:`check_legs`' second pass (bound slack <= 1 mm)."""
+
+CHECK_MAX_SAMPLES = 32_769
+"""Most samples of one leg in :func:`check_legs` (legs over 65 m are sampled coarser)."""
+
+CHORD_FACTOR = 1.01
+"""Largest guide-point path between two samples over their chord in :func:`check_legs`' bound
+(a leg within the steering limit turns by less than 0.3 rad between samples 0.2 m apart: at
+most 0.4 % longer than the chord)."""
 
 CHART_GUARD = math.radians(80.0)
 """Largest heading relative to the leg axis along a leg [rad] (the trajectory problem's
@@ -459,9 +473,9 @@ class LegChecks:
     peak_heading : numpy.ndarray
         Largest heading from the leg axis [rad] (the chart needs ``< pi/2``).
     outside : numpy.ndarray
-        Largest distance of the guide point outside ``Omega`` at the samples [m] (exact
-        distances; 0 inside, 0 without a region); with a context :attr:`~RouteContext.inset`,
-        outside ``Omega`` shrunk by it.
+        Largest distance of the guide point outside ``Omega`` [m], a sound bound between the
+        samples (:func:`check_legs`; 0 inside, 0 without a region); with a context
+        :attr:`~RouteContext.inset`, outside ``Omega`` shrunk by it.
     duration, length : numpy.ndarray
         Leg duration at nominal speed [s] and guide-point path length [m].
     feasible : numpy.ndarray of bool
@@ -504,9 +518,18 @@ def check_legs(
 ) -> LegChecks:
     """Check the legs between given waypoint states densely against the full limits.
 
-    Independent of the search's grid: the distance outside ``Omega`` is exact
-    (``region.distance`` at every sample; with an :attr:`RouteContext.inset`, the distance
-    outside ``Omega`` shrunk by it, from the exact signed distance to ``∂Omega``).
+    Independent of the search's grid: the distance outside ``Omega`` is exact (the signed
+    distance to ``∂Omega``, holes included, at every sample; with an
+    :attr:`RouteContext.inset`, outside ``Omega`` shrunk by it) and **sound between the
+    samples**: the signed distance is 1-Lipschitz, so a point of the leg between two samples
+    ``h`` apart along the guide-point path is at most ``h / 2`` closer to ``∂Omega`` than the
+    nearer sample, and ``outside`` is the largest ``inset + h / 2 - sd`` over the samples (0
+    when negative; ``h`` is the leg's largest chord between samples times
+    :data:`CHORD_FACTOR`). A leg that the bound does not prove inside at ``samples`` samples is
+    sampled again every :data:`CHECK_STEP` of its guide-point path (at most
+    :data:`CHECK_MAX_SAMPLES` samples: ``h / 2 <= 1`` mm up to 65 m), and all its numbers are
+    the finer pass's. Measured: 101 samples on a 20 m leg (0.2 m apart) passed a leg that cuts
+    the field-with-pond's hole corner (13, 14) by 19 mm (its sweep-up drove it 6 mm outside).
 
     Parameters
     ----------
@@ -518,7 +541,7 @@ def check_legs(
     theta, phi : array_like, shape (M,)
         Headings and steering angles [rad].
     samples : int
-        Samples per leg.
+        Samples per leg of the first pass.
 
     Returns
     -------
@@ -535,26 +558,43 @@ def check_legs(
     if p.shape[0] < 2:
         e = np.zeros(0)
         return LegChecks(e, e, e, e, e, e, e, np.zeros(0, dtype=bool))
-    s = np.linspace(0.0, 1.0, integer_at_least(samples, "samples", 3))
+    n0 = integer_at_least(samples, "samples", 3)
     region = ctx.region
-
     inset = ctx.inset
 
-    def exact(x: FloatArray, y: FloatArray) -> FloatArray:
+    def bound(x: FloatArray, y: FloatArray) -> FloatArray:
+        # x, y: (samples, legs); the Lipschitz bound of the docstring at every sample
         pts = np.column_stack([np.ravel(x), np.ravel(y)])
-        if inset > 0.0:  # outside Omega shrunk by the inset: inset - signed distance
-            out = np.maximum(inset - signed_distance(region, pts), 0.0)
-        else:
-            out = np.asarray(region.distance(pts), dtype=float)
-        return out.reshape(np.shape(x))
+        sd = signed_distance(region, pts).reshape(np.shape(x))
+        chord = np.hypot(np.diff(x, axis=0), np.diff(y, axis=0))
+        h = CHORD_FACTOR * np.max(chord, axis=0, initial=0.0)
+        return np.maximum(inset + 0.5 * h - sd, 0.0)
 
     veh = ctx.vehicle
     rate = math.inf if veh.max_steer_rate is None else float(veh.max_steer_rate)
-    ev = evaluate_legs(
-        ctx, p[:-1], th[:-1], ph[:-1], p[1:], th[1:], ph[1:], rev,
-        s=s, basis=leg_basis(s), outside=exact if region is not None else None,
-        steer_limit=veh.max_steer, rate_limit=rate,
-    )
+
+    def run(k: np.ndarray, n: int) -> dict[str, FloatArray]:
+        s = np.linspace(0.0, 1.0, n)
+        return evaluate_legs(
+            ctx, p[:-1][k], th[:-1][k], ph[:-1][k], p[1:][k], th[1:][k], ph[1:][k], rev[k],
+            s=s, basis=leg_basis(s), outside=bound if region is not None else None,
+            steer_limit=veh.max_steer, rate_limit=rate,
+        )
+
+    legs = np.arange(p.shape[0] - 1)
+    ev = {key: np.array(v, dtype=float) for key, v in run(legs, n0).items()}
+    if region is not None:
+        again = legs[(ev["outside"] > ctx.margin) & (ev["length"] / (n0 - 1) > CHECK_STEP)]
+        if again.size:
+            want = np.ceil(ev["length"][again] / CHECK_STEP).astype(np.int64)
+            # sample counts 2^j + 1, so that the legs are evaluated in a few bulk calls
+            j = np.ceil(np.log2(np.maximum(want, n0 - 1))).astype(np.int64)
+            counts = np.minimum(2**j + 1, CHECK_MAX_SAMPLES)
+            for n in np.unique(counts).tolist():
+                k = again[counts == n]
+                fine = run(k, int(n))
+                for key in ev:
+                    ev[key][k] = fine[key]
     return LegChecks(
         cost=ev["cost"],
         peak_steer=ev["steer"],

@@ -65,7 +65,9 @@ def test_inset_keeps_the_guide_point_that_far_inside():
     pts, gears = np.array([[0.2, 1.0], [0.2, 4.0]]), [1]
     th, ph = np.full(2, math.pi / 2), np.zeros(2)
     assert check_legs(ctx, pts, gears, th, ph).outside.max() == 0.0
-    assert check_legs(inner, pts, gears, th, ph).outside.max() == pytest.approx(0.1)
+    # 0.1 m, and a bound between the samples (half their spacing, <= 1 mm: check_legs)
+    out = check_legs(inner, pts, gears, th, ph).outside.max()
+    assert 0.1 <= out <= 0.1 + 0.001
     assert not check_legs(inner, pts, gears, th, ph).feasible[0]
 
 
