@@ -1,13 +1,17 @@
 """Convex cells of a region for the lane patrol, their order and the transfers between them.
 
 * :func:`convex_cells`: a convex polygon without holes is its own cell. Otherwise a
-  trapezoidal decomposition along the sweep direction (the long side of the minimum-area
-  rectangle of the region's hull): every vertex (exterior and holes) cuts the region with a
-  line across the sweep, each connected piece of a slab between two consecutive cuts is a
-  trapezoid (no vertex inside it, so it is convex), and vertically adjacent pieces are merged
-  greedily, largest first, while the union stays convex (its hull adds at most 1e-9 of its
-  area). This is a boustrophedon decomposition restricted to convex cells, which is what the
-  ring-and-lanes plan of a cell (:mod:`coverage_opt.patrol.lanes`) needs.
+  trapezoidal decomposition along a sweep direction (default the long side of the minimum-area
+  rectangle of the region's hull; :func:`sweep_angles` lists the candidates the lane patrol
+  chooses from: that one and every edge direction): every vertex (exterior and holes) cuts
+  the region with a line across the sweep, each connected piece of a slab between two
+  consecutive cuts is a trapezoid (no vertex inside it, so it is convex), and vertically
+  adjacent pieces are merged greedily, largest first, while the union stays convex (its hull
+  adds at most 1e-9 of its area). Along some directions two vertices' ordinates differ by
+  rounding only; the piece between them can then join two trapezoids by a sliver and is not
+  convex (the pond along its edges (8, -1)): the lane patrol skips such a sweep. This is a
+  boustrophedon decomposition restricted to convex cells, which is what the ring-and-lanes
+  plan of a cell (:mod:`coverage_opt.patrol.lanes`) needs.
 * :func:`order_cells`: greedy nearest neighbour from the cell nearest the start, each cell
   entered at its first waypoint, or driven backwards (poses reversed, headings flipped) when
   its last waypoint is nearer.
@@ -28,7 +32,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from coverage_opt.types import FloatArray, Pose
 
-__all__ = ["convex_cells", "order_cells", "transfer_path", "is_convex"]
+__all__ = ["convex_cells", "sweep_angles", "cell_width", "order_cells", "transfer_path",
+           "is_convex"]
 
 _CONVEX_RTOL = 1e-9
 
@@ -48,15 +53,44 @@ def _sweep_angle(poly: Any) -> float:
     return math.atan2(e[k, 1], e[k, 0])
 
 
-def convex_cells(poly: Any) -> list[Any]:
-    """Convex cells covering ``poly`` exactly (disjoint interiors), see the module docstring."""
+def sweep_angles(poly: Any) -> list[float]:
+    """Candidate sweep directions [rad] of :func:`convex_cells` for a polygon: the
+    minimum-area rectangle's long side first (the default), then the direction of every edge
+    (exterior and holes, in their order, in ``[0, pi)``), each direction once (modulo ``pi``,
+    within 1e-9 rad).
+
+    A cut along an edge's own direction passes through both its ends, so the edge bounds
+    cells instead of cutting a sliver off them: the field with the pond (a parallelogram
+    hole whose long edges are 7.1 degrees off the x axis) is 6 cells along x, two of them 1 m
+    high, and 4 cells at least 6 m wide along either pair of the pond's edges."""
+    first = _sweep_angle(poly)
+    out = [first]
+    rings = [poly.exterior, *poly.interiors]
+    for r in rings:
+        d = np.diff(np.asarray(r.coords), axis=0)
+        for a in (np.arctan2(d[:, 1], d[:, 0]) % math.pi).tolist():
+            if all(abs(math.remainder(a - b, math.pi)) > 1e-9 for b in out):
+                out.append(float(a))
+    return out
+
+
+def cell_width(cell: Any) -> float:
+    """Width of a convex cell [m]: the short side of its minimum-area rectangle."""
+    v = np.asarray(shapely.minimum_rotated_rectangle(cell).exterior.coords)
+    e = np.hypot(*np.diff(v[:3], axis=0).T)
+    return float(np.min(e))
+
+
+def convex_cells(poly: Any, angle: float | None = None) -> list[Any]:
+    """Convex cells covering ``poly`` exactly (disjoint interiors), see the module docstring;
+    ``angle`` [rad]: the sweep direction (default the minimum-area rectangle's long side)."""
     if poly.geom_type == "MultiPolygon":
-        return [c for g in poly.geoms for c in convex_cells(g)]
+        return [c for g in poly.geoms for c in convex_cells(g, angle)]
     if is_convex(poly):
         return [poly]
     from shapely import affinity
 
-    a = _sweep_angle(poly)
+    a = _sweep_angle(poly) if angle is None else float(angle)
     frame = affinity.rotate(poly, -a, origin=(0.0, 0.0), use_radians=True)
     coords = [np.asarray(frame.exterior.coords)] + [np.asarray(r.coords) for r in frame.interiors]
     # the vertices' own ordinates (rounded ones cut slivers 1e-14 m high off the slabs, which

@@ -39,7 +39,12 @@ The lane angle is chosen by search (:func:`lane_angle`): every 4 degrees in ``[0
 every edge direction of the cell, then every degree around the best, by the estimated length of
 lanes plus turns (the ring's length does not depend on the angle). Non-convex regions and holes
 are split into convex cells first (:mod:`coverage_opt.patrol.lane_cells`), which are ordered
-greedily by the transfer from the end of one to the start of the next.
+greedily by the transfer from the end of one to the start of the next. The cells are the default
+sweep's (the long side of the region's minimum-area rectangle) unless one of them is thinner than
+two lanes (``2 R``, :func:`~coverage_opt.patrol.lane_cells.cell_width`); then every sweep of
+:func:`~coverage_opt.patrol.lane_cells.sweep_angles` (the edge directions) is planned and the one
+with the fewest thin cells, the shortest design among them, is kept (the field with the pond: 6
+cells, two 1 m slivers, along x; 4 cells at least 8 m wide along the pond's short edges).
 
 The waypoints carry the designed headings (tangents of the designed curve); the route's states
 (heading and steering at every waypoint, continuous curvature, steering and steering-rate
@@ -53,7 +58,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -634,9 +639,31 @@ def plan_lanes(
         )
     r_plan = rc * (1.0 - slack)
     rt = turn_radius(r_plan, rmin)
-    from coverage_opt.patrol.lane_cells import convex_cells, order_cells
+    from coverage_opt.patrol.lane_cells import cell_width, convex_cells, is_convex, sweep_angles
 
-    cells = convex_cells(poly)
+    # the default sweep unless it cuts cells thinner than 2 R; then every sweep of
+    # lane_cells.sweep_angles: the fewest thin cells, the shortest design among them
+    best: tuple[tuple[int, float], LanePatrol] | None = None
+    one = poly.geom_type != "Polygon" or is_convex(poly)
+    for i, sweep in enumerate([None] if one else sweep_angles(poly)):
+        cells = convex_cells(poly, sweep)
+        if i and not all(is_convex(c) for c in cells):
+            continue  # ordinates within rounding of a cut leave a piece joined by a sliver
+        thin = sum(cell_width(c) < 2.0 * r_plan for c in cells)
+        got = _assemble(poly, cells, rc, r_plan, rt, angle, closed, start)
+        if best is None or (thin, got.length) < best[0]:
+            best = ((thin, got.length), got)
+        if i == 0 and thin == 0:
+            break
+    assert best is not None
+    return replace(best[1], seconds=time.perf_counter() - t0)
+
+
+def _assemble(poly: Any, cells: list[Any], rc: float, r_plan: float, rt: float,
+              angle: float | None, closed: bool, start: Pose | None) -> LanePatrol:
+    """The lane patrol of ``poly`` from its convex ``cells`` (:func:`plan_lanes`)."""
+    from coverage_opt.patrol.lane_cells import order_cells
+
     plans: list[CellPlan] = []
     for c in cells:
         plans.append(_plan_cell(c, r_plan, rt, angle, closed and len(cells) == 1))
@@ -692,7 +719,7 @@ def plan_lanes(
         plan_radius=r_plan,
         turn_radius=rt,
         length=_design_length(all_p),
-        seconds=time.perf_counter() - t0,
+        seconds=0.0,
         fixed_states=frozen(fixed),
         curvature=frozen(_design_curvature(all_p)),
     )

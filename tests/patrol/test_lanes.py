@@ -12,7 +12,13 @@ from shapely import affinity
 from coverage_opt.cover.path_certificate import path_covers
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.experiments.stage_runs import load_named_regions
-from coverage_opt.patrol.lane_cells import convex_cells, is_convex, transfer_path
+from coverage_opt.patrol.lane_cells import (
+    cell_width,
+    convex_cells,
+    is_convex,
+    sweep_angles,
+    transfer_path,
+)
 from coverage_opt.patrol.lanes import (
     ARC_STEP,
     LEG_LANE,
@@ -67,18 +73,47 @@ def test_convex_builtin_regions_are_covered_by_the_design(name):
 @pytest.mark.parametrize("name", ["L-shape", "U-courtyard", "field-with-pond"])
 def test_non_convex_regions_are_split_into_convex_cells(name):
     poly = load_named_regions([name])[name].polygon
-    cells = convex_cells(poly)
-    assert len(cells) >= 2
-    assert all(is_convex(c) for c in cells)
-    assert sum(c.area for c in cells) == pytest.approx(poly.area, rel=1e-9)
-    assert shapely.union_all(cells).symmetric_difference(poly).area < 1e-6 * poly.area
+    for sweep in [None, *sweep_angles(poly)]:  # every candidate sweep is a partition
+        cells = convex_cells(poly, sweep)
+        assert len(cells) >= 2
+        assert sum(c.area for c in cells) == pytest.approx(poly.area, rel=1e-9)
+        assert shapely.union_all(cells).symmetric_difference(poly).area < 1e-6 * poly.area
+    assert all(is_convex(c) for c in convex_cells(poly))
     p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
-    assert len(p.cells) == len(cells)
+    assert len(p.cells) >= 2 and all(is_convex(c.polygon) for c in p.cells)
     # transfers stay inside the region
     tr = np.flatnonzero(np.asarray(p.kinds) == LEG_TRANSFER)
     for k in tr:
         seg = shapely.LineString(p.poses[k : k + 2, :2])
         assert poly.buffer(1e-9).covers(seg)
+
+
+def test_the_pond_is_cut_along_its_edges_into_cells_no_thinner_than_two_lanes():
+    """The default sweep (along x) cuts two 1 m slivers along the pond (6 cells, rings and
+    transfers the route needed 14 via poses for); the sweep along the pond's short edges cuts
+    4 cells at least 8 m wide, the shortest design without thin cells."""
+    poly = load_named_regions(["field-with-pond"])["field-with-pond"].polygon
+    default = convex_cells(poly)
+    assert len(default) == 6 and min(cell_width(c) for c in default) < 1.0 + 1e-9
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    widths = [cell_width(c.polygon) for c in p.cells]
+    assert len(widths) == 4 and min(widths) >= 2.0 * p.plan_radius
+    # the sweep along the pond's edges (1, 6): those edges bound the cells
+    along = convex_cells(poly, math.atan2(6.0, 1.0))
+    assert sorted(round(c.polygon.area, 6) for c in p.cells) == sorted(
+        round(c.area, 6) for c in along
+    )
+    assert p.length < 230.0  # the 6-cell design: 224.8 m
+
+
+@pytest.mark.parametrize("name", ["L-shape", "U-courtyard"])
+def test_wide_default_cells_are_kept(name):
+    poly = load_named_regions([name])[name].polygon
+    default = convex_cells(poly)
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert min(cell_width(c) for c in default) >= 2.0 * p.plan_radius
+    got = sorted(round(c.polygon.area, 6) for c in p.cells)
+    assert got == sorted(round(c.area, 6) for c in default)
 
 
 def test_transfer_goes_around_a_notch():
