@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import dijkstra
 from coverage_opt.types import FloatArray, Pose
 
 __all__ = ["convex_cells", "sweep_angles", "cell_width", "order_cells", "transfer_path",
-           "is_convex"]
+           "transfer_poses", "is_convex"]
 
 _CONVEX_RTOL = 1e-9
 
@@ -191,3 +191,15 @@ def transfer_path(region: Any, a: FloatArray, b: FloatArray, margin: float) -> F
     while path[-1] != 0:
         path.append(int(pred[path[-1]]))
     return nodes[path[::-1]]
+
+
+def transfer_poses(poly: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
+    """Intermediate poses ``(k, 3)`` of the shortest transfer inside ``poly`` from pose ``a``
+    to pose ``b`` (:func:`transfer_path`; headings: the bisectors of the path's segments)."""
+    pts = transfer_path(poly, np.asarray(a)[:2], np.asarray(b)[:2], margin)
+    if pts.shape[0] <= 2:
+        return np.zeros((0, 3))
+    d = np.diff(pts, axis=0)
+    h = np.arctan2(d[:, 1], d[:, 0])
+    mid = h[:-1] + 0.5 * ((h[1:] - h[:-1] + np.pi) % (2 * np.pi) - np.pi)
+    return np.column_stack([pts[1:-1], mid])

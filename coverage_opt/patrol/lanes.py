@@ -564,20 +564,6 @@ def _design_curvature(poses: FloatArray) -> FloatArray:
     return out
 
 
-def _transfer(poly: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
-    """Intermediate poses ``(k, 3)`` of the shortest transfer inside ``poly`` from pose ``a``
-    to pose ``b`` (headings: the bisectors of the path's segments)."""
-    from coverage_opt.patrol.lane_cells import transfer_path
-
-    pts = transfer_path(poly, np.asarray(a)[:2], np.asarray(b)[:2], margin)
-    if pts.shape[0] <= 2:
-        return np.zeros((0, 3))
-    d = np.diff(pts, axis=0)
-    h = np.arctan2(d[:, 1], d[:, 0])
-    mid = h[:-1] + 0.5 * ((h[1:] - h[:-1] + np.pi) % (2 * np.pi) - np.pi)
-    return np.column_stack([pts[1:-1], mid])
-
-
 def plan_lanes(
     region: Any,
     radius: float,
@@ -662,7 +648,7 @@ def plan_lanes(
 def _assemble(poly: Any, cells: list[Any], rc: float, r_plan: float, rt: float,
               angle: float | None, closed: bool, start: Pose | None) -> LanePatrol:
     """The lane patrol of ``poly`` from its convex ``cells`` (:func:`plan_lanes`)."""
-    from coverage_opt.patrol.lane_cells import order_cells
+    from coverage_opt.patrol.lane_cells import order_cells, transfer_poses
 
     plans: list[CellPlan] = []
     for c in cells:
@@ -673,13 +659,13 @@ def _assemble(poly: Any, cells: list[Any], rc: float, r_plan: float, rt: float,
     margin = 0.5 * r_plan
     for i, p in enumerate(plans):
         if i:
-            mid = _transfer(poly, poses[-1][-1], p.poses[0], margin)
+            mid = transfer_poses(poly, poses[-1][-1], p.poses[0], margin)
             poses.append(mid)
             kinds.append(np.full(mid.shape[0] + 1, LEG_TRANSFER))
         poses.append(p.poses)
         kinds.append(p.kinds)
     if closed and len(plans) > 1:
-        mid = _transfer(poly, poses[-1][-1], poses[0][0], margin)
+        mid = transfer_poses(poly, poses[-1][-1], poses[0][0], margin)
         poses += [mid, poses[0][:1]]
         kinds.append(np.full(mid.shape[0] + 1, LEG_TRANSFER))
     all_p = np.vstack(poses)
