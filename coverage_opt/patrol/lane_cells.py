@@ -14,7 +14,8 @@
   plan of a cell (:mod:`coverage_opt.patrol.lanes`) needs.
 * :func:`order_cells`: greedy nearest neighbour from the cell nearest the start, each cell
   entered at its first waypoint, or driven backwards (poses reversed, headings flipped) when
-  its last waypoint is nearer.
+  its last waypoint is nearer; with ``rings``, a ring-only cell (a closed ring) is entered and
+  left at its waypoint nearest to where the robot is, either way round.
 * :func:`transfer_path`: the shortest path inside ``Omega`` (shrunk by a small margin) from one
   point to another: the straight segment when it lies inside, else the visibility graph of the
   shrunk region's vertices (Dijkstra).
@@ -135,9 +136,33 @@ def _reversed(plan: Any) -> Any:
     return replace(plan, poses=frozen(p), kinds=frozen(np.asarray(plan.kinds)[::-1].copy()))
 
 
-def order_cells(plans: list[Any], region: Any, start: Pose | None) -> list[Any]:
+def _entries(plan: Any, rings: bool) -> list[Any]:
+    """The ways to drive a cell's plan: as planned, backwards, and with ``rings`` a closed
+    ring-only plan (pattern ``"ring"``, last pose = first) from each of its waypoints, both
+    ways."""
+    out = [plan, _reversed(plan)]
+    ps = np.asarray(plan.poses)
+    if not (rings and plan.pattern == "ring" and ps.shape[0] > 3
+            and float(np.hypot(*(ps[0, :2] - ps[-1, :2]))) < 1e-9):
+        return out
+    from dataclasses import replace
+
+    from coverage_opt.patrol.common import frozen
+
+    kinds = np.asarray(plan.kinds)
+    m = ps.shape[0] - 1
+    for k in range(1, m):
+        turned = replace(plan, poses=frozen(np.vstack([ps[k:m], ps[: k + 1]])),
+                         kinds=frozen(np.concatenate([kinds[k:], kinds[:k]])))
+        out += [turned, _reversed(turned)]
+    return out
+
+
+def order_cells(plans: list[Any], region: Any, start: Pose | None, *,
+                rings: bool = False) -> list[Any]:
     """Greedy order of the cells' plans (see the module docstring); transfers are not added
-    here (:func:`transfer_path`)."""
+    here (:func:`transfer_path`). ``rings``: a closed ring-only cell is entered at its
+    waypoint nearest to where the robot is (and left there), not only at its ends."""
     if len(plans) <= 1:
         return list(plans)
     left = list(plans)
@@ -147,18 +172,16 @@ def order_cells(plans: list[Any], region: Any, start: Pose | None) -> list[Any]:
         here = np.array([start.x, start.y])
     out = []
     while left:
-        best = (math.inf, 0, False)
+        best: tuple[float, int, Any] = (math.inf, 0, None)
         for k, p in enumerate(left):
-            ps = np.asarray(p.poses)
-            for rev, pt in ((False, ps[0, :2]), (True, ps[-1, :2])):
-                d = float(np.hypot(*(pt - here)))
+            for way in _entries(p, rings):
+                d = float(np.hypot(*(np.asarray(way.poses)[0, :2] - here)))
                 if d < best[0] - 1e-12:
-                    best = (d, k, rev)
-        _, k, rev = best
-        p = left.pop(k)
-        p = _reversed(p) if rev else p
-        out.append(p)
-        here = np.asarray(p.poses)[-1, :2]
+                    best = (d, k, way)
+        _, k, way = best
+        left.pop(k)
+        out.append(way)
+        here = np.asarray(way.poses)[-1, :2]
     return out
 
 

@@ -44,7 +44,9 @@ sweep's (the long side of the region's minimum-area rectangle) unless one of the
 two lanes (``2 R``, :func:`~coverage_opt.patrol.lane_cells.cell_width`); then every sweep of
 :func:`~coverage_opt.patrol.lane_cells.sweep_angles` (the edge directions) is planned and the one
 with the fewest thin cells, the shortest design among them, is kept (the field with the pond: 6
-cells, two 1 m slivers, along x; 4 cells at least 8 m wide along the pond's short edges).
+cells, two 1 m slivers, along x; 4 cells at least 8 m wide along the pond's short edges). Of
+the cells' greedy orders with and without entering ring-only cells anywhere on their rings
+(:func:`~coverage_opt.patrol.lane_cells.order_cells`) the shorter design is kept.
 
 The waypoints carry the designed headings (tangents of the designed curve); the route's states
 (heading and steering at every waypoint, continuous curvature, steering and steering-rate
@@ -636,9 +638,10 @@ def plan_lanes(
         if i and not all(is_convex(c) for c in cells):
             continue  # ordinates within rounding of a cut leave a piece joined by a sliver
         thin = sum(cell_width(c) < 2.0 * r_plan for c in cells)
-        got = _assemble(poly, cells, rc, r_plan, rt, angle, closed, start)
-        if best is None or (thin, got.length) < best[0]:
-            best = ((thin, got.length), got)
+        for rings in (False, True) if len(cells) > 1 else (False,):  # the shorter order
+            got = _assemble(poly, cells, rc, r_plan, rt, angle, closed, start, rings)
+            if best is None or (thin, got.length) < best[0]:
+                best = ((thin, got.length), got)
         if i == 0 and thin == 0:
             break
     assert best is not None
@@ -646,14 +649,16 @@ def plan_lanes(
 
 
 def _assemble(poly: Any, cells: list[Any], rc: float, r_plan: float, rt: float,
-              angle: float | None, closed: bool, start: Pose | None) -> LanePatrol:
-    """The lane patrol of ``poly`` from its convex ``cells`` (:func:`plan_lanes`)."""
+              angle: float | None, closed: bool, start: Pose | None,
+              rings: bool) -> LanePatrol:
+    """The lane patrol of ``poly`` from its convex ``cells`` (:func:`plan_lanes`; ``rings``:
+    :func:`~coverage_opt.patrol.lane_cells.order_cells`')."""
     from coverage_opt.patrol.lane_cells import order_cells, transfer_poses
 
     plans: list[CellPlan] = []
     for c in cells:
         plans.append(_plan_cell(c, r_plan, rt, angle, closed and len(cells) == 1))
-    plans = order_cells(plans, poly, start)
+    plans = order_cells(plans, poly, start, rings=rings)
     poses: list[FloatArray] = []
     kinds: list[np.ndarray] = []
     margin = 0.5 * r_plan

@@ -269,3 +269,35 @@ def test_ring_corners_are_as_gentle_as_the_lane_count_allows(name, factor):
         gentler = _plan_cell_with(cell.polygon, p.plan_radius, p.turn_radius, None, False,
                                   RING_CORNER_FACTORS[-2] * p.turn_radius)
         assert gentler.lanes > tight.lanes
+
+
+def test_ring_only_cells_are_entered_where_the_robot_arrives():
+    """U-courtyard: three ring-only cells; entered at their ends the transfers cross the
+    courtyard (design 190.6 m), entered at the ring waypoint nearest to the robot 161.5 m."""
+    from coverage_opt.patrol.lane_cells import order_cells
+    from coverage_opt.patrol.lanes import _plan_cell
+
+    poly = load_named_regions(["U-courtyard"])["U-courtyard"].polygon
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert [c.pattern for c in p.cells] == ["ring"] * 3
+    assert p.length < 170.0
+    designed = [_plan_cell(c, p.plan_radius, p.turn_radius, None, False)
+                for c in convex_cells(poly)]
+    ends = order_cells(designed, poly, None)
+    anywhere = order_cells(designed, poly, None, rings=True)
+    for c in anywhere:  # each still a closed ring, its waypoints those of a designed cell
+        ps = np.asarray(c.poses)
+        assert np.hypot(*(ps[0, :2] - ps[-1, :2])) < 1e-9
+        assert any(
+            {tuple(np.round(q, 9)) for q in ps[:, :2]}
+            == {tuple(np.round(q, 9)) for q in np.asarray(d.poses)[:, :2]}
+            for d in designed
+        )
+
+    def hops(order):
+        return sum(
+            math.hypot(*(np.asarray(b.poses)[0, :2] - np.asarray(a.poses)[-1, :2]))
+            for a, b in zip(order[:-1], order[1:], strict=True)
+        )
+
+    assert hops(anywhere) < hops(ends) - 10.0  # 24.5 m against 36.0 m (straight hops)
