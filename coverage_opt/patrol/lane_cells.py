@@ -12,8 +12,9 @@
   convex (the pond along its edges (8, -1)): the lane patrol skips such a sweep. This is a
   boustrophedon decomposition restricted to convex cells, which is what the ring-and-lanes
   plan of a cell (:mod:`coverage_opt.patrol.lanes`) needs.
-* :func:`order_cells`: greedy nearest neighbour from the cell nearest the start, each cell
-  entered at its first waypoint, or driven backwards (poses reversed, headings flipped) when
+* :func:`order_cells`: greedy nearest neighbour from the cell nearest the start (no start:
+  from each way to drive each cell, the shortest hops kept), each cell entered at its first
+  waypoint, or driven backwards (poses reversed, headings flipped) when
   its last waypoint is nearer; with ``rings``, a ring-only cell (a closed ring) is entered and
   left at its waypoint nearest to where the robot is, either way round.
 * :func:`transfer_path`: the shortest path inside ``Omega`` (shrunk by a small margin) from one
@@ -162,24 +163,42 @@ def order_cells(plans: list[Any], region: Any, start: Pose | None, *,
                 rings: bool = False) -> list[Any]:
     """Greedy order of the cells' plans (see the module docstring); transfers are not added
     here (:func:`transfer_path`). ``rings``: a closed ring-only cell is entered at its
-    waypoint nearest to where the robot is (and left there), not only at its ends."""
+    waypoint nearest to where the robot is (and left there), not only at its ends. Without a
+    ``start`` every way to drive every cell is tried as the first, the greedy order from its
+    end, and the order with the shortest straight hops between the cells is kept."""
     if len(plans) <= 1:
         return list(plans)
-    left = list(plans)
-    if start is None:
-        here = np.asarray(left[0].poses)[0, :2]
-    else:
-        here = np.array([start.x, start.y])
+    ways = [_entries(p, rings) for p in plans]
+    if start is not None:
+        return _greedy(ways, list(range(len(plans))), np.array([start.x, start.y]))
+    best: tuple[float, list[Any]] | None = None
+    for k, first in enumerate(ways):
+        rest = [i for i in range(len(plans)) if i != k]
+        for way in first:
+            order = [way, *_greedy(ways, rest, np.asarray(way.poses)[-1, :2])]
+            hops = sum(
+                float(np.hypot(*(np.asarray(b.poses)[0, :2] - np.asarray(a.poses)[-1, :2])))
+                for a, b in zip(order[:-1], order[1:], strict=True)
+            )
+            if best is None or hops < best[0] - 1e-9:
+                best = (hops, order)
+    assert best is not None
+    return best[1]
+
+
+def _greedy(ways: list[list[Any]], left: list[int], here: FloatArray) -> list[Any]:
+    """Nearest next cell entry from ``here`` until every cell of ``left`` is driven."""
+    left = list(left)
     out = []
     while left:
         best: tuple[float, int, Any] = (math.inf, 0, None)
-        for k, p in enumerate(left):
-            for way in _entries(p, rings):
+        for k in left:
+            for way in ways[k]:
                 d = float(np.hypot(*(np.asarray(way.poses)[0, :2] - here)))
                 if d < best[0] - 1e-12:
                     best = (d, k, way)
         _, k, way = best
-        left.pop(k)
+        left.remove(k)
         out.append(way)
         here = np.asarray(way.poses)[-1, :2]
     return out

@@ -301,3 +301,31 @@ def test_ring_only_cells_are_entered_where_the_robot_arrives():
         )
 
     assert hops(anywhere) < hops(ends) - 10.0  # 24.5 m against 36.0 m (straight hops)
+
+
+def test_without_a_start_the_cell_order_with_the_shortest_hops_is_kept():
+    """L-shape: from the first cell's first waypoint the greedy order's hop between its two
+    cells is long (design 171.1 m); started from the best way to drive either cell, 152.7 m."""
+    from coverage_opt.patrol.lane_cells import order_cells
+    from coverage_opt.patrol.lanes import _plan_cell
+    from coverage_opt.types import Pose
+
+    poly = load_named_regions(["L-shape"])["L-shape"].polygon
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert p.length < 160.0
+    designed = [_plan_cell(c, p.plan_radius, p.turn_radius, None, False)
+                for c in convex_cells(poly)]
+
+    def hops(order):
+        return sum(
+            math.hypot(*(np.asarray(b.poses)[0, :2] - np.asarray(a.poses)[-1, :2]))
+            for a, b in zip(order[:-1], order[1:], strict=True)
+        )
+
+    free = hops(order_cells(designed, poly, None))
+    for d in designed:  # started at either end of either cell: never shorter
+        for q in (np.asarray(d.poses)[0], np.asarray(d.poses)[-1]):
+            fixed = order_cells(designed, poly, Pose(float(q[0]), float(q[1]), float(q[2])))
+            assert free <= hops(fixed) + 1e-9
+    first = np.asarray(designed[0].poses)[0]
+    assert free < hops(order_cells(designed, poly, Pose(*map(float, first)))) - 5.0
