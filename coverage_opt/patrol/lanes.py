@@ -39,7 +39,14 @@ The lane angle is chosen by search (:func:`lane_angle`): every 4 degrees in ``[0
 every edge direction of the cell, then every degree around the best, by the estimated length of
 lanes plus turns (the ring's length does not depend on the angle). Non-convex regions and holes
 are split into convex cells first (:mod:`coverage_opt.patrol.lane_cells`), which are ordered
-greedily by the transfer from the end of one to the start of the next.
+greedily by the transfer from the end of one to the start of the next. The cells are the default
+sweep's (the long side of the region's minimum-area rectangle) unless one of them is thinner than
+two lanes (``2 R``, :func:`~coverage_opt.patrol.lane_cells.cell_width`); then every sweep of
+:func:`~coverage_opt.patrol.lane_cells.sweep_angles` (the edge directions) is planned and the one
+with the fewest thin cells, the shortest design among them, is kept (the field with the pond: 6
+cells, two 1 m slivers, along x; 4 cells at least 8 m wide along the pond's short edges). Of
+the cells' greedy orders with and without entering ring-only cells anywhere on their rings
+(:func:`~coverage_opt.patrol.lane_cells.order_cells`) the shorter design is kept.
 
 The waypoints carry the designed headings (tangents of the designed curve); the route's states
 (heading and steering at every waypoint, continuous curvature, steering and steering-rate
@@ -53,7 +60,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -559,20 +566,6 @@ def _design_curvature(poses: FloatArray) -> FloatArray:
     return out
 
 
-def _transfer(poly: Any, a: FloatArray, b: FloatArray, margin: float) -> FloatArray:
-    """Intermediate poses ``(k, 3)`` of the shortest transfer inside ``poly`` from pose ``a``
-    to pose ``b`` (headings: the bisectors of the path's segments)."""
-    from coverage_opt.patrol.lane_cells import transfer_path
-
-    pts = transfer_path(poly, np.asarray(a)[:2], np.asarray(b)[:2], margin)
-    if pts.shape[0] <= 2:
-        return np.zeros((0, 3))
-    d = np.diff(pts, axis=0)
-    h = np.arctan2(d[:, 1], d[:, 0])
-    mid = h[:-1] + 0.5 * ((h[1:] - h[:-1] + np.pi) % (2 * np.pi) - np.pi)
-    return np.column_stack([pts[1:-1], mid])
-
-
 def plan_lanes(
     region: Any,
     radius: float,
@@ -634,25 +627,50 @@ def plan_lanes(
         )
     r_plan = rc * (1.0 - slack)
     rt = turn_radius(r_plan, rmin)
-    from coverage_opt.patrol.lane_cells import convex_cells, order_cells
+    from coverage_opt.patrol.lane_cells import cell_width, convex_cells, is_convex, sweep_angles
 
-    cells = convex_cells(poly)
+    # the default sweep unless it cuts cells thinner than 2 R; then every sweep of
+    # lane_cells.sweep_angles: the fewest thin cells, the shortest design among them
+    best: tuple[tuple[int, float], LanePatrol] | None = None
+    one = poly.geom_type != "Polygon" or is_convex(poly)
+    for i, sweep in enumerate([None] if one else sweep_angles(poly)):
+        cells = convex_cells(poly, sweep)
+        if i and not all(is_convex(c) for c in cells):
+            continue  # ordinates within rounding of a cut leave a piece joined by a sliver
+        thin = sum(cell_width(c) < 2.0 * r_plan for c in cells)
+        for rings in (False, True) if len(cells) > 1 else (False,):  # the shorter order
+            got = _assemble(poly, cells, rc, r_plan, rt, angle, closed, start, rings)
+            if best is None or (thin, got.length) < best[0]:
+                best = ((thin, got.length), got)
+        if i == 0 and thin == 0:
+            break
+    assert best is not None
+    return replace(best[1], seconds=time.perf_counter() - t0)
+
+
+def _assemble(poly: Any, cells: list[Any], rc: float, r_plan: float, rt: float,
+              angle: float | None, closed: bool, start: Pose | None,
+              rings: bool) -> LanePatrol:
+    """The lane patrol of ``poly`` from its convex ``cells`` (:func:`plan_lanes`; ``rings``:
+    :func:`~coverage_opt.patrol.lane_cells.order_cells`')."""
+    from coverage_opt.patrol.lane_cells import order_cells, transfer_poses
+
     plans: list[CellPlan] = []
     for c in cells:
         plans.append(_plan_cell(c, r_plan, rt, angle, closed and len(cells) == 1))
-    plans = order_cells(plans, poly, start)
+    plans = order_cells(plans, poly, start, rings=rings)
     poses: list[FloatArray] = []
     kinds: list[np.ndarray] = []
     margin = 0.5 * r_plan
     for i, p in enumerate(plans):
         if i:
-            mid = _transfer(poly, poses[-1][-1], p.poses[0], margin)
+            mid = transfer_poses(poly, poses[-1][-1], p.poses[0], margin)
             poses.append(mid)
             kinds.append(np.full(mid.shape[0] + 1, LEG_TRANSFER))
         poses.append(p.poses)
         kinds.append(p.kinds)
     if closed and len(plans) > 1:
-        mid = _transfer(poly, poses[-1][-1], poses[0][0], margin)
+        mid = transfer_poses(poly, poses[-1][-1], poses[0][0], margin)
         poses += [mid, poses[0][:1]]
         kinds.append(np.full(mid.shape[0] + 1, LEG_TRANSFER))
     all_p = np.vstack(poses)
@@ -692,7 +710,7 @@ def plan_lanes(
         plan_radius=r_plan,
         turn_radius=rt,
         length=_design_length(all_p),
-        seconds=time.perf_counter() - t0,
+        seconds=0.0,
         fixed_states=frozen(fixed),
         curvature=frozen(_design_curvature(all_p)),
     )

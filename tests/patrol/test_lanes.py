@@ -12,7 +12,13 @@ from shapely import affinity
 from coverage_opt.cover.path_certificate import path_covers
 from coverage_opt.errors import InvalidParameterError
 from coverage_opt.experiments.stage_runs import load_named_regions
-from coverage_opt.patrol.lane_cells import convex_cells, is_convex, transfer_path
+from coverage_opt.patrol.lane_cells import (
+    cell_width,
+    convex_cells,
+    is_convex,
+    sweep_angles,
+    transfer_path,
+)
 from coverage_opt.patrol.lanes import (
     ARC_STEP,
     LEG_LANE,
@@ -67,18 +73,47 @@ def test_convex_builtin_regions_are_covered_by_the_design(name):
 @pytest.mark.parametrize("name", ["L-shape", "U-courtyard", "field-with-pond"])
 def test_non_convex_regions_are_split_into_convex_cells(name):
     poly = load_named_regions([name])[name].polygon
-    cells = convex_cells(poly)
-    assert len(cells) >= 2
-    assert all(is_convex(c) for c in cells)
-    assert sum(c.area for c in cells) == pytest.approx(poly.area, rel=1e-9)
-    assert shapely.union_all(cells).symmetric_difference(poly).area < 1e-6 * poly.area
+    for sweep in [None, *sweep_angles(poly)]:  # every candidate sweep is a partition
+        cells = convex_cells(poly, sweep)
+        assert len(cells) >= 2
+        assert sum(c.area for c in cells) == pytest.approx(poly.area, rel=1e-9)
+        assert shapely.union_all(cells).symmetric_difference(poly).area < 1e-6 * poly.area
+    assert all(is_convex(c) for c in convex_cells(poly))
     p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
-    assert len(p.cells) == len(cells)
+    assert len(p.cells) >= 2 and all(is_convex(c.polygon) for c in p.cells)
     # transfers stay inside the region
     tr = np.flatnonzero(np.asarray(p.kinds) == LEG_TRANSFER)
     for k in tr:
         seg = shapely.LineString(p.poses[k : k + 2, :2])
         assert poly.buffer(1e-9).covers(seg)
+
+
+def test_the_pond_is_cut_along_its_edges_into_cells_no_thinner_than_two_lanes():
+    """The default sweep (along x) cuts two 1 m slivers along the pond (6 cells, rings and
+    transfers the route needed 14 via poses for); the sweep along the pond's short edges cuts
+    4 cells at least 8 m wide, the shortest design without thin cells."""
+    poly = load_named_regions(["field-with-pond"])["field-with-pond"].polygon
+    default = convex_cells(poly)
+    assert len(default) == 6 and min(cell_width(c) for c in default) < 1.0 + 1e-9
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    widths = [cell_width(c.polygon) for c in p.cells]
+    assert len(widths) == 4 and min(widths) >= 2.0 * p.plan_radius
+    # the sweep along the pond's edges (1, 6): those edges bound the cells
+    along = convex_cells(poly, math.atan2(6.0, 1.0))
+    assert sorted(round(c.polygon.area, 6) for c in p.cells) == sorted(
+        round(c.area, 6) for c in along
+    )
+    assert p.length < 230.0  # the 6-cell design: 224.8 m
+
+
+@pytest.mark.parametrize("name", ["L-shape", "U-courtyard"])
+def test_wide_default_cells_are_kept(name):
+    poly = load_named_regions([name])[name].polygon
+    default = convex_cells(poly)
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert min(cell_width(c) for c in default) >= 2.0 * p.plan_radius
+    got = sorted(round(c.polygon.area, 6) for c in p.cells)
+    assert got == sorted(round(c.area, 6) for c in default)
 
 
 def test_transfer_goes_around_a_notch():
@@ -234,3 +269,63 @@ def test_ring_corners_are_as_gentle_as_the_lane_count_allows(name, factor):
         gentler = _plan_cell_with(cell.polygon, p.plan_radius, p.turn_radius, None, False,
                                   RING_CORNER_FACTORS[-2] * p.turn_radius)
         assert gentler.lanes > tight.lanes
+
+
+def test_ring_only_cells_are_entered_where_the_robot_arrives():
+    """U-courtyard: three ring-only cells; entered at their ends the transfers cross the
+    courtyard (design 190.6 m), entered at the ring waypoint nearest to the robot 161.5 m."""
+    from coverage_opt.patrol.lane_cells import order_cells
+    from coverage_opt.patrol.lanes import _plan_cell
+
+    poly = load_named_regions(["U-courtyard"])["U-courtyard"].polygon
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert [c.pattern for c in p.cells] == ["ring"] * 3
+    assert p.length < 170.0
+    designed = [_plan_cell(c, p.plan_radius, p.turn_radius, None, False)
+                for c in convex_cells(poly)]
+    ends = order_cells(designed, poly, None)
+    anywhere = order_cells(designed, poly, None, rings=True)
+    for c in anywhere:  # each still a closed ring, its waypoints those of a designed cell
+        ps = np.asarray(c.poses)
+        assert np.hypot(*(ps[0, :2] - ps[-1, :2])) < 1e-9
+        assert any(
+            {tuple(np.round(q, 9)) for q in ps[:, :2]}
+            == {tuple(np.round(q, 9)) for q in np.asarray(d.poses)[:, :2]}
+            for d in designed
+        )
+
+    def hops(order):
+        return sum(
+            math.hypot(*(np.asarray(b.poses)[0, :2] - np.asarray(a.poses)[-1, :2]))
+            for a, b in zip(order[:-1], order[1:], strict=True)
+        )
+
+    assert hops(anywhere) < hops(ends) - 10.0  # 24.5 m against 36.0 m (straight hops)
+
+
+def test_without_a_start_the_cell_order_with_the_shortest_hops_is_kept():
+    """L-shape: from the first cell's first waypoint the greedy order's hop between its two
+    cells is long (design 171.1 m); started from the best way to drive either cell, 152.7 m."""
+    from coverage_opt.patrol.lane_cells import order_cells
+    from coverage_opt.patrol.lanes import _plan_cell
+    from coverage_opt.types import Pose
+
+    poly = load_named_regions(["L-shape"])["L-shape"].polygon
+    p = plan_lanes(poly, 3.0, min_turning_radius=0.71)
+    assert p.length < 160.0
+    designed = [_plan_cell(c, p.plan_radius, p.turn_radius, None, False)
+                for c in convex_cells(poly)]
+
+    def hops(order):
+        return sum(
+            math.hypot(*(np.asarray(b.poses)[0, :2] - np.asarray(a.poses)[-1, :2]))
+            for a, b in zip(order[:-1], order[1:], strict=True)
+        )
+
+    free = hops(order_cells(designed, poly, None))
+    for d in designed:  # started at either end of either cell: never shorter
+        for q in (np.asarray(d.poses)[0], np.asarray(d.poses)[-1]):
+            fixed = order_cells(designed, poly, Pose(float(q[0]), float(q[1]), float(q[2])))
+            assert free <= hops(fixed) + 1e-9
+    first = np.asarray(designed[0].poses)[0]
+    assert free < hops(order_cells(designed, poly, Pose(*map(float, first)))) - 5.0
