@@ -111,7 +111,7 @@ def cc_limits(
     >>> v = Vehicle(wheelbase=0.6, max_steer=0.7, max_steer_rate=1.5)
     >>> lim = cc_limits(v)
     >>> round(1.0 / lim.kappa, 3), round(lim.sigma, 3)
-    (0.82, 1.462)
+    (0.823, 1.469)
     """
     if not (math.isfinite(reserve) and 0.0 <= reserve < 1.0):
         raise InvalidParameterError(f"reserve must lie in [0, 1), got {reserve!r}")
