@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from coverage_opt.errors import InvalidParameterError
-from coverage_opt.motion.vehicle import Vehicle
+from coverage_opt.motion.vehicle import Vehicle, guide_to_rear
 from coverage_opt.sim.approach import Approach, paper_approach
 from coverage_opt.sim.config import SimulationOptions
 from coverage_opt.sim.legs import LegExecutor, execute
@@ -133,12 +133,10 @@ def turn_guard(m: Measurement, state: FloatArray, vehicle: Vehicle, margin: floa
     full once the robot has twice the margin to spare.
     """
     cx, cy = m.center
-    x, y, theta = float(state[0]), float(state[1]), float(state[2])
-    half = 0.5 * vehicle.wheelbase
+    x, y = float(state[0]), float(state[1])
+    px, py = guide_to_rear(x, y, float(state[2]), vehicle.wheelbase)
     guide = math.hypot(x - cx, y - cy) - (vehicle.radius + m.radius)
-    rear = math.hypot(x - half * math.cos(theta) - cx, y - half * math.sin(theta) - cy) - (
-        vehicle.radius + m.radius + half
-    )
+    rear = math.hypot(float(px) - cx, float(py) - cy) - vehicle.clearance_margin(m.radius)
     return min(margin, max(0.0, 0.5 * min(guide, rear)))
 
 

@@ -163,6 +163,7 @@ __all__ = [
     "MAX_LEG_SAMPLES",
     "FALLBACKS",
     "LIMITS_ABORT",
+    "CHANGE_THRESHOLD",
 ]
 
 LIMITS_ABORT = "limits"
@@ -186,6 +187,12 @@ delay cap, divided by ``dt``), checked before the leg starts."""
 HOLD_CLEARANCE = 1e-6
 """Smallest predicted clearance [m] for which holding counts as safe: a hold predicted to end
 in exact contact (clearance 0 up to rounding, which differs between machines) is not safe."""
+
+
+CHANGE_THRESHOLD = 0.15
+"""Default threshold [m/s] of the velocity-change trigger (``change_threshold``; also the
+``[simulation]`` default): 5.3 standard deviations of the difference of two readings at a
+velocity noise of 0.02 m/s per axis."""
 
 
 def _times(t0: float, t1: float, dt: float) -> FloatArray:
@@ -225,7 +232,7 @@ def run_replanning(
     t_limit: float | None = None,
     limits_abort: bool = True,
     sense_period: float | None = None,
-    change_threshold: float = 0.1,
+    change_threshold: float = CHANGE_THRESHOLD,
 ) -> ReplanRun:
     """Drive one leg with re-planning every ``sample_period`` (see the module docstring).
 
@@ -301,11 +308,12 @@ def run_replanning(
         ``"abort"`` in free space), end the leg at once instead of holding (default); ``False``
         keeps the fallback (hold while re-planning) as before.
     sense_period : float, optional
-        Read the sensor every ``sense_period`` [s] while a verified plan is driven (default
-        ``None``: only at the re-plan instants, the paper). A sensed obstacle whose measured
-        velocity differs from the one the plan was made with by more than
-        ``change_threshold`` [m/s] ends the step there: the loop re-plans at once instead of
-        at the next multiple of ``Ts`` (see the module docstring, *velocity-change trigger*).
+        Read the sensor every ``sense_period`` [s] while a step is driven (a verified plan, or
+        one of the fallback steps the module docstring lists; default ``None``: only at the
+        re-plan instants, the paper). A sensed obstacle whose measured velocity differs from
+        the one the step was decided with by more than ``change_threshold`` [m/s] ends the step
+        there: the loop decides again at once instead of at the next multiple of ``Ts`` (see
+        the module docstring, *velocity-change trigger*).
     change_threshold : float
         The trigger's threshold on the change of an obstacle's measured velocity [m/s]
         (above the sensor's velocity noise, else noise alone triggers re-plans).
@@ -458,9 +466,9 @@ def run_replanning(
         """Index into ``tt`` of the first sensor reading (every ``sense_period`` after ``t0``,
         before the step's end) at which an obstacle the plan saw has changed its measured
         velocity by more than ``change_threshold``; ``None`` if none did."""
-        seen = {int(i): o.velocity for i, o in zip(sensed, known, strict=True)}
-        if sense_period is None or not seen:
+        if sense_period is None or not sensed:
             return None
+        seen = {int(i): o.velocity for i, o in zip(sensed, known, strict=True)}
         due = t0 + sense_period
         for j in range(1, tt.size - 1):
             if tt[j] < due - _EPS_T:
@@ -474,6 +482,22 @@ def run_replanning(
                 ) > change_threshold:
                     return j
         return None
+
+    def until_change(
+        t0: float,
+        known: Sequence[MeasuredObstacle],
+        sensed: Sequence[int],
+        tt: FloatArray,
+        *arrays: FloatArray,
+    ) -> tuple[FloatArray, ...]:
+        """``tt`` and the step's sample ``arrays`` (the first one the states, for the sensor's
+        position) up to the first velocity change (:func:`first_change`), which is recorded in
+        ``change_cuts``; unchanged when there is none."""
+        cut = first_change(t0, tt, arrays[0], known, sensed)
+        if cut is None:
+            return (tt, *arrays)
+        change_cuts.append(float(tt[cut]))
+        return tuple(a[: cut + 1] for a in (tt, *arrays))
 
     max_dev = 0.0
     arrived = True
@@ -629,11 +653,9 @@ def run_replanning(
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_c.input_function(alpha), max_step=sample_period
             )
-            cut = None if seen_by is None else first_change(t, tt, q_int, *seen_by)
-            if cut is not None:  # an obstacle changed velocity: re-plan from there
-                tt, q_int = tt[: cut + 1], q_int[: cut + 1]
+            if seen_by is not None:  # an obstacle that changed velocity: re-plan from there
+                tt, q_int = until_change(t, *seen_by, tt, q_int)
                 step_end = float(tt[-1])
-                change_cuts.append(step_end)
             q_plan = plan_c.states(tt, alpha)
             max_dev = max(max_dev, float(np.max(np.hypot(*(q_int[:, :2] - q_plan[:, :2]).T))))
             q = executed(
@@ -711,10 +733,8 @@ def run_replanning(
                     q_int, u_int = drive_command(
                         vehicle, q, tt, first, dec.steer_rate, max_step=sample_period
                     )
-                cut = first_change(t, tt, q_int, measured, measured_idx)
-                if cut is not None:  # an obstacle changed velocity: decide again from there
-                    tt, q_int, u_int = tt[: cut + 1], q_int[: cut + 1], u_int[: cut + 1]
-                    change_cuts.append(float(tt[-1]))
+                # an obstacle that changed velocity: decide again from there
+                tt, q_int, u_int = until_change(t, measured, measured_idx, tt, q_int, u_int)
                 t_end += float(tt[-1]) - t
                 fallbacks.append(
                     FallbackRecord(t, dec.kind, t_end, dec.unsafe, detail, dec.to_dict())
@@ -846,11 +866,8 @@ def run_replanning(
             q_int = integrate_inputs(
                 vehicle, q, tt, plan_p.input_function(alpha), max_step=sample_period
             )
-            cut = first_change(t, tt, q_int, measured, measured_idx)
-            if cut is not None:
-                tt, q_int = tt[: cut + 1], q_int[: cut + 1]
-                step_end = float(tt[-1])
-                change_cuts.append(step_end)
+            tt, q_int = until_change(t, measured, measured_idx, tt, q_int)
+            step_end = float(tt[-1])
             q = executed(
                 "previous_plan", t, step_end, tt, q_int, plan_p.inputs(tt, alpha),
                 z_start=_chained_local(q, frame, vehicle),
@@ -862,11 +879,7 @@ def run_replanning(
             "" if last is None else f", {prev_c:.3g} m driving on the previous plan"
         )
         tt = _times(t, t + span, dt)
-        held = np.tile(q, (tt.size, 1))
-        cut = first_change(t, tt, held, measured, measured_idx)
-        if cut is not None:
-            tt, held = tt[: cut + 1], held[: cut + 1]
-            change_cuts.append(float(tt[-1]))
+        tt, held = until_change(t, measured, measured_idx, tt, np.tile(q, (tt.size, 1)))
         t_end += float(tt[-1]) - t
         fallbacks.append(FallbackRecord(t, "hold_unsafe", t_end, True, detail))
         q = executed("hold_unsafe", t, float(tt[-1]), tt, held, np.zeros((tt.size, 2)))
